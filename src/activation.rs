@@ -1,0 +1,252 @@
+//! Spreading activation on arrays (eq. 9) and winner-take-all (eq. 10–11).
+//!
+//! Architecture invariant: no RDF and no IO here. Graphs arrive as dense
+//! `u32` ids with `f32` weights; once [`Params`] are validated nothing in
+//! this module can fail.
+
+/// A graph in compressed sparse row form, read by pulling: row `i` lists the
+/// nodes `j` that send activation to `i` with the weight `w_ij`.
+///
+/// Invariants, checked by [`Csr::from_edges`]:
+/// - `offsets.len() == node_count + 1`, `offsets[0] == 0`, non-decreasing,
+///   and `offsets[node_count] == sources.len() == weights.len()`;
+/// - every `sources[k] < node_count`;
+/// - every weight is finite and in [0,1].
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Csr {
+    offsets: Vec<u32>,
+    sources: Vec<u32>,
+    weights: Vec<f32>,
+}
+
+impl Csr {
+    /// Builds the pull form of directed edges `(from, to, weight)`.
+    /// Pass both directions for an undirected edge.
+    ///
+    /// # Complexity
+    /// **O(|V| + |E|)** (a counting sort by target).
+    ///
+    /// # Panics
+    /// When an id is out of range or a weight is not in [0,1]: callers build
+    /// edges from validated [`crate::model::Weight`]s and interned ids.
+    #[must_use]
+    pub fn from_edges(node_count: usize, edges: &[(u32, u32, f32)]) -> Self {
+        let mut offsets = vec![0u32; node_count + 1];
+        for &(from, to, w) in edges {
+            assert!((from as usize) < node_count && (to as usize) < node_count);
+            assert!((0.0..=1.0).contains(&w), "weight {w} outside [0,1]");
+            offsets[to as usize + 1] += 1;
+        }
+        for i in 0..node_count {
+            offsets[i + 1] += offsets[i];
+        }
+        let mut cursor = offsets.clone();
+        let mut sources = vec![0u32; edges.len()];
+        let mut weights = vec![0f32; edges.len()];
+        for &(from, to, w) in edges {
+            let k = cursor[to as usize] as usize;
+            sources[k] = from;
+            weights[k] = w;
+            cursor[to as usize] += 1;
+        }
+        Self {
+            offsets,
+            sources,
+            weights,
+        }
+    }
+
+    /// Number of nodes.
+    #[must_use]
+    pub fn node_count(&self) -> usize {
+        self.offsets.len().saturating_sub(1)
+    }
+
+    /// Number of directed edges.
+    #[must_use]
+    pub fn edge_count(&self) -> usize {
+        self.sources.len()
+    }
+
+    /// The `(source, weight)` pairs sending activation to `node`.
+    pub fn incoming(&self, node: u32) -> impl Iterator<Item = (u32, f32)> + '_ {
+        let (lo, hi) = (
+            self.offsets[node as usize] as usize,
+            self.offsets[node as usize + 1] as usize,
+        );
+        self.sources[lo..hi]
+            .iter()
+            .copied()
+            .zip(self.weights[lo..hi].iter().copied())
+    }
+
+    /// One pass of eq. (9) over every node: `next[i] = Σ_j w_ij · output[j]`.
+    ///
+    /// # Complexity
+    /// **O(|V| + |E|)**, one random 4-byte gather per edge.
+    pub fn pull(&self, output: &[f32], next: &mut [f32]) {
+        debug_assert_eq!(output.len(), self.node_count());
+        debug_assert_eq!(next.len(), self.node_count());
+        for (i, slot) in next.iter_mut().enumerate() {
+            let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+            let mut sum = 0f32;
+            for k in lo..hi {
+                sum += self.weights[k] * output[self.sources[k] as usize];
+            }
+            *slot = sum;
+        }
+    }
+}
+
+/// Parameters of the wave loop (see `docs/algorithm.md`).
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct Params {
+    /// Number of waves: how far activation travels from the sources.
+    pub waves: usize,
+    /// Fraction of a node's (saturated) activation it passes on per wave.
+    pub decay: f32,
+}
+
+impl Default for Params {
+    fn default() -> Self {
+        Self {
+            waves: 4,
+            decay: 0.7,
+        }
+    }
+}
+
+/// Parameters outside their ranges.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[error("invalid activation parameters: {0}")]
+pub struct ParamsError(pub String);
+
+impl Params {
+    /// Checks `waves ≥ 1` and `decay` in (0,1].
+    ///
+    /// # Errors
+    /// When a parameter is out of range.
+    pub fn validate(self) -> Result<Self, ParamsError> {
+        if self.waves == 0 || self.waves > 64 {
+            return Err(ParamsError(format!("waves {} not in 1..=64", self.waves)));
+        }
+        if !(self.decay > 0.0 && self.decay <= 1.0) {
+            return Err(ParamsError(format!("decay {} not in (0,1]", self.decay)));
+        }
+        Ok(self)
+    }
+}
+
+/// A source clamped at a fixed output: goal, subgoals and inputs.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Source {
+    /// The node.
+    pub node: u32,
+    /// Its clamped output in [0,1].
+    pub output: f32,
+}
+
+/// Reusable buffers, so the wave loop allocates nothing after set-up.
+#[derive(Debug, Default, Clone)]
+pub struct Scratch {
+    output: Vec<f32>,
+    activation: Vec<f32>,
+}
+
+/// Spreads activation from clamped sources for `params.waves` waves.
+///
+/// Each wave computes `A_i = Σ_j w_ij O_j` (eq. 9) for every node. A source
+/// keeps its clamped output; any other node outputs
+/// `O_i = decay · min(1, A_i)`, so activation fades with distance and
+/// cycles cannot blow it up. The result is the last wave's `A` (sources
+/// included: they receive activation too).
+///
+/// # Complexity
+/// **O(waves · (|V| + |E|))**.
+///
+/// # Example
+/// ```
+/// use wasn::activation::{Csr, Params, Scratch, Source, spread};
+/// // 0 — 1 — 2, weights 0.5 and 1.0, both directions.
+/// let g = Csr::from_edges(3, &[(0, 1, 0.5), (1, 0, 0.5), (1, 2, 1.0), (2, 1, 1.0)]);
+/// let mut scratch = Scratch::default();
+/// let a = spread(&g, &[Source { node: 0, output: 1.0 }], Params { waves: 2, decay: 1.0 }, &mut scratch);
+/// assert_eq!(a[1], 0.5); // wave 2: 0.5 · O_0 + 1.0 · O_2, and O_2 = 0 after wave 1
+/// assert_eq!(a[2], 0.5); // wave 2: 1.0 · O_1 = 1.0 · min(1, 0.5)
+/// ```
+pub fn spread<'s>(
+    graph: &Csr,
+    sources: &[Source],
+    params: Params,
+    scratch: &'s mut Scratch,
+) -> &'s [f32] {
+    let n = graph.node_count();
+    scratch.output.clear();
+    scratch.output.resize(n, 0.0);
+    scratch.activation.clear();
+    scratch.activation.resize(n, 0.0);
+    for s in sources {
+        scratch.output[s.node as usize] = s.output;
+    }
+    for _ in 0..params.waves {
+        graph.pull(&scratch.output, &mut scratch.activation);
+        for (o, a) in scratch.output.iter_mut().zip(&scratch.activation) {
+            *o = params.decay * a.min(1.0);
+        }
+        for s in sources {
+            scratch.output[s.node as usize] = s.output;
+        }
+    }
+    &scratch.activation
+}
+
+/// The straightforward reference of [`spread`]: an edge list pushed wave by
+/// wave. Kept for property tests and benchmarks.
+#[must_use]
+pub fn spread_reference(
+    node_count: usize,
+    edges: &[(u32, u32, f32)],
+    sources: &[Source],
+    params: Params,
+) -> Vec<f32> {
+    let mut output = vec![0f32; node_count];
+    let mut activation = vec![0f32; node_count];
+    for s in sources {
+        output[s.node as usize] = s.output;
+    }
+    for _ in 0..params.waves {
+        activation.iter_mut().for_each(|a| *a = 0.0);
+        for &(from, to, w) in edges {
+            activation[to as usize] += w * output[from as usize];
+        }
+        for i in 0..node_count {
+            output[i] = params.decay * activation[i].min(1.0);
+        }
+        for s in sources {
+            output[s.node as usize] = s.output;
+        }
+    }
+    activation
+}
+
+/// Winner-take-all (eq. 10–11): the candidate with the highest activation.
+/// Ties go to the candidate that comes first, so callers order candidates
+/// deterministically (the BoP orders them by IRI). `None` when there is no
+/// candidate or every candidate has zero activation.
+///
+/// # Example
+/// ```
+/// use wasn::activation::winner;
+/// assert_eq!(winner(&[0.1, 0.7, 0.7], [0, 2, 1]), Some(2));
+/// assert_eq!(winner(&[0.0, 0.0], [0, 1]), None);
+/// ```
+pub fn winner(activation: &[f32], candidates: impl IntoIterator<Item = u32>) -> Option<u32> {
+    let mut best: Option<(u32, f32)> = None;
+    for c in candidates {
+        let a = activation[c as usize];
+        if a > 0.0 && best.is_none_or(|(_, b)| a > b) {
+            best = Some((c, a));
+        }
+    }
+    best.map(|(c, _)| c)
+}

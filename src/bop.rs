@@ -1,0 +1,219 @@
+//! The Board of Processing (Section III.C): the working-memory subgraph of
+//! one episode, interned to dense ids.
+//!
+//! Architecture invariant: a BoP holds a subset of the wASN's nodes and
+//! edges plus the episode's own input, dummy and inferred nodes and edges; ids
+//! are never reused (a retracted node is marked removed), so ids recorded in
+//! the episode stay valid. No IO here: `improv` fetches from the store.
+
+use crate::activation::Csr;
+use crate::model::{NodeClass, Weight};
+use crate::store::CoupledAction;
+use oxigraph::model::NamedNode;
+use std::collections::{HashMap, HashSet};
+
+/// Dense node id inside one BoP.
+pub type NodeId = u32;
+
+/// Where an edge comes from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum EdgeKind {
+    /// A triple of the wASN, copied with its weight.
+    Stored,
+    /// A relation the episode inferred (a merged dummy, Section V.A).
+    Inferred,
+    /// `input hasFeature node`, weighted by SIM (eq. 7).
+    Grounding,
+    /// A dummy's link to its input or to the previous winner (eq. 6).
+    Dummy,
+}
+
+/// An edge of the BoP. Activation spreads along it both ways.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Edge {
+    /// Subject end.
+    pub from: NodeId,
+    /// Object end.
+    pub to: NodeId,
+    /// The predicate.
+    pub predicate: NamedNode,
+    /// The weight.
+    pub weight: Weight,
+    /// Origin.
+    pub kind: EdgeKind,
+}
+
+/// What a node is in the episode.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
+pub struct Roles {
+    /// The goal target.
+    pub goal: bool,
+    /// A current subgoal.
+    pub subgoal: bool,
+    /// A sensory input node of the current observation.
+    pub input: bool,
+    /// The robot's current place.
+    pub location: bool,
+    /// A dummy node (eq. 5).
+    pub dummy: bool,
+    /// Removed (a retracted dummy or its input).
+    pub removed: bool,
+}
+
+/// A node of the BoP.
+#[derive(Debug, Clone)]
+pub struct Node {
+    /// Its IRI (minted by the episode for inputs and dummies).
+    pub iri: NamedNode,
+    /// Its knowledge class.
+    pub class: NodeClass,
+    /// Its roles now.
+    pub roles: Roles,
+    /// The actions coupled with it.
+    pub actions: Vec<CoupledAction>,
+    /// Its model feature sets.
+    pub features: Vec<Vec<String>>,
+    /// Whether its wASN neighbours have been copied in (growth).
+    pub expanded: bool,
+}
+
+/// The Board of Processing.
+#[derive(Debug, Clone, Default)]
+pub struct Bop {
+    nodes: Vec<Node>,
+    index: HashMap<NamedNode, NodeId>,
+    edges: Vec<Edge>,
+    edge_keys: HashSet<(NodeId, NamedNode, NodeId)>,
+}
+
+impl Bop {
+    /// An empty BoP.
+    #[must_use]
+    pub fn new() -> Self {
+        Self::default()
+    }
+
+    /// The id of `iri`, when present.
+    #[must_use]
+    pub fn id(&self, iri: &NamedNode) -> Option<NodeId> {
+        self.index.get(iri).copied()
+    }
+
+    /// Whether `iri` is present and not removed.
+    #[must_use]
+    pub fn contains(&self, iri: &NamedNode) -> bool {
+        self.id(iri).is_some_and(|id| !self.node(id).roles.removed)
+    }
+
+    /// Inserts a node (or returns the existing id, reviving a removed one).
+    pub fn insert(&mut self, node: Node) -> NodeId {
+        if let Some(id) = self.id(&node.iri) {
+            self.nodes[id as usize].roles.removed = false;
+            return id;
+        }
+        let id = NodeId::try_from(self.nodes.len()).expect("a BoP holds fewer than 2^32 nodes");
+        self.index.insert(node.iri.clone(), id);
+        self.nodes.push(node);
+        id
+    }
+
+    /// Inserts an edge unless the same (from, predicate, to) is present;
+    /// returns whether it was new.
+    pub fn insert_edge(&mut self, edge: Edge) -> bool {
+        let key = (edge.from, edge.predicate.clone(), edge.to);
+        if self.edge_keys.insert(key) {
+            self.edges.push(edge);
+            true
+        } else {
+            false
+        }
+    }
+
+    /// The node of `id`.
+    #[must_use]
+    pub fn node(&self, id: NodeId) -> &Node {
+        &self.nodes[id as usize]
+    }
+
+    /// The node of `id`, mutable.
+    pub fn node_mut(&mut self, id: NodeId) -> &mut Node {
+        &mut self.nodes[id as usize]
+    }
+
+    /// Every node ever inserted, removed ones included, by id.
+    pub fn nodes(&self) -> impl Iterator<Item = (NodeId, &Node)> {
+        self.nodes
+            .iter()
+            .enumerate()
+            .map(|(i, n)| (i as NodeId, n))
+    }
+
+    /// The live nodes in IRI order: the deterministic candidate order of WTA.
+    #[must_use]
+    pub fn live_by_iri(&self) -> Vec<NodeId> {
+        let mut ids: Vec<NodeId> = self
+            .nodes()
+            .filter(|(_, n)| !n.roles.removed)
+            .map(|(i, _)| i)
+            .collect();
+        ids.sort_by(|a, b| self.node(*a).iri.as_str().cmp(self.node(*b).iri.as_str()));
+        ids
+    }
+
+    /// Number of live nodes.
+    #[must_use]
+    pub fn len(&self) -> usize {
+        self.nodes.iter().filter(|n| !n.roles.removed).count()
+    }
+
+    /// Whether no node is live.
+    #[must_use]
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Every edge between live nodes.
+    pub fn live_edges(&self) -> impl Iterator<Item = &Edge> {
+        self.edges.iter().filter(|e| {
+            !self.nodes[e.from as usize].roles.removed && !self.nodes[e.to as usize].roles.removed
+        })
+    }
+
+    /// Every edge, removed ends included.
+    #[must_use]
+    pub fn edges(&self) -> &[Edge] {
+        &self.edges
+    }
+
+    /// Live edges touching `id`, with the other end.
+    pub fn edges_of(&self, id: NodeId) -> impl Iterator<Item = (&Edge, NodeId)> {
+        self.live_edges().filter_map(move |e| {
+            if e.from == id {
+                Some((e, e.to))
+            } else if e.to == id {
+                Some((e, e.from))
+            } else {
+                None
+            }
+        })
+    }
+
+    /// The activation graph: every live edge in both directions (activation
+    /// spreads "from one node to all other nodes connected to it"), action
+    /// nodes excluded — the Action class is activated apart (eq. 11).
+    #[must_use]
+    pub fn csr(&self) -> Csr {
+        let mut list = Vec::with_capacity(self.edges.len() * 2);
+        for e in self.live_edges() {
+            let (a, b) = (self.node(e.from), self.node(e.to));
+            if a.class == NodeClass::Action || b.class == NodeClass::Action {
+                continue;
+            }
+            let w = e.weight.get() as f32;
+            list.push((e.from, e.to, w));
+            list.push((e.to, e.from, w));
+        }
+        Csr::from_edges(self.nodes.len(), &list)
+    }
+}

@@ -1,0 +1,422 @@
+//! The `wasn` command line: flags parsed into plain data by clap, then
+//! handed to library calls. No logic of its own beyond formatting.
+
+use crate::store::{ExportFormat, LoadSource, Store, format_from_path};
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use oxigraph::io::{RdfFormat, RdfSerializer};
+use oxigraph::model::Term;
+use oxigraph::sparql::QueryResults;
+use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
+use std::io::{IsTerminal, Read, Write};
+use std::path::PathBuf;
+
+/// Weighted action-coupled semantic networks: a robot knowledge base in RDF
+/// 1.2 that recommends the next action when the knowledge is wrong.
+#[derive(Debug, Parser)]
+#[command(name = "wasn", version, about, propagate_version = true)]
+pub struct Cli {
+    /// The store directory (RocksDB). Defaults to $XDG_DATA_HOME/wasn/default.
+    #[arg(long, global = true, env = "WASN_STORE", value_name = "DIR")]
+    pub store: Option<PathBuf>,
+    /// Use a throw-away in-memory store instead of a directory.
+    #[arg(long, global = true, conflicts_with = "store")]
+    pub memory: bool,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Load RDF files in one transaction: all of them or none.
+    Load {
+        /// Turtle 1.2, TriG, N-Triples, N-Quads or RDF/XML files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// The syntax of every file, instead of guessing from extensions.
+        #[arg(long, value_enum)]
+        format: Option<InputFormat>,
+    },
+    /// Run a SPARQL 1.2 query (text, or @FILE).
+    Query {
+        /// The query, or @FILE to read it from a file.
+        query: String,
+        /// Output format of SELECT and ASK results.
+        #[arg(long, value_enum, default_value_t = ResultFormat::Table)]
+        format: ResultFormat,
+        /// Query the union of all graphs (episode graphs included).
+        #[arg(long)]
+        union: bool,
+    },
+    /// Run a SPARQL 1.2 update (text, or @FILE) atomically.
+    Update {
+        /// The update, or @FILE.
+        update: String,
+    },
+    /// Write the store; annotations and reifiers are preserved.
+    Export {
+        /// The syntax: turtle and ntriples write the knowledge base (default
+        /// graph), trig and nquads every graph.
+        #[arg(long, value_enum, default_value_t = ExportFormat::Turtle)]
+        format: ExportFormat,
+        /// The output file (standard output when absent).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Individuals per class, edges per predicate, weight distribution.
+    Stats {
+        /// Print JSON instead of tables.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Check the knowledge base against the ontology; non-zero exit on problems.
+    Validate,
+}
+
+/// Input syntaxes.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum InputFormat {
+    /// Turtle 1.2.
+    Turtle,
+    /// TriG 1.2.
+    Trig,
+    /// N-Triples 1.2.
+    Ntriples,
+    /// N-Quads 1.2.
+    Nquads,
+    /// RDF/XML.
+    Rdfxml,
+}
+
+impl From<InputFormat> for RdfFormat {
+    fn from(f: InputFormat) -> Self {
+        match f {
+            InputFormat::Turtle => Self::Turtle,
+            InputFormat::Trig => Self::TriG,
+            InputFormat::Ntriples => Self::NTriples,
+            InputFormat::Nquads => Self::NQuads,
+            InputFormat::Rdfxml => Self::RdfXml,
+        }
+    }
+}
+
+/// Query result formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ResultFormat {
+    /// An aligned table.
+    Table,
+    /// SPARQL 1.1 Query Results JSON.
+    Json,
+    /// SPARQL 1.1 Query Results CSV.
+    Csv,
+    /// SPARQL 1.1 Query Results TSV.
+    Tsv,
+    /// SPARQL Query Results XML.
+    Xml,
+}
+
+/// The default store directory.
+#[must_use]
+pub fn default_store_dir() -> PathBuf {
+    dirs::data_dir()
+        .unwrap_or_else(|| PathBuf::from("."))
+        .join("wasn")
+        .join("default")
+}
+
+/// Opens the store the flags name.
+///
+/// # Errors
+/// When the store cannot be opened (held by another process, say).
+pub fn open_store(cli: &Cli) -> Result<Store> {
+    if cli.memory {
+        return Ok(Store::in_memory()?);
+    }
+    let dir = cli.store.clone().unwrap_or_else(default_store_dir);
+    Ok(Store::open(&dir)?)
+}
+
+/// Reads `text`, or the file it names after `@`.
+///
+/// # Errors
+/// When the file cannot be read.
+pub fn text_or_file(text: &str) -> Result<String> {
+    match text.strip_prefix('@') {
+        Some(path) => {
+            std::fs::read_to_string(path).with_context(|| format!("cannot read {path}"))
+        }
+        None => Ok(text.to_owned()),
+    }
+}
+
+/// Runs one command.
+///
+/// # Errors
+/// Whatever the command fails with; the caller prints the chain.
+pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
+    let store = open_store(&cli)?;
+    match cli.command {
+        Command::Load { files, format } => load(&store, &files, format, out),
+        Command::Query {
+            query,
+            format,
+            union,
+        } => {
+            let text = text_or_file(&query)?;
+            let results = store.query(&text, union)?;
+            write_results(results, format, out)?;
+            Ok(true)
+        }
+        Command::Update { update } => {
+            let text = text_or_file(&update)?;
+            let before = store.len()?;
+            store.update(&text)?;
+            let after = store.len()?;
+            writeln!(out, "update applied: {before} → {after} quads")?;
+            Ok(true)
+        }
+        Command::Export { format, output } => {
+            match output {
+                Some(path) => {
+                    let file = std::fs::File::create(&path)
+                        .with_context(|| format!("cannot create {}", path.display()))?;
+                    let mut w = std::io::BufWriter::new(file);
+                    store.export(format, &mut w)?;
+                    w.flush()?;
+                }
+                None => store.export(format, &mut *out)?,
+            }
+            Ok(true)
+        }
+        Command::Stats { json } => {
+            let stats = store.stats()?;
+            if json {
+                serde_json::to_writer_pretty(&mut *out, &stats)?;
+                writeln!(out)?;
+            } else {
+                print_stats(&stats, out)?;
+            }
+            Ok(true)
+        }
+        Command::Validate => {
+            let problems = store.validate()?;
+            for p in &problems {
+                writeln!(out, "problem: {}\n  in: {}", p.message, p.triple)?;
+            }
+            writeln!(out, "{} problem(s)", problems.len())?;
+            Ok(problems.is_empty())
+        }
+    }
+}
+
+fn load(
+    store: &Store,
+    files: &[PathBuf],
+    format: Option<InputFormat>,
+    out: &mut dyn Write,
+) -> Result<bool> {
+    let show_progress = std::io::stderr().is_terminal();
+    let mut sources = Vec::new();
+    for path in files {
+        let name = path.display().to_string();
+        let format = match format {
+            Some(f) => f.into(),
+            None => format_from_path(path).ok_or_else(|| {
+                crate::store::LoadError::UnknownFormat { path: name.clone() }
+            })?,
+        };
+        let file = std::fs::File::open(path).map_err(|source| crate::store::LoadError::Io {
+            path: name.clone(),
+            source,
+        })?;
+        let len = file.metadata().map(|m| m.len()).unwrap_or(0);
+        // A progress bar only where someone watches and the wait is long.
+        let reader: Box<dyn Read> = if show_progress && len > 8 << 20 {
+            let bar = indicatif::ProgressBar::new(len).with_style(
+                indicatif::ProgressStyle::with_template(
+                    "{msg} [{bar:40}] {bytes}/{total_bytes} ({eta})",
+                )
+                .expect("static template")
+                .progress_chars("=> "),
+            );
+            bar.set_message(name.clone());
+            Box::new(bar.wrap_read(std::io::BufReader::new(file)))
+        } else {
+            Box::new(std::io::BufReader::new(file))
+        };
+        sources.push(LoadSource {
+            name,
+            reader,
+            format,
+        });
+    }
+    let report = store.load(sources)?;
+    writeln!(
+        out,
+        "loaded {} file(s): {} triples parsed, {} new quads, {} weighted edges",
+        files.len(),
+        report.quads,
+        report.after - report.before,
+        report.weighted_edges
+    )?;
+    if !report.individuals_per_class.is_empty() {
+        let mut table = comfy_table::Table::new();
+        table.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
+        table.set_header(["class", "individuals"]);
+        for (class, n) in &report.individuals_per_class {
+            table.add_row([compact(class), n.to_string()]);
+        }
+        writeln!(out, "{table}")?;
+    }
+    Ok(true)
+}
+
+fn print_stats(stats: &crate::store::Stats, out: &mut dyn Write) -> Result<()> {
+    writeln!(out, "{} quads in the store", stats.quads)?;
+    let mut classes = comfy_table::Table::new();
+    classes.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
+    classes.set_header(["class", "individuals"]);
+    for (c, n) in &stats.classes {
+        classes.add_row([compact(c), n.to_string()]);
+    }
+    writeln!(out, "{classes}")?;
+    let mut preds = comfy_table::Table::new();
+    preds.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
+    preds.set_header(["predicate", "edges", "weighted", "mean weight"]);
+    for (p, n, w, mean) in &stats.predicates {
+        preds.add_row([
+            compact(p),
+            n.to_string(),
+            w.to_string(),
+            mean.map_or_else(|| "-".into(), |m| format!("{m:.3}")),
+        ]);
+    }
+    writeln!(out, "{preds}")?;
+    let mut hist = comfy_table::Table::new();
+    hist.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
+    hist.set_header(["weight", "edges"]);
+    for (i, n) in stats.weight_histogram.iter().enumerate() {
+        let hi = if i == 9 { "1.0]" } else { "" };
+        let label = if hi.is_empty() {
+            format!("[{:.1}, {:.1})", i as f64 / 10.0, (i + 1) as f64 / 10.0)
+        } else {
+            format!("[{:.1}, {hi}", i as f64 / 10.0)
+        };
+        hist.add_row([label, n.to_string()]);
+    }
+    writeln!(out, "{hist}")?;
+    if stats.invalid_weights > 0 {
+        writeln!(
+            out,
+            "{} weight(s) are not numbers in [0,1]: run `wasn validate`",
+            stats.invalid_weights
+        )?;
+    }
+    Ok(())
+}
+
+/// Shortens IRIs of the two project namespaces and the W3C ones.
+#[must_use]
+pub fn compact(iri: &str) -> String {
+    const PREFIXES: &[(&str, &str)] = &[
+        ("omrkf:", crate::vocab::omrkf::NAMESPACE),
+        ("wasn:", crate::vocab::wasn::NAMESPACE),
+        ("rdf:", "http://www.w3.org/1999/02/22-rdf-syntax-ns#"),
+        ("rdfs:", "http://www.w3.org/2000/01/rdf-schema#"),
+        ("owl:", "http://www.w3.org/2002/07/owl#"),
+        ("xsd:", "http://www.w3.org/2001/XMLSchema#"),
+    ];
+    let bare = iri.trim_start_matches('<').trim_end_matches('>');
+    for (p, ns) in PREFIXES {
+        if let Some(local) = bare.strip_prefix(ns) {
+            return format!("{p}{local}");
+        }
+    }
+    iri.to_owned()
+}
+
+fn term_cell(t: Option<&Term>) -> String {
+    match t {
+        None => String::new(),
+        Some(Term::NamedNode(n)) => compact(n.as_str()),
+        Some(Term::Literal(l)) if l.language().is_none() => {
+            let dt = l.datatype().as_str();
+            if dt.ends_with("#string") || dt.ends_with("#double") || dt.ends_with("#integer")
+                || dt.ends_with("#decimal") || dt.ends_with("#boolean")
+            {
+                l.value().to_owned()
+            } else {
+                l.to_string()
+            }
+        }
+        Some(other) => other.to_string(),
+    }
+}
+
+/// Writes query results in the chosen format.
+///
+/// # Errors
+/// On IO or evaluation errors while streaming.
+pub fn write_results(
+    results: QueryResults<'_>,
+    format: ResultFormat,
+    out: &mut dyn Write,
+) -> Result<()> {
+    match results {
+        QueryResults::Graph(triples) => {
+            let mut s = RdfSerializer::from_format(RdfFormat::Turtle)
+                .with_prefix("omrkf", crate::vocab::omrkf::NAMESPACE)?
+                .with_prefix("wasn", crate::vocab::wasn::NAMESPACE)?
+                .for_writer(&mut *out);
+            for t in triples {
+                s.serialize_triple(&t?)?;
+            }
+            s.finish()?;
+        }
+        QueryResults::Boolean(b) => {
+            let f = match format {
+                ResultFormat::Table => {
+                    writeln!(out, "{b}")?;
+                    return Ok(());
+                }
+                ResultFormat::Json => QueryResultsFormat::Json,
+                ResultFormat::Csv => QueryResultsFormat::Csv,
+                ResultFormat::Tsv => QueryResultsFormat::Tsv,
+                ResultFormat::Xml => QueryResultsFormat::Xml,
+            };
+            QueryResultsSerializer::from_format(f).serialize_boolean_to_writer(&mut *out, b)?;
+        }
+        QueryResults::Solutions(solutions) => {
+            let variables = solutions.variables().to_vec();
+            let f = match format {
+                ResultFormat::Table => {
+                    let mut table = comfy_table::Table::new();
+                    table.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
+                    table.set_header(variables.iter().map(|v| v.as_str().to_owned()));
+                    let mut n = 0usize;
+                    for s in solutions {
+                        let s = s?;
+                        table.add_row(variables.iter().map(|v| term_cell(s.get(v))));
+                        n += 1;
+                    }
+                    writeln!(out, "{table}")?;
+                    writeln!(out, "{n} row(s)")?;
+                    return Ok(());
+                }
+                ResultFormat::Json => QueryResultsFormat::Json,
+                ResultFormat::Csv => QueryResultsFormat::Csv,
+                ResultFormat::Tsv => QueryResultsFormat::Tsv,
+                ResultFormat::Xml => QueryResultsFormat::Xml,
+            };
+            let mut w = QueryResultsSerializer::from_format(f)
+                .serialize_solutions_to_writer(&mut *out, variables)?;
+            for s in solutions {
+                w.serialize(&s?)?;
+            }
+            w.finish()?;
+        }
+    }
+    Ok(())
+}

@@ -1,0 +1,159 @@
+//! IRI constants for the OMRKF ontology and the wasn vocabulary.
+//!
+//! `ontology/omrkf.ttl` and `ontology/wasn.ttl` are the source of truth; a
+//! test (`tests/vocab.rs`) checks every constant here is declared there.
+
+/// The OMRKF ontology text, embedded so a fresh store can be initialised.
+pub const OMRKF_TTL: &str = include_str!("../ontology/omrkf.ttl");
+/// The wasn vocabulary text.
+pub const WASN_TTL: &str = include_str!("../ontology/wasn.ttl");
+
+macro_rules! iris {
+    ($ns:literal; $($(#[$doc:meta])* $name:ident = $local:literal;)*) => {
+        /// The namespace IRI.
+        pub const NAMESPACE: &str = $ns;
+        $(
+            $(#[$doc])*
+            pub const $name: oxigraph::model::NamedNodeRef<'static> =
+                oxigraph::model::NamedNodeRef::new_unchecked(concat!($ns, $local));
+        )*
+        /// Every constant of this module, for the declaration test.
+        pub const ALL: &[oxigraph::model::NamedNodeRef<'static>] = &[$($name),*];
+    };
+}
+
+/// `https://w3id.org/wasn/omrkf#`: the robot ontology.
+pub mod omrkf {
+    iris! { "https://w3id.org/wasn/omrkf#";
+        /// Root of the knowledge classes.
+        KNOWLEDGE_CLASS = "KnowledgeClass";
+        /// Perception class.
+        PERCEPTION = "Perception";
+        /// A set of feature elements.
+        FEATURE = "Feature";
+        /// Context ⊔ Object ⊔ Space.
+        COS = "COS";
+        /// Context class.
+        CONTEXT = "Context";
+        /// Object class.
+        OBJECT = "Object";
+        /// Space class.
+        SPACE = "Space";
+        /// Topological node (middle-level space).
+        TOPOLOGICAL_NODE = "TopologicalNode";
+        /// Action class.
+        ACTION = "Action";
+        /// Ontic actions.
+        ONTIC_ACTION = "OnticAction";
+        /// Epistemic actions.
+        EPISTEMIC_ACTION = "EpistemicAction";
+        /// A1 behaviour level.
+        BEHAVIOR = "Behavior";
+        /// A2 task level.
+        TASK = "Task";
+        /// A3 service level.
+        SERVICE = "Service";
+        /// goto(space).
+        GOTO = "goto";
+        /// turn.
+        TURN = "turn";
+        /// lookAround(target).
+        LOOK_AROUND = "lookAround";
+        /// recognizeObject(target).
+        RECOGNIZE_OBJECT = "recognizeObject";
+        /// localize.
+        LOCALIZE = "localize";
+        /// extractFeature.
+        EXTRACT_FEATURE = "extractFeature";
+        /// The usual goal action.
+        FIND_OBJECT = "findObject";
+        /// Top property of wASN edges.
+        RELATED_TO = "relatedTo";
+        /// Action coupling (eq. 3–4).
+        HAS_ACTION = "hasAction";
+        /// Model or input features of a COS node.
+        HAS_FEATURE = "hasFeature";
+        /// One feature element.
+        ELEMENT = "element";
+        /// The action a relation is coupled with.
+        COUPLED_ACTION = "coupledAction";
+        /// Generic spatial relation.
+        SPATIAL_RELATION = "spatialRelation";
+        /// on.
+        ON = "on";
+        /// in.
+        IN = "in";
+        /// left.
+        LEFT = "left";
+        /// right.
+        RIGHT = "right";
+        /// behind.
+        BEHIND = "behind";
+        /// inFrontOf.
+        IN_FRONT_OF = "inFrontOf";
+        /// near.
+        NEAR = "near";
+        /// connectedTo.
+        CONNECTED_TO = "connectedTo";
+    }
+}
+
+/// `https://w3id.org/wasn#`: weights, dummies, provenance and episodes.
+pub mod wasn {
+    iris! { "https://w3id.org/wasn#";
+        /// Weight of a reified edge, in [0,1].
+        WEIGHT = "weight";
+        /// Dummy node class (eq. 5–6).
+        DUMMY = "Dummy";
+        /// Dummy → sensory input.
+        DUMMY_FOR = "dummyFor";
+        /// Dummy → previous winner.
+        DUMMY_OF = "dummyOf";
+        /// Dummy → individual it merged with.
+        MERGED_WITH = "mergedWith";
+        /// Status of a dummy or an episode.
+        STATUS = "status";
+        /// Dummy awaiting re-observation.
+        PENDING = "Pending";
+        /// Dummy confirmed.
+        MERGED = "Merged";
+        /// Dummy cleared as a false positive.
+        RETRACTED = "Retracted";
+        /// When a statement was observed or inferred.
+        OBSERVED_AT = "observedAt";
+        /// When a weight was last learned.
+        UPDATED_AT = "updatedAt";
+        /// Whether a statement was inferred.
+        INFERRED = "inferred";
+        /// The episode behind a statement.
+        EPISODE = "episode";
+        /// Episode class.
+        EPISODE_CLASS = "Episode";
+        /// Episode goal.
+        GOAL = "goal";
+        /// Episode goal action.
+        GOAL_ACTION = "goalAction";
+        /// BoP membership.
+        IN_BOP = "inBoP";
+        /// An episode's request.
+        EVENT = "event";
+        /// Order of an event.
+        SEQUENCE = "sequence";
+        /// Request JSON.
+        REQUEST = "request";
+        /// A recommendation.
+        RECOMMENDATION = "recommendation";
+        /// Recommended action.
+        ACTION = "action";
+        /// Recommended target.
+        TARGET = "target";
+        /// A dummy of an episode.
+        DUMMY_NODE = "dummy";
+        /// Episode outcome.
+        OUTCOME = "outcome";
+        /// Episode still searching.
+        ACTIVE = "Active";
+        /// Episode finished.
+        FINISHED = "Finished";
+    }
+}
