@@ -8,7 +8,7 @@ use oxigraph::io::{RdfFormat, RdfSerializer};
 use oxigraph::model::Term;
 use oxigraph::sparql::QueryResults;
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
-use std::io::{IsTerminal, Read, Write};
+use std::io::{BufRead, IsTerminal, Read, Write};
 use std::path::PathBuf;
 
 /// Weighted action-coupled semantic networks: a robot knowledge base in RDF
@@ -73,6 +73,101 @@ pub enum Command {
     },
     /// Check the knowledge base against the ontology; non-zero exit on problems.
     Validate,
+    /// A robot session: JSON-lines requests on stdin, responses on stdout.
+    Session {
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
+    /// One-shot recommendation for a goal and an observation (writes nothing).
+    Recommend {
+        /// The goal target (a COS individual).
+        #[arg(long)]
+        goal: String,
+        /// The goal action (default omrkf:findObject).
+        #[arg(long)]
+        action: Option<String>,
+        /// Where the robot is.
+        #[arg(long)]
+        at: Option<String>,
+        /// An individual the robot recognises (repeatable).
+        #[arg(long = "observe")]
+        observe: Vec<String>,
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
+    /// Run a scripted session (JSON lines) and print the transcript.
+    Replay {
+        /// The script.
+        file: PathBuf,
+        /// Load these files first (one transaction), e.g. the example KB.
+        #[arg(long)]
+        load: Vec<PathBuf>,
+        /// Print the raw JSON responses instead of the transcript.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
+}
+
+/// Engine settings shared by session, recommend and replay.
+#[derive(Debug, Clone, clap::Args)]
+pub struct EngineArgs {
+    /// A JSON file of engine settings (see docs/algorithm.md); flags override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Recommendations before giving up.
+    #[arg(long)]
+    pub iterations: Option<usize>,
+    /// Growth steps before a dummy node (the paper: 3).
+    #[arg(long)]
+    pub growth: Option<usize>,
+    /// Learning rate η of eq. (12).
+    #[arg(long)]
+    pub eta: Option<f64>,
+    /// A prefix requests may use, as NAME=IRI (repeatable).
+    #[arg(long = "prefix", value_name = "NAME=IRI")]
+    pub prefixes: Vec<String>,
+}
+
+impl EngineArgs {
+    /// The engine configuration the flags describe.
+    ///
+    /// # Errors
+    /// A config file that does not parse.
+    pub fn config(&self) -> Result<crate::improv::Config> {
+        let mut config = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("cannot read {}", path.display()))?;
+                serde_json::from_str(&text)
+                    .with_context(|| format!("{}: invalid engine configuration", path.display()))?
+            }
+            None => crate::improv::Config::default(),
+        };
+        if let Some(i) = self.iterations {
+            config.iteration_limit = i;
+        }
+        if let Some(g) = self.growth {
+            config.growth_limit = g;
+        }
+        if let Some(e) = self.eta {
+            config.learning_rate = e;
+        }
+        Ok(config)
+    }
+
+    fn session<'s>(&self, store: &'s Store, persist: bool) -> Result<crate::session::Session<'s>> {
+        let engine = crate::improv::Engine::new(store, self.config()?)?;
+        let mut session = crate::session::Session::new(engine, persist)?;
+        for p in &self.prefixes {
+            let (name, iri) = p
+                .split_once('=')
+                .with_context(|| format!("--prefix {p}: expected NAME=IRI"))?;
+            session.add_prefix(name, iri);
+        }
+        Ok(session)
+    }
 }
 
 /// Input syntaxes.
@@ -207,6 +302,79 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             }
             writeln!(out, "{} problem(s)", problems.len())?;
             Ok(problems.is_empty())
+        }
+        Command::Session { engine } => {
+            let mut session = engine.session(&store, true)?;
+            if let Some(ep) = session.episode() {
+                eprintln!("resumed episode {}", ep.iri);
+            }
+            let stdin = std::io::stdin();
+            let mut line = String::new();
+            loop {
+                line.clear();
+                if stdin.lock().read_line(&mut line)? == 0 {
+                    break;
+                }
+                if line.trim().is_empty() {
+                    continue;
+                }
+                let response = session.handle_line(line.trim());
+                serde_json::to_writer(&mut *out, &response)?;
+                writeln!(out)?;
+                out.flush()?;
+            }
+            Ok(true)
+        }
+        Command::Recommend {
+            goal,
+            action,
+            at,
+            observe,
+            engine,
+        } => {
+            let mut session = engine.session(&store, false)?;
+            let response = session.handle(&crate::session::Request::Goal {
+                target: goal,
+                action,
+                at,
+                objects: observe,
+                features: Vec::new(),
+            })?;
+            crate::transcript::write_response(out, None, &response)?;
+            Ok(response.status != "error")
+        }
+        Command::Replay {
+            file,
+            load: files,
+            json,
+            engine,
+        } => {
+            if !files.is_empty() {
+                load(&store, &files, None, out)?;
+            }
+            let text = std::fs::read_to_string(&file)
+                .with_context(|| format!("cannot read {}", file.display()))?;
+            let mut session = engine.session(&store, true)?;
+            let mut ok = true;
+            for (n, line) in text.lines().enumerate() {
+                let line = line.trim();
+                if line.is_empty() || line.starts_with("//") {
+                    continue;
+                }
+                let response = session.handle_line(line);
+                ok &= response.status != "error";
+                if json {
+                    serde_json::to_writer(&mut *out, &response)?;
+                    writeln!(out)?;
+                } else {
+                    crate::transcript::write_response(
+                        out,
+                        Some((&format!("{}:{}", file.display(), n + 1), line)),
+                        &response,
+                    )?;
+                }
+            }
+            Ok(ok)
         }
     }
 }

@@ -45,6 +45,10 @@ pub mod queries {
         ("weights.rq", WEIGHTS),
         ("validate_has_action.rq", VALIDATE_HAS_ACTION),
         ("validate_untyped.rq", VALIDATE_UNTYPED),
+        ("class_actions.rq", CLASS_ACTIONS),
+        ("active_episode.rq", ACTIVE_EPISODE),
+        ("episode_events.rq", EPISODE_EVENTS),
+        ("action_is_epistemic.rq", ACTION_IS_EPISTEMIC),
     ];
     macro_rules! q {
         ($($name:ident = $file:literal;)*) => {$(
@@ -67,6 +71,10 @@ pub mod queries {
         WEIGHTS = "weights.rq";
         VALIDATE_HAS_ACTION = "validate_has_action.rq";
         VALIDATE_UNTYPED = "validate_untyped.rq";
+        CLASS_ACTIONS = "class_actions.rq";
+        ACTIVE_EPISODE = "active_episode.rq";
+        EPISODE_EVENTS = "episode_events.rq";
+        ACTION_IS_EPISTEMIC = "action_is_epistemic.rq";
     }
 }
 
@@ -616,6 +624,17 @@ impl Store {
         }
     }
 
+    /// Whether `action` is an `omrkf:EpistemicAction`.
+    ///
+    /// # Errors
+    /// On storage failures.
+    pub fn is_epistemic(&self, action: &NamedNode) -> Result<bool, StoreError> {
+        match self.run("action_is_epistemic.rq", &[("action", action.clone().into())])? {
+            QueryResults::Boolean(b) => Ok(b),
+            _ => Err(StoreError::Shape("action_is_epistemic.rq")),
+        }
+    }
+
     /// Fails with [`StoreError::UnknownIri`] unless `node` is known.
     ///
     /// # Errors
@@ -798,6 +817,89 @@ impl Store {
                 epistemic,
             })
             .collect())
+    }
+
+    /// The actions an instance of `class` inherits, strongest coupling per
+    /// action, sorted by action IRI.
+    ///
+    /// # Errors
+    /// On storage failures, or a stored weight outside [0,1].
+    pub fn class_actions(&self, class: &NamedNode) -> Result<Vec<CoupledAction>, StoreError> {
+        let mut acc: BTreeMap<String, CoupledAction> = BTreeMap::new();
+        for s in self.select("class_actions.rq", &[("class", class.clone().into())])? {
+            let Some(Term::NamedNode(action)) = s.get("action") else {
+                continue;
+            };
+            let weight = s
+                .get("w")
+                .map(Weight::from_term)
+                .transpose()
+                .map_err(|e| StoreError::Weight {
+                    triple: format!("<{class}> omrkf:hasAction <{action}>"),
+                    source: e,
+                })?
+                .unwrap_or_default();
+            let epistemic =
+                matches!(s.get("epistemic"), Some(Term::Literal(l)) if l.value() == "true");
+            let entry = acc
+                .entry(action.as_str().to_owned())
+                .or_insert(CoupledAction {
+                    action: action.clone(),
+                    weight,
+                    epistemic,
+                });
+            if weight > entry.weight {
+                entry.weight = weight;
+            }
+        }
+        Ok(acc.into_values().collect())
+    }
+
+    /// Episodes still searching, newest first.
+    ///
+    /// # Errors
+    /// On storage failures.
+    pub fn active_episodes(&self) -> Result<Vec<NamedNode>, StoreError> {
+        Ok(self
+            .select_default_only("active_episode.rq")?
+            .into_iter()
+            .filter_map(|s| match s.get("episode") {
+                Some(Term::NamedNode(n)) => Some(n.clone()),
+                _ => None,
+            })
+            .collect())
+    }
+
+    /// The recorded requests of an episode: (JSON, time) in order.
+    ///
+    /// # Errors
+    /// On storage failures.
+    pub fn episode_events(&self, episode: &NamedNode) -> Result<Vec<(String, String)>, StoreError> {
+        let mut prepared = self.prepared["episode_events.rq"].clone();
+        prepared = prepared.substitute_variable(Variable::new_unchecked("episode"), episode.clone());
+        let QueryResults::Solutions(rows) = prepared.on_store(&self.inner).execute()? else {
+            return Err(StoreError::Shape("episode_events.rq"));
+        };
+        let mut out = Vec::new();
+        for s in rows {
+            let s = s?;
+            if let (Some(Term::Literal(r)), Some(Term::Literal(t))) = (s.get("request"), s.get("time")) {
+                out.push((r.value().to_owned(), t.value().to_owned()));
+            }
+        }
+        Ok(out)
+    }
+
+    /// Replaces the content of a named graph in one transaction.
+    ///
+    /// # Errors
+    /// On storage failures; nothing is written then.
+    pub fn replace_graph(&self, graph: &NamedNode, quads: &[Quad]) -> Result<(), StoreError> {
+        let mut transaction = self.inner.start_transaction()?;
+        transaction.clear_graph(graph.as_ref())?;
+        transaction.extend(quads.iter());
+        transaction.commit()?;
+        Ok(())
     }
 
     /// The model feature sets of `node`: one sorted element list per feature.

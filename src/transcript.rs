@@ -1,0 +1,131 @@
+//! Human-readable transcripts of session responses (`wasn replay`,
+//! `wasn recommend`). Formatting only.
+
+use crate::cli::compact;
+use crate::session::Response;
+use std::io::Write;
+
+/// Shortens an IRI to its local name after `#` or the last `/`, keeping
+/// the two project prefixes.
+#[must_use]
+pub fn short(iri: &str) -> String {
+    let c = compact(iri);
+    if c != iri && !c.starts_with('<') {
+        return c;
+    }
+    let bare = iri.trim_start_matches('<').trim_end_matches('>');
+    if bare.starts_with("urn:wasn:episode:") {
+        return bare.rsplit_once(':').map_or(bare, |(_, t)| t).to_owned();
+    }
+    bare.rsplit(['#', '/']).next().unwrap_or(bare).to_owned()
+}
+
+/// Writes one response: the request that caused it, the recommendation and
+/// its explanation.
+///
+/// # Errors
+/// On IO errors.
+pub fn write_response(
+    out: &mut dyn Write,
+    request: Option<(&str, &str)>,
+    r: &Response,
+) -> std::io::Result<()> {
+    if let Some((place, line)) = request {
+        writeln!(out, "\n> {line}    ({place})")?;
+    }
+    if let Some(e) = &r.error {
+        writeln!(out, "  error: {e}")?;
+        return Ok(());
+    }
+    if let Some(step) = &r.step {
+        match &step.recommendation {
+            Some(rec) => writeln!(
+                out,
+                "  {}: {}({}){}",
+                r.status,
+                short(&rec.action),
+                short(&rec.target),
+                if rec.epistemic { "  [epistemic]" } else { "" }
+            )?,
+            None => writeln!(out, "  {}", r.status)?,
+        }
+        let x = &step.explanation;
+        writeln!(out, "    why: {}", shorten_all(&x.reason))?;
+        for g in &x.grounding {
+            let what = match (&g.matched, g.via) {
+                (Some(m), via) => format!("matched {} via {via} (SIM {:.2})", short(m), g.sim),
+                (None, via) => via.to_owned(),
+            };
+            writeln!(out, "    input {}: {what}", shorten_all(&g.input))?;
+        }
+        if !x.top_activations.is_empty() {
+            let top: Vec<String> = x
+                .top_activations
+                .iter()
+                .map(|s| format!("{} {:.3}", short(&s.node), s.activation))
+                .collect();
+            writeln!(out, "    COS activation: {}", top.join(", "))?;
+        }
+        if !x.action_activations.is_empty() {
+            let top: Vec<String> = x
+                .action_activations
+                .iter()
+                .map(|s| format!("{} {:.3}", short(&s.node), s.activation))
+                .collect();
+            writeln!(out, "    action activation: {}", top.join(", "))?;
+        }
+        for d in &x.dummies {
+            writeln!(
+                out,
+                "    dummy {} for {} (winner {}): {}",
+                short(&d.iri),
+                shorten_all(&d.input),
+                d.winner.as_deref().map_or_else(|| "none".into(), short),
+                d.status
+            )?;
+        }
+        writeln!(
+            out,
+            "    BoP: {} nodes; subgoals: {}",
+            x.bop_size,
+            x.subgoals.iter().map(|s| short(s)).collect::<Vec<_>>().join(", ")
+        )?;
+    }
+    if let Some(a) = &r.acquisition {
+        writeln!(
+            out,
+            "  {}: outcome {} — {} weight(s) updated by eq. (12), {} relation(s) inferred",
+            r.status,
+            if a.success { "success" } else { "failure" },
+            a.changes.len(),
+            a.inferred.len()
+        )?;
+        for c in &a.changes {
+            writeln!(out, "    {}: {:.3} → {:.3}", shorten_all(&c.edge), c.before, c.after)?;
+        }
+        for i in &a.inferred {
+            writeln!(out, "    inferred {}", shorten_all(i))?;
+        }
+    }
+    Ok(())
+}
+
+/// Shortens every `<iri>` inside a sentence.
+fn shorten_all(text: &str) -> String {
+    let mut out = String::new();
+    let mut rest = text;
+    while let Some(start) = rest.find('<') {
+        let Some(end) = rest[start..].find('>') else {
+            break;
+        };
+        out.push_str(&rest[..start]);
+        out.push_str(&short(&rest[start + 1..start + end]));
+        rest = &rest[start + end + 1..];
+    }
+    out.push_str(rest);
+    let words: Vec<String> = out
+        .split(' ')
+        .map(|w| if w.contains("://") { short(w) } else { w.to_owned() })
+        .collect();
+    words.join(" ")
+}
