@@ -817,7 +817,7 @@ impl<'s> Engine<'s> {
                     bop_size: ep.bop.len(),
                     grounding,
                     dummies: dummy_views(ep),
-                    subgoals: ep.subgoals().iter().map(ToString::to_string).collect(),
+                    subgoals: ep.subgoals().iter().map(|s| s.as_str().to_owned()).collect(),
                     ..Explanation::default()
                 },
             });
@@ -870,7 +870,7 @@ impl<'s> Engine<'s> {
             .iter()
             .filter(|&&id| ep.bop.node(id).class.is_cos() && !ep.bop.node(id).roles.dummy)
             .map(|&id| Scored {
-                node: ep.bop.node(id).iri.to_string(),
+                node: ep.bop.node(id).iri.as_str().to_owned(),
                 activation: act[id as usize],
             })
             .collect();
@@ -879,11 +879,13 @@ impl<'s> Engine<'s> {
 
         // A dummy made in this cycle wins: acting on a percept that may be
         // false is the failure the paper's dummy nodes exist to prevent.
-        let (winner, action, action_scores, reason) = if let Some(&d) = new_dummies.last() {
+        let (winner, target, action, action_scores, reason) = if let Some(&d) = new_dummies.last() {
             let dummy = ep.dummies.iter().find(|x| x.node == d).expect("just made");
+            // The target is what was sensed: the named individual, or the
+            // dummy standing for an anonymous feature set.
             let target = match &dummy.input {
-                DummyInput::Named(x) => ep.bop.id(x).unwrap_or(d),
-                DummyInput::Features(_) => d,
+                DummyInput::Named(x) => x.clone(),
+                DummyInput::Features(_) => ep.bop.node(d).iri.clone(),
             };
             let reason = format!(
                 "{} matched nothing in the BoP or within {} growth steps: a dummy node couples it with the epistemic action {}",
@@ -891,7 +893,7 @@ impl<'s> Engine<'s> {
                 self.config.growth_limit,
                 dummy.action
             );
-            (target, dummy.action.clone(), Vec::new(), reason)
+            (d, target, dummy.action.clone(), Vec::new(), reason)
         } else {
             let candidates: Vec<NodeId> = order
                 .iter()
@@ -925,7 +927,7 @@ impl<'s> Engine<'s> {
                     activation: *s,
                 })
                 .collect();
-            (winner, best.0, action_scores, reason)
+            (winner, ep.bop.node(winner).iri.clone(), best.0, action_scores, reason)
         };
 
         // The recursion of IV.B: the winner becomes a subgoal.
@@ -940,7 +942,7 @@ impl<'s> Engine<'s> {
         let epistemic = self.is_epistemic(&action)?;
         let recommendation = Recommendation {
             action: action.as_str().to_owned(),
-            target: ep.bop.node(winner).iri.as_str().to_owned(),
+            target: target.as_str().to_owned(),
             epistemic,
         };
         ep.last = Some((winner, action));
@@ -952,7 +954,7 @@ impl<'s> Engine<'s> {
                 reason,
                 top_activations: top,
                 action_activations: action_scores,
-                subgoals: ep.subgoals().iter().map(ToString::to_string).collect(),
+                subgoals: ep.subgoals().iter().map(|s| s.as_str().to_owned()).collect(),
                 bop_size: ep.bop.len(),
                 grounding,
                 dummies: dummy_views(ep),
@@ -969,7 +971,7 @@ impl<'s> Engine<'s> {
                 bop_size: ep.bop.len(),
                 grounding,
                 dummies: dummy_views(ep),
-                subgoals: ep.subgoals().iter().map(ToString::to_string).collect(),
+                subgoals: ep.subgoals().iter().map(|s| s.as_str().to_owned()).collect(),
                 ..Explanation::default()
             },
         }
@@ -1094,7 +1096,7 @@ impl<'s> Engine<'s> {
             Self::mark_input(ep, &label, id, 1.0);
             return Ok(Grounding {
                 input: label,
-                matched: Some(x.to_string()),
+                matched: Some(x.as_str().to_owned()),
                 sim: 1.0,
                 via: "bop",
                 growth: 0,
@@ -1115,7 +1117,7 @@ impl<'s> Engine<'s> {
                 Self::mark_input(ep, &label, id, 1.0);
                 return Ok(Grounding {
                     input: label,
-                    matched: Some(x.to_string()),
+                    matched: Some(x.as_str().to_owned()),
                     sim: 1.0,
                     via: if hop == 1 { "neighbours" } else { "growth" },
                     growth: hop,
@@ -1160,7 +1162,7 @@ impl<'s> Engine<'s> {
             Self::mark_input(ep, &label, id, s);
             return Ok(Grounding {
                 input: label,
-                matched: Some(ep.bop.node(id).iri.to_string()),
+                matched: Some(ep.bop.node(id).iri.as_str().to_owned()),
                 sim: s,
                 via: "bop",
                 growth: 0,
@@ -1180,7 +1182,7 @@ impl<'s> Engine<'s> {
                 Self::mark_input(ep, &label, id, s);
                 return Ok(Grounding {
                     input: label,
-                    matched: Some(ep.bop.node(id).iri.to_string()),
+                    matched: Some(ep.bop.node(id).iri.as_str().to_owned()),
                     sim: s,
                     via: if hop == 1 { "neighbours" } else { "growth" },
                     growth: hop,
@@ -1375,7 +1377,7 @@ impl<'s> Engine<'s> {
                     d.merged_with = Some(ep.bop.node(target).iri.clone());
                     grounding.push(Grounding {
                         input: label,
-                        matched: Some(ep.bop.node(target).iri.to_string()),
+                        matched: Some(ep.bop.node(target).iri.as_str().to_owned()),
                         sim,
                         via: "confirmed",
                         growth: 0,
@@ -1481,9 +1483,9 @@ fn dummy_views(ep: &Episode) -> Vec<DummyView> {
     ep.dummies
         .iter()
         .map(|d| DummyView {
-            iri: ep.bop.node(d.node).iri.to_string(),
+            iri: ep.bop.node(d.node).iri.as_str().to_owned(),
             input: describe_input(&d.input),
-            winner: d.winner.map(|w| ep.bop.node(w).iri.to_string()),
+            winner: d.winner.map(|w| ep.bop.node(w).iri.as_str().to_owned()),
             status: d.status.name(),
         })
         .collect()
