@@ -58,7 +58,7 @@ pub enum Command {
     /// Write the store; annotations and reifiers are preserved.
     Export {
         /// The syntax: turtle and ntriples write the knowledge base (default
-        /// graph), trig and nquads every graph.
+        /// graph), trig and nquads every graph but the ontology.
         #[arg(long, value_enum, default_value_t = ExportFormat::Turtle)]
         format: ExportFormat,
         /// The output file (standard output when absent).

@@ -11,3 +11,4 @@ pub mod learning;
 pub mod matching;
 pub mod session;
 pub mod transcript;
+pub mod compare;

@@ -100,9 +100,10 @@ pub enum StoreError {
     /// A storage failure.
     #[error("storage error")]
     Storage(#[from] StorageError),
-    /// A SPARQL query or update that does not parse.
-    #[error("SPARQL syntax error: {0}")]
-    Syntax(#[from] SparqlSyntaxError),
+    /// A SPARQL query or update that does not parse; the message starts
+    /// with the position (`error at LINE:COLUMN`).
+    #[error("invalid SPARQL: {}", shorten_syntax(.0))]
+    Syntax(SparqlSyntaxError),
     /// A query that failed to evaluate.
     #[error("query evaluation failed")]
     Query(#[from] QueryEvaluationError),
@@ -314,6 +315,43 @@ pub struct Store {
     prepared: HashMap<&'static str, PreparedSparqlQuery>,
 }
 
+impl From<SparqlSyntaxError> for StoreError {
+    fn from(e: SparqlSyntaxError) -> Self {
+        Self::Syntax(e)
+    }
+}
+
+/// The parser lists every token it expected; keep the position and the
+/// first few.
+fn shorten_syntax(e: &SparqlSyntaxError) -> String {
+    let text = e.to_string();
+    let one_line = text.replace('\n', " ");
+    if one_line.chars().count() > 200 {
+        let cut: String = one_line.chars().take(200).collect();
+        format!("{cut}…")
+    } else {
+        one_line
+    }
+}
+
+/// The prefixes every query may use without declaring them.
+pub const PREFIXES: &[(&str, &str)] = &[
+    ("rdf", "http://www.w3.org/1999/02/22-rdf-syntax-ns#"),
+    ("rdfs", "http://www.w3.org/2000/01/rdf-schema#"),
+    ("owl", "http://www.w3.org/2002/07/owl#"),
+    ("xsd", "http://www.w3.org/2001/XMLSchema#"),
+    ("omrkf", omrkf::NAMESPACE),
+    ("wasn", wasn::NAMESPACE),
+];
+
+fn evaluator() -> SparqlEvaluator {
+    let mut e = SparqlEvaluator::new();
+    for (p, iri) in PREFIXES {
+        e = e.with_prefix(*p, *iri).expect("static prefixes are valid");
+    }
+    e
+}
+
 fn is_lock_error(e: &StorageError) -> bool {
     let text = e.to_string().to_lowercase();
     text.contains("lock") || text.contains("resource temporarily unavailable")
@@ -495,7 +533,7 @@ impl Store {
     /// # Errors
     /// Syntax errors carry the position.
     pub fn query(&self, text: &str, union: bool) -> Result<QueryResults<'static>, StoreError> {
-        let mut prepared = SparqlEvaluator::new().parse_query(text)?;
+        let mut prepared = evaluator().parse_query(text)?;
         if union {
             prepared.dataset_mut().set_default_graph_as_union();
         } else {
@@ -512,7 +550,7 @@ impl Store {
     /// # Errors
     /// Syntax errors carry the position; a failing update changes nothing.
     pub fn update(&self, text: &str) -> Result<(), StoreError> {
-        SparqlEvaluator::new()
+        evaluator()
             .parse_update(text)?
             .on_store(&self.inner)
             .execute()?;
@@ -520,7 +558,8 @@ impl Store {
     }
 
     /// Writes the store. Turtle and N-Triples write the default graph (the
-    /// knowledge base); TriG and N-Quads write every graph.
+    /// knowledge base); TriG and N-Quads write every graph but the ontology
+    /// graph, which every store recreates itself.
     ///
     /// # Errors
     /// On IO or storage failures.
@@ -560,9 +599,15 @@ impl Store {
                 } else {
                     RdfFormat::NQuads
                 };
-                self.inner
-                    .dump_to_writer(serializer(f), writer)
-                    .map_err(|e| io(e.into()))?;
+                // The ontology graph is wasn's own: every store recreates it.
+                let mut w = serializer(f).for_writer(writer);
+                for quad in self.inner.iter() {
+                    let quad = quad?;
+                    if quad.graph_name.as_ref() != GraphNameRef::NamedNode(ONTOLOGY_GRAPH) {
+                        w.serialize_quad(&quad).map_err(io)?;
+                    }
+                }
+                w.finish().map_err(io)?;
             }
         }
         Ok(())

@@ -1,0 +1,397 @@
+//! The foundation through the `wasn` binary: load, query, update, export,
+//! stats, validate, their errors and atomicity, and a held store.
+
+use assert_cmd::Command;
+use predicates::prelude::*;
+use std::path::{Path, PathBuf};
+
+type Result = std::result::Result<(), Box<dyn std::error::Error>>;
+
+fn fixture(path: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(path)
+}
+
+fn milk() -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl")
+}
+
+fn wasn(store: &Path) -> Command {
+    let mut c = Command::cargo_bin("wasn").expect("binary built");
+    c.arg("--store").arg(store).env_remove("WASN_STORE");
+    c
+}
+
+fn dump(store: &Path) -> String {
+    let out = wasn(store).args(["export", "--format", "nquads"]).output().unwrap();
+    assert!(out.status.success());
+    let mut lines: Vec<String> = String::from_utf8(out.stdout)
+        .unwrap()
+        .lines()
+        .map(str::to_owned)
+        .collect();
+    lines.sort();
+    lines.join("\n")
+}
+
+#[test]
+fn loads_every_format_in_one_transaction() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    let files = ["kb.ttl", "kb.trig", "kb.nt", "kb.nq", "kb.rdf"];
+    let mut cmd = wasn(&store);
+    cmd.arg("load");
+    for f in files {
+        cmd.arg(fixture(&format!("formats/{f}")));
+    }
+    cmd.assert()
+        .success()
+        .stdout(predicate::str::contains("loaded 5 file(s)"))
+        .stdout(predicate::str::contains("3 weighted edges").not())
+        .stdout(predicate::str::contains("4 weighted edges"));
+    // One individual from each file is there, with its weight where it has one.
+    let q = "PREFIX ex: <http://example.org/t#>
+        SELECT ?x ?w WHERE {
+          VALUES ?x { ex:Cup_1 ex:Cup_2 ex:Box_1 ex:Jar_1 ex:Plate_1 }
+          ?x ?p ?o . FILTER(?p != rdf:type)
+          OPTIONAL { ?x ?p ?o {| wasn:weight ?w |} }
+        } ORDER BY ?x";
+    wasn(&store)
+        .args(["query", q, "--format", "csv"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("http://example.org/t#Box_1,0.35"))
+        .stdout(predicate::str::contains("http://example.org/t#Cup_1,0.6"))
+        .stdout(predicate::str::contains("http://example.org/t#Cup_2,0.4"))
+        .stdout(predicate::str::contains("http://example.org/t#Jar_1,0.9"))
+        .stdout(predicate::str::contains("http://example.org/t#Plate_1,\r\n"));
+    // The named graphs of TriG and N-Quads are kept.
+    wasn(&store)
+        .args(["query", "ASK { GRAPH <http://example.org/t#Notes> { ?s ?p ?o } }"])
+        .assert()
+        .success()
+        .stdout("true\n");
+    Ok(())
+}
+
+#[test]
+fn format_flag_overrides_the_extension() -> Result {
+    let dir = tempfile::tempdir()?;
+    let copy = dir.path().join("kb.data");
+    std::fs::copy(fixture("formats/kb.ttl"), &copy)?;
+    let store = dir.path().join("s");
+    wasn(&store)
+        .arg("load")
+        .arg(&copy)
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("unknown RDF format"));
+    wasn(&store)
+        .args(["load", "--format", "turtle"])
+        .arg(&copy)
+        .assert()
+        .success();
+    Ok(())
+}
+
+#[test]
+fn query_in_every_result_format() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let q = "PREFIX ex: <http://example.org/home#>
+        SELECT ?o ?w WHERE { ex:Milk_1 omrkf:right ?o {| wasn:weight ?w |} }";
+    wasn(&store)
+        .args(["query", q])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("Cocoball_1"))
+        .stdout(predicate::str::contains("0.77"))
+        .stdout(predicate::str::contains("1 row(s)"));
+    let json = wasn(&store).args(["query", q, "--format", "json"]).output()?;
+    let v: serde_json::Value = serde_json::from_slice(&json.stdout)?;
+    assert_eq!(v["head"]["vars"], serde_json::json!(["o", "w"]));
+    assert_eq!(
+        v["results"]["bindings"][0]["o"]["value"],
+        "http://example.org/home#Cocoball_1"
+    );
+    wasn(&store)
+        .args(["query", q, "--format", "csv"])
+        .assert()
+        .success()
+        .stdout("o,w\r\nhttp://example.org/home#Cocoball_1,0.77\r\n");
+    wasn(&store)
+        .args(["query", q, "--format", "tsv"])
+        .assert()
+        .success()
+        .stdout(predicate::str::starts_with("?o\t?w\n<http://example.org/home#Cocoball_1>\t"));
+    wasn(&store)
+        .args(["query", q, "--format", "xml"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("<uri>http://example.org/home#Cocoball_1</uri>"));
+    wasn(&store)
+        .args(["query", "ASK { ?s omrkf:right ?o }", "--format", "json"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("\"boolean\":true"));
+    wasn(&store)
+        .args([
+            "query",
+            "PREFIX ex: <http://example.org/home#> CONSTRUCT { ex:Milk_1 omrkf:right ?o } WHERE { ex:Milk_1 omrkf:right ?o }",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("omrkf:right"));
+    // @FILE reads the query from a file.
+    let file = dir.path().join("q.rq");
+    std::fs::write(&file, q)?;
+    wasn(&store)
+        .args(["query", &format!("@{}", file.display()), "--format", "csv"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("Cocoball_1"));
+    Ok(())
+}
+
+#[test]
+fn update_is_applied_and_a_broken_one_changes_nothing() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    wasn(&store)
+        .args([
+            "update",
+            "PREFIX ex: <http://example.org/home#>
+             DELETE { ?r wasn:weight ?w } INSERT { ?r wasn:weight 0.5 }
+             WHERE { ?r rdf:reifies <<( ex:Milk_1 omrkf:right ex:Cocoball_1 )>> ; wasn:weight ?w }",
+        ])
+        .assert()
+        .success();
+    wasn(&store)
+        .args([
+            "query",
+            "PREFIX ex: <http://example.org/home#> SELECT ?w WHERE { ex:Milk_1 omrkf:right ex:Cocoball_1 {| wasn:weight ?w |} }",
+            "--format",
+            "csv",
+        ])
+        .assert()
+        .success()
+        .stdout("w\r\n0.5\r\n");
+    let before = dump(&store);
+    wasn(&store)
+        .args(["update", "INSERT DATA { <http://x> <http://y> "])
+        .assert()
+        .failure()
+        .stderr(predicate::str::contains("invalid SPARQL: error at 1:"));
+    assert_eq!(before, dump(&store));
+    Ok(())
+}
+
+#[test]
+fn broken_query_names_its_position() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store)
+        .args(["query", "SELECT * WHERE {\n ?s ?p }"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("error at 2:"));
+    Ok(())
+}
+
+#[test]
+fn export_round_trips_through_every_format() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).arg(fixture("formats/kb.trig")).assert().success();
+    let reference = wasn(&store).args(["export", "--format", "nquads"]).output()?.stdout;
+    let reference_default = wasn(&store).args(["export", "--format", "ntriples"]).output()?.stdout;
+    for (format, ext, all_graphs) in [
+        ("turtle", "ttl", false),
+        ("trig", "trig", true),
+        ("nquads", "nq", true),
+        ("ntriples", "nt", false),
+    ] {
+        let file = dir.path().join(format!("out.{ext}"));
+        wasn(&store)
+            .args(["export", "--format", format, "-o"])
+            .arg(&file)
+            .assert()
+            .success();
+        let fresh = dir.path().join(format!("fresh-{format}"));
+        wasn(&fresh).arg("load").arg(&file).assert().success();
+        let (what, expected) = if all_graphs {
+            ("nquads", &reference)
+        } else {
+            ("ntriples", &reference_default)
+        };
+        let got = wasn(&fresh).args(["export", "--format", what]).output()?.stdout;
+        assert!(
+            wasn::compare::isomorphic_nquads(
+                std::str::from_utf8(expected)?,
+                std::str::from_utf8(&got)?
+            )?,
+            "{format} export does not load back as the same dataset"
+        );
+    }
+    // Annotations survive: the Turtle export still carries the weight.
+    let ttl = std::fs::read_to_string(dir.path().join("out.ttl"))?;
+    assert!(ttl.contains("rdf:reifies") || ttl.contains("{|"));
+    assert!(ttl.contains("0.77"));
+    Ok(())
+}
+
+#[test]
+fn malformed_turtle_names_file_line_and_column_and_changes_nothing() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let before = dump(&store);
+    let bad = fixture("errors/syntax.ttl");
+    wasn(&store)
+        .arg("load")
+        .arg(fixture("formats/kb.ttl"))
+        .arg(&bad)
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(format!("{}:4:", bad.display())));
+    assert_eq!(before, dump(&store), "a failed load must leave the store as it was");
+    Ok(())
+}
+
+#[test]
+fn weights_outside_the_unit_interval_are_refused() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let before = dump(&store);
+    for (file, shown) in [
+        ("errors/weight_high.ttl", "1.5"),
+        ("errors/weight_nan.ttl", "NaN"),
+        ("errors/weight_text.ttl", "high"),
+    ] {
+        wasn(&store)
+            .arg("load")
+            .arg(fixture(file))
+            .assert()
+            .code(2)
+            .stderr(predicate::str::contains("invalid weight on"))
+            .stderr(predicate::str::contains(shown))
+            .stderr(predicate::str::contains(file));
+        assert_eq!(before, dump(&store));
+    }
+    Ok(())
+}
+
+#[test]
+fn validate_accepts_the_example_and_reports_a_bad_kb() -> Result {
+    let dir = tempfile::tempdir()?;
+    let good = dir.path().join("good");
+    wasn(&good).arg("load").arg(milk()).assert().success();
+    wasn(&good)
+        .arg("validate")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("0 problem(s)"));
+
+    let bad = dir.path().join("bad");
+    wasn(&bad).arg("load").arg(fixture("errors/invalid_kb.ttl")).assert().success();
+    // A weight out of range can still arrive through SPARQL Update.
+    wasn(&bad)
+        .args([
+            "update",
+            "INSERT DATA { <http://example.org/t#A> omrkf:on <http://example.org/t#B> {| wasn:weight 2.0 |} }",
+        ])
+        .assert()
+        .success();
+    wasn(&bad)
+        .arg("validate")
+        .assert()
+        .code(1)
+        .stdout(predicate::str::contains("hasAction target is not an omrkf:Action"))
+        .stdout(predicate::str::contains("http://example.org/t#Dance"))
+        .stdout(predicate::str::contains("has no class"))
+        .stdout(predicate::str::contains("Untyped_1"))
+        .stdout(predicate::str::contains("weight is not a number in [0,1]"))
+        .stdout(predicate::str::contains("4 problem(s)"));
+    Ok(())
+}
+
+#[test]
+fn stats_counts_classes_predicates_and_weights() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let out = wasn(&store).args(["stats", "--json"]).output()?;
+    let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
+    let classes = v["classes"].as_array().unwrap();
+    assert!(classes.contains(&serde_json::json!(["https://w3id.org/wasn/omrkf#TopologicalNode", 4])));
+    let hist: u64 = v["weight_histogram"]
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|x| x.as_u64().unwrap())
+        .sum();
+    assert_eq!(hist, 22, "every weighted edge of the example is counted once");
+    Ok(())
+}
+
+#[test]
+fn a_store_held_by_another_process_gives_a_clear_error() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    // A session holds the store while it waits on stdin.
+    let mut holder = std::process::Command::new(assert_cmd::cargo::cargo_bin("wasn"))
+        .arg("--store")
+        .arg(&store)
+        .arg("session")
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()?;
+    // Wait until the holder has opened the store: it answers a request.
+    {
+        use std::io::{BufRead, Write};
+        let stdin = holder.stdin.as_mut().unwrap();
+        writeln!(stdin, "{{\"op\":\"outcome\",\"success\":true}}")?;
+        stdin.flush()?;
+        let mut line = String::new();
+        std::io::BufReader::new(holder.stdout.as_mut().unwrap()).read_line(&mut line)?;
+        assert!(line.contains("no active episode"), "{line}");
+    }
+    let result = wasn(&store).arg("stats").assert().code(2);
+    let stderr = String::from_utf8(result.get_output().stderr.clone())?;
+    drop(holder.stdin.take());
+    holder.wait()?;
+    assert!(stderr.contains("in use by another process"), "{stderr}");
+    assert!(!stderr.contains("panicked"));
+    Ok(())
+}
+
+#[test]
+fn store_directory_comes_from_the_environment() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("from-env");
+    Command::cargo_bin("wasn")?
+        .env("WASN_STORE", &store)
+        .arg("load")
+        .arg(milk())
+        .assert()
+        .success();
+    assert!(store.exists());
+    Ok(())
+}
+
+#[test]
+fn every_command_has_help() -> Result {
+    for cmd in [
+        "load", "query", "update", "export", "stats", "validate", "session", "recommend", "replay",
+    ] {
+        Command::cargo_bin("wasn")?
+            .args([cmd, "--help"])
+            .assert()
+            .success()
+            .stdout(predicate::str::contains("Usage"));
+    }
+    Ok(())
+}
