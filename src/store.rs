@@ -164,7 +164,7 @@ pub enum LoadError {
         message: String,
     },
     /// A `wasn:weight` that is not a number in [0,1].
-    #[error("{path}: invalid weight on {triple}: {source}")]
+    #[error("{path}: invalid weight on {triple}")]
     Weight {
         /// The file.
         path: String,
@@ -485,12 +485,22 @@ impl Store {
             if let Ok(with_base) = parser.clone().with_base_iri(base) {
                 parser = with_base;
             }
+            // Reifier → reified triple, to name the edge a bad weight is on.
+            let mut reified: HashMap<NamedOrBlankNode, Triple> = HashMap::new();
             for quad in parser.for_reader(source.reader) {
                 let quad = quad.map_err(|e| parse_error(&source.name, e))?;
+                if quad.predicate == rdf::REIFIES {
+                    if let Term::Triple(t) = &quad.object {
+                        reified.insert(quad.subject.clone(), (**t).clone());
+                    }
+                }
                 if quad.predicate == wasn::WEIGHT {
                     Weight::from_term(&quad.object).map_err(|e| LoadError::Weight {
                         path: source.name.clone(),
-                        triple: quad.to_string(),
+                        triple: match reified.get(&quad.subject) {
+                            Some(t) => format!("{t} (weight {})", quad.object),
+                            None => quad.to_string(),
+                        },
                         source: e,
                     })?;
                     report.weighted_edges += 1;
