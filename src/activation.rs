@@ -11,7 +11,7 @@
 /// - `offsets.len() == node_count + 1`, `offsets[0] == 0`, non-decreasing,
 ///   and `offsets[node_count] == sources.len() == weights.len()`;
 /// - every `sources[k] < node_count`;
-/// - every weight is finite and in [0,1].
+/// - every weight is finite and in \[0,1\].
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Csr {
     offsets: Vec<u32>,
@@ -27,7 +27,7 @@ impl Csr {
     /// **O(|V| + |E|)** (a counting sort by target).
     ///
     /// # Panics
-    /// When an id is out of range or a weight is not in [0,1]: callers build
+    /// When an id is out of range or a weight is not in \[0,1\]: callers build
     /// edges from validated [`crate::model::Weight`]s and interned ids.
     #[must_use]
     pub fn from_edges(node_count: usize, edges: &[(u32, u32, f32)]) -> Self {
@@ -142,7 +142,7 @@ impl Params {
 pub struct Source {
     /// The node.
     pub node: u32,
-    /// Its clamped output in [0,1].
+    /// Its clamped output in \[0,1\].
     pub output: f32,
 }
 

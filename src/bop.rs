@@ -143,10 +143,7 @@ impl Bop {
 
     /// Every node ever inserted, removed ones included, by id.
     pub fn nodes(&self) -> impl Iterator<Item = (NodeId, &Node)> {
-        self.nodes
-            .iter()
-            .enumerate()
-            .map(|(i, n)| (i as NodeId, n))
+        self.nodes.iter().enumerate().map(|(i, n)| (i as NodeId, n))
     }
 
     /// The live nodes in IRI order: the deterministic candidate order of WTA.

@@ -239,9 +239,7 @@ pub fn open_store(cli: &Cli) -> Result<Store> {
 /// When the file cannot be read.
 pub fn text_or_file(text: &str) -> Result<String> {
     match text.strip_prefix('@') {
-        Some(path) => {
-            std::fs::read_to_string(path).with_context(|| format!("cannot read {path}"))
-        }
+        Some(path) => std::fs::read_to_string(path).with_context(|| format!("cannot read {path}")),
         None => Ok(text.to_owned()),
     }
 }
@@ -358,7 +356,14 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             let mut ok = true;
             for (n, line) in text.lines().enumerate() {
                 let line = line.trim();
-                if line.is_empty() || line.starts_with("//") {
+                if line.is_empty() {
+                    continue;
+                }
+                // `//` lines narrate the script; the transcript shows them.
+                if let Some(comment) = line.strip_prefix("//") {
+                    if !json {
+                        writeln!(out, "\n# {}", comment.trim())?;
+                    }
                     continue;
                 }
                 let response = session.handle_line(line);
@@ -391,9 +396,8 @@ fn load(
         let name = path.display().to_string();
         let format = match format {
             Some(f) => f.into(),
-            None => format_from_path(path).ok_or_else(|| {
-                crate::store::LoadError::UnknownFormat { path: name.clone() }
-            })?,
+            None => format_from_path(path)
+                .ok_or_else(|| crate::store::LoadError::UnknownFormat { path: name.clone() })?,
         };
         let file = std::fs::File::open(path).map_err(|source| crate::store::LoadError::Io {
             path: name.clone(),
@@ -511,8 +515,11 @@ fn term_cell(t: Option<&Term>) -> String {
         Some(Term::NamedNode(n)) => compact(n.as_str()),
         Some(Term::Literal(l)) if l.language().is_none() => {
             let dt = l.datatype().as_str();
-            if dt.ends_with("#string") || dt.ends_with("#double") || dt.ends_with("#integer")
-                || dt.ends_with("#decimal") || dt.ends_with("#boolean")
+            if dt.ends_with("#string")
+                || dt.ends_with("#double")
+                || dt.ends_with("#integer")
+                || dt.ends_with("#decimal")
+                || dt.ends_with("#boolean")
             {
                 l.value().to_owned()
             } else {

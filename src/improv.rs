@@ -64,7 +64,10 @@ impl Config {
         self.deliberation.validate()?;
         let bad = |m: String| Err(EngineError::Config(m));
         if !(self.match_threshold > 0.0 && self.match_threshold <= 1.0) {
-            return bad(format!("match_threshold {} not in (0,1]", self.match_threshold));
+            return bad(format!(
+                "match_threshold {} not in (0,1]",
+                self.match_threshold
+            ));
         }
         if !(self.learning_rate > 0.0 && self.learning_rate <= 1.0) {
             return bad(format!("learning_rate {} not in (0,1]", self.learning_rate));
@@ -84,7 +87,9 @@ pub enum EngineError {
     #[error(transparent)]
     Store(#[from] StoreError),
     /// The goal target is not a Context, Object or Space individual.
-    #[error("<{0}> is not a context, object or space individual (give it an rdf:type under omrkf:COS)")]
+    #[error(
+        "<{0}> is not a context, object or space individual (give it an rdf:type under omrkf:COS)"
+    )]
     NotCos(String),
     /// An IRI that must be an action is not one.
     #[error("<{0}> is not an omrkf:Action")]
@@ -499,7 +504,11 @@ impl<'s> Engine<'s> {
 
     /// Adds a wASN node to the BoP with its edges to nodes already there.
     /// Only COS individuals enter; actions and features ride on them.
-    fn add_node(&mut self, ep: &mut Episode, iri: &NamedNode) -> Result<Option<NodeId>, EngineError> {
+    fn add_node(
+        &mut self,
+        ep: &mut Episode,
+        iri: &NamedNode,
+    ) -> Result<Option<NodeId>, EngineError> {
         if let Some(id) = ep.bop.id(iri) {
             if !ep.bop.node(id).roles.removed {
                 return Ok(Some(id));
@@ -626,7 +635,9 @@ impl<'s> Engine<'s> {
         inputs.extend(observation.objects.iter().cloned());
         let subgoals = self.deliberate(goal, &inputs)?;
 
-        let goal_id = self.add_node(&mut ep, goal)?.expect("the goal is a COS node");
+        let goal_id = self
+            .add_node(&mut ep, goal)?
+            .expect("the goal is a COS node");
         ep.goal_id = goal_id;
         ep.bop.node_mut(goal_id).roles.goal = true;
         let mut seeds = vec![goal_id];
@@ -698,7 +709,10 @@ impl<'s> Engine<'s> {
                 (s > 0.0).then(|| (s, &snapshot.iris[i]))
             })
             .collect();
-        scored.sort_by(|a, b| b.0.total_cmp(&a.0).then_with(|| a.1.as_str().cmp(b.1.as_str())));
+        scored.sort_by(|a, b| {
+            b.0.total_cmp(&a.0)
+                .then_with(|| a.1.as_str().cmp(b.1.as_str()))
+        });
         let best = scored.first().map_or(0.0, |s| s.0);
         // Keep the subgoals that are about as strongly linked as the best.
         let mut out = Vec::new();
@@ -750,8 +764,8 @@ impl<'s> Engine<'s> {
         // The last recommendation is carried out, unless it was a goto whose
         // destination the robot has not reached yet.
         if let Some((target, action)) = ep.last.take() {
-            let en_route = action == omrkf::GOTO
-                && observation.at.as_ref() != Some(&ep.bop.node(target).iri);
+            let en_route =
+                action == omrkf::GOTO && observation.at.as_ref() != Some(&ep.bop.node(target).iri);
             if en_route {
                 ep.last = Some((target, action));
             } else {
@@ -817,7 +831,11 @@ impl<'s> Engine<'s> {
                     bop_size: ep.bop.len(),
                     grounding,
                     dummies: dummy_views(ep),
-                    subgoals: ep.subgoals().iter().map(|s| s.as_str().to_owned()).collect(),
+                    subgoals: ep
+                        .subgoals()
+                        .iter()
+                        .map(|s| s.as_str().to_owned())
+                        .collect(),
                     ..Explanation::default()
                 },
             });
@@ -841,13 +859,22 @@ impl<'s> Engine<'s> {
             output: 1.0,
         }];
         for &s in &ep.subgoals {
-            sources.push(Source { node: s, output: 1.0 });
+            sources.push(Source {
+                node: s,
+                output: 1.0,
+            });
         }
         if let Some(l) = ep.location {
-            sources.push(Source { node: l, output: 1.0 });
+            sources.push(Source {
+                node: l,
+                output: 1.0,
+            });
         }
         for &i in &ep.current_inputs {
-            sources.push(Source { node: i, output: 1.0 });
+            sources.push(Source {
+                node: i,
+                output: 1.0,
+            });
         }
         let params = self.config.activation;
         let act = activation::spread(&csr, &sources, params, &mut self.scratch).to_vec();
@@ -927,11 +954,19 @@ impl<'s> Engine<'s> {
                     activation: *s,
                 })
                 .collect();
-            (winner, ep.bop.node(winner).iri.clone(), best.0, action_scores, reason)
+            (
+                winner,
+                ep.bop.node(winner).iri.clone(),
+                best.0,
+                action_scores,
+                reason,
+            )
         };
 
         // The recursion of IV.B: the winner becomes a subgoal.
-        if !ep.bop.node(winner).roles.dummy && winner != ep.goal_id && !ep.subgoals.contains(&winner)
+        if !ep.bop.node(winner).roles.dummy
+            && winner != ep.goal_id
+            && !ep.subgoals.contains(&winner)
         {
             ep.subgoals.push(winner);
             ep.bop.node_mut(winner).roles.subgoal = true;
@@ -954,7 +989,11 @@ impl<'s> Engine<'s> {
                 reason,
                 top_activations: top,
                 action_activations: action_scores,
-                subgoals: ep.subgoals().iter().map(|s| s.as_str().to_owned()).collect(),
+                subgoals: ep
+                    .subgoals()
+                    .iter()
+                    .map(|s| s.as_str().to_owned())
+                    .collect(),
                 bop_size: ep.bop.len(),
                 grounding,
                 dummies: dummy_views(ep),
@@ -971,7 +1010,11 @@ impl<'s> Engine<'s> {
                 bop_size: ep.bop.len(),
                 grounding,
                 dummies: dummy_views(ep),
-                subgoals: ep.subgoals().iter().map(|s| s.as_str().to_owned()).collect(),
+                subgoals: ep
+                    .subgoals()
+                    .iter()
+                    .map(|s| s.as_str().to_owned())
+                    .collect(),
                 ..Explanation::default()
             },
         }
@@ -998,7 +1041,12 @@ impl<'s> Engine<'s> {
     /// weight plus, for every BoP edge of the winner through a relation
     /// coupled with that action, the edge weight times the other end's
     /// output. Best first; ties by action IRI.
-    fn action_activation(&self, ep: &Episode, winner: NodeId, output: &[f32]) -> Vec<(NamedNode, f32)> {
+    fn action_activation(
+        &self,
+        ep: &Episode,
+        winner: NodeId,
+        output: &[f32],
+    ) -> Vec<(NamedNode, f32)> {
         let node = ep.bop.node(winner);
         let mut scores: Vec<(NamedNode, f32)> = node
             .actions
@@ -1017,7 +1065,10 @@ impl<'s> Engine<'s> {
                 (a.action.clone(), s)
             })
             .collect();
-        scores.sort_by(|a, b| b.1.total_cmp(&a.1).then_with(|| a.0.as_str().cmp(b.0.as_str())));
+        scores.sort_by(|a, b| {
+            b.1.total_cmp(&a.1)
+                .then_with(|| a.0.as_str().cmp(b.0.as_str()))
+        });
         scores
     }
 
@@ -1148,8 +1199,10 @@ impl<'s> Engine<'s> {
         let label = elements.join(" ");
         let threshold = self.config.match_threshold;
         let try_match = |ep: &Episode, ids: &[NodeId]| {
-            let models: Vec<Vec<Vec<String>>> =
-                ids.iter().map(|&id| ep.bop.node(id).features.clone()).collect();
+            let models: Vec<Vec<Vec<String>>> = ids
+                .iter()
+                .map(|&id| ep.bop.node(id).features.clone())
+                .collect();
             matching::best_match(elements, &models, threshold).map(|(i, s)| (ids[i], s))
         };
         let bop_cos: Vec<NodeId> = ep
@@ -1232,7 +1285,10 @@ impl<'s> Engine<'s> {
                     .total_cmp(&b.weight.get())
                     .then_with(|| b.action.as_str().cmp(a.action.as_str()))
             })
-            .map_or_else(|| omrkf::RECOGNIZE_OBJECT.into_owned(), |a| a.action.clone());
+            .map_or_else(
+                || omrkf::RECOGNIZE_OBJECT.into_owned(),
+                |a| a.action.clone(),
+            );
         let input_iri = ep.mint("input");
         let label = describe_input(&input);
         let input_node = ep.bop.insert(Node {
@@ -1437,7 +1493,8 @@ impl<'s> Engine<'s> {
                     (a, b) => a.unwrap_or(0.0).max(b.unwrap_or(0.0)),
                 }
             } else {
-                let o = |id: NodeId| f64::from(ep.last_output.get(id as usize).copied().unwrap_or(0.0));
+                let o =
+                    |id: NodeId| f64::from(ep.last_output.get(id as usize).copied().unwrap_or(0.0));
                 o(e.from).max(o(e.to)).clamp(0.0, 1.0)
             };
             let triple = Triple::new(
@@ -1508,9 +1565,19 @@ pub fn acquisition_quads(
     let mut insert = Vec::new();
     let mut remove = Vec::new();
     let annotate = |r: &NamedOrBlankNode, w: Weight, insert: &mut Vec<Quad>| {
-        insert.push(Quad::new(r.clone(), wasn::WEIGHT, w.to_literal(), g.clone()));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::WEIGHT,
+            w.to_literal(),
+            g.clone(),
+        ));
         insert.push(Quad::new(r.clone(), wasn::UPDATED_AT, dt(time), g.clone()));
-        insert.push(Quad::new(r.clone(), wasn::EPISODE, episode.iri.clone(), g.clone()));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::EPISODE,
+            episode.iri.clone(),
+            g.clone(),
+        ));
     };
     for u in updates {
         let reifiers = store.reifiers(&u.triple)?;
@@ -1545,10 +1612,30 @@ pub fn acquisition_quads(
             Term::Triple(Box::new(inf.triple.clone())),
             g.clone(),
         ));
-        insert.push(Quad::new(r.clone(), wasn::WEIGHT, inf.weight.to_literal(), g.clone()));
-        insert.push(Quad::new(r.clone(), wasn::INFERRED, Literal::from(true), g.clone()));
-        insert.push(Quad::new(r.clone(), wasn::OBSERVED_AT, dt(&inf.time), g.clone()));
-        insert.push(Quad::new(r.clone(), wasn::EPISODE, episode.iri.clone(), g.clone()));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::WEIGHT,
+            inf.weight.to_literal(),
+            g.clone(),
+        ));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::INFERRED,
+            Literal::from(true),
+            g.clone(),
+        ));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::OBSERVED_AT,
+            dt(&inf.time),
+            g.clone(),
+        ));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::EPISODE,
+            episode.iri.clone(),
+            g.clone(),
+        ));
     }
     Ok((insert, remove))
 }

@@ -1,14 +1,14 @@
 //! Knowledge acquisition (Section IV.C): eq. (12) weight updates computed as
 //! data. The store applies them in one transaction.
 //!
-//! Architecture invariant: pure; every weight produced is in [0,1].
+//! Architecture invariant: pure; every weight produced is in \[0,1\].
 
 use crate::model::Weight;
 
-/// eq. (12): `w ← w + η(t − w·A_j)`, clamped into [0,1].
+/// eq. (12): `w ← w + η(t − w·A_j)`, clamped into \[0,1\].
 ///
 /// `target` is 1 on success and 0 on failure; `activation` is `A_j`, the
-/// output of the edge's input-side node, in [0,1].
+/// output of the edge's input-side node, in \[0,1\].
 ///
 /// # Example
 /// ```

@@ -1,14 +1,14 @@
 #![doc = include_str!("../README.md")]
 
-pub mod cli;
-pub mod model;
-pub mod store;
-pub mod vocab;
 pub mod activation;
 pub mod bop;
+pub mod cli;
+pub mod compare;
 pub mod improv;
 pub mod learning;
 pub mod matching;
+pub mod model;
 pub mod session;
+pub mod store;
 pub mod transcript;
-pub mod compare;
+pub mod vocab;

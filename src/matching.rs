@@ -7,7 +7,7 @@ use std::collections::BTreeSet;
 /// eq. (7): `SIM(F_i, F_m) = 2·N_m / (N_i + N_m)`, with `N_i` the number of
 /// distinct input elements and `N_m` the number of them found in the model.
 ///
-/// Since `N_m ≤ N_i`, SIM is in [0,1] and equals 1 exactly when every input
+/// Since `N_m ≤ N_i`, SIM is in \[0,1\] and equals 1 exactly when every input
 /// element is in the model. An empty input matches nothing (0).
 ///
 /// # Example

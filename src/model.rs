@@ -10,11 +10,11 @@ use std::fmt;
 /// eq. (9), and eq. (12) can move it either way.
 pub const DEFAULT_WEIGHT: f64 = 0.5;
 
-/// A weight in [0,1], never NaN (eq. 1).
+/// A weight in \[0,1\], never NaN (eq. 1).
 #[derive(Debug, Clone, Copy, PartialEq, PartialOrd)]
 pub struct Weight(f64);
 
-/// A weight that is not a number in [0,1].
+/// A weight that is not a number in \[0,1\].
 #[derive(Debug, Clone, thiserror::Error)]
 #[error("weight {value} is not a number in [0,1]")]
 pub struct WeightError {
@@ -31,7 +31,7 @@ impl Weight {
     /// Validates `value`.
     ///
     /// # Errors
-    /// When `value` is NaN or outside [0,1].
+    /// When `value` is NaN or outside \[0,1\].
     pub fn new(value: f64) -> Result<Self, WeightError> {
         if (0.0..=1.0).contains(&value) {
             Ok(Self(value))
@@ -42,7 +42,7 @@ impl Weight {
         }
     }
 
-    /// Clamps `value` into [0,1]; NaN becomes 0. For the results of eq. (12).
+    /// Clamps `value` into \[0,1\]; NaN becomes 0. For the results of eq. (12).
     #[must_use]
     pub fn saturating(value: f64) -> Self {
         if value.is_nan() {
@@ -61,7 +61,7 @@ impl Weight {
     /// Reads a weight from an RDF literal of a numeric XSD datatype.
     ///
     /// # Errors
-    /// When the literal is not numeric or not in [0,1].
+    /// When the literal is not numeric or not in \[0,1\].
     pub fn from_literal(literal: &Literal) -> Result<Self, WeightError> {
         let numeric = [xsd::DOUBLE, xsd::DECIMAL, xsd::FLOAT, xsd::INTEGER];
         let err = || WeightError {
@@ -77,7 +77,7 @@ impl Weight {
     /// Reads a weight from any term.
     ///
     /// # Errors
-    /// When the term is not a numeric literal in [0,1].
+    /// When the term is not a numeric literal in \[0,1\].
     pub fn from_term(term: &Term) -> Result<Self, WeightError> {
         match term {
             Term::Literal(l) => Self::from_literal(l),
@@ -164,7 +164,10 @@ mod tests {
 
     #[test]
     fn weight_literals() {
-        assert_eq!(Weight::from_literal(&Literal::from(0.25)).unwrap().get(), 0.25);
+        assert_eq!(
+            Weight::from_literal(&Literal::from(0.25)).unwrap().get(),
+            0.25
+        );
         let dec = Literal::new_typed_literal("0.77", xsd::DECIMAL);
         assert_eq!(Weight::from_literal(&dec).unwrap().get(), 0.77);
         assert!(Weight::from_literal(&Literal::from("0.5")).is_err());

@@ -207,7 +207,9 @@ impl<'s> Session<'s> {
     /// Handles one JSON line; errors become error responses.
     pub fn handle_line(&mut self, line: &str) -> Response {
         match serde_json::from_str::<Request>(line) {
-            Ok(request) => self.handle(&request).unwrap_or_else(|e| Response::error(&e)),
+            Ok(request) => self
+                .handle(&request)
+                .unwrap_or_else(|e| Response::error(&e)),
             Err(e) => Response::error(&SessionError::Json(e)),
         }
     }
@@ -428,7 +430,12 @@ pub fn episode_quads(ep: &Episode, events: &[(String, String)], time: &str) -> V
     let mut q = vec![
         Quad::new(e.clone(), rdf::TYPE, wasn::EPISODE_CLASS, g.clone()),
         Quad::new(e.clone(), wasn::GOAL, ep.goal.clone(), g.clone()),
-        Quad::new(e.clone(), wasn::GOAL_ACTION, ep.goal_action.clone(), g.clone()),
+        Quad::new(
+            e.clone(),
+            wasn::GOAL_ACTION,
+            ep.goal_action.clone(),
+            g.clone(),
+        ),
         Quad::new(e.clone(), wasn::OBSERVED_AT, dt(&ep.started), g.clone()),
         Quad::new(e.clone(), wasn::UPDATED_AT, dt(time), g.clone()),
         Quad::new(
@@ -443,37 +450,92 @@ pub fn episode_quads(ep: &Episode, events: &[(String, String)], time: &str) -> V
         ),
     ];
     if let Some(o) = ep.outcome {
-        q.push(Quad::new(e.clone(), wasn::OUTCOME, Literal::from(o), g.clone()));
+        q.push(Quad::new(
+            e.clone(),
+            wasn::OUTCOME,
+            Literal::from(o),
+            g.clone(),
+        ));
     }
     for (i, (json, t)) in events.iter().enumerate() {
         let ev = NamedNode::new_unchecked(format!("{}/event/{}", e.as_str(), i + 1));
         q.push(Quad::new(e.clone(), wasn::EVENT, ev.clone(), g.clone()));
-        q.push(Quad::new(ev.clone(), wasn::SEQUENCE, Literal::from(i as i64 + 1), g.clone()));
-        q.push(Quad::new(ev.clone(), wasn::REQUEST, Literal::from(json.as_str()), g.clone()));
+        q.push(Quad::new(
+            ev.clone(),
+            wasn::SEQUENCE,
+            Literal::from(i as i64 + 1),
+            g.clone(),
+        ));
+        q.push(Quad::new(
+            ev.clone(),
+            wasn::REQUEST,
+            Literal::from(json.as_str()),
+            g.clone(),
+        ));
         q.push(Quad::new(ev, wasn::OBSERVED_AT, dt(t), g.clone()));
     }
     for (_, node) in ep.bop.nodes() {
         if !node.roles.removed && !node.roles.dummy {
-            q.push(Quad::new(e.clone(), wasn::IN_BOP, node.iri.clone(), g.clone()));
+            q.push(Quad::new(
+                e.clone(),
+                wasn::IN_BOP,
+                node.iri.clone(),
+                g.clone(),
+            ));
             for a in &node.actions {
-                q.push(Quad::new(e.clone(), wasn::IN_BOP, a.action.clone(), g.clone()));
+                q.push(Quad::new(
+                    e.clone(),
+                    wasn::IN_BOP,
+                    a.action.clone(),
+                    g.clone(),
+                ));
             }
         }
     }
     for (i, r) in ep.recommendations.iter().enumerate() {
         let rec = NamedNode::new_unchecked(format!("{}/recommendation/{}", e.as_str(), i + 1));
-        q.push(Quad::new(e.clone(), wasn::RECOMMENDATION, rec.clone(), g.clone()));
-        q.push(Quad::new(rec.clone(), wasn::SEQUENCE, Literal::from(i as i64 + 1), g.clone()));
-        q.push(Quad::new(rec.clone(), wasn::ACTION, NamedNode::new_unchecked(&r.action), g.clone()));
-        q.push(Quad::new(rec, wasn::TARGET, NamedNode::new_unchecked(&r.target), g.clone()));
+        q.push(Quad::new(
+            e.clone(),
+            wasn::RECOMMENDATION,
+            rec.clone(),
+            g.clone(),
+        ));
+        q.push(Quad::new(
+            rec.clone(),
+            wasn::SEQUENCE,
+            Literal::from(i as i64 + 1),
+            g.clone(),
+        ));
+        q.push(Quad::new(
+            rec.clone(),
+            wasn::ACTION,
+            NamedNode::new_unchecked(&r.action),
+            g.clone(),
+        ));
+        q.push(Quad::new(
+            rec,
+            wasn::TARGET,
+            NamedNode::new_unchecked(&r.target),
+            g.clone(),
+        ));
     }
     for d in &ep.dummies {
         let node = ep.bop.node(d.node);
         let input = ep.bop.node(d.input_node);
         let di = node.iri.clone();
-        q.push(Quad::new(e.clone(), wasn::DUMMY_NODE, di.clone(), g.clone()));
+        q.push(Quad::new(
+            e.clone(),
+            wasn::DUMMY_NODE,
+            di.clone(),
+            g.clone(),
+        ));
         q.push(Quad::new(di.clone(), rdf::TYPE, wasn::DUMMY, g.clone()));
-        q.push(Quad::new(di.clone(), omrkf::HAS_ACTION, d.action.clone(), g.clone()));
+        q.push(Quad::new(
+            di.clone(),
+            omrkf::HAS_ACTION,
+            d.action.clone(),
+            g.clone(),
+        ));
         let status = match d.status {
             DummyStatus::Pending => wasn::PENDING,
             DummyStatus::Merged => wasn::MERGED,
@@ -481,15 +543,30 @@ pub fn episode_quads(ep: &Episode, events: &[(String, String)], time: &str) -> V
         };
         q.push(Quad::new(di.clone(), wasn::STATUS, status, g.clone()));
         if let Some(m) = &d.merged_with {
-            q.push(Quad::new(di.clone(), wasn::MERGED_WITH, m.clone(), g.clone()));
+            q.push(Quad::new(
+                di.clone(),
+                wasn::MERGED_WITH,
+                m.clone(),
+                g.clone(),
+            ));
         }
         if let DummyInput::Features(f) = &d.input {
             for el in f {
-                q.push(Quad::new(input.iri.clone(), omrkf::ELEMENT, Literal::from(el.as_str()), g.clone()));
+                q.push(Quad::new(
+                    input.iri.clone(),
+                    omrkf::ELEMENT,
+                    Literal::from(el.as_str()),
+                    g.clone(),
+                ));
             }
         }
         if let DummyInput::Named(x) = &d.input {
-            q.push(Quad::new(input.iri.clone(), omrkf::HAS_FEATURE, x.clone(), g.clone()));
+            q.push(Quad::new(
+                input.iri.clone(),
+                omrkf::HAS_FEATURE,
+                x.clone(),
+                g.clone(),
+            ));
         }
         let mut links = vec![(wasn::DUMMY_FOR.into_owned(), input.iri.clone())];
         if let Some(w) = d.winner {
@@ -499,21 +576,66 @@ pub fn episode_quads(ep: &Episode, events: &[(String, String)], time: &str) -> V
             q.push(Quad::new(di.clone(), p.clone(), o.clone(), g.clone()));
             let r: NamedOrBlankNode = BlankNode::default().into();
             let t = Triple::new(di.clone(), p, o);
-            q.push(Quad::new(r.clone(), rdf::REIFIES, Term::Triple(Box::new(t)), g.clone()));
-            q.push(Quad::new(r.clone(), wasn::WEIGHT, Literal::from(1.0), g.clone()));
-            q.push(Quad::new(r.clone(), wasn::OBSERVED_AT, dt(&d.time), g.clone()));
-            q.push(Quad::new(r.clone(), wasn::INFERRED, Literal::from(true), g.clone()));
+            q.push(Quad::new(
+                r.clone(),
+                rdf::REIFIES,
+                Term::Triple(Box::new(t)),
+                g.clone(),
+            ));
+            q.push(Quad::new(
+                r.clone(),
+                wasn::WEIGHT,
+                Literal::from(1.0),
+                g.clone(),
+            ));
+            q.push(Quad::new(
+                r.clone(),
+                wasn::OBSERVED_AT,
+                dt(&d.time),
+                g.clone(),
+            ));
+            q.push(Quad::new(
+                r.clone(),
+                wasn::INFERRED,
+                Literal::from(true),
+                g.clone(),
+            ));
             q.push(Quad::new(r, wasn::EPISODE, e.clone(), g.clone()));
         }
     }
     for inf in &ep.inferred {
         let t = &inf.triple;
-        q.push(Quad::new(t.subject.clone(), t.predicate.clone(), t.object.clone(), g.clone()));
+        q.push(Quad::new(
+            t.subject.clone(),
+            t.predicate.clone(),
+            t.object.clone(),
+            g.clone(),
+        ));
         let r: NamedOrBlankNode = BlankNode::default().into();
-        q.push(Quad::new(r.clone(), rdf::REIFIES, Term::Triple(Box::new(t.clone())), g.clone()));
-        q.push(Quad::new(r.clone(), wasn::WEIGHT, inf.weight.to_literal(), g.clone()));
-        q.push(Quad::new(r.clone(), wasn::INFERRED, Literal::from(true), g.clone()));
-        q.push(Quad::new(r.clone(), wasn::OBSERVED_AT, dt(&inf.time), g.clone()));
+        q.push(Quad::new(
+            r.clone(),
+            rdf::REIFIES,
+            Term::Triple(Box::new(t.clone())),
+            g.clone(),
+        ));
+        q.push(Quad::new(
+            r.clone(),
+            wasn::WEIGHT,
+            inf.weight.to_literal(),
+            g.clone(),
+        ));
+        q.push(Quad::new(
+            r.clone(),
+            wasn::INFERRED,
+            Literal::from(true),
+            g.clone(),
+        ));
+        q.push(Quad::new(
+            r.clone(),
+            wasn::OBSERVED_AT,
+            dt(&inf.time),
+            g.clone(),
+        ));
         q.push(Quad::new(r, wasn::EPISODE, e.clone(), g.clone()));
     }
     q

@@ -125,7 +125,7 @@ pub enum StoreError {
     /// A term the knowledge base does not know.
     #[error("unknown IRI <{0}>: it appears in no triple of the knowledge base")]
     UnknownIri(String),
-    /// A weight out of [0,1] stored in the knowledge base.
+    /// A weight out of \[0,1\] stored in the knowledge base.
     #[error("invalid weight on {triple}: {source}")]
     Weight {
         /// The weighted triple.
@@ -163,7 +163,7 @@ pub enum LoadError {
         /// The parser's message.
         message: String,
     },
-    /// A `wasn:weight` that is not a number in [0,1].
+    /// A `wasn:weight` that is not a number in \[0,1\].
     #[error("{path}: invalid weight on {triple}")]
     Weight {
         /// The file.
@@ -279,9 +279,9 @@ pub struct Stats {
     pub classes: Vec<(String, u64)>,
     /// (predicate, edges, weighted, mean weight).
     pub predicates: Vec<(String, u64, u64, Option<f64>)>,
-    /// Histogram of weights in ten buckets [0,0.1), …, [0.9,1].
+    /// Histogram of weights in ten buckets \[0,0.1), …, \[0.9,1\].
     pub weight_histogram: [u64; 10],
-    /// Weights that are not numbers in [0,1].
+    /// Weights that are not numbers in \[0,1\].
     pub invalid_weights: u64,
 }
 
@@ -431,7 +431,10 @@ impl Store {
             return Ok(());
         }
         let mut quads = Vec::new();
-        for (name, text) in [("omrkf.ttl", vocab::OMRKF_TTL), ("wasn.ttl", vocab::WASN_TTL)] {
+        for (name, text) in [
+            ("omrkf.ttl", vocab::OMRKF_TTL),
+            ("wasn.ttl", vocab::WASN_TTL),
+        ] {
             let parser = RdfParser::from_format(RdfFormat::Turtle)
                 .with_default_graph(ONTOLOGY_GRAPH)
                 .rename_blank_nodes();
@@ -588,7 +591,9 @@ impl Store {
                 ("owl", "http://www.w3.org/2002/07/owl#"),
                 ("xsd", "http://www.w3.org/2001/XMLSchema#"),
             ] {
-                s = s.with_prefix(prefix, iri).expect("static prefixes are valid");
+                s = s
+                    .with_prefix(prefix, iri)
+                    .expect("static prefixes are valid");
             }
             s
         };
@@ -684,7 +689,10 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn is_epistemic(&self, action: &NamedNode) -> Result<bool, StoreError> {
-        match self.run("action_is_epistemic.rq", &[("action", action.clone().into())])? {
+        match self.run(
+            "action_is_epistemic.rq",
+            &[("action", action.clone().into())],
+        )? {
             QueryResults::Boolean(b) => Ok(b),
             _ => Err(StoreError::Shape("action_is_epistemic.rq")),
         }
@@ -753,7 +761,7 @@ impl Store {
     /// Two index lookups per direction: O(degree), whatever the store size.
     ///
     /// # Errors
-    /// On storage failures, or a stored weight outside [0,1].
+    /// On storage failures, or a stored weight outside \[0,1\].
     pub fn neighbours(
         &self,
         node: &NamedNode,
@@ -770,12 +778,14 @@ impl Store {
                 continue;
             }
             let outgoing = matches!(s.get("out"), Some(Term::Literal(l)) if l.value() == "true");
-            let weight = s.get("w").map(Weight::from_term).transpose().map_err(|e| {
-                StoreError::Weight {
-                    triple: format!("<{node}> <{p}> <{other}>"),
-                    source: e,
-                }
-            })?;
+            let weight =
+                s.get("w")
+                    .map(Weight::from_term)
+                    .transpose()
+                    .map_err(|e| StoreError::Weight {
+                        triple: format!("<{node}> <{p}> <{other}>"),
+                        source: e,
+                    })?;
             let slot = by_edge
                 .entry((p.clone(), other.clone(), outgoing))
                 .or_insert(None);
@@ -834,7 +844,7 @@ impl Store {
     /// class-level (Section III.A), sorted by action IRI.
     ///
     /// # Errors
-    /// On storage failures, or a stored weight outside [0,1].
+    /// On storage failures, or a stored weight outside \[0,1\].
     pub fn node_actions(&self, node: &NamedNode) -> Result<Vec<CoupledAction>, StoreError> {
         // action → (own weight, best class weight, epistemic)
         let mut acc: BTreeMap<String, (NamedNode, Option<Weight>, Option<Weight>, bool)> =
@@ -855,9 +865,12 @@ impl Store {
             let own = matches!(s.get("own"), Some(Term::Literal(l)) if l.value() == "true");
             let epistemic =
                 matches!(s.get("epistemic"), Some(Term::Literal(l)) if l.value() == "true");
-            let entry = acc
-                .entry(action.as_str().to_owned())
-                .or_insert((action.clone(), None, None, epistemic));
+            let entry = acc.entry(action.as_str().to_owned()).or_insert((
+                action.clone(),
+                None,
+                None,
+                epistemic,
+            ));
             let slot = if own { &mut entry.1 } else { &mut entry.2 };
             *slot = Some(match *slot {
                 Some(old) if old >= w => old,
@@ -878,7 +891,7 @@ impl Store {
     /// action, sorted by action IRI.
     ///
     /// # Errors
-    /// On storage failures, or a stored weight outside [0,1].
+    /// On storage failures, or a stored weight outside \[0,1\].
     pub fn class_actions(&self, class: &NamedNode) -> Result<Vec<CoupledAction>, StoreError> {
         let mut acc: BTreeMap<String, CoupledAction> = BTreeMap::new();
         for s in self.select("class_actions.rq", &[("class", class.clone().into())])? {
@@ -931,14 +944,17 @@ impl Store {
     /// On storage failures.
     pub fn episode_events(&self, episode: &NamedNode) -> Result<Vec<(String, String)>, StoreError> {
         let mut prepared = self.prepared["episode_events.rq"].clone();
-        prepared = prepared.substitute_variable(Variable::new_unchecked("episode"), episode.clone());
+        prepared =
+            prepared.substitute_variable(Variable::new_unchecked("episode"), episode.clone());
         let QueryResults::Solutions(rows) = prepared.on_store(&self.inner).execute()? else {
             return Err(StoreError::Shape("episode_events.rq"));
         };
         let mut out = Vec::new();
         for s in rows {
             let s = s?;
-            if let (Some(Term::Literal(r)), Some(Term::Literal(t))) = (s.get("request"), s.get("time")) {
+            if let (Some(Term::Literal(r)), Some(Term::Literal(t))) =
+                (s.get("request"), s.get("time"))
+            {
                 out.push((r.value().to_owned(), t.value().to_owned()));
             }
         }
@@ -987,7 +1003,7 @@ impl Store {
     /// change, never per cycle.
     ///
     /// # Errors
-    /// On storage failures, or a stored weight outside [0,1].
+    /// On storage failures, or a stored weight outside \[0,1\].
     pub fn all_edges(&self, schema: &RelationSchema) -> Result<Vec<WeightedEdge>, StoreError> {
         let mut by_edge: HashMap<(NamedNode, NamedNode, NamedNode), (Option<Weight>,)> =
             HashMap::new();
@@ -1004,14 +1020,14 @@ impl Store {
             if !schema.is_edge(p) {
                 continue;
             }
-            let w = s
-                .get("w")
-                .map(Weight::from_term)
-                .transpose()
-                .map_err(|e| StoreError::Weight {
-                    triple: format!("<{sub}> <{p}> <{o}>"),
-                    source: e,
-                })?;
+            let w =
+                s.get("w")
+                    .map(Weight::from_term)
+                    .transpose()
+                    .map_err(|e| StoreError::Weight {
+                        triple: format!("<{sub}> <{p}> <{o}>"),
+                        source: e,
+                    })?;
             let slot = by_edge
                 .entry((sub.clone(), p.clone(), o.clone()))
                 .or_insert((None,));
@@ -1075,7 +1091,10 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn mean_weight(&self, predicate: &NamedNode) -> Result<Weight, StoreError> {
-        let rows = self.select("predicate_mean_weight.rq", &[("p", predicate.clone().into())])?;
+        let rows = self.select(
+            "predicate_mean_weight.rq",
+            &[("p", predicate.clone().into())],
+        )?;
         let mean = rows
             .first()
             .and_then(|s| s.get("mean"))
@@ -1152,7 +1171,9 @@ impl Store {
         };
         for s in self.select_default_only("stats_classes.rq")? {
             if let Some(Term::NamedNode(c)) = s.get("class") {
-                stats.classes.push((c.as_str().to_owned(), lit_u64(s.get("n"))));
+                stats
+                    .classes
+                    .push((c.as_str().to_owned(), lit_u64(s.get("n"))));
             }
         }
         for s in self.select_default_only("stats_predicates.rq")? {
@@ -1190,7 +1211,7 @@ impl Store {
     }
 
     /// Checks the knowledge base against the ontology's expectations:
-    /// weights numeric in [0,1] and on a reifier, `hasAction` targets are
+    /// weights numeric in \[0,1\] and on a reifier, `hasAction` targets are
     /// Actions, every individual in a spatial relation has a class.
     ///
     /// # Errors

@@ -88,7 +88,11 @@ pub fn write_response(
             out,
             "    BoP: {} nodes; subgoals: {}",
             x.bop_size,
-            x.subgoals.iter().map(|s| short(s)).collect::<Vec<_>>().join(", ")
+            x.subgoals
+                .iter()
+                .map(|s| short(s))
+                .collect::<Vec<_>>()
+                .join(", ")
         )?;
     }
     if let Some(a) = &r.acquisition {
@@ -101,7 +105,13 @@ pub fn write_response(
             a.inferred.len()
         )?;
         for c in &a.changes {
-            writeln!(out, "    {}: {:.3} → {:.3}", shorten_all(&c.edge), c.before, c.after)?;
+            writeln!(
+                out,
+                "    {}: {:.3} → {:.3}",
+                shorten_all(&c.edge),
+                c.before,
+                c.after
+            )?;
         }
         for i in &a.inferred {
             writeln!(out, "    inferred {}", shorten_all(i))?;
@@ -125,7 +135,13 @@ fn shorten_all(text: &str) -> String {
     out.push_str(rest);
     let words: Vec<String> = out
         .split(' ')
-        .map(|w| if w.contains("://") { short(w) } else { w.to_owned() })
+        .map(|w| {
+            if w.contains("://") {
+                short(w)
+            } else {
+                w.to_owned()
+            }
+        })
         .collect();
     words.join(" ")
 }

@@ -101,7 +101,7 @@ pub mod omrkf {
 /// `https://w3id.org/wasn#`: weights, dummies, provenance and episodes.
 pub mod wasn {
     iris! { "https://w3id.org/wasn#";
-        /// Weight of a reified edge, in [0,1].
+        /// Weight of a reified edge, in \[0,1\].
         WEIGHT = "weight";
         /// Dummy node class (eq. 5–6).
         DUMMY = "Dummy";

@@ -8,7 +8,9 @@ use std::path::{Path, PathBuf};
 type Result = std::result::Result<(), Box<dyn std::error::Error>>;
 
 fn fixture(path: &str) -> PathBuf {
-    Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures").join(path)
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures")
+        .join(path)
 }
 
 fn milk() -> PathBuf {
@@ -22,7 +24,10 @@ fn wasn(store: &Path) -> Command {
 }
 
 fn dump(store: &Path) -> String {
-    let out = wasn(store).args(["export", "--format", "nquads"]).output().unwrap();
+    let out = wasn(store)
+        .args(["export", "--format", "nquads"])
+        .output()
+        .unwrap();
     assert!(out.status.success());
     let mut lines: Vec<String> = String::from_utf8(out.stdout)
         .unwrap()
@@ -63,10 +68,15 @@ fn loads_every_format_in_one_transaction() -> Result {
         .stdout(predicate::str::contains("http://example.org/t#Cup_1,0.6"))
         .stdout(predicate::str::contains("http://example.org/t#Cup_2,0.4"))
         .stdout(predicate::str::contains("http://example.org/t#Jar_1,0.9"))
-        .stdout(predicate::str::contains("http://example.org/t#Plate_1,\r\n"));
+        .stdout(predicate::str::contains(
+            "http://example.org/t#Plate_1,\r\n",
+        ));
     // The named graphs of TriG and N-Quads are kept.
     wasn(&store)
-        .args(["query", "ASK { GRAPH <http://example.org/t#Notes> { ?s ?p ?o } }"])
+        .args([
+            "query",
+            "ASK { GRAPH <http://example.org/t#Notes> { ?s ?p ?o } }",
+        ])
         .assert()
         .success()
         .stdout("true\n");
@@ -107,7 +117,9 @@ fn query_in_every_result_format() -> Result {
         .stdout(predicate::str::contains("Cocoball_1"))
         .stdout(predicate::str::contains("0.77"))
         .stdout(predicate::str::contains("1 row(s)"));
-    let json = wasn(&store).args(["query", q, "--format", "json"]).output()?;
+    let json = wasn(&store)
+        .args(["query", q, "--format", "json"])
+        .output()?;
     let v: serde_json::Value = serde_json::from_slice(&json.stdout)?;
     assert_eq!(v["head"]["vars"], serde_json::json!(["o", "w"]));
     assert_eq!(
@@ -123,12 +135,16 @@ fn query_in_every_result_format() -> Result {
         .args(["query", q, "--format", "tsv"])
         .assert()
         .success()
-        .stdout(predicate::str::starts_with("?o\t?w\n<http://example.org/home#Cocoball_1>\t"));
+        .stdout(predicate::str::starts_with(
+            "?o\t?w\n<http://example.org/home#Cocoball_1>\t",
+        ));
     wasn(&store)
         .args(["query", q, "--format", "xml"])
         .assert()
         .success()
-        .stdout(predicate::str::contains("<uri>http://example.org/home#Cocoball_1</uri>"));
+        .stdout(predicate::str::contains(
+            "<uri>http://example.org/home#Cocoball_1</uri>",
+        ));
     wasn(&store)
         .args(["query", "ASK { ?s omrkf:right ?o }", "--format", "json"])
         .assert()
@@ -203,9 +219,20 @@ fn broken_query_names_its_position() -> Result {
 fn export_round_trips_through_every_format() -> Result {
     let dir = tempfile::tempdir()?;
     let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).arg(fixture("formats/kb.trig")).assert().success();
-    let reference = wasn(&store).args(["export", "--format", "nquads"]).output()?.stdout;
-    let reference_default = wasn(&store).args(["export", "--format", "ntriples"]).output()?.stdout;
+    wasn(&store)
+        .arg("load")
+        .arg(milk())
+        .arg(fixture("formats/kb.trig"))
+        .assert()
+        .success();
+    let reference = wasn(&store)
+        .args(["export", "--format", "nquads"])
+        .output()?
+        .stdout;
+    let reference_default = wasn(&store)
+        .args(["export", "--format", "ntriples"])
+        .output()?
+        .stdout;
     for (format, ext, all_graphs) in [
         ("turtle", "ttl", false),
         ("trig", "trig", true),
@@ -225,7 +252,10 @@ fn export_round_trips_through_every_format() -> Result {
         } else {
             ("ntriples", &reference_default)
         };
-        let got = wasn(&fresh).args(["export", "--format", what]).output()?.stdout;
+        let got = wasn(&fresh)
+            .args(["export", "--format", what])
+            .output()?
+            .stdout;
         assert!(
             wasn::compare::isomorphic_nquads(
                 std::str::from_utf8(expected)?,
@@ -255,7 +285,11 @@ fn malformed_turtle_names_file_line_and_column_and_changes_nothing() -> Result {
         .assert()
         .code(2)
         .stderr(predicate::str::contains(format!("{}:4:", bad.display())));
-    assert_eq!(before, dump(&store), "a failed load must leave the store as it was");
+    assert_eq!(
+        before,
+        dump(&store),
+        "a failed load must leave the store as it was"
+    );
     Ok(())
 }
 
@@ -295,7 +329,11 @@ fn validate_accepts_the_example_and_reports_a_bad_kb() -> Result {
         .stdout(predicate::str::contains("0 problem(s)"));
 
     let bad = dir.path().join("bad");
-    wasn(&bad).arg("load").arg(fixture("errors/invalid_kb.ttl")).assert().success();
+    wasn(&bad)
+        .arg("load")
+        .arg(fixture("errors/invalid_kb.ttl"))
+        .assert()
+        .success();
     // A weight out of range can still arrive through SPARQL Update.
     wasn(&bad)
         .args([
@@ -308,7 +346,9 @@ fn validate_accepts_the_example_and_reports_a_bad_kb() -> Result {
         .arg("validate")
         .assert()
         .code(1)
-        .stdout(predicate::str::contains("hasAction target is not an omrkf:Action"))
+        .stdout(predicate::str::contains(
+            "hasAction target is not an omrkf:Action",
+        ))
         .stdout(predicate::str::contains("http://example.org/t#Dance"))
         .stdout(predicate::str::contains("has no class"))
         .stdout(predicate::str::contains("Untyped_1"))
@@ -325,14 +365,20 @@ fn stats_counts_classes_predicates_and_weights() -> Result {
     let out = wasn(&store).args(["stats", "--json"]).output()?;
     let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
     let classes = v["classes"].as_array().unwrap();
-    assert!(classes.contains(&serde_json::json!(["https://w3id.org/wasn/omrkf#TopologicalNode", 4])));
+    assert!(classes.contains(&serde_json::json!([
+        "https://w3id.org/wasn/omrkf#TopologicalNode",
+        4
+    ])));
     let hist: u64 = v["weight_histogram"]
         .as_array()
         .unwrap()
         .iter()
         .map(|x| x.as_u64().unwrap())
         .sum();
-    assert_eq!(hist, 22, "every weighted edge of the example is counted once");
+    assert_eq!(
+        hist, 22,
+        "every weighted edge of the example is counted once"
+    );
     Ok(())
 }
 
@@ -385,7 +431,15 @@ fn store_directory_comes_from_the_environment() -> Result {
 #[test]
 fn every_command_has_help() -> Result {
     for cmd in [
-        "load", "query", "update", "export", "stats", "validate", "session", "recommend", "replay",
+        "load",
+        "query",
+        "update",
+        "export",
+        "stats",
+        "validate",
+        "session",
+        "recommend",
+        "replay",
     ] {
         Command::cargo_bin("wasn")?
             .args([cmd, "--help"])

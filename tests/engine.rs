@@ -14,8 +14,12 @@ const HOME: &str = "http://example.org/home#";
 const OFFICE: &str = "http://example.org/office#";
 
 fn example(name: &str) -> String {
-    std::fs::read_to_string(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples").join(name))
-        .expect("example exists")
+    std::fs::read_to_string(
+        Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("examples")
+            .join(name),
+    )
+    .expect("example exists")
 }
 
 fn store_with(kb: &str) -> Result<Store> {
@@ -40,8 +44,20 @@ fn send(s: &mut Session<'_>, line: &Value) -> Value {
 fn rec(v: &Value) -> (String, String) {
     let r = &v["recommendation"];
     (
-        r["action"].as_str().unwrap_or("-").rsplit('#').next().unwrap().to_owned(),
-        r["target"].as_str().unwrap_or("-").rsplit(['#', '/']).next().unwrap().to_owned(),
+        r["action"]
+            .as_str()
+            .unwrap_or("-")
+            .rsplit('#')
+            .next()
+            .unwrap()
+            .to_owned(),
+        r["target"]
+            .as_str()
+            .unwrap_or("-")
+            .rsplit(['#', '/'])
+            .next()
+            .unwrap()
+            .to_owned(),
     )
 }
 
@@ -76,7 +92,7 @@ fn replay(store: &Store, file: &str) -> Result<Vec<Value>> {
     let mut s = session(store)?;
     Ok(example(file)
         .lines()
-        .filter(|l| !l.trim().is_empty())
+        .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with("//"))
         .map(|l| serde_json::to_value(s.handle_line(l)).unwrap())
         .collect())
 }
@@ -111,7 +127,10 @@ fn milk_scenario_follows_the_paper() -> Result {
     assert_eq!(r[5]["status"], "finished");
     let after = weight(&store, &h("Milk_1"), "right", &h("Cocoball_1"))?;
     let eta = Config::default().learning_rate;
-    assert!((after - (before + eta * (1.0 - before * 1.0))).abs() < 1e-9, "{after}");
+    assert!(
+        (after - (before + eta * (1.0 - before * 1.0))).abs() < 1e-9,
+        "{after}"
+    );
     assert!(after > before);
     // An edge far from every input is untouched.
     assert_eq!(weight(&store, &h("Coffee_1"), "on", &h("Counter_1"))?, 0.8);
@@ -122,11 +141,20 @@ fn milk_scenario_follows_the_paper() -> Result {
 fn a_confirmed_dummy_merges_and_infers_a_relation() -> Result {
     let store = store_with("milk/kb.ttl")?;
     let mut s = session(&store)?;
-    send(&mut s, &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1"),"objects":[h("Waffle_1")]}));
-    let r = send(&mut s, &json!({"op":"observe","at":h("Node_1"),"objects":[h("Coffee_1")]}));
+    send(
+        &mut s,
+        &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1"),"objects":[h("Waffle_1")]}),
+    );
+    let r = send(
+        &mut s,
+        &json!({"op":"observe","at":h("Node_1"),"objects":[h("Coffee_1")]}),
+    );
     assert_eq!(rec(&r), ("recognizeObject".into(), "Coffee_1".into()));
     // Seen again: the coffee was really moved here.
-    let r = send(&mut s, &json!({"op":"observe","at":h("Node_1"),"objects":[h("Coffee_1")]}));
+    let r = send(
+        &mut s,
+        &json!({"op":"observe","at":h("Node_1"),"objects":[h("Coffee_1")]}),
+    );
     assert_eq!(r["explanation"]["dummies"][0]["status"], "merged");
     assert_eq!(r["explanation"]["grounding"][0]["via"], "confirmed");
     // The inferred relation waits in the episode graph, not yet in the wASN.
@@ -142,15 +170,24 @@ fn a_confirmed_dummy_merges_and_infers_a_relation() -> Result {
         h("Node_1")
     );
     let in_wasn = |store: &Store| {
-        matches!(store.query(&in_kb, false), Ok(oxigraph::sparql::QueryResults::Boolean(true)))
+        matches!(
+            store.query(&in_kb, false),
+            Ok(oxigraph::sparql::QueryResults::Boolean(true))
+        )
     };
-    assert!(!in_wasn(&store), "the wASN changes only at the outcome (Section V.A)");
+    assert!(
+        !in_wasn(&store),
+        "the wASN changes only at the outcome (Section V.A)"
+    );
     assert_eq!(rec(&r), ("goto".into(), "Node_2".into()));
     // The outcome writes it to the wASN with the wASN's weight for `near`.
     let mean_near = store.mean_weight(&oxigraph::model::NamedNode::new(
         "https://w3id.org/wasn/omrkf#near",
     )?)?;
-    send(&mut s, &json!({"op":"observe","at":h("Node_2"),"objects":[h("Milk_1")]}));
+    send(
+        &mut s,
+        &json!({"op":"observe","at":h("Node_2"),"objects":[h("Milk_1")]}),
+    );
     let done = send(&mut s, &json!({"op":"outcome","success":true}));
     assert_eq!(done["acquisition"]["inferred"].as_array().unwrap().len(), 1);
     let w = weight(&store, &h("Coffee_1"), "near", &h("Node_1"))?;
@@ -164,13 +201,19 @@ fn failure_lowers_the_weights_by_eq_12() -> Result {
     let store = store_with("milk/kb.ttl")?;
     let before = weight(&store, &h("Node_1"), "connectedTo", &h("Node_2"))?;
     let mut s = session(&store)?;
-    send(&mut s, &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}));
+    send(
+        &mut s,
+        &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}),
+    );
     let r = send(&mut s, &json!({"op":"outcome","success":false}));
     let change = r["acquisition"]["changes"]
         .as_array()
         .unwrap()
         .iter()
-        .find(|c| c["edge"].as_str().unwrap().contains("connectedTo") && c["edge"].as_str().unwrap().contains("Node_1"))
+        .find(|c| {
+            c["edge"].as_str().unwrap().contains("connectedTo")
+                && c["edge"].as_str().unwrap().contains("Node_1")
+        })
         .expect("the edge took part");
     let after = change["after"].as_f64().unwrap();
     assert!(after < before);
@@ -201,7 +244,10 @@ fn office_scenario_handles_a_false_positive_and_a_moved_object() -> Result {
     assert_eq!(rec(&r[2]), ("goto".into(), "DoorB".into()));
     // The monitor, grounded by features (SIM = 1), is left of the stapler:
     // look around it.
-    assert_eq!(r[3]["explanation"]["grounding"][0]["matched"], o("Monitor_3"));
+    assert_eq!(
+        r[3]["explanation"]["grounding"][0]["matched"],
+        o("Monitor_3")
+    );
     assert_eq!(rec(&r[3]), ("lookAround".into(), "Monitor_3".into()));
     assert_eq!(r[4]["status"], "goal_reached");
     assert_eq!(r[5]["status"], "finished");
@@ -213,13 +259,28 @@ fn unknown_features_get_a_dummy_of_their_own() -> Result {
     let store = store_with("office/kb.ttl")?;
     let mut s = session(&store)?;
     let o = |l: &str| format!("{OFFICE}{l}");
-    send(&mut s, &json!({"op":"goal","target":o("Stapler_7"),"at":o("Entrance")}));
-    let r = send(&mut s, &json!({"op":"observe","at":o("Entrance"),"features":[{"elements":["green","leaf","pot"]}]}));
+    send(
+        &mut s,
+        &json!({"op":"goal","target":o("Stapler_7"),"at":o("Entrance")}),
+    );
+    let r = send(
+        &mut s,
+        &json!({"op":"observe","at":o("Entrance"),"features":[{"elements":["green","leaf","pot"]}]}),
+    );
     let (action, target) = rec(&r);
     assert_eq!(action, "recognizeObject");
-    assert!(r["recommendation"]["target"].as_str().unwrap().contains("/dummy/"), "{target}");
+    assert!(
+        r["recommendation"]["target"]
+            .as_str()
+            .unwrap()
+            .contains("/dummy/"),
+        "{target}"
+    );
     // Seen again: a new object, kept as a confirmed node.
-    let r = send(&mut s, &json!({"op":"observe","at":o("Entrance"),"features":[{"elements":["green","leaf","pot"]}]}));
+    let r = send(
+        &mut s,
+        &json!({"op":"observe","at":o("Entrance"),"features":[{"elements":["green","leaf","pot"]}]}),
+    );
     assert_eq!(r["explanation"]["dummies"][0]["status"], "merged");
     assert_eq!(r["status"], "searching");
     Ok(())
@@ -232,15 +293,24 @@ fn bad_requests_are_errors_and_write_nothing() -> Result {
     let dump = |store: &Store| store.canonical_dump().unwrap();
     let clean = dump(&store);
     for (line, needle) in [
-        (r#"{"op":"observe","objects":[]}"#.to_owned(), "no active episode"),
-        (r#"{"op":"outcome","success":true}"#.to_owned(), "no active episode"),
+        (
+            r#"{"op":"observe","objects":[]}"#.to_owned(),
+            "no active episode",
+        ),
+        (
+            r#"{"op":"outcome","success":true}"#.to_owned(),
+            "no active episode",
+        ),
         ("{not json".to_owned(), "malformed request"),
         (r#"{"op":"fly"}"#.to_owned(), "malformed request"),
         (
             json!({"op":"goal","target":h("Unicorn_1"),"at":h("Node_1")}).to_string(),
             "unknown IRI",
         ),
-        (json!({"op":"goal","target":"not an iri","at":h("Node_1")}).to_string(), "invalid IRI"),
+        (
+            json!({"op":"goal","target":"not an iri","at":h("Node_1")}).to_string(),
+            "invalid IRI",
+        ),
         (
             json!({"op":"goal","target":"https://w3id.org/wasn/omrkf#goto"}).to_string(),
             "not a context, object or space",
@@ -248,11 +318,18 @@ fn bad_requests_are_errors_and_write_nothing() -> Result {
     ] {
         let r: Value = serde_json::to_value(s.handle_line(&line))?;
         assert_eq!(r["status"], "error", "{line}");
-        assert!(r["error"].as_str().unwrap().contains(needle), "{line}: {}", r["error"]);
+        assert!(
+            r["error"].as_str().unwrap().contains(needle),
+            "{line}: {}",
+            r["error"]
+        );
         assert_eq!(clean, dump(&store), "{line} wrote something");
     }
     // A good goal, then bad observations: errors, episode and store intact.
-    let first = send(&mut s, &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}));
+    let first = send(
+        &mut s,
+        &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}),
+    );
     assert_eq!(first["status"], "searching");
     let with_episode = dump(&store);
     let r = send(&mut s, &json!({"op":"observe","at":h("Nowhere")}));
@@ -261,10 +338,16 @@ fn bad_requests_are_errors_and_write_nothing() -> Result {
     assert!(r["error"].as_str().unwrap().contains("episode is active"));
     assert_eq!(with_episode, dump(&store));
     // The session goes on as if nothing happened.
-    let again = send(&mut s, &json!({"op":"observe","at":h("Node_1"),"objects":[]}));
+    let again = send(
+        &mut s,
+        &json!({"op":"observe","at":h("Node_1"),"objects":[]}),
+    );
     assert_eq!(rec(&again), rec(&first));
     // An outcome twice.
-    assert_eq!(send(&mut s, &json!({"op":"outcome","success":true}))["status"], "finished");
+    assert_eq!(
+        send(&mut s, &json!({"op":"outcome","success":true}))["status"],
+        "finished"
+    );
     let finished = dump(&store);
     let r = send(&mut s, &json!({"op":"outcome","success":true}));
     assert_eq!(r["status"], "error");
@@ -296,8 +379,15 @@ fn a_session_survives_a_restart() -> Result {
     let store = Store::open(&path)?;
     let mut s = session(&store)?;
     assert_eq!(s.episode().map(|e| e.iri.clone()), Some(expected_next));
-    assert_eq!(s.episode().unwrap().dummies.len(), 1, "the pending dummy is back");
-    let r = send(&mut s, &json!({"op":"observe","at":h("Node_1"),"objects":[]}));
+    assert_eq!(
+        s.episode().unwrap().dummies.len(),
+        1,
+        "the pending dummy is back"
+    );
+    let r = send(
+        &mut s,
+        &json!({"op":"observe","at":h("Node_1"),"objects":[]}),
+    );
     assert_eq!(r["explanation"]["dummies"][0]["status"], "retracted");
     assert_eq!(rec(&r), ("goto".into(), "Node_2".into()));
     Ok(())
@@ -307,16 +397,48 @@ fn a_session_survives_a_restart() -> Result {
 fn the_episode_graph_holds_the_working_state() -> Result {
     let store = store_with("milk/kb.ttl")?;
     let mut s = session(&store)?;
-    send(&mut s, &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}));
-    send(&mut s, &json!({"op":"observe","at":h("Node_1"),"objects":[h("Coffee_1")]}));
+    send(
+        &mut s,
+        &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}),
+    );
+    send(
+        &mut s,
+        &json!({"op":"observe","at":h("Node_1"),"objects":[h("Coffee_1")]}),
+    );
     let ep = s.episode().unwrap().iri.clone();
     let q = |body: &str| format!("ASK {{ GRAPH <{}> {{ {body} }} }}", ep.as_str());
-    assert!(ask(&store, &q(&format!("<{}> a wasn:Episode ; wasn:status wasn:Active ; wasn:goal <{}>", ep.as_str(), h("Milk_1"))))?);
-    assert!(ask(&store, &q(&format!("<{}> wasn:inBoP <{}>, <{}>, omrkf:goto", ep.as_str(), h("Node_2"), h("Node_1"))))?);
-    assert!(ask(&store, &q("?d a wasn:Dummy ; wasn:status wasn:Pending ; omrkf:hasAction omrkf:recognizeObject"))?);
+    assert!(ask(
+        &store,
+        &q(&format!(
+            "<{}> a wasn:Episode ; wasn:status wasn:Active ; wasn:goal <{}>",
+            ep.as_str(),
+            h("Milk_1")
+        ))
+    )?);
+    assert!(ask(
+        &store,
+        &q(&format!(
+            "<{}> wasn:inBoP <{}>, <{}>, omrkf:goto",
+            ep.as_str(),
+            h("Node_2"),
+            h("Node_1")
+        ))
+    )?);
+    assert!(ask(
+        &store,
+        &q("?d a wasn:Dummy ; wasn:status wasn:Pending ; omrkf:hasAction omrkf:recognizeObject")
+    )?);
     // Dummy links are reified statements with weight and provenance.
-    assert!(ask(&store, &q("?d wasn:dummyOf ?w {| wasn:weight ?x ; wasn:observedAt ?t ; wasn:episode ?e ; wasn:inferred true |}"))?);
-    assert!(ask(&store, &q("?r wasn:action omrkf:recognizeObject ; wasn:sequence 2"))?);
+    assert!(ask(
+        &store,
+        &q(
+            "?d wasn:dummyOf ?w {| wasn:weight ?x ; wasn:observedAt ?t ; wasn:episode ?e ; wasn:inferred true |}"
+        )
+    )?);
+    assert!(ask(
+        &store,
+        &q("?r wasn:action omrkf:recognizeObject ; wasn:sequence 2")
+    )?);
     Ok(())
 }
 
@@ -346,8 +468,14 @@ fn the_engine_gives_up_at_the_iteration_threshold() -> Result {
     };
     let mut s = Session::new(Engine::new(&store, config)?, false)?;
     let mut send = |v: Value| serde_json::to_value(s.handle_line(&v.to_string())).unwrap();
-    assert_eq!(send(json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}))["status"], "searching");
-    assert_eq!(send(json!({"op":"observe","at":h("Node_2"),"objects":[]}))["status"], "searching");
+    assert_eq!(
+        send(json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}))["status"],
+        "searching"
+    );
+    assert_eq!(
+        send(json!({"op":"observe","at":h("Node_2"),"objects":[]}))["status"],
+        "searching"
+    );
     let r = send(json!({"op":"observe","at":h("Node_2"),"objects":[]}));
     assert_eq!(r["status"], "gave_up");
     let r = send(json!({"op":"observe","at":h("Node_2"),"objects":[]}));

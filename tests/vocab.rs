@@ -44,12 +44,20 @@ fn every_declared_term_has_a_label_and_a_comment() {
             if quad.predicate != rdf::TYPE {
                 continue;
             }
-            let Term::NamedNode(class) = &quad.object else { continue };
+            let Term::NamedNode(class) = &quad.object else {
+                continue;
+            };
             let declaring = class.as_str().starts_with("http://www.w3.org/2002/07/owl#");
             if let (true, NamedOrBlankNode::NamedNode(s)) = (declaring, &quad.subject) {
                 let props = &subjects(text)[s];
-                assert!(props.contains(&rdfs::LABEL.into_owned()), "{s} has no label");
-                assert!(props.contains(&rdfs::COMMENT.into_owned()), "{s} has no comment");
+                assert!(
+                    props.contains(&rdfs::LABEL.into_owned()),
+                    "{s} has no label"
+                );
+                assert!(
+                    props.contains(&rdfs::COMMENT.into_owned()),
+                    "{s} has no comment"
+                );
             }
         }
     }
@@ -64,7 +72,10 @@ fn every_query_file_parses_and_is_embedded() {
         let path = entry.unwrap().path();
         let name = path.file_name().unwrap().to_str().unwrap().to_owned();
         let text = std::fs::read_to_string(&path).unwrap();
-        assert!(text.starts_with('#'), "{name} needs a header comment (inputs, outputs)");
+        assert!(
+            text.starts_with('#'),
+            "{name} needs a header comment (inputs, outputs)"
+        );
         assert!(
             text.contains("Inputs:") && text.contains("Output"),
             "{name}: the header says its inputs and outputs"
