@@ -449,3 +449,80 @@ fn every_command_has_help() -> Result {
     }
     Ok(())
 }
+
+#[test]
+fn replay_prints_the_transcript_of_the_paper_scenario() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    wasn(&store)
+        .arg("replay")
+        .arg(root.join("examples/milk/scenario.jsonl"))
+        .arg("--load")
+        .arg(milk())
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("searching: omrkf:goto(Node_2)"))
+        .stdout(predicate::str::contains("omrkf:recognizeObject(Coffee_1)  [epistemic]"))
+        .stdout(predicate::str::contains("omrkf:lookAround(Cocoball_1)"))
+        .stdout(predicate::str::contains("goal_reached"))
+        .stdout(predicate::str::contains("# Section V"))
+        .stdout(predicate::str::contains("Milk_1 omrkf:right Cocoball_1: 0.770 → 0.793"));
+    Ok(())
+}
+
+#[test]
+fn session_speaks_json_lines_and_survives_bad_lines() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let input = "{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\"}\n\
+                 {oops\n\
+                 {\"op\":\"observe\",\"at\":\"ex:Node_2\",\"objects\":[\"ex:Milk_1\"]}\n\
+                 {\"op\":\"outcome\",\"success\":true}\n";
+    let out = wasn(&store)
+        .args(["session", "--prefix", "ex=http://example.org/home#"])
+        .write_stdin(input)
+        .output()?;
+    assert!(out.status.success());
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)?
+        .lines()
+        .map(|l| serde_json::from_str(l).unwrap())
+        .collect();
+    assert_eq!(lines.len(), 4);
+    assert_eq!(lines[0]["status"], "searching");
+    assert_eq!(lines[0]["recommendation"]["target"], "http://example.org/home#Node_2");
+    assert_eq!(lines[1]["status"], "error");
+    assert!(lines[1]["error"].as_str().unwrap().contains("malformed request"));
+    assert_eq!(lines[2]["status"], "goal_reached");
+    assert_eq!(lines[3]["status"], "finished");
+    Ok(())
+}
+
+#[test]
+fn recommend_answers_once_and_rejects_unknown_iris() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let before = dump(&store);
+    wasn(&store)
+        .args([
+            "recommend",
+            "--goal",
+            "http://example.org/home#Milk_1",
+            "--at",
+            "http://example.org/home#Node_1",
+            "--observe",
+            "http://example.org/home#Waffle_1",
+        ])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("searching: omrkf:goto(Node_2)"));
+    wasn(&store)
+        .args(["recommend", "--goal", "http://example.org/home#Nope", "--at", "http://example.org/home#Node_1"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("unknown IRI <http://example.org/home#Nope>"));
+    assert_eq!(before, dump(&store), "recommend writes nothing");
+    Ok(())
+}
