@@ -73,6 +73,18 @@ pub enum Command {
     },
     /// Check the knowledge base against the ontology; non-zero exit on problems.
     Validate,
+    /// Write a generated household or building KB (Turtle 1.2) of a given size.
+    Generate {
+        /// Rooms (about 130 quads each once loaded).
+        #[arg(long, default_value_t = 10)]
+        rooms: usize,
+        /// Seed: the same seed gives the same world.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The output file (standard output when absent).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
     /// A robot session: JSON-lines requests on stdin, responses on stdout.
     Session {
         #[command(flatten)]
@@ -249,6 +261,21 @@ pub fn text_or_file(text: &str) -> Result<String> {
 /// # Errors
 /// Whatever the command fails with; the caller prints the chain.
 pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
+    if let Command::Generate {
+        rooms,
+        seed,
+        output,
+    } = &cli.command
+    {
+        let world = crate::world::World::generate(crate::world::WorldParams::rooms(*rooms, *seed));
+        let text = world.to_turtle();
+        match output {
+            Some(path) => std::fs::write(path, text)
+                .with_context(|| format!("cannot write {}", path.display()))?,
+            None => out.write_all(text.as_bytes())?,
+        }
+        return Ok(true);
+    }
     let store = open_store(&cli)?;
     match cli.command {
         Command::Load { files, format } => load(&store, &files, format, out),
@@ -301,6 +328,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             writeln!(out, "{} problem(s)", problems.len())?;
             Ok(problems.is_empty())
         }
+        Command::Generate { .. } => unreachable!("handled before opening a store"),
         Command::Session { engine } => {
             let mut session = engine.session(&store, true)?;
             if let Some(ep) = session.episode() {

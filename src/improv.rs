@@ -1021,11 +1021,12 @@ impl<'s> Engine<'s> {
     }
 
     /// Whether a node may win the COS WTA (eq. 10): a live COS node with an
-    /// action not yet carried out on it, other than the robot's place, and
-    /// other than the goal unless the goal action is ontic.
+    /// action not yet carried out on it, other than the robot's place (and
+    /// what contains it), and other than the goal unless the goal action is
+    /// ontic.
     fn is_candidate(&self, ep: &Episode, id: NodeId) -> bool {
         let n = ep.bop.node(id);
-        if !n.class.is_cos() || n.roles.removed || n.roles.dummy || ep.location == Some(id) {
+        if !n.class.is_cos() || n.roles.removed || n.roles.dummy || self.is_where_robot_is(ep, id) {
             return false;
         }
         if id == ep.goal_id {
@@ -1034,6 +1035,18 @@ impl<'s> Engine<'s> {
         n.actions
             .iter()
             .any(|a| !ep.done.contains(&(id, a.action.clone())))
+    }
+
+    /// The robot's place and what contains it (`place omrkf:in room`): being
+    /// at a node of the kitchen carries out goto(kitchen) and localize.
+    fn is_where_robot_is(&self, ep: &Episode, id: NodeId) -> bool {
+        let Some(l) = ep.location else {
+            return false;
+        };
+        l == id
+            || ep.bop.edges_of(l).any(|(e, other)| {
+                other == id && e.from == l && e.predicate == omrkf::IN && e.kind == EdgeKind::Stored
+            })
     }
 
     /// eq. (11): the Action-class activation of the winner's actions, with

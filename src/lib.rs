@@ -12,3 +12,4 @@ pub mod session;
 pub mod store;
 pub mod transcript;
 pub mod vocab;
+pub mod world;

@@ -1,0 +1,270 @@
+//! A seeded generator of household and building knowledge bases in the
+//! OMRKF ontology, for benchmarks and simulations: rooms linked by doors,
+//! topological nodes, furniture, objects with spatial relations and model
+//! features. The same parameters and seed give the same world, byte for byte.
+//!
+//! The structure follows what a home is like, not what suits the engine:
+//! rooms along corridors with an occasional second door, one to three
+//! navigation nodes per room, two to five pieces of furniture, zero to four
+//! objects on each, neighbours on a surface related by left/right and now
+//! and then one hidden behind another. Objects of one category share most of
+//! their feature elements, so a partial view can be ambiguous.
+
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::fmt::Write as _;
+
+/// Generator parameters.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+pub struct WorldParams {
+    /// Number of rooms.
+    pub rooms: usize,
+    /// Seed of the generator.
+    pub seed: u64,
+    /// Object categories (objects of a category look alike).
+    pub categories: usize,
+    /// Probability that a room gets a second door to a random earlier room.
+    pub extra_door: f64,
+}
+
+impl WorldParams {
+    /// A world of `rooms` rooms with the default house parameters.
+    #[must_use]
+    pub fn rooms(rooms: usize, seed: u64) -> Self {
+        Self {
+            rooms,
+            seed,
+            categories: 24,
+            extra_door: 0.2,
+        }
+    }
+}
+
+/// A spatial relation between two objects on one surface.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub enum Placement {
+    /// `a left b`.
+    Left,
+    /// `a behind b` (a is hidden from the usual viewpoint).
+    Behind,
+}
+
+/// An object.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Object {
+    /// Index of the furniture it is on.
+    pub furniture: usize,
+    /// Category index.
+    pub category: usize,
+    /// Model feature elements.
+    pub features: Vec<String>,
+    /// Weight of `on` (how reliably it stays there).
+    pub on_weight: f64,
+    /// Relations to other objects: (placement, other object, weight).
+    pub relations: Vec<(Placement, usize, f64)>,
+}
+
+/// A piece of furniture.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Furniture {
+    /// Its room.
+    pub room: usize,
+    /// The node it is seen from.
+    pub node: usize,
+    /// The objects on it, in left-to-right order.
+    pub objects: Vec<usize>,
+}
+
+/// A topological node.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct NavNode {
+    /// Its room.
+    pub room: usize,
+}
+
+/// A generated world.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct World {
+    /// The parameters it came from.
+    pub params: WorldParams,
+    /// Nodes per room.
+    pub rooms: Vec<Vec<usize>>,
+    /// Navigation nodes.
+    pub nodes: Vec<NavNode>,
+    /// Node links (doors and in-room paths): (a, b, weight).
+    pub links: Vec<(usize, usize, f64)>,
+    /// Furniture.
+    pub furniture: Vec<Furniture>,
+    /// Objects.
+    pub objects: Vec<Object>,
+}
+
+/// The namespace generated individuals live in.
+pub const NAMESPACE: &str = "http://example.org/world#";
+
+impl World {
+    /// Generates a world.
+    #[must_use]
+    pub fn generate(params: WorldParams) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(params.seed);
+        let categories = params.categories.max(1);
+        // Category looks: three shared elements each, drawn from a
+        // vocabulary small enough that categories overlap.
+        let vocabulary = (categories * 2).max(8);
+        let looks: Vec<Vec<String>> = (0..categories)
+            .map(|_| {
+                let mut v: Vec<String> = Vec::new();
+                while v.len() < 3 {
+                    let e = format!("f{}", rng.random_range(0..vocabulary));
+                    if !v.contains(&e) {
+                        v.push(e);
+                    }
+                }
+                v
+            })
+            .collect();
+        let colours = ["red", "green", "blue", "white", "black", "yellow", "brown", "grey"];
+
+        let mut world = Self {
+            params,
+            rooms: Vec::new(),
+            nodes: Vec::new(),
+            links: Vec::new(),
+            furniture: Vec::new(),
+            objects: Vec::new(),
+        };
+        for room in 0..params.rooms {
+            let count = rng.random_range(1..=3);
+            let first = world.nodes.len();
+            let ids: Vec<usize> = (first..first + count).collect();
+            for _ in 0..count {
+                world.nodes.push(NavNode { room });
+            }
+            for pair in ids.windows(2) {
+                world.links.push((pair[0], pair[1], 0.9));
+            }
+            if room > 0 {
+                // A door to a recent room: corridors make long chains with
+                // side rooms, as buildings have.
+                let back = rng.random_range(1..=room.min(3));
+                let other = &world.rooms[room - back];
+                let a = other[rng.random_range(0..other.len())];
+                world.links.push((a, ids[0], 0.8));
+                if room > 3 && rng.random_bool(params.extra_door) {
+                    let r = rng.random_range(0..room - 1);
+                    let b = world.rooms[r][0];
+                    world.links.push((b, ids[count - 1], 0.7));
+                }
+            }
+            world.rooms.push(ids.clone());
+            for _ in 0..rng.random_range(2..=5) {
+                let f = world.furniture.len();
+                let node = ids[rng.random_range(0..ids.len())];
+                world.furniture.push(Furniture {
+                    room,
+                    node,
+                    objects: Vec::new(),
+                });
+                for _ in 0..rng.random_range(0..=4) {
+                    let o = world.objects.len();
+                    let category = rng.random_range(0..categories);
+                    let mut features = looks[category].clone();
+                    features.push(colours[rng.random_range(0..colours.len())].to_owned());
+                    world.objects.push(Object {
+                        furniture: f,
+                        category,
+                        features,
+                        on_weight: round(rng.random_range(0.6..0.9)),
+                        relations: Vec::new(),
+                    });
+                    world.furniture[f].objects.push(o);
+                }
+                let row = world.furniture[f].objects.clone();
+                for pair in row.windows(2) {
+                    let w = round(rng.random_range(0.5..0.8));
+                    world.objects[pair[0]].relations.push((Placement::Left, pair[1], w));
+                }
+                if row.len() >= 2 && rng.random_bool(0.25) {
+                    let w = round(rng.random_range(0.4..0.7));
+                    world.objects[row[0]].relations.push((Placement::Behind, row[1], w));
+                }
+            }
+        }
+        world
+    }
+
+    /// The IRI of node `i`.
+    #[must_use]
+    pub fn node_iri(i: usize) -> String {
+        format!("{NAMESPACE}node{i}")
+    }
+
+    /// The IRI of room `i`.
+    #[must_use]
+    pub fn room_iri(i: usize) -> String {
+        format!("{NAMESPACE}room{i}")
+    }
+
+    /// The IRI of furniture `i`.
+    #[must_use]
+    pub fn furniture_iri(i: usize) -> String {
+        format!("{NAMESPACE}furniture{i}")
+    }
+
+    /// The IRI of object `i`.
+    #[must_use]
+    pub fn object_iri(i: usize) -> String {
+        format!("{NAMESPACE}object{i}")
+    }
+
+    /// The knowledge base as Turtle 1.2 in the OMRKF ontology.
+    #[must_use]
+    pub fn to_turtle(&self) -> String {
+        let mut t = String::with_capacity(self.objects.len() * 400 + 1024);
+        t.push_str("@prefix w: <http://example.org/world#> .\n");
+        t.push_str("@prefix omrkf: <https://w3id.org/wasn/omrkf#> .\n");
+        t.push_str("@prefix wasn: <https://w3id.org/wasn#> .\n\n");
+        let ann = |w: f64| format!("{{| wasn:weight {w} |}}");
+        for (r, nodes) in self.rooms.iter().enumerate() {
+            let _ = writeln!(t, "w:room{r} a omrkf:Room .");
+            for n in nodes {
+                let _ = writeln!(t, "w:node{n} a omrkf:TopologicalNode ; omrkf:in w:room{r} {} .", ann(0.9));
+            }
+        }
+        for (a, b, w) in &self.links {
+            let _ = writeln!(t, "w:node{a} omrkf:connectedTo w:node{b} {} .", ann(*w));
+        }
+        for (i, f) in self.furniture.iter().enumerate() {
+            let _ = writeln!(
+                t,
+                "w:furniture{i} a omrkf:Furniture ; omrkf:in w:room{} {} ; omrkf:near w:node{} {} .",
+                f.room,
+                ann(0.9),
+                f.node,
+                ann(0.8)
+            );
+        }
+        for (i, o) in self.objects.iter().enumerate() {
+            let elements: Vec<String> = o.features.iter().map(|e| format!("\"{e}\"")).collect();
+            let _ = writeln!(
+                t,
+                "w:object{i} a omrkf:PhysicalObject ; omrkf:on w:furniture{} {} ; omrkf:hasFeature w:model{i} .",
+                o.furniture,
+                ann(o.on_weight)
+            );
+            let _ = writeln!(t, "w:model{i} a omrkf:Feature ; omrkf:element {} .", elements.join(", "));
+            for (p, other, w) in &o.relations {
+                let p = match p {
+                    Placement::Left => "left",
+                    Placement::Behind => "behind",
+                };
+                let _ = writeln!(t, "w:object{i} omrkf:{p} w:object{other} {} .", ann(*w));
+            }
+        }
+        t
+    }
+}
+
+fn round(x: f64) -> f64 {
+    (x * 100.0).round() / 100.0
+}
