@@ -80,6 +80,27 @@ impl Csr {
             .zip(self.weights[lo..hi].iter().copied())
     }
 
+    /// Sets the weight of the one edge `from → to`. Returns false (and
+    /// changes nothing) unless exactly one such edge exists.
+    ///
+    /// # Complexity
+    /// **O(in-degree of `to`)**.
+    pub fn set_weight(&mut self, from: u32, to: u32, weight: f32) -> bool {
+        assert!((0.0..=1.0).contains(&weight), "weight {weight} outside [0,1]");
+        let (lo, hi) = (
+            self.offsets[to as usize] as usize,
+            self.offsets[to as usize + 1] as usize,
+        );
+        let mut hits = (lo..hi).filter(|&k| self.sources[k] == from);
+        match (hits.next(), hits.next()) {
+            (Some(k), None) => {
+                self.weights[k] = weight;
+                true
+            }
+            _ => false,
+        }
+    }
+
     /// One pass of eq. (9) over every node: `next[i] = Σ_j w_ij · output[j]`.
     ///
     /// # Complexity
@@ -95,6 +116,104 @@ impl Csr {
             }
             *slot = sum;
         }
+    }
+}
+
+impl Csr {
+    /// [`Csr::pull`] with rows split over rayon's threads. Pays from about
+    /// 1e5 edges on two cores (`docs/performance.md`).
+    pub fn pull_parallel(&self, output: &[f32], next: &mut [f32]) {
+        use rayon::prelude::*;
+        const ROWS: usize = 4096;
+        next.par_chunks_mut(ROWS).enumerate().for_each(|(c, chunk)| {
+            let base = c * ROWS;
+            for (r, slot) in chunk.iter_mut().enumerate() {
+                let i = base + r;
+                let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+                let mut sum = 0f32;
+                for k in lo..hi {
+                    sum += self.weights[k] * output[self.sources[k] as usize];
+                }
+                *slot = sum;
+            }
+        });
+    }
+
+    /// The memory-traffic floor of a pass: the same index arrays read and the
+    /// same random 4-byte gathers, without the multiply-add. Returns a
+    /// checksum so the gathers cannot be optimised away.
+    #[must_use]
+    pub fn gather_bound(&self, output: &[f32]) -> u32 {
+        let mut acc = 0u32;
+        for i in 0..self.node_count() {
+            let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+            for &s in &self.sources[lo..hi] {
+                acc ^= output[s as usize].to_bits();
+            }
+        }
+        acc
+    }
+
+    /// A breadth-first order of the nodes (by increasing degree within each
+    /// level, as Cuthill–McKee does): neighbours get nearby ids, so the
+    /// gathers of a pass hit cache. Returns `order[new] = old`.
+    ///
+    /// # Complexity
+    /// **O(|V| log |V| + |E|)**.
+    #[must_use]
+    pub fn bfs_order(&self) -> Vec<u32> {
+        let n = self.node_count();
+        let degree = |i: usize| self.offsets[i + 1] - self.offsets[i];
+        let mut seen = vec![false; n];
+        let mut order = Vec::with_capacity(n);
+        let mut starts: Vec<u32> = (0..n as u32).collect();
+        starts.sort_by_key(|&i| degree(i as usize));
+        let mut next = Vec::new();
+        for s in starts {
+            if seen[s as usize] {
+                continue;
+            }
+            seen[s as usize] = true;
+            let mut head = order.len();
+            order.push(s);
+            while head < order.len() {
+                let v = order[head] as usize;
+                head += 1;
+                next.clear();
+                let (lo, hi) = (self.offsets[v] as usize, self.offsets[v + 1] as usize);
+                for &u in &self.sources[lo..hi] {
+                    if !seen[u as usize] {
+                        seen[u as usize] = true;
+                        next.push(u);
+                    }
+                }
+                next.sort_by_key(|&u| degree(u as usize));
+                order.extend_from_slice(&next);
+            }
+        }
+        order
+    }
+
+    /// The same graph with node `order[new]` renamed `new`.
+    ///
+    /// # Panics
+    /// When `order` is not a permutation of the node ids.
+    #[must_use]
+    pub fn permuted(&self, order: &[u32]) -> Self {
+        let n = self.node_count();
+        assert_eq!(order.len(), n);
+        let mut new_id = vec![u32::MAX; n];
+        for (new, &old) in order.iter().enumerate() {
+            new_id[old as usize] = new as u32;
+        }
+        assert!(new_id.iter().all(|&x| x != u32::MAX), "not a permutation");
+        let mut edges = Vec::with_capacity(self.edge_count());
+        for to in 0..n {
+            for (from, w) in self.incoming(to as u32) {
+                edges.push((new_id[from as usize], new_id[to], w));
+            }
+        }
+        Self::from_edges(n, &edges)
     }
 }
 
@@ -190,6 +309,33 @@ pub fn spread<'s>(
     }
     for _ in 0..params.waves {
         graph.pull(&scratch.output, &mut scratch.activation);
+        for (o, a) in scratch.output.iter_mut().zip(&scratch.activation) {
+            *o = params.decay * a.min(1.0);
+        }
+        for s in sources {
+            scratch.output[s.node as usize] = s.output;
+        }
+    }
+    &scratch.activation
+}
+
+/// [`spread`] with each wave's pass split over rayon's threads.
+pub fn spread_parallel<'s>(
+    graph: &Csr,
+    sources: &[Source],
+    params: Params,
+    scratch: &'s mut Scratch,
+) -> &'s [f32] {
+    let n = graph.node_count();
+    scratch.output.clear();
+    scratch.output.resize(n, 0.0);
+    scratch.activation.clear();
+    scratch.activation.resize(n, 0.0);
+    for s in sources {
+        scratch.output[s.node as usize] = s.output;
+    }
+    for _ in 0..params.waves {
+        graph.pull_parallel(&scratch.output, &mut scratch.activation);
         for (o, a) in scratch.output.iter_mut().zip(&scratch.activation) {
             *o = params.decay * a.min(1.0);
         }

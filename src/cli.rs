@@ -85,6 +85,12 @@ pub enum Command {
         #[arg(short, long)]
         output: Option<PathBuf>,
     },
+    /// Measure the engine and the store (see docs/performance.md).
+    Bench {
+        /// What to measure.
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
     /// A robot session: JSON-lines requests on stdin, responses on stdout.
     Session {
         #[command(flatten)]
@@ -119,6 +125,38 @@ pub enum Command {
         json: bool,
         #[command(flatten)]
         engine: EngineArgs,
+    },
+}
+
+/// The measurements of `wasn bench`.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Full activation passes against the gather bound and petgraph.
+    Activation {
+        /// Edge counts.
+        #[arg(long, value_delimiter = ',', default_value = "100000,1000000,10000000")]
+        edges: Vec<usize>,
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 9)]
+        runs: usize,
+        /// Also write each random graph's edge list here for benches/scipy_csr.py.
+        #[arg(long)]
+        edge_lists: Option<PathBuf>,
+    },
+    /// Improvisation cycles on on-disk stores of growing size.
+    Cycle {
+        /// World sizes in rooms (about 130 quads per room).
+        #[arg(long, value_delimiter = ',', default_value = "80,800,8000")]
+        rooms: Vec<usize>,
+        /// Episodes per size.
+        #[arg(long, default_value_t = 30)]
+        episodes: usize,
+    },
+    /// `wasn load` against oxigraph's bulk loader on the same file.
+    Load {
+        /// World size in rooms (7700 rooms ≈ 1e6 quads).
+        #[arg(long, default_value_t = 7700)]
+        rooms: usize,
     },
 }
 
@@ -276,6 +314,9 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         }
         return Ok(true);
     }
+    if let Command::Bench { what } = &cli.command {
+        return bench(what, out);
+    }
     let store = open_store(&cli)?;
     match cli.command {
         Command::Load { files, format } => load(&store, &files, format, out),
@@ -328,7 +369,9 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             writeln!(out, "{} problem(s)", problems.len())?;
             Ok(problems.is_empty())
         }
-        Command::Generate { .. } => unreachable!("handled before opening a store"),
+        Command::Generate { .. } | Command::Bench { .. } => {
+            unreachable!("handled before opening a store")
+        }
         Command::Session { engine } => {
             let mut session = engine.session(&store, true)?;
             if let Some(ep) = session.episode() {
@@ -410,6 +453,108 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             Ok(ok)
         }
     }
+}
+
+fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
+    use crate::bench;
+    let table = |header: &[&str]| {
+        let mut t = comfy_table::Table::new();
+        t.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
+        t.set_header(header.iter().copied());
+        t
+    };
+    match what {
+        BenchCommand::Activation {
+            edges,
+            runs,
+            edge_lists,
+        } => {
+            let mut t = table(&[
+                "graph", "edges", "gather ms", "CSR ms", "CSR/gather", "CSR ×2 threads",
+                "shuffled ids", "BFS-reordered", "petgraph ms", "petgraph/CSR", "10 waves+WTA ms",
+            ]);
+            for &e in edges {
+                for graph in ["random", "world"] {
+                    let r = bench::activation_row(graph, e, *runs);
+                    t.add_row([
+                        graph.to_owned(),
+                        r.edges.to_string(),
+                        format!("{:.2}", r.gather_ms),
+                        format!("{:.2}", r.csr_ms),
+                        format!("{:.2}", r.csr_ms / r.gather_ms),
+                        format!("{:.2}", r.csr_parallel_ms),
+                        format!("{:.2}", r.csr_shuffled_ms),
+                        format!("{:.2}", r.csr_reordered_ms),
+                        format!("{:.2}", r.petgraph_ms),
+                        format!("{:.2}", r.petgraph_ms / r.csr_ms),
+                        format!("{:.2}", r.waves10_wta_ms),
+                    ]);
+                    eprintln!("{graph} {e}: done");
+                }
+                if let Some(dir) = edge_lists {
+                    std::fs::create_dir_all(dir)?;
+                    let (n, list) = bench::random_graph(e, 7);
+                    bench::write_edge_list(&dir.join(format!("random-{e}.txt")), n, &list)?;
+                    let (n, list) = bench::world_graph(e, 7);
+                    bench::write_edge_list(&dir.join(format!("world-{e}.txt")), n, &list)?;
+                }
+            }
+            writeln!(out, "{t}")?;
+        }
+        BenchCommand::Cycle { rooms, episodes } => {
+            let mut t = table(&[
+                "quads", "cycles", "p50 ms", "p99 ms", "p50 / p50(smallest)", "goal p50 ms",
+                "first goal (snapshot) ms", "peak RSS MiB",
+            ]);
+            let mut base = None;
+            for &r in rooms {
+                let dir = tempfile_dir()?;
+                let row = bench::cycle_row(&dir, r, *episodes, 5)
+                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                let _ = std::fs::remove_dir_all(&dir);
+                let b = *base.get_or_insert(row.p50_ms);
+                t.add_row([
+                    row.quads.to_string(),
+                    row.cycles.to_string(),
+                    format!("{:.3}", row.p50_ms),
+                    format!("{:.3}", row.p99_ms),
+                    format!("{:.2}", row.p50_ms / b),
+                    format!("{:.2}", row.goal_p50_ms),
+                    format!("{:.0}", row.snapshot_ms),
+                    bench::peak_rss_mib().map_or_else(|| "-".into(), |m| format!("{m:.0}")),
+                ]);
+                eprintln!("{r} rooms: done");
+            }
+            writeln!(out, "{t}")?;
+        }
+        BenchCommand::Load { rooms } => {
+            let dir = tempfile_dir()?;
+            let row = bench::load_row(&dir, *rooms).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let _ = std::fs::remove_dir_all(&dir);
+            let mut t = table(&["quads", "wasn load s", "oxigraph bulk s", "throughput ratio", "peak RSS MiB"]);
+            t.add_row([
+                row.quads.to_string(),
+                format!("{:.2}", row.wasn_s),
+                format!("{:.2}", row.oxigraph_s),
+                format!("{:.2}", row.ratio),
+                bench::peak_rss_mib().map_or_else(|| "-".into(), |m| format!("{m:.0}")),
+            ]);
+            writeln!(out, "{t}")?;
+        }
+    }
+    Ok(true)
+}
+
+fn tempfile_dir() -> Result<PathBuf> {
+    let dir = std::env::temp_dir().join(format!(
+        "wasn-bench-{}-{}",
+        std::process::id(),
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos())
+    ));
+    std::fs::create_dir_all(&dir)?;
+    Ok(dir)
 }
 
 fn load(

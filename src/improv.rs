@@ -380,6 +380,8 @@ struct Snapshot {
     ids: HashMap<NamedNode, u32>,
     iris: Vec<NamedNode>,
     csr: Csr,
+    /// The pairs joined by more than one relation, with each one's weight.
+    parallel: HashMap<(u32, u32), Vec<(NamedNode, f32)>>,
 }
 
 #[derive(Debug, Clone)]
@@ -430,6 +432,49 @@ impl<'s> Engine<'s> {
         self.store
     }
 
+    /// Brings the caches up to date with an applied acquisition: the
+    /// snapshot's weights are patched in place (no rescan of the store) and
+    /// the changed nodes' neighbour lists are refetched on demand. New edges
+    /// (inferred relations) make the snapshot rebuild.
+    ///
+    /// # Errors
+    /// Storage failures while rereading the relation schema.
+    pub fn learned(&mut self, updates: &[WeightUpdate], new_edges: bool) -> Result<(), EngineError> {
+        let mut ok = !new_edges;
+        for u in updates {
+            let (oxigraph::model::NamedOrBlankNode::NamedNode(s), oxigraph::model::Term::NamedNode(o)) =
+                (&u.triple.subject, &u.triple.object)
+            else {
+                continue;
+            };
+            self.neighbours.remove(s);
+            self.neighbours.remove(o);
+            if !ok {
+                continue;
+            }
+            if let Some(snapshot) = self.snapshot.as_mut() {
+                match (snapshot.ids.get(s), snapshot.ids.get(o)) {
+                    (Some(&a), Some(&b)) => {
+                        let mut w = u.weight.get() as f32;
+                        if let Some(ws) = snapshot.parallel.get_mut(&(a.min(b), a.max(b))) {
+                            for x in ws.iter_mut().filter(|x| x.0 == u.triple.predicate) {
+                                x.1 = w;
+                            }
+                            w = ws.iter().map(|x| x.1).fold(0.0, f32::max);
+                        }
+                        ok &= snapshot.csr.set_weight(a, b, w)
+                            && (a == b || snapshot.csr.set_weight(b, a, w));
+                    }
+                    _ => ok = false,
+                }
+            }
+        }
+        if !ok {
+            self.snapshot = None;
+        }
+        Ok(())
+    }
+
     /// Forgets every cached view of the store (after it changed).
     pub fn invalidate(&mut self) -> Result<(), EngineError> {
         self.snapshot = None;
@@ -478,7 +523,9 @@ impl<'s> Engine<'s> {
             let edges = self.store.all_edges(&self.schema)?;
             let mut ids: HashMap<NamedNode, u32> = HashMap::new();
             let mut iris = Vec::new();
-            let mut list = Vec::with_capacity(edges.len() * 2);
+            // One association per pair of nodes: parallel relations (a left
+            // b, a behind b) count once, with the strongest weight.
+            let mut pairs: HashMap<(u32, u32), Vec<(NamedNode, f32)>> = HashMap::new();
             let skip = [omrkf::HAS_ACTION, omrkf::HAS_FEATURE];
             for e in &edges {
                 // Actions and features are not paths between places.
@@ -492,12 +539,28 @@ impl<'s> Engine<'s> {
                     })
                 };
                 let (a, b) = (id(&e.subject), id(&e.object));
-                let w = e.weight.get() as f32;
-                list.push((a, b, w));
-                list.push((b, a, w));
+                let key = (a.min(b), a.max(b));
+                pairs
+                    .entry(key)
+                    .or_default()
+                    .push((e.predicate.clone(), e.weight.get() as f32));
             }
+            let mut list = Vec::with_capacity(pairs.len() * 2);
+            for (&(a, b), ws) in &pairs {
+                let w = ws.iter().map(|x| x.1).fold(0.0, f32::max);
+                list.push((a, b, w));
+                if a != b {
+                    list.push((b, a, w));
+                }
+            }
+            pairs.retain(|_, ws| ws.len() > 1);
             let csr = Csr::from_edges(iris.len(), &list);
-            self.snapshot = Some(Snapshot { ids, iris, csr });
+            self.snapshot = Some(Snapshot {
+                ids,
+                iris,
+                csr,
+                parallel: pairs,
+            });
         }
         Ok(self.snapshot.as_ref().expect("just built"))
     }
@@ -673,7 +736,8 @@ impl<'s> Engine<'s> {
     ) -> Result<Vec<NamedNode>, EngineError> {
         let params = self.config.deliberation;
         let limit = self.config.subgoals;
-        let snapshot = self.snapshot()?.clone();
+        self.snapshot()?;
+        let snapshot = self.snapshot.as_ref().expect("built above");
         let Some(&g) = snapshot.ids.get(goal) else {
             return Ok(Vec::new());
         };
@@ -699,29 +763,33 @@ impl<'s> Engine<'s> {
             .map(|&node| Source { node, output: 1.0 })
             .collect();
         let from_inputs = activation::spread(&snapshot.csr, &sources, params, &mut self.scratch);
-        let mut scored: Vec<(f32, &NamedNode)> = from_goal
+        let mut scored: Vec<(f32, u32)> = from_goal
             .iter()
             .zip(from_inputs)
             .enumerate()
             .filter(|(i, _)| *i as u32 != g && !input_ids.contains(&(*i as u32)))
             .filter_map(|(i, (a, b))| {
                 let s = a * b;
-                (s > 0.0).then(|| (s, &snapshot.iris[i]))
+                (s > 0.0).then_some((s, i as u32))
             })
             .collect();
+        let iris = &snapshot.iris;
         scored.sort_by(|a, b| {
             b.0.total_cmp(&a.0)
-                .then_with(|| a.1.as_str().cmp(b.1.as_str()))
+                .then_with(|| iris[a.1 as usize].as_str().cmp(iris[b.1 as usize].as_str()))
         });
         let best = scored.first().map_or(0.0, |s| s.0);
         // Keep the subgoals that are about as strongly linked as the best.
+        let picked: Vec<NamedNode> = scored
+            .into_iter()
+            .take(limit)
+            .filter(|(s, _)| *s >= 0.5 * best)
+            .map(|(_, i)| iris[i as usize].clone())
+            .collect();
         let mut out = Vec::new();
-        for (s, iri) in scored.into_iter().take(limit) {
-            if s >= 0.5 * best {
-                let class = self.info(iri)?.class;
-                if class.is_cos() {
-                    out.push(iri.clone());
-                }
+        for iri in picked {
+            if self.info(&iri)?.class.is_cos() {
+                out.push(iri);
             }
         }
         Ok(out)

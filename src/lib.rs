@@ -13,3 +13,4 @@ pub mod store;
 pub mod transcript;
 pub mod vocab;
 pub mod world;
+pub mod bench;

@@ -344,7 +344,8 @@ impl<'s> Session<'s> {
                         *ep = backup;
                         return Err(e.into());
                     }
-                    self.engine.invalidate()?;
+                    let new_edges = !ep.inferred.is_empty();
+                    self.engine.learned(&updates, new_edges)?;
                 }
                 let iri = ep.iri.as_str().to_owned();
                 self.episode = None;

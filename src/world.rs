@@ -268,3 +268,42 @@ impl World {
 fn round(x: f64) -> f64 {
     (x * 100.0).round() / 100.0
 }
+
+/// The world's wASN as an undirected weighted graph on dense ids, in
+/// generation order (rooms, then their nodes, furniture and objects), which
+/// keeps neighbours close; edges both ways, as the engine spreads them.
+impl World {
+    /// `(node count, directed edges)`.
+    #[must_use]
+    pub fn graph(&self) -> (usize, Vec<(u32, u32, f32)>) {
+        let rooms = self.rooms.len();
+        let nodes = self.nodes.len();
+        let furniture = self.furniture.len();
+        let room_id = |r: usize| r as u32;
+        let node_id = |n: usize| (rooms + n) as u32;
+        let furniture_id = |f: usize| (rooms + nodes + f) as u32;
+        let object_id = |o: usize| (rooms + nodes + furniture + o) as u32;
+        let mut edges = Vec::new();
+        let mut both = |a: u32, b: u32, w: f64| {
+            edges.push((a, b, w as f32));
+            edges.push((b, a, w as f32));
+        };
+        for (n, node) in self.nodes.iter().enumerate() {
+            both(node_id(n), room_id(node.room), 0.9);
+        }
+        for &(a, b, w) in &self.links {
+            both(node_id(a), node_id(b), w);
+        }
+        for (f, fu) in self.furniture.iter().enumerate() {
+            both(furniture_id(f), room_id(fu.room), 0.9);
+            both(furniture_id(f), node_id(fu.node), 0.8);
+        }
+        for (o, ob) in self.objects.iter().enumerate() {
+            both(object_id(o), furniture_id(ob.furniture), ob.on_weight);
+            for &(_, other, w) in &ob.relations {
+                both(object_id(o), object_id(other), w);
+            }
+        }
+        (rooms + nodes + furniture + self.objects.len(), edges)
+    }
+}
