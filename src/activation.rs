@@ -86,7 +86,10 @@ impl Csr {
     /// # Complexity
     /// **O(in-degree of `to`)**.
     pub fn set_weight(&mut self, from: u32, to: u32, weight: f32) -> bool {
-        assert!((0.0..=1.0).contains(&weight), "weight {weight} outside [0,1]");
+        assert!(
+            (0.0..=1.0).contains(&weight),
+            "weight {weight} outside [0,1]"
+        );
         let (lo, hi) = (
             self.offsets[to as usize] as usize,
             self.offsets[to as usize + 1] as usize,
@@ -125,18 +128,20 @@ impl Csr {
     pub fn pull_parallel(&self, output: &[f32], next: &mut [f32]) {
         use rayon::prelude::*;
         const ROWS: usize = 4096;
-        next.par_chunks_mut(ROWS).enumerate().for_each(|(c, chunk)| {
-            let base = c * ROWS;
-            for (r, slot) in chunk.iter_mut().enumerate() {
-                let i = base + r;
-                let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
-                let mut sum = 0f32;
-                for k in lo..hi {
-                    sum += self.weights[k] * output[self.sources[k] as usize];
+        next.par_chunks_mut(ROWS)
+            .enumerate()
+            .for_each(|(c, chunk)| {
+                let base = c * ROWS;
+                for (r, slot) in chunk.iter_mut().enumerate() {
+                    let i = base + r;
+                    let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
+                    let mut sum = 0f32;
+                    for k in lo..hi {
+                        sum += self.weights[k] * output[self.sources[k] as usize];
+                    }
+                    *slot = sum;
                 }
-                *slot = sum;
-            }
-        });
+            });
     }
 
     /// The memory-traffic floor of a pass: the same index arrays read and the

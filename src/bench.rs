@@ -59,11 +59,7 @@ pub fn shuffled(n: usize, edges: &[(u32, u32, f32)], seed: u64) -> Vec<(u32, u32
 /// The straightforward petgraph implementation: a `Graph`, activation
 /// pushed along each node's out-edges, wave by wave.
 #[must_use]
-pub fn petgraph_spread(
-    graph: &Graph<(), f32>,
-    sources: &[Source],
-    params: Params,
-) -> Vec<f32> {
+pub fn petgraph_spread(graph: &Graph<(), f32>, sources: &[Source], params: Params) -> Vec<f32> {
     let n = graph.node_count();
     let mut output = vec![0f32; n];
     let mut act = vec![0f32; n];
@@ -157,7 +153,9 @@ pub fn activation_row(graph: &'static str, edges: usize, runs: usize) -> Activat
         std::hint::black_box(csr.gather_bound(std::hint::black_box(&output)));
     });
     let serial = median(runs, || csr.pull(std::hint::black_box(&output), &mut next));
-    let parallel = median(runs, || csr.pull_parallel(std::hint::black_box(&output), &mut next));
+    let parallel = median(runs, || {
+        csr.pull_parallel(std::hint::black_box(&output), &mut next)
+    });
     let shuffled_list = shuffled(n, &list, 11);
     let shuffled_csr = Csr::from_edges(n, &shuffled_list);
     let csr_shuffled = median(runs, || shuffled_csr.pull(&output, &mut next));
@@ -209,7 +207,11 @@ pub fn activation_row(graph: &'static str, edges: usize, runs: usize) -> Activat
 ///
 /// # Errors
 /// On IO errors.
-pub fn write_edge_list(path: &std::path::Path, n: usize, edges: &[(u32, u32, f32)]) -> std::io::Result<()> {
+pub fn write_edge_list(
+    path: &std::path::Path,
+    n: usize,
+    edges: &[(u32, u32, f32)],
+) -> std::io::Result<()> {
     use std::io::Write;
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
     writeln!(w, "{n}")?;
@@ -370,9 +372,15 @@ pub struct LoadRow {
 ///
 /// # Errors
 /// Store or IO failures.
-pub fn load_row(dir: &std::path::Path, rooms: usize) -> Result<LoadRow, Box<dyn std::error::Error>> {
+pub fn load_row(
+    dir: &std::path::Path,
+    rooms: usize,
+) -> Result<LoadRow, Box<dyn std::error::Error>> {
     let file = dir.join("world.ttl");
-    std::fs::write(&file, World::generate(WorldParams::rooms(rooms, 3)).to_turtle())?;
+    std::fs::write(
+        &file,
+        World::generate(WorldParams::rooms(rooms, 3)).to_turtle(),
+    )?;
     let t = Instant::now();
     let ours = Store::open(dir.join("wasn"))?;
     let report = ours.load(vec![LoadSource {

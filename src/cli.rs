@@ -470,8 +470,17 @@ fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             edge_lists,
         } => {
             let mut t = table(&[
-                "graph", "edges", "gather ms", "CSR ms", "CSR/gather", "CSR ×2 threads",
-                "shuffled ids", "BFS-reordered", "petgraph ms", "petgraph/CSR", "10 waves+WTA ms",
+                "graph",
+                "edges",
+                "gather ms",
+                "CSR ms",
+                "CSR/gather",
+                "CSR ×2 threads",
+                "shuffled ids",
+                "BFS-reordered",
+                "petgraph ms",
+                "petgraph/CSR",
+                "10 waves+WTA ms",
             ]);
             for &e in edges {
                 for graph in ["random", "world"] {
@@ -503,14 +512,20 @@ fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
         }
         BenchCommand::Cycle { rooms, episodes } => {
             let mut t = table(&[
-                "quads", "cycles", "p50 ms", "p99 ms", "p50 / p50(smallest)", "goal p50 ms",
-                "first goal (snapshot) ms", "peak RSS MiB",
+                "quads",
+                "cycles",
+                "p50 ms",
+                "p99 ms",
+                "p50 / p50(smallest)",
+                "goal p50 ms",
+                "first goal (snapshot) ms",
+                "peak RSS MiB",
             ]);
             let mut base = None;
             for &r in rooms {
                 let dir = tempfile_dir()?;
-                let row = bench::cycle_row(&dir, r, *episodes, 5)
-                    .map_err(|e| anyhow::anyhow!("{e}"))?;
+                let row =
+                    bench::cycle_row(&dir, r, *episodes, 5).map_err(|e| anyhow::anyhow!("{e}"))?;
                 let _ = std::fs::remove_dir_all(&dir);
                 let b = *base.get_or_insert(row.p50_ms);
                 t.add_row([
@@ -531,7 +546,13 @@ fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             let dir = tempfile_dir()?;
             let row = bench::load_row(&dir, *rooms).map_err(|e| anyhow::anyhow!("{e}"))?;
             let _ = std::fs::remove_dir_all(&dir);
-            let mut t = table(&["quads", "wasn load s", "oxigraph bulk s", "throughput ratio", "peak RSS MiB"]);
+            let mut t = table(&[
+                "quads",
+                "wasn load s",
+                "oxigraph bulk s",
+                "throughput ratio",
+                "peak RSS MiB",
+            ]);
             t.add_row([
                 row.quads.to_string(),
                 format!("{:.2}", row.wasn_s),

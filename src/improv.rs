@@ -439,11 +439,17 @@ impl<'s> Engine<'s> {
     ///
     /// # Errors
     /// Storage failures while rereading the relation schema.
-    pub fn learned(&mut self, updates: &[WeightUpdate], new_edges: bool) -> Result<(), EngineError> {
+    pub fn learned(
+        &mut self,
+        updates: &[WeightUpdate],
+        new_edges: bool,
+    ) -> Result<(), EngineError> {
         let mut ok = !new_edges;
         for u in updates {
-            let (oxigraph::model::NamedOrBlankNode::NamedNode(s), oxigraph::model::Term::NamedNode(o)) =
-                (&u.triple.subject, &u.triple.object)
+            let (
+                oxigraph::model::NamedOrBlankNode::NamedNode(s),
+                oxigraph::model::Term::NamedNode(o),
+            ) = (&u.triple.subject, &u.triple.object)
             else {
                 continue;
             };

@@ -1,6 +1,7 @@
 #![doc = include_str!("../README.md")]
 
 pub mod activation;
+pub mod bench;
 pub mod bop;
 pub mod cli;
 pub mod compare;
@@ -13,4 +14,3 @@ pub mod store;
 pub mod transcript;
 pub mod vocab;
 pub mod world;
-pub mod bench;

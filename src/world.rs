@@ -123,7 +123,9 @@ impl World {
                 v
             })
             .collect();
-        let colours = ["red", "green", "blue", "white", "black", "yellow", "brown", "grey"];
+        let colours = [
+            "red", "green", "blue", "white", "black", "yellow", "brown", "grey",
+        ];
 
         let mut world = Self {
             params,
@@ -182,11 +184,15 @@ impl World {
                 let row = world.furniture[f].objects.clone();
                 for pair in row.windows(2) {
                     let w = round(rng.random_range(0.5..0.8));
-                    world.objects[pair[0]].relations.push((Placement::Left, pair[1], w));
+                    world.objects[pair[0]]
+                        .relations
+                        .push((Placement::Left, pair[1], w));
                 }
                 if row.len() >= 2 && rng.random_bool(0.25) {
                     let w = round(rng.random_range(0.4..0.7));
-                    world.objects[row[0]].relations.push((Placement::Behind, row[1], w));
+                    world.objects[row[0]]
+                        .relations
+                        .push((Placement::Behind, row[1], w));
                 }
             }
         }
@@ -228,7 +234,11 @@ impl World {
         for (r, nodes) in self.rooms.iter().enumerate() {
             let _ = writeln!(t, "w:room{r} a omrkf:Room .");
             for n in nodes {
-                let _ = writeln!(t, "w:node{n} a omrkf:TopologicalNode ; omrkf:in w:room{r} {} .", ann(0.9));
+                let _ = writeln!(
+                    t,
+                    "w:node{n} a omrkf:TopologicalNode ; omrkf:in w:room{r} {} .",
+                    ann(0.9)
+                );
             }
         }
         for (a, b, w) in &self.links {
@@ -252,7 +262,11 @@ impl World {
                 o.furniture,
                 ann(o.on_weight)
             );
-            let _ = writeln!(t, "w:model{i} a omrkf:Feature ; omrkf:element {} .", elements.join(", "));
+            let _ = writeln!(
+                t,
+                "w:model{i} a omrkf:Feature ; omrkf:element {} .",
+                elements.join(", ")
+            );
             for (p, other, w) in &o.relations {
                 let p = match p {
                     Placement::Left => "left",

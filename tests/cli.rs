@@ -463,11 +463,15 @@ fn replay_prints_the_transcript_of_the_paper_scenario() -> Result {
         .assert()
         .success()
         .stdout(predicate::str::contains("searching: omrkf:goto(Node_2)"))
-        .stdout(predicate::str::contains("omrkf:recognizeObject(Coffee_1)  [epistemic]"))
+        .stdout(predicate::str::contains(
+            "omrkf:recognizeObject(Coffee_1)  [epistemic]",
+        ))
         .stdout(predicate::str::contains("omrkf:lookAround(Cocoball_1)"))
         .stdout(predicate::str::contains("goal_reached"))
         .stdout(predicate::str::contains("# Section V"))
-        .stdout(predicate::str::contains("Milk_1 omrkf:right Cocoball_1: 0.770 → 0.793"));
+        .stdout(predicate::str::contains(
+            "Milk_1 omrkf:right Cocoball_1: 0.770 → 0.793",
+        ));
     Ok(())
 }
 
@@ -491,9 +495,17 @@ fn session_speaks_json_lines_and_survives_bad_lines() -> Result {
         .collect();
     assert_eq!(lines.len(), 4);
     assert_eq!(lines[0]["status"], "searching");
-    assert_eq!(lines[0]["recommendation"]["target"], "http://example.org/home#Node_2");
+    assert_eq!(
+        lines[0]["recommendation"]["target"],
+        "http://example.org/home#Node_2"
+    );
     assert_eq!(lines[1]["status"], "error");
-    assert!(lines[1]["error"].as_str().unwrap().contains("malformed request"));
+    assert!(
+        lines[1]["error"]
+            .as_str()
+            .unwrap()
+            .contains("malformed request")
+    );
     assert_eq!(lines[2]["status"], "goal_reached");
     assert_eq!(lines[3]["status"], "finished");
     Ok(())
@@ -519,10 +531,18 @@ fn recommend_answers_once_and_rejects_unknown_iris() -> Result {
         .success()
         .stdout(predicate::str::contains("searching: omrkf:goto(Node_2)"));
     wasn(&store)
-        .args(["recommend", "--goal", "http://example.org/home#Nope", "--at", "http://example.org/home#Node_1"])
+        .args([
+            "recommend",
+            "--goal",
+            "http://example.org/home#Nope",
+            "--at",
+            "http://example.org/home#Node_1",
+        ])
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("unknown IRI <http://example.org/home#Nope>"));
+        .stderr(predicate::str::contains(
+            "unknown IRI <http://example.org/home#Nope>",
+        ));
     assert_eq!(before, dump(&store), "recommend writes nothing");
     Ok(())
 }

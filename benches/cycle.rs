@@ -1,0 +1,58 @@
+//! One improvisation cycle (grounding, growth, activation, WTA; no
+//! write-back) on generated worlds of growing size in memory, against the
+//! smallest world as the baseline. `wasn bench cycle` measures the same on
+//! RocksDB with the write-back and reports p50/p99.
+
+use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
+use wasn::improv::{Config, Engine, Observation};
+use wasn::store::Store;
+use wasn::world::{World, WorldParams};
+
+fn cycle(c: &mut Criterion) {
+    let mut group = c.benchmark_group("cycle");
+    group.sample_size(30);
+    for rooms in [80usize, 800, 8000] {
+        let world = World::generate(WorldParams::rooms(rooms, 5));
+        let store = Store::in_memory().unwrap();
+        store.load_turtle("world.ttl", &world.to_turtle()).unwrap();
+        let quads = store.len().unwrap();
+        let mut engine = Engine::new(&store, Config::default()).unwrap();
+        let target = world.objects.len() / 2;
+        let room = world.furniture[world.objects[target].furniture].room;
+        let start = world.rooms[room.saturating_sub(2)][0];
+        let iri = |s: String| oxigraph::model::NamedNode::new(s).unwrap();
+        let at = Observation {
+            at: Some(iri(World::node_iri(start))),
+            ..Observation::default()
+        };
+        let (episode, _) = engine
+            .start(
+                iri("urn:wasn:episode:bench".into()),
+                &iri(World::object_iri(target)),
+                None,
+                &at,
+                "2026-01-01T00:00:00Z",
+            )
+            .unwrap();
+        let next = world.rooms[room][0];
+        let obs = Observation {
+            at: Some(iri(World::node_iri(next))),
+            ..Observation::default()
+        };
+        group.bench_function(BenchmarkId::new("observe", quads), |b| {
+            b.iter_batched(
+                || episode.clone(),
+                |mut ep| {
+                    engine
+                        .observe(&mut ep, &obs, "2026-01-01T00:00:01Z")
+                        .unwrap()
+                },
+                BatchSize::SmallInput,
+            )
+        });
+    }
+    group.finish();
+}
+
+criterion_group!(benches, cycle);
+criterion_main!(benches);
