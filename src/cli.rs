@@ -152,6 +152,21 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 30)]
         episodes: usize,
     },
+    /// Task success of six agents in the household simulator (docs/benchmarks.md).
+    Tasks {
+        /// A small grid that runs in under a minute.
+        #[arg(long)]
+        quick: bool,
+        /// Seed: the same seed gives the same table (latencies aside).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write results.csv, results.json and SVG plots here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Episodes per cell (overrides the grid's).
+        #[arg(long)]
+        episodes: Option<usize>,
+    },
     /// `wasn load` against oxigraph's bulk loader on the same file.
     Load {
         /// World size in rooms (7700 rooms ≈ 1e6 quads).
@@ -541,6 +556,32 @@ fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
                 eprintln!("{r} rooms: done");
             }
             writeln!(out, "{t}")?;
+        }
+        BenchCommand::Tasks {
+            quick,
+            seed,
+            out: dir,
+            episodes,
+        } => {
+            let mut grid = if *quick {
+                crate::report::Grid::quick(*seed)
+            } else {
+                crate::report::Grid::full(*seed)
+            };
+            if let Some(e) = episodes {
+                grid.episodes = *e;
+            }
+            let rows = crate::report::run(
+                &grid,
+                crate::sim::Dynamics::default(),
+                std::io::stderr().is_terminal(),
+            )
+            .map_err(|e| anyhow::anyhow!(e))?;
+            writeln!(out, "{}", crate::report::table(&rows))?;
+            if let Some(dir) = dir {
+                crate::report::write(dir, &grid, &rows).map_err(|e| anyhow::anyhow!("{e}"))?;
+                writeln!(out, "wrote {}", dir.display())?;
+            }
         }
         BenchCommand::Load { rooms } => {
             let dir = tempfile_dir()?;

@@ -35,6 +35,10 @@ pub struct Config {
     pub match_threshold: f64,
     /// η of eq. (12).
     pub learning_rate: f64,
+    /// Dummy nodes for inputs that match nothing (this paper). Off, an
+    /// unmatched individual is taken at face value and copied into the BoP,
+    /// and an unmatched feature set is dropped: the authors' 2008 method.
+    pub dummies: bool,
 }
 
 impl Default for Config {
@@ -50,6 +54,7 @@ impl Default for Config {
             iteration_limit: 20,
             match_threshold: 0.75,
             learning_rate: 0.1,
+            dummies: true,
         }
     }
 }
@@ -181,7 +186,8 @@ pub struct Grounding {
     pub matched: Option<String>,
     /// SIM of the match (eq. 7; 1 for a named individual).
     pub sim: f64,
-    /// `bop`, `neighbours`, `growth`, `dummy`, `confirmed` or `retracted`.
+    /// `bop`, `neighbours`, `growth`, `dummy`, `confirmed`, `retracted`, or
+    /// without dummy nodes `accepted` and `unmatched`.
     pub via: &'static str,
     /// Growth steps used.
     pub growth: usize,
@@ -1265,6 +1271,18 @@ impl<'s> Engine<'s> {
                 break;
             }
         }
+        if !self.config.dummies {
+            let id = self.add_node(ep, x)?.expect("validated COS node");
+            self.expand(ep, id)?;
+            Self::mark_input(ep, &label, id, 1.0);
+            return Ok(Grounding {
+                input: label,
+                matched: Some(x.as_str().to_owned()),
+                sim: 1.0,
+                via: "accepted",
+                growth: self.config.growth_limit,
+            });
+        }
         let class = self.info(x)?.class;
         self.make_dummy(ep, DummyInput::Named(x.clone()), class, time, new_dummies)?;
         Ok(Grounding {
@@ -1331,6 +1349,15 @@ impl<'s> Engine<'s> {
             if frontier.is_empty() {
                 break;
             }
+        }
+        if !self.config.dummies {
+            return Ok(Grounding {
+                input: label,
+                matched: None,
+                sim: 0.0,
+                via: "unmatched",
+                growth: self.config.growth_limit,
+            });
         }
         self.make_dummy(
             ep,

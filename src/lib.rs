@@ -14,3 +14,5 @@ pub mod store;
 pub mod transcript;
 pub mod vocab;
 pub mod world;
+pub mod sim;
+pub mod report;
