@@ -25,7 +25,8 @@ pub struct Config {
     pub activation: Params,
     /// Waves and decay over the whole wASN in the initial deliberation.
     pub deliberation: Params,
-    /// At most this many subgoals from the initial deliberation.
+    /// Whether the initial deliberation looks for subgoals (0 turns it
+    /// off; any other value keeps the chain through the best meeting node).
     pub subgoals: usize,
     /// Growth steps before an unmatched input gets a dummy (the paper: 3).
     pub growth_limit: usize,
@@ -211,7 +212,8 @@ pub struct DummyView {
 pub struct Explanation {
     /// One sentence.
     pub reason: String,
-    /// The strongest COS activations (eq. 9), best first.
+    /// The strongest COS link scores, best first: the product of the
+    /// activation (eq. 9) spread from the goal side and from the input side.
     pub top_activations: Vec<Scored>,
     /// The winner's action activations (eq. 11), best first.
     pub action_activations: Vec<Scored>,
@@ -557,8 +559,12 @@ impl<'s> Engine<'s> {
                     .or_default()
                     .push((e.predicate.clone(), e.weight.get() as f32));
             }
+            // In id order: the pass sums in the same order every run.
+            let mut keys: Vec<(u32, u32)> = pairs.keys().copied().collect();
+            keys.sort_unstable();
             let mut list = Vec::with_capacity(pairs.len() * 2);
-            for (&(a, b), ws) in &pairs {
+            for (a, b) in keys {
+                let ws = &pairs[&(a, b)];
                 let w = ws.iter().map(|x| x.1).fold(0.0, f32::max);
                 list.push((a, b, w));
                 if a != b {
@@ -739,15 +745,18 @@ impl<'s> Engine<'s> {
         Ok(self.store.is_epistemic(action)?)
     }
 
-    /// The deliberation subgoals: nodes with the highest product of the
-    /// activation spread from the goal and from the inputs (both > 0).
+    /// The deliberation subgoals (IV.A): the nodes linking the inputs to the
+    /// goal. Activation spreads over the whole wASN from the goal and from
+    /// the inputs; the node where the product of the two is highest is where
+    /// the wavefronts meet, and the subgoals are the shortest chain through
+    /// it, from the input side to the goal. The waves double (up to 48) until
+    /// the fronts meet.
     fn deliberate(
         &mut self,
         goal: &NamedNode,
         inputs: &[NamedNode],
     ) -> Result<Vec<NamedNode>, EngineError> {
-        let params = self.config.deliberation;
-        let limit = self.config.subgoals;
+        let mut params = self.config.deliberation;
         self.snapshot()?;
         let snapshot = self.snapshot.as_ref().expect("built above");
         let Some(&g) = snapshot.ids.get(goal) else {
@@ -757,50 +766,58 @@ impl<'s> Engine<'s> {
             .iter()
             .filter_map(|i| snapshot.ids.get(i).copied())
             .collect();
-        if input_ids.is_empty() || limit == 0 {
+        if input_ids.is_empty() || self.config.subgoals == 0 {
             return Ok(Vec::new());
         }
-        let from_goal = activation::spread(
-            &snapshot.csr,
-            &[Source {
-                node: g,
-                output: 1.0,
-            }],
-            params,
-            &mut self.scratch,
-        )
-        .to_vec();
-        let sources: Vec<Source> = input_ids
-            .iter()
-            .map(|&node| Source { node, output: 1.0 })
-            .collect();
-        let from_inputs = activation::spread(&snapshot.csr, &sources, params, &mut self.scratch);
-        let mut scored: Vec<(f32, u32)> = from_goal
-            .iter()
-            .zip(from_inputs)
-            .enumerate()
-            .filter(|(i, _)| *i as u32 != g && !input_ids.contains(&(*i as u32)))
-            .filter_map(|(i, (a, b))| {
-                let s = a * b;
-                (s > 0.0).then_some((s, i as u32))
-            })
-            .collect();
-        let iris = &snapshot.iris;
-        scored.sort_by(|a, b| {
-            b.0.total_cmp(&a.0)
-                .then_with(|| iris[a.1 as usize].as_str().cmp(iris[b.1 as usize].as_str()))
-        });
-        let best = scored.first().map_or(0.0, |s| s.0);
-        // Keep the subgoals that are about as strongly linked as the best.
-        let picked: Vec<NamedNode> = scored
+        let meeting = loop {
+            let from_goal = activation::spread(
+                &snapshot.csr,
+                &[Source {
+                    node: g,
+                    output: 1.0,
+                }],
+                params,
+                &mut self.scratch,
+            )
+            .to_vec();
+            let sources: Vec<Source> = input_ids
+                .iter()
+                .map(|&node| Source { node, output: 1.0 })
+                .collect();
+            let from_inputs =
+                activation::spread(&snapshot.csr, &sources, params, &mut self.scratch);
+            let iris = &snapshot.iris;
+            let best = from_goal
+                .iter()
+                .zip(from_inputs)
+                .enumerate()
+                .filter(|(i, _)| *i as u32 != g && !input_ids.contains(&(*i as u32)))
+                .map(|(i, (a, b))| (a * b, i as u32))
+                .filter(|(s, _)| *s > 0.0)
+                .max_by(|a, b| {
+                    a.0.total_cmp(&b.0)
+                        .then_with(|| iris[b.1 as usize].as_str().cmp(iris[a.1 as usize].as_str()))
+                });
+            match best {
+                Some((_, m)) => break Some(m),
+                None if params.waves < 48 => params.waves = (params.waves * 2).min(48),
+                None => break None,
+            }
+        };
+        let Some(m) = meeting else {
+            return Ok(Vec::new());
+        };
+        // The chain input … m … goal, by hops.
+        let mut chain = shortest_path(&snapshot.csr, &input_ids, m);
+        chain.extend(shortest_path(&snapshot.csr, &[m], g).into_iter().skip(1));
+        let picked: Vec<NamedNode> = chain
             .into_iter()
-            .take(limit)
-            .filter(|(s, _)| *s >= 0.5 * best)
-            .map(|(_, i)| iris[i as usize].clone())
+            .filter(|&i| i != g && !input_ids.contains(&i))
+            .map(|i| snapshot.iris[i as usize].clone())
             .collect();
         let mut out = Vec::new();
         for iri in picked {
-            if self.info(&iri)?.class.is_cos() {
+            if self.info(&iri)?.class.is_cos() && !out.contains(&iri) {
                 out.push(iri);
             }
         }
@@ -844,8 +861,15 @@ impl<'s> Engine<'s> {
         // The last recommendation is carried out, unless it was a goto whose
         // destination the robot has not reached yet.
         if let Some((target, action)) = ep.last.take() {
-            let en_route =
-                action == omrkf::GOTO && observation.at.as_ref() != Some(&ep.bop.node(target).iri);
+            let arrived = observation.at.as_ref().is_some_and(|at| {
+                *at == ep.bop.node(target).iri
+                    || ep.bop.id(at).is_some_and(|a| {
+                        ep.bop.edges_of(a).any(|(e, other)| {
+                            other == target && e.from == a && e.predicate == omrkf::IN
+                        })
+                    })
+            });
+            let en_route = action == omrkf::GOTO && !arrived;
             if en_route {
                 ep.last = Some((target, action));
             } else {
@@ -971,6 +995,46 @@ impl<'s> Engine<'s> {
             })
             .collect();
         ep.last_output.clone_from(&output);
+        // The WTA score: where the goal's activation and the inputs' meet.
+        // A plain sum lets everything near the robot outshine the nodes that
+        // lead to the goal (see docs/algorithm.md).
+        let goal_side: Vec<Source> = sources
+            .iter()
+            .copied()
+            .filter(|s| s.node == ep.goal_id || ep.subgoals.contains(&s.node))
+            .collect();
+        let input_side: Vec<Source> = sources
+            .iter()
+            .copied()
+            .filter(|s| Some(s.node) == ep.location || ep.current_inputs.contains(&s.node))
+            .collect();
+        // A clamped node's own full activation counts on its side (the
+        // paper assigns it to subgoals and to input COS nodes): a subgoal
+        // stays the way to the goal, and a perceived node beats one merely
+        // near the robot.
+        let mut from_goal =
+            activation::spread(&csr, &goal_side, params, &mut self.scratch).to_vec();
+        for &s in &ep.subgoals {
+            from_goal[s as usize] += 1.0;
+        }
+        let score: Vec<f32> = if input_side.is_empty() {
+            from_goal
+        } else {
+            let mut from_inputs =
+                activation::spread(&csr, &input_side, params, &mut self.scratch).to_vec();
+            for &i in &ep.current_inputs {
+                for (e, matched) in ep.bop.edges_of(i) {
+                    if e.kind == EdgeKind::Grounding {
+                        from_inputs[matched as usize] += e.weight.get() as f32;
+                    }
+                }
+            }
+            from_goal
+                .iter()
+                .zip(&from_inputs)
+                .map(|(g, i)| g * i)
+                .collect()
+        };
 
         let order = ep.bop.live_by_iri();
         let mut top: Vec<Scored> = order
@@ -978,7 +1042,7 @@ impl<'s> Engine<'s> {
             .filter(|&&id| ep.bop.node(id).class.is_cos() && !ep.bop.node(id).roles.dummy)
             .map(|&id| Scored {
                 node: ep.bop.node(id).iri.as_str().to_owned(),
-                activation: act[id as usize],
+                activation: score[id as usize],
             })
             .collect();
         top.sort_by(|a, b| b.activation.total_cmp(&a.activation));
@@ -1007,7 +1071,7 @@ impl<'s> Engine<'s> {
                 .copied()
                 .filter(|&id| self.is_candidate(ep, id))
                 .collect();
-            let Some(winner) = activation::winner(&act, candidates) else {
+            let Some(winner) = activation::winner(&score, candidates) else {
                 ep.status = Status::GaveUp;
                 return Ok(self.gave_up(
                     ep,
@@ -1023,7 +1087,7 @@ impl<'s> Engine<'s> {
             let reason = format!(
                 "{} wins the COS activation ({:.3}) and {} its actions ({:.3})",
                 ep.bop.node(winner).iri,
-                act[winner as usize],
+                score[winner as usize],
                 best.0,
                 best.1
             );
@@ -1223,6 +1287,12 @@ impl<'s> Engine<'s> {
         ep.current_inputs.push(input);
         let best = ep.inputs_seen.entry(matched).or_insert(0.0);
         *best = best.max(sim);
+        // A recognition that named the node (SIM = 1) has just done what
+        // recognizeObject would do.
+        if sim >= 1.0 {
+            ep.done
+                .insert((matched, omrkf::RECOGNIZE_OBJECT.into_owned()));
+        }
         let goal = ep.goal_id;
         ep.subgoals.retain(|&s| s != matched || s == goal);
     }
@@ -1641,6 +1711,39 @@ impl<'s> Engine<'s> {
             updates,
         ))
     }
+}
+
+/// The shortest chain (by hops) from any of `from` to `to`, both ends
+/// included; `[to]` alone when unreachable.
+fn shortest_path(graph: &Csr, from: &[u32], to: u32) -> Vec<u32> {
+    let mut parent = vec![u32::MAX; graph.node_count()];
+    let mut queue = std::collections::VecDeque::new();
+    for &f in from {
+        parent[f as usize] = f;
+        queue.push_back(f);
+    }
+    while let Some(v) = queue.pop_front() {
+        if v == to {
+            break;
+        }
+        for (u, _) in graph.incoming(v) {
+            if parent[u as usize] == u32::MAX {
+                parent[u as usize] = v;
+                queue.push_back(u);
+            }
+        }
+    }
+    if parent[to as usize] == u32::MAX {
+        return vec![to];
+    }
+    let mut path = vec![to];
+    let mut v = to;
+    while parent[v as usize] != v {
+        v = parent[v as usize];
+        path.push(v);
+    }
+    path.reverse();
+    path
 }
 
 fn describe_input(input: &DummyInput) -> String {

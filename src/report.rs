@@ -53,7 +53,11 @@ impl Grid {
         for &rooms in &self.rooms {
             for &p_move in &self.p_move {
                 for &p_fp in &self.p_fp {
-                    out.push(Cell { rooms, p_move, p_fp });
+                    out.push(Cell {
+                        rooms,
+                        p_move,
+                        p_fp,
+                    });
                 }
             }
         }
@@ -73,9 +77,19 @@ pub fn run(grid: &Grid, dynamics: Dynamics, progress: bool) -> Result<Vec<Summar
         indicatif::ProgressBar::hidden()
     };
     let mut all = Vec::new();
-    for (i, cell) in cells.iter().enumerate() {
-        bar.set_message(format!("rooms {} p_move {} p_fp {}", cell.rooms, cell.p_move, cell.p_fp));
-        all.extend(run_cell(*cell, grid.episodes, grid.seed.wrapping_add(i as u64 * 7919), dynamics)?);
+    for cell in &cells {
+        bar.set_message(format!(
+            "rooms {} p_move {} p_fp {}",
+            cell.rooms, cell.p_move, cell.p_fp
+        ));
+        // One world per size and the same episode seeds in every cell, so
+        // cells differ only in their rates (common random numbers).
+        all.extend(run_cell(
+            *cell,
+            grid.episodes,
+            grid.seed.wrapping_add(cell.rooms as u64),
+            dynamics,
+        )?);
         bar.inc(1);
     }
     bar.finish_and_clear();
@@ -88,8 +102,18 @@ pub fn table(rows: &[Summary]) -> comfy_table::Table {
     let mut t = comfy_table::Table::new();
     t.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
     t.set_header([
-        "rooms", "p_move", "p_fp", "agent", "success", "95% CI", "cost", "cost/oracle",
-        "epistemic", "FP failures", "p50 ms", "p99 ms",
+        "rooms",
+        "p_move",
+        "p_fp",
+        "agent",
+        "success",
+        "95% CI",
+        "cost",
+        "cost/oracle",
+        "epistemic",
+        "FP failures",
+        "p50 ms",
+        "p99 ms",
     ]);
     for r in rows {
         t.add_row([
@@ -125,9 +149,20 @@ pub fn write(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), Box<dyn st
         writeln!(
             csv,
             "{},{},{},{},{},{:.4},{:.4},{:.4},{:.3},{:.3},{:.3},{},{:.3},{:.3}",
-            r.cell.rooms, r.cell.p_move, r.cell.p_fp, r.agent, r.episodes, r.success,
-            r.success_low, r.success_high, r.cost, r.cost_ratio, r.epistemic, r.fp_failures,
-            r.latency_p50_ms, r.latency_p99_ms
+            r.cell.rooms,
+            r.cell.p_move,
+            r.cell.p_fp,
+            r.agent,
+            r.episodes,
+            r.success,
+            r.success_low,
+            r.success_high,
+            r.cost,
+            r.cost_ratio,
+            r.epistemic,
+            r.fp_failures,
+            r.latency_p50_ms,
+            r.latency_p99_ms
         )?;
     }
     csv.flush()?;
@@ -165,7 +200,10 @@ pub fn write(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), Box<dyn st
     // Learning curve: cumulative success over episodes, dummy vs learning.
     let curve = |agent: &str| -> Vec<(f64, f64)> {
         let mut sums: Vec<(usize, usize)> = Vec::new();
-        for r in rows.iter().filter(|r| r.agent == agent && r.cell.rooms == rooms) {
+        for r in rows
+            .iter()
+            .filter(|r| r.agent == agent && r.cell.rooms == rooms)
+        {
             for (i, ok) in r.curve.iter().enumerate() {
                 if sums.len() <= i {
                     sums.push((0, 0));
@@ -178,7 +216,9 @@ pub fn write(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), Box<dyn st
         (0..sums.len())
             .map(|i| {
                 let lo = i.saturating_sub(9);
-                let (s, n) = sums[lo..=i].iter().fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
+                let (s, n) = sums[lo..=i]
+                    .iter()
+                    .fold((0, 0), |a, b| (a.0 + b.0, a.1 + b.1));
                 (i as f64 + 1.0, s as f64 / n.max(1) as f64)
             })
             .collect()
@@ -186,7 +226,15 @@ pub fn write(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), Box<dyn st
     let mut points = Vec::new();
     for agent in ["dummy", "learning"] {
         for (x, y) in curve(agent) {
-            points.push((if agent == "dummy" { "dummy" } else { "learning" }, x, y));
+            points.push((
+                if agent == "dummy" {
+                    "dummy"
+                } else {
+                    "learning"
+                },
+                x,
+                y,
+            ));
         }
     }
     line_plot(
@@ -233,8 +281,13 @@ fn line_plot<'a>(
         chart
             .draw_series(LineSeries::new(pts.iter().copied(), colour.stroke_width(2)))?
             .label(*agent)
-            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2)));
-        chart.draw_series(pts.iter().map(|&(x, y)| Circle::new((x, y), 3, colour.filled())))?;
+            .legend(move |(x, y)| {
+                PathElement::new(vec![(x, y), (x + 16, y)], colour.stroke_width(2))
+            });
+        chart.draw_series(
+            pts.iter()
+                .map(|&(x, y)| Circle::new((x, y), 3, colour.filled())),
+        )?;
     }
     chart
         .configure_series_labels()

@@ -461,7 +461,9 @@ pub fn run_engine(session: &mut Session<'_>, env: &mut Env<'_>) -> Result<Episod
         let features = p
             .features
             .iter()
-            .map(|f| crate::improv::FeatureSet { elements: f.clone() })
+            .map(|f| crate::improv::FeatureSet {
+                elements: f.clone(),
+            })
             .collect();
         if goal {
             Request::Goal {
@@ -486,10 +488,22 @@ pub fn run_engine(session: &mut Session<'_>, env: &mut Env<'_>) -> Result<Episod
         Ok(resp)
     };
     let p = env.perceive();
+    if std::env::var_os("WASN_SIM_TRACE").is_some() {
+        let recorded = world.furniture[world.objects[env.target].furniture].node;
+        eprintln!(
+            "episode: target object{} recorded at node{recorded}, start node{}",
+            env.target, env.at
+        );
+    }
     let mut resp = timed(session, &percept_request(env, &p, true))?;
     let result = loop {
         match resp.status.as_str() {
-            "goal_reached" => break declare(env, Vec::new()),
+            "goal_reached" => {
+                if std::env::var_os("WASN_SIM_TRACE").is_some() {
+                    eprintln!("  declared: in view = {}", env.target_in_view());
+                }
+                break declare(env, Vec::new());
+            }
             "gave_up" => break finish(env, End::GaveUp, Vec::new()),
             _ => {}
         }
@@ -503,8 +517,21 @@ pub fn run_engine(session: &mut Session<'_>, env: &mut Env<'_>) -> Result<Episod
             .ok_or("searching without a recommendation")?;
         let action = rec.action.rsplit('#').next().unwrap_or("");
         let target = &rec.target;
+        if std::env::var_os("WASN_SIM_TRACE").is_some() {
+            eprintln!(
+                "  at node{} target object{} (truly at node{}{}): {action}({})",
+                env.at,
+                env.target,
+                env.true_node(env.target),
+                env.true_occluder(env.target)
+                    .map_or(String::new(), |o| format!(" behind object{o}")),
+                crate::transcript::short(target)
+            );
+        }
+        // Acting on a spurious detection: going to it or looking around it,
+        // not checking it (which is what a dummy node asks for).
         if let Some(o) = index_of(target, "object") {
-            if env.spurious_seen.contains(&o) && !env.visible(o) {
+            if action != "recognizeObject" && env.spurious_seen.contains(&o) && !env.visible(o) {
                 env.acted_on_spurious = true;
             }
         }
@@ -607,16 +634,17 @@ fn percentile(v: &mut [f64], p: f64) -> f64 {
     v[((v.len() - 1) as f64 * p).round() as usize]
 }
 
-/// Runs every agent on one cell: `episodes` episodes on one world.
+/// Every agent's episodes on one cell: `episodes` episodes on one world,
+/// the same episodes (seeds) for every agent.
 ///
 /// # Errors
 /// Store or session failures.
-pub fn run_cell(
+pub fn run_agents(
     cell: Cell,
     episodes: usize,
     seed: u64,
     dynamics: Dynamics,
-) -> Result<Vec<Summary>, String> {
+) -> Result<HashMap<AgentKind, Vec<EpisodeResult>>, String> {
     let world = World::generate(WorldParams::rooms(cell.rooms, seed));
     let ttl = world.to_turtle();
     let dynamics = Dynamics {
@@ -646,13 +674,31 @@ pub fn run_cell(
             let mut env = Env::new(&world, &recorded, dynamics, episode_seed);
             let r = match kind {
                 AgentKind::Static => run_static(&mut env),
-                AgentKind::Sweep => run_sweep(&mut env),
+                AgentKind::Sweep => {
+                    // The sweep is the success ceiling: no step budget.
+                    env.dynamics.budget = usize::MAX;
+                    run_sweep(&mut env)
+                }
                 AgentKind::Oracle => run_oracle(&mut env),
                 _ => run_engine(&mut session, &mut env)?,
             };
             list.push(r);
         }
     }
+    Ok(results)
+}
+
+/// Runs every agent on one cell and summarises.
+///
+/// # Errors
+/// Store or session failures.
+pub fn run_cell(
+    cell: Cell,
+    episodes: usize,
+    seed: u64,
+    dynamics: Dynamics,
+) -> Result<Vec<Summary>, String> {
+    let results = run_agents(cell, episodes, seed, dynamics)?;
     let oracle_cost = mean(results[&AgentKind::Oracle].iter().map(|r| r.cost));
     Ok(AgentKind::ALL
         .iter()
@@ -661,7 +707,10 @@ pub fn run_cell(
             let wins = rs.iter().filter(|r| r.end == End::Success).count();
             let (lo, hi) = wilson(wins, rs.len());
             let cost = mean(rs.iter().map(|r| r.cost));
-            let mut lat: Vec<f64> = rs.iter().flat_map(|r| r.latencies_ms.iter().copied()).collect();
+            let mut lat: Vec<f64> = rs
+                .iter()
+                .flat_map(|r| r.latencies_ms.iter().copied())
+                .collect();
             Summary {
                 cell,
                 agent: kind.name(),
@@ -670,7 +719,11 @@ pub fn run_cell(
                 success_low: lo,
                 success_high: hi,
                 cost,
-                cost_ratio: if oracle_cost > 0.0 { cost / oracle_cost } else { 0.0 },
+                cost_ratio: if oracle_cost > 0.0 {
+                    cost / oracle_cost
+                } else {
+                    0.0
+                },
                 epistemic: mean(rs.iter().map(|r| r.epistemic as f64)),
                 fp_failures: rs
                     .iter()
