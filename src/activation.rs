@@ -109,16 +109,25 @@ impl Csr {
     /// # Complexity
     /// **O(|V| + |E|)**, one random 4-byte gather per edge.
     pub fn pull(&self, output: &[f32], next: &mut [f32]) {
-        debug_assert_eq!(output.len(), self.node_count());
-        debug_assert_eq!(next.len(), self.node_count());
-        for (i, slot) in next.iter_mut().enumerate() {
-            let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
-            let mut sum = 0f32;
-            for k in lo..hi {
-                sum += self.weights[k] * output[self.sources[k] as usize];
-            }
-            *slot = sum;
+        assert_eq!(output.len(), self.node_count());
+        assert_eq!(next.len(), self.node_count());
+        for (slot, row) in next.iter_mut().zip(self.offsets.windows(2)) {
+            *slot = self.row_sum(row[0] as usize, row[1] as usize, output);
         }
+    }
+
+    /// `Σ_k weights[k] · output[sources[k]]` over one row.
+    #[inline]
+    fn row_sum(&self, lo: usize, hi: usize, output: &[f32]) -> f32 {
+        let mut sum = 0f32;
+        for (&s, &w) in self.sources[lo..hi].iter().zip(&self.weights[lo..hi]) {
+            debug_assert!((s as usize) < output.len());
+            // SAFETY: every source is < node_count (the invariant checked
+            // by `from_edges` and kept by `set_weight`, which changes weights
+            // only), and callers pass `output.len() == node_count`.
+            sum += w * unsafe { *output.get_unchecked(s as usize) };
+        }
+        sum
     }
 }
 
@@ -128,18 +137,14 @@ impl Csr {
     pub fn pull_parallel(&self, output: &[f32], next: &mut [f32]) {
         use rayon::prelude::*;
         const ROWS: usize = 4096;
+        assert_eq!(output.len(), self.node_count());
+        assert_eq!(next.len(), self.node_count());
         next.par_chunks_mut(ROWS)
             .enumerate()
             .for_each(|(c, chunk)| {
-                let base = c * ROWS;
-                for (r, slot) in chunk.iter_mut().enumerate() {
-                    let i = base + r;
-                    let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
-                    let mut sum = 0f32;
-                    for k in lo..hi {
-                        sum += self.weights[k] * output[self.sources[k] as usize];
-                    }
-                    *slot = sum;
+                let rows = &self.offsets[c * ROWS..];
+                for (slot, row) in chunk.iter_mut().zip(rows.windows(2)) {
+                    *slot = self.row_sum(row[0] as usize, row[1] as usize, output);
                 }
             });
     }
@@ -149,11 +154,12 @@ impl Csr {
     /// checksum so the gathers cannot be optimised away.
     #[must_use]
     pub fn gather_bound(&self, output: &[f32]) -> u32 {
+        assert_eq!(output.len(), self.node_count());
         let mut acc = 0u32;
-        for i in 0..self.node_count() {
-            let (lo, hi) = (self.offsets[i] as usize, self.offsets[i + 1] as usize);
-            for &s in &self.sources[lo..hi] {
-                acc ^= output[s as usize].to_bits();
+        for row in self.offsets.windows(2) {
+            for &s in &self.sources[row[0] as usize..row[1] as usize] {
+                // SAFETY: as in `row_sum`.
+                acc ^= unsafe { output.get_unchecked(s as usize) }.to_bits();
             }
         }
         acc

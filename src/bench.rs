@@ -260,6 +260,20 @@ pub fn cycle_row(
     episodes: usize,
     seed: u64,
 ) -> Result<CycleRow, Box<dyn std::error::Error>> {
+    cycle_row_with(dir, rooms, episodes, seed, true)
+}
+
+/// [`cycle_row`], with or without writing the episode graph back.
+///
+/// # Errors
+/// Store failures.
+pub fn cycle_row_with(
+    dir: &std::path::Path,
+    rooms: usize,
+    episodes: usize,
+    seed: u64,
+    write_back: bool,
+) -> Result<CycleRow, Box<dyn std::error::Error>> {
     let world = World::generate(WorldParams::rooms(rooms, seed));
     let store = Store::open(dir)?;
     store.load(vec![LoadSource {
@@ -269,7 +283,7 @@ pub fn cycle_row(
     }])?;
     let quads = store.len()?;
     let engine = Engine::new(&store, Config::default())?;
-    let mut session = Session::new(engine, true)?;
+    let mut session = Session::new(engine, write_back)?;
     let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
     let mut cycles = Vec::new();
     let mut goals = Vec::new();

@@ -52,7 +52,7 @@ impl Default for Config {
             },
             subgoals: 2,
             growth_limit: 3,
-            iteration_limit: 20,
+            iteration_limit: 30,
             match_threshold: 0.75,
             learning_rate: 0.1,
             dummies: true,

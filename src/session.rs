@@ -12,10 +12,8 @@ use crate::improv::{
 use crate::store::StoreError;
 use crate::vocab::{omrkf, wasn};
 use oxigraph::model::vocab::{rdf, xsd};
-use oxigraph::model::{
-    BlankNode, GraphName, Literal, NamedNode, NamedOrBlankNode, Quad, Term, Triple,
-};
-use std::collections::BTreeMap;
+use oxigraph::model::{GraphName, Literal, NamedNode, NamedOrBlankNode, Quad, Term, Triple};
+use std::collections::{BTreeMap, HashSet};
 
 /// A request line.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
@@ -125,6 +123,8 @@ pub struct Session<'s> {
     prefixes: BTreeMap<String, String>,
     episode: Option<Episode>,
     events: Vec<(String, String)>,
+    /// The quads of the episode graph as stored, to write only changes.
+    written: HashSet<Quad>,
     clock: Box<dyn FnMut() -> String + 's>,
     persist: bool,
 }
@@ -172,6 +172,7 @@ impl<'s> Session<'s> {
             ]),
             episode: None,
             events: Vec::new(),
+            written: HashSet::new(),
             clock: Box::new(now),
             persist,
         };
@@ -279,9 +280,11 @@ impl<'s> Session<'s> {
                     .start(iri, &target, action.as_ref(), &obs, time)?;
                 let events = vec![(json, time.to_owned())];
                 if persist {
-                    self.engine
-                        .store()
-                        .replace_graph(&ep.iri, &episode_quads(&ep, &events, time))?;
+                    let quads: HashSet<Quad> =
+                        episode_quads(&ep, &events, time).into_iter().collect();
+                    let insert: Vec<Quad> = quads.iter().cloned().collect();
+                    self.engine.store().apply(&insert, &[])?;
+                    self.written = quads;
                 }
                 let response = Response {
                     status: step.status.name().into(),
@@ -306,11 +309,14 @@ impl<'s> Session<'s> {
                 let mut events = self.events.clone();
                 events.push((json, time.to_owned()));
                 if persist {
-                    let quads = episode_quads(ep, &events, time);
-                    if let Err(e) = self.engine.store().replace_graph(&ep.iri, &quads) {
+                    let quads: HashSet<Quad> =
+                        episode_quads(ep, &events, time).into_iter().collect();
+                    let (insert, remove) = diff(&self.written, &quads);
+                    if let Err(e) = self.engine.store().apply(&insert, &remove) {
                         *ep = backup;
                         return Err(e.into());
                     }
+                    self.written = quads;
                 }
                 self.events = events;
                 Ok(Response {
@@ -332,11 +338,12 @@ impl<'s> Session<'s> {
                             let mut events = self.events.clone();
                             events.push((json.clone(), time.to_owned()));
                             // The episode graph and the wASN change together.
-                            let g = ep.iri.clone();
-                            let mut old = store.graph_quads(&g)?;
+                            let quads: HashSet<Quad> =
+                                episode_quads(ep, &events, time).into_iter().collect();
+                            let (mut graph_insert, mut graph_remove) = diff(&self.written, &quads);
                             let mut remove = remove;
-                            remove.append(&mut old);
-                            insert.extend(episode_quads(ep, &events, time));
+                            remove.append(&mut graph_remove);
+                            insert.append(&mut graph_insert);
                             store.apply(&insert, &remove)
                         },
                     );
@@ -350,6 +357,7 @@ impl<'s> Session<'s> {
                 let iri = ep.iri.as_str().to_owned();
                 self.episode = None;
                 self.events.clear();
+                self.written.clear();
                 Ok(Response {
                     status: "finished".into(),
                     episode: Some(iri),
@@ -378,6 +386,7 @@ impl<'s> Session<'s> {
             }
         }
         self.events = events;
+        self.written = store.graph_quads(&iri)?.into_iter().collect();
         Ok(())
     }
 
@@ -406,6 +415,14 @@ impl<'s> Session<'s> {
         self.episode = Some(ep);
         Ok(())
     }
+}
+
+/// What to insert and remove to turn `old` into `new`.
+fn diff(old: &HashSet<Quad>, new: &HashSet<Quad>) -> (Vec<Quad>, Vec<Quad>) {
+    (
+        new.difference(old).cloned().collect(),
+        old.difference(new).cloned().collect(),
+    )
 }
 
 fn episode_iri(time: &str) -> NamedNode {
@@ -575,7 +592,11 @@ pub fn episode_quads(ep: &Episode, events: &[(String, String)], time: &str) -> V
         }
         for (p, o) in links {
             q.push(Quad::new(di.clone(), p.clone(), o.clone(), g.clone()));
-            let r: NamedOrBlankNode = BlankNode::default().into();
+            // Named reifiers: the same state gives the same quads, so only
+            // what changed is written.
+            let local = p.as_str().rsplit('#').next().unwrap_or("link");
+            let r: NamedOrBlankNode =
+                NamedNode::new_unchecked(format!("{}/reifier/{local}", di.as_str())).into();
             let t = Triple::new(di.clone(), p, o);
             q.push(Quad::new(
                 r.clone(),
@@ -604,7 +625,7 @@ pub fn episode_quads(ep: &Episode, events: &[(String, String)], time: &str) -> V
             q.push(Quad::new(r, wasn::EPISODE, e.clone(), g.clone()));
         }
     }
-    for inf in &ep.inferred {
+    for (i, inf) in ep.inferred.iter().enumerate() {
         let t = &inf.triple;
         q.push(Quad::new(
             t.subject.clone(),
@@ -612,7 +633,8 @@ pub fn episode_quads(ep: &Episode, events: &[(String, String)], time: &str) -> V
             t.object.clone(),
             g.clone(),
         ));
-        let r: NamedOrBlankNode = BlankNode::default().into();
+        let r: NamedOrBlankNode =
+            NamedNode::new_unchecked(format!("{}/inferred/{}", e.as_str(), i + 1)).into();
         q.push(Quad::new(
             r.clone(),
             rdf::REIFIES,
