@@ -38,6 +38,10 @@ pub enum Command {
         /// The syntax of every file, instead of guessing from extensions.
         #[arg(long, value_enum)]
         format: Option<InputFormat>,
+        /// How the files carry weights: owl and reification forms become
+        /// RDF 1.2 reifiers (see `wasn export --profile`).
+        #[arg(long, value_enum, default_value_t = crate::interop::Profile::Rdf12)]
+        profile: crate::interop::Profile,
     },
     /// Run a SPARQL 1.2 query (text, or @FILE).
     Query {
@@ -64,6 +68,13 @@ pub enum Command {
         /// The output file (standard output when absent).
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// How weights are written for other tools: rdf12 (as stored),
+        /// rdf-star (Jena, RDF4J, GraphDB), owl (Protégé, OWL API),
+        /// reification (RDF 1.1 tools), jsonld, jsonld-owl. Any profile
+        /// but rdf12 writes the knowledge base (default graph) in its own
+        /// syntax and ignores --format.
+        #[arg(long, value_enum, default_value_t = crate::interop::Profile::Rdf12)]
+        profile: crate::interop::Profile,
     },
     /// Individuals per class, edges per predicate, weight distribution.
     Stats {
@@ -334,7 +345,11 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
     }
     let store = open_store(&cli)?;
     match cli.command {
-        Command::Load { files, format } => load(&store, &files, format, out),
+        Command::Load {
+            files,
+            format,
+            profile,
+        } => load(&store, &files, format, profile, out),
         Command::Query {
             query,
             format,
@@ -353,16 +368,29 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             writeln!(out, "update applied: {before} → {after} quads")?;
             Ok(true)
         }
-        Command::Export { format, output } => {
+        Command::Export {
+            format,
+            output,
+            profile,
+        } => {
+            let write = |w: &mut dyn Write| -> Result<()> {
+                if profile == crate::interop::Profile::Rdf12 {
+                    store.export(format, w)?;
+                } else {
+                    let quads = store.default_graph_quads(None, None, None)?;
+                    crate::interop::export(&quads, profile, w)?;
+                }
+                Ok(())
+            };
             match output {
                 Some(path) => {
                     let file = std::fs::File::create(&path)
                         .with_context(|| format!("cannot create {}", path.display()))?;
                     let mut w = std::io::BufWriter::new(file);
-                    store.export(format, &mut w)?;
+                    write(&mut w)?;
                     w.flush()?;
                 }
-                None => store.export(format, &mut *out)?,
+                None => write(&mut *out)?,
             }
             Ok(true)
         }
@@ -434,7 +462,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             engine,
         } => {
             if !files.is_empty() {
-                load(&store, &files, None, out)?;
+                load(&store, &files, None, crate::interop::Profile::Rdf12, out)?;
             }
             let text = std::fs::read_to_string(&file)
                 .with_context(|| format!("cannot read {}", file.display()))?;
@@ -623,6 +651,7 @@ fn load(
     store: &Store,
     files: &[PathBuf],
     format: Option<InputFormat>,
+    profile: crate::interop::Profile,
     out: &mut dyn Write,
 ) -> Result<bool> {
     let show_progress = std::io::stderr().is_terminal();
@@ -631,6 +660,9 @@ fn load(
         let name = path.display().to_string();
         let format = match format {
             Some(f) => f.into(),
+            // A profile names its own syntax (the owl profile is Turtle,
+            // whatever the extension).
+            None if profile != crate::interop::Profile::Rdf12 => crate::interop::format(profile),
             None => format_from_path(path)
                 .ok_or_else(|| crate::store::LoadError::UnknownFormat { path: name.clone() })?,
         };
@@ -659,7 +691,7 @@ fn load(
             format,
         });
     }
-    let report = store.load(sources)?;
+    let report = store.load_with(sources, |q| crate::interop::import(q, profile))?;
     writeln!(
         out,
         "loaded {} file(s): {} triples parsed, {} new quads, {} weighted edges",

@@ -6,6 +6,7 @@ pub mod bop;
 pub mod cli;
 pub mod compare;
 pub mod improv;
+pub mod interop;
 pub mod learning;
 pub mod matching;
 pub mod model;

@@ -477,6 +477,19 @@ impl Store {
     /// # Errors
     /// [`LoadError`] naming the file (and line and column for syntax errors).
     pub fn load(&self, sources: Vec<LoadSource<'_>>) -> Result<LoadReport, StoreError> {
+        self.load_with(sources, |q| q)
+    }
+
+    /// [`Store::load`], with each file's quads passed through `transform`
+    /// before validation (the import of an interchange profile).
+    ///
+    /// # Errors
+    /// As [`Store::load`].
+    pub fn load_with(
+        &self,
+        sources: Vec<LoadSource<'_>>,
+        transform: impl Fn(Vec<Quad>) -> Vec<Quad>,
+    ) -> Result<LoadReport, StoreError> {
         let mut report = LoadReport {
             before: self.inner.len()?,
             ..LoadReport::default()
@@ -488,15 +501,21 @@ impl Store {
             if let Ok(with_base) = parser.clone().with_base_iri(base) {
                 parser = with_base;
             }
+            let parsed = parser
+                .for_reader(source.reader)
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| parse_error(&source.name, e))?;
+            let parsed = transform(parsed);
             // Reifier → reified triple, to name the edge a bad weight is on.
-            let mut reified: HashMap<NamedOrBlankNode, Triple> = HashMap::new();
-            for quad in parser.for_reader(source.reader) {
-                let quad = quad.map_err(|e| parse_error(&source.name, e))?;
-                if quad.predicate == rdf::REIFIES {
-                    if let Term::Triple(t) = &quad.object {
-                        reified.insert(quad.subject.clone(), (**t).clone());
-                    }
-                }
+            let reified: HashMap<&NamedOrBlankNode, &Triple> = parsed
+                .iter()
+                .filter(|q| q.predicate == rdf::REIFIES)
+                .filter_map(|q| match &q.object {
+                    Term::Triple(t) => Some((&q.subject, &**t)),
+                    _ => None,
+                })
+                .collect();
+            for quad in &parsed {
                 if quad.predicate == wasn::WEIGHT {
                     Weight::from_term(&quad.object).map_err(|e| LoadError::Weight {
                         path: source.name.clone(),
@@ -516,8 +535,9 @@ impl Store {
                             .or_default() += 1;
                     }
                 }
-                quads.push(quad);
             }
+            drop(reified);
+            quads.extend(parsed);
         }
         report.quads = quads.len();
         // The bulk loader is atomic: its files are ingested at commit only.

@@ -1,0 +1,329 @@
+//! Export profiles for tools that do not read RDF 1.2 reifiers yet, and
+//! their import back into reifiers.
+//!
+//! | profile | weights as |
+//! |---|---|
+//! | `rdf12` | `s p o {| wasn:weight w |}` (RDF 1.2 reifiers, as stored) |
+//! | `rdf-star` | `<< s p o >> wasn:weight w` (RDF-star as Jena, RDF4J, GraphDB read it) |
+//! | `owl` | `owl:Axiom` with `owl:annotatedSource/Property/Target` (OWL 2 axiom annotations) |
+//! | `reification` | `rdf:Statement` with `rdf:subject/predicate/object` (RDF 1.1) |
+//! | `jsonld`, `jsonld-owl` | JSON-LD of the `reification` or `owl` form: JSON-LD has no triple terms |
+//!
+//! Architecture invariant: export → import through any profile gives back
+//! the same weighted graph (`tests/interop.rs`); no IO here beyond writers.
+
+use crate::vocab::wasn;
+use oxigraph::io::{JsonLdProfileSet, RdfFormat, RdfSerializer};
+use oxigraph::model::vocab::rdf;
+use oxigraph::model::{
+    BlankNode, GraphName, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple,
+};
+use std::collections::{BTreeMap, HashMap, HashSet};
+use std::io::Write;
+
+const OWL: &str = "http://www.w3.org/2002/07/owl#";
+
+fn owl(local: &str) -> NamedNode {
+    NamedNode::new_unchecked(format!("{OWL}{local}"))
+}
+
+/// An interchange profile.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum Profile {
+    /// RDF 1.2 reifiers and annotations (Turtle 1.2).
+    Rdf12,
+    /// RDF-star quoted triples (Turtle-star).
+    RdfStar,
+    /// OWL 2 axiom annotations (Turtle).
+    Owl,
+    /// RDF 1.1 statement reification (Turtle).
+    Reification,
+    /// JSON-LD with reified statements.
+    Jsonld,
+    /// JSON-LD with OWL axiom annotations.
+    JsonldOwl,
+}
+
+/// A reified statement: the triple and the annotations of its reifier.
+#[derive(Debug, Clone)]
+struct Annotated {
+    reifier: NamedOrBlankNode,
+    triple: Triple,
+    annotations: Vec<(NamedNode, Term)>,
+}
+
+/// Splits default-graph quads into plain triples and reified statements.
+fn split(quads: &[Quad]) -> (Vec<Triple>, Vec<Annotated>) {
+    let mut reified: BTreeMap<String, Annotated> = BTreeMap::new();
+    for q in quads {
+        if q.predicate == rdf::REIFIES {
+            if let Term::Triple(t) = &q.object {
+                reified.insert(
+                    q.subject.to_string(),
+                    Annotated {
+                        reifier: q.subject.clone(),
+                        triple: (**t).clone(),
+                        annotations: Vec::new(),
+                    },
+                );
+            }
+        }
+    }
+    let mut plain = Vec::new();
+    for q in quads {
+        if q.predicate == rdf::REIFIES && matches!(q.object, Term::Triple(_)) {
+            continue;
+        }
+        match reified.get_mut(&q.subject.to_string()) {
+            Some(a) => a.annotations.push((q.predicate.clone(), q.object.clone())),
+            None => plain.push(Triple::new(
+                q.subject.clone(),
+                q.predicate.clone(),
+                q.object.clone(),
+            )),
+        }
+    }
+    (plain, reified.into_values().collect())
+}
+
+/// The quads of the `owl` or `reification` form.
+fn statement_form(plain: &[Triple], reified: &[Annotated], owl_form: bool) -> Vec<Triple> {
+    let mut out: Vec<Triple> = plain.to_vec();
+    let mut declared = HashSet::new();
+    for a in reified {
+        let node: NamedOrBlankNode = match &a.reifier {
+            NamedOrBlankNode::NamedNode(n) => n.clone().into(),
+            NamedOrBlankNode::BlankNode(_) => BlankNode::default().into(),
+        };
+        let (class, s, p, o) = if owl_form {
+            (
+                owl("Axiom"),
+                owl("annotatedSource"),
+                owl("annotatedProperty"),
+                owl("annotatedTarget"),
+            )
+        } else {
+            (
+                rdf::STATEMENT.into_owned(),
+                rdf::SUBJECT.into_owned(),
+                rdf::PREDICATE.into_owned(),
+                rdf::OBJECT.into_owned(),
+            )
+        };
+        out.push(Triple::new(node.clone(), rdf::TYPE, class));
+        out.push(Triple::new(node.clone(), s, a.triple.subject.clone()));
+        out.push(Triple::new(node.clone(), p, a.triple.predicate.clone()));
+        out.push(Triple::new(node.clone(), o, a.triple.object.clone()));
+        for (ap, av) in &a.annotations {
+            out.push(Triple::new(node.clone(), ap.clone(), av.clone()));
+            if owl_form && declared.insert(ap.clone()) {
+                declared.insert(ap.clone());
+            }
+        }
+    }
+    if owl_form {
+        // OWL tools show a weight on its axiom only when the property is an
+        // annotation property.
+        let mut props: Vec<NamedNode> = declared.into_iter().collect();
+        props.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        for p in props {
+            out.push(Triple::new(p, rdf::TYPE, owl("AnnotationProperty")));
+        }
+    }
+    out
+}
+
+fn prefixed(format: RdfFormat) -> RdfSerializer {
+    let mut s = RdfSerializer::from_format(format);
+    for (p, iri) in crate::store::PREFIXES {
+        s = s.with_prefix(*p, *iri).expect("static prefixes are valid");
+    }
+    s
+}
+
+/// Writes default-graph `quads` in `profile`.
+///
+/// # Errors
+/// On IO errors.
+pub fn export(quads: &[Quad], profile: Profile, mut w: impl Write) -> std::io::Result<()> {
+    let (plain, reified) = split(quads);
+    match profile {
+        Profile::Rdf12 => {
+            let mut s = prefixed(RdfFormat::Turtle).for_writer(w);
+            for q in quads {
+                s.serialize_triple(
+                    Triple::new(q.subject.clone(), q.predicate.clone(), q.object.clone()).as_ref(),
+                )?;
+            }
+            s.finish()?;
+        }
+        Profile::RdfStar => {
+            // N-Triples-style lines are valid Turtle-star; one statement per
+            // quoted triple keeps its annotations on one reifier.
+            for t in &plain {
+                writeln!(w, "{t} .")?;
+            }
+            for a in &reified {
+                let t = &a.triple;
+                let body: Vec<String> = a
+                    .annotations
+                    .iter()
+                    .map(|(p, o)| format!("{p} {o}"))
+                    .collect();
+                if body.is_empty() {
+                    continue;
+                }
+                writeln!(
+                    w,
+                    "<< {} {} {} >> {} .",
+                    t.subject,
+                    t.predicate,
+                    t.object,
+                    body.join(" ; ")
+                )?;
+            }
+        }
+        Profile::Owl | Profile::Reification => {
+            let mut s = prefixed(RdfFormat::Turtle).for_writer(w);
+            for t in statement_form(&plain, &reified, profile == Profile::Owl) {
+                s.serialize_triple(t.as_ref())?;
+            }
+            s.finish()?;
+        }
+        Profile::Jsonld | Profile::JsonldOwl => {
+            let mut s = RdfSerializer::from_format(RdfFormat::JsonLd {
+                profile: JsonLdProfileSet::empty(),
+            })
+            .for_writer(w);
+            for t in statement_form(&plain, &reified, profile == Profile::JsonldOwl) {
+                s.serialize_triple(t.as_ref())?;
+            }
+            s.finish()?;
+        }
+    }
+    Ok(())
+}
+
+/// The RDF syntax a profile's files are in.
+#[must_use]
+pub fn format(profile: Profile) -> RdfFormat {
+    match profile {
+        Profile::Jsonld | Profile::JsonldOwl => RdfFormat::JsonLd {
+            profile: JsonLdProfileSet::empty(),
+        },
+        _ => RdfFormat::Turtle,
+    }
+}
+
+/// Turns the `owl` and `reification` forms back into RDF 1.2 reifiers:
+/// every node with a source, a property and a target becomes a reifier of
+/// that triple, keeping its other statements as annotations. The
+/// annotation-property declarations of the wasn vocabulary, which the store
+/// holds in its ontology graph, are dropped. `rdf12` and `rdf-star` parse
+/// as RDF 1.2 already and pass unchanged.
+#[must_use]
+pub fn import(quads: Vec<Quad>, profile: Profile) -> Vec<Quad> {
+    let owl_form = match profile {
+        Profile::Rdf12 | Profile::RdfStar => return quads,
+        Profile::Owl | Profile::JsonldOwl => true,
+        Profile::Reification | Profile::Jsonld => false,
+    };
+    let (class, s, p, o) = if owl_form {
+        (
+            owl("Axiom"),
+            owl("annotatedSource"),
+            owl("annotatedProperty"),
+            owl("annotatedTarget"),
+        )
+    } else {
+        (
+            rdf::STATEMENT.into_owned(),
+            rdf::SUBJECT.into_owned(),
+            rdf::PREDICATE.into_owned(),
+            rdf::OBJECT.into_owned(),
+        )
+    };
+    let mut parts: HashMap<NamedOrBlankNode, [Option<Term>; 3]> = HashMap::new();
+    for q in &quads {
+        let slot = if q.predicate == s {
+            0
+        } else if q.predicate == p {
+            1
+        } else if q.predicate == o {
+            2
+        } else {
+            continue;
+        };
+        parts.entry(q.subject.clone()).or_default()[slot] = Some(q.object.clone());
+    }
+    let mut triples: HashMap<NamedOrBlankNode, Triple> = HashMap::new();
+    for (node, [s, p, o]) in parts {
+        let (Some(s), Some(Term::NamedNode(p)), Some(o)) = (s, p, o) else {
+            continue;
+        };
+        let subject = match s {
+            Term::NamedNode(n) => NamedOrBlankNode::from(n),
+            Term::BlankNode(b) => NamedOrBlankNode::from(b),
+            _ => continue,
+        };
+        triples.insert(node, Triple::new(subject, p, o));
+    }
+    let annotation_property = owl("AnnotationProperty");
+    let mut out = Vec::with_capacity(quads.len());
+    let mut reified = HashSet::new();
+    for q in quads {
+        if let Some(t) = triples.get(&q.subject) {
+            let structural = q.predicate == s
+                || q.predicate == p
+                || q.predicate == o
+                || (q.predicate == rdf::TYPE && q.object == Term::from(class.clone()));
+            if reified.insert(q.subject.clone()) {
+                out.push(Quad::new(
+                    q.subject.clone(),
+                    rdf::REIFIES,
+                    Term::Triple(Box::new(t.clone())),
+                    q.graph_name.clone(),
+                ));
+            }
+            if !structural {
+                out.push(q);
+            }
+            continue;
+        }
+        let wasn_declaration = q.predicate == rdf::TYPE
+            && q.object == Term::from(annotation_property.clone())
+            && matches!(&q.subject, NamedOrBlankNode::NamedNode(n) if n.as_str().starts_with(wasn::NAMESPACE));
+        if !wasn_declaration {
+            out.push(q);
+        }
+    }
+    out
+}
+
+/// The `wasn:weight` of every reified triple in `quads`, keyed by the
+/// triple's N-Triples form: what independent readers are compared with.
+#[must_use]
+pub fn weights(quads: &[Quad]) -> BTreeMap<String, f64> {
+    let (_, reified) = split(quads);
+    let weight: NamedNodeRef<'_> = wasn::WEIGHT;
+    reified
+        .into_iter()
+        .filter_map(|a| {
+            let w = a.annotations.iter().find(|(p, _)| p.as_ref() == weight)?;
+            let v = match &w.1 {
+                Term::Literal(l) => l.value().parse().ok()?,
+                _ => return None,
+            };
+            Some((a.triple.to_string(), v))
+        })
+        .collect()
+}
+
+/// The default graph of quads, for callers holding a graph name.
+#[must_use]
+pub fn default_graph(quads: Vec<Quad>) -> Vec<Quad> {
+    quads
+        .into_iter()
+        .map(|q| Quad::new(q.subject, q.predicate, q.object, GraphName::DefaultGraph))
+        .collect()
+}

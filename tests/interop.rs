@@ -1,0 +1,169 @@
+//! Export profiles: each one loads back as the same weighted graph, and an
+//! independent reader (rdflib) sees the store's weights.
+
+use std::path::Path;
+use wasn::interop::{self, Profile};
+use wasn::store::{ExportFormat, LoadSource, Store};
+
+type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
+
+const PROFILES: [Profile; 6] = [
+    Profile::Rdf12,
+    Profile::RdfStar,
+    Profile::Owl,
+    Profile::Reification,
+    Profile::Jsonld,
+    Profile::JsonldOwl,
+];
+
+/// The milk example after one episode, so reifiers carry provenance too.
+fn learned_store() -> Result<Store> {
+    let store = Store::in_memory()?;
+    let kb = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl");
+    store.load_turtle("kb.ttl", &std::fs::read_to_string(kb)?)?;
+    let engine = wasn::improv::Engine::new(&store, wasn::improv::Config::default())?;
+    let mut session = wasn::session::Session::new(engine, true)?;
+    for line in [
+        r#"{"op":"goal","target":"http://example.org/home#Milk_1","at":"http://example.org/home#Node_1"}"#,
+        r#"{"op":"observe","at":"http://example.org/home#Node_2","objects":["http://example.org/home#Milk_1"]}"#,
+        r#"{"op":"outcome","success":true}"#,
+    ] {
+        assert_ne!(session.handle_line(line).status, "error");
+    }
+    drop(session);
+    Ok(store)
+}
+
+fn exported(store: &Store, profile: Profile) -> Result<Vec<u8>> {
+    let quads = store.default_graph_quads(None, None, None)?;
+    let mut out = Vec::new();
+    interop::export(&quads, profile, &mut out)?;
+    Ok(out)
+}
+
+fn ntriples(store: &Store) -> Result<String> {
+    let mut out = Vec::new();
+    store.export(ExportFormat::Ntriples, &mut out)?;
+    Ok(String::from_utf8(out)?)
+}
+
+#[test]
+fn every_profile_round_trips_to_the_same_weighted_graph() -> Result {
+    let store = learned_store()?;
+    let original = ntriples(&store)?;
+    let weights = interop::weights(&store.default_graph_quads(None, None, None)?);
+    assert!(weights.len() >= 22, "the example's weights are there");
+    for profile in PROFILES {
+        let bytes = exported(&store, profile)?;
+        let fresh = Store::in_memory()?;
+        fresh.load_with(
+            vec![LoadSource {
+                name: format!("export-{profile:?}"),
+                reader: Box::new(bytes.as_slice()),
+                format: interop::format(profile),
+            }],
+            |q| interop::import(q, profile),
+        )?;
+        let back = ntriples(&fresh)?;
+        assert!(
+            wasn::compare::isomorphic_nquads(&original, &back)?,
+            "{profile:?} does not round-trip"
+        );
+        // No weight lost on the way (JSON-LD included).
+        let again = interop::weights(&fresh.default_graph_quads(None, None, None)?);
+        assert_eq!(weights, again, "{profile:?} lost or changed a weight");
+    }
+    Ok(())
+}
+
+#[test]
+fn profiles_write_what_their_tools_expect() -> Result {
+    let store = learned_store()?;
+    let star = String::from_utf8(exported(&store, Profile::RdfStar)?)?;
+    let line = star
+        .lines()
+        .find(|l| {
+            l.starts_with("<< <http://example.org/home#Milk_1> <https://w3id.org/wasn/omrkf#right> <http://example.org/home#Cocoball_1> >>")
+        })
+        .expect("the weighted edge is a quoted triple");
+    assert!(
+        line.contains("<https://w3id.org/wasn#weight> \"0.793\"")
+            || line.contains("<https://w3id.org/wasn#weight> \"0.7930000000000001\""),
+        "{line}"
+    );
+    let owl = String::from_utf8(exported(&store, Profile::Owl)?)?;
+    assert!(owl.contains("owl:Axiom") && owl.contains("owl:annotatedSource"));
+    assert!(owl.contains("wasn:weight a owl:AnnotationProperty"));
+    let reif = String::from_utf8(exported(&store, Profile::Reification)?)?;
+    assert!(reif.contains("rdf:Statement") && !reif.contains("rdf:reifies"));
+    for profile in [Profile::Jsonld, Profile::JsonldOwl] {
+        let json: serde_json::Value = serde_json::from_slice(&exported(&store, profile)?)?;
+        assert!(json.is_array(), "{profile:?} writes JSON-LD");
+        assert!(
+            !json.to_string().contains("reifies"),
+            "no triple terms in JSON-LD"
+        );
+    }
+    Ok(())
+}
+
+/// Runs rdflib (a reader nobody on this project wrote) on the reification
+/// and owl profiles and compares the weights it sees with the store's.
+#[test]
+fn rdflib_reads_the_stores_weights() -> Result {
+    let probe = std::process::Command::new("python3")
+        .args(["-c", "import rdflib"])
+        .output();
+    if !matches!(&probe, Ok(o) if o.status.success()) {
+        panic!(
+            "this test needs Python's rdflib: `pip install rdflib` (or `apt-get install python3-rdflib`); .ci/run installs it"
+        );
+    }
+    let store = learned_store()?;
+    let expected = interop::weights(&store.default_graph_quads(None, None, None)?);
+    let dir = tempfile::tempdir()?;
+    for (profile, s, p, o) in [
+        (
+            Profile::Reification,
+            "RDF.subject",
+            "RDF.predicate",
+            "RDF.object",
+        ),
+        (
+            Profile::Owl,
+            "OWL.annotatedSource",
+            "OWL.annotatedProperty",
+            "OWL.annotatedTarget",
+        ),
+    ] {
+        let file = dir.path().join(format!("{profile:?}.ttl"));
+        std::fs::write(&file, exported(&store, profile)?)?;
+        let script = format!(
+            "import json, sys, rdflib\n\
+             from rdflib.namespace import RDF, OWL\n\
+             g = rdflib.Graph(); g.parse(sys.argv[1], format='turtle')\n\
+             W = rdflib.URIRef('https://w3id.org/wasn#weight')\n\
+             out = {{}}\n\
+             for n, w in g.subject_objects(W):\n\
+             \x20   t = (g.value(n, {s}), g.value(n, {p}), g.value(n, {o}))\n\
+             \x20   out[' '.join(x.n3() for x in t)] = float(w)\n\
+             print(json.dumps(out))\n"
+        );
+        let run = std::process::Command::new("python3")
+            .arg("-c")
+            .arg(&script)
+            .arg(&file)
+            .output()?;
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let seen: std::collections::BTreeMap<String, f64> = serde_json::from_slice(&run.stdout)?;
+        assert_eq!(seen.len(), expected.len(), "{profile:?}");
+        for (triple, w) in &expected {
+            assert_eq!(seen.get(triple), Some(w), "{profile:?}: {triple}");
+        }
+    }
+    Ok(())
+}
