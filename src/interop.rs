@@ -122,6 +122,34 @@ fn statement_form(plain: &[Triple], reified: &[Annotated], owl_form: bool) -> Ve
         }
     }
     if owl_form {
+        // OWL tools read `s p o` as an object property assertion (and show
+        // the weight on it) only when `p` is declared one.
+        let mut kinds: BTreeMap<String, (NamedNode, bool)> = BTreeMap::new();
+        for t in plain {
+            let ns = t.predicate.as_str();
+            if [
+                "http://www.w3.org/1999/02/22-rdf-syntax-ns#",
+                "http://www.w3.org/2000/01/rdf-schema#",
+                OWL,
+            ]
+            .iter()
+            .any(|w3c| ns.starts_with(w3c))
+            {
+                continue;
+            }
+            let entry = kinds
+                .entry(ns.to_owned())
+                .or_insert((t.predicate.clone(), true));
+            entry.1 &= !matches!(t.object, Term::Literal(_));
+        }
+        for (_, (p, object)) in kinds {
+            let kind = if object {
+                "ObjectProperty"
+            } else {
+                "DatatypeProperty"
+            };
+            out.push(Triple::new(p, rdf::TYPE, owl(kind)));
+        }
         // OWL tools show a weight on its axiom only when the property is an
         // annotation property.
         let mut props: Vec<NamedNode> = declared.into_iter().collect();
@@ -218,8 +246,8 @@ pub fn format(profile: Profile) -> RdfFormat {
 /// Turns the `owl` and `reification` forms back into RDF 1.2 reifiers:
 /// every node with a source, a property and a target becomes a reifier of
 /// that triple, keeping its other statements as annotations. The
-/// annotation-property declarations of the wasn vocabulary, which the store
-/// holds in its ontology graph, are dropped. `rdf12` and `rdf-star` parse
+/// property declarations of the omrkf and wasn vocabularies, which the
+/// store holds in its ontology graph, are dropped. `rdf12` and `rdf-star` parse
 /// as RDF 1.2 already and pass unchanged.
 #[must_use]
 pub fn import(quads: Vec<Quad>, profile: Profile) -> Vec<Quad> {
@@ -290,9 +318,19 @@ pub fn import(quads: Vec<Quad>, profile: Profile) -> Vec<Quad> {
             }
             continue;
         }
+        // Declarations of the project's own vocabulary: the store's
+        // ontology graph holds them already.
+        let declaration = [
+            annotation_property.clone(),
+            owl("ObjectProperty"),
+            owl("DatatypeProperty"),
+        ];
         let wasn_declaration = q.predicate == rdf::TYPE
-            && q.object == Term::from(annotation_property.clone())
-            && matches!(&q.subject, NamedOrBlankNode::NamedNode(n) if n.as_str().starts_with(wasn::NAMESPACE));
+            && declaration
+                .iter()
+                .any(|d| q.object == Term::from(d.clone()))
+            && matches!(&q.subject, NamedOrBlankNode::NamedNode(n)
+                if n.as_str().starts_with(wasn::NAMESPACE) || n.as_str().starts_with(crate::vocab::omrkf::NAMESPACE));
         if !wasn_declaration {
             out.push(q);
         }

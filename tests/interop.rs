@@ -167,3 +167,68 @@ fn rdflib_reads_the_stores_weights() -> Result {
     }
     Ok(())
 }
+
+/// Loads the owl profile with the OWL API (Debian's libowlapi-java, as
+/// Protégé does) and compares the annotated object property assertions
+/// with the store's weights.
+#[test]
+fn the_owl_api_sees_every_weight_on_its_assertion() -> Result {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let classpath = std::process::Command::new("bash")
+        .arg(root.join("scripts/owlapi-classpath.sh"))
+        .output()?;
+    let classpath = String::from_utf8(classpath.stdout)?.trim().to_owned();
+    let javac = std::process::Command::new("javac").arg("-version").output();
+    if classpath.is_empty() || !classpath.contains("owlapi") || javac.is_err() {
+        panic!(
+            "this test needs the OWL API and a JDK: `apt-get install -y libowlapi-java default-jdk-headless`; .ci/run installs them"
+        );
+    }
+    let dir = tempfile::tempdir()?;
+    let compiled = std::process::Command::new("javac")
+        .arg("-cp")
+        .arg(&classpath)
+        .arg("-d")
+        .arg(dir.path())
+        .arg(root.join("tests/java/CountWeights.java"))
+        .output()?;
+    assert!(
+        compiled.status.success(),
+        "{}",
+        String::from_utf8_lossy(&compiled.stderr)
+    );
+    let store = learned_store()?;
+    let expected = interop::weights(&store.default_graph_quads(None, None, None)?);
+    let file = dir.path().join("kb.ttl");
+    std::fs::write(&file, exported(&store, Profile::Owl)?)?;
+    let run = std::process::Command::new("java")
+        .arg("-cp")
+        .arg(format!("{classpath}:{}", dir.path().display()))
+        .arg("CountWeights")
+        .arg(&file)
+        .output()?;
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let text = String::from_utf8(run.stdout)?;
+    let mut seen = std::collections::BTreeMap::new();
+    for line in text
+        .lines()
+        .filter(|l| l.starts_with("ObjectPropertyAssertion"))
+    {
+        let mut parts = line.split('\t');
+        let (_, edge, w) = (parts.next(), parts.next().unwrap(), parts.next().unwrap());
+        seen.insert(edge.to_owned(), w.parse::<f64>()?);
+    }
+    assert!(
+        text.contains(&format!("annotated {}", expected.len())),
+        "{text}"
+    );
+    assert_eq!(
+        seen, expected,
+        "the OWL API sees other weights than the store"
+    );
+    Ok(())
+}
