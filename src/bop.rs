@@ -201,10 +201,19 @@ impl Bop {
     /// nodes excluded — the Action class is activated apart (eq. 11).
     #[must_use]
     pub fn csr(&self) -> Csr {
+        self.csr_without(&[])
+    }
+
+    /// [`Bop::csr`] without the edges touching `muted`.
+    #[must_use]
+    pub fn csr_without(&self, muted: &[NodeId]) -> Csr {
         let mut list = Vec::with_capacity(self.edges.len() * 2);
         for e in self.live_edges() {
             let (a, b) = (self.node(e.from), self.node(e.to));
             if a.class == NodeClass::Action || b.class == NodeClass::Action {
+                continue;
+            }
+            if muted.contains(&e.from) || muted.contains(&e.to) {
                 continue;
             }
             let w = e.weight.get() as f32;

@@ -84,6 +84,18 @@ pub enum Command {
     },
     /// Check the knowledge base against the ontology; non-zero exit on problems.
     Validate,
+    /// Import a published semantic map (KnowRob OWL, RDF/XML or Turtle) as
+    /// an OMRKF wASN, driven by a mapping file; loads it unless -o is given.
+    ImportMap {
+        /// The map.
+        file: PathBuf,
+        /// The mapping (default: the bundled ontology/knowrob-mapping.ttl).
+        #[arg(long)]
+        mapping: Option<PathBuf>,
+        /// Write the Turtle here instead of loading it.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
     /// Write a generated household or building KB (Turtle 1.2) of a given size.
     Generate {
         /// Rooms (about 130 quads each once loaded).
@@ -343,6 +355,17 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
     if let Command::Bench { what } = &cli.command {
         return bench(what, out);
     }
+    if let Command::ImportMap {
+        file,
+        mapping,
+        output: Some(path),
+    } = &cli.command
+    {
+        let (ttl, report) = import_map(file, mapping.as_deref())?;
+        std::fs::write(path, ttl).with_context(|| format!("cannot write {}", path.display()))?;
+        writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
+        return Ok(true);
+    }
     let store = open_store(&cli)?;
     match cli.command {
         Command::Load {
@@ -414,6 +437,12 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         }
         Command::Generate { .. } | Command::Bench { .. } => {
             unreachable!("handled before opening a store")
+        }
+        Command::ImportMap { file, mapping, .. } => {
+            let (ttl, report) = import_map(&file, mapping.as_deref())?;
+            store.load_turtle(&file.display().to_string(), &ttl)?;
+            writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
+            Ok(true)
         }
         Command::Session { engine } => {
             let mut session = engine.session(&store, true)?;
@@ -633,6 +662,53 @@ fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
         }
     }
     Ok(true)
+}
+
+fn import_map(
+    file: &std::path::Path,
+    mapping: Option<&std::path::Path>,
+) -> Result<(String, crate::import_map::MapReport)> {
+    let parse =
+        |name: &str, bytes: &[u8], format: RdfFormat| -> Result<Vec<oxigraph::model::Quad>> {
+            // Lenient: published maps carry build-time placeholders in IRIs
+            // they do not use (KnowRob: `file://@OWL_PATH_PREFIX@/…` imports);
+            // only mapped individuals and relations reach the store.
+            oxigraph::io::RdfParser::from_format(format)
+                .lenient()
+                .for_slice(bytes)
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| anyhow::anyhow!("{name}: {e}"))
+        };
+    let name = file.display().to_string();
+    let format = format_from_path(file)
+        .ok_or_else(|| crate::store::LoadError::UnknownFormat { path: name.clone() })?;
+    let bytes = std::fs::read(file).with_context(|| format!("cannot read {name}"))?;
+    let source = if format == RdfFormat::RdfXml {
+        let text = String::from_utf8_lossy(&bytes);
+        parse(
+            &name,
+            crate::import_map::normalise_xml_entities(&text).as_bytes(),
+            format,
+        )?
+    } else {
+        parse(&name, &bytes, format)?
+    };
+    let mapping = match mapping {
+        Some(m) => {
+            let n = m.display().to_string();
+            parse(
+                &n,
+                &std::fs::read(m).with_context(|| format!("cannot read {n}"))?,
+                RdfFormat::Turtle,
+            )?
+        }
+        None => parse(
+            "knowrob-mapping.ttl",
+            crate::vocab::KNOWROB_MAPPING_TTL.as_bytes(),
+            RdfFormat::Turtle,
+        )?,
+    };
+    Ok(crate::import_map::import_map(&source, &mapping)?)
 }
 
 fn tempfile_dir() -> Result<PathBuf> {

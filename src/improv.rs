@@ -747,16 +747,24 @@ impl<'s> Engine<'s> {
 
     /// The deliberation subgoals (IV.A): the nodes linking the inputs to the
     /// goal. Activation spreads over the whole wASN from the goal and from
-    /// the inputs; the node where the product of the two is highest is where
-    /// the wavefronts meet, and the subgoals are the shortest chain through
-    /// it, from the input side to the goal. The waves double (up to 48) until
-    /// the fronts meet.
+    /// the inputs until the two wavefronts meet (the waves double up to 48);
+    /// the subgoals are then the shortest chain from the inputs to the goal
+    /// (through the best meeting node when no chain avoids the robot's
+    /// containers).
     fn deliberate(
         &mut self,
         goal: &NamedNode,
         inputs: &[NamedNode],
     ) -> Result<Vec<NamedNode>, EngineError> {
         let mut params = self.config.deliberation;
+        let mut container_iris = Vec::new();
+        for i in inputs {
+            for n in self.neighbours_of(i)? {
+                if n.outgoing && n.predicate == omrkf::IN {
+                    container_iris.push(n.other.clone());
+                }
+            }
+        }
         self.snapshot()?;
         let snapshot = self.snapshot.as_ref().expect("built above");
         let Some(&g) = snapshot.ids.get(goal) else {
@@ -769,6 +777,10 @@ impl<'s> Engine<'s> {
         if input_ids.is_empty() || self.config.subgoals == 0 {
             return Ok(Vec::new());
         }
+        let containers: Vec<u32> = container_iris
+            .iter()
+            .filter_map(|c| snapshot.ids.get(c).copied())
+            .collect();
         let meeting = loop {
             let from_goal = activation::spread(
                 &snapshot.csr,
@@ -791,7 +803,10 @@ impl<'s> Engine<'s> {
                 .iter()
                 .zip(from_inputs)
                 .enumerate()
-                .filter(|(i, _)| *i as u32 != g && !input_ids.contains(&(*i as u32)))
+                .filter(|(i, _)| {
+                    let i = *i as u32;
+                    i != g && !input_ids.contains(&i) && !containers.contains(&i)
+                })
                 .map(|(i, (a, b))| (a * b, i as u32))
                 .filter(|(s, _)| *s > 0.0)
                 .max_by(|a, b| {
@@ -807,9 +822,23 @@ impl<'s> Engine<'s> {
         let Some(m) = meeting else {
             return Ok(Vec::new());
         };
-        // The chain input … m … goal, by hops.
-        let mut chain = shortest_path(&snapshot.csr, &input_ids, m);
-        chain.extend(shortest_path(&snapshot.csr, &[m], g).into_iter().skip(1));
+        // The chain input … m … goal, by hops, not through what contains
+        // an input: passing "through the room the robot is in" links
+        // everything in it and leads nowhere.
+        // The shortest chain from the inputs to the goal; through the
+        // meeting node only when there is no direct one.
+        let direct = shortest_path(&snapshot.csr, &input_ids, g, &containers);
+        let chain = if direct.len() > 1 {
+            direct
+        } else {
+            let mut via = shortest_path(&snapshot.csr, &input_ids, m, &containers);
+            via.extend(
+                shortest_path(&snapshot.csr, &[m], g, &containers)
+                    .into_iter()
+                    .skip(1),
+            );
+            via
+        };
         let picked: Vec<NamedNode> = chain
             .into_iter()
             .filter(|&i| i != g && !input_ids.contains(&i))
@@ -957,7 +986,22 @@ impl<'s> Engine<'s> {
         }
 
         // Activation (eq. 9) from the clamped goal, subgoals and inputs.
-        let csr = ep.bop.csr();
+        // What contains the robot's place (its room) links everything in it
+        // to everything else: it says nothing about direction, so it does
+        // not carry activation (docs/algorithm.md).
+        let containers: Vec<NodeId> = ep
+            .location
+            .map(|l| {
+                ep.bop
+                    .edges_of(l)
+                    .filter(|(e, _)| {
+                        e.from == l && e.predicate == omrkf::IN && e.kind == EdgeKind::Stored
+                    })
+                    .map(|(_, o)| o)
+                    .collect()
+            })
+            .unwrap_or_default();
+        let csr = ep.bop.csr_without(&containers);
         let mut sources = vec![Source {
             node: ep.goal_id,
             output: 1.0,
@@ -1714,9 +1758,14 @@ impl<'s> Engine<'s> {
 }
 
 /// The shortest chain (by hops) from any of `from` to `to`, both ends
-/// included; `[to]` alone when unreachable.
-fn shortest_path(graph: &Csr, from: &[u32], to: u32) -> Vec<u32> {
+/// included, not through `avoid`; `[to]` alone when unreachable.
+fn shortest_path(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Vec<u32> {
     let mut parent = vec![u32::MAX; graph.node_count()];
+    for &a in avoid {
+        if a != to {
+            parent[a as usize] = a;
+        }
+    }
     let mut queue = std::collections::VecDeque::new();
     for &f in from {
         parent[f as usize] = f;

@@ -5,6 +5,7 @@ pub mod bench;
 pub mod bop;
 pub mod cli;
 pub mod compare;
+pub mod import_map;
 pub mod improv;
 pub mod interop;
 pub mod learning;

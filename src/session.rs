@@ -237,6 +237,36 @@ impl<'s> Session<'s> {
         NamedNode::new(&expanded).map_err(|e| SessionError::Iri(text.to_owned(), e.to_string()))
     }
 
+    fn expanded(&self, request: &Request) -> Result<Request, SessionError> {
+        let full = |t: &str| self.iri(t).map(|n| n.into_string());
+        let all = |v: &[String]| v.iter().map(|t| full(t)).collect::<Result<Vec<_>, _>>();
+        Ok(match request {
+            Request::Goal {
+                target,
+                action,
+                at,
+                objects,
+                features,
+            } => Request::Goal {
+                target: full(target)?,
+                action: action.as_deref().map(full).transpose()?,
+                at: at.as_deref().map(full).transpose()?,
+                objects: all(objects)?,
+                features: features.clone(),
+            },
+            Request::Observe {
+                at,
+                objects,
+                features,
+            } => Request::Observe {
+                at: at.as_deref().map(full).transpose()?,
+                objects: all(objects)?,
+                features: features.clone(),
+            },
+            Request::Outcome { success } => Request::Outcome { success: *success },
+        })
+    }
+
     fn observation(
         &self,
         at: Option<&String>,
@@ -259,7 +289,8 @@ impl<'s> Session<'s> {
         time: &str,
         persist: bool,
     ) -> Result<Response, SessionError> {
-        let json = serde_json::to_string(request)?;
+        // The log keeps full IRIs: a resumed session may have other prefixes.
+        let json = serde_json::to_string(&self.expanded(request)?)?;
         match request {
             Request::Goal {
                 target,

@@ -7,6 +7,8 @@
 pub const OMRKF_TTL: &str = include_str!("../ontology/omrkf.ttl");
 /// The wasn vocabulary text.
 pub const WASN_TTL: &str = include_str!("../ontology/wasn.ttl");
+/// The default mapping of `wasn import-map`: KnowRob semantic maps.
+pub const KNOWROB_MAPPING_TTL: &str = include_str!("../ontology/knowrob-mapping.ttl");
 
 macro_rules! iris {
     ($ns:literal; $($(#[$doc:meta])* $name:ident = $local:literal;)*) => {
@@ -41,6 +43,10 @@ pub mod omrkf {
         SPACE = "Space";
         /// Topological node (middle-level space).
         TOPOLOGICAL_NODE = "TopologicalNode";
+        /// A room (high-level space).
+        ROOM = "Room";
+        /// Furniture.
+        FURNITURE = "Furniture";
         /// Action class.
         ACTION = "Action";
         /// Ontic actions.
@@ -155,5 +161,25 @@ pub mod wasn {
         ACTIVE = "Active";
         /// Episode finished.
         FINISHED = "Finished";
+        /// Mapping: source class → OMRKF class.
+        MAPS_TO_CLASS = "mapsToClass";
+        /// Mapping: source property → OMRKF relation.
+        MAPS_TO_PROPERTY = "mapsToProperty";
+        /// Mapping: source property → inverse OMRKF relation.
+        MAPS_TO_INVERSE = "mapsToInverse";
+        /// Mapping: weight of mapped relations.
+        MAPPING_WEIGHT = "mappingWeight";
+        /// Mapping settings.
+        MAPPING = "Mapping";
+        /// Mapping: pose event → object.
+        POSE_OBJECT = "poseObject";
+        /// Mapping: pose event → matrix.
+        POSE_MATRIX = "poseMatrix";
+        /// Mapping: matrix → x.
+        POSE_X = "poseX";
+        /// Mapping: matrix → y.
+        POSE_Y = "poseY";
+        /// Mapping: viewpoint connection distance.
+        VIEWPOINT_DISTANCE = "viewpointDistance";
     }
 }

@@ -1,0 +1,380 @@
+//! `wasn import-map`: turns a published semantic map (KnowRob, SOMA, any
+//! OWL individuals with poses) into a wASN in OMRKF, driven by a mapping
+//! file: classes (`wasn:mapsToClass`, following the source's own
+//! `rdfs:subClassOf`), relations (`wasn:mapsToProperty`,
+//! `wasn:mapsToInverse`, weighted by `wasn:mappingWeight`), and poses, from
+//! which topological viewpoints are made so the robot has places to go.
+//!
+//! Architecture invariant: pure — quads in, Turtle 1.2 out; nothing here
+//! names a class of any particular source ontology.
+
+use crate::vocab::{omrkf, wasn};
+use oxigraph::model::vocab::{rdf, rdfs};
+use oxigraph::model::{NamedNode, NamedOrBlankNode, Quad, Term};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::fmt::Write as _;
+
+/// What an import made.
+#[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
+pub struct MapReport {
+    /// Individuals kept, per OMRKF class.
+    pub individuals: BTreeMap<String, usize>,
+    /// Relations written.
+    pub relations: usize,
+    /// Viewpoints made.
+    pub viewpoints: usize,
+    /// Viewpoint links made.
+    pub links: usize,
+    /// Source individuals left out (no mapped class).
+    pub skipped: usize,
+}
+
+/// A mapping that cannot be used.
+#[derive(Debug, Clone, thiserror::Error, PartialEq)]
+#[error("invalid mapping: {0}")]
+pub struct MapError(pub String);
+
+#[derive(Debug, Default)]
+struct Mapping {
+    classes: HashMap<NamedNode, NamedNode>,
+    properties: HashMap<NamedNode, (NamedNode, bool, f64)>,
+    pose_object: Option<NamedNode>,
+    pose_matrix: Option<NamedNode>,
+    pose_x: Option<NamedNode>,
+    pose_y: Option<NamedNode>,
+    viewpoint_distance: Option<f64>,
+}
+
+fn named(t: &Term) -> Option<&NamedNode> {
+    match t {
+        Term::NamedNode(n) => Some(n),
+        _ => None,
+    }
+}
+
+fn subject(q: &Quad) -> Option<&NamedNode> {
+    match &q.subject {
+        NamedOrBlankNode::NamedNode(n) => Some(n),
+        NamedOrBlankNode::BlankNode(_) => None,
+    }
+}
+
+fn number(t: &Term) -> Option<f64> {
+    match t {
+        Term::Literal(l) => l.value().trim().parse().ok(),
+        _ => None,
+    }
+}
+
+fn read_mapping(quads: &[Quad]) -> Result<Mapping, MapError> {
+    let mut m = Mapping::default();
+    let mut weights: HashMap<NamedNode, f64> = HashMap::new();
+    for q in quads {
+        if q.predicate == wasn::MAPPING_WEIGHT {
+            let w = number(&q.object)
+                .filter(|w| (0.0..=1.0).contains(w))
+                .ok_or_else(|| MapError(format!("mapping weight not in [0,1]: {q}")))?;
+            if let Some(s) = subject(q) {
+                weights.insert(s.clone(), w);
+            }
+        }
+    }
+    for q in quads {
+        let (Some(s), p) = (subject(q), &q.predicate) else {
+            // Settings live on a blank wasn:Mapping node.
+            let p = &q.predicate;
+            if *p == wasn::POSE_OBJECT {
+                m.pose_object = named(&q.object).cloned();
+            } else if *p == wasn::POSE_MATRIX {
+                m.pose_matrix = named(&q.object).cloned();
+            } else if *p == wasn::POSE_X {
+                m.pose_x = named(&q.object).cloned();
+            } else if *p == wasn::POSE_Y {
+                m.pose_y = named(&q.object).cloned();
+            } else if *p == wasn::VIEWPOINT_DISTANCE {
+                m.viewpoint_distance = number(&q.object);
+            }
+            continue;
+        };
+        let target = named(&q.object);
+        if *p == wasn::MAPS_TO_CLASS {
+            let t = target.ok_or_else(|| MapError(format!("class target is not an IRI: {q}")))?;
+            m.classes.insert(s.clone(), t.clone());
+        } else if *p == wasn::MAPS_TO_PROPERTY || *p == wasn::MAPS_TO_INVERSE {
+            let t =
+                target.ok_or_else(|| MapError(format!("property target is not an IRI: {q}")))?;
+            let w = weights
+                .get(s)
+                .copied()
+                .unwrap_or(crate::model::DEFAULT_WEIGHT);
+            m.properties
+                .insert(s.clone(), (t.clone(), *p == wasn::MAPS_TO_INVERSE, w));
+        }
+    }
+    Ok(m)
+}
+
+/// Maps `source` (the published map) with `mapping` to Turtle 1.2.
+///
+/// # Errors
+/// A mapping weight outside [0,1] or a mapping target that is not an IRI.
+pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(String, MapReport), MapError> {
+    let mut m = read_mapping(mapping)?;
+    // Source subclasses follow their mapped superclass.
+    let mut changed = true;
+    while changed {
+        changed = false;
+        for q in source {
+            if q.predicate != rdfs::SUB_CLASS_OF {
+                continue;
+            }
+            if let (Some(sub), Some(sup)) = (subject(q), named(&q.object)) {
+                if !m.classes.contains_key(sub) {
+                    if let Some(k) = m.classes.get(sup).cloned() {
+                        m.classes.insert(sub.clone(), k);
+                        changed = true;
+                    }
+                }
+            }
+        }
+    }
+    let mut kept: BTreeMap<NamedNode, NamedNode> = BTreeMap::new();
+    let mut typed: BTreeSet<NamedNode> = BTreeSet::new();
+    for q in source {
+        if q.predicate != rdf::TYPE {
+            continue;
+        }
+        let (Some(x), Some(c)) = (subject(q), named(&q.object)) else {
+            continue;
+        };
+        if c.as_str().starts_with("http://www.w3.org/2002/07/owl#") {
+            continue;
+        }
+        typed.insert(x.clone());
+        if let Some(k) = m.classes.get(c) {
+            kept.entry(x.clone()).or_insert_with(|| k.clone());
+        }
+    }
+    let mut report = MapReport {
+        skipped: typed.iter().filter(|x| !kept.contains_key(*x)).count(),
+        ..MapReport::default()
+    };
+    for k in kept.values() {
+        *report.individuals.entry(k.as_str().to_owned()).or_default() += 1;
+    }
+    let mut t = String::new();
+    let weighted = |w: f64| format!("{{| <{}> {w:?} |}}", wasn::WEIGHT.as_str());
+    for (x, k) in &kept {
+        let _ = writeln!(
+            t,
+            "<{}> <{}> <{}> .",
+            x.as_str(),
+            rdf::TYPE.as_str(),
+            k.as_str()
+        );
+    }
+    // Relations between kept individuals; `in` targets remembered for
+    // finding parts and rooms.
+    let mut inside: HashMap<NamedNode, Vec<NamedNode>> = HashMap::new();
+    let mut written = BTreeSet::new();
+    for q in source {
+        let Some((target, inverse, w)) = m.properties.get(&q.predicate) else {
+            if q.predicate == rdfs::LABEL {
+                if let Some(x) = subject(q).filter(|x| kept.contains_key(*x)) {
+                    let _ = writeln!(
+                        t,
+                        "<{}> <{}> {} .",
+                        x.as_str(),
+                        rdfs::LABEL.as_str(),
+                        q.object
+                    );
+                }
+            }
+            continue;
+        };
+        let (Some(a), Some(b)) = (subject(q), named(&q.object)) else {
+            continue;
+        };
+        if !kept.contains_key(a) || !kept.contains_key(b) {
+            continue;
+        }
+        let (s, o) = if *inverse { (b, a) } else { (a, b) };
+        if written.insert((s.clone(), target.clone(), o.clone())) {
+            let _ = writeln!(
+                t,
+                "<{}> <{}> <{}> {} .",
+                s.as_str(),
+                target.as_str(),
+                o.as_str(),
+                weighted(*w)
+            );
+            report.relations += 1;
+            if *target == omrkf::IN {
+                inside.entry(s.clone()).or_default().push(o.clone());
+            }
+        }
+    }
+    // Viewpoints in front of every placed top-level object.
+    if let (Some(po), Some(pm), Some(px), Some(py), Some(d)) = (
+        &m.pose_object,
+        &m.pose_matrix,
+        &m.pose_x,
+        &m.pose_y,
+        m.viewpoint_distance,
+    ) {
+        let mut object_of: HashMap<&NamedOrBlankNode, &NamedNode> = HashMap::new();
+        let mut matrix_of: HashMap<&NamedOrBlankNode, &NamedNode> = HashMap::new();
+        let mut xs: HashMap<&NamedNode, f64> = HashMap::new();
+        let mut ys: HashMap<&NamedNode, f64> = HashMap::new();
+        for q in source {
+            if q.predicate == *po {
+                if let Some(o) = named(&q.object) {
+                    object_of.insert(&q.subject, o);
+                }
+            } else if q.predicate == *pm {
+                if let Some(o) = named(&q.object) {
+                    matrix_of.insert(&q.subject, o);
+                }
+            } else if let (true, Some(s)) = (q.predicate == *px, subject(q)) {
+                if let Some(v) = number(&q.object) {
+                    xs.insert(s, v);
+                }
+            } else if let (true, Some(s)) = (q.predicate == *py, subject(q)) {
+                if let Some(v) = number(&q.object) {
+                    ys.insert(s, v);
+                }
+            }
+        }
+        let is_room = |x: &NamedNode| kept.get(x).is_some_and(|k| *k == omrkf::ROOM);
+        let mut placed: BTreeMap<NamedNode, (f64, f64)> = BTreeMap::new();
+        for (event, object) in &object_of {
+            let Some(matrix) = matrix_of.get(event) else {
+                continue;
+            };
+            let (Some(x), Some(y)) = (xs.get(matrix), ys.get(matrix)) else {
+                continue;
+            };
+            let top_level = inside
+                .get(*object)
+                .is_none_or(|outer| outer.iter().all(&is_room));
+            if kept.get(*object).is_some_and(|k| *k != omrkf::ROOM) && top_level {
+                placed.insert((*object).clone(), (*x, *y));
+            }
+        }
+        let viewpoint = |x: &NamedNode| format!("{}-viewpoint", x.as_str());
+        for x in placed.keys() {
+            let vp = viewpoint(x);
+            let _ = writeln!(
+                t,
+                "<{vp}> <{}> <{}> .",
+                rdf::TYPE.as_str(),
+                omrkf::TOPOLOGICAL_NODE.as_str()
+            );
+            let _ = writeln!(
+                t,
+                "<{}> <{}> <{vp}> {} .",
+                x.as_str(),
+                omrkf::NEAR.as_str(),
+                weighted(0.8)
+            );
+            for room in inside.get(x).into_iter().flatten().filter(|r| is_room(r)) {
+                let _ = writeln!(
+                    t,
+                    "<{vp}> <{}> <{}> {} .",
+                    omrkf::IN.as_str(),
+                    room.as_str(),
+                    weighted(0.9)
+                );
+            }
+            report.viewpoints += 1;
+        }
+        // Links between viewpoints, nearest first.
+        let list: Vec<(&NamedNode, &(f64, f64))> = placed.iter().collect();
+        let dist = |i: usize, j: usize| {
+            let (a, b) = (list[i].1, list[j].1);
+            ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt()
+        };
+        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+        for i in 0..list.len() {
+            for j in i + 1..list.len() {
+                pairs.push((dist(i, j), i, j));
+            }
+        }
+        pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+        let mut component: Vec<usize> = (0..list.len()).collect();
+        fn root(c: &mut [usize], mut i: usize) -> usize {
+            while c[i] != i {
+                c[i] = c[c[i]];
+                i = c[i];
+            }
+            i
+        }
+        // Each viewpoint links to its two nearest within the distance (a
+        // dense mesh would make every viewpoint look like the way to any
+        // goal), and the spanning tree links what is left apart.
+        let mut degree = vec![0usize; list.len()];
+        for (dist, i, j) in pairs {
+            let (ri, rj) = (root(&mut component, i), root(&mut component, j));
+            let spanning = ri != rj;
+            if spanning {
+                component[ri] = rj;
+            }
+            let near = dist <= d && (degree[i] < 2 || degree[j] < 2);
+            if near || spanning {
+                degree[i] += 1;
+                degree[j] += 1;
+                // Nearer viewpoints are more reliably traversable; a
+                // derived link is trusted less than a mapped relation.
+                let w = ((0.7 - 0.3 * (dist / d).min(1.0)) * 100.0).round() / 100.0;
+                let _ = writeln!(
+                    t,
+                    "<{}> <{}> <{}> {} .",
+                    viewpoint(list[i].0),
+                    omrkf::CONNECTED_TO.as_str(),
+                    viewpoint(list[j].0),
+                    weighted(w)
+                );
+                report.links += 1;
+            }
+        }
+    }
+    Ok((t, report))
+}
+
+/// Rewrites `<!ENTITY name 'value'>` declarations of an XML document's
+/// internal subset with double quotes. Both are valid XML, but oxigraph's
+/// RDF/XML parser accepts only the second; Protégé-era OWL files (KnowRob's
+/// among them) use the first. Values containing `"` are left alone.
+#[must_use]
+pub fn normalise_xml_entities(text: &str) -> std::borrow::Cow<'_, str> {
+    let Some(start) = text.find("<!DOCTYPE") else {
+        return text.into();
+    };
+    let end = text[start..].find("]>").map_or(text.len(), |e| start + e);
+    let subset = &text[start..end];
+    if !subset.contains("<!ENTITY") || !subset.contains('\'') {
+        return text.into();
+    }
+    let mut out = String::with_capacity(text.len());
+    out.push_str(&text[..start]);
+    let mut rest = subset;
+    while let Some(i) = rest.find("<!ENTITY") {
+        out.push_str(&rest[..i]);
+        let decl_end = rest[i..].find('>').map_or(rest.len(), |e| i + e + 1);
+        let decl = &rest[i..decl_end];
+        match (decl.find('\''), decl.rfind('\'')) {
+            (Some(a), Some(b)) if a < b && !decl[a + 1..b].contains('"') => {
+                out.push_str(&decl[..a]);
+                out.push('"');
+                out.push_str(&decl[a + 1..b]);
+                out.push('"');
+                out.push_str(&decl[b + 1..]);
+            }
+            _ => out.push_str(decl),
+        }
+        rest = &rest[decl_end..];
+    }
+    out.push_str(rest);
+    out.push_str(&text[end..]);
+    out.into()
+}
