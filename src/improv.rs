@@ -50,7 +50,7 @@ impl Default for Config {
                 waves: 6,
                 decay: 0.7,
             },
-            subgoals: 2,
+            subgoals: 1,
             growth_limit: 3,
             iteration_limit: 30,
             match_threshold: 0.75,
