@@ -117,7 +117,7 @@ fn read_mapping(quads: &[Quad]) -> Result<Mapping, MapError> {
 /// Maps `source` (the published map) with `mapping` to Turtle 1.2.
 ///
 /// # Errors
-/// A mapping weight outside [0,1] or a mapping target that is not an IRI.
+/// A mapping weight outside \[0,1\] or a mapping target that is not an IRI.
 pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(String, MapReport), MapError> {
     let mut m = read_mapping(mapping)?;
     // Source subclasses follow their mapped superclass.
