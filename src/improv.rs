@@ -404,6 +404,8 @@ pub struct Engine<'s> {
     store: &'s Store,
     config: Config,
     schema: RelationSchema,
+    classes: crate::store::ClassIndex,
+    epistemic: HashMap<NamedNode, bool>,
     snapshot: Option<Snapshot>,
     neighbours: HashMap<NamedNode, Vec<Neighbour>>,
     info: HashMap<NamedNode, NodeInfo>,
@@ -421,6 +423,8 @@ impl<'s> Engine<'s> {
             store,
             config,
             schema: store.relation_schema()?,
+            classes: store.class_index()?,
+            epistemic: HashMap::new(),
             snapshot: None,
             neighbours: HashMap::new(),
             info: HashMap::new(),
@@ -495,6 +499,8 @@ impl<'s> Engine<'s> {
         self.neighbours.clear();
         self.info.clear();
         self.schema = self.store.relation_schema()?;
+        self.classes = self.store.class_index()?;
+        self.epistemic.clear();
         Ok(())
     }
 
@@ -504,17 +510,33 @@ impl<'s> Engine<'s> {
         if let Some(i) = self.info.get(iri) {
             return Ok(i.clone());
         }
-        let class = self.store.node_class(iri)?;
-        let actions = if class.is_cos() {
-            self.store.node_actions(iri)?
-        } else {
-            Vec::new()
-        };
-        let features = if class.is_cos() {
-            self.store.node_features(iri)?
-        } else {
-            Vec::new()
-        };
+        // One query per node; classes and their couplings come from the
+        // in-memory class index.
+        let facts = self.store.node_facts(iri)?;
+        let class = self.classes.node_class(&facts.types);
+        let mut actions = Vec::new();
+        let mut features = Vec::new();
+        if class.is_cos() {
+            let mut merged = self.classes.inherited(&facts.types);
+            // An individual's own coupling overrides its classes'.
+            let mut own: BTreeMap<String, (NamedNode, Weight)> = BTreeMap::new();
+            for (a, w) in facts.actions {
+                let e = own.entry(a.as_str().to_owned()).or_insert((a.clone(), w));
+                if w > e.1 {
+                    e.1 = w;
+                }
+            }
+            merged.extend(own);
+            for (_, (action, weight)) in merged {
+                let epistemic = self.epistemic(&action)?;
+                actions.push(CoupledAction {
+                    action,
+                    weight,
+                    epistemic,
+                });
+            }
+            features = facts.features;
+        }
         let info = NodeInfo {
             class,
             actions,
@@ -522,6 +544,15 @@ impl<'s> Engine<'s> {
         };
         self.info.insert(iri.clone(), info.clone());
         Ok(info)
+    }
+
+    fn epistemic(&mut self, action: &NamedNode) -> Result<bool, EngineError> {
+        if let Some(&e) = self.epistemic.get(action) {
+            return Ok(e);
+        }
+        let e = self.store.is_epistemic(action)?;
+        self.epistemic.insert(action.clone(), e);
+        Ok(e)
     }
 
     fn neighbours_of(&mut self, iri: &NamedNode) -> Result<&[Neighbour], EngineError> {

@@ -49,6 +49,9 @@ pub mod queries {
         ("active_episode.rq", ACTIVE_EPISODE),
         ("episode_events.rq", EPISODE_EVENTS),
         ("action_is_epistemic.rq", ACTION_IS_EPISTEMIC),
+        ("class_hierarchy.rq", CLASS_HIERARCHY),
+        ("class_couplings.rq", CLASS_COUPLINGS),
+        ("node_info.rq", NODE_INFO),
     ];
     macro_rules! q {
         ($($name:ident = $file:literal;)*) => {$(
@@ -75,6 +78,9 @@ pub mod queries {
         ACTIVE_EPISODE = "active_episode.rq";
         EPISODE_EVENTS = "episode_events.rq";
         ACTION_IS_EPISTEMIC = "action_is_epistemic.rq";
+        CLASS_HIERARCHY = "class_hierarchy.rq";
+        CLASS_COUPLINGS = "class_couplings.rq";
+        NODE_INFO = "node_info.rq";
     }
 }
 
@@ -259,6 +265,73 @@ pub struct CoupledAction {
     pub weight: Weight,
     /// Whether the action is epistemic.
     pub epistemic: bool,
+}
+
+/// The class hierarchy and the class-level couplings, held in memory by
+/// the engine so a node costs one query (`node_info.rq`), not a property
+/// path per class question.
+#[derive(Debug, Clone, Default)]
+pub struct ClassIndex {
+    /// Class → itself and all its superclasses.
+    pub supers: HashMap<NamedNode, Vec<NamedNode>>,
+    /// Class → (action, weight) stated on the class.
+    pub couplings: HashMap<NamedNode, Vec<(NamedNode, Weight)>>,
+}
+
+impl ClassIndex {
+    /// The knowledge class of an individual of `types`.
+    #[must_use]
+    pub fn node_class(&self, types: &[NamedNode]) -> NodeClass {
+        let has = |c: NamedNodeRef<'_>| {
+            types.iter().any(|t| {
+                t.as_ref() == c || self.supers.get(t).is_some_and(|s| s.iter().any(|x| x.as_ref() == c))
+            })
+        };
+        if has(omrkf::ACTION) || has(omrkf::EPISTEMIC_ACTION) {
+            NodeClass::Action
+        } else if has(omrkf::SPACE) {
+            NodeClass::Space
+        } else if has(omrkf::OBJECT) {
+            NodeClass::Object
+        } else if has(omrkf::CONTEXT) {
+            NodeClass::Context
+        } else if has(omrkf::PERCEPTION) {
+            NodeClass::Perception
+        } else {
+            NodeClass::Other
+        }
+    }
+
+    /// The class-level couplings an individual of `types` inherits: the
+    /// strongest weight per action.
+    #[must_use]
+    pub fn inherited(&self, types: &[NamedNode]) -> BTreeMap<String, (NamedNode, Weight)> {
+        let mut out: BTreeMap<String, (NamedNode, Weight)> = BTreeMap::new();
+        for t in types {
+            let own = std::slice::from_ref(t);
+            let supers = self.supers.get(t).map_or(own, Vec::as_slice);
+            for c in supers.iter().chain(own) {
+                for (a, w) in self.couplings.get(c).into_iter().flatten() {
+                    let e = out.entry(a.as_str().to_owned()).or_insert((a.clone(), *w));
+                    if *w > e.1 {
+                        e.1 = *w;
+                    }
+                }
+            }
+        }
+        out
+    }
+}
+
+/// What `node_info.rq` returns for one node.
+#[derive(Debug, Clone, Default)]
+pub struct NodeFacts {
+    /// Its `rdf:type`s.
+    pub types: Vec<NamedNode>,
+    /// Actions stated on it, with their weights.
+    pub actions: Vec<(NamedNode, Weight)>,
+    /// Its model feature sets, each sorted.
+    pub features: Vec<Vec<String>>,
 }
 
 /// One problem `validate` found.
@@ -991,6 +1064,83 @@ impl Store {
         transaction.extend(quads.iter());
         transaction.commit()?;
         Ok(())
+    }
+
+    /// The class hierarchy and class-level couplings.
+    ///
+    /// # Errors
+    /// On storage failures, or a stored weight outside \[0,1\].
+    pub fn class_index(&self) -> Result<ClassIndex, StoreError> {
+        let mut index = ClassIndex::default();
+        for s in self.select("class_hierarchy.rq", &[])? {
+            if let (Some(Term::NamedNode(t)), Some(Term::NamedNode(c))) = (s.get("type"), s.get("super")) {
+                let list = index.supers.entry(t.clone()).or_default();
+                if !list.contains(c) {
+                    list.push(c.clone());
+                }
+            }
+        }
+        for s in self.select("class_couplings.rq", &[])? {
+            let (Some(Term::NamedNode(c)), Some(Term::NamedNode(a))) = (s.get("class"), s.get("action")) else {
+                continue;
+            };
+            let w = s
+                .get("w")
+                .map(Weight::from_term)
+                .transpose()
+                .map_err(|e| StoreError::Weight {
+                    triple: format!("<{c}> omrkf:hasAction <{a}>"),
+                    source: e,
+                })?
+                .unwrap_or_default();
+            index.couplings.entry(c.clone()).or_default().push((a.clone(), w));
+        }
+        Ok(index)
+    }
+
+    /// Types, own actions and features of `node` in one query.
+    ///
+    /// # Errors
+    /// On storage failures, or a stored weight outside \[0,1\].
+    pub fn node_facts(&self, node: &NamedNode) -> Result<NodeFacts, StoreError> {
+        let mut facts = NodeFacts::default();
+        let mut sets: BTreeMap<String, Vec<String>> = BTreeMap::new();
+        for s in self.select("node_info.rq", &[("node", node.clone().into())])? {
+            let kind = match s.get("kind") {
+                Some(Term::Literal(l)) => l.value().to_owned(),
+                _ => continue,
+            };
+            match (kind.as_str(), s.get("a")) {
+                ("type", Some(Term::NamedNode(t))) => facts.types.push(t.clone()),
+                ("action", Some(Term::NamedNode(a))) => {
+                    let w = s
+                        .get("w")
+                        .map(Weight::from_term)
+                        .transpose()
+                        .map_err(|e| StoreError::Weight {
+                            triple: format!("<{node}> omrkf:hasAction <{a}>"),
+                            source: e,
+                        })?
+                        .unwrap_or_default();
+                    facts.actions.push((a.clone(), w));
+                }
+                ("feature", Some(f)) => {
+                    if let Some(Term::Literal(e)) = s.get("b") {
+                        sets.entry(f.to_string()).or_default().push(e.value().to_owned());
+                    }
+                }
+                _ => {}
+            }
+        }
+        facts.features = sets
+            .into_values()
+            .map(|mut v| {
+                v.sort();
+                v.dedup();
+                v
+            })
+            .collect();
+        Ok(facts)
     }
 
     /// The model feature sets of `node`: one sorted element list per feature.
