@@ -513,6 +513,12 @@ impl<'s> Engine<'s> {
         // One query per node; classes and their couplings come from the
         // in-memory class index.
         let facts = self.store.node_facts(iri)?;
+        let info = self.info_from(facts)?;
+        self.info.insert(iri.clone(), info.clone());
+        Ok(info)
+    }
+
+    fn info_from(&mut self, facts: crate::store::NodeFacts) -> Result<NodeInfo, EngineError> {
         let class = self.classes.node_class(&facts.types);
         let mut actions = Vec::new();
         let mut features = Vec::new();
@@ -537,13 +543,11 @@ impl<'s> Engine<'s> {
             }
             features = facts.features;
         }
-        let info = NodeInfo {
+        Ok(NodeInfo {
             class,
             actions,
             features,
-        };
-        self.info.insert(iri.clone(), info.clone());
-        Ok(info)
+        })
     }
 
     fn epistemic(&mut self, action: &NamedNode) -> Result<bool, EngineError> {
@@ -553,6 +557,31 @@ impl<'s> Engine<'s> {
         let e = self.store.is_epistemic(action)?;
         self.epistemic.insert(action.clone(), e);
         Ok(e)
+    }
+
+    /// Fetches in one query each the neighbours and the facts of the nodes
+    /// not cached yet: a growth ring costs two round trips, not two per node.
+    fn prefetch(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
+        let mut missing: Vec<NamedNode> = iris
+            .iter()
+            .filter(|i| !self.neighbours.contains_key(*i))
+            .cloned()
+            .collect();
+        missing.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        missing.dedup();
+        for (n, list) in self.store.neighbours_batch(&missing, &self.schema)? {
+            self.neighbours.insert(n, list);
+        }
+        let unknown: Vec<NamedNode> = iris
+            .iter()
+            .filter(|i| !self.info.contains_key(*i))
+            .cloned()
+            .collect();
+        for (n, facts) in self.store.node_facts_batch(&unknown)? {
+            let info = self.info_from(facts)?;
+            self.info.insert(n, info);
+        }
+        Ok(())
     }
 
     fn neighbours_of(&mut self, iri: &NamedNode) -> Result<&[Neighbour], EngineError> {
@@ -659,6 +688,8 @@ impl<'s> Engine<'s> {
         let iri = ep.bop.node(id).iri.clone();
         ep.bop.node_mut(id).expanded = true;
         let neighbours = self.neighbours_of(&iri)?.to_vec();
+        let others: Vec<NamedNode> = neighbours.iter().map(|n| n.other.clone()).collect();
+        self.prefetch(&others)?;
         let mut added = Vec::new();
         for n in neighbours {
             if let Some(nid) = self.add_node(ep, &n.other)? {
@@ -1327,6 +1358,13 @@ impl<'s> Engine<'s> {
         visited: &mut HashSet<NamedNode>,
     ) -> Result<Vec<NamedNode>, EngineError> {
         let mut ring = Vec::new();
+        self.prefetch(frontier)?;
+        let next: Vec<NamedNode> = frontier
+            .iter()
+            .flat_map(|f| self.neighbours[f].iter().map(|n| n.other.clone()))
+            .filter(|o| !visited.contains(o))
+            .collect();
+        self.prefetch(&next)?;
         for f in frontier {
             let neighbours = self.neighbours_of(f)?.to_vec();
             for n in neighbours {

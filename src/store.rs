@@ -284,7 +284,11 @@ impl ClassIndex {
     pub fn node_class(&self, types: &[NamedNode]) -> NodeClass {
         let has = |c: NamedNodeRef<'_>| {
             types.iter().any(|t| {
-                t.as_ref() == c || self.supers.get(t).is_some_and(|s| s.iter().any(|x| x.as_ref() == c))
+                t.as_ref() == c
+                    || self
+                        .supers
+                        .get(t)
+                        .is_some_and(|s| s.iter().any(|x| x.as_ref() == c))
             })
         };
         if has(omrkf::ACTION) || has(omrkf::EPISTEMIC_ACTION) {
@@ -755,6 +759,66 @@ impl Store {
         Ok(bound.execute()?)
     }
 
+    /// Runs a named query once for many values of `variable`: the query's
+    /// pattern is evaluated per value, as `VALUES ?variable { … } LATERAL
+    /// { pattern }` built in oxigraph's algebra from the parsed terms.
+    fn select_batch(
+        &self,
+        name: &'static str,
+        variable: &str,
+        values: &[NamedNode],
+    ) -> Result<Vec<QuerySolution>, StoreError> {
+        use spargebra::algebra::GraphPattern;
+        let text = queries::ALL
+            .iter()
+            .find(|(n, _)| *n == name)
+            .map(|(_, t)| *t)
+            .ok_or(StoreError::Shape(name))?;
+        let parsed = spargebra::SparqlParser::new()
+            .parse_query(text)
+            .map_err(StoreError::Syntax)?;
+        let spargebra::Query::Select {
+            dataset,
+            pattern,
+            base_iri,
+        } = parsed
+        else {
+            return Err(StoreError::Shape(name));
+        };
+        let values = GraphPattern::Values {
+            variables: vec![Variable::new_unchecked(variable)],
+            bindings: values
+                .iter()
+                .map(|v| vec![Some(spargebra::term::GroundTerm::NamedNode(v.clone()))])
+                .collect(),
+        };
+        let lateral = |inner: GraphPattern| GraphPattern::Lateral {
+            left: Box::new(values.clone()),
+            right: Box::new(inner),
+        };
+        let pattern = match pattern {
+            GraphPattern::Project { inner, variables } => GraphPattern::Project {
+                inner: Box::new(lateral(*inner)),
+                variables,
+            },
+            other => lateral(other),
+        };
+        let query = spargebra::Query::Select {
+            dataset,
+            pattern,
+            base_iri,
+        };
+        let mut prepared = SparqlEvaluator::new().for_query(query);
+        prepared.dataset_mut().set_default_graph(vec![
+            GraphName::DefaultGraph,
+            ONTOLOGY_GRAPH.into_owned().into(),
+        ]);
+        match prepared.on_store(&self.inner).execute()? {
+            QueryResults::Solutions(s) => Ok(s.collect::<Result<Vec<_>, _>>()?),
+            _ => Err(StoreError::Shape(name)),
+        }
+    }
+
     fn select(
         &self,
         name: &'static str,
@@ -860,49 +924,35 @@ impl Store {
         node: &NamedNode,
         schema: &RelationSchema,
     ) -> Result<Vec<Neighbour>, StoreError> {
-        let mut by_edge: HashMap<(NamedNode, NamedNode, bool), Option<Weight>> = HashMap::new();
-        for s in self.select("neighbours.rq", &[("node", node.clone().into())])? {
-            let (Some(Term::NamedNode(p)), Some(Term::NamedNode(other))) =
-                (s.get("p"), s.get("other"))
-            else {
-                continue;
-            };
-            if !schema.is_edge(p) {
-                continue;
-            }
-            let outgoing = matches!(s.get("out"), Some(Term::Literal(l)) if l.value() == "true");
-            let weight =
-                s.get("w")
-                    .map(Weight::from_term)
-                    .transpose()
-                    .map_err(|e| StoreError::Weight {
-                        triple: format!("<{node}> <{p}> <{other}>"),
-                        source: e,
-                    })?;
-            let slot = by_edge
-                .entry((p.clone(), other.clone(), outgoing))
-                .or_insert(None);
-            *slot = match (*slot, weight) {
-                (Some(a), Some(b)) => Some(if a >= b { a } else { b }),
-                (a, b) => a.or(b),
-            };
+        let rows = self.select("neighbours.rq", &[("node", node.clone().into())])?;
+        Ok(neighbour_rows(node, &rows, schema)?
+            .remove(node)
+            .unwrap_or_default())
+    }
+
+    /// [`Store::neighbours`] of many nodes in one query.
+    ///
+    /// # Complexity
+    /// O(Σ degree): one index lookup per node and direction, one round trip.
+    ///
+    /// # Errors
+    /// As [`Store::neighbours`].
+    pub fn neighbours_batch(
+        &self,
+        nodes: &[NamedNode],
+        schema: &RelationSchema,
+    ) -> Result<HashMap<NamedNode, Vec<Neighbour>>, StoreError> {
+        if nodes.is_empty() {
+            return Ok(HashMap::new());
         }
-        let mut out: Vec<Neighbour> = by_edge
-            .into_iter()
-            .map(|((predicate, other, outgoing), w)| Neighbour {
-                predicate,
-                other,
-                weight: w.unwrap_or_default(),
-                outgoing,
-            })
-            .collect();
-        out.sort_by(|a, b| {
-            (a.other.as_str(), a.predicate.as_str(), a.outgoing).cmp(&(
-                b.other.as_str(),
-                b.predicate.as_str(),
-                b.outgoing,
-            ))
-        });
+        let rows = self.select_batch("neighbours.rq", "node", nodes)?;
+        let mut out = HashMap::new();
+        for n in nodes {
+            out.insert(n.clone(), Vec::new());
+        }
+        for (n, list) in neighbour_rows_all(&rows, schema)? {
+            out.insert(n, list);
+        }
         Ok(out)
     }
 
@@ -1073,7 +1123,9 @@ impl Store {
     pub fn class_index(&self) -> Result<ClassIndex, StoreError> {
         let mut index = ClassIndex::default();
         for s in self.select("class_hierarchy.rq", &[])? {
-            if let (Some(Term::NamedNode(t)), Some(Term::NamedNode(c))) = (s.get("type"), s.get("super")) {
+            if let (Some(Term::NamedNode(t)), Some(Term::NamedNode(c))) =
+                (s.get("type"), s.get("super"))
+            {
                 let list = index.supers.entry(t.clone()).or_default();
                 if !list.contains(c) {
                     list.push(c.clone());
@@ -1081,7 +1133,9 @@ impl Store {
             }
         }
         for s in self.select("class_couplings.rq", &[])? {
-            let (Some(Term::NamedNode(c)), Some(Term::NamedNode(a))) = (s.get("class"), s.get("action")) else {
+            let (Some(Term::NamedNode(c)), Some(Term::NamedNode(a))) =
+                (s.get("class"), s.get("action"))
+            else {
                 continue;
             };
             let w = s
@@ -1093,7 +1147,11 @@ impl Store {
                     source: e,
                 })?
                 .unwrap_or_default();
-            index.couplings.entry(c.clone()).or_default().push((a.clone(), w));
+            index
+                .couplings
+                .entry(c.clone())
+                .or_default()
+                .push((a.clone(), w));
         }
         Ok(index)
     }
@@ -1103,44 +1161,27 @@ impl Store {
     /// # Errors
     /// On storage failures, or a stored weight outside \[0,1\].
     pub fn node_facts(&self, node: &NamedNode) -> Result<NodeFacts, StoreError> {
-        let mut facts = NodeFacts::default();
-        let mut sets: BTreeMap<String, Vec<String>> = BTreeMap::new();
-        for s in self.select("node_info.rq", &[("node", node.clone().into())])? {
-            let kind = match s.get("kind") {
-                Some(Term::Literal(l)) => l.value().to_owned(),
-                _ => continue,
-            };
-            match (kind.as_str(), s.get("a")) {
-                ("type", Some(Term::NamedNode(t))) => facts.types.push(t.clone()),
-                ("action", Some(Term::NamedNode(a))) => {
-                    let w = s
-                        .get("w")
-                        .map(Weight::from_term)
-                        .transpose()
-                        .map_err(|e| StoreError::Weight {
-                            triple: format!("<{node}> omrkf:hasAction <{a}>"),
-                            source: e,
-                        })?
-                        .unwrap_or_default();
-                    facts.actions.push((a.clone(), w));
-                }
-                ("feature", Some(f)) => {
-                    if let Some(Term::Literal(e)) = s.get("b") {
-                        sets.entry(f.to_string()).or_default().push(e.value().to_owned());
-                    }
-                }
-                _ => {}
-            }
+        let rows = self.select("node_info.rq", &[("node", node.clone().into())])?;
+        Ok(facts_rows(&rows)?.remove(node).unwrap_or_default())
+    }
+
+    /// [`Store::node_facts`] of many nodes in one query.
+    ///
+    /// # Errors
+    /// As [`Store::node_facts`].
+    pub fn node_facts_batch(
+        &self,
+        nodes: &[NamedNode],
+    ) -> Result<HashMap<NamedNode, NodeFacts>, StoreError> {
+        if nodes.is_empty() {
+            return Ok(HashMap::new());
         }
-        facts.features = sets
-            .into_values()
-            .map(|mut v| {
-                v.sort();
-                v.dedup();
-                v
-            })
-            .collect();
-        Ok(facts)
+        let rows = self.select_batch("node_info.rq", "node", nodes)?;
+        let mut out = facts_rows(&rows)?;
+        for n in nodes {
+            out.entry(n.clone()).or_default();
+        }
+        Ok(out)
     }
 
     /// The model feature sets of `node`: one sorted element list per feature.
@@ -1434,6 +1475,130 @@ impl Store {
         }
         Ok(problems)
     }
+}
+
+/// Groups `node_info.rq` rows by ?node.
+fn facts_rows(rows: &[QuerySolution]) -> Result<HashMap<NamedNode, NodeFacts>, StoreError> {
+    let mut out: HashMap<NamedNode, NodeFacts> = HashMap::new();
+    let mut sets: HashMap<NamedNode, BTreeMap<String, Vec<String>>> = HashMap::new();
+    for s in rows {
+        let Some(Term::NamedNode(node)) = s.get("node") else {
+            continue;
+        };
+        let kind = match s.get("kind") {
+            Some(Term::Literal(l)) => l.value().to_owned(),
+            _ => continue,
+        };
+        let facts = out.entry(node.clone()).or_default();
+        match (kind.as_str(), s.get("a")) {
+            ("type", Some(Term::NamedNode(t))) => {
+                if !facts.types.contains(t) {
+                    facts.types.push(t.clone());
+                }
+            }
+            ("action", Some(Term::NamedNode(a))) => {
+                let w = s
+                    .get("w")
+                    .map(Weight::from_term)
+                    .transpose()
+                    .map_err(|e| StoreError::Weight {
+                        triple: format!("<{node}> omrkf:hasAction <{a}>"),
+                        source: e,
+                    })?
+                    .unwrap_or_default();
+                facts.actions.push((a.clone(), w));
+            }
+            ("feature", Some(f)) => {
+                if let Some(Term::Literal(e)) = s.get("b") {
+                    sets.entry(node.clone())
+                        .or_default()
+                        .entry(f.to_string())
+                        .or_default()
+                        .push(e.value().to_owned());
+                }
+            }
+            _ => {}
+        }
+    }
+    for (node, by_feature) in sets {
+        out.entry(node).or_default().features = by_feature
+            .into_values()
+            .map(|mut v| {
+                v.sort();
+                v.dedup();
+                v
+            })
+            .collect();
+    }
+    for facts in out.values_mut() {
+        facts.types.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+    }
+    Ok(out)
+}
+
+fn neighbour_rows(
+    node: &NamedNode,
+    rows: &[QuerySolution],
+    schema: &RelationSchema,
+) -> Result<HashMap<NamedNode, Vec<Neighbour>>, StoreError> {
+    let mut all = neighbour_rows_all(rows, schema)?;
+    all.entry(node.clone()).or_default();
+    Ok(all)
+}
+
+/// Groups `neighbours.rq` rows by ?node: one entry per (predicate, other,
+/// direction), with the strongest weight over the triple's reifiers.
+fn neighbour_rows_all(
+    rows: &[QuerySolution],
+    schema: &RelationSchema,
+) -> Result<HashMap<NamedNode, Vec<Neighbour>>, StoreError> {
+    let mut by_edge: HashMap<(NamedNode, NamedNode, NamedNode, bool), Option<Weight>> =
+        HashMap::new();
+    for s in rows {
+        let (Some(Term::NamedNode(node)), Some(Term::NamedNode(p)), Some(Term::NamedNode(other))) =
+            (s.get("node"), s.get("p"), s.get("other"))
+        else {
+            continue;
+        };
+        if !schema.is_edge(p) {
+            continue;
+        }
+        let outgoing = matches!(s.get("out"), Some(Term::Literal(l)) if l.value() == "true");
+        let weight =
+            s.get("w")
+                .map(Weight::from_term)
+                .transpose()
+                .map_err(|e| StoreError::Weight {
+                    triple: format!("<{node}> <{p}> <{other}>"),
+                    source: e,
+                })?;
+        let slot = by_edge
+            .entry((node.clone(), p.clone(), other.clone(), outgoing))
+            .or_insert(None);
+        *slot = match (*slot, weight) {
+            (Some(a), Some(b)) => Some(if a >= b { a } else { b }),
+            (a, b) => a.or(b),
+        };
+    }
+    let mut out: HashMap<NamedNode, Vec<Neighbour>> = HashMap::new();
+    for ((node, predicate, other, outgoing), w) in by_edge {
+        out.entry(node).or_default().push(Neighbour {
+            predicate,
+            other,
+            weight: w.unwrap_or_default(),
+            outgoing,
+        });
+    }
+    for list in out.values_mut() {
+        list.sort_by(|a, b| {
+            (a.other.as_str(), a.predicate.as_str(), a.outgoing).cmp(&(
+                b.other.as_str(),
+                b.predicate.as_str(),
+                b.outgoing,
+            ))
+        });
+    }
+    Ok(out)
 }
 
 /// The ontology version the store must hold (owl:versionInfo of omrkf.ttl).
