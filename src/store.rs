@@ -1491,10 +1491,8 @@ fn facts_rows(rows: &[QuerySolution]) -> Result<HashMap<NamedNode, NodeFacts>, S
         };
         let facts = out.entry(node.clone()).or_default();
         match (kind.as_str(), s.get("a")) {
-            ("type", Some(Term::NamedNode(t))) => {
-                if !facts.types.contains(t) {
-                    facts.types.push(t.clone());
-                }
+            ("type", Some(Term::NamedNode(t))) if !facts.types.contains(t) => {
+                facts.types.push(t.clone());
             }
             ("action", Some(Term::NamedNode(a))) => {
                 let w = s
