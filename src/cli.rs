@@ -430,7 +430,11 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         Command::Validate => {
             let problems = store.validate()?;
             for p in &problems {
-                writeln!(out, "problem: {}\n  in: {}", p.message, p.triple)?;
+                writeln!(
+                    out,
+                    "problem: {} [{}]\n  in: {}",
+                    p.message, p.shape, p.triple
+                )?;
             }
             writeln!(out, "{} problem(s)", problems.len())?;
             Ok(problems.is_empty())

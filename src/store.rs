@@ -341,6 +341,8 @@ pub struct NodeFacts {
 /// One problem `validate` found.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Problem {
+    /// The shape of `ontology/shapes.ttl` the problem violates.
+    pub shape: &'static str,
     /// What is wrong.
     pub message: String,
     /// The offending triple, in N-Triples-like form.
@@ -1421,9 +1423,11 @@ impl Store {
         }
     }
 
-    /// Checks the knowledge base against the ontology's expectations:
-    /// weights numeric in \[0,1\] and on a reifier, `hasAction` targets are
-    /// Actions, every individual in a spatial relation has a class.
+    /// Checks the knowledge base against the shapes of
+    /// `ontology/shapes.ttl`, natively: weights numeric in \[0,1\] and on a
+    /// reifier, `hasAction` targets are Actions, every individual in a
+    /// spatial relation has a class. pyshacl on the same shapes reports the
+    /// same problems (`tests/interop.rs`).
     ///
     /// # Errors
     /// On storage failures (problems are returned, not raised).
@@ -1435,6 +1439,7 @@ impl Store {
             let weighed = s.get("t").map(ToString::to_string);
             if let Some(Err(e)) = s.get("w").map(Weight::from_term) {
                 problems.push(Problem {
+                    shape: "wasn:WeightShape",
                     message: format!("weight is not a number in [0,1]: {e}"),
                     triple: format!(
                         "{r} wasn:weight {w} (on {})",
@@ -1444,6 +1449,7 @@ impl Store {
             }
             if weighed.is_none() {
                 problems.push(Problem {
+                    shape: "wasn:WeightShape",
                     message: "weight on a node that reifies no triple".into(),
                     triple: format!("{r} wasn:weight {w}"),
                 });
@@ -1451,6 +1457,7 @@ impl Store {
         }
         for s in self.select("validate_has_action.rq", &[])? {
             problems.push(Problem {
+                shape: "wasn:HasActionShape",
                 message: "hasAction target is not an omrkf:Action (eq. 4)".into(),
                 triple: format!(
                     "{} omrkf:hasAction {}",
@@ -1461,6 +1468,7 @@ impl Store {
         }
         for s in self.select("validate_untyped.rq", &[])? {
             problems.push(Problem {
+                shape: "wasn:SpatialSubjectShape / wasn:SpatialObjectShape",
                 message: format!(
                     "{} has no class (rdf:type)",
                     s.get("x").map(ToString::to_string).unwrap_or_default()

@@ -232,3 +232,71 @@ fn the_owl_api_sees_every_weight_on_its_assertion() -> Result {
     );
     Ok(())
 }
+
+/// `ontology/shapes.ttl` under pyshacl (a SHACL engine nobody on this
+/// project wrote) agrees with `wasn validate` on a good and a bad KB.
+#[test]
+fn pyshacl_agrees_with_validate_on_the_shapes() -> Result {
+    let probe = std::process::Command::new("python3")
+        .args(["-c", "import pyshacl"])
+        .output();
+    if !matches!(&probe, Ok(o) if o.status.success()) {
+        panic!("this test needs pyshacl: `pip install pyshacl`; .ci/run installs it");
+    }
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir()?;
+    let script = "import sys, pyshacl, rdflib\n\
+                  data = rdflib.Graph(); data.parse(sys.argv[1], format='turtle')\n\
+                  ont = rdflib.Graph(); ont.parse(sys.argv[2], format='turtle')\n\
+                  shapes = rdflib.Graph(); shapes.parse(sys.argv[3], format='turtle')\n\
+                  ok, report, _ = pyshacl.validate(data, shacl_graph=shapes, ont_graph=ont, inference='none')\n\
+                  n = len(set(report.subjects(rdflib.RDF.type, rdflib.URIRef('http://www.w3.org/ns/shacl#ValidationResult'))))\n\
+                  print(ok, n)\n";
+    let bad_weight = "INSERT DATA { <http://example.org/t#A> omrkf:on <http://example.org/t#B> {| wasn:weight 2.0 |} }";
+    for (kb, update, expected) in [
+        (root.join("examples/milk/kb.ttl"), None, 0usize),
+        (
+            root.join("tests/fixtures/errors/invalid_kb.ttl"),
+            Some(bad_weight),
+            4,
+        ),
+    ] {
+        let store = Store::in_memory()?;
+        store.load_turtle("kb.ttl", &std::fs::read_to_string(&kb)?)?;
+        if let Some(u) = update {
+            store.update(u)?;
+        }
+        let problems = store.validate()?;
+        assert_eq!(problems.len(), expected, "{problems:?}");
+        // rdflib reads RDF 1.1: both graphs go in the reification profile.
+        let data = dir.path().join("data.ttl");
+        std::fs::write(&data, exported(&store, Profile::Reification)?)?;
+        let ontology_quads =
+            interop::default_graph(store.graph_quads(&wasn::store::ONTOLOGY_GRAPH.into_owned())?);
+        let mut ontology = Vec::new();
+        interop::export(&ontology_quads, Profile::Reification, &mut ontology)?;
+        let ont = dir.path().join("ontology.ttl");
+        std::fs::write(&ont, ontology)?;
+        let run = std::process::Command::new("python3")
+            .arg("-c")
+            .arg(script)
+            .arg(&data)
+            .arg(&ont)
+            .arg(root.join("ontology/shapes.ttl"))
+            .output()?;
+        assert!(
+            run.status.success(),
+            "{}",
+            String::from_utf8_lossy(&run.stderr)
+        );
+        let out = String::from_utf8(run.stdout)?;
+        let conforms = if expected == 0 { "True" } else { "False" };
+        assert_eq!(
+            out.trim(),
+            format!("{conforms} {expected}"),
+            "{}",
+            kb.display()
+        );
+    }
+    Ok(())
+}
