@@ -300,3 +300,54 @@ fn pyshacl_agrees_with_validate_on_the_shapes() -> Result {
     }
     Ok(())
 }
+
+/// Apache Jena's `riot` (Debian's libapache-jena-java) reads the rdf-star
+/// profile and sees the store's weights on the quoted triples.
+#[test]
+fn jena_riot_reads_the_rdf_star_weights() -> Result {
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let dir = tempfile::tempdir()?;
+    let classpath = std::process::Command::new("bash")
+        .arg(root.join("scripts/jena-classpath.sh"))
+        .arg(dir.path().join("jena"))
+        .output()?;
+    let classpath = String::from_utf8(classpath.stdout)?.trim().to_owned();
+    if !classpath.contains("jena-arq") {
+        panic!(
+            "this test needs Apache Jena: `apt-get install -y libapache-jena-java default-jdk-headless`; .ci/run installs it"
+        );
+    }
+    let store = learned_store()?;
+    let expected = interop::weights(&store.default_graph_quads(None, None, None)?);
+    let file = dir.path().join("kb.ttl");
+    std::fs::write(&file, exported(&store, Profile::RdfStar)?)?;
+    let run = std::process::Command::new("java")
+        .arg("-cp")
+        .arg(&classpath)
+        .arg("riotcmd.riot")
+        .arg("--syntax=turtle")
+        .arg("--output=nt")
+        .arg(&file)
+        .output()?;
+    assert!(
+        run.status.success(),
+        "{}",
+        String::from_utf8_lossy(&run.stderr)
+    );
+    let weight = "> <https://w3id.org/wasn#weight> \"";
+    let mut seen = std::collections::BTreeMap::new();
+    for line in String::from_utf8(run.stdout)?.lines() {
+        let Some(rest) = line.strip_prefix("<< ") else {
+            continue;
+        };
+        let Some((triple, tail)) = rest.split_once(" >") else {
+            continue;
+        };
+        if let Some(value) = tail.strip_prefix(weight) {
+            let v: f64 = value.split('"').next().unwrap_or("").parse()?;
+            seen.insert(triple.to_owned(), v);
+        }
+    }
+    assert_eq!(seen, expected, "riot sees other weights than the store");
+    Ok(())
+}
