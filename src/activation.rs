@@ -310,6 +310,17 @@ pub fn spread<'s>(
     params: Params,
     scratch: &'s mut Scratch,
 ) -> &'s [f32] {
+    waves(graph, sources, params, scratch, Csr::pull)
+}
+
+/// The wave loop of [`spread`] with the pass `pull`.
+fn waves<'s>(
+    graph: &Csr,
+    sources: &[Source],
+    params: Params,
+    scratch: &'s mut Scratch,
+    pull: impl Fn(&Csr, &[f32], &mut [f32]),
+) -> &'s [f32] {
     let n = graph.node_count();
     scratch.output.clear();
     scratch.output.resize(n, 0.0);
@@ -319,7 +330,7 @@ pub fn spread<'s>(
         scratch.output[s.node as usize] = s.output;
     }
     for _ in 0..params.waves {
-        graph.pull(&scratch.output, &mut scratch.activation);
+        pull(graph, &scratch.output, &mut scratch.activation);
         for (o, a) in scratch.output.iter_mut().zip(&scratch.activation) {
             *o = params.decay * a.min(1.0);
         }
@@ -337,24 +348,7 @@ pub fn spread_parallel<'s>(
     params: Params,
     scratch: &'s mut Scratch,
 ) -> &'s [f32] {
-    let n = graph.node_count();
-    scratch.output.clear();
-    scratch.output.resize(n, 0.0);
-    scratch.activation.clear();
-    scratch.activation.resize(n, 0.0);
-    for s in sources {
-        scratch.output[s.node as usize] = s.output;
-    }
-    for _ in 0..params.waves {
-        graph.pull_parallel(&scratch.output, &mut scratch.activation);
-        for (o, a) in scratch.output.iter_mut().zip(&scratch.activation) {
-            *o = params.decay * a.min(1.0);
-        }
-        for s in sources {
-            scratch.output[s.node as usize] = s.output;
-        }
-    }
-    &scratch.activation
+    waves(graph, sources, params, scratch, Csr::pull_parallel)
 }
 
 /// The straightforward reference of [`spread`]: an edge list pushed wave by

@@ -1349,7 +1349,35 @@ impl<'s> Engine<'s> {
         }
     }
 
-    /// Growth (Section IV.B): the `hop`-th ring of wASN nodes around the
+    /// Spatial locality and growth (Section IV.B): rings of wASN nodes
+    /// around the anchors, each copied into the BoP, until `found` matches
+    /// in one or `growth_limit` rings are grown. Returns the match and the
+    /// ring it was found in.
+    fn search_rings(
+        &mut self,
+        ep: &mut Episode,
+        mut found: impl FnMut(&Episode, &[NamedNode]) -> Option<(NodeId, f64)>,
+    ) -> Result<Option<(NodeId, f64, usize)>, EngineError> {
+        let anchors: Vec<NamedNode> = self
+            .anchors(ep)
+            .iter()
+            .map(|&id| ep.bop.node(id).iri.clone())
+            .collect();
+        let mut visited: HashSet<NamedNode> = anchors.iter().cloned().collect();
+        let mut frontier = anchors;
+        for hop in 1..=self.config.growth_limit {
+            frontier = self.grow_ring(ep, &frontier, &mut visited)?;
+            if let Some((id, sim)) = found(ep, &frontier) {
+                return Ok(Some((id, sim, hop)));
+            }
+            if frontier.is_empty() {
+                break;
+            }
+        }
+        Ok(None)
+    }
+
+    /// Growth (Section IV.B): the next ring of wASN nodes around the
     /// anchors, copied into the BoP.
     fn grow_ring(
         &mut self,
@@ -1430,29 +1458,19 @@ impl<'s> Engine<'s> {
             });
         }
         // Spatial locality, then growth: rings around the anchors.
-        let anchors: Vec<NamedNode> = self
-            .anchors(ep)
-            .iter()
-            .map(|&id| ep.bop.node(id).iri.clone())
-            .collect();
-        let mut visited: HashSet<NamedNode> = anchors.iter().cloned().collect();
-        let mut frontier = anchors;
-        for hop in 1..=self.config.growth_limit {
-            frontier = self.grow_ring(ep, &frontier, &mut visited)?;
-            if frontier.contains(x) {
-                let id = ep.bop.id(x).expect("grown");
-                Self::mark_input(ep, &label, id, 1.0);
-                return Ok(Grounding {
-                    input: label,
-                    matched: Some(x.as_str().to_owned()),
-                    sim: 1.0,
-                    via: if hop == 1 { "neighbours" } else { "growth" },
-                    growth: hop,
-                });
-            }
-            if frontier.is_empty() {
-                break;
-            }
+        let found = self.search_rings(ep, |ep, ring| {
+            ring.contains(x)
+                .then(|| (ep.bop.id(x).expect("grown"), 1.0))
+        })?;
+        if let Some((id, sim, hop)) = found {
+            Self::mark_input(ep, &label, id, sim);
+            return Ok(Grounding {
+                input: label,
+                matched: Some(x.as_str().to_owned()),
+                sim,
+                via: if hop == 1 { "neighbours" } else { "growth" },
+                growth: hop,
+            });
         }
         if !self.config.dummies {
             let id = self.add_node(ep, x)?.expect("validated COS node");
@@ -1509,29 +1527,19 @@ impl<'s> Engine<'s> {
                 growth: 0,
             });
         }
-        let anchors: Vec<NamedNode> = self
-            .anchors(ep)
-            .iter()
-            .map(|&id| ep.bop.node(id).iri.clone())
-            .collect();
-        let mut visited: HashSet<NamedNode> = anchors.iter().cloned().collect();
-        let mut frontier = anchors;
-        for hop in 1..=self.config.growth_limit {
-            frontier = self.grow_ring(ep, &frontier, &mut visited)?;
-            let ids: Vec<NodeId> = frontier.iter().filter_map(|f| ep.bop.id(f)).collect();
-            if let Some((id, s)) = try_match(ep, &ids) {
-                Self::mark_input(ep, &label, id, s);
-                return Ok(Grounding {
-                    input: label,
-                    matched: Some(ep.bop.node(id).iri.as_str().to_owned()),
-                    sim: s,
-                    via: if hop == 1 { "neighbours" } else { "growth" },
-                    growth: hop,
-                });
-            }
-            if frontier.is_empty() {
-                break;
-            }
+        let found = self.search_rings(ep, |ep, ring| {
+            let ids: Vec<NodeId> = ring.iter().filter_map(|f| ep.bop.id(f)).collect();
+            try_match(ep, &ids)
+        })?;
+        if let Some((id, s, hop)) = found {
+            Self::mark_input(ep, &label, id, s);
+            return Ok(Grounding {
+                input: label,
+                matched: Some(ep.bop.node(id).iri.as_str().to_owned()),
+                sim: s,
+                via: if hop == 1 { "neighbours" } else { "growth" },
+                growth: hop,
+            });
         }
         if !self.config.dummies {
             return Ok(Grounding {

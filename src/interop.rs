@@ -86,6 +86,25 @@ fn split(quads: &[Quad]) -> (Vec<Triple>, Vec<Annotated>) {
     (plain, reified.into_values().collect())
 }
 
+/// (class, source, property, target) of the `owl` or `reification` form.
+fn form_terms(owl_form: bool) -> (NamedNode, NamedNode, NamedNode, NamedNode) {
+    if owl_form {
+        (
+            owl("Axiom"),
+            owl("annotatedSource"),
+            owl("annotatedProperty"),
+            owl("annotatedTarget"),
+        )
+    } else {
+        (
+            rdf::STATEMENT.into_owned(),
+            rdf::SUBJECT.into_owned(),
+            rdf::PREDICATE.into_owned(),
+            rdf::OBJECT.into_owned(),
+        )
+    }
+}
+
 /// The quads of the `owl` or `reification` form.
 fn statement_form(plain: &[Triple], reified: &[Annotated], owl_form: bool) -> Vec<Triple> {
     let mut out: Vec<Triple> = plain.to_vec();
@@ -95,21 +114,7 @@ fn statement_form(plain: &[Triple], reified: &[Annotated], owl_form: bool) -> Ve
             NamedOrBlankNode::NamedNode(n) => n.clone().into(),
             NamedOrBlankNode::BlankNode(_) => BlankNode::default().into(),
         };
-        let (class, s, p, o) = if owl_form {
-            (
-                owl("Axiom"),
-                owl("annotatedSource"),
-                owl("annotatedProperty"),
-                owl("annotatedTarget"),
-            )
-        } else {
-            (
-                rdf::STATEMENT.into_owned(),
-                rdf::SUBJECT.into_owned(),
-                rdf::PREDICATE.into_owned(),
-                rdf::OBJECT.into_owned(),
-            )
-        };
+        let (class, s, p, o) = form_terms(owl_form);
         out.push(Triple::new(node.clone(), rdf::TYPE, class));
         out.push(Triple::new(node.clone(), s, a.triple.subject.clone()));
         out.push(Triple::new(node.clone(), p, a.triple.predicate.clone()));
@@ -256,21 +261,7 @@ pub fn import(quads: Vec<Quad>, profile: Profile) -> Vec<Quad> {
         Profile::Owl | Profile::JsonldOwl => true,
         Profile::Reification | Profile::Jsonld => false,
     };
-    let (class, s, p, o) = if owl_form {
-        (
-            owl("Axiom"),
-            owl("annotatedSource"),
-            owl("annotatedProperty"),
-            owl("annotatedTarget"),
-        )
-    } else {
-        (
-            rdf::STATEMENT.into_owned(),
-            rdf::SUBJECT.into_owned(),
-            rdf::PREDICATE.into_owned(),
-            rdf::OBJECT.into_owned(),
-        )
-    };
+    let (class, s, p, o) = form_terms(owl_form);
     let mut parts: HashMap<NamedOrBlankNode, [Option<Term>; 3]> = HashMap::new();
     for q in &quads {
         let slot = if q.predicate == s {

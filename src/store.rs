@@ -998,14 +998,7 @@ impl Store {
             let Some(Term::NamedNode(action)) = s.get("action") else {
                 continue;
             };
-            let w = s
-                .get("w")
-                .map(Weight::from_term)
-                .transpose()
-                .map_err(|e| StoreError::Weight {
-                    triple: format!("<{node}> omrkf:hasAction <{action}>"),
-                    source: e,
-                })?
+            let w = row_weight(&s, || format!("<{node}> omrkf:hasAction <{action}>"))?
                 .unwrap_or_default();
             let own = matches!(s.get("own"), Some(Term::Literal(l)) if l.value() == "true");
             let epistemic =
@@ -1043,14 +1036,7 @@ impl Store {
             let Some(Term::NamedNode(action)) = s.get("action") else {
                 continue;
             };
-            let weight = s
-                .get("w")
-                .map(Weight::from_term)
-                .transpose()
-                .map_err(|e| StoreError::Weight {
-                    triple: format!("<{class}> omrkf:hasAction <{action}>"),
-                    source: e,
-                })?
+            let weight = row_weight(&s, || format!("<{class}> omrkf:hasAction <{action}>"))?
                 .unwrap_or_default();
             let epistemic =
                 matches!(s.get("epistemic"), Some(Term::Literal(l)) if l.value() == "true");
@@ -1140,15 +1126,7 @@ impl Store {
             else {
                 continue;
             };
-            let w = s
-                .get("w")
-                .map(Weight::from_term)
-                .transpose()
-                .map_err(|e| StoreError::Weight {
-                    triple: format!("<{c}> omrkf:hasAction <{a}>"),
-                    source: e,
-                })?
-                .unwrap_or_default();
+            let w = row_weight(&s, || format!("<{c}> omrkf:hasAction <{a}>"))?.unwrap_or_default();
             index
                 .couplings
                 .entry(c.clone())
@@ -1233,14 +1211,7 @@ impl Store {
             if !schema.is_edge(p) {
                 continue;
             }
-            let w =
-                s.get("w")
-                    .map(Weight::from_term)
-                    .transpose()
-                    .map_err(|e| StoreError::Weight {
-                        triple: format!("<{sub}> <{p}> <{o}>"),
-                        source: e,
-                    })?;
+            let w = row_weight(&s, || format!("<{sub}> <{p}> <{o}>"))?;
             let slot = by_edge
                 .entry((sub.clone(), p.clone(), o.clone()))
                 .or_insert((None,));
@@ -1485,6 +1456,21 @@ impl Store {
     }
 }
 
+/// The optional `?w` of a row as a weight; `triple` names the weighted
+/// triple in the error.
+fn row_weight(
+    row: &QuerySolution,
+    triple: impl FnOnce() -> String,
+) -> Result<Option<Weight>, StoreError> {
+    row.get("w")
+        .map(Weight::from_term)
+        .transpose()
+        .map_err(|e| StoreError::Weight {
+            triple: triple(),
+            source: e,
+        })
+}
+
 /// Groups `node_info.rq` rows by ?node.
 fn facts_rows(rows: &[QuerySolution]) -> Result<HashMap<NamedNode, NodeFacts>, StoreError> {
     let mut out: HashMap<NamedNode, NodeFacts> = HashMap::new();
@@ -1503,14 +1489,7 @@ fn facts_rows(rows: &[QuerySolution]) -> Result<HashMap<NamedNode, NodeFacts>, S
                 facts.types.push(t.clone());
             }
             ("action", Some(Term::NamedNode(a))) => {
-                let w = s
-                    .get("w")
-                    .map(Weight::from_term)
-                    .transpose()
-                    .map_err(|e| StoreError::Weight {
-                        triple: format!("<{node}> omrkf:hasAction <{a}>"),
-                        source: e,
-                    })?
+                let w = row_weight(s, || format!("<{node}> omrkf:hasAction <{a}>"))?
                     .unwrap_or_default();
                 facts.actions.push((a.clone(), w));
             }
@@ -1570,14 +1549,7 @@ fn neighbour_rows_all(
             continue;
         }
         let outgoing = matches!(s.get("out"), Some(Term::Literal(l)) if l.value() == "true");
-        let weight =
-            s.get("w")
-                .map(Weight::from_term)
-                .transpose()
-                .map_err(|e| StoreError::Weight {
-                    triple: format!("<{node}> <{p}> <{other}>"),
-                    source: e,
-                })?;
+        let weight = row_weight(s, || format!("<{node}> <{p}> <{other}>"))?;
         let slot = by_edge
             .entry((node.clone(), p.clone(), other.clone(), outgoing))
             .or_insert(None);
