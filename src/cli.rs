@@ -557,6 +557,7 @@ fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
                 "petgraph ms",
                 "petgraph/CSR",
                 "10 waves+WTA ms",
+                "peak RSS MiB",
             ]);
             for &e in edges {
                 for graph in ["random", "world"] {
@@ -573,6 +574,8 @@ fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
                         format!("{:.2}", r.petgraph_ms),
                         format!("{:.2}", r.petgraph_ms / r.csr_ms),
                         format!("{:.2}", r.waves10_wta_ms),
+                        // The process peak so far: the largest graph's figure.
+                        bench::peak_rss_mib().map_or_else(|| "-".into(), |m| format!("{m:.0}")),
                     ]);
                     eprintln!("{graph} {e}: done");
                 }

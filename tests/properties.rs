@@ -34,6 +34,12 @@ proptest! {
         for (a, b) in fast.iter().zip(&slow) {
             prop_assert!((a - b).abs() <= 1e-4 * (1.0 + b.abs()), "{a} vs {b}");
         }
+        // The same winner as the reference (up to float ties).
+        let candidates: Vec<u32> = (0..n as u32).collect();
+        match (winner(&fast, candidates.iter().copied()), winner(&slow, candidates.iter().copied())) {
+            (Some(a), Some(b)) => prop_assert!(a == b || (fast[a as usize] - slow[b as usize]).abs() <= 1e-4 * (1.0 + slow[b as usize])),
+            (a, b) => prop_assert_eq!(a, b),
+        }
         // Bounded: each node receives at most its in-weight sum (outputs ≤ 1).
         for (i, a) in fast.iter().enumerate() {
             let bound: f32 = csr.incoming(i as u32).map(|(_, w)| w).sum();
