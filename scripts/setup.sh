@@ -1,24 +1,33 @@
 #!/usr/bin/env bash
-# Installs what building wasn needs on Debian/Ubuntu when it is missing:
-# a C++ compiler and libclang (bindgen, for oxigraph's RocksDB), and a Rust
-# toolchain. Safe to run again.
+# Installs what building and testing wasn needs on Debian/Ubuntu when it is
+# missing: a C++ compiler and libclang (bindgen, for oxigraph's RocksDB), a
+# Rust toolchain, and the independent RDF readers the interoperability tests
+# compare with (Apache Jena, the OWL API with a JDK, Python's rdflib and
+# pyshacl). Safe to run again.
 set -euo pipefail
+sudo_cmd=""
+[ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
 need=()
 command -v c++ >/dev/null 2>&1 || need+=(g++)
 command -v clang >/dev/null 2>&1 || need+=(clang)
 if ! ls /usr/lib/llvm-*/lib/libclang.so* >/dev/null 2>&1 && ! ls /usr/lib/x86_64-linux-gnu/libclang*.so* >/dev/null 2>&1; then
   need+=(libclang-dev)
 fi
+command -v javac >/dev/null 2>&1 || need+=(default-jdk-headless)
+dpkg -s libowlapi-java >/dev/null 2>&1 || need+=(libowlapi-java)
+dpkg -s libapache-jena-java >/dev/null 2>&1 || need+=(libapache-jena-java)
+command -v python3 >/dev/null 2>&1 || need+=(python3 python3-pip)
 if [ ${#need[@]} -gt 0 ]; then
   echo "setup: installing ${need[*]}" >&2
-  sudo_cmd=""
-  [ "$(id -u)" -ne 0 ] && sudo_cmd="sudo"
   $sudo_cmd apt-get update -qq
   $sudo_cmd apt-get install -y -qq "${need[@]}" >/dev/null
 fi
-if ! command -v cargo >/dev/null 2>&1; then
+if ! python3 -c "import rdflib, pyshacl" 2>/dev/null; then
+  echo "setup: installing rdflib and pyshacl" >&2
+  python3 -m pip install --quiet rdflib pyshacl 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages rdflib pyshacl
+fi
+if ! command -v cargo >/dev/null 2>&1 && [ ! -x "$HOME/.cargo/bin/cargo" ]; then
   echo "setup: installing Rust with rustup" >&2
   curl --proto '=https' --tlsv1.2 -sSf https://sh.rustup.rs | sh -s -- -y --profile minimal
-  # shellcheck disable=SC1091
-  . "$HOME/.cargo/env"
 fi
