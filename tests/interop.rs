@@ -108,7 +108,8 @@ fn profiles_write_what_their_tools_expect() -> Result {
 }
 
 /// Runs rdflib (a reader nobody on this project wrote) on the reification
-/// and owl profiles and compares the weights it sees with the store's.
+/// and owl profiles, in Turtle and in JSON-LD, and compares the weights it
+/// sees with the store's.
 #[test]
 fn rdflib_reads_the_stores_weights() -> Result {
     let probe = std::process::Command::new("python3")
@@ -135,13 +136,30 @@ fn rdflib_reads_the_stores_weights() -> Result {
             "OWL.annotatedProperty",
             "OWL.annotatedTarget",
         ),
+        (
+            Profile::Jsonld,
+            "RDF.subject",
+            "RDF.predicate",
+            "RDF.object",
+        ),
+        (
+            Profile::JsonldOwl,
+            "OWL.annotatedSource",
+            "OWL.annotatedProperty",
+            "OWL.annotatedTarget",
+        ),
     ] {
-        let file = dir.path().join(format!("{profile:?}.ttl"));
+        let syntax = if matches!(profile, Profile::Jsonld | Profile::JsonldOwl) {
+            "json-ld"
+        } else {
+            "turtle"
+        };
+        let file = dir.path().join(format!("{profile:?}.data"));
         std::fs::write(&file, exported(&store, profile)?)?;
         let script = format!(
             "import json, sys, rdflib\n\
              from rdflib.namespace import RDF, OWL\n\
-             g = rdflib.Graph(); g.parse(sys.argv[1], format='turtle')\n\
+             g = rdflib.Graph(); g.parse(sys.argv[1], format=sys.argv[2])\n\
              W = rdflib.URIRef('https://w3id.org/wasn#weight')\n\
              out = {{}}\n\
              for n, w in g.subject_objects(W):\n\
@@ -153,6 +171,7 @@ fn rdflib_reads_the_stores_weights() -> Result {
             .arg("-c")
             .arg(&script)
             .arg(&file)
+            .arg(syntax)
             .output()?;
         assert!(
             run.status.success(),
