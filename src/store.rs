@@ -392,6 +392,8 @@ pub struct Store {
     inner: OxStore,
     path: Option<PathBuf>,
     prepared: HashMap<&'static str, PreparedSparqlQuery>,
+    /// The same queries as algebra, for the batched forms.
+    algebra: HashMap<&'static str, spargebra::Query>,
 }
 
 impl From<SparqlSyntaxError> for StoreError {
@@ -472,13 +474,16 @@ impl Store {
 
     fn init(inner: OxStore, path: Option<PathBuf>) -> Result<Self, StoreError> {
         let mut prepared = HashMap::new();
+        let mut algebra = HashMap::new();
         for (name, text) in queries::ALL {
             prepared.insert(*name, SparqlEvaluator::new().parse_query(text)?);
+            algebra.insert(*name, spargebra::SparqlParser::new().parse_query(text)?);
         }
         let store = Self {
             inner,
             path,
             prepared,
+            algebra,
         };
         store.ensure_ontology()?;
         Ok(store)
@@ -771,14 +776,7 @@ impl Store {
         values: &[NamedNode],
     ) -> Result<Vec<QuerySolution>, StoreError> {
         use spargebra::algebra::GraphPattern;
-        let text = queries::ALL
-            .iter()
-            .find(|(n, _)| *n == name)
-            .map(|(_, t)| *t)
-            .ok_or(StoreError::Shape(name))?;
-        let parsed = spargebra::SparqlParser::new()
-            .parse_query(text)
-            .map_err(StoreError::Syntax)?;
+        let parsed = self.algebra.get(name).ok_or(StoreError::Shape(name))?.clone();
         let spargebra::Query::Select {
             dataset,
             pattern,
