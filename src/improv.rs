@@ -810,8 +810,8 @@ impl<'s> Engine<'s> {
     /// The deliberation subgoals (IV.A): the nodes linking the inputs to the
     /// goal. Activation spreads over the whole wASN from the goal and from
     /// the inputs until the two wavefronts meet (the waves double up to 48);
-    /// the subgoals are then the shortest chain from the inputs to the goal
-    /// (through the best meeting node when no chain avoids the robot's
+    /// the subgoals are then the most reliable chain from the inputs to the
+    /// goal (through the best meeting node when no chain avoids the robot's
     /// containers).
     fn deliberate(
         &mut self,
@@ -1834,28 +1834,45 @@ impl<'s> Engine<'s> {
     }
 }
 
-/// The shortest chain (by hops) from any of `from` to `to`, both ends
-/// included, not through `avoid`; `[to]` alone when unreachable.
+/// The most reliable chain from any of `from` to `to`, both ends included,
+/// not through `avoid`; `[to]` alone when unreachable. A hop costs
+/// `0.1 − ln w`: strong relations are the way (spatial locality "is
+/// reflected in a high weight value", IV.B), and among equally strong ways
+/// the shorter wins.
 fn shortest_path(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Vec<u32> {
-    let mut parent = vec![u32::MAX; graph.node_count()];
+    use std::cmp::Reverse;
+    use std::collections::BinaryHeap;
+    let n = graph.node_count();
+    let mut cost = vec![f64::INFINITY; n];
+    let mut parent = vec![u32::MAX; n];
+    let mut blocked = vec![false; n];
     for &a in avoid {
         if a != to {
-            parent[a as usize] = a;
+            blocked[a as usize] = true;
         }
     }
-    let mut queue = std::collections::VecDeque::new();
+    let mut heap = BinaryHeap::new();
     for &f in from {
+        cost[f as usize] = 0.0;
         parent[f as usize] = f;
-        queue.push_back(f);
+        heap.push(Reverse((OrderedCost(0.0), f)));
     }
-    while let Some(v) = queue.pop_front() {
+    while let Some(Reverse((OrderedCost(c), v))) = heap.pop() {
         if v == to {
             break;
         }
-        for (u, _) in graph.incoming(v) {
-            if parent[u as usize] == u32::MAX {
+        if c > cost[v as usize] {
+            continue;
+        }
+        for (u, w) in graph.incoming(v) {
+            if blocked[u as usize] {
+                continue;
+            }
+            let next = c + 0.1 - f64::from(w.max(0.01)).ln();
+            if next < cost[u as usize] {
+                cost[u as usize] = next;
                 parent[u as usize] = v;
-                queue.push_back(u);
+                heap.push(Reverse((OrderedCost(next), u)));
             }
         }
     }
@@ -1870,6 +1887,24 @@ fn shortest_path(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Vec<u32> 
     }
     path.reverse();
     path
+}
+
+/// A total order on path costs (never NaN: sums of finite terms).
+#[derive(Debug, Clone, Copy, PartialEq)]
+struct OrderedCost(f64);
+
+impl Eq for OrderedCost {}
+
+impl PartialOrd for OrderedCost {
+    fn partial_cmp(&self, other: &Self) -> Option<std::cmp::Ordering> {
+        Some(self.cmp(other))
+    }
+}
+
+impl Ord for OrderedCost {
+    fn cmp(&self, other: &Self) -> std::cmp::Ordering {
+        self.0.total_cmp(&other.0)
+    }
 }
 
 fn describe_input(input: &DummyInput) -> String {

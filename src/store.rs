@@ -776,7 +776,11 @@ impl Store {
         values: &[NamedNode],
     ) -> Result<Vec<QuerySolution>, StoreError> {
         use spargebra::algebra::GraphPattern;
-        let parsed = self.algebra.get(name).ok_or(StoreError::Shape(name))?.clone();
+        let parsed = self
+            .algebra
+            .get(name)
+            .ok_or(StoreError::Shape(name))?
+            .clone();
         let spargebra::Query::Select {
             dataset,
             pattern,

@@ -75,57 +75,53 @@ fn the_imported_map_is_a_valid_wasn() {
 }
 
 #[test]
-fn a_recommendation_in_the_published_kitchen_leads_to_the_spoon() {
+fn following_the_recommendations_finds_our_objects_in_the_kitchen() {
     let store = kitchen();
-    let session =
-        |store| Session::new(Engine::new(store, Config::default()).unwrap(), false).unwrap();
-    let send = |s: &mut Session<'_>, v: Value| -> Value {
-        serde_json::to_value(s.handle_line(&v.to_string())).unwrap()
-    };
-    // From the oven: the linked nodes run through the drawer that holds the
-    // spoon, and the first step is to go along them.
-    let mut s = session(&store);
-    let r = send(
-        &mut s,
-        json!({"op":"goal","target":format!("{EX}Spoon_1"),"at":format!("{IAS}oven0-viewpoint")}),
-    );
-    let subgoals: Vec<String> = r["explanation"]["subgoals"]
-        .as_array()
-        .unwrap()
-        .iter()
-        .map(|s| s.as_str().unwrap().to_owned())
-        .collect();
-    assert!(subgoals.contains(&format!("{IAS}drawer6")), "{subgoals:?}");
-    assert!(
-        subgoals.contains(&format!("{IAS}drawer6-viewpoint")),
-        "{subgoals:?}"
-    );
-    assert_eq!(
-        r["recommendation"]["action"],
-        "https://w3id.org/wasn/omrkf#goto"
-    );
-    let first = r["recommendation"]["target"].as_str().unwrap();
-    assert!(
-        subgoals.iter().any(|g| g == first),
-        "goto the next linked node, not {first}"
-    );
-    // In front of the drawer, without the spoon in view: look inside it
-    // (`in` is coupled with lookAround), and seeing it ends the search.
-    let mut s = session(&store);
-    let r = send(
-        &mut s,
-        json!({"op":"goal","target":format!("{EX}Spoon_1"),"at":format!("{IAS}drawer6-viewpoint")}),
-    );
-    assert_eq!(
-        r["recommendation"]["action"],
-        "https://w3id.org/wasn/omrkf#lookAround"
-    );
-    assert_eq!(r["recommendation"]["target"], format!("{IAS}drawer6"));
-    let r = send(
-        &mut s,
-        json!({"op":"observe","at":format!("{IAS}drawer6-viewpoint"),"objects":[format!("{EX}Spoon_1")]}),
-    );
-    assert_eq!(r["status"], "goal_reached");
+    // (object, the furniture it is in): the robot starts at the oven,
+    // follows every goto, and sees the object only in front of its
+    // furniture after an epistemic action there.
+    for (object, furniture) in [
+        ("Spoon_1", "drawer6"),
+        ("Cup_1", "drawer3"),
+        ("Pan_1", "cupboard2"),
+    ] {
+        let mut s = Session::new(Engine::new(&store, Config::default()).unwrap(), false).unwrap();
+        let mut send =
+            |v: Value| -> Value { serde_json::to_value(s.handle_line(&v.to_string())).unwrap() };
+        let target = format!("{EX}{object}");
+        let viewpoint = format!("{IAS}{furniture}-viewpoint");
+        let mut at = format!("{IAS}oven0-viewpoint");
+        let mut r = send(json!({"op":"goal","target":target,"at":at}));
+        let subgoals = r["explanation"]["subgoals"].to_string();
+        assert!(
+            subgoals.contains(&format!("{IAS}{furniture}\"")),
+            "{object}: {subgoals}"
+        );
+        let mut steps = Vec::new();
+        for _ in 0..12 {
+            if r["status"] != "searching" {
+                break;
+            }
+            let action = r["recommendation"]["action"].as_str().unwrap().to_owned();
+            let aim = r["recommendation"]["target"].as_str().unwrap().to_owned();
+            steps.push(format!("{action} {aim}"));
+            let mut objects = Vec::new();
+            if action.ends_with("#goto") {
+                assert!(aim.ends_with("-viewpoint"), "goto a place: {aim}");
+                at = aim;
+            } else if at == viewpoint {
+                assert_eq!(
+                    aim,
+                    format!("{IAS}{furniture}"),
+                    "look at the furniture it is in"
+                );
+                objects.push(target.clone());
+            }
+            r = send(json!({"op":"observe","at":at,"objects":objects}));
+        }
+        assert_eq!(r["status"], "goal_reached", "{object}: {steps:#?}");
+        assert_eq!(at, viewpoint, "{object}");
+    }
 }
 
 #[test]
