@@ -177,12 +177,6 @@ impl Bop {
         })
     }
 
-    /// Every edge, removed ends included.
-    #[must_use]
-    pub fn edges(&self) -> &[Edge] {
-        &self.edges
-    }
-
     /// Live edges touching `id`, with the other end.
     pub fn edges_of(&self, id: NodeId) -> impl Iterator<Item = (&Edge, NodeId)> {
         self.live_edges().filter_map(move |e| {
@@ -196,17 +190,26 @@ impl Bop {
         })
     }
 
+    /// What contains `place`: the objects of its stored `omrkf:in` edges
+    /// (the room of a node, the cupboard of a drawer).
+    #[must_use]
+    pub fn containers(&self, place: NodeId) -> Vec<NodeId> {
+        self.edges_of(place)
+            .filter(|(e, _)| {
+                e.from == place
+                    && e.predicate == crate::vocab::omrkf::IN
+                    && e.kind == EdgeKind::Stored
+            })
+            .map(|(_, o)| o)
+            .collect()
+    }
+
     /// The activation graph: every live edge in both directions (activation
     /// spreads "from one node to all other nodes connected to it"), action
     /// nodes excluded — the Action class is activated apart (eq. 11).
+    /// Edges touching `muted` are left out.
     #[must_use]
-    pub fn csr(&self) -> Csr {
-        self.csr_without(&[])
-    }
-
-    /// [`Bop::csr`] without the edges touching `muted`.
-    #[must_use]
-    pub fn csr_without(&self, muted: &[NodeId]) -> Csr {
+    pub fn csr(&self, muted: &[NodeId]) -> Csr {
         let mut list = Vec::with_capacity(self.edges.len() * 2);
         for e in self.live_edges() {
             let (a, b) = (self.node(e.from), self.node(e.to));

@@ -493,17 +493,6 @@ impl<'s> Engine<'s> {
         Ok(())
     }
 
-    /// Forgets every cached view of the store (after it changed).
-    pub fn invalidate(&mut self) -> Result<(), EngineError> {
-        self.snapshot = None;
-        self.neighbours.clear();
-        self.info.clear();
-        self.schema = self.store.relation_schema()?;
-        self.classes = self.store.class_index()?;
-        self.epistemic.clear();
-        Ok(())
-    }
-
     // ---------------------------------------------------------------- store views
 
     fn info(&mut self, iri: &NamedNode) -> Result<NodeInfo, EngineError> {
@@ -533,14 +522,7 @@ impl<'s> Engine<'s> {
                 }
             }
             merged.extend(own);
-            for (_, (action, weight)) in merged {
-                let epistemic = self.epistemic(&action)?;
-                actions.push(CoupledAction {
-                    action,
-                    weight,
-                    epistemic,
-                });
-            }
+            actions = self.coupled(merged)?;
             features = facts.features;
         }
         Ok(NodeInfo {
@@ -548,6 +530,22 @@ impl<'s> Engine<'s> {
             actions,
             features,
         })
+    }
+
+    fn coupled(
+        &mut self,
+        actions: BTreeMap<String, (NamedNode, Weight)>,
+    ) -> Result<Vec<CoupledAction>, EngineError> {
+        actions
+            .into_values()
+            .map(|(action, weight)| {
+                Ok(CoupledAction {
+                    epistemic: self.epistemic(&action)?,
+                    action,
+                    weight,
+                })
+            })
+            .collect()
     }
 
     fn epistemic(&mut self, action: &NamedNode) -> Result<bool, EngineError> {
@@ -744,10 +742,10 @@ impl<'s> Engine<'s> {
             .cloned()
             .unwrap_or_else(|| omrkf::FIND_OBJECT.into_owned());
         self.store.require(&goal_action)?;
-        if self.store.node_class(&goal_action)? != NodeClass::Action {
+        if self.info(&goal_action)?.class != NodeClass::Action {
             return Err(EngineError::NotAction(goal_action.as_str().to_owned()));
         }
-        let goal_ontic = !self.is_epistemic(&goal_action)?;
+        let goal_ontic = !self.epistemic(&goal_action)?;
 
         let mut ep = Episode {
             iri,
@@ -801,10 +799,6 @@ impl<'s> Engine<'s> {
         }
         let step = self.cycle(&mut ep, observation, time)?;
         Ok((ep, step))
-    }
-
-    fn is_epistemic(&self, action: &NamedNode) -> Result<bool, EngineError> {
-        Ok(self.store.is_epistemic(action)?)
     }
 
     /// The deliberation subgoals (IV.A): the nodes linking the inputs to the
@@ -952,13 +946,13 @@ impl<'s> Engine<'s> {
         // The last recommendation is carried out, unless it was a goto whose
         // destination the robot has not reached yet.
         if let Some((target, action)) = ep.last.take() {
+            // At the target, or at a place in it (a node of the room).
             let arrived = observation.at.as_ref().is_some_and(|at| {
                 *at == ep.bop.node(target).iri
-                    || ep.bop.id(at).is_some_and(|a| {
-                        ep.bop.edges_of(a).any(|(e, other)| {
-                            other == target && e.from == a && e.predicate == omrkf::IN
-                        })
-                    })
+                    || ep
+                        .bop
+                        .id(at)
+                        .is_some_and(|a| ep.bop.containers(a).contains(&target))
             });
             let en_route = action == omrkf::GOTO && !arrived;
             if en_route {
@@ -1018,26 +1012,12 @@ impl<'s> Engine<'s> {
 
         if goal_seen {
             ep.status = Status::GoalReached;
-            return Ok(Step {
-                status: ep.status,
-                recommendation: None,
-                explanation: Explanation {
-                    reason: format!("the goal {} is perceived", ep.goal),
-                    bop_size: ep.bop.len(),
-                    grounding,
-                    dummies: dummy_views(ep),
-                    subgoals: ep
-                        .subgoals()
-                        .iter()
-                        .map(|s| s.as_str().to_owned())
-                        .collect(),
-                    ..Explanation::default()
-                },
-            });
+            let reason = format!("the goal {} is perceived", ep.goal);
+            return Ok(ended(ep, grounding, reason));
         }
         if ep.recommendations.len() >= self.config.iteration_limit {
             ep.status = Status::GaveUp;
-            return Ok(self.gave_up(
+            return Ok(ended(
                 ep,
                 grounding,
                 format!(
@@ -1053,17 +1033,9 @@ impl<'s> Engine<'s> {
         // not carry activation (docs/algorithm.md).
         let containers: Vec<NodeId> = ep
             .location
-            .map(|l| {
-                ep.bop
-                    .edges_of(l)
-                    .filter(|(e, _)| {
-                        e.from == l && e.predicate == omrkf::IN && e.kind == EdgeKind::Stored
-                    })
-                    .map(|(_, o)| o)
-                    .collect()
-            })
+            .map(|l| ep.bop.containers(l))
             .unwrap_or_default();
-        let csr = ep.bop.csr_without(&containers);
+        let csr = ep.bop.csr(&containers);
         let mut sources = vec![Source {
             node: ep.goal_id,
             output: 1.0,
@@ -1175,11 +1147,11 @@ impl<'s> Engine<'s> {
             let candidates: Vec<NodeId> = order
                 .iter()
                 .copied()
-                .filter(|&id| self.is_candidate(ep, id))
+                .filter(|&id| Self::is_candidate(ep, id, &containers))
                 .collect();
             let Some(winner) = activation::winner(&score, candidates) else {
                 ep.status = Status::GaveUp;
-                return Ok(self.gave_up(
+                return Ok(ended(
                     ep,
                     grounding,
                     "no node of the BoP is linked to the goal with an action left to try".into(),
@@ -1188,7 +1160,7 @@ impl<'s> Engine<'s> {
             let scores = self.action_activation(ep, winner, &output);
             let Some(best) = scores.first().cloned() else {
                 ep.status = Status::GaveUp;
-                return Ok(self.gave_up(ep, grounding, "the winner has no action left".into()));
+                return Ok(ended(ep, grounding, "the winner has no action left".into()));
             };
             let reason = format!(
                 "{} wins the COS activation ({:.3}) and {} its actions ({:.3})",
@@ -1224,7 +1196,7 @@ impl<'s> Engine<'s> {
         if !ep.bop.node(winner).roles.dummy {
             ep.last_winner = Some(winner);
         }
-        let epistemic = self.is_epistemic(&action)?;
+        let epistemic = self.epistemic(&action)?;
         let recommendation = Recommendation {
             action: action.as_str().to_owned(),
             target: target.as_str().to_owned(),
@@ -1251,32 +1223,14 @@ impl<'s> Engine<'s> {
         })
     }
 
-    fn gave_up(&self, ep: &Episode, grounding: Vec<Grounding>, reason: String) -> Step {
-        Step {
-            status: Status::GaveUp,
-            recommendation: None,
-            explanation: Explanation {
-                reason,
-                bop_size: ep.bop.len(),
-                grounding,
-                dummies: dummy_views(ep),
-                subgoals: ep
-                    .subgoals()
-                    .iter()
-                    .map(|s| s.as_str().to_owned())
-                    .collect(),
-                ..Explanation::default()
-            },
-        }
-    }
-
     /// Whether a node may win the COS WTA (eq. 10): a live COS node with an
     /// action not yet carried out on it, other than the robot's place (and
     /// what contains it), and other than the goal unless the goal action is
     /// ontic.
-    fn is_candidate(&self, ep: &Episode, id: NodeId) -> bool {
+    fn is_candidate(ep: &Episode, id: NodeId, containers: &[NodeId]) -> bool {
         let n = ep.bop.node(id);
-        if !n.class.is_cos() || n.roles.removed || n.roles.dummy || self.is_where_robot_is(ep, id) {
+        let where_robot_is = ep.location == Some(id) || containers.contains(&id);
+        if !n.class.is_cos() || n.roles.removed || n.roles.dummy || where_robot_is {
             return false;
         }
         if id == ep.goal_id {
@@ -1285,18 +1239,6 @@ impl<'s> Engine<'s> {
         n.actions
             .iter()
             .any(|a| !ep.done.contains(&(id, a.action.clone())))
-    }
-
-    /// The robot's place and what contains it (`place omrkf:in room`): being
-    /// at a node of the kitchen carries out goto(kitchen) and localize.
-    fn is_where_robot_is(&self, ep: &Episode, id: NodeId) -> bool {
-        let Some(l) = ep.location else {
-            return false;
-        };
-        l == id
-            || ep.bop.edges_of(l).any(|(e, other)| {
-                other == id && e.from == l && e.predicate == omrkf::IN && e.kind == EdgeKind::Stored
-            })
     }
 
     /// eq. (11): the Action-class activation of the winner's actions, with
@@ -1579,7 +1521,10 @@ impl<'s> Engine<'s> {
     ) -> Result<(), EngineError> {
         let actions = match &input {
             DummyInput::Named(x) => self.info(x)?.actions,
-            DummyInput::Features(_) => self.store.class_actions(&wasn::DUMMY.into_owned())?,
+            DummyInput::Features(_) => {
+                let inherited = self.classes.inherited(&[wasn::DUMMY.into_owned()]);
+                self.coupled(inherited)?
+            }
         };
         let action = actions
             .iter()
@@ -1904,6 +1849,27 @@ impl PartialOrd for OrderedCost {
 impl Ord for OrderedCost {
     fn cmp(&self, other: &Self) -> std::cmp::Ordering {
         self.0.total_cmp(&other.0)
+    }
+}
+
+/// The step of an episode that has ended (goal reached or given up): no
+/// recommendation, the grounding and why.
+fn ended(ep: &Episode, grounding: Vec<Grounding>, reason: String) -> Step {
+    Step {
+        status: ep.status,
+        recommendation: None,
+        explanation: Explanation {
+            reason,
+            bop_size: ep.bop.len(),
+            grounding,
+            dummies: dummy_views(ep),
+            subgoals: ep
+                .subgoals()
+                .iter()
+                .map(|s| s.as_str().to_owned())
+                .collect(),
+            ..Explanation::default()
+        },
     }
 }
 

@@ -12,7 +12,9 @@ use crate::improv::{
 use crate::store::StoreError;
 use crate::vocab::{omrkf, wasn};
 use oxigraph::model::vocab::{rdf, xsd};
-use oxigraph::model::{GraphName, Literal, NamedNode, NamedOrBlankNode, Quad, Term, Triple};
+use oxigraph::model::{
+    GraphName, Literal, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple,
+};
 use std::collections::{BTreeMap, HashSet};
 
 /// A request line.
@@ -469,228 +471,139 @@ fn episode_iri(time: &str) -> NamedNode {
 }
 
 /// The episode's working state as quads of its named graph: header, events,
-/// BoP membership, recommendations and dummy nodes, each dummy link a
-/// reified statement with weight and provenance.
+/// BoP membership, recommendations and dummy nodes, each dummy link and
+/// inferred relation a reified statement with weight and provenance.
 #[must_use]
 pub fn episode_quads(ep: &Episode, events: &[(String, String)], time: &str) -> Vec<Quad> {
     let g = GraphName::NamedNode(ep.iri.clone());
     let e = &ep.iri;
     let dt = |t: &str| Literal::new_typed_literal(t, xsd::DATE_TIME);
-    let mut q = vec![
-        Quad::new(e.clone(), rdf::TYPE, wasn::EPISODE_CLASS, g.clone()),
-        Quad::new(e.clone(), wasn::GOAL, ep.goal.clone(), g.clone()),
-        Quad::new(
-            e.clone(),
-            wasn::GOAL_ACTION,
-            ep.goal_action.clone(),
-            g.clone(),
-        ),
-        Quad::new(e.clone(), wasn::OBSERVED_AT, dt(&ep.started), g.clone()),
-        Quad::new(e.clone(), wasn::UPDATED_AT, dt(time), g.clone()),
-        Quad::new(
-            e.clone(),
-            wasn::STATUS,
-            if ep.outcome.is_some() {
-                wasn::FINISHED
-            } else {
-                wasn::ACTIVE
-            },
-            g.clone(),
-        ),
-    ];
+    let mut q = Vec::new();
+    let mut add = |s: NamedOrBlankNode, p: NamedNodeRef<'_>, o: Term| {
+        q.push(Quad::new(s, p, o, g.clone()));
+    };
+    // Named reifiers: the same state gives the same quads, so only what
+    // changed is written.
+    let reified = |add: &mut dyn FnMut(NamedOrBlankNode, NamedNodeRef<'_>, Term),
+                   r: NamedNode,
+                   t: Triple,
+                   w: Literal,
+                   at: &str| {
+        add(t.subject.clone(), t.predicate.as_ref(), t.object.clone());
+        add(r.clone().into(), rdf::REIFIES, Term::Triple(Box::new(t)));
+        add(r.clone().into(), wasn::WEIGHT, w.into());
+        add(r.clone().into(), wasn::OBSERVED_AT, dt(at).into());
+        add(r.clone().into(), wasn::INFERRED, Literal::from(true).into());
+        add(r.into(), wasn::EPISODE, e.clone().into());
+    };
+    let me = || NamedOrBlankNode::from(e.clone());
+    add(me(), rdf::TYPE, wasn::EPISODE_CLASS.into());
+    add(me(), wasn::GOAL, ep.goal.clone().into());
+    add(me(), wasn::GOAL_ACTION, ep.goal_action.clone().into());
+    add(me(), wasn::OBSERVED_AT, dt(&ep.started).into());
+    add(me(), wasn::UPDATED_AT, dt(time).into());
+    let status = if ep.outcome.is_some() {
+        wasn::FINISHED
+    } else {
+        wasn::ACTIVE
+    };
+    add(me(), wasn::STATUS, status.into());
     if let Some(o) = ep.outcome {
-        q.push(Quad::new(
-            e.clone(),
-            wasn::OUTCOME,
-            Literal::from(o),
-            g.clone(),
-        ));
+        add(me(), wasn::OUTCOME, Literal::from(o).into());
     }
     for (i, (json, t)) in events.iter().enumerate() {
         let ev = NamedNode::new_unchecked(format!("{}/event/{}", e.as_str(), i + 1));
-        q.push(Quad::new(e.clone(), wasn::EVENT, ev.clone(), g.clone()));
-        q.push(Quad::new(
-            ev.clone(),
+        add(me(), wasn::EVENT, ev.clone().into());
+        add(
+            ev.clone().into(),
             wasn::SEQUENCE,
-            Literal::from(i as i64 + 1),
-            g.clone(),
-        ));
-        q.push(Quad::new(
-            ev.clone(),
+            Literal::from(i as i64 + 1).into(),
+        );
+        add(
+            ev.clone().into(),
             wasn::REQUEST,
-            Literal::from(json.as_str()),
-            g.clone(),
-        ));
-        q.push(Quad::new(ev, wasn::OBSERVED_AT, dt(t), g.clone()));
+            Literal::from(json.as_str()).into(),
+        );
+        add(ev.into(), wasn::OBSERVED_AT, dt(t).into());
     }
     for (_, node) in ep.bop.nodes() {
         if !node.roles.removed && !node.roles.dummy {
-            q.push(Quad::new(
-                e.clone(),
-                wasn::IN_BOP,
-                node.iri.clone(),
-                g.clone(),
-            ));
+            add(me(), wasn::IN_BOP, node.iri.clone().into());
             for a in &node.actions {
-                q.push(Quad::new(
-                    e.clone(),
-                    wasn::IN_BOP,
-                    a.action.clone(),
-                    g.clone(),
-                ));
+                add(me(), wasn::IN_BOP, a.action.clone().into());
             }
         }
     }
     for (i, r) in ep.recommendations.iter().enumerate() {
         let rec = NamedNode::new_unchecked(format!("{}/recommendation/{}", e.as_str(), i + 1));
-        q.push(Quad::new(
-            e.clone(),
-            wasn::RECOMMENDATION,
-            rec.clone(),
-            g.clone(),
-        ));
-        q.push(Quad::new(
-            rec.clone(),
+        add(me(), wasn::RECOMMENDATION, rec.clone().into());
+        add(
+            rec.clone().into(),
             wasn::SEQUENCE,
-            Literal::from(i as i64 + 1),
-            g.clone(),
-        ));
-        q.push(Quad::new(
-            rec.clone(),
+            Literal::from(i as i64 + 1).into(),
+        );
+        add(
+            rec.clone().into(),
             wasn::ACTION,
-            NamedNode::new_unchecked(&r.action),
-            g.clone(),
-        ));
-        q.push(Quad::new(
-            rec,
+            NamedNode::new_unchecked(&r.action).into(),
+        );
+        add(
+            rec.into(),
             wasn::TARGET,
-            NamedNode::new_unchecked(&r.target),
-            g.clone(),
-        ));
+            NamedNode::new_unchecked(&r.target).into(),
+        );
     }
     for d in &ep.dummies {
-        let node = ep.bop.node(d.node);
-        let input = ep.bop.node(d.input_node);
-        let di = node.iri.clone();
-        q.push(Quad::new(
-            e.clone(),
-            wasn::DUMMY_NODE,
-            di.clone(),
-            g.clone(),
-        ));
-        q.push(Quad::new(di.clone(), rdf::TYPE, wasn::DUMMY, g.clone()));
-        q.push(Quad::new(
-            di.clone(),
+        let di = ep.bop.node(d.node).iri.clone();
+        let input = ep.bop.node(d.input_node).iri.clone();
+        add(me(), wasn::DUMMY_NODE, di.clone().into());
+        add(di.clone().into(), rdf::TYPE, wasn::DUMMY.into());
+        add(
+            di.clone().into(),
             omrkf::HAS_ACTION,
-            d.action.clone(),
-            g.clone(),
-        ));
+            d.action.clone().into(),
+        );
         let status = match d.status {
             DummyStatus::Pending => wasn::PENDING,
             DummyStatus::Merged => wasn::MERGED,
             DummyStatus::Retracted => wasn::RETRACTED,
         };
-        q.push(Quad::new(di.clone(), wasn::STATUS, status, g.clone()));
+        add(di.clone().into(), wasn::STATUS, status.into());
         if let Some(m) = &d.merged_with {
-            q.push(Quad::new(
-                di.clone(),
-                wasn::MERGED_WITH,
-                m.clone(),
-                g.clone(),
-            ));
+            add(di.clone().into(), wasn::MERGED_WITH, m.clone().into());
         }
-        if let DummyInput::Features(f) = &d.input {
-            for el in f {
-                q.push(Quad::new(
-                    input.iri.clone(),
-                    omrkf::ELEMENT,
-                    Literal::from(el.as_str()),
-                    g.clone(),
-                ));
+        match &d.input {
+            DummyInput::Features(f) => {
+                for el in f {
+                    add(
+                        input.clone().into(),
+                        omrkf::ELEMENT,
+                        Literal::from(el.as_str()).into(),
+                    );
+                }
             }
+            DummyInput::Named(x) => add(input.clone().into(), omrkf::HAS_FEATURE, x.clone().into()),
         }
-        if let DummyInput::Named(x) = &d.input {
-            q.push(Quad::new(
-                input.iri.clone(),
-                omrkf::HAS_FEATURE,
-                x.clone(),
-                g.clone(),
-            ));
-        }
-        let mut links = vec![(wasn::DUMMY_FOR.into_owned(), input.iri.clone())];
+        let mut links = vec![(wasn::DUMMY_FOR, input)];
         if let Some(w) = d.winner {
-            links.push((wasn::DUMMY_OF.into_owned(), ep.bop.node(w).iri.clone()));
+            links.push((wasn::DUMMY_OF, ep.bop.node(w).iri.clone()));
         }
         for (p, o) in links {
-            q.push(Quad::new(di.clone(), p.clone(), o.clone(), g.clone()));
-            // Named reifiers: the same state gives the same quads, so only
-            // what changed is written.
             let local = p.as_str().rsplit('#').next().unwrap_or("link");
-            let r: NamedOrBlankNode =
-                NamedNode::new_unchecked(format!("{}/reifier/{local}", di.as_str())).into();
+            let r = NamedNode::new_unchecked(format!("{}/reifier/{local}", di.as_str()));
             let t = Triple::new(di.clone(), p, o);
-            q.push(Quad::new(
-                r.clone(),
-                rdf::REIFIES,
-                Term::Triple(Box::new(t)),
-                g.clone(),
-            ));
-            q.push(Quad::new(
-                r.clone(),
-                wasn::WEIGHT,
-                Literal::from(1.0),
-                g.clone(),
-            ));
-            q.push(Quad::new(
-                r.clone(),
-                wasn::OBSERVED_AT,
-                dt(&d.time),
-                g.clone(),
-            ));
-            q.push(Quad::new(
-                r.clone(),
-                wasn::INFERRED,
-                Literal::from(true),
-                g.clone(),
-            ));
-            q.push(Quad::new(r, wasn::EPISODE, e.clone(), g.clone()));
+            reified(&mut add, r, t, Literal::from(1.0), &d.time);
         }
     }
     for (i, inf) in ep.inferred.iter().enumerate() {
-        let t = &inf.triple;
-        q.push(Quad::new(
-            t.subject.clone(),
-            t.predicate.clone(),
-            t.object.clone(),
-            g.clone(),
-        ));
-        let r: NamedOrBlankNode =
-            NamedNode::new_unchecked(format!("{}/inferred/{}", e.as_str(), i + 1)).into();
-        q.push(Quad::new(
-            r.clone(),
-            rdf::REIFIES,
-            Term::Triple(Box::new(t.clone())),
-            g.clone(),
-        ));
-        q.push(Quad::new(
-            r.clone(),
-            wasn::WEIGHT,
+        let r = NamedNode::new_unchecked(format!("{}/inferred/{}", e.as_str(), i + 1));
+        reified(
+            &mut add,
+            r,
+            inf.triple.clone(),
             inf.weight.to_literal(),
-            g.clone(),
-        ));
-        q.push(Quad::new(
-            r.clone(),
-            wasn::INFERRED,
-            Literal::from(true),
-            g.clone(),
-        ));
-        q.push(Quad::new(
-            r.clone(),
-            wasn::OBSERVED_AT,
-            dt(&inf.time),
-            g.clone(),
-        ));
-        q.push(Quad::new(r, wasn::EPISODE, e.clone(), g.clone()));
+            &inf.time,
+        );
     }
     q
 }

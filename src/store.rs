@@ -33,9 +33,6 @@ pub mod queries {
     pub const ALL: &[(&str, &str)] = &[
         ("neighbours.rq", NEIGHBOURS),
         ("relation_schema.rq", RELATION_SCHEMA),
-        ("node_classes.rq", NODE_CLASSES),
-        ("node_actions.rq", NODE_ACTIONS),
-        ("node_features.rq", NODE_FEATURES),
         ("node_exists.rq", NODE_EXISTS),
         ("all_edges.rq", ALL_EDGES),
         ("edge_reifiers.rq", EDGE_REIFIERS),
@@ -45,7 +42,6 @@ pub mod queries {
         ("weights.rq", WEIGHTS),
         ("validate_has_action.rq", VALIDATE_HAS_ACTION),
         ("validate_untyped.rq", VALIDATE_UNTYPED),
-        ("class_actions.rq", CLASS_ACTIONS),
         ("active_episode.rq", ACTIVE_EPISODE),
         ("episode_events.rq", EPISODE_EVENTS),
         ("action_is_epistemic.rq", ACTION_IS_EPISTEMIC),
@@ -62,9 +58,6 @@ pub mod queries {
     q! {
         NEIGHBOURS = "neighbours.rq";
         RELATION_SCHEMA = "relation_schema.rq";
-        NODE_CLASSES = "node_classes.rq";
-        NODE_ACTIONS = "node_actions.rq";
-        NODE_FEATURES = "node_features.rq";
         NODE_EXISTS = "node_exists.rq";
         ALL_EDGES = "all_edges.rq";
         EDGE_REIFIERS = "edge_reifiers.rq";
@@ -74,7 +67,6 @@ pub mod queries {
         WEIGHTS = "weights.rq";
         VALIDATE_HAS_ACTION = "validate_has_action.rq";
         VALIDATE_UNTYPED = "validate_untyped.rq";
-        CLASS_ACTIONS = "class_actions.rq";
         ACTIVE_EPISODE = "active_episode.rq";
         EPISODE_EVENTS = "episode_events.rq";
         ACTION_IS_EPISTEMIC = "action_is_epistemic.rq";
@@ -960,102 +952,6 @@ impl Store {
         Ok(out)
     }
 
-    /// The knowledge class of `node`.
-    ///
-    /// # Errors
-    /// On storage failures.
-    pub fn node_class(&self, node: &NamedNode) -> Result<NodeClass, StoreError> {
-        let mut found = Vec::new();
-        for s in self.select("node_classes.rq", &[("node", node.clone().into())])? {
-            if let Some(Term::NamedNode(c)) = s.get("class") {
-                found.push(c.clone());
-            }
-        }
-        let has = |c: NamedNodeRef<'_>| found.iter().any(|f| f.as_ref() == c);
-        Ok(if has(omrkf::ACTION) || has(omrkf::EPISTEMIC_ACTION) {
-            NodeClass::Action
-        } else if has(omrkf::SPACE) {
-            NodeClass::Space
-        } else if has(omrkf::OBJECT) {
-            NodeClass::Object
-        } else if has(omrkf::CONTEXT) {
-            NodeClass::Context
-        } else if has(omrkf::PERCEPTION) {
-            NodeClass::Perception
-        } else {
-            NodeClass::Other
-        })
-    }
-
-    /// The actions coupled with `node`, individual-level overriding
-    /// class-level (Section III.A), sorted by action IRI.
-    ///
-    /// # Errors
-    /// On storage failures, or a stored weight outside \[0,1\].
-    pub fn node_actions(&self, node: &NamedNode) -> Result<Vec<CoupledAction>, StoreError> {
-        // action → (own weight, best class weight, epistemic)
-        let mut acc: BTreeMap<String, (NamedNode, Option<Weight>, Option<Weight>, bool)> =
-            BTreeMap::new();
-        for s in self.select("node_actions.rq", &[("node", node.clone().into())])? {
-            let Some(Term::NamedNode(action)) = s.get("action") else {
-                continue;
-            };
-            let w = row_weight(&s, || format!("<{node}> omrkf:hasAction <{action}>"))?
-                .unwrap_or_default();
-            let own = matches!(s.get("own"), Some(Term::Literal(l)) if l.value() == "true");
-            let epistemic =
-                matches!(s.get("epistemic"), Some(Term::Literal(l)) if l.value() == "true");
-            let entry = acc.entry(action.as_str().to_owned()).or_insert((
-                action.clone(),
-                None,
-                None,
-                epistemic,
-            ));
-            let slot = if own { &mut entry.1 } else { &mut entry.2 };
-            *slot = Some(match *slot {
-                Some(old) if old >= w => old,
-                _ => w,
-            });
-        }
-        Ok(acc
-            .into_values()
-            .map(|(action, own, class, epistemic)| CoupledAction {
-                action,
-                weight: own.or(class).unwrap_or_default(),
-                epistemic,
-            })
-            .collect())
-    }
-
-    /// The actions an instance of `class` inherits, strongest coupling per
-    /// action, sorted by action IRI.
-    ///
-    /// # Errors
-    /// On storage failures, or a stored weight outside \[0,1\].
-    pub fn class_actions(&self, class: &NamedNode) -> Result<Vec<CoupledAction>, StoreError> {
-        let mut acc: BTreeMap<String, CoupledAction> = BTreeMap::new();
-        for s in self.select("class_actions.rq", &[("class", class.clone().into())])? {
-            let Some(Term::NamedNode(action)) = s.get("action") else {
-                continue;
-            };
-            let weight = row_weight(&s, || format!("<{class}> omrkf:hasAction <{action}>"))?
-                .unwrap_or_default();
-            let epistemic =
-                matches!(s.get("epistemic"), Some(Term::Literal(l)) if l.value() == "true");
-            let entry = acc
-                .entry(action.as_str().to_owned())
-                .or_insert(CoupledAction {
-                    action: action.clone(),
-                    weight,
-                    epistemic,
-                });
-            if weight > entry.weight {
-                entry.weight = weight;
-            }
-        }
-        Ok(acc.into_values().collect())
-    }
-
     /// Episodes still searching, newest first.
     ///
     /// # Errors
@@ -1092,18 +988,6 @@ impl Store {
             }
         }
         Ok(out)
-    }
-
-    /// Replaces the content of a named graph in one transaction.
-    ///
-    /// # Errors
-    /// On storage failures; nothing is written then.
-    pub fn replace_graph(&self, graph: &NamedNode, quads: &[Quad]) -> Result<(), StoreError> {
-        let mut transaction = self.inner.start_transaction()?;
-        transaction.clear_graph(graph.as_ref())?;
-        transaction.extend(quads.iter());
-        transaction.commit()?;
-        Ok(())
     }
 
     /// The class hierarchy and class-level couplings.
@@ -1164,29 +1048,6 @@ impl Store {
             out.entry(n.clone()).or_default();
         }
         Ok(out)
-    }
-
-    /// The model feature sets of `node`: one sorted element list per feature.
-    ///
-    /// # Errors
-    /// On storage failures.
-    pub fn node_features(&self, node: &NamedNode) -> Result<Vec<Vec<String>>, StoreError> {
-        let mut sets: BTreeMap<String, Vec<String>> = BTreeMap::new();
-        for s in self.select("node_features.rq", &[("node", node.clone().into())])? {
-            if let (Some(f), Some(Term::Literal(e))) = (s.get("feature"), s.get("element")) {
-                sets.entry(f.to_string())
-                    .or_default()
-                    .push(e.value().to_owned());
-            }
-        }
-        Ok(sets
-            .into_values()
-            .map(|mut v| {
-                v.sort();
-                v.dedup();
-                v
-            })
-            .collect())
     }
 
     /// Every edge of the wASN with its weight, for the whole-graph snapshot.

@@ -86,9 +86,9 @@ fn profiles_write_what_their_tools_expect() -> Result {
             l.starts_with("<< <http://example.org/home#Milk_1> <https://w3id.org/wasn/omrkf#right> <http://example.org/home#Cocoball_1> >>")
         })
         .expect("the weighted edge is a quoted triple");
+    // 0.77 + 0.1·(1 − 0.77), eq. (12) after the episode.
     assert!(
-        line.contains("<https://w3id.org/wasn#weight> \"0.793\"")
-            || line.contains("<https://w3id.org/wasn#weight> \"0.7930000000000001\""),
+        line.contains("<https://w3id.org/wasn#weight> \"0.793\""),
         "{line}"
     );
     let owl = String::from_utf8(exported(&store, Profile::Owl)?)?;

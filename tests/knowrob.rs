@@ -152,3 +152,41 @@ fn the_mapping_is_data_not_code() {
     );
     assert_eq!(report["viewpoints"], 0, "no pose settings, no viewpoints");
 }
+
+#[test]
+fn a_bad_mapping_is_an_error_and_loads_nothing() {
+    let dir = tempfile::tempdir().unwrap();
+    let store = dir.path().join("s");
+    let mapping = dir.path().join("bad.ttl");
+    std::fs::write(
+        &mapping,
+        "@prefix knowrob: <http://ias.cs.tum.edu/kb/knowrob.owl#> .\n\
+         @prefix omrkf: <https://w3id.org/wasn/omrkf#> .\n\
+         @prefix wasn: <https://w3id.org/wasn#> .\n\
+         knowrob:Drawer wasn:mapsToClass omrkf:Furniture .\n\
+         knowrob:describedInMap wasn:mapsToProperty omrkf:in ; wasn:mappingWeight 1.7 .\n",
+    )
+    .unwrap();
+    let run = assert_cmd::Command::cargo_bin("wasn")
+        .unwrap()
+        .arg("--store")
+        .arg(&store)
+        .arg("import-map")
+        .arg(fixture("ias_semantic_map.owl"))
+        .arg("--mapping")
+        .arg(&mapping)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8(run.stderr).unwrap();
+    assert!(stderr.contains("mapping weight not in [0,1]"), "{stderr}");
+    let out = assert_cmd::Command::cargo_bin("wasn")
+        .unwrap()
+        .arg("--store")
+        .arg(&store)
+        .args(["export", "--format", "nquads"])
+        .output()
+        .unwrap();
+    assert!(out.status.success());
+    assert!(out.stdout.is_empty(), "nothing of the map was loaded");
+}

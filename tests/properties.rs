@@ -2,7 +2,9 @@
 //! WTA returns the maximum, SIM is eq. (7), weights stay in [0,1].
 
 use proptest::prelude::*;
-use wasn::activation::{Csr, Params, Scratch, Source, spread, spread_reference, winner};
+use wasn::activation::{
+    Csr, Params, Scratch, Source, spread, spread_parallel, spread_reference, winner,
+};
 use wasn::learning::update;
 use wasn::matching::sim;
 use wasn::model::Weight;
@@ -31,6 +33,9 @@ proptest! {
         let mut scratch = Scratch::default();
         let fast = spread(&csr, &sources, params, &mut scratch).to_vec();
         let slow = spread_reference(n, &edges, &sources, params);
+        let mut scratch2 = Scratch::default();
+        let parallel = spread_parallel(&csr, &sources, params, &mut scratch2).to_vec();
+        prop_assert_eq!(&parallel, &fast, "the parallel pass sums rows the same way");
         for (a, b) in fast.iter().zip(&slow) {
             prop_assert!((a - b).abs() <= 1e-4 * (1.0 + b.abs()), "{a} vs {b}");
         }
