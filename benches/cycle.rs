@@ -4,7 +4,7 @@
 //! RocksDB with the write-back and reports p50/p99.
 
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
-use wasn::improv::{Config, Engine, Observation};
+use wasn::engine::{Config, Engine, Goal, Observation};
 use wasn::store::Store;
 use wasn::world::{World, WorldParams};
 
@@ -28,10 +28,13 @@ fn cycle(c: &mut Criterion) {
         let (episode, _) = engine
             .start(
                 iri("urn:wasn:episode:bench".into()),
-                &iri(World::object_iri(target)),
-                None,
+                &Goal {
+                    target: iri(World::object_iri(target)),
+                    action: None,
+                },
                 &at,
                 "2026-01-01T00:00:00Z",
+                None,
             )
             .unwrap();
         let next = world.rooms[room][0];
@@ -44,7 +47,7 @@ fn cycle(c: &mut Criterion) {
                 || episode.clone(),
                 |mut ep| {
                     engine
-                        .observe(&mut ep, &obs, "2026-01-01T00:00:01Z")
+                        .observe(&mut ep, &obs, "2026-01-01T00:00:01Z", None)
                         .unwrap()
                 },
                 BatchSize::SmallInput,

@@ -4,9 +4,9 @@
 //! ratio to a baseline measured in the same run, because this machine is
 //! noisy.
 
-use crate::activation::{self, Csr, Params, Scratch, Source};
-use crate::improv::{Config, Engine};
-use crate::session::{Request, Session};
+use crate::algo::activation::{self, Csr, Params, Scratch, Source};
+use crate::engine::{Config, Engine};
+use crate::session::{Request, Session, Status};
 use crate::store::{LoadSource, Store};
 use crate::world::{World, WorldParams};
 use oxigraph::io::RdfFormat;
@@ -186,7 +186,7 @@ pub fn activation_row(graph: &'static str, edges: usize, runs: usize) -> Activat
     }];
     let waves = median(runs, || {
         let a = activation::spread(&csr, &few, ten, &mut scratch);
-        std::hint::black_box(activation::winner(a, 0..n as u32));
+        std::hint::black_box(crate::engine::winner(a, 0..n as u32));
     });
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     ActivationRow {
@@ -323,7 +323,7 @@ pub fn cycle_row_with(
         }
         let mut step = first;
         for _ in 0..10 {
-            if step.status != "searching" {
+            if step.status != Status::Searching {
                 break;
             }
             let rec = step
@@ -331,8 +331,8 @@ pub fn cycle_row_with(
                 .as_ref()
                 .and_then(|s| s.recommendation.clone())
                 .ok_or("searching without a recommendation")?;
-            if rec.action.ends_with("#goto") {
-                if let Some(n) = node_of(&rec.target) {
+            if rec.action == crate::vocab::omrkf::GOTO {
+                if let Some(n) = node_of(rec.target.as_str()) {
                     at = n;
                 }
             }
@@ -346,7 +346,7 @@ pub fn cycle_row_with(
             cycles.push(t.elapsed().as_secs_f64() * 1e3);
         }
         session.handle(&Request::Outcome {
-            success: step.status == "goal_reached",
+            success: step.status == Status::GoalReached,
         })?;
     }
     cycles.sort_by(f64::total_cmp);

@@ -4,9 +4,9 @@
 //! Architecture invariant: a BoP holds a subset of the wASN's nodes and
 //! edges plus the episode's own input, dummy and inferred nodes and edges; ids
 //! are never reused (a retracted node is marked removed), so ids recorded in
-//! the episode stay valid. No IO here: `improv` fetches from the store.
+//! the episode stay valid. No IO here: the engine fetches from the store.
 
-use crate::activation::Csr;
+use crate::algo::activation::Csr;
 use crate::model::{NodeClass, Weight};
 use crate::store::CoupledAction;
 use oxigraph::model::NamedNode;
@@ -44,23 +44,6 @@ pub struct Edge {
     pub kind: EdgeKind,
 }
 
-/// What a node is in the episode.
-#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, serde::Serialize)]
-pub struct Roles {
-    /// The goal target.
-    pub goal: bool,
-    /// A current subgoal.
-    pub subgoal: bool,
-    /// A sensory input node of the current observation.
-    pub input: bool,
-    /// The robot's current place.
-    pub location: bool,
-    /// A dummy node (eq. 5).
-    pub dummy: bool,
-    /// Removed (a retracted dummy or its input).
-    pub removed: bool,
-}
-
 /// A node of the BoP.
 #[derive(Debug, Clone)]
 pub struct Node {
@@ -68,8 +51,10 @@ pub struct Node {
     pub iri: NamedNode,
     /// Its knowledge class.
     pub class: NodeClass,
-    /// Its roles now.
-    pub roles: Roles,
+    /// A dummy node (eq. 5).
+    pub dummy: bool,
+    /// Removed (a retracted dummy or its input, or a merged dummy).
+    pub removed: bool,
     /// The actions coupled with it.
     pub actions: Vec<CoupledAction>,
     /// Its model feature sets.
@@ -100,16 +85,10 @@ impl Bop {
         self.index.get(iri).copied()
     }
 
-    /// Whether `iri` is present and not removed.
-    #[must_use]
-    pub fn contains(&self, iri: &NamedNode) -> bool {
-        self.id(iri).is_some_and(|id| !self.node(id).roles.removed)
-    }
-
     /// Inserts a node (or returns the existing id, reviving a removed one).
     pub fn insert(&mut self, node: Node) -> NodeId {
         if let Some(id) = self.id(&node.iri) {
-            self.nodes[id as usize].roles.removed = false;
+            self.nodes[id as usize].removed = false;
             return id;
         }
         let id = NodeId::try_from(self.nodes.len()).expect("a BoP holds fewer than 2^32 nodes");
@@ -151,7 +130,7 @@ impl Bop {
     pub fn live_by_iri(&self) -> Vec<NodeId> {
         let mut ids: Vec<NodeId> = self
             .nodes()
-            .filter(|(_, n)| !n.roles.removed)
+            .filter(|(_, n)| !n.removed)
             .map(|(i, _)| i)
             .collect();
         ids.sort_by(|a, b| self.node(*a).iri.as_str().cmp(self.node(*b).iri.as_str()));
@@ -161,7 +140,7 @@ impl Bop {
     /// Number of live nodes.
     #[must_use]
     pub fn len(&self) -> usize {
-        self.nodes.iter().filter(|n| !n.roles.removed).count()
+        self.nodes.iter().filter(|n| !n.removed).count()
     }
 
     /// Whether no node is live.
@@ -173,7 +152,7 @@ impl Bop {
     /// Every edge between live nodes.
     pub fn live_edges(&self) -> impl Iterator<Item = &Edge> {
         self.edges.iter().filter(|e| {
-            !self.nodes[e.from as usize].roles.removed && !self.nodes[e.to as usize].roles.removed
+            !self.nodes[e.from as usize].removed && !self.nodes[e.to as usize].removed
         })
     }
 

@@ -1,6 +1,7 @@
 //! The `wasn` command line: flags parsed into plain data by clap, then
 //! handed to library calls. No logic of its own beyond formatting.
 
+use crate::vocab::compact;
 use crate::store::{ExportFormat, LoadSource, Store, format_from_path};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
@@ -223,7 +224,7 @@ impl EngineArgs {
     ///
     /// # Errors
     /// A config file that does not parse.
-    pub fn config(&self) -> Result<crate::improv::Config> {
+    pub fn config(&self) -> Result<crate::engine::Config> {
         let mut config = match &self.config {
             Some(path) => {
                 let text = std::fs::read_to_string(path)
@@ -231,7 +232,7 @@ impl EngineArgs {
                 serde_json::from_str(&text)
                     .with_context(|| format!("{}: invalid engine configuration", path.display()))?
             }
-            None => crate::improv::Config::default(),
+            None => crate::engine::Config::default(),
         };
         if let Some(i) = self.iterations {
             config.iteration_limit = i;
@@ -246,7 +247,7 @@ impl EngineArgs {
     }
 
     fn session<'s>(&self, store: &'s Store, persist: bool) -> Result<crate::session::Session<'s>> {
-        let engine = crate::improv::Engine::new(store, self.config()?)?;
+        let engine = crate::engine::Engine::new(store, self.config()?)?;
         let mut session = crate::session::Session::new(engine, persist)?;
         for p in &self.prefixes {
             let (name, iri) = p
@@ -486,7 +487,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
                 features: Vec::new(),
             })?;
             crate::transcript::write_response(out, None, &response)?;
-            Ok(response.status != "error")
+            Ok(response.status != crate::session::Status::Error)
         }
         Command::Replay {
             file,
@@ -514,7 +515,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
                     continue;
                 }
                 let response = session.handle_line(line);
-                ok &= response.status != "error";
+                ok &= response.status != crate::session::Status::Error;
                 if json {
                     serde_json::to_writer(&mut *out, &response)?;
                     writeln!(out)?;
@@ -837,26 +838,6 @@ fn print_stats(stats: &crate::store::Stats, out: &mut dyn Write) -> Result<()> {
         )?;
     }
     Ok(())
-}
-
-/// Shortens IRIs of the two project namespaces and the W3C ones.
-#[must_use]
-pub fn compact(iri: &str) -> String {
-    const PREFIXES: &[(&str, &str)] = &[
-        ("omrkf:", crate::vocab::omrkf::NAMESPACE),
-        ("wasn:", crate::vocab::wasn::NAMESPACE),
-        ("rdf:", "http://www.w3.org/1999/02/22-rdf-syntax-ns#"),
-        ("rdfs:", "http://www.w3.org/2000/01/rdf-schema#"),
-        ("owl:", "http://www.w3.org/2002/07/owl#"),
-        ("xsd:", "http://www.w3.org/2001/XMLSchema#"),
-    ];
-    let bare = iri.trim_start_matches('<').trim_end_matches('>');
-    for (p, ns) in PREFIXES {
-        if let Some(local) = bare.strip_prefix(ns) {
-            return format!("{p}{local}");
-        }
-    }
-    iri.to_owned()
 }
 
 fn term_cell(t: Option<&Term>) -> String {

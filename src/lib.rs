@@ -1,15 +1,13 @@
 #![doc = include_str!("../README.md")]
 
-pub mod activation;
+pub mod algo;
 pub mod bench;
 pub mod bop;
 pub mod cli;
 pub mod compare;
+pub mod engine;
 pub mod import_map;
-pub mod improv;
 pub mod interop;
-pub mod learning;
-pub mod matching;
 pub mod model;
 pub mod report;
 pub mod session;

@@ -1,21 +1,19 @@
-//! A robot session: the JSON-lines protocol over [`crate::improv`], with the
-//! episode's working state persisted in its named graph after every request
-//! so a session survives a restart of the process.
+//! A robot session: the JSON-lines protocol over [`crate::engine`]. A
+//! request line is parsed once, at this edge, into terms; the engine does
+//! the rest, including every write. With persistence on, each request is
+//! logged in the episode's named graph, so a session survives a restart of
+//! the process (the log is replayed).
 //!
 //! Architecture invariant: a request that fails writes nothing and leaves
 //! the episode as it was; the response says why and the session goes on.
 
-use crate::improv::{
-    Acquisition, DummyInput, DummyStatus, Engine, EngineError, Episode, FeatureSet, Observation,
-    Step, acquisition_quads,
+use crate::engine::{
+    Acquisition, Engine, EngineError, Episode, Event, FeatureSet, Goal, Observation, Step,
 };
 use crate::store::StoreError;
-use crate::vocab::{omrkf, wasn};
-use oxigraph::model::vocab::{rdf, xsd};
-use oxigraph::model::{
-    GraphName, Literal, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple,
-};
-use std::collections::{BTreeMap, HashSet};
+use crate::vocab;
+use oxigraph::model::NamedNode;
+use std::collections::BTreeMap;
 
 /// A request line.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
@@ -57,6 +55,39 @@ pub enum Request {
     },
 }
 
+/// A request with its IRIs parsed.
+#[derive(Debug, Clone, PartialEq)]
+enum Command {
+    Goal(Goal, Observation),
+    Observe(Observation),
+    Outcome(bool),
+}
+
+impl Command {
+    /// The request as the episode graph logs it: full IRIs, so a resumed
+    /// session may have other prefixes.
+    fn log(&self) -> Result<String, serde_json::Error> {
+        let iri = |n: &NamedNode| n.as_str().to_owned();
+        let objects = |o: &Observation| o.objects.iter().map(iri).collect();
+        let request = match self {
+            Self::Goal(goal, obs) => Request::Goal {
+                target: iri(&goal.target),
+                action: goal.action.as_ref().map(iri),
+                at: obs.at.as_ref().map(iri),
+                objects: objects(obs),
+                features: obs.features.clone(),
+            },
+            Self::Observe(obs) => Request::Observe {
+                at: obs.at.as_ref().map(iri),
+                objects: objects(obs),
+                features: obs.features.clone(),
+            },
+            Self::Outcome(success) => Request::Outcome { success: *success },
+        };
+        serde_json::to_string(&request)
+    }
+}
+
 /// Errors of a request. None of them ends the session.
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
@@ -65,8 +96,13 @@ pub enum SessionError {
     #[error("malformed request: {0}")]
     Json(#[from] serde_json::Error),
     /// An IRI that does not parse or whose prefix is unknown.
-    #[error("invalid IRI {0:?}: {1}")]
-    Iri(String, String),
+    #[error("invalid IRI {text:?}: {source}")]
+    Iri {
+        /// The text as sent.
+        text: String,
+        /// Why it is not an IRI.
+        source: oxigraph::model::IriParseError,
+    },
     /// An observation or outcome without a goal.
     #[error("no active episode: send {{\"op\":\"goal\",...}} first")]
     NoEpisode,
@@ -81,11 +117,49 @@ pub enum SessionError {
     Store(#[from] StoreError),
 }
 
+/// The state a response reports.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// The episode goes on: do the recommendation.
+    Searching,
+    /// The goal was perceived: send the outcome.
+    GoalReached,
+    /// The engine gave up: send the outcome.
+    GaveUp,
+    /// The outcome was recorded; the episode is over.
+    Finished,
+    /// The request was refused; nothing changed.
+    Error,
+}
+
+impl From<crate::engine::Status> for Status {
+    fn from(s: crate::engine::Status) -> Self {
+        match s {
+            crate::engine::Status::Searching => Self::Searching,
+            crate::engine::Status::GoalReached => Self::GoalReached,
+            crate::engine::Status::GaveUp => Self::GaveUp,
+        }
+    }
+}
+
+impl std::fmt::Display for Status {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Searching => "searching",
+            Self::GoalReached => "goal_reached",
+            Self::GaveUp => "gave_up",
+            Self::Finished => "finished",
+            Self::Error => "error",
+        })
+    }
+}
+
 /// The response to a request.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Response {
-    /// `searching`, `goal_reached`, `gave_up`, `finished` or `error`.
-    pub status: String,
+    /// What state the episode is in, or that the request failed.
+    pub status: Status,
     /// The episode.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub episode: Option<String>,
@@ -110,11 +184,21 @@ impl Response {
             source = s.source();
         }
         Self {
-            status: "error".into(),
+            status: Status::Error,
             episode: None,
             step: None,
             acquisition: None,
             error: Some(message),
+        }
+    }
+
+    fn step(ep: &Episode, step: Step) -> Self {
+        Self {
+            status: step.status.into(),
+            episode: Some(ep.iri.as_str().to_owned()),
+            step: Some(step),
+            acquisition: None,
+            error: None,
         }
     }
 }
@@ -124,9 +208,6 @@ pub struct Session<'s> {
     engine: Engine<'s>,
     prefixes: BTreeMap<String, String>,
     episode: Option<Episode>,
-    events: Vec<(String, String)>,
-    /// The quads of the episode graph as stored, to write only changes.
-    written: HashSet<Quad>,
     clock: Box<dyn FnMut() -> String + 's>,
     persist: bool,
 }
@@ -160,21 +241,20 @@ pub fn now() -> String {
 
 impl<'s> Session<'s> {
     /// A session over `engine`. With `persist`, every request is written to
-    /// the episode's named graph and an active episode found in the store is
-    /// resumed.
+    /// the episode's named graph, an outcome's learning to the wASN, and an
+    /// active episode found in the store is resumed.
     ///
     /// # Errors
     /// When resuming fails.
     pub fn new(engine: Engine<'s>, persist: bool) -> Result<Self, SessionError> {
+        let prefixes = vocab::PREFIXES
+            .iter()
+            .map(|(name, iri)| ((*name).to_owned(), (*iri).to_owned()))
+            .collect();
         let mut session = Self {
             engine,
-            prefixes: BTreeMap::from([
-                ("omrkf".to_owned(), omrkf::NAMESPACE.to_owned()),
-                ("wasn".to_owned(), wasn::NAMESPACE.to_owned()),
-            ]),
+            prefixes,
             episode: None,
-            events: Vec::new(),
-            written: HashSet::new(),
             clock: Box::new(now),
             persist,
         };
@@ -224,7 +304,8 @@ impl<'s> Session<'s> {
     /// session and the store are unchanged then.
     pub fn handle(&mut self, request: &Request) -> Result<Response, SessionError> {
         let time = (self.clock)();
-        self.apply(request, &time, self.persist)
+        let command = self.parse(request)?;
+        self.apply(command, &time, self.persist)
     }
 
     fn iri(&self, text: &str) -> Result<NamedNode, SessionError> {
@@ -236,36 +317,9 @@ impl<'s> Session<'s> {
             }
             _ => text.to_owned(),
         };
-        NamedNode::new(&expanded).map_err(|e| SessionError::Iri(text.to_owned(), e.to_string()))
-    }
-
-    fn expanded(&self, request: &Request) -> Result<Request, SessionError> {
-        let full = |t: &str| self.iri(t).map(|n| n.into_string());
-        let all = |v: &[String]| v.iter().map(|t| full(t)).collect::<Result<Vec<_>, _>>();
-        Ok(match request {
-            Request::Goal {
-                target,
-                action,
-                at,
-                objects,
-                features,
-            } => Request::Goal {
-                target: full(target)?,
-                action: action.as_deref().map(full).transpose()?,
-                at: at.as_deref().map(full).transpose()?,
-                objects: all(objects)?,
-                features: features.clone(),
-            },
-            Request::Observe {
-                at,
-                objects,
-                features,
-            } => Request::Observe {
-                at: at.as_deref().map(full).transpose()?,
-                objects: all(objects)?,
-                features: features.clone(),
-            },
-            Request::Outcome { success } => Request::Outcome { success: *success },
+        NamedNode::new(&expanded).map_err(|source| SessionError::Iri {
+            text: text.to_owned(),
+            source,
         })
     }
 
@@ -285,114 +339,62 @@ impl<'s> Session<'s> {
         })
     }
 
-    fn apply(
-        &mut self,
-        request: &Request,
-        time: &str,
-        persist: bool,
-    ) -> Result<Response, SessionError> {
-        // The log keeps full IRIs: a resumed session may have other prefixes.
-        let json = serde_json::to_string(&self.expanded(request)?)?;
-        match request {
+    /// The request with its IRIs parsed: the only place text becomes terms.
+    fn parse(&self, request: &Request) -> Result<Command, SessionError> {
+        Ok(match request {
             Request::Goal {
                 target,
                 action,
                 at,
                 objects,
                 features,
-            } => {
-                if let Some(ep) = &self.episode {
-                    return Err(SessionError::EpisodeActive(ep.iri.to_string()));
-                }
-                let target = self.iri(target)?;
-                let action = action.as_deref().map(|a| self.iri(a)).transpose()?;
-                let obs = self.observation(at.as_ref(), objects, features)?;
-                let iri = episode_iri(time);
-                let (ep, step) = self
-                    .engine
-                    .start(iri, &target, action.as_ref(), &obs, time)?;
-                let events = vec![(json, time.to_owned())];
-                if persist {
-                    let quads: HashSet<Quad> =
-                        episode_quads(&ep, &events, time).into_iter().collect();
-                    let insert: Vec<Quad> = quads.iter().cloned().collect();
-                    self.engine.store().apply(&insert, &[])?;
-                    self.written = quads;
-                }
-                let response = Response {
-                    status: step.status.name().into(),
-                    episode: Some(ep.iri.as_str().to_owned()),
-                    step: Some(step),
-                    acquisition: None,
-                    error: None,
-                };
-                self.episode = Some(ep);
-                self.events = events;
-                Ok(response)
-            }
+            } => Command::Goal(
+                Goal {
+                    target: self.iri(target)?,
+                    action: action.as_deref().map(|a| self.iri(a)).transpose()?,
+                },
+                self.observation(at.as_ref(), objects, features)?,
+            ),
             Request::Observe {
                 at,
                 objects,
                 features,
-            } => {
-                let obs = self.observation(at.as_ref(), objects, features)?;
-                let ep = self.episode.as_mut().ok_or(SessionError::NoEpisode)?;
-                let backup = ep.clone();
-                let step = self.engine.observe(ep, &obs, time)?;
-                let mut events = self.events.clone();
-                events.push((json, time.to_owned()));
-                if persist {
-                    let quads: HashSet<Quad> =
-                        episode_quads(ep, &events, time).into_iter().collect();
-                    let (insert, remove) = diff(&self.written, &quads);
-                    if let Err(e) = self.engine.store().apply(&insert, &remove) {
-                        *ep = backup;
-                        return Err(e.into());
-                    }
-                    self.written = quads;
+            } => Command::Observe(self.observation(at.as_ref(), objects, features)?),
+            Request::Outcome { success } => Command::Outcome(*success),
+        })
+    }
+
+    fn apply(
+        &mut self,
+        command: Command,
+        time: &str,
+        persist: bool,
+    ) -> Result<Response, SessionError> {
+        let logged = if persist { Some(command.log()?) } else { None };
+        let log = logged.as_deref();
+        match command {
+            Command::Goal(goal, obs) => {
+                if let Some(ep) = &self.episode {
+                    return Err(SessionError::EpisodeActive(ep.iri.to_string()));
                 }
-                self.events = events;
-                Ok(Response {
-                    status: step.status.name().into(),
-                    episode: Some(ep.iri.as_str().to_owned()),
-                    step: Some(step),
-                    acquisition: None,
-                    error: None,
-                })
+                let iri = episode_iri(time);
+                let (ep, step) = self.engine.start(iri, &goal, &obs, time, log)?;
+                let response = Response::step(&ep, step);
+                self.episode = Some(ep);
+                Ok(response)
             }
-            Request::Outcome { success } => {
+            Command::Observe(obs) => {
                 let ep = self.episode.as_mut().ok_or(SessionError::NoEpisode)?;
-                let backup = ep.clone();
-                let (acquisition, updates) = self.engine.outcome(ep, *success)?;
-                if persist {
-                    let store = self.engine.store();
-                    let written = acquisition_quads(store, ep, &updates, time).and_then(
-                        |(mut insert, remove)| {
-                            let mut events = self.events.clone();
-                            events.push((json.clone(), time.to_owned()));
-                            // The episode graph and the wASN change together.
-                            let quads: HashSet<Quad> =
-                                episode_quads(ep, &events, time).into_iter().collect();
-                            let (mut graph_insert, mut graph_remove) = diff(&self.written, &quads);
-                            let mut remove = remove;
-                            remove.append(&mut graph_remove);
-                            insert.append(&mut graph_insert);
-                            store.apply(&insert, &remove)
-                        },
-                    );
-                    if let Err(e) = written {
-                        *ep = backup;
-                        return Err(e.into());
-                    }
-                    let new_edges = !ep.inferred.is_empty();
-                    self.engine.learned(&updates, new_edges)?;
-                }
+                let step = self.engine.observe(ep, &obs, time, log)?;
+                Ok(Response::step(ep, step))
+            }
+            Command::Outcome(success) => {
+                let ep = self.episode.as_mut().ok_or(SessionError::NoEpisode)?;
+                let acquisition = self.engine.outcome(ep, success, time, log)?;
                 let iri = ep.iri.as_str().to_owned();
                 self.episode = None;
-                self.events.clear();
-                self.written.clear();
                 Ok(Response {
-                    status: "finished".into(),
+                    status: Status::Finished,
                     episode: Some(iri),
                     step: None,
                     acquisition: Some(acquisition),
@@ -408,54 +410,33 @@ impl<'s> Session<'s> {
         let Some(iri) = store.active_episodes()?.into_iter().next() else {
             return Ok(());
         };
-        let events = store.episode_events(&iri)?;
-        for (i, (json, time)) in events.iter().enumerate() {
-            let request: Request = serde_json::from_str(json)?;
-            if i == 0 {
+        let events: Vec<Event> = store
+            .episode_events(&iri)?
+            .into_iter()
+            .map(|(request, time)| Event { request, time })
+            .collect();
+        for (i, event) in events.iter().enumerate() {
+            let request: Request = serde_json::from_str(&event.request)?;
+            let command = self.parse(&request)?;
+            match (i, command) {
                 // The episode keeps its IRI across the restart.
-                self.resume_goal(&request, &iri, time)?;
-            } else {
-                self.apply(&request, time, false)?;
+                (0, Command::Goal(goal, obs)) => {
+                    let (ep, _) =
+                        self.engine
+                            .start(iri.clone(), &goal, &obs, &event.time, None)?;
+                    self.episode = Some(ep);
+                }
+                (0, _) => return Err(SessionError::NoEpisode),
+                (_, command) => {
+                    self.apply(command, &event.time, false)?;
+                }
             }
         }
-        self.events = events;
-        self.written = store.graph_quads(&iri)?.into_iter().collect();
+        if let Some(ep) = self.episode.as_mut() {
+            self.engine.resumed(ep, events)?;
+        }
         Ok(())
     }
-
-    fn resume_goal(
-        &mut self,
-        request: &Request,
-        iri: &NamedNode,
-        time: &str,
-    ) -> Result<(), SessionError> {
-        let Request::Goal {
-            target,
-            action,
-            at,
-            objects,
-            features,
-        } = request
-        else {
-            return Err(SessionError::NoEpisode);
-        };
-        let target = self.iri(target)?;
-        let action = action.as_deref().map(|a| self.iri(a)).transpose()?;
-        let obs = self.observation(at.as_ref(), objects, features)?;
-        let (ep, _) = self
-            .engine
-            .start(iri.clone(), &target, action.as_ref(), &obs, time)?;
-        self.episode = Some(ep);
-        Ok(())
-    }
-}
-
-/// What to insert and remove to turn `old` into `new`.
-fn diff(old: &HashSet<Quad>, new: &HashSet<Quad>) -> (Vec<Quad>, Vec<Quad>) {
-    (
-        new.difference(old).cloned().collect(),
-        old.difference(new).cloned().collect(),
-    )
 }
 
 fn episode_iri(time: &str) -> NamedNode {
@@ -468,142 +449,4 @@ fn episode_iri(time: &str) -> NamedNode {
         nanos & 0xffff_ffff,
         std::process::id()
     ))
-}
-
-/// The episode's working state as quads of its named graph: header, events,
-/// BoP membership, recommendations and dummy nodes, each dummy link and
-/// inferred relation a reified statement with weight and provenance.
-#[must_use]
-pub fn episode_quads(ep: &Episode, events: &[(String, String)], time: &str) -> Vec<Quad> {
-    let g = GraphName::NamedNode(ep.iri.clone());
-    let e = &ep.iri;
-    let dt = |t: &str| Literal::new_typed_literal(t, xsd::DATE_TIME);
-    let mut q = Vec::new();
-    let mut add = |s: NamedOrBlankNode, p: NamedNodeRef<'_>, o: Term| {
-        q.push(Quad::new(s, p, o, g.clone()));
-    };
-    // Named reifiers: the same state gives the same quads, so only what
-    // changed is written.
-    let reified = |add: &mut dyn FnMut(NamedOrBlankNode, NamedNodeRef<'_>, Term),
-                   r: NamedNode,
-                   t: Triple,
-                   w: Literal,
-                   at: &str| {
-        add(t.subject.clone(), t.predicate.as_ref(), t.object.clone());
-        add(r.clone().into(), rdf::REIFIES, Term::Triple(Box::new(t)));
-        add(r.clone().into(), wasn::WEIGHT, w.into());
-        add(r.clone().into(), wasn::OBSERVED_AT, dt(at).into());
-        add(r.clone().into(), wasn::INFERRED, Literal::from(true).into());
-        add(r.into(), wasn::EPISODE, e.clone().into());
-    };
-    let me = || NamedOrBlankNode::from(e.clone());
-    add(me(), rdf::TYPE, wasn::EPISODE_CLASS.into());
-    add(me(), wasn::GOAL, ep.goal.clone().into());
-    add(me(), wasn::GOAL_ACTION, ep.goal_action.clone().into());
-    add(me(), wasn::OBSERVED_AT, dt(&ep.started).into());
-    add(me(), wasn::UPDATED_AT, dt(time).into());
-    let status = if ep.outcome.is_some() {
-        wasn::FINISHED
-    } else {
-        wasn::ACTIVE
-    };
-    add(me(), wasn::STATUS, status.into());
-    if let Some(o) = ep.outcome {
-        add(me(), wasn::OUTCOME, Literal::from(o).into());
-    }
-    for (i, (json, t)) in events.iter().enumerate() {
-        let ev = NamedNode::new_unchecked(format!("{}/event/{}", e.as_str(), i + 1));
-        add(me(), wasn::EVENT, ev.clone().into());
-        add(
-            ev.clone().into(),
-            wasn::SEQUENCE,
-            Literal::from(i as i64 + 1).into(),
-        );
-        add(
-            ev.clone().into(),
-            wasn::REQUEST,
-            Literal::from(json.as_str()).into(),
-        );
-        add(ev.into(), wasn::OBSERVED_AT, dt(t).into());
-    }
-    for (_, node) in ep.bop.nodes() {
-        if !node.roles.removed && !node.roles.dummy {
-            add(me(), wasn::IN_BOP, node.iri.clone().into());
-            for a in &node.actions {
-                add(me(), wasn::IN_BOP, a.action.clone().into());
-            }
-        }
-    }
-    for (i, r) in ep.recommendations.iter().enumerate() {
-        let rec = NamedNode::new_unchecked(format!("{}/recommendation/{}", e.as_str(), i + 1));
-        add(me(), wasn::RECOMMENDATION, rec.clone().into());
-        add(
-            rec.clone().into(),
-            wasn::SEQUENCE,
-            Literal::from(i as i64 + 1).into(),
-        );
-        add(
-            rec.clone().into(),
-            wasn::ACTION,
-            NamedNode::new_unchecked(&r.action).into(),
-        );
-        add(
-            rec.into(),
-            wasn::TARGET,
-            NamedNode::new_unchecked(&r.target).into(),
-        );
-    }
-    for d in &ep.dummies {
-        let di = ep.bop.node(d.node).iri.clone();
-        let input = ep.bop.node(d.input_node).iri.clone();
-        add(me(), wasn::DUMMY_NODE, di.clone().into());
-        add(di.clone().into(), rdf::TYPE, wasn::DUMMY.into());
-        add(
-            di.clone().into(),
-            omrkf::HAS_ACTION,
-            d.action.clone().into(),
-        );
-        let status = match d.status {
-            DummyStatus::Pending => wasn::PENDING,
-            DummyStatus::Merged => wasn::MERGED,
-            DummyStatus::Retracted => wasn::RETRACTED,
-        };
-        add(di.clone().into(), wasn::STATUS, status.into());
-        if let Some(m) = &d.merged_with {
-            add(di.clone().into(), wasn::MERGED_WITH, m.clone().into());
-        }
-        match &d.input {
-            DummyInput::Features(f) => {
-                for el in f {
-                    add(
-                        input.clone().into(),
-                        omrkf::ELEMENT,
-                        Literal::from(el.as_str()).into(),
-                    );
-                }
-            }
-            DummyInput::Named(x) => add(input.clone().into(), omrkf::HAS_FEATURE, x.clone().into()),
-        }
-        let mut links = vec![(wasn::DUMMY_FOR, input)];
-        if let Some(w) = d.winner {
-            links.push((wasn::DUMMY_OF, ep.bop.node(w).iri.clone()));
-        }
-        for (p, o) in links {
-            let local = p.as_str().rsplit('#').next().unwrap_or("link");
-            let r = NamedNode::new_unchecked(format!("{}/reifier/{local}", di.as_str()));
-            let t = Triple::new(di.clone(), p, o);
-            reified(&mut add, r, t, Literal::from(1.0), &d.time);
-        }
-    }
-    for (i, inf) in ep.inferred.iter().enumerate() {
-        let r = NamedNode::new_unchecked(format!("{}/inferred/{}", e.as_str(), i + 1));
-        reified(
-            &mut add,
-            r,
-            inf.triple.clone(),
-            inf.weight.to_literal(),
-            &inf.time,
-        );
-    }
-    q
 }

@@ -8,8 +8,8 @@
 //! Everything is driven by seeded generators: the same seed gives the same
 //! table, latencies aside.
 
-use crate::improv::{Config, Engine};
-use crate::session::{Request, Response, Session};
+use crate::engine::{Config, Engine};
+use crate::session::{Request, Response, Session, Status};
 use crate::store::Store;
 use crate::world::{World, WorldParams};
 use rand::{Rng, SeedableRng};
@@ -461,7 +461,7 @@ pub fn run_engine(session: &mut Session<'_>, env: &mut Env<'_>) -> Result<Episod
         let features = p
             .features
             .iter()
-            .map(|f| crate::improv::FeatureSet {
+            .map(|f| crate::engine::FeatureSet {
                 elements: f.clone(),
             })
             .collect();
@@ -497,14 +497,14 @@ pub fn run_engine(session: &mut Session<'_>, env: &mut Env<'_>) -> Result<Episod
     }
     let mut resp = timed(session, &percept_request(env, &p, true))?;
     let result = loop {
-        match resp.status.as_str() {
-            "goal_reached" => {
+        match resp.status {
+            Status::GoalReached => {
                 if std::env::var_os("WASN_SIM_TRACE").is_some() {
                     eprintln!("  declared: in view = {}", env.target_in_view());
                 }
                 break declare(env, Vec::new());
             }
-            "gave_up" => break finish(env, End::GaveUp, Vec::new()),
+            Status::GaveUp => break finish(env, End::GaveUp, Vec::new()),
             _ => {}
         }
         if env.exhausted() {
@@ -515,8 +515,8 @@ pub fn run_engine(session: &mut Session<'_>, env: &mut Env<'_>) -> Result<Episod
             .as_ref()
             .and_then(|s| s.recommendation.clone())
             .ok_or("searching without a recommendation")?;
-        let action = rec.action.rsplit('#').next().unwrap_or("");
-        let target = &rec.target;
+        let action = rec.action.as_str().rsplit('#').next().unwrap_or("");
+        let target = rec.target.as_str();
         if std::env::var_os("WASN_SIM_TRACE").is_some() {
             eprintln!(
                 "  at node{} target object{} (truly at node{}{}): {action}({})",
@@ -525,7 +525,7 @@ pub fn run_engine(session: &mut Session<'_>, env: &mut Env<'_>) -> Result<Episod
                 env.true_node(env.target),
                 env.true_occluder(env.target)
                     .map_or(String::new(), |o| format!(" behind object{o}")),
-                crate::transcript::short(target)
+                crate::vocab::short(target)
             );
         }
         // Acting on a spurious detection: going to it or looking around it,

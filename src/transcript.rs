@@ -1,24 +1,9 @@
 //! Human-readable transcripts of session responses (`wasn replay`,
 //! `wasn recommend`). Formatting only.
 
-use crate::cli::compact;
+use crate::vocab::short;
 use crate::session::Response;
 use std::io::Write;
-
-/// Shortens an IRI to its local name after `#` or the last `/`, keeping
-/// the two project prefixes.
-#[must_use]
-pub fn short(iri: &str) -> String {
-    let c = compact(iri);
-    if c != iri && !c.starts_with('<') {
-        return c;
-    }
-    let bare = iri.trim_start_matches('<').trim_end_matches('>');
-    if bare.starts_with("urn:wasn:episode:") {
-        return bare.rsplit_once(':').map_or(bare, |(_, t)| t).to_owned();
-    }
-    bare.rsplit(['#', '/']).next().unwrap_or(bare).to_owned()
-}
 
 /// Writes one response: the request that caused it, the recommendation and
 /// its explanation.
@@ -43,8 +28,8 @@ pub fn write_response(
                 out,
                 "  {}: {}({}){}",
                 r.status,
-                short(&rec.action),
-                short(&rec.target),
+                short(rec.action.as_str()),
+                short(rec.target.as_str()),
                 if rec.epistemic { "  [epistemic]" } else { "" }
             )?,
             None => writeln!(out, "  {}", r.status)?,
@@ -53,8 +38,8 @@ pub fn write_response(
         writeln!(out, "    why: {}", shorten_all(&x.reason))?;
         for g in &x.grounding {
             let what = match (&g.matched, g.via) {
-                (Some(m), via) => format!("matched {} via {via} (SIM {:.2})", short(m), g.sim),
-                (None, via) => via.to_owned(),
+                (Some(m), via) => format!("matched {} via {via} (SIM {:.2})", short(m.as_str()), g.sim),
+                (None, via) => via.to_string(),
             };
             writeln!(out, "    input {}: {what}", shorten_all(&g.input))?;
         }
@@ -62,7 +47,7 @@ pub fn write_response(
             let top: Vec<String> = x
                 .top_activations
                 .iter()
-                .map(|s| format!("{} {:.3}", short(&s.node), s.activation))
+                .map(|s| format!("{} {:.3}", short(s.node.as_str()), s.activation))
                 .collect();
             writeln!(out, "    COS activation: {}", top.join(", "))?;
         }
@@ -70,7 +55,7 @@ pub fn write_response(
             let top: Vec<String> = x
                 .action_activations
                 .iter()
-                .map(|s| format!("{} {:.3}", short(&s.node), s.activation))
+                .map(|s| format!("{} {:.3}", short(s.node.as_str()), s.activation))
                 .collect();
             writeln!(out, "    action activation: {}", top.join(", "))?;
         }
@@ -78,9 +63,9 @@ pub fn write_response(
             writeln!(
                 out,
                 "    dummy {} for {} (winner {}): {}",
-                short(&d.iri),
+                short(d.iri.as_str()),
                 shorten_all(&d.input),
-                d.winner.as_deref().map_or_else(|| "none".into(), short),
+                d.winner.as_ref().map_or_else(|| "none".into(), |w| short(w.as_str())),
                 d.status
             )?;
         }
@@ -90,7 +75,7 @@ pub fn write_response(
             x.bop_size,
             x.subgoals
                 .iter()
-                .map(|s| short(s))
+                .map(|s| short(s.as_str()))
                 .collect::<Vec<_>>()
                 .join(", ")
         )?;

@@ -10,6 +10,58 @@ pub const WASN_TTL: &str = include_str!("../ontology/wasn.ttl");
 /// The default mapping of `wasn import-map`: KnowRob semantic maps.
 pub const KNOWROB_MAPPING_TTL: &str = include_str!("../ontology/knowrob-mapping.ttl");
 
+/// The one prefix table: what user queries predeclare, what exports and
+/// session requests may use, and what transcripts shorten IRIs with.
+pub const PREFIXES: &[(&str, &str)] = &[
+    ("rdf", "http://www.w3.org/1999/02/22-rdf-syntax-ns#"),
+    ("rdfs", "http://www.w3.org/2000/01/rdf-schema#"),
+    ("owl", "http://www.w3.org/2002/07/owl#"),
+    ("xsd", "http://www.w3.org/2001/XMLSchema#"),
+    ("omrkf", omrkf::NAMESPACE),
+    ("wasn", wasn::NAMESPACE),
+];
+
+/// `name:local` for an IRI (bare or in `<…>`) under one of [`PREFIXES`];
+/// the text unchanged otherwise.
+///
+/// # Example
+/// ```
+/// assert_eq!(wasn::vocab::compact("<https://w3id.org/wasn/omrkf#goto>"), "omrkf:goto");
+/// assert_eq!(wasn::vocab::compact("http://example.org/a"), "http://example.org/a");
+/// ```
+#[must_use]
+pub fn compact(iri: &str) -> String {
+    let bare = iri.trim_start_matches('<').trim_end_matches('>');
+    for (name, ns) in PREFIXES {
+        if let Some(local) = bare.strip_prefix(ns) {
+            return format!("{name}:{local}");
+        }
+    }
+    iri.to_owned()
+}
+
+/// An IRI shortened for people: `name:local` under a known prefix, the
+/// time stamp of an episode IRI, else the local name after `#` or the last
+/// `/`.
+///
+/// # Example
+/// ```
+/// assert_eq!(wasn::vocab::short("http://example.org/home#Milk_1"), "Milk_1");
+/// assert_eq!(wasn::vocab::short("https://w3id.org/wasn/omrkf#goto"), "omrkf:goto");
+/// ```
+#[must_use]
+pub fn short(iri: &str) -> String {
+    let c = compact(iri);
+    if c != iri && !c.starts_with('<') {
+        return c;
+    }
+    let bare = iri.trim_start_matches('<').trim_end_matches('>');
+    if bare.starts_with("urn:wasn:episode:") {
+        return bare.rsplit_once(':').map_or(bare, |(_, t)| t).to_owned();
+    }
+    bare.rsplit(['#', '/']).next().unwrap_or(bare).to_owned()
+}
+
 macro_rules! iris {
     ($ns:literal; $($(#[$doc:meta])* $name:ident = $local:literal;)*) => {
         /// The namespace IRI.

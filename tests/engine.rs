@@ -4,7 +4,7 @@
 
 use serde_json::{Value, json};
 use std::path::Path;
-use wasn::improv::{Config, Engine};
+use wasn::engine::{Config, Engine};
 use wasn::session::Session;
 use wasn::store::Store;
 

@@ -21,14 +21,14 @@ fn learned_store() -> Result<Store> {
     let store = Store::in_memory()?;
     let kb = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl");
     store.load_turtle("kb.ttl", &std::fs::read_to_string(kb)?)?;
-    let engine = wasn::improv::Engine::new(&store, wasn::improv::Config::default())?;
+    let engine = wasn::engine::Engine::new(&store, wasn::engine::Config::default())?;
     let mut session = wasn::session::Session::new(engine, true)?;
     for line in [
         r#"{"op":"goal","target":"http://example.org/home#Milk_1","at":"http://example.org/home#Node_1"}"#,
         r#"{"op":"observe","at":"http://example.org/home#Node_2","objects":["http://example.org/home#Milk_1"]}"#,
         r#"{"op":"outcome","success":true}"#,
     ] {
-        assert_ne!(session.handle_line(line).status, "error");
+        assert_ne!(session.handle_line(line).status, wasn::session::Status::Error);
     }
     drop(session);
     Ok(store)

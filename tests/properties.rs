@@ -2,11 +2,12 @@
 //! WTA returns the maximum, SIM is eq. (7), weights stay in [0,1].
 
 use proptest::prelude::*;
-use wasn::activation::{
-    Csr, Params, Scratch, Source, spread, spread_parallel, spread_reference, winner,
+use wasn::algo::activation::{
+    Csr, Params, Scratch, Source, spread, spread_parallel, spread_reference,
 };
-use wasn::learning::update;
-use wasn::matching::sim;
+use wasn::engine::winner;
+use wasn::algo::learning::update;
+use wasn::algo::matching::sim;
 use wasn::model::Weight;
 
 fn graph() -> impl Strategy<Value = (usize, Vec<(u32, u32, f32)>)> {

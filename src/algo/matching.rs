@@ -12,7 +12,7 @@ use std::collections::BTreeSet;
 ///
 /// # Example
 /// ```
-/// use wasn::matching::sim;
+/// use wasn::algo::matching::sim;
 /// let model = ["white", "carton", "liquid", "cold"];
 /// assert_eq!(sim(&["white", "carton"], &model), 1.0);
 /// assert!((sim(&["white", "red", "box"], &model) - 0.5).abs() < 1e-12); // 2·1/(3+1)

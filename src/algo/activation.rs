@@ -1,4 +1,6 @@
-//! Spreading activation on arrays (eq. 9) and winner-take-all (eq. 10–11).
+//! Spreading activation on arrays: eq. (9) and its output rule. The
+//! winner-take-alls that read the result (eq. 10–11) are the engine's
+//! (`engine/selection.rs`).
 //!
 //! Architecture invariant: no RDF and no IO here. Graphs arrive as dense
 //! `u32` ids with `f32` weights; once [`Params`] are validated nothing in
@@ -248,20 +250,27 @@ impl Default for Params {
 
 /// Parameters outside their ranges.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
-#[error("invalid activation parameters: {0}")]
-pub struct ParamsError(pub String);
+#[non_exhaustive]
+pub enum ParamsError {
+    /// No wave, or more than 64.
+    #[error("invalid activation parameters: waves {0} not in 1..=64")]
+    Waves(usize),
+    /// A decay outside (0,1].
+    #[error("invalid activation parameters: decay {0} not in (0,1]")]
+    Decay(f32),
+}
 
 impl Params {
-    /// Checks `waves ≥ 1` and `decay` in (0,1].
+    /// Checks `waves` in 1..=64 and `decay` in (0,1].
     ///
     /// # Errors
     /// When a parameter is out of range.
     pub fn validate(self) -> Result<Self, ParamsError> {
         if self.waves == 0 || self.waves > 64 {
-            return Err(ParamsError(format!("waves {} not in 1..=64", self.waves)));
+            return Err(ParamsError::Waves(self.waves));
         }
         if !(self.decay > 0.0 && self.decay <= 1.0) {
-            return Err(ParamsError(format!("decay {} not in (0,1]", self.decay)));
+            return Err(ParamsError::Decay(self.decay));
         }
         Ok(self)
     }
@@ -283,6 +292,15 @@ pub struct Scratch {
     activation: Vec<f32>,
 }
 
+impl Scratch {
+    /// The outputs after the last spread's last wave: a source's clamped
+    /// output, `decay · min(1, A_i)` for every other node.
+    #[must_use]
+    pub fn output(&self) -> &[f32] {
+        &self.output
+    }
+}
+
 /// Spreads activation from clamped sources for `params.waves` waves.
 ///
 /// Each wave computes `A_i = Σ_j w_ij O_j` (eq. 9) for every node. A source
@@ -296,7 +314,7 @@ pub struct Scratch {
 ///
 /// # Example
 /// ```
-/// use wasn::activation::{Csr, Params, Scratch, Source, spread};
+/// use wasn::algo::activation::{Csr, Params, Scratch, Source, spread};
 /// // 0 — 1 — 2, weights 0.5 and 1.0, both directions.
 /// let g = Csr::from_edges(3, &[(0, 1, 0.5), (1, 0, 0.5), (1, 2, 1.0), (2, 1, 1.0)]);
 /// let mut scratch = Scratch::default();
@@ -378,26 +396,4 @@ pub fn spread_reference(
         }
     }
     activation
-}
-
-/// Winner-take-all (eq. 10–11): the candidate with the highest activation.
-/// Ties go to the candidate that comes first, so callers order candidates
-/// deterministically (the BoP orders them by IRI). `None` when there is no
-/// candidate or every candidate has zero activation.
-///
-/// # Example
-/// ```
-/// use wasn::activation::winner;
-/// assert_eq!(winner(&[0.1, 0.7, 0.7], [0, 2, 1]), Some(2));
-/// assert_eq!(winner(&[0.0, 0.0], [0, 1]), None);
-/// ```
-pub fn winner(activation: &[f32], candidates: impl IntoIterator<Item = u32>) -> Option<u32> {
-    let mut best: Option<(u32, f32)> = None;
-    for c in candidates {
-        let a = activation[c as usize];
-        if a > 0.0 && best.is_none_or(|(_, b)| a > b) {
-            best = Some((c, a));
-        }
-    }
-    best.map(|(c, _)| c)
 }

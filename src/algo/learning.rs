@@ -12,7 +12,7 @@ use crate::model::Weight;
 ///
 /// # Example
 /// ```
-/// use wasn::learning::update;
+/// use wasn::algo::learning::update;
 /// use wasn::model::Weight;
 /// let w = Weight::new(0.77).unwrap();
 /// // success with the input fully active: 0.77 + 0.1·(1 − 0.77) = 0.793

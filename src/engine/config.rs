@@ -1,0 +1,129 @@
+//! Engine settings: every knob of the three phases, with the paper's values
+//! as defaults where it gives them. Reasons are in `docs/algorithm.md`.
+
+use crate::algo::activation::{Params, ParamsError};
+
+/// Engine settings.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
+#[serde(default, deny_unknown_fields)]
+pub struct Config {
+    /// Waves and decay in the BoP (eq. 9).
+    pub activation: Params,
+    /// Waves and decay over the whole wASN in the initial deliberation.
+    pub deliberation: Params,
+    /// Whether the initial deliberation looks for subgoals (0 turns it
+    /// off; any other value keeps the chain through the best meeting node).
+    pub subgoals: usize,
+    /// Growth steps before an unmatched input gets a dummy (the paper: 3).
+    pub growth_limit: usize,
+    /// Recommendations before the episode gives up.
+    pub iteration_limit: usize,
+    /// SIM (eq. 7) a feature set needs to match a model.
+    pub match_threshold: f64,
+    /// η of eq. (12).
+    pub learning_rate: f64,
+    /// Dummy nodes for inputs that match nothing (this paper). Off, an
+    /// unmatched individual is taken at face value and copied into the BoP,
+    /// and an unmatched feature set is dropped: the authors' 2008 method.
+    pub dummies: bool,
+}
+
+impl Default for Config {
+    fn default() -> Self {
+        Self {
+            activation: Params::default(),
+            deliberation: Params {
+                waves: 6,
+                decay: 0.7,
+            },
+            subgoals: 1,
+            growth_limit: 3,
+            iteration_limit: 30,
+            match_threshold: 0.75,
+            learning_rate: 0.1,
+            dummies: true,
+        }
+    }
+}
+
+/// A configuration value out of its range.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum ConfigError {
+    /// A parameter outside its interval.
+    #[error("invalid configuration: {name} {value} not in {range}")]
+    OutOfRange {
+        /// The parameter.
+        name: &'static str,
+        /// Its value.
+        value: f64,
+        /// The interval it must lie in.
+        range: &'static str,
+    },
+    /// No recommendation allowed at all.
+    #[error("invalid configuration: iteration_limit must be at least 1")]
+    NoIterations,
+    /// Bad activation parameters.
+    #[error("invalid configuration: {0}")]
+    Activation(#[from] ParamsError),
+}
+
+impl Config {
+    /// Checks every parameter's range.
+    ///
+    /// # Errors
+    /// [`ConfigError`] naming the first bad parameter.
+    pub fn validate(self) -> Result<Self, ConfigError> {
+        self.activation.validate()?;
+        self.deliberation.validate()?;
+        let unit = |name, value: f64| {
+            if value > 0.0 && value <= 1.0 {
+                Ok(())
+            } else {
+                Err(ConfigError::OutOfRange {
+                    name,
+                    value,
+                    range: "(0,1]",
+                })
+            }
+        };
+        unit("match_threshold", self.match_threshold)?;
+        unit("learning_rate", self.learning_rate)?;
+        if self.iteration_limit == 0 {
+            return Err(ConfigError::NoIterations);
+        }
+        Ok(self)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn defaults_are_valid_and_bad_values_are_named() {
+        assert_eq!(Config::default().validate(), Ok(Config::default()));
+        let bad = Config {
+            learning_rate: 0.0,
+            ..Config::default()
+        };
+        let e = bad.validate().unwrap_err();
+        assert!(e.to_string().contains("learning_rate 0 not in (0,1]"), "{e}");
+        let bad = Config {
+            match_threshold: f64::NAN,
+            ..Config::default()
+        };
+        assert!(matches!(
+            bad.validate(),
+            Err(ConfigError::OutOfRange {
+                name: "match_threshold",
+                ..
+            })
+        ));
+        let bad = Config {
+            iteration_limit: 0,
+            ..Config::default()
+        };
+        assert_eq!(bad.validate(), Err(ConfigError::NoIterations));
+    }
+}

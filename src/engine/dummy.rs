@@ -1,0 +1,295 @@
+//! Dummy nodes (eq. 5–6, Section V.A): an input that matches nothing gets a
+//! dummy linked to its sensory input node and to the previous winner,
+//! coupled with an epistemic action. The next observation resolves it: seen
+//! again, it is merged (and where it was seen becomes an inferred relation);
+//! not seen, it was a false positive and is retracted.
+
+use super::episode::{Dummy, DummyInput, DummyStatus, Episode, FeatureSet, Inferred};
+use super::explanation::{Grounding, Via};
+use super::grounding::mark_input;
+use super::{Engine, EngineError};
+use crate::algo::matching;
+use crate::bop::{Edge, EdgeKind, Node, NodeId};
+use crate::model::{NodeClass, Weight};
+use crate::store::CoupledAction;
+use crate::vocab::{omrkf, wasn};
+use oxigraph::model::{NamedNode, Triple};
+
+/// How a pending dummy's input was seen again: the individual (none for an
+/// anonymous feature set) and the SIM.
+type Confirmation = (Option<NamedNode>, f64);
+
+impl Engine<'_> {
+    /// eq. (5–6): a dummy linked to the sensory input and to the previous
+    /// winner, coupled with the strongest epistemic action of the input's
+    /// class (wasn:Dummy's, an Object's, for an anonymous feature set).
+    pub(super) fn make_dummy(
+        &mut self,
+        ep: &mut Episode,
+        input: DummyInput,
+        class: NodeClass,
+        time: &str,
+        new_dummies: &mut Vec<NodeId>,
+    ) -> Result<(), EngineError> {
+        let actions = match &input {
+            DummyInput::Named(x) => self.kb.info(x)?.actions,
+            DummyInput::Features(_) => self.kb.class_actions(&[wasn::DUMMY.into_owned()])?,
+        };
+        let action = strongest_epistemic(&actions);
+        let input_iri = ep.mint("input");
+        let input_node = ep.bop.insert(Node {
+            iri: input_iri,
+            class: NodeClass::Perception,
+            dummy: false,
+            removed: false,
+            actions: Vec::new(),
+            features: vec![vec![input.describe()]],
+            expanded: true,
+        });
+        let iri = ep.mint("dummy");
+        let node = ep.bop.insert(Node {
+            iri,
+            class,
+            dummy: true,
+            removed: false,
+            actions: vec![CoupledAction {
+                action: action.clone(),
+                weight: Weight::ONE,
+                epistemic: true,
+            }],
+            features: match &input {
+                DummyInput::Features(f) => vec![f.clone()],
+                DummyInput::Named(_) => Vec::new(),
+            },
+            expanded: true,
+        });
+        let link = |to, predicate: oxigraph::model::NamedNodeRef<'_>| Edge {
+            from: node,
+            to,
+            predicate: predicate.into_owned(),
+            weight: Weight::ONE,
+            kind: EdgeKind::Dummy,
+        };
+        // eq. (6): w = 1 to the input and to the previous winner.
+        ep.bop.insert_edge(link(input_node, wasn::DUMMY_FOR));
+        let winner = ep.last_winner;
+        if let Some(w) = winner {
+            ep.bop.insert_edge(link(w, wasn::DUMMY_OF));
+        }
+        ep.current_inputs.push(input_node);
+        ep.dummies.push(Dummy {
+            node,
+            input_node,
+            input,
+            winner,
+            action,
+            status: DummyStatus::Pending,
+            merged_with: None,
+            time: time.to_owned(),
+        });
+        new_dummies.push(node);
+        Ok(())
+    }
+
+    /// Resolves pending dummies with the re-observation: an input seen again
+    /// is confirmed (merged, and its relation to where it was seen inferred);
+    /// one not seen again was a false positive and is retracted. What
+    /// confirms a dummy is taken out of `named` and `features`.
+    pub(super) fn resolve_dummies(
+        &mut self,
+        ep: &mut Episode,
+        named: &mut Vec<NamedNode>,
+        features: &mut Vec<FeatureSet>,
+        grounding: &mut Vec<Grounding>,
+        time: &str,
+    ) -> Result<(), EngineError> {
+        let pending: Vec<usize> = (0..ep.dummies.len())
+            .filter(|&i| ep.dummies[i].status == DummyStatus::Pending)
+            .collect();
+        for i in pending {
+            let dummy = ep.dummies[i].clone();
+            let threshold = self.config.match_threshold;
+            let g = match confirmation(&dummy.input, named, features, threshold) {
+                Some(seen) => self.merge(ep, i, seen, time)?,
+                None => retract(ep, i),
+            };
+            grounding.push(g);
+        }
+        Ok(())
+    }
+
+    /// Merge: the individual (or, for an unknown object, the dummy itself)
+    /// joins the BoP as a confirmed input, and where it was seen becomes an
+    /// inferred `near` relation with the wASN's mean weight for `near`.
+    fn merge(
+        &mut self,
+        ep: &mut Episode,
+        i: usize,
+        (individual, sim): Confirmation,
+        time: &str,
+    ) -> Result<Grounding, EngineError> {
+        let dummy = ep.dummies[i].clone();
+        let target = match &individual {
+            Some(x) => self.add_node(ep, x)?.expect("validated COS node"),
+            None => {
+                ep.bop.node_mut(dummy.node).dummy = false;
+                dummy.node
+            }
+        };
+        ep.bop.node_mut(dummy.input_node).removed = true;
+        if individual.is_some() {
+            ep.bop.node_mut(dummy.node).removed = true;
+        }
+        // Where it was seen: the robot's place, else the winner the dummy
+        // was linked to.
+        let anchor = ep.location.or(dummy.winner).filter(|&a| a != target);
+        if let Some(a) = anchor {
+            let predicate = omrkf::NEAR.into_owned();
+            let weight = self.kb.store.mean_weight(&predicate)?;
+            ep.bop.insert_edge(Edge {
+                from: target,
+                to: a,
+                predicate: predicate.clone(),
+                weight,
+                kind: EdgeKind::Inferred,
+            });
+            ep.inferred.push(Inferred {
+                triple: Triple::new(
+                    ep.bop.node(target).iri.clone(),
+                    predicate,
+                    ep.bop.node(a).iri.clone(),
+                ),
+                weight,
+                time: time.to_owned(),
+            });
+        }
+        let label = dummy.input.describe();
+        mark_input(ep, &label, target, sim);
+        let merged = ep.bop.node(target).iri.clone();
+        let d = &mut ep.dummies[i];
+        d.status = DummyStatus::Merged;
+        d.merged_with = Some(merged.clone());
+        Ok(Grounding {
+            input: label,
+            matched: Some(merged),
+            sim,
+            via: Via::Confirmed,
+            growth: 0,
+        })
+    }
+}
+
+/// Whether the re-observation shows a dummy's input again; what matched is
+/// removed from the observation.
+fn confirmation(
+    input: &DummyInput,
+    named: &mut Vec<NamedNode>,
+    features: &mut Vec<FeatureSet>,
+    threshold: f64,
+) -> Option<Confirmation> {
+    match input {
+        DummyInput::Named(x) => named.iter().position(|n| n == x).map(|p| {
+            named.remove(p);
+            (Some(x.clone()), 1.0)
+        }),
+        DummyInput::Features(f) => {
+            let models = vec![vec![f.clone()]];
+            features
+                .iter()
+                .position(|g| matching::best_match(&g.elements, &models, threshold).is_some())
+                .map(|p| {
+                    let g = features.remove(p);
+                    (None, matching::sim(&g.elements, f))
+                })
+        }
+    }
+}
+
+/// A dummy not confirmed: it and its input leave the BoP.
+fn retract(ep: &mut Episode, i: usize) -> Grounding {
+    let d = &mut ep.dummies[i];
+    d.status = DummyStatus::Retracted;
+    let (node, input_node, label) = (d.node, d.input_node, d.input.describe());
+    ep.bop.node_mut(node).removed = true;
+    ep.bop.node_mut(input_node).removed = true;
+    Grounding::unmatched(label, Via::Retracted, 0)
+}
+
+/// The strongest epistemic action among `actions` (ties to the smaller
+/// IRI), `recognizeObject` when there is none.
+fn strongest_epistemic(actions: &[CoupledAction]) -> NamedNode {
+    actions
+        .iter()
+        .filter(|a| a.epistemic)
+        .max_by(|a, b| {
+            a.weight
+                .get()
+                .total_cmp(&b.weight.get())
+                .then_with(|| b.action.as_str().cmp(a.action.as_str()))
+        })
+        .map_or_else(
+            || omrkf::RECOGNIZE_OBJECT.into_owned(),
+            |a| a.action.clone(),
+        )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn action(iri: &str, weight: f64, epistemic: bool) -> CoupledAction {
+        CoupledAction {
+            action: NamedNode::new_unchecked(iri),
+            weight: Weight::new(weight).expect("in range"),
+            epistemic,
+        }
+    }
+
+    #[test]
+    fn a_dummy_takes_the_strongest_epistemic_action() {
+        let actions = [
+            action("http://a/goto", 0.9, false),
+            action("http://a/look", 0.6, true),
+            action("http://a/check", 0.6, true),
+            action("http://a/weak", 0.2, true),
+        ];
+        // Equal weights: the smaller IRI; ontic actions never.
+        assert_eq!(strongest_epistemic(&actions).as_str(), "http://a/check");
+        assert_eq!(strongest_epistemic(&actions[..1]), omrkf::RECOGNIZE_OBJECT);
+    }
+
+    #[test]
+    fn a_named_input_seen_again_confirms_and_is_consumed() {
+        let x = NamedNode::new_unchecked("http://a/x");
+        let mut named = vec![NamedNode::new_unchecked("http://a/y"), x.clone()];
+        let mut features = Vec::new();
+        let c = confirmation(&DummyInput::Named(x.clone()), &mut named, &mut features, 0.75);
+        assert_eq!(c, Some((Some(x.clone()), 1.0)));
+        assert_eq!(named.len(), 1);
+        assert_eq!(
+            confirmation(&DummyInput::Named(x), &mut named, &mut features, 0.75),
+            None
+        );
+    }
+
+    #[test]
+    fn a_feature_set_confirms_by_sim_above_the_threshold() {
+        let f: Vec<String> = ["white", "carton", "milk"].map(String::from).to_vec();
+        let mut named = Vec::new();
+        let mut features = vec![
+            FeatureSet {
+                elements: vec!["red".into()],
+            },
+            FeatureSet {
+                elements: f.clone(),
+            },
+        ];
+        let c = confirmation(&DummyInput::Features(f.clone()), &mut named, &mut features, 0.75);
+        assert_eq!(c, Some((None, 1.0)));
+        assert_eq!(features.len(), 1);
+        assert_eq!(
+            confirmation(&DummyInput::Features(f), &mut named, &mut features, 0.75),
+            None
+        );
+    }
+}

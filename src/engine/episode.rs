@@ -1,0 +1,279 @@
+//! One episode's state: a goal pursued from its request to its outcome,
+//! with its BoP, dummy nodes, inferred relations and request journal.
+//!
+//! Architecture invariant: only the engine mutates an episode; a caller
+//! reads it. Node ids recorded here are BoP ids, valid for the episode.
+
+use crate::bop::{Bop, NodeId};
+use crate::model::Weight;
+use oxigraph::model::{NamedNode, Quad, Triple};
+use std::collections::{BTreeMap, HashSet};
+
+/// One perceived feature set.
+#[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
+#[serde(deny_unknown_fields)]
+pub struct FeatureSet {
+    /// The feature elements, compared by equality (eq. 7).
+    pub elements: Vec<String>,
+}
+
+/// What the robot perceived: where it is, the individuals a recogniser
+/// named (SIM = 1) and anonymous feature sets.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Observation {
+    /// The robot's place, when the localiser knows it.
+    pub at: Option<NamedNode>,
+    /// Recognised individuals.
+    pub objects: Vec<NamedNode>,
+    /// Unidentified feature sets.
+    pub features: Vec<FeatureSet>,
+}
+
+/// The goal of an episode: a target and the action to achieve on it.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Goal {
+    /// The target COS individual.
+    pub target: NamedNode,
+    /// The goal action (`omrkf:findObject` when none is given).
+    pub action: Option<NamedNode>,
+}
+
+/// The episode's state.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Status {
+    /// Still improvising.
+    Searching,
+    /// The goal was perceived.
+    GoalReached,
+    /// The iteration threshold was reached, or nothing is left to try.
+    GaveUp,
+}
+
+impl Status {
+    /// The protocol name.
+    #[must_use]
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Searching => "searching",
+            Self::GoalReached => "goal_reached",
+            Self::GaveUp => "gave_up",
+        }
+    }
+}
+
+/// What a dummy stands for.
+#[derive(Debug, Clone, PartialEq)]
+pub enum DummyInput {
+    /// A recognised individual seen where the wASN does not expect it.
+    Named(NamedNode),
+    /// A feature set matching no model nearby.
+    Features(Vec<String>),
+}
+
+impl DummyInput {
+    /// How the explanation names it.
+    #[must_use]
+    pub fn describe(&self) -> String {
+        match self {
+            Self::Named(x) => x.as_str().to_owned(),
+            Self::Features(f) => format!("features [{}]", f.join(", ")),
+        }
+    }
+}
+
+/// Resolution of a dummy.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum DummyStatus {
+    /// Awaiting the re-observation.
+    Pending,
+    /// Confirmed and merged.
+    Merged,
+    /// Not confirmed: a false positive.
+    Retracted,
+}
+
+impl std::fmt::Display for DummyStatus {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(match self {
+            Self::Pending => "pending",
+            Self::Merged => "merged",
+            Self::Retracted => "retracted",
+        })
+    }
+}
+
+/// A dummy node of the episode (eq. 5–6).
+#[derive(Debug, Clone, PartialEq)]
+pub struct Dummy {
+    /// Its BoP node.
+    pub node: NodeId,
+    /// Its sensory input node.
+    pub input_node: NodeId,
+    /// What it stands for.
+    pub input: DummyInput,
+    /// The previous winner it is linked to.
+    pub winner: Option<NodeId>,
+    /// Its epistemic action.
+    pub action: NamedNode,
+    /// Its state.
+    pub status: DummyStatus,
+    /// The individual it merged with.
+    pub merged_with: Option<NamedNode>,
+    /// When it was created.
+    pub time: String,
+}
+
+/// A relation inferred by a merge (Section V.A), written to the wASN at the
+/// end of the episode.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Inferred {
+    /// The triple.
+    pub triple: Triple,
+    /// Its weight, copied from the wASN's prior for the predicate.
+    pub weight: Weight,
+    /// When it was inferred.
+    pub time: String,
+}
+
+/// A request as the episode graph logs it, for replay after a restart.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Event {
+    /// The request, as a JSON line with full IRIs.
+    pub request: String,
+    /// When it arrived (`xsd:dateTime`).
+    pub time: String,
+}
+
+/// What the episode graph holds in the store, so only changes are written.
+#[derive(Debug, Clone, Default)]
+pub(super) struct Journal {
+    pub(super) events: Vec<Event>,
+    pub(super) written: HashSet<Quad>,
+}
+
+/// One episode: a goal pursued from its request to its outcome.
+#[derive(Debug, Clone)]
+pub struct Episode {
+    /// The episode's IRI (and named graph).
+    pub iri: NamedNode,
+    /// The goal target.
+    pub goal: NamedNode,
+    /// The goal action.
+    pub goal_action: NamedNode,
+    /// The Board of Processing.
+    pub bop: Bop,
+    /// The state.
+    pub status: Status,
+    /// The outcome, once recorded.
+    pub outcome: Option<bool>,
+    /// Dummy nodes.
+    pub dummies: Vec<Dummy>,
+    /// Inferred relations.
+    pub inferred: Vec<Inferred>,
+    /// Recommendations given, in order.
+    pub recommendations: Vec<super::Recommendation>,
+    /// When the episode started.
+    pub started: String,
+    pub(super) goal_id: NodeId,
+    pub(super) goal_ontic: bool,
+    pub(super) location: Option<NodeId>,
+    pub(super) subgoals: Vec<NodeId>,
+    /// The last COS winner: a new dummy links to it (eq. 6).
+    pub(super) last_winner: Option<NodeId>,
+    /// The last recommendation, until it is carried out.
+    pub(super) last: Option<(NodeId, NamedNode)>,
+    /// Inhibition of return: the (node, action) pairs carried out.
+    pub(super) done: HashSet<(NodeId, NamedNode)>,
+    /// The best SIM each node was perceived with (A_j of eq. 12 on success).
+    pub(super) inputs_seen: BTreeMap<NodeId, f64>,
+    pub(super) current_inputs: Vec<NodeId>,
+    /// The last cycle's outputs (A_j of eq. 12 on failure).
+    pub(super) last_output: Vec<f32>,
+    minted: usize,
+    pub(super) journal: Journal,
+}
+
+impl Episode {
+    pub(super) fn new(
+        iri: NamedNode,
+        goal: NamedNode,
+        goal_action: NamedNode,
+        goal_ontic: bool,
+        time: &str,
+    ) -> Self {
+        Self {
+            iri,
+            goal,
+            goal_action,
+            bop: Bop::new(),
+            status: Status::Searching,
+            outcome: None,
+            dummies: Vec::new(),
+            inferred: Vec::new(),
+            recommendations: Vec::new(),
+            started: time.to_owned(),
+            goal_id: 0,
+            goal_ontic,
+            location: None,
+            subgoals: Vec::new(),
+            last_winner: None,
+            last: None,
+            done: HashSet::new(),
+            inputs_seen: BTreeMap::new(),
+            current_inputs: Vec::new(),
+            last_output: Vec::new(),
+            minted: 0,
+            journal: Journal::default(),
+        }
+    }
+
+    /// The current subgoals' IRIs.
+    #[must_use]
+    pub fn subgoals(&self) -> Vec<NamedNode> {
+        self.subgoals
+            .iter()
+            .map(|&id| self.bop.node(id).iri.clone())
+            .collect()
+    }
+
+    /// The robot's current place.
+    #[must_use]
+    pub fn location(&self) -> Option<&NamedNode> {
+        self.location.map(|id| &self.bop.node(id).iri)
+    }
+
+    /// The requests logged so far.
+    #[must_use]
+    pub fn events(&self) -> &[Event] {
+        &self.journal.events
+    }
+
+    /// A fresh IRI under the episode's, for its input and dummy nodes.
+    pub(super) fn mint(&mut self, kind: &str) -> NamedNode {
+        self.minted += 1;
+        NamedNode::new_unchecked(format!("{}/{kind}/{}", self.iri.as_str(), self.minted))
+    }
+
+    /// A copy to restore on error, without the journal (which only changes
+    /// once the store has accepted a write).
+    pub(super) fn backup(&mut self) -> Self {
+        let journal = std::mem::take(&mut self.journal);
+        let backup = self.clone();
+        self.journal = journal;
+        backup
+    }
+
+    /// Puts a backup back, keeping the journal.
+    pub(super) fn restore(&mut self, backup: Self) {
+        let journal = std::mem::take(&mut self.journal);
+        *self = backup;
+        self.journal = journal;
+    }
+
+    /// Drops `id` from the subgoals (reached, carried out, or perceived).
+    pub(super) fn drop_subgoal(&mut self, id: NodeId) {
+        self.subgoals.retain(|&s| s != id);
+    }
+}

@@ -1,0 +1,143 @@
+//! Spatial locality and growth (Section IV.B): wASN nodes copied into the
+//! BoP with their edges, and rings of neighbours grown around where the
+//! robot is until an input is matched or the growth limit is reached.
+
+use super::episode::Episode;
+use super::{Engine, EngineError};
+use crate::bop::{Edge, EdgeKind, Node, NodeId};
+use oxigraph::model::NamedNode;
+use std::collections::HashSet;
+
+/// A match found in a ring: the node, its SIM and the ring's number.
+pub(super) type RingMatch = (NodeId, f64, usize);
+
+impl Engine<'_> {
+    /// Adds a wASN node to the BoP with its edges to nodes already there.
+    /// Only COS individuals enter; actions and features ride on them.
+    pub(super) fn add_node(
+        &mut self,
+        ep: &mut Episode,
+        iri: &NamedNode,
+    ) -> Result<Option<NodeId>, EngineError> {
+        if let Some(id) = ep.bop.id(iri) {
+            if !ep.bop.node(id).removed {
+                return Ok(Some(id));
+            }
+        }
+        let info = self.kb.info(iri)?;
+        if !info.class.is_cos() {
+            return Ok(None);
+        }
+        let id = ep.bop.insert(Node {
+            iri: iri.clone(),
+            class: info.class,
+            dummy: false,
+            removed: false,
+            actions: info.actions,
+            features: info.features,
+            expanded: false,
+        });
+        let neighbours = self.kb.neighbours_of(iri)?.to_vec();
+        for n in neighbours {
+            if let Some(other) = ep.bop.id(&n.other) {
+                let (from, to) = if n.outgoing { (id, other) } else { (other, id) };
+                ep.bop.insert_edge(Edge {
+                    from,
+                    to,
+                    predicate: n.predicate.clone(),
+                    weight: n.weight,
+                    kind: EdgeKind::Stored,
+                });
+            }
+        }
+        Ok(Some(id))
+    }
+
+    /// Copies the immediate wASN neighbours of `id` into the BoP (growth).
+    pub(super) fn expand(
+        &mut self,
+        ep: &mut Episode,
+        id: NodeId,
+    ) -> Result<Vec<NodeId>, EngineError> {
+        let iri = ep.bop.node(id).iri.clone();
+        ep.bop.node_mut(id).expanded = true;
+        let neighbours = self.kb.neighbours_of(&iri)?.to_vec();
+        let others: Vec<NamedNode> = neighbours.iter().map(|n| n.other.clone()).collect();
+        self.kb.prefetch(&others)?;
+        let mut added = Vec::new();
+        for n in neighbours {
+            if let Some(nid) = self.add_node(ep, &n.other)? {
+                added.push(nid);
+            }
+        }
+        Ok(added)
+    }
+
+    /// Rings of wASN nodes around the anchors (the robot's place when
+    /// known, else every COS node of the BoP), each copied into the BoP,
+    /// until `found` matches in one or `growth_limit` rings are grown.
+    pub(super) fn search_rings(
+        &mut self,
+        ep: &mut Episode,
+        mut found: impl FnMut(&Episode, &[NamedNode]) -> Option<(NodeId, f64)>,
+    ) -> Result<Option<RingMatch>, EngineError> {
+        let anchors: Vec<NamedNode> = anchors(ep)
+            .iter()
+            .map(|&id| ep.bop.node(id).iri.clone())
+            .collect();
+        let mut visited: HashSet<NamedNode> = anchors.iter().cloned().collect();
+        let mut frontier = anchors;
+        for hop in 1..=self.config.growth_limit {
+            frontier = self.grow_ring(ep, &frontier, &mut visited)?;
+            if let Some((id, sim)) = found(ep, &frontier) {
+                return Ok(Some((id, sim, hop)));
+            }
+            if frontier.is_empty() {
+                break;
+            }
+        }
+        Ok(None)
+    }
+
+    /// The next ring of wASN nodes around `frontier`, copied into the BoP,
+    /// in IRI order.
+    fn grow_ring(
+        &mut self,
+        ep: &mut Episode,
+        frontier: &[NamedNode],
+        visited: &mut HashSet<NamedNode>,
+    ) -> Result<Vec<NamedNode>, EngineError> {
+        let mut ring = Vec::new();
+        self.kb.prefetch(frontier)?;
+        let next: Vec<NamedNode> = frontier
+            .iter()
+            .flat_map(|f| self.kb.fetched(f).iter().map(|n| n.other.clone()))
+            .filter(|o| !visited.contains(o))
+            .collect();
+        self.kb.prefetch(&next)?;
+        for f in frontier {
+            let neighbours = self.kb.neighbours_of(f)?.to_vec();
+            for n in neighbours {
+                if visited.insert(n.other.clone()) && self.add_node(ep, &n.other)?.is_some() {
+                    ring.push(n.other.clone());
+                }
+            }
+        }
+        ring.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        Ok(ring)
+    }
+}
+
+/// The anchors of perception: the robot's place when known (what it sees
+/// is near it), else every COS node of the BoP.
+fn anchors(ep: &Episode) -> Vec<NodeId> {
+    match ep.location {
+        Some(l) => vec![l],
+        None => ep
+            .bop
+            .live_by_iri()
+            .into_iter()
+            .filter(|&id| ep.bop.node(id).class.is_cos() && !ep.bop.node(id).dummy)
+            .collect(),
+    }
+}

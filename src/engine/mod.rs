@@ -1,0 +1,461 @@
+//! The three phases of the paper (Sections II and IV) as a state machine
+//! over an [`Episode`]: [`Engine::start`] runs the initial deliberation
+//! (`deliberation.rs`) and a first cycle, [`Engine::observe`] one
+//! improvisation cycle (grounding, growth, dummy nodes, activation and the
+//! two winner-take-alls: `grounding.rs`, `growth.rs`, `dummy.rs`,
+//! `selection.rs`), and [`Engine::outcome`] the knowledge acquisition
+//! (`acquisition.rs`, eq. 12).
+//!
+//! Architecture invariant: the engine is the only caller of store writes.
+//! A call that writes (given the request to log) writes the episode graph,
+//! and for an outcome the learning, in one transaction, and brings its own
+//! caches up to date; a call that fails leaves the episode and the store
+//! as they were. Every choice where the paper is vague is in
+//! `docs/algorithm.md`.
+
+mod acquisition;
+mod config;
+mod deliberation;
+mod dummy;
+mod episode;
+mod explanation;
+mod grounding;
+mod growth;
+mod kb_view;
+mod record;
+mod selection;
+
+pub use config::{Config, ConfigError};
+pub use episode::{
+    Dummy, DummyInput, DummyStatus, Episode, Event, FeatureSet, Goal, Inferred, Observation,
+    Status,
+};
+pub use explanation::{
+    Acquisition, DummyView, Explanation, Grounding, Recommendation, Scored, Step, Via,
+    WeightChange,
+};
+pub use record::episode_quads;
+pub use selection::winner;
+
+use crate::algo::activation::Scratch;
+use crate::bop::NodeId;
+use crate::model::NodeClass;
+use crate::store::{Store, StoreError};
+use crate::vocab::omrkf;
+use explanation::ended;
+use kb_view::KbView;
+use oxigraph::model::{NamedNode, Quad};
+use std::collections::HashSet;
+
+/// Errors of the engine. A failed call leaves the episode as it was.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum EngineError {
+    /// The store failed or an IRI is unknown.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// The goal target is not a Context, Object or Space individual.
+    #[error(
+        "<{0}> is not a context, object or space individual (give it an rdf:type under omrkf:COS)"
+    )]
+    NotCos(String),
+    /// An IRI that must be an action is not one.
+    #[error("<{0}> is not an omrkf:Action")]
+    NotAction(String),
+    /// The episode already has an outcome.
+    #[error("the episode already has an outcome")]
+    Finished,
+    /// The episode ended; only an outcome is accepted.
+    #[error("the episode has ended ({}); send its outcome", .0.name())]
+    Ended(Status),
+    /// A bad configuration value.
+    #[error(transparent)]
+    Config(#[from] ConfigError),
+}
+
+/// The engine: a store, what it has read of it, and the settings.
+pub struct Engine<'s> {
+    config: Config,
+    kb: KbView<'s>,
+    scratch: Scratch,
+}
+
+impl<'s> Engine<'s> {
+    /// An engine over `store`.
+    ///
+    /// # Errors
+    /// On a bad configuration or storage failures.
+    pub fn new(store: &'s Store, config: Config) -> Result<Self, EngineError> {
+        Ok(Self {
+            config: config.validate()?,
+            kb: KbView::new(store)?,
+            scratch: Scratch::default(),
+        })
+    }
+
+    /// The configuration.
+    #[must_use]
+    pub fn config(&self) -> &Config {
+        &self.config
+    }
+
+    /// The store.
+    #[must_use]
+    pub fn store(&self) -> &'s Store {
+        self.kb.store
+    }
+
+    fn validate_observation(&mut self, obs: &Observation) -> Result<(), EngineError> {
+        for o in obs.at.iter().chain(&obs.objects) {
+            self.kb.require_cos(o)?;
+        }
+        Ok(())
+    }
+
+    /// Starts an episode: initial deliberation (Section IV.A) over the whole
+    /// wASN from the goal and the initial observation, then a first
+    /// improvisation cycle. With `log` (the request as the episode graph
+    /// logs it), the episode graph is written.
+    ///
+    /// # Errors
+    /// Unknown IRIs, a goal that is not a COS individual, an action that is
+    /// not an Action, storage failures.
+    pub fn start(
+        &mut self,
+        iri: NamedNode,
+        goal: &Goal,
+        observation: &Observation,
+        time: &str,
+        log: Option<&str>,
+    ) -> Result<(Episode, Step), EngineError> {
+        self.kb.require_cos(&goal.target)?;
+        self.validate_observation(observation)?;
+        let goal_action = goal
+            .action
+            .clone()
+            .unwrap_or_else(|| omrkf::FIND_OBJECT.into_owned());
+        self.kb.store.require(&goal_action)?;
+        if self.kb.info(&goal_action)?.class != NodeClass::Action {
+            return Err(EngineError::NotAction(goal_action.as_str().to_owned()));
+        }
+        let goal_ontic = !self.kb.epistemic(&goal_action)?;
+        let mut ep = Episode::new(iri, goal.target.clone(), goal_action, goal_ontic, time);
+        let mut inputs: Vec<NamedNode> = observation.at.iter().cloned().collect();
+        inputs.extend(observation.objects.iter().cloned());
+        self.seed(&mut ep, &inputs)?;
+        let step = self.cycle(&mut ep, observation, time)?;
+        if let Some(request) = log {
+            self.write_graph(&mut ep, request, time, Vec::new(), Vec::new())?;
+        }
+        Ok((ep, step))
+    }
+
+    /// One improvisation cycle on an observation (Section IV.B). With
+    /// `log`, the episode graph is updated.
+    ///
+    /// # Errors
+    /// Unknown IRIs, an ended episode, storage failures. On error the episode
+    /// is unchanged.
+    pub fn observe(
+        &mut self,
+        ep: &mut Episode,
+        observation: &Observation,
+        time: &str,
+        log: Option<&str>,
+    ) -> Result<Step, EngineError> {
+        if ep.outcome.is_some() {
+            return Err(EngineError::Finished);
+        }
+        if ep.status != Status::Searching {
+            return Err(EngineError::Ended(ep.status));
+        }
+        self.validate_observation(observation)?;
+        let backup = ep.backup();
+        let result = self.observe_inner(ep, observation, time).and_then(|step| {
+            if let Some(request) = log {
+                self.write_graph(ep, request, time, Vec::new(), Vec::new())?;
+            }
+            Ok(step)
+        });
+        if result.is_err() {
+            ep.restore(backup);
+        }
+        result
+    }
+
+    fn observe_inner(
+        &mut self,
+        ep: &mut Episode,
+        observation: &Observation,
+        time: &str,
+    ) -> Result<Step, EngineError> {
+        // The last recommendation is carried out, unless it was a goto whose
+        // destination the robot has not reached yet.
+        if let Some((target, action)) = ep.last.take() {
+            // At the target, or at a place in it (a node of the room).
+            let arrived = observation.at.as_ref().is_some_and(|at| {
+                *at == ep.bop.node(target).iri
+                    || ep
+                        .bop
+                        .id(at)
+                        .is_some_and(|a| ep.bop.containers(a).contains(&target))
+            });
+            if action == omrkf::GOTO && !arrived {
+                ep.last = Some((target, action));
+            } else {
+                ep.done.insert((target, action));
+                ep.drop_subgoal(target);
+            }
+        }
+        self.cycle(ep, observation, time)
+    }
+
+    /// Knowledge acquisition (Section IV.C): eq. (12) on the episode's
+    /// edges. With `log`, the weight changes, the relations inferred from
+    /// merged dummies and the episode graph are written in one transaction,
+    /// and the engine's caches follow.
+    ///
+    /// # Errors
+    /// [`EngineError::Finished`] for a second outcome; storage failures
+    /// (nothing is written then, and the episode is unchanged).
+    pub fn outcome(
+        &mut self,
+        ep: &mut Episode,
+        success: bool,
+        time: &str,
+        log: Option<&str>,
+    ) -> Result<Acquisition, EngineError> {
+        if ep.outcome.is_some() {
+            return Err(EngineError::Finished);
+        }
+        let (report, updates) =
+            acquisition::weight_updates(ep, success, self.config.learning_rate);
+        ep.outcome = Some(success);
+        if let Some(request) = log {
+            let written = acquisition::quads(self.kb.store, ep, &updates, time)
+                .map_err(EngineError::from)
+                .and_then(|(insert, remove)| self.write_graph(ep, request, time, insert, remove));
+            if let Err(e) = written {
+                ep.outcome = None;
+                return Err(e);
+            }
+            self.kb.learned(&updates, !ep.inferred.is_empty());
+        }
+        Ok(report)
+    }
+
+    /// Takes up an episode replayed from its log: its request log and its
+    /// graph as stored, so later writes are diffs again.
+    ///
+    /// # Errors
+    /// Storage failures.
+    pub fn resumed(&self, ep: &mut Episode, events: Vec<Event>) -> Result<(), EngineError> {
+        ep.journal.written = self.kb.store.graph_quads(&ep.iri)?.into_iter().collect();
+        ep.journal.events = events;
+        Ok(())
+    }
+
+    /// Writes the episode graph with `request` logged, together with
+    /// `insert` and `remove` (the wASN changes of an outcome), in one
+    /// transaction; the journal changes only when the store accepted it.
+    fn write_graph(
+        &mut self,
+        ep: &mut Episode,
+        request: &str,
+        time: &str,
+        mut insert: Vec<Quad>,
+        mut remove: Vec<Quad>,
+    ) -> Result<(), EngineError> {
+        let mut events = ep.journal.events.clone();
+        events.push(Event {
+            request: request.to_owned(),
+            time: time.to_owned(),
+        });
+        let quads: HashSet<Quad> = episode_quads(ep, &events, time).into_iter().collect();
+        let (graph_insert, graph_remove) = record::diff(&ep.journal.written, &quads);
+        insert.extend(graph_insert);
+        remove.extend(graph_remove);
+        self.kb.store.apply(&insert, &remove)?;
+        ep.journal.events = events;
+        ep.journal.written = quads;
+        Ok(())
+    }
+
+    /// One improvisation cycle (Section IV.B): the robot's place, dummy
+    /// resolution, grounding, the goal test, then selection.
+    fn cycle(
+        &mut self,
+        ep: &mut Episode,
+        observation: &Observation,
+        time: &str,
+    ) -> Result<Step, EngineError> {
+        ep.current_inputs.clear();
+        if let Some(at) = &observation.at {
+            self.locate(ep, at)?;
+        }
+        let mut grounding = Vec::new();
+        let mut named: Vec<NamedNode> = observation.objects.clone();
+        let mut features: Vec<FeatureSet> = observation.features.clone();
+        self.resolve_dummies(ep, &mut named, &mut features, &mut grounding, time)?;
+        let mut goal_seen = ep.goal_ontic && ep.location == Some(ep.goal_id);
+        let mut new_dummies = Vec::new();
+        for x in &named {
+            let g = self.ground_named(ep, x, time, &mut new_dummies)?;
+            goal_seen |= g.matched.as_ref() == Some(&ep.goal) && g.via != Via::Dummy;
+            grounding.push(g);
+        }
+        for f in &features {
+            let g = self.ground_features(ep, &f.elements, time, &mut new_dummies)?;
+            goal_seen |= g.matched.as_ref() == Some(&ep.goal);
+            grounding.push(g);
+        }
+        if goal_seen {
+            let reason = format!("the goal {} is perceived", ep.goal);
+            return Ok(ended(ep, Status::GoalReached, grounding, reason));
+        }
+        let limit = self.config.iteration_limit;
+        if ep.recommendations.len() >= limit {
+            let reason = format!("the iteration threshold ({limit}) is reached");
+            return Ok(ended(ep, Status::GaveUp, grounding, reason));
+        }
+        self.select(ep, new_dummies.last().copied(), grounding)
+    }
+
+    /// The robot's place: a clamped input node, expanded on arrival.
+    fn locate(&mut self, ep: &mut Episode, at: &NamedNode) -> Result<(), EngineError> {
+        let id = self.add_node(ep, at)?.expect("validated COS node");
+        if !ep.bop.node(id).expanded {
+            self.expand(ep, id)?;
+        }
+        ep.location = Some(id);
+        ep.drop_subgoal(id);
+        ep.inputs_seen.insert(id, 1.0);
+        Ok(())
+    }
+
+    /// Selection: activation, then a dummy made in this cycle wins (acting
+    /// on a percept that may be false is the failure the paper's dummy
+    /// nodes exist to prevent); otherwise the two winner-take-alls.
+    fn select(
+        &mut self,
+        ep: &mut Episode,
+        new_dummy: Option<NodeId>,
+        grounding: Vec<Grounding>,
+    ) -> Result<Step, EngineError> {
+        // What contains the robot's place (its room) links everything in it
+        // to everything else: it says nothing about direction, so it does
+        // not carry activation (docs/algorithm.md).
+        let containers: Vec<NodeId> = ep
+            .location
+            .map(|l| ep.bop.containers(l))
+            .unwrap_or_default();
+        let csr = ep.bop.csr(&containers);
+        let act = self.activate(ep, &csr);
+        ep.last_output.clone_from(&act.output);
+        let order = ep.bop.live_by_iri();
+        let top = selection::top(ep, &order, &act.score);
+        let choice = match new_dummy {
+            Some(d) => self.dummy_choice(ep, d),
+            None => {
+                let candidates = order
+                    .iter()
+                    .copied()
+                    .filter(|&id| selection::is_candidate(ep, id, &containers));
+                let Some(winner) = selection::winner(&act.score, candidates) else {
+                    let reason =
+                        "no node of the BoP is linked to the goal with an action left to try";
+                    return Ok(ended(ep, Status::GaveUp, grounding, reason.into()));
+                };
+                let scores = self.action_activation(ep, winner, &act.output);
+                let Some(best) = scores.first().cloned() else {
+                    let reason = "the winner has no action left".into();
+                    return Ok(ended(ep, Status::GaveUp, grounding, reason));
+                };
+                let reason = format!(
+                    "{} wins the COS activation ({:.3}) and {} its actions ({:.3})",
+                    ep.bop.node(winner).iri,
+                    act.score[winner as usize],
+                    best.0,
+                    best.1
+                );
+                Choice {
+                    winner,
+                    target: ep.bop.node(winner).iri.clone(),
+                    action: best.0,
+                    scores: scores
+                        .into_iter()
+                        .map(|(node, activation)| Scored { node, activation })
+                        .collect(),
+                    reason,
+                }
+            }
+        };
+        self.recommend(ep, choice, top, grounding)
+    }
+
+    /// The choice when a dummy was made in this cycle: its epistemic action
+    /// on what was sensed (the named individual, or the dummy standing for
+    /// an anonymous feature set).
+    fn dummy_choice(&self, ep: &Episode, d: NodeId) -> Choice {
+        let dummy = ep.dummies.iter().find(|x| x.node == d).expect("just made");
+        let target = match &dummy.input {
+            DummyInput::Named(x) => x.clone(),
+            DummyInput::Features(_) => ep.bop.node(d).iri.clone(),
+        };
+        let reason = format!(
+            "{} matched nothing in the BoP or within {} growth steps: a dummy node couples it with the epistemic action {}",
+            dummy.input.describe(),
+            self.config.growth_limit,
+            dummy.action
+        );
+        Choice {
+            winner: d,
+            target,
+            action: dummy.action.clone(),
+            scores: Vec::new(),
+            reason,
+        }
+    }
+
+    /// Records the choice: the winner becomes a subgoal (the recursion of
+    /// IV.B) and the recommendation is given.
+    fn recommend(
+        &mut self,
+        ep: &mut Episode,
+        choice: Choice,
+        top_activations: Vec<Scored>,
+        grounding: Vec<Grounding>,
+    ) -> Result<Step, EngineError> {
+        let winner = choice.winner;
+        if !ep.bop.node(winner).dummy {
+            if winner != ep.goal_id && !ep.subgoals.contains(&winner) {
+                ep.subgoals.push(winner);
+            }
+            ep.last_winner = Some(winner);
+        }
+        let recommendation = Recommendation {
+            epistemic: self.kb.epistemic(&choice.action)?,
+            action: choice.action.clone(),
+            target: choice.target,
+        };
+        ep.last = Some((winner, choice.action));
+        ep.recommendations.push(recommendation.clone());
+        let mut explanation = Explanation::of(ep, choice.reason, grounding);
+        explanation.top_activations = top_activations;
+        explanation.action_activations = choice.scores;
+        Ok(Step {
+            status: Status::Searching,
+            recommendation: Some(recommendation),
+            explanation,
+        })
+    }
+}
+
+/// What a cycle chose.
+struct Choice {
+    winner: NodeId,
+    target: NamedNode,
+    action: NamedNode,
+    scores: Vec<Scored>,
+    reason: String,
+}

@@ -1,0 +1,157 @@
+//! The episode's named graph: header, request log, BoP membership,
+//! recommendations and dummy nodes, each dummy link and inferred relation a
+//! reified statement with weight and provenance. People and queries read
+//! it; a restarted session replays its request log.
+//!
+//! Architecture invariant: the same episode state gives the same quads
+//! (reifiers here are named, not blank), so only what changed is written.
+
+use super::episode::{DummyInput, DummyStatus, Episode, Event};
+use crate::vocab::{omrkf, wasn};
+use oxigraph::model::vocab::{rdf, xsd};
+use oxigraph::model::{
+    GraphName, Literal, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple,
+};
+use std::collections::HashSet;
+
+fn date_time(t: &str) -> Term {
+    Literal::new_typed_literal(t, xsd::DATE_TIME).into()
+}
+
+/// The quads of one episode graph, collected.
+struct Graph<'e> {
+    name: GraphName,
+    episode: &'e NamedNode,
+    quads: Vec<Quad>,
+}
+
+impl Graph<'_> {
+    fn add(&mut self, s: impl Into<NamedOrBlankNode>, p: NamedNodeRef<'_>, o: impl Into<Term>) {
+        self.quads
+            .push(Quad::new(s.into(), p, o.into(), self.name.clone()));
+    }
+
+    fn about(&mut self, p: NamedNodeRef<'_>, o: impl Into<Term>) {
+        let e = self.episode.clone();
+        self.add(e, p, o);
+    }
+
+    /// An IRI under the episode's: `<episode>/kind/n`.
+    fn part(&self, kind: &str, n: usize) -> NamedNode {
+        NamedNode::new_unchecked(format!("{}/{kind}/{n}", self.episode.as_str()))
+    }
+
+    /// A statement and its named reifier with weight and provenance.
+    fn reified(&mut self, r: NamedNode, t: Triple, w: Literal, at: &str) {
+        self.add(t.subject.clone(), t.predicate.as_ref(), t.object.clone());
+        self.add(r.clone(), rdf::REIFIES, Term::Triple(Box::new(t)));
+        self.add(r.clone(), wasn::WEIGHT, w);
+        self.add(r.clone(), wasn::OBSERVED_AT, date_time(at));
+        self.add(r.clone(), wasn::INFERRED, Literal::from(true));
+        let e = self.episode.clone();
+        self.add(r, wasn::EPISODE, e);
+    }
+}
+
+/// The episode's working state as quads of its named graph, with `events`
+/// as its request log and `time` as its last update.
+#[must_use]
+pub fn episode_quads(ep: &Episode, events: &[Event], time: &str) -> Vec<Quad> {
+    let mut g = Graph {
+        name: GraphName::NamedNode(ep.iri.clone()),
+        episode: &ep.iri,
+        quads: Vec::new(),
+    };
+    header(&mut g, ep, time);
+    for (i, ev) in events.iter().enumerate() {
+        let node = g.part("event", i + 1);
+        g.about(wasn::EVENT, node.clone());
+        g.add(node.clone(), wasn::SEQUENCE, Literal::from(i as i64 + 1));
+        g.add(node.clone(), wasn::REQUEST, Literal::from(ev.request.as_str()));
+        g.add(node, wasn::OBSERVED_AT, date_time(&ev.time));
+    }
+    for (_, node) in ep.bop.nodes() {
+        if !node.removed && !node.dummy {
+            g.about(wasn::IN_BOP, node.iri.clone());
+            for a in &node.actions {
+                g.about(wasn::IN_BOP, a.action.clone());
+            }
+        }
+    }
+    for (i, r) in ep.recommendations.iter().enumerate() {
+        let rec = g.part("recommendation", i + 1);
+        g.about(wasn::RECOMMENDATION, rec.clone());
+        g.add(rec.clone(), wasn::SEQUENCE, Literal::from(i as i64 + 1));
+        g.add(rec.clone(), wasn::ACTION, r.action.clone());
+        g.add(rec, wasn::TARGET, r.target.clone());
+    }
+    dummies(&mut g, ep);
+    for (i, inf) in ep.inferred.iter().enumerate() {
+        let r = g.part("inferred", i + 1);
+        g.reified(r, inf.triple.clone(), inf.weight.to_literal(), &inf.time);
+    }
+    g.quads
+}
+
+fn header(g: &mut Graph<'_>, ep: &Episode, time: &str) {
+    g.about(rdf::TYPE, wasn::EPISODE_CLASS);
+    g.about(wasn::GOAL, ep.goal.clone());
+    g.about(wasn::GOAL_ACTION, ep.goal_action.clone());
+    g.about(wasn::OBSERVED_AT, date_time(&ep.started));
+    g.about(wasn::UPDATED_AT, date_time(time));
+    let status = if ep.outcome.is_some() {
+        wasn::FINISHED
+    } else {
+        wasn::ACTIVE
+    };
+    g.about(wasn::STATUS, status);
+    if let Some(o) = ep.outcome {
+        g.about(wasn::OUTCOME, Literal::from(o));
+    }
+}
+
+/// Each dummy node (eq. 5) with its action, status, input, and its two
+/// links (eq. 6) as reified statements of weight 1.
+fn dummies(g: &mut Graph<'_>, ep: &Episode) {
+    for d in &ep.dummies {
+        let di = ep.bop.node(d.node).iri.clone();
+        let input = ep.bop.node(d.input_node).iri.clone();
+        g.about(wasn::DUMMY_NODE, di.clone());
+        g.add(di.clone(), rdf::TYPE, wasn::DUMMY);
+        g.add(di.clone(), omrkf::HAS_ACTION, d.action.clone());
+        let status = match d.status {
+            DummyStatus::Pending => wasn::PENDING,
+            DummyStatus::Merged => wasn::MERGED,
+            DummyStatus::Retracted => wasn::RETRACTED,
+        };
+        g.add(di.clone(), wasn::STATUS, status);
+        if let Some(m) = &d.merged_with {
+            g.add(di.clone(), wasn::MERGED_WITH, m.clone());
+        }
+        match &d.input {
+            DummyInput::Features(f) => {
+                for el in f {
+                    g.add(input.clone(), omrkf::ELEMENT, Literal::from(el.as_str()));
+                }
+            }
+            DummyInput::Named(x) => g.add(input.clone(), omrkf::HAS_FEATURE, x.clone()),
+        }
+        let mut links = vec![(wasn::DUMMY_FOR, input)];
+        if let Some(w) = d.winner {
+            links.push((wasn::DUMMY_OF, ep.bop.node(w).iri.clone()));
+        }
+        for (p, o) in links {
+            let local = p.as_str().rsplit('#').next().unwrap_or("link");
+            let r = NamedNode::new_unchecked(format!("{}/reifier/{local}", di.as_str()));
+            g.reified(r, Triple::new(di.clone(), p, o), Literal::from(1.0), &d.time);
+        }
+    }
+}
+
+/// What to insert and remove to turn `old` into `new`.
+pub(super) fn diff(old: &HashSet<Quad>, new: &HashSet<Quad>) -> (Vec<Quad>, Vec<Quad>) {
+    (
+        new.difference(old).cloned().collect(),
+        old.difference(new).cloned().collect(),
+    )
+}

@@ -1,0 +1,185 @@
+//! Selection (Section IV.B): activation over the BoP (eq. 9), the COS
+//! winner-take-all (eq. 10) on the link score, and the Action-class
+//! winner-take-all over the winner's actions (eq. 11).
+
+use super::episode::Episode;
+use super::explanation::Scored;
+use super::Engine;
+use crate::algo::activation::{self, Csr, Source};
+use crate::bop::{EdgeKind, NodeId};
+use oxigraph::model::NamedNode;
+
+/// The activations of one cycle.
+pub(super) struct Activations {
+    /// Each node's output after the last wave (eq. 9's output rule): A_j of
+    /// eq. (11) and, on failure, of eq. (12).
+    pub(super) output: Vec<f32>,
+    /// The link score the COS winner-take-all compares.
+    pub(super) score: Vec<f32>,
+}
+
+/// The clamped sources: the goal, the subgoals, the robot's place and the
+/// current input nodes, all at output 1.
+fn sources(ep: &Episode) -> Vec<Source> {
+    let clamp = |node| Source { node, output: 1.0 };
+    let mut sources = vec![clamp(ep.goal_id)];
+    sources.extend(ep.subgoals.iter().map(|&s| clamp(s)));
+    sources.extend(ep.location.map(clamp));
+    sources.extend(ep.current_inputs.iter().map(|&i| clamp(i)));
+    sources
+}
+
+impl Engine<'_> {
+    /// eq. (9) from the clamped sources, then the link score: the product
+    /// of the activation spread from the goal side (goal and subgoals) and
+    /// from the input side (place and inputs). A plain sum lets everything
+    /// near the robot outshine the nodes that lead to the goal
+    /// (`docs/algorithm.md`). A clamped node's own full activation counts on
+    /// its side: a subgoal stays the way to the goal, and a perceived node
+    /// beats one merely near the robot.
+    pub(super) fn activate(&mut self, ep: &Episode, csr: &Csr) -> Activations {
+        let params = self.config.activation;
+        let sources = sources(ep);
+        activation::spread(csr, &sources, params, &mut self.scratch);
+        let output = self.scratch.output().to_vec();
+        let goal_side: Vec<Source> = sources
+            .iter()
+            .copied()
+            .filter(|s| s.node == ep.goal_id || ep.subgoals.contains(&s.node))
+            .collect();
+        let input_side: Vec<Source> = sources
+            .iter()
+            .copied()
+            .filter(|s| Some(s.node) == ep.location || ep.current_inputs.contains(&s.node))
+            .collect();
+        let mut from_goal = activation::spread(csr, &goal_side, params, &mut self.scratch).to_vec();
+        for &s in &ep.subgoals {
+            from_goal[s as usize] += 1.0;
+        }
+        if input_side.is_empty() {
+            return Activations {
+                output,
+                score: from_goal,
+            };
+        }
+        let mut from_inputs =
+            activation::spread(csr, &input_side, params, &mut self.scratch).to_vec();
+        for &i in &ep.current_inputs {
+            for (e, matched) in ep.bop.edges_of(i) {
+                if e.kind == EdgeKind::Grounding {
+                    from_inputs[matched as usize] += e.weight.get() as f32;
+                }
+            }
+        }
+        let score = from_goal.iter().zip(&from_inputs).map(|(g, i)| g * i).collect();
+        Activations { output, score }
+    }
+
+    /// eq. (11): the Action-class activation of the winner's actions, with
+    /// the winner at full activation. An action gets the winner's coupling
+    /// weight plus, for every BoP edge of the winner through a relation
+    /// coupled with that action, the edge weight times the other end's
+    /// output. Actions already carried out on the winner are left out, and
+    /// on the goal only the goal action counts. Best first; ties by IRI.
+    pub(super) fn action_activation(
+        &self,
+        ep: &Episode,
+        winner: NodeId,
+        output: &[f32],
+    ) -> Vec<(NamedNode, f32)> {
+        let node = ep.bop.node(winner);
+        let mut scores: Vec<(NamedNode, f32)> = node
+            .actions
+            .iter()
+            .filter(|a| !ep.done.contains(&(winner, a.action.clone())))
+            .filter(|a| winner != ep.goal_id || a.action == ep.goal_action)
+            .map(|a| {
+                let mut s = a.weight.get() as f32;
+                for (e, other) in ep.bop.edges_of(winner) {
+                    if matches!(e.kind, EdgeKind::Stored | EdgeKind::Inferred)
+                        && self.kb.schema.coupled_action(&e.predicate) == Some(&a.action)
+                    {
+                        s += e.weight.get() as f32 * output[other as usize];
+                    }
+                }
+                (a.action.clone(), s)
+            })
+            .collect();
+        scores.sort_by(|a, b| {
+            b.1.total_cmp(&a.1)
+                .then_with(|| a.0.as_str().cmp(b.0.as_str()))
+        });
+        scores
+    }
+}
+
+/// Whether a node may win the COS winner-take-all (eq. 10): a live COS
+/// node with an action not yet carried out on it, other than the robot's
+/// place (and what contains it), and other than the goal unless the goal
+/// action is ontic.
+pub(super) fn is_candidate(ep: &Episode, id: NodeId, containers: &[NodeId]) -> bool {
+    let n = ep.bop.node(id);
+    let where_robot_is = ep.location == Some(id) || containers.contains(&id);
+    if !n.class.is_cos() || n.removed || n.dummy || where_robot_is {
+        return false;
+    }
+    if id == ep.goal_id {
+        return ep.goal_ontic && !ep.done.contains(&(id, ep.goal_action.clone()));
+    }
+    n.actions
+        .iter()
+        .any(|a| !ep.done.contains(&(id, a.action.clone())))
+}
+
+/// eq. (10): the candidate with the highest positive score; among equal
+/// scores the first in `candidates` (the engine passes the BoP's IRI
+/// order), none when no candidate scores above 0.
+///
+/// # Example
+/// ```
+/// use wasn::engine::winner;
+/// assert_eq!(winner(&[0.1, 0.7, 0.7], [0, 2, 1]), Some(2));
+/// assert_eq!(winner(&[0.0, 0.0], [0, 1]), None);
+/// ```
+#[must_use]
+pub fn winner(score: &[f32], candidates: impl IntoIterator<Item = NodeId>) -> Option<NodeId> {
+    let mut best: Option<(NodeId, f32)> = None;
+    for c in candidates {
+        let a = score[c as usize];
+        if a > 0.0 && best.is_none_or(|(_, b)| a > b) {
+            best = Some((c, a));
+        }
+    }
+    best.map(|(c, _)| c)
+}
+
+/// The five strongest COS link scores, for the explanation.
+pub(super) fn top(ep: &Episode, order: &[NodeId], score: &[f32]) -> Vec<Scored> {
+    let mut top: Vec<Scored> = order
+        .iter()
+        .filter(|&&id| ep.bop.node(id).class.is_cos() && !ep.bop.node(id).dummy)
+        .map(|&id| Scored {
+            node: ep.bop.node(id).iri.clone(),
+            activation: score[id as usize],
+        })
+        .collect();
+    top.sort_by(|a, b| b.activation.total_cmp(&a.activation));
+    top.truncate(5);
+    top
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_winner_is_the_first_best_positive_candidate() {
+        // Ties go to the first candidate: the caller passes IRI order.
+        assert_eq!(winner(&[0.1, 0.7, 0.7], [0, 2, 1]), Some(2));
+        assert_eq!(winner(&[0.1, 0.7, 0.7], [1, 2]), Some(1));
+        // Only candidates count, and a zero score never wins.
+        assert_eq!(winner(&[0.9, 0.2, 0.0], [1, 2]), Some(1));
+        assert_eq!(winner(&[0.0, 0.0], [0, 1]), None);
+        assert_eq!(winner(&[0.5], []), None);
+    }
+}
