@@ -5,7 +5,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use wasn::algo::activation::{Csr, Params, Source};
-use wasn::bench::{petgraph_spread, random_graph, to_petgraph, world_graph};
+use wasn::workload::bench::{petgraph_spread, random_graph, to_petgraph, world_graph};
 
 fn sizes() -> Vec<usize> {
     let mut s = vec![100_000, 1_000_000];

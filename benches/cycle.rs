@@ -6,7 +6,7 @@
 use criterion::{BatchSize, BenchmarkId, Criterion, criterion_group, criterion_main};
 use wasn::engine::{Config, Engine, Goal, Observation};
 use wasn::store::Store;
-use wasn::world::{World, WorldParams};
+use wasn::workload::world::{World, WorldParams};
 
 fn cycle(c: &mut Criterion) {
     let mut group = c.benchmark_group("cycle");

@@ -151,9 +151,9 @@ impl Bop {
 
     /// Every edge between live nodes.
     pub fn live_edges(&self) -> impl Iterator<Item = &Edge> {
-        self.edges.iter().filter(|e| {
-            !self.nodes[e.from as usize].removed && !self.nodes[e.to as usize].removed
-        })
+        self.edges
+            .iter()
+            .filter(|e| !self.nodes[e.from as usize].removed && !self.nodes[e.to as usize].removed)
     }
 
     /// Live edges touching `id`, with the other end.

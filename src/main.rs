@@ -1,14 +1,16 @@
 //! The `wasn` binary: glue between the command line and the library.
 
+mod cli;
+
 use clap::Parser;
 use std::io::Write;
 use std::process::ExitCode;
 
 fn main() -> ExitCode {
-    let cli = wasn::cli::Cli::parse();
+    let cli = cli::Cli::parse();
     let stdout = std::io::stdout();
     let mut out = std::io::BufWriter::new(stdout.lock());
-    let result = wasn::cli::run(cli, &mut out).and_then(|ok| {
+    let result = cli::run(cli, &mut out).and_then(|ok| {
         out.flush()?;
         Ok(ok)
     });

@@ -421,9 +421,9 @@ impl<'s> Session<'s> {
             match (i, command) {
                 // The episode keeps its IRI across the restart.
                 (0, Command::Goal(goal, obs)) => {
-                    let (ep, _) =
-                        self.engine
-                            .start(iri.clone(), &goal, &obs, &event.time, None)?;
+                    let (ep, _) = self
+                        .engine
+                        .start(iri.clone(), &goal, &obs, &event.time, None)?;
                     self.episode = Some(ep);
                 }
                 (0, _) => return Err(SessionError::NoEpisode),

@@ -28,7 +28,10 @@ fn learned_store() -> Result<Store> {
         r#"{"op":"observe","at":"http://example.org/home#Node_2","objects":["http://example.org/home#Milk_1"]}"#,
         r#"{"op":"outcome","success":true}"#,
     ] {
-        assert_ne!(session.handle_line(line).status, wasn::session::Status::Error);
+        assert_ne!(
+            session.handle_line(line).status,
+            wasn::session::Status::Error
+        );
     }
     drop(session);
     Ok(store)

@@ -5,9 +5,9 @@ use proptest::prelude::*;
 use wasn::algo::activation::{
     Csr, Params, Scratch, Source, spread, spread_parallel, spread_reference,
 };
-use wasn::engine::winner;
 use wasn::algo::learning::update;
 use wasn::algo::matching::sim;
+use wasn::engine::winner;
 use wasn::model::Weight;
 
 fn graph() -> impl Strategy<Value = (usize, Vec<(u32, u32, f32)>)> {

@@ -1,7 +1,9 @@
 //! The household simulator and its agents.
 
-use wasn::sim::{AgentKind, Cell, Dynamics, End, Env, run_agents, run_cell};
-use wasn::world::{World, WorldParams};
+use wasn::workload::agents::{AgentKind, End};
+use wasn::workload::env::{Dynamics, Env};
+use wasn::workload::tasks::{Cell, run_agents, run_cell};
+use wasn::workload::world::{World, WorldParams};
 
 fn quiet() -> Dynamics {
     Dynamics {
@@ -27,7 +29,7 @@ fn the_same_seed_gives_the_same_worlds_and_results() {
         p_move: 0.3,
         p_fp: 0.2,
     };
-    let strip = |v: Vec<wasn::sim::Summary>| {
+    let strip = |v: Vec<wasn::workload::tasks::Summary>| {
         v.into_iter()
             .map(|mut s| {
                 s.latency_p50_ms = 0.0;

@@ -107,7 +107,10 @@ impl<'a> IntoEdges for Chains<'a> {
             return Box::new(self.starts.iter().map(move |&to| Hop {
                 from,
                 to,
-                cost: Cost { value: 0.0, node: to },
+                cost: Cost {
+                    value: 0.0,
+                    node: to,
+                },
             }));
         }
         let blocked = self.blocked;
@@ -260,7 +263,13 @@ mod tests {
         // 0 — 3 directly at 0.1, or 0 — 1 — 3 and 0 — 2 — 3 at 0.9.
         let g = symmetric(
             4,
-            &[(0, 3, 0.1), (0, 1, 0.9), (1, 3, 0.9), (0, 2, 0.9), (2, 3, 0.9)],
+            &[
+                (0, 3, 0.1),
+                (0, 1, 0.9),
+                (1, 3, 0.9),
+                (0, 2, 0.9),
+                (2, 3, 0.9),
+            ],
         );
         assert_eq!(most_reliable_chain(&g, &[0], 3, &[]), vec![0, 1, 3]);
         assert_eq!(most_reliable_chain(&g, &[0], 3, &[1]), vec![0, 2, 3]);

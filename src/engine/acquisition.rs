@@ -96,9 +96,24 @@ pub(super) fn quads(
     let mut insert = Vec::new();
     let mut remove = Vec::new();
     let annotate = |r: &NamedOrBlankNode, w: Weight, insert: &mut Vec<Quad>| {
-        insert.push(Quad::new(r.clone(), wasn::WEIGHT, w.to_literal(), g.clone()));
-        insert.push(Quad::new(r.clone(), wasn::UPDATED_AT, date_time(time), g.clone()));
-        insert.push(Quad::new(r.clone(), wasn::EPISODE, ep.iri.clone(), g.clone()));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::WEIGHT,
+            w.to_literal(),
+            g.clone(),
+        ));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::UPDATED_AT,
+            date_time(time),
+            g.clone(),
+        ));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::EPISODE,
+            ep.iri.clone(),
+            g.clone(),
+        ));
     };
     for u in updates {
         let reifiers = store.reifiers(&u.triple)?;
@@ -117,14 +132,34 @@ pub(super) fn quads(
     }
     for inf in &ep.inferred {
         let t = &inf.triple;
-        let statement = Quad::new(t.subject.clone(), t.predicate.clone(), t.object.clone(), g.clone());
+        let statement = Quad::new(
+            t.subject.clone(),
+            t.predicate.clone(),
+            t.object.clone(),
+            g.clone(),
+        );
         insert.push(statement);
         let r: NamedOrBlankNode = BlankNode::default().into();
         let reified = Term::Triple(Box::new(t.clone()));
         insert.push(Quad::new(r.clone(), rdf::REIFIES, reified, g.clone()));
-        insert.push(Quad::new(r.clone(), wasn::WEIGHT, inf.weight.to_literal(), g.clone()));
-        insert.push(Quad::new(r.clone(), wasn::INFERRED, Literal::from(true), g.clone()));
-        insert.push(Quad::new(r.clone(), wasn::OBSERVED_AT, date_time(&inf.time), g.clone()));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::WEIGHT,
+            inf.weight.to_literal(),
+            g.clone(),
+        ));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::INFERRED,
+            Literal::from(true),
+            g.clone(),
+        ));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::OBSERVED_AT,
+            date_time(&inf.time),
+            g.clone(),
+        ));
         insert.push(Quad::new(r, wasn::EPISODE, ep.iri.clone(), g.clone()));
     }
     Ok((insert, remove))

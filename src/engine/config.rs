@@ -108,7 +108,10 @@ mod tests {
             ..Config::default()
         };
         let e = bad.validate().unwrap_err();
-        assert!(e.to_string().contains("learning_rate 0 not in (0,1]"), "{e}");
+        assert!(
+            e.to_string().contains("learning_rate 0 not in (0,1]"),
+            "{e}"
+        );
         let bad = Config {
             match_threshold: f64::NAN,
             ..Config::default()

@@ -75,8 +75,14 @@ impl Engine<'_> {
             .iter()
             .filter_map(|c| snapshot.ids.get(c).copied())
             .collect();
-        let Some(m) = meeting(snapshot, g, &input_ids, &containers, params, &mut self.scratch)
-        else {
+        let Some(m) = meeting(
+            snapshot,
+            g,
+            &input_ids,
+            &containers,
+            params,
+            &mut self.scratch,
+        ) else {
             return Ok(Vec::new());
         };
         // The most reliable chain from the inputs to the goal, not through

@@ -263,7 +263,12 @@ mod tests {
         let x = NamedNode::new_unchecked("http://a/x");
         let mut named = vec![NamedNode::new_unchecked("http://a/y"), x.clone()];
         let mut features = Vec::new();
-        let c = confirmation(&DummyInput::Named(x.clone()), &mut named, &mut features, 0.75);
+        let c = confirmation(
+            &DummyInput::Named(x.clone()),
+            &mut named,
+            &mut features,
+            0.75,
+        );
         assert_eq!(c, Some((Some(x.clone()), 1.0)));
         assert_eq!(named.len(), 1);
         assert_eq!(
@@ -284,7 +289,12 @@ mod tests {
                 elements: f.clone(),
             },
         ];
-        let c = confirmation(&DummyInput::Features(f.clone()), &mut named, &mut features, 0.75);
+        let c = confirmation(
+            &DummyInput::Features(f.clone()),
+            &mut named,
+            &mut features,
+            0.75,
+        );
         assert_eq!(c, Some((None, 1.0)));
         assert_eq!(features.len(), 1);
         assert_eq!(

@@ -194,7 +194,12 @@ impl Explanation {
 
 /// The step of an episode that has ended (goal reached or given up): no
 /// recommendation, the grounding and why.
-pub(super) fn ended(ep: &mut Episode, status: Status, grounding: Vec<Grounding>, reason: String) -> Step {
+pub(super) fn ended(
+    ep: &mut Episode,
+    status: Status,
+    grounding: Vec<Grounding>,
+    reason: String,
+) -> Step {
     ep.status = status;
     Step {
         status,

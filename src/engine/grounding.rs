@@ -36,7 +36,11 @@ impl Grounding {
 
 /// The ring a match was found in, as the explanation names it.
 fn ring_via(hop: usize) -> Via {
-    if hop == 1 { Via::Neighbours } else { Via::Growth }
+    if hop == 1 {
+        Via::Neighbours
+    } else {
+        Via::Growth
+    }
 }
 
 /// Adds the sensory input node of a grounded input (eq. 8): an input node
@@ -95,14 +99,26 @@ impl Engine<'_> {
         })?;
         if let Some((id, sim, hop)) = found {
             mark_input(ep, &label, id, sim);
-            return Ok(Grounding::matched(label, x.clone(), sim, ring_via(hop), hop));
+            return Ok(Grounding::matched(
+                label,
+                x.clone(),
+                sim,
+                ring_via(hop),
+                hop,
+            ));
         }
         let limit = self.config.growth_limit;
         if !self.config.dummies {
             let id = self.add_node(ep, x)?.expect("validated COS node");
             self.expand(ep, id)?;
             mark_input(ep, &label, id, 1.0);
-            return Ok(Grounding::matched(label, x.clone(), 1.0, Via::Accepted, limit));
+            return Ok(Grounding::matched(
+                label,
+                x.clone(),
+                1.0,
+                Via::Accepted,
+                limit,
+            ));
         }
         let class = self.kb.info(x)?.class;
         self.make_dummy(ep, DummyInput::Named(x.clone()), class, time, new_dummies)?;

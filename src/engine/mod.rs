@@ -27,12 +27,10 @@ mod selection;
 
 pub use config::{Config, ConfigError};
 pub use episode::{
-    Dummy, DummyInput, DummyStatus, Episode, Event, FeatureSet, Goal, Inferred, Observation,
-    Status,
+    Dummy, DummyInput, DummyStatus, Episode, Event, FeatureSet, Goal, Inferred, Observation, Status,
 };
 pub use explanation::{
-    Acquisition, DummyView, Explanation, Grounding, Recommendation, Scored, Step, Via,
-    WeightChange,
+    Acquisition, DummyView, Explanation, Grounding, Recommendation, Scored, Step, Via, WeightChange,
 };
 pub use record::episode_quads;
 pub use selection::winner;
@@ -228,8 +226,7 @@ impl<'s> Engine<'s> {
         if ep.outcome.is_some() {
             return Err(EngineError::Finished);
         }
-        let (report, updates) =
-            acquisition::weight_updates(ep, success, self.config.learning_rate);
+        let (report, updates) = acquisition::weight_updates(ep, success, self.config.learning_rate);
         ep.outcome = Some(success);
         if let Some(request) = log {
             let written = acquisition::quads(self.kb.store, ep, &updates, time)

@@ -67,7 +67,11 @@ pub fn episode_quads(ep: &Episode, events: &[Event], time: &str) -> Vec<Quad> {
         let node = g.part("event", i + 1);
         g.about(wasn::EVENT, node.clone());
         g.add(node.clone(), wasn::SEQUENCE, Literal::from(i as i64 + 1));
-        g.add(node.clone(), wasn::REQUEST, Literal::from(ev.request.as_str()));
+        g.add(
+            node.clone(),
+            wasn::REQUEST,
+            Literal::from(ev.request.as_str()),
+        );
         g.add(node, wasn::OBSERVED_AT, date_time(&ev.time));
     }
     for (_, node) in ep.bop.nodes() {
@@ -143,7 +147,12 @@ fn dummies(g: &mut Graph<'_>, ep: &Episode) {
         for (p, o) in links {
             let local = p.as_str().rsplit('#').next().unwrap_or("link");
             let r = NamedNode::new_unchecked(format!("{}/reifier/{local}", di.as_str()));
-            g.reified(r, Triple::new(di.clone(), p, o), Literal::from(1.0), &d.time);
+            g.reified(
+                r,
+                Triple::new(di.clone(), p, o),
+                Literal::from(1.0),
+                &d.time,
+            );
         }
     }
 }

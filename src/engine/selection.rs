@@ -2,9 +2,9 @@
 //! winner-take-all (eq. 10) on the link score, and the Action-class
 //! winner-take-all over the winner's actions (eq. 11).
 
+use super::Engine;
 use super::episode::Episode;
 use super::explanation::Scored;
-use super::Engine;
 use crate::algo::activation::{self, Csr, Source};
 use crate::bop::{EdgeKind, NodeId};
 use oxigraph::model::NamedNode;
@@ -71,7 +71,11 @@ impl Engine<'_> {
                 }
             }
         }
-        let score = from_goal.iter().zip(&from_inputs).map(|(g, i)| g * i).collect();
+        let score = from_goal
+            .iter()
+            .zip(&from_inputs)
+            .map(|(g, i)| g * i)
+            .collect();
         Activations { output, score }
     }
 

@@ -1,8 +1,9 @@
 //! The `wasn` command line: flags parsed into plain data by clap, then
-//! handed to library calls. No logic of its own beyond formatting.
+//! handed to library calls. No logic of its own beyond formatting; not part
+//! of the library.
 
-use crate::vocab::compact;
-use crate::store::{ExportFormat, LoadSource, Store, format_from_path};
+mod transcript;
+
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use oxigraph::io::{RdfFormat, RdfSerializer};
@@ -11,6 +12,8 @@ use oxigraph::sparql::QueryResults;
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
 use std::io::{BufRead, IsTerminal, Read, Write};
 use std::path::PathBuf;
+use wasn::store::{ExportFormat, LoadSource, Store, format_from_path};
+use wasn::vocab::compact;
 
 /// Weighted action-coupled semantic networks: a robot knowledge base in RDF
 /// 1.2 that recommends the next action when the knowledge is wrong.
@@ -41,8 +44,8 @@ pub enum Command {
         format: Option<InputFormat>,
         /// How the files carry weights: owl and reification forms become
         /// RDF 1.2 reifiers (see `wasn export --profile`).
-        #[arg(long, value_enum, default_value_t = crate::interop::Profile::Rdf12)]
-        profile: crate::interop::Profile,
+        #[arg(long, value_enum, default_value_t = wasn::interop::Profile::Rdf12)]
+        profile: wasn::interop::Profile,
     },
     /// Run a SPARQL 1.2 query (text, or @FILE).
     Query {
@@ -74,8 +77,8 @@ pub enum Command {
         /// reification (RDF 1.1 tools), jsonld, jsonld-owl. Any profile
         /// but rdf12 writes the knowledge base (default graph) in its own
         /// syntax and ignores --format.
-        #[arg(long, value_enum, default_value_t = crate::interop::Profile::Rdf12)]
-        profile: crate::interop::Profile,
+        #[arg(long, value_enum, default_value_t = wasn::interop::Profile::Rdf12)]
+        profile: wasn::interop::Profile,
     },
     /// Individuals per class, edges per predicate, weight distribution.
     Stats {
@@ -224,7 +227,7 @@ impl EngineArgs {
     ///
     /// # Errors
     /// A config file that does not parse.
-    pub fn config(&self) -> Result<crate::engine::Config> {
+    pub fn config(&self) -> Result<wasn::engine::Config> {
         let mut config = match &self.config {
             Some(path) => {
                 let text = std::fs::read_to_string(path)
@@ -232,7 +235,7 @@ impl EngineArgs {
                 serde_json::from_str(&text)
                     .with_context(|| format!("{}: invalid engine configuration", path.display()))?
             }
-            None => crate::engine::Config::default(),
+            None => wasn::engine::Config::default(),
         };
         if let Some(i) = self.iterations {
             config.iteration_limit = i;
@@ -246,9 +249,9 @@ impl EngineArgs {
         Ok(config)
     }
 
-    fn session<'s>(&self, store: &'s Store, persist: bool) -> Result<crate::session::Session<'s>> {
-        let engine = crate::engine::Engine::new(store, self.config()?)?;
-        let mut session = crate::session::Session::new(engine, persist)?;
+    fn session<'s>(&self, store: &'s Store, persist: bool) -> Result<wasn::session::Session<'s>> {
+        let engine = wasn::engine::Engine::new(store, self.config()?)?;
+        let mut session = wasn::session::Session::new(engine, persist)?;
         for p in &self.prefixes {
             let (name, iri) = p
                 .split_once('=')
@@ -344,7 +347,9 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         output,
     } = &cli.command
     {
-        let world = crate::world::World::generate(crate::world::WorldParams::rooms(*rooms, *seed));
+        let world = wasn::workload::world::World::generate(
+            wasn::workload::world::WorldParams::rooms(*rooms, *seed),
+        );
         let text = world.to_turtle();
         match output {
             Some(path) => std::fs::write(path, text)
@@ -398,11 +403,11 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             profile,
         } => {
             let write = |w: &mut dyn Write| -> Result<()> {
-                if profile == crate::interop::Profile::Rdf12 {
+                if profile == wasn::interop::Profile::Rdf12 {
                     store.export(format, w)?;
                 } else {
                     let quads = store.default_graph_quads(None, None, None)?;
-                    crate::interop::export(&quads, profile, w)?;
+                    wasn::interop::export(&quads, profile, w)?;
                 }
                 Ok(())
             };
@@ -479,15 +484,15 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             engine,
         } => {
             let mut session = engine.session(&store, false)?;
-            let response = session.handle(&crate::session::Request::Goal {
+            let response = session.handle(&wasn::session::Request::Goal {
                 target: goal,
                 action,
                 at,
                 objects: observe,
                 features: Vec::new(),
             })?;
-            crate::transcript::write_response(out, None, &response)?;
-            Ok(response.status != crate::session::Status::Error)
+            transcript::write_response(out, None, &response)?;
+            Ok(response.status != wasn::session::Status::Error)
         }
         Command::Replay {
             file,
@@ -496,7 +501,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             engine,
         } => {
             if !files.is_empty() {
-                load(&store, &files, None, crate::interop::Profile::Rdf12, out)?;
+                load(&store, &files, None, wasn::interop::Profile::Rdf12, out)?;
             }
             let text = std::fs::read_to_string(&file)
                 .with_context(|| format!("cannot read {}", file.display()))?;
@@ -515,12 +520,12 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
                     continue;
                 }
                 let response = session.handle_line(line);
-                ok &= response.status != crate::session::Status::Error;
+                ok &= response.status != wasn::session::Status::Error;
                 if json {
                     serde_json::to_writer(&mut *out, &response)?;
                     writeln!(out)?;
                 } else {
-                    crate::transcript::write_response(
+                    transcript::write_response(
                         out,
                         Some((&format!("{}:{}", file.display(), n + 1), line)),
                         &response,
@@ -533,7 +538,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
 }
 
 fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
-    use crate::bench;
+    use wasn::workload::bench;
     let table = |header: &[&str]| {
         let mut t = comfy_table::Table::new();
         t.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
@@ -629,28 +634,40 @@ fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             episodes,
         } => {
             let mut grid = if *quick {
-                crate::report::Grid::quick(*seed)
+                wasn::workload::tasks::Grid::quick(*seed)
             } else {
-                crate::report::Grid::full(*seed)
+                wasn::workload::tasks::Grid::full(*seed)
             };
             if let Some(e) = episodes {
                 grid.episodes = *e;
             }
-            let rows = crate::report::run(
+            let cells = grid.cells().len() as u64;
+            let bar = if std::io::stderr().is_terminal() {
+                indicatif::ProgressBar::new(cells)
+            } else {
+                indicatif::ProgressBar::hidden()
+            };
+            let rows = wasn::workload::tasks::run(
                 &grid,
-                crate::sim::Dynamics::default(),
-                std::io::stderr().is_terminal(),
-            )
-            .map_err(|e| anyhow::anyhow!(e))?;
-            writeln!(out, "{}", crate::report::table(&rows))?;
+                wasn::workload::env::Dynamics::default(),
+                |cell, i| {
+                    bar.set_position(i as u64);
+                    bar.set_message(format!(
+                        "rooms {} p_move {} p_fp {}",
+                        cell.rooms, cell.p_move, cell.p_fp
+                    ));
+                },
+            )?;
+            bar.finish_and_clear();
+            writeln!(out, "{}", tasks_table(&rows))?;
             if let Some(dir) = dir {
-                crate::report::write(dir, &grid, &rows).map_err(|e| anyhow::anyhow!("{e}"))?;
+                wasn::workload::report::write(dir, &grid, &rows)?;
                 writeln!(out, "wrote {}", dir.display())?;
             }
         }
         BenchCommand::Load { rooms } => {
             let dir = tempfile_dir()?;
-            let row = bench::load_row(&dir, *rooms).map_err(|e| anyhow::anyhow!("{e}"))?;
+            let row = bench::load_row(&dir, *rooms)?;
             let _ = std::fs::remove_dir_all(&dir);
             let mut t = table(&[
                 "quads",
@@ -675,7 +692,7 @@ fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
 fn import_map(
     file: &std::path::Path,
     mapping: Option<&std::path::Path>,
-) -> Result<(String, crate::import_map::MapReport)> {
+) -> Result<(String, wasn::import_map::MapReport)> {
     let parse =
         |name: &str, bytes: &[u8], format: RdfFormat| -> Result<Vec<oxigraph::model::Quad>> {
             // Lenient: published maps carry build-time placeholders in IRIs
@@ -689,13 +706,13 @@ fn import_map(
         };
     let name = file.display().to_string();
     let format = format_from_path(file)
-        .ok_or_else(|| crate::store::LoadError::UnknownFormat { path: name.clone() })?;
+        .ok_or_else(|| wasn::store::LoadError::UnknownFormat { path: name.clone() })?;
     let bytes = std::fs::read(file).with_context(|| format!("cannot read {name}"))?;
     let source = if format == RdfFormat::RdfXml {
         let text = String::from_utf8_lossy(&bytes);
         parse(
             &name,
-            crate::import_map::normalise_xml_entities(&text).as_bytes(),
+            wasn::import_map::normalise_xml_entities(&text).as_bytes(),
             format,
         )?
     } else {
@@ -712,11 +729,11 @@ fn import_map(
         }
         None => parse(
             "knowrob-mapping.ttl",
-            crate::vocab::KNOWROB_MAPPING_TTL.as_bytes(),
+            wasn::vocab::KNOWROB_MAPPING_TTL.as_bytes(),
             RdfFormat::Turtle,
         )?,
     };
-    Ok(crate::import_map::import_map(&source, &mapping)?)
+    Ok(wasn::import_map::import_map(&source, &mapping)?)
 }
 
 fn tempfile_dir() -> Result<PathBuf> {
@@ -735,7 +752,7 @@ fn load(
     store: &Store,
     files: &[PathBuf],
     format: Option<InputFormat>,
-    profile: crate::interop::Profile,
+    profile: wasn::interop::Profile,
     out: &mut dyn Write,
 ) -> Result<bool> {
     let show_progress = std::io::stderr().is_terminal();
@@ -746,11 +763,11 @@ fn load(
             Some(f) => f.into(),
             // A profile names its own syntax (the owl profile is Turtle,
             // whatever the extension).
-            None if profile != crate::interop::Profile::Rdf12 => crate::interop::format(profile),
+            None if profile != wasn::interop::Profile::Rdf12 => wasn::interop::format(profile),
             None => format_from_path(path)
-                .ok_or_else(|| crate::store::LoadError::UnknownFormat { path: name.clone() })?,
+                .ok_or_else(|| wasn::store::LoadError::UnknownFormat { path: name.clone() })?,
         };
-        let file = std::fs::File::open(path).map_err(|source| crate::store::LoadError::Io {
+        let file = std::fs::File::open(path).map_err(|source| wasn::store::LoadError::Io {
             path: name.clone(),
             source,
         })?;
@@ -775,7 +792,7 @@ fn load(
             format,
         });
     }
-    let report = store.load_with(sources, |q| crate::interop::import(q, profile))?;
+    let report = store.load_with(sources, |q| wasn::interop::import(q, profile))?;
     writeln!(
         out,
         "loaded {} file(s): {} triples parsed, {} new quads, {} weighted edges",
@@ -796,7 +813,7 @@ fn load(
     Ok(true)
 }
 
-fn print_stats(stats: &crate::store::Stats, out: &mut dyn Write) -> Result<()> {
+fn print_stats(stats: &wasn::store::Stats, out: &mut dyn Write) -> Result<()> {
     writeln!(out, "{} quads in the store", stats.quads)?;
     let mut classes = comfy_table::Table::new();
     classes.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
@@ -873,8 +890,8 @@ pub fn write_results(
     match results {
         QueryResults::Graph(triples) => {
             let mut s = RdfSerializer::from_format(RdfFormat::Turtle)
-                .with_prefix("omrkf", crate::vocab::omrkf::NAMESPACE)?
-                .with_prefix("wasn", crate::vocab::wasn::NAMESPACE)?
+                .with_prefix("omrkf", wasn::vocab::omrkf::NAMESPACE)?
+                .with_prefix("wasn", wasn::vocab::wasn::NAMESPACE)?
                 .for_writer(&mut *out);
             for t in triples {
                 s.serialize_triple(&t?)?;
@@ -925,4 +942,41 @@ pub fn write_results(
         }
     }
     Ok(())
+}
+
+/// The table of `wasn bench tasks`.
+fn tasks_table(rows: &[wasn::workload::tasks::Summary]) -> comfy_table::Table {
+    let mut t = comfy_table::Table::new();
+    t.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
+    t.set_header([
+        "rooms",
+        "p_move",
+        "p_fp",
+        "agent",
+        "success",
+        "95% CI",
+        "cost",
+        "cost/oracle",
+        "epistemic",
+        "FP failures",
+        "p50 ms",
+        "p99 ms",
+    ]);
+    for r in rows {
+        t.add_row([
+            r.cell.rooms.to_string(),
+            format!("{:.1}", r.cell.p_move),
+            format!("{:.1}", r.cell.p_fp),
+            r.agent.to_owned(),
+            format!("{:.2}", r.success),
+            format!("[{:.2}, {:.2}]", r.success_low, r.success_high),
+            format!("{:.1}", r.cost),
+            format!("{:.2}", r.cost_ratio),
+            format!("{:.1}", r.epistemic),
+            r.fp_failures.to_string(),
+            format!("{:.2}", r.latency_p50_ms),
+            format!("{:.2}", r.latency_p99_ms),
+        ]);
+    }
+    t
 }

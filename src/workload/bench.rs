@@ -4,11 +4,15 @@
 //! ratio to a baseline measured in the same run, because this machine is
 //! noisy.
 
+use super::WorkloadError;
+use super::agents::run_engine;
+use super::env::{Dynamics, Env};
+use super::stats::percentile;
+use super::world::{World, WorldParams};
 use crate::algo::activation::{self, Csr, Params, Scratch, Source};
 use crate::engine::{Config, Engine};
-use crate::session::{Request, Session, Status};
+use crate::session::Session;
 use crate::store::{LoadSource, Store};
-use crate::world::{World, WorldParams};
 use oxigraph::io::RdfFormat;
 use petgraph::graph::{Graph, NodeIndex};
 use petgraph::visit::EdgeRef;
@@ -248,9 +252,11 @@ pub struct CycleRow {
     pub snapshot_ms: f64,
 }
 
-/// Runs scripted episodes on a world of `rooms` rooms in an on-disk store
-/// and times each observation cycle (grounding, growth, activation, WTA and
-/// the write-back of the episode graph).
+/// Runs episodes on a world of `rooms` rooms in an on-disk store, through
+/// the same driver as the task benchmark on a world that does not drift
+/// and a perception that does not fail, and times each observation cycle
+/// (grounding, growth, activation, WTA and the write-back of the episode
+/// graph).
 ///
 /// # Errors
 /// Store failures.
@@ -259,7 +265,7 @@ pub fn cycle_row(
     rooms: usize,
     episodes: usize,
     seed: u64,
-) -> Result<CycleRow, Box<dyn std::error::Error>> {
+) -> Result<CycleRow, WorkloadError> {
     cycle_row_with(dir, rooms, episodes, seed, true)
 }
 
@@ -273,7 +279,7 @@ pub fn cycle_row_with(
     episodes: usize,
     seed: u64,
     write_back: bool,
-) -> Result<CycleRow, Box<dyn std::error::Error>> {
+) -> Result<CycleRow, WorkloadError> {
     let world = World::generate(WorldParams::rooms(rooms, seed));
     let store = Store::open(dir)?;
     store.load(vec![LoadSource {
@@ -284,86 +290,34 @@ pub fn cycle_row_with(
     let quads = store.len()?;
     let engine = Engine::new(&store, Config::default())?;
     let mut session = Session::new(engine, write_back)?;
-    let mut rng = ChaCha8Rng::seed_from_u64(seed ^ 0x5eed);
-    let mut cycles = Vec::new();
-    let mut goals = Vec::new();
+    let recorded: Vec<usize> = world.objects.iter().map(|o| o.furniture).collect();
+    let truthful = Dynamics {
+        p_move: 0.0,
+        p_fp: 0.0,
+        miss: 0.0,
+        budget: 10,
+        ..Dynamics::default()
+    };
+    let (mut cycles, mut goals) = (Vec::new(), Vec::new());
     let mut snapshot_ms = 0.0;
-    // What the robot sees at a node: the objects on the furniture near it.
-    let seen_at = |node: usize| -> Vec<String> {
-        world
-            .furniture
-            .iter()
-            .filter(|f| f.node == node)
-            .flat_map(|f| f.objects.iter().map(|&o| World::object_iri(o)))
-            .collect()
-    };
-    let node_of = |iri: &str| -> Option<usize> {
-        iri.strip_prefix(&World::node_iri(0)[..World::node_iri(0).len() - 1])
-            .and_then(|n| n.parse().ok())
-    };
     for e in 0..episodes.max(1) {
-        let target = rng.random_range(0..world.objects.len().max(1));
-        let room = world.furniture[world.objects[target].furniture].room;
-        // Start a few rooms away, as a robot sent on an errand does.
-        let start_room = room.saturating_sub(rng.random_range(1..=3));
-        let mut at = world.rooms[start_room][0];
-        let t = Instant::now();
-        let first = session.handle(&Request::Goal {
-            target: World::object_iri(target),
-            action: None,
-            at: Some(World::node_iri(at)),
-            objects: seen_at(at),
-            features: Vec::new(),
-        })?;
-        let took = t.elapsed().as_secs_f64() * 1e3;
+        let mut env = Env::new(&world, &recorded, truthful, seed ^ 0x5eed ^ e as u64);
+        let r = run_engine(&mut session, &mut env)?;
+        // [goal, observations…, outcome]
+        let (goal, rest) = r.latencies_ms.split_first().unwrap_or((&0.0, &[]));
         if e == 0 {
-            snapshot_ms = took;
+            snapshot_ms = *goal;
         } else {
-            goals.push(took);
+            goals.push(*goal);
         }
-        let mut step = first;
-        for _ in 0..10 {
-            if step.status != Status::Searching {
-                break;
-            }
-            let rec = step
-                .step
-                .as_ref()
-                .and_then(|s| s.recommendation.clone())
-                .ok_or("searching without a recommendation")?;
-            if rec.action == crate::vocab::omrkf::GOTO {
-                if let Some(n) = node_of(rec.target.as_str()) {
-                    at = n;
-                }
-            }
-            let request = Request::Observe {
-                at: Some(World::node_iri(at)),
-                objects: seen_at(at),
-                features: Vec::new(),
-            };
-            let t = Instant::now();
-            step = session.handle(&request)?;
-            cycles.push(t.elapsed().as_secs_f64() * 1e3);
-        }
-        session.handle(&Request::Outcome {
-            success: step.status == Status::GoalReached,
-        })?;
+        cycles.extend_from_slice(&rest[..rest.len().saturating_sub(1)]);
     }
-    cycles.sort_by(f64::total_cmp);
-    goals.sort_by(f64::total_cmp);
-    let pct = |v: &[f64], p: f64| {
-        if v.is_empty() {
-            0.0
-        } else {
-            v[((v.len() - 1) as f64 * p).round() as usize]
-        }
-    };
     Ok(CycleRow {
         quads,
         cycles: cycles.len(),
-        p50_ms: pct(&cycles, 0.5),
-        p99_ms: pct(&cycles, 0.99),
-        goal_p50_ms: pct(&goals, 0.5),
+        p50_ms: percentile(&mut cycles, 0.5),
+        p99_ms: percentile(&mut cycles, 0.99),
+        goal_p50_ms: percentile(&mut goals, 0.5),
         snapshot_ms,
     })
 }
@@ -386,10 +340,7 @@ pub struct LoadRow {
 ///
 /// # Errors
 /// Store or IO failures.
-pub fn load_row(
-    dir: &std::path::Path,
-    rooms: usize,
-) -> Result<LoadRow, Box<dyn std::error::Error>> {
+pub fn load_row(dir: &std::path::Path, rooms: usize) -> Result<LoadRow, WorkloadError> {
     let file = dir.join("world.ttl");
     std::fs::write(
         &file,
@@ -404,13 +355,17 @@ pub fn load_row(
     }])?;
     let wasn_s = t.elapsed().as_secs_f64();
     let t = Instant::now();
-    let theirs = oxigraph::store::Store::open(dir.join("oxigraph"))?;
+    let baseline = |e: Box<dyn std::error::Error + Send + Sync>| WorkloadError::Baseline(e);
+    let theirs =
+        oxigraph::store::Store::open(dir.join("oxigraph")).map_err(|e| baseline(e.into()))?;
     let mut loader = theirs.bulk_loader();
-    loader.load_from_reader(
-        oxigraph::io::RdfParser::from_format(RdfFormat::Turtle),
-        std::io::BufReader::new(std::fs::File::open(&file)?),
-    )?;
-    loader.commit()?;
+    loader
+        .load_from_reader(
+            oxigraph::io::RdfParser::from_format(RdfFormat::Turtle),
+            std::io::BufReader::new(std::fs::File::open(&file)?),
+        )
+        .map_err(|e| baseline(e.into()))?;
+    loader.commit().map_err(|e| baseline(e.into()))?;
     let oxigraph_s = t.elapsed().as_secs_f64();
     Ok(LoadRow {
         quads: report.quads,

@@ -1,144 +1,17 @@
-//! `wasn bench tasks`: the grid of simulator cells, its table, CSV/JSON and
-//! SVG plots. Formatting and plotting only; the simulation is `sim`.
+//! The files of a `wasn bench tasks` run: CSV, JSON and SVG plots.
+//! Formatting and plotting only; the simulation is `tasks.rs`.
 
-use crate::sim::{Cell, Dynamics, Summary, run_cell};
+use super::WorkloadError;
+use super::tasks::{Grid, Summary};
 use plotters::prelude::*;
 use std::io::Write;
 use std::path::Path;
-
-/// The grid of a run.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct Grid {
-    /// World sizes in rooms.
-    pub rooms: Vec<usize>,
-    /// Move probabilities.
-    pub p_move: Vec<f64>,
-    /// False-positive probabilities.
-    pub p_fp: Vec<f64>,
-    /// Episodes per cell.
-    pub episodes: usize,
-    /// Seed.
-    pub seed: u64,
-}
-
-impl Grid {
-    /// The full grid.
-    #[must_use]
-    pub fn full(seed: u64) -> Self {
-        Self {
-            rooms: vec![8, 40],
-            p_move: vec![0.0, 0.3, 0.6],
-            p_fp: vec![0.0, 0.1, 0.2, 0.4],
-            episodes: 60,
-            seed,
-        }
-    }
-
-    /// A run under a minute.
-    #[must_use]
-    pub fn quick(seed: u64) -> Self {
-        Self {
-            rooms: vec![8],
-            p_move: vec![0.3],
-            p_fp: vec![0.0, 0.2, 0.4],
-            episodes: 20,
-            seed,
-        }
-    }
-
-    /// Every cell.
-    #[must_use]
-    pub fn cells(&self) -> Vec<Cell> {
-        let mut out = Vec::new();
-        for &rooms in &self.rooms {
-            for &p_move in &self.p_move {
-                for &p_fp in &self.p_fp {
-                    out.push(Cell {
-                        rooms,
-                        p_move,
-                        p_fp,
-                    });
-                }
-            }
-        }
-        out
-    }
-}
-
-/// Runs the grid with a progress bar.
-///
-/// # Errors
-/// Simulation failures.
-pub fn run(grid: &Grid, dynamics: Dynamics, progress: bool) -> Result<Vec<Summary>, String> {
-    let cells = grid.cells();
-    let bar = if progress {
-        indicatif::ProgressBar::new(cells.len() as u64)
-    } else {
-        indicatif::ProgressBar::hidden()
-    };
-    let mut all = Vec::new();
-    for cell in &cells {
-        bar.set_message(format!(
-            "rooms {} p_move {} p_fp {}",
-            cell.rooms, cell.p_move, cell.p_fp
-        ));
-        // One world per size and the same episode seeds in every cell, so
-        // cells differ only in their rates (common random numbers).
-        all.extend(run_cell(
-            *cell,
-            grid.episodes,
-            grid.seed.wrapping_add(cell.rooms as u64),
-            dynamics,
-        )?);
-        bar.inc(1);
-    }
-    bar.finish_and_clear();
-    Ok(all)
-}
-
-/// The printed table.
-#[must_use]
-pub fn table(rows: &[Summary]) -> comfy_table::Table {
-    let mut t = comfy_table::Table::new();
-    t.load_preset(comfy_table::presets::UTF8_BORDERS_ONLY);
-    t.set_header([
-        "rooms",
-        "p_move",
-        "p_fp",
-        "agent",
-        "success",
-        "95% CI",
-        "cost",
-        "cost/oracle",
-        "epistemic",
-        "FP failures",
-        "p50 ms",
-        "p99 ms",
-    ]);
-    for r in rows {
-        t.add_row([
-            r.cell.rooms.to_string(),
-            format!("{:.1}", r.cell.p_move),
-            format!("{:.1}", r.cell.p_fp),
-            r.agent.to_owned(),
-            format!("{:.2}", r.success),
-            format!("[{:.2}, {:.2}]", r.success_low, r.success_high),
-            format!("{:.1}", r.cost),
-            format!("{:.2}", r.cost_ratio),
-            format!("{:.1}", r.epistemic),
-            r.fp_failures.to_string(),
-            format!("{:.2}", r.latency_p50_ms),
-            format!("{:.2}", r.latency_p99_ms),
-        ]);
-    }
-    t
-}
 
 /// Writes `results.csv`, `results.json` and the SVG plots into `dir`.
 ///
 /// # Errors
 /// IO or plotting failures.
-pub fn write(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), Box<dyn std::error::Error>> {
+pub fn write(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), WorkloadError> {
     std::fs::create_dir_all(dir)?;
     let mut csv = std::io::BufWriter::new(std::fs::File::create(dir.join("results.csv"))?);
     writeln!(
@@ -180,7 +53,8 @@ pub fn write(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), Box<dyn st
         rows.iter()
             .filter(|r| r.cell.rooms == rooms && r.cell.p_move == mid_move)
             .map(|r| (r.agent, r.cell.p_fp, r.success)),
-    )?;
+    )
+    .map_err(WorkloadError::Plot)?;
     line_plot(
         &dir.join("success_vs_move.svg"),
         &format!("success vs move probability ({rooms} rooms, p_fp {mid_fp})"),
@@ -188,7 +62,8 @@ pub fn write(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), Box<dyn st
         rows.iter()
             .filter(|r| r.cell.rooms == rooms && r.cell.p_fp == mid_fp)
             .map(|r| (r.agent, r.cell.p_move, r.success)),
-    )?;
+    )
+    .map_err(WorkloadError::Plot)?;
     line_plot(
         &dir.join("cost_ratio.svg"),
         &format!("cost / oracle vs false-positive rate ({rooms} rooms, p_move {mid_move})"),
@@ -196,7 +71,8 @@ pub fn write(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), Box<dyn st
         rows.iter()
             .filter(|r| r.cell.rooms == rooms && r.cell.p_move == mid_move)
             .map(|r| (r.agent, r.cell.p_fp, r.cost_ratio)),
-    )?;
+    )
+    .map_err(WorkloadError::Plot)?;
     // Learning curve: cumulative success over episodes, dummy vs learning.
     let curve = |agent: &str| -> Vec<(f64, f64)> {
         let mut sums: Vec<(usize, usize)> = Vec::new();
@@ -242,7 +118,8 @@ pub fn write(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), Box<dyn st
         &format!("success over episodes, 10-episode window ({rooms} rooms, all cells)"),
         "episode",
         points.into_iter(),
-    )?;
+    )
+    .map_err(WorkloadError::Plot)?;
     Ok(())
 }
 
@@ -251,7 +128,7 @@ fn line_plot<'a>(
     title: &str,
     x_label: &str,
     points: impl Iterator<Item = (&'a str, f64, f64)>,
-) -> Result<(), Box<dyn std::error::Error>> {
+) -> Result<(), Box<dyn std::error::Error + Send + Sync>> {
     let mut series: Vec<(&str, Vec<(f64, f64)>)> = Vec::new();
     for (agent, x, y) in points {
         match series.iter_mut().find(|s| s.0 == agent) {

@@ -1,9 +1,9 @@
 //! Human-readable transcripts of session responses (`wasn replay`,
 //! `wasn recommend`). Formatting only.
 
-use crate::vocab::short;
-use crate::session::Response;
 use std::io::Write;
+use wasn::session::Response;
+use wasn::vocab::short;
 
 /// Writes one response: the request that caused it, the recommendation and
 /// its explanation.
@@ -38,7 +38,9 @@ pub fn write_response(
         writeln!(out, "    why: {}", shorten_all(&x.reason))?;
         for g in &x.grounding {
             let what = match (&g.matched, g.via) {
-                (Some(m), via) => format!("matched {} via {via} (SIM {:.2})", short(m.as_str()), g.sim),
+                (Some(m), via) => {
+                    format!("matched {} via {via} (SIM {:.2})", short(m.as_str()), g.sim)
+                }
                 (None, via) => via.to_string(),
             };
             writeln!(out, "    input {}: {what}", shorten_all(&g.input))?;
@@ -65,7 +67,9 @@ pub fn write_response(
                 "    dummy {} for {} (winner {}): {}",
                 short(d.iri.as_str()),
                 shorten_all(&d.input),
-                d.winner.as_ref().map_or_else(|| "none".into(), |w| short(w.as_str())),
+                d.winner
+                    .as_ref()
+                    .map_or_else(|| "none".into(), |w| short(w.as_str())),
                 d.status
             )?;
         }

@@ -1,0 +1,50 @@
+//! Workloads: the seeded household generator, the incomplete-knowledge
+//! simulator and its agents, the task benchmark grid and its reports, and
+//! the measurements behind `wasn bench`. Behind the `workload` cargo
+//! feature, so a program using wasn as a library does not compile them.
+//!
+//! Architecture invariant: engine agents reach the engine through the
+//! session protocol only, as a robot would; everything is seeded, so the
+//! same seed gives the same table (latencies aside).
+
+pub mod agents;
+pub mod bench;
+pub mod env;
+pub mod report;
+pub mod stats;
+pub mod tasks;
+pub mod world;
+
+use crate::engine::EngineError;
+use crate::session::SessionError;
+use crate::store::StoreError;
+
+/// Errors of a workload run.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum WorkloadError {
+    /// The store failed.
+    #[error(transparent)]
+    Store(#[from] StoreError),
+    /// The engine refused (a bug: workloads send known IRIs only).
+    #[error(transparent)]
+    Engine(#[from] EngineError),
+    /// A session request was refused.
+    #[error(transparent)]
+    Session(#[from] SessionError),
+    /// The engine broke the protocol.
+    #[error("protocol violation: {0}")]
+    Protocol(&'static str),
+    /// Writing results failed.
+    #[error(transparent)]
+    Io(#[from] std::io::Error),
+    /// Writing JSON results failed.
+    #[error(transparent)]
+    Json(#[from] serde_json::Error),
+    /// The oxigraph bulk loader, the load benchmark's baseline, failed.
+    #[error("the oxigraph baseline failed: {0}")]
+    Baseline(#[source] Box<dyn std::error::Error + Send + Sync>),
+    /// Drawing a plot failed.
+    #[error("plotting failed: {0}")]
+    Plot(#[source] Box<dyn std::error::Error + Send + Sync>),
+}
