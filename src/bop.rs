@@ -8,7 +8,7 @@
 
 use crate::activation::Csr;
 use crate::model::{NodeClass, Weight};
-use crate::store::CoupledAction;
+use crate::model::CoupledAction;
 use oxigraph::model::NamedNode;
 use std::collections::{HashMap, HashSet};
 

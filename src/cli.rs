@@ -1,7 +1,7 @@
 //! The `wasn` command line: flags parsed into plain data by clap, then
 //! handed to library calls. No logic of its own beyond formatting.
 
-use crate::store::{ExportFormat, LoadSource, Store, format_from_path};
+use crate::store::{ExportFormat, LoadSource, ParseMode, Store, format_from_path};
 use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use oxigraph::io::{RdfFormat, RdfSerializer};
@@ -63,8 +63,8 @@ pub enum Command {
     Export {
         /// The syntax: turtle and ntriples write the knowledge base (default
         /// graph), trig and nquads every graph but the ontology.
-        #[arg(long, value_enum, default_value_t = ExportFormat::Turtle)]
-        format: ExportFormat,
+        #[arg(long, value_enum, default_value_t = ExportSyntax::Turtle)]
+        format: ExportSyntax,
         /// The output file (standard output when absent).
         #[arg(short, long)]
         output: Option<PathBuf>,
@@ -285,6 +285,31 @@ impl From<InputFormat> for RdfFormat {
     }
 }
 
+/// Export syntaxes: the flag's face of [`ExportFormat`], which the library
+/// keeps free of clap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExportSyntax {
+    /// Turtle 1.2 (default graph).
+    Turtle,
+    /// TriG 1.2 (all graphs).
+    Trig,
+    /// N-Quads 1.2 (all graphs).
+    Nquads,
+    /// N-Triples 1.2 (default graph).
+    Ntriples,
+}
+
+impl From<ExportSyntax> for ExportFormat {
+    fn from(f: ExportSyntax) -> Self {
+        match f {
+            ExportSyntax::Turtle => Self::Turtle,
+            ExportSyntax::Trig => Self::Trig,
+            ExportSyntax::Nquads => Self::Nquads,
+            ExportSyntax::Ntriples => Self::Ntriples,
+        }
+    }
+}
+
 /// Query result formats.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ResultFormat {
@@ -398,7 +423,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         } => {
             let write = |w: &mut dyn Write| -> Result<()> {
                 if profile == crate::interop::Profile::Rdf12 {
-                    store.export(format, w)?;
+                    store.export(format.into(), w)?;
                 } else {
                     let quads = store.default_graph_quads(None, None, None)?;
                     crate::interop::export(&quads, profile, w)?;
@@ -675,44 +700,27 @@ fn import_map(
     file: &std::path::Path,
     mapping: Option<&std::path::Path>,
 ) -> Result<(String, crate::import_map::MapReport)> {
-    let parse =
-        |name: &str, bytes: &[u8], format: RdfFormat| -> Result<Vec<oxigraph::model::Quad>> {
-            // Lenient: published maps carry build-time placeholders in IRIs
-            // they do not use (KnowRob: `file://@OWL_PATH_PREFIX@/…` imports);
-            // only mapped individuals and relations reach the store.
-            oxigraph::io::RdfParser::from_format(format)
-                .lenient()
-                .for_slice(bytes)
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| anyhow::anyhow!("{name}: {e}"))
-        };
+    // Lenient: published maps carry build-time placeholders in IRIs they do
+    // not use (KnowRob: `file://@OWL_PATH_PREFIX@/…` imports); only mapped
+    // individuals and relations reach the store.
     let name = file.display().to_string();
     let format = format_from_path(file)
         .ok_or_else(|| crate::store::LoadError::UnknownFormat { path: name.clone() })?;
     let bytes = std::fs::read(file).with_context(|| format!("cannot read {name}"))?;
     let source = if format == RdfFormat::RdfXml {
         let text = String::from_utf8_lossy(&bytes);
-        parse(
-            &name,
-            crate::import_map::normalise_xml_entities(&text).as_bytes(),
-            format,
-        )?
+        let normalised = crate::import_map::normalise_xml_entities(&text);
+        crate::store::parse_slice(&name, normalised.as_bytes(), format, ParseMode::Lenient)?
     } else {
-        parse(&name, &bytes, format)?
+        crate::store::parse_slice(&name, &bytes, format, ParseMode::Lenient)?
     };
     let mapping = match mapping {
-        Some(m) => {
-            let n = m.display().to_string();
-            parse(
-                &n,
-                &std::fs::read(m).with_context(|| format!("cannot read {n}"))?,
-                RdfFormat::Turtle,
-            )?
-        }
-        None => parse(
+        Some(m) => crate::store::parse_file(m, RdfFormat::Turtle, ParseMode::Lenient)?,
+        None => crate::store::parse_slice(
             "knowrob-mapping.ttl",
             crate::vocab::KNOWROB_MAPPING_TTL.as_bytes(),
             RdfFormat::Turtle,
+            ParseMode::Lenient,
         )?,
     };
     Ok(crate::import_map::import_map(&source, &mapping)?)

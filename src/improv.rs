@@ -11,8 +11,10 @@ use crate::activation::{self, Csr, Params, ParamsError, Scratch, Source};
 use crate::bop::{Bop, Edge, EdgeKind, Node, NodeId, Roles};
 use crate::learning;
 use crate::matching;
-use crate::model::{NodeClass, Weight};
-use crate::store::{CoupledAction, Neighbour, RelationSchema, Store, StoreError, WeightUpdate};
+use crate::model::{
+    ClassIndex, CoupledAction, Neighbour, NodeClass, RelationSchema, Weight, WeightUpdate,
+};
+use crate::store::{Store, StoreError};
 use crate::vocab::{omrkf, wasn};
 use oxigraph::model::{NamedNode, Triple};
 use std::collections::{BTreeMap, HashMap, HashSet};
@@ -404,7 +406,7 @@ pub struct Engine<'s> {
     store: &'s Store,
     config: Config,
     schema: RelationSchema,
-    classes: crate::store::ClassIndex,
+    classes: ClassIndex,
     epistemic: HashMap<NamedNode, bool>,
     snapshot: Option<Snapshot>,
     neighbours: HashMap<NamedNode, Vec<Neighbour>>,

@@ -66,7 +66,7 @@ fn every_declared_term_has_a_label_and_a_comment() {
 #[test]
 fn every_query_file_parses_and_is_embedded() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("queries");
-    let embedded: BTreeSet<&str> = wasn::store::queries::ALL.iter().map(|(n, _)| *n).collect();
+    let embedded: BTreeSet<&str> = wasn::store::Query::ALL.iter().map(|q| q.file()).collect();
     let mut on_disk = BTreeSet::new();
     for entry in std::fs::read_dir(dir).unwrap() {
         let path = entry.unwrap().path();
@@ -86,5 +86,5 @@ fn every_query_file_parses_and_is_embedded() {
         on_disk.insert(name);
     }
     let on_disk: BTreeSet<&str> = on_disk.iter().map(String::as_str).collect();
-    assert_eq!(on_disk, embedded, "queries/ and store::queries::ALL differ");
+    assert_eq!(on_disk, embedded, "queries/ and store::Query::ALL differ");
 }

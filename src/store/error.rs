@@ -1,0 +1,212 @@
+//! The errors of the store boundary: [`StoreError`] for every store call,
+//! [`LoadError`] for a refused load.
+//!
+//! Causes are kept as `#[source]`, never flattened into strings, and parse
+//! errors keep their position (`path:line:col: message`). This module does
+//! no IO.
+
+use super::Query;
+use crate::model::WeightError;
+use oxigraph::io::RdfParseError;
+use oxigraph::sparql::{QueryEvaluationError, SparqlSyntaxError, UpdateEvaluationError};
+use oxigraph::store::StorageError;
+use std::path::PathBuf;
+
+/// Errors of the store boundary.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum StoreError {
+    /// Another process holds the store.
+    #[error("the store {path} is in use by another process (close it, or pass another --store)")]
+    Locked {
+        /// The store directory.
+        path: PathBuf,
+    },
+    /// The store could not be opened.
+    #[error("cannot open the store {path}")]
+    Open {
+        /// The store directory.
+        path: PathBuf,
+        /// The cause.
+        #[source]
+        source: StorageError,
+    },
+    /// A storage failure.
+    #[error("storage error")]
+    Storage(#[from] StorageError),
+    /// A SPARQL query or update that does not parse; the message starts
+    /// with the position (`error at LINE:COLUMN`).
+    #[error("invalid SPARQL: {}", shorten_syntax(.0))]
+    Syntax(SparqlSyntaxError),
+    /// A query that failed to evaluate.
+    #[error("query evaluation failed")]
+    Query(#[from] QueryEvaluationError),
+    /// An update that failed to evaluate.
+    #[error("update failed")]
+    Update(#[from] UpdateEvaluationError),
+    /// A file could not be read or written.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A load that was refused; the store is unchanged.
+    #[error(transparent)]
+    Load(#[from] LoadError),
+    /// A term the knowledge base does not know.
+    #[error("unknown IRI <{0}>: it appears in no triple of the knowledge base")]
+    UnknownIri(String),
+    /// A weight out of \[0,1\] stored in the knowledge base.
+    #[error("invalid weight on {triple}: {source}")]
+    Weight {
+        /// The weighted triple.
+        triple: String,
+        /// The cause.
+        #[source]
+        source: WeightError,
+    },
+    /// A result of the wrong shape from a named query (a bug in `queries/`).
+    #[error("query {0} returned an unexpected result form")]
+    Shape(Query),
+}
+
+impl From<SparqlSyntaxError> for StoreError {
+    fn from(e: SparqlSyntaxError) -> Self {
+        Self::Syntax(e)
+    }
+}
+
+/// Why a load was refused. The store is left exactly as it was.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum LoadError {
+    /// A syntax error with its position (1-based line and column).
+    #[error("{path}:{line}:{column}: {message}")]
+    Syntax {
+        /// The file.
+        path: String,
+        /// Line, 1-based.
+        line: u64,
+        /// Column, 1-based.
+        column: u64,
+        /// The parser's message.
+        message: String,
+    },
+    /// A parse failure without a position.
+    #[error("{path}: {message}")]
+    Parse {
+        /// The file.
+        path: String,
+        /// The parser's message.
+        message: String,
+    },
+    /// A `wasn:weight` that is not a number in \[0,1\].
+    #[error("{path}: invalid weight on {triple}")]
+    Weight {
+        /// The file.
+        path: String,
+        /// The weight triple.
+        triple: String,
+        /// The cause.
+        #[source]
+        source: WeightError,
+    },
+    /// A file whose format cannot be told from its name.
+    #[error("{path}: unknown RDF format (use a known extension or --format)")]
+    UnknownFormat {
+        /// The file.
+        path: String,
+    },
+    /// A file that cannot be read.
+    #[error("{path}: {source}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+}
+
+impl LoadError {
+    /// The error of a parser reading `path`, with its 1-based position when
+    /// the parser gives one.
+    pub(crate) fn from_parse(path: &str, e: RdfParseError) -> Self {
+        match e {
+            RdfParseError::Syntax(e) => match e.location() {
+                Some(range) => Self::Syntax {
+                    path: path.to_owned(),
+                    line: range.start.line + 1,
+                    column: range.start.column + 1,
+                    message: syntax_message(&e.to_string()),
+                },
+                None => Self::Parse {
+                    path: path.to_owned(),
+                    message: e.to_string(),
+                },
+            },
+            RdfParseError::Io(source) => Self::Io {
+                path: path.to_owned(),
+                source,
+            },
+        }
+    }
+}
+
+/// The parser lists every token it expected; keep the position and the
+/// first few.
+fn shorten_syntax(e: &SparqlSyntaxError) -> String {
+    let text = e.to_string();
+    let one_line = text.replace('\n', " ");
+    if one_line.chars().count() > 200 {
+        let cut: String = one_line.chars().take(200).collect();
+        format!("{cut}…")
+    } else {
+        one_line
+    }
+}
+
+/// Drops the parser's own "at line … column …" prefix: the error prints
+/// `path:line:col:` itself.
+fn syntax_message(text: &str) -> String {
+    match text.split_once(": ") {
+        Some((head, rest)) if head.contains("line") => rest.to_owned(),
+        _ => text.to_owned(),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_syntax_error_prints_path_line_and_column_once() {
+        let e = oxigraph::io::RdfParser::from_format(oxigraph::io::RdfFormat::Turtle)
+            .for_slice(b"<http://a> <http://b> <http://c> .\n<http://a> <http://b> .\n")
+            .find_map(Result::err)
+            .map(|e| LoadError::from_parse("kb.ttl", e.into()));
+        let Some(e @ LoadError::Syntax { line: 2, .. }) = e else {
+            panic!("expected a syntax error on line 2, got {e:?}");
+        };
+        let text = e.to_string();
+        assert!(text.starts_with("kb.ttl:2:"), "{text}");
+        assert!(!text.contains("line"), "the parser's own prefix is dropped: {text}");
+    }
+
+    #[test]
+    fn a_long_sparql_error_is_one_shortened_line() {
+        let e = oxigraph::sparql::SparqlEvaluator::new()
+            .parse_query("SELECT * WHERE { ?s ?p }")
+            .err();
+        let Some(e) = e else {
+            panic!("the query must not parse");
+        };
+        let text = StoreError::from(e).to_string();
+        assert!(text.starts_with("invalid SPARQL: error at 1:"), "{text}");
+        assert!(!text.contains('\n'));
+        assert!(text.chars().count() <= "invalid SPARQL: ".len() + 201);
+    }
+}

@@ -1,0 +1,214 @@
+//! What users run and take out: their SPARQL queries and updates, exports
+//! in the RDF 1.2 syntaxes, and the canonical dump tests compare.
+//!
+//! Architecture invariant: the user's text is parsed as given, with the
+//! [`PREFIXES`](super::PREFIXES) predeclared; nothing is added to it. The
+//! ontology graph never leaves through an export (every store recreates it).
+//! No command-line type lives here: the binary maps its flags onto
+//! [`ExportFormat`].
+
+use super::queries::{PREFIXES, evaluator};
+use super::{ONTOLOGY_GRAPH, Store, StoreError};
+use oxigraph::io::{RdfFormat, RdfSerializer};
+use oxigraph::model::{GraphName, GraphNameRef};
+use oxigraph::sparql::QueryResults;
+use std::fmt;
+use std::io::Write;
+use std::str::FromStr;
+
+/// An export syntax.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ExportFormat {
+    /// Turtle 1.2 (default graph).
+    Turtle,
+    /// TriG 1.2 (all graphs).
+    Trig,
+    /// N-Quads 1.2 (all graphs).
+    Nquads,
+    /// N-Triples 1.2 (default graph).
+    Ntriples,
+}
+
+impl ExportFormat {
+    /// Every export syntax.
+    pub const ALL: [Self; 4] = [Self::Turtle, Self::Trig, Self::Nquads, Self::Ntriples];
+
+    /// The name users type (`turtle`, `trig`, `nquads`, `ntriples`).
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Turtle => "turtle",
+            Self::Trig => "trig",
+            Self::Nquads => "nquads",
+            Self::Ntriples => "ntriples",
+        }
+    }
+
+    /// The RDF syntax written.
+    #[must_use]
+    pub const fn rdf_format(self) -> RdfFormat {
+        match self {
+            Self::Turtle => RdfFormat::Turtle,
+            Self::Trig => RdfFormat::TriG,
+            Self::Nquads => RdfFormat::NQuads,
+            Self::Ntriples => RdfFormat::NTriples,
+        }
+    }
+
+    /// Whether the syntax carries named graphs (TriG, N-Quads) or only the
+    /// default graph (Turtle, N-Triples).
+    #[must_use]
+    pub const fn has_graphs(self) -> bool {
+        matches!(self, Self::Trig | Self::Nquads)
+    }
+}
+
+impl fmt::Display for ExportFormat {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+/// A name that is no [`ExportFormat`].
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown export format {0:?} (expected turtle, trig, nquads or ntriples)")]
+pub struct UnknownExportFormat(pub String);
+
+impl FromStr for ExportFormat {
+    type Err = UnknownExportFormat;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL
+            .into_iter()
+            .find(|f| f.name().eq_ignore_ascii_case(s))
+            .ok_or_else(|| UnknownExportFormat(s.to_owned()))
+    }
+}
+
+impl Store {
+    /// Runs a user's SPARQL query. The default graph is the knowledge base
+    /// plus the ontology graph, or every graph with `union`.
+    ///
+    /// # Errors
+    /// Syntax errors carry the position.
+    pub fn query(&self, text: &str, union: bool) -> Result<QueryResults<'static>, StoreError> {
+        let mut prepared = evaluator().parse_query(text)?;
+        if union {
+            prepared.dataset_mut().set_default_graph_as_union();
+        } else {
+            prepared.dataset_mut().set_default_graph(vec![
+                GraphName::DefaultGraph,
+                ONTOLOGY_GRAPH.into_owned().into(),
+            ]);
+        }
+        Ok(prepared.on_store(&self.inner).execute()?)
+    }
+
+    /// Runs a SPARQL update atomically.
+    ///
+    /// # Errors
+    /// Syntax errors carry the position; a failing update changes nothing.
+    pub fn update(&self, text: &str) -> Result<(), StoreError> {
+        evaluator()
+            .parse_update(text)?
+            .on_store(&self.inner)
+            .execute()?;
+        Ok(())
+    }
+
+    /// Writes the store. Turtle and N-Triples write the default graph (the
+    /// knowledge base); TriG and N-Quads write every graph but the ontology
+    /// graph, which every store recreates itself.
+    ///
+    /// # Errors
+    /// On IO or storage failures.
+    pub fn export(&self, format: ExportFormat, writer: impl Write) -> Result<(), StoreError> {
+        let io = |source: std::io::Error| StoreError::Io {
+            path: "export".to_owned(),
+            source,
+        };
+        let mut serializer = RdfSerializer::from_format(format.rdf_format());
+        for (prefix, iri) in PREFIXES {
+            serializer = serializer
+                .with_prefix(*prefix, *iri)
+                .expect("static prefixes are valid");
+        }
+        if !format.has_graphs() {
+            self.inner
+                .dump_graph_to_writer(GraphNameRef::DefaultGraph, serializer, writer)
+                .map_err(|e| io(e.into()))?;
+            return Ok(());
+        }
+        let mut w = serializer.for_writer(writer);
+        for quad in self.inner.iter() {
+            let quad = quad?;
+            if quad.graph_name.as_ref() != GraphNameRef::NamedNode(ONTOLOGY_GRAPH) {
+                w.serialize_quad(&quad).map_err(io)?;
+            }
+        }
+        w.finish().map_err(io)?;
+        Ok(())
+    }
+
+    /// Every quad in N-Quads, sorted: a byte-comparable snapshot for tests
+    /// that check a failed operation left the store as it was.
+    ///
+    /// # Errors
+    /// On storage failures.
+    pub fn canonical_dump(&self) -> Result<String, StoreError> {
+        let mut lines = self
+            .inner
+            .iter()
+            .map(|q| q.map(|q| q.to_string()))
+            .collect::<Result<Vec<_>, _>>()?;
+        lines.sort();
+        Ok(lines.join(" .\n"))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn format_names_round_trip() {
+        for f in ExportFormat::ALL {
+            assert_eq!(f.name().parse::<ExportFormat>(), Ok(f));
+        }
+        assert!("rdfxml".parse::<ExportFormat>().is_err());
+    }
+
+    #[test]
+    fn an_export_leaves_the_ontology_out_and_reloads() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        store.load_turtle(
+            "kb.ttl",
+            "@prefix t: <http://example.org/t#> . @prefix wasn: <https://w3id.org/wasn#> .\n\
+             t:a <https://w3id.org/wasn/omrkf#on> t:b ~ t:r {| wasn:weight 0.4 |} .\n",
+        )?;
+        for format in ExportFormat::ALL {
+            let mut out = Vec::new();
+            store.export(format, &mut out)?;
+            let again = Store::in_memory()?;
+            again.load(vec![super::super::LoadSource {
+                name: format!("export.{format}"),
+                reader: Box::new(out.as_slice()),
+                format: format.rdf_format(),
+            }])?;
+            let sorted = |s: &Store| -> Result<Vec<String>, StoreError> {
+                let mut quads: Vec<String> = s
+                    .default_graph_quads(None, None, None)?
+                    .iter()
+                    .map(ToString::to_string)
+                    .collect();
+                quads.sort();
+                Ok(quads)
+            };
+            assert_eq!(sorted(&again)?, sorted(&store)?, "{format}");
+            // A leaked ontology graph would come back with its blank nodes
+            // renamed: more quads.
+            assert_eq!(again.len()?, store.len()?, "{format}");
+        }
+        Ok(())
+    }
+}

@@ -1,0 +1,305 @@
+//! Loading RDF: parsing with positions kept in errors, weight validation,
+//! and the one atomic write of a load.
+//!
+//! Architecture invariant: a load writes every file or nothing. Every file
+//! is parsed and every `wasn:weight` validated before the first quad is
+//! written, and the write is one bulk load, ingested at commit only.
+
+use super::{LoadError, Store, StoreError};
+use crate::model::Weight;
+use crate::vocab::wasn;
+use oxigraph::io::{RdfFormat, RdfParser};
+use oxigraph::model::vocab::rdf;
+use oxigraph::model::{NamedOrBlankNode, Quad, Term, Triple};
+use std::collections::{BTreeMap, HashMap};
+use std::io::Read;
+use std::path::Path;
+
+/// One input of a load: a name for messages, the bytes, the format.
+pub struct LoadSource<'a> {
+    /// The file name (or `-`), used in error messages and as base IRI.
+    pub name: String,
+    /// The bytes.
+    pub reader: Box<dyn Read + 'a>,
+    /// The syntax.
+    pub format: RdfFormat,
+}
+
+/// What a load added.
+#[derive(Debug, Clone, Default, serde::Serialize)]
+pub struct LoadReport {
+    /// Quads parsed (duplicates of stored quads included).
+    pub quads: usize,
+    /// Quads in the store before and after.
+    pub before: usize,
+    /// Quads in the store after the load.
+    pub after: usize,
+    /// `wasn:weight` annotations.
+    pub weighted_edges: usize,
+    /// Individuals per class (`rdf:type` objects), as parsed.
+    pub individuals_per_class: BTreeMap<String, usize>,
+}
+
+/// How strictly [`parse_slice`] and [`parse_file`] read their input.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum ParseMode {
+    /// Every syntax error is an error.
+    Strict,
+    /// Malformed IRIs and literals are accepted as they are: published maps
+    /// carry build-time placeholders in IRIs they never use (KnowRob:
+    /// `file://@OWL_PATH_PREFIX@/…` imports).
+    Lenient,
+}
+
+impl Store {
+    /// Loads files in one transaction: every file parses and every weight is
+    /// valid, or nothing is written.
+    ///
+    /// Blank nodes are renamed per file so two files never share one.
+    ///
+    /// # Errors
+    /// [`LoadError`] naming the file (and line and column for syntax errors).
+    pub fn load(&self, sources: Vec<LoadSource<'_>>) -> Result<LoadReport, StoreError> {
+        self.load_with(sources, |q| q)
+    }
+
+    /// [`Store::load`], with each file's quads passed through `transform`
+    /// before validation (the import of an interchange profile).
+    ///
+    /// # Errors
+    /// As [`Store::load`].
+    pub fn load_with(
+        &self,
+        sources: Vec<LoadSource<'_>>,
+        transform: impl Fn(Vec<Quad>) -> Vec<Quad>,
+    ) -> Result<LoadReport, StoreError> {
+        let mut report = LoadReport {
+            before: self.inner.len()?,
+            ..LoadReport::default()
+        };
+        let mut quads = Vec::new();
+        for source in sources {
+            let name = source.name.clone();
+            let parsed = transform(parse_source(source)?);
+            check(&name, &parsed, &mut report)?;
+            quads.extend(parsed);
+        }
+        report.quads = quads.len();
+        // The bulk loader is atomic: its files are ingested at commit only.
+        let mut loader = self.inner.bulk_loader();
+        loader.load_quads(quads)?;
+        loader.commit()?;
+        report.after = self.inner.len()?;
+        Ok(report)
+    }
+
+    /// Loads one in-memory Turtle text (examples, tests).
+    ///
+    /// # Errors
+    /// As [`Store::load`].
+    pub fn load_turtle(&self, name: &str, text: &str) -> Result<LoadReport, StoreError> {
+        self.load(vec![LoadSource {
+            name: name.to_owned(),
+            reader: Box::new(text.as_bytes()),
+            format: RdfFormat::Turtle,
+        }])
+    }
+}
+
+/// Parses one source of a load, its blank nodes renamed and its name as
+/// base IRI.
+fn parse_source(source: LoadSource<'_>) -> Result<Vec<Quad>, LoadError> {
+    let mut parser = RdfParser::from_format(source.format).rename_blank_nodes();
+    if let Ok(with_base) = parser.clone().with_base_iri(base_iri(&source.name)) {
+        parser = with_base;
+    }
+    parser
+        .for_reader(source.reader)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| LoadError::from_parse(&source.name, e))
+}
+
+/// Validates every `wasn:weight` of one file's quads and counts them and the
+/// typed individuals into `report`.
+fn check(name: &str, quads: &[Quad], report: &mut LoadReport) -> Result<(), LoadError> {
+    // Reifier → reified triple, to name the edge a bad weight is on.
+    let reified: HashMap<&NamedOrBlankNode, &Triple> = quads
+        .iter()
+        .filter(|q| q.predicate == rdf::REIFIES)
+        .filter_map(|q| match &q.object {
+            Term::Triple(t) => Some((&q.subject, &**t)),
+            _ => None,
+        })
+        .collect();
+    for quad in quads {
+        if quad.predicate == wasn::WEIGHT {
+            Weight::from_term(&quad.object).map_err(|e| LoadError::Weight {
+                path: name.to_owned(),
+                triple: match reified.get(&quad.subject) {
+                    Some(t) => format!("{t} (weight {})", quad.object),
+                    None => quad.to_string(),
+                },
+                source: e,
+            })?;
+            report.weighted_edges += 1;
+        }
+        if quad.predicate == rdf::TYPE {
+            if let Term::NamedNode(class) = &quad.object {
+                *report
+                    .individuals_per_class
+                    .entry(class.as_str().to_owned())
+                    .or_default() += 1;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn base_iri(name: &str) -> String {
+    let path = Path::new(name);
+    let absolute = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
+    format!("file://{}", absolute.display())
+}
+
+/// Parses `bytes` (named `name` in errors) without loading them: for inputs
+/// that are converted before they reach the store, such as published maps.
+/// Blank node labels are kept as written.
+///
+/// # Errors
+/// [`LoadError::Syntax`] as `name:line:col: message`, or
+/// [`LoadError::Parse`] when the parser gives no position.
+pub fn parse_slice(
+    name: &str,
+    bytes: &[u8],
+    format: RdfFormat,
+    mode: ParseMode,
+) -> Result<Vec<Quad>, LoadError> {
+    let mut parser = RdfParser::from_format(format);
+    if mode == ParseMode::Lenient {
+        parser = parser.lenient();
+    }
+    parser
+        .for_slice(bytes)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| LoadError::from_parse(name, e.into()))
+}
+
+/// [`parse_slice`] of the file at `path`.
+///
+/// # Errors
+/// As [`parse_slice`], and [`LoadError::Io`] when the file cannot be read.
+pub fn parse_file(path: &Path, format: RdfFormat, mode: ParseMode) -> Result<Vec<Quad>, LoadError> {
+    let name = path.display().to_string();
+    let bytes = std::fs::read(path).map_err(|source| LoadError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    parse_slice(&name, &bytes, format, mode)
+}
+
+/// The RDF format of a file, from its extension.
+#[must_use]
+pub fn format_from_path(path: &Path) -> Option<RdfFormat> {
+    let ext = path.extension()?.to_str()?.to_ascii_lowercase();
+    match ext.as_str() {
+        "owl" | "xml" => Some(RdfFormat::RdfXml),
+        other => RdfFormat::from_extension(other),
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const PREFIXES: &str = "@prefix t: <http://example.org/t#> .\n\
+                            @prefix wasn: <https://w3id.org/wasn#> .\n";
+
+    fn source(name: &str, body: &str) -> LoadSource<'static> {
+        LoadSource {
+            name: name.to_owned(),
+            reader: Box::new(std::io::Cursor::new(format!("{PREFIXES}{body}"))),
+            format: RdfFormat::Turtle,
+        }
+    }
+
+    #[test]
+    fn a_load_with_one_bad_weight_writes_nothing() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let before = store.canonical_dump()?;
+        let result = store.load(vec![
+            source("good.ttl", "t:a t:on t:b {| wasn:weight 0.4 |} .\n"),
+            source("bad.ttl", "t:c t:on t:d {| wasn:weight 1.5 |} .\n"),
+        ]);
+        let Err(StoreError::Load(LoadError::Weight { path, .. })) = result else {
+            panic!("expected a weight error, got {result:?}");
+        };
+        assert_eq!(path, "bad.ttl");
+        assert_eq!(store.canonical_dump()?, before, "the good file is not written");
+        Ok(())
+    }
+
+    #[test]
+    fn weights_outside_the_unit_interval_are_refused_naming_the_triple()
+    -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        for weight in ["1.5", "-0.1", "\"NaN\"^^<http://www.w3.org/2001/XMLSchema#double>", "\"high\""] {
+            let body = format!("t:a t:on t:b {{| wasn:weight {weight} |}} .\n");
+            let result = store.load(vec![source("kb.ttl", &body)]);
+            let Err(StoreError::Load(e @ LoadError::Weight { .. })) = result else {
+                panic!("{weight} must be refused, got {result:?}");
+            };
+            let text = e.to_string();
+            assert!(
+                text.contains("<http://example.org/t#a> <http://example.org/t#on> <http://example.org/t#b>"),
+                "{weight}: the reified triple is named in {text}"
+            );
+            assert!(text.starts_with("kb.ttl: invalid weight on"), "{text}");
+        }
+        assert!(store.is_empty()?);
+        Ok(())
+    }
+
+    #[test]
+    fn a_good_load_reports_what_it_added() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let report = store.load(vec![source(
+            "kb.ttl",
+            "t:a a t:Cup ; t:on t:b {| wasn:weight 0.4 |} .\n",
+        )])?;
+        assert_eq!(report.weighted_edges, 1);
+        assert_eq!(report.individuals_per_class["http://example.org/t#Cup"], 1);
+        assert_eq!(report.after - report.before, report.quads);
+        Ok(())
+    }
+
+    #[test]
+    fn a_syntax_error_keeps_its_position() {
+        let result = parse_slice(
+            "map.ttl",
+            b"<http://a> <http://b> <http://c> .\n<http://a> <http://b> .\n",
+            RdfFormat::Turtle,
+            ParseMode::Strict,
+        );
+        let Err(e @ LoadError::Syntax { line: 2, .. }) = result else {
+            panic!("expected a syntax error on line 2, got {result:?}");
+        };
+        assert!(e.to_string().starts_with("map.ttl:2:"), "{e}");
+    }
+
+    #[test]
+    fn lenient_parsing_accepts_placeholder_iris() -> Result<(), LoadError> {
+        let text = b"<file://@OWL_PATH_PREFIX@/x.owl> <http://b> <http://c> .\n";
+        assert!(parse_slice("m.ttl", text, RdfFormat::Turtle, ParseMode::Strict).is_err());
+        let quads = parse_slice("m.ttl", text, RdfFormat::Turtle, ParseMode::Lenient)?;
+        assert_eq!(quads.len(), 1);
+        Ok(())
+    }
+
+    #[test]
+    fn formats_come_from_extensions() {
+        assert_eq!(format_from_path(Path::new("a.owl")), Some(RdfFormat::RdfXml));
+        assert_eq!(format_from_path(Path::new("a.TTL")), Some(RdfFormat::Turtle));
+        assert_eq!(format_from_path(Path::new("a.trig")), Some(RdfFormat::TriG));
+        assert_eq!(format_from_path(Path::new("a")), None);
+    }
+}

@@ -1,0 +1,245 @@
+//! The only module that talks to oxigraph: opening stores and
+//! transactions here; the named queries ([`queries`]), loading ([`load`]),
+//! the engine's reads ([`read`]), statistics and validation ([`inspect`]),
+//! and the user's query, update and export ([`export`]) beside it.
+//!
+//! Architecture invariants:
+//! - SPARQL text comes only from `queries/` or from the user. Terms are bound
+//!   with `substitute_variable` or in the algebra; nothing is formatted into
+//!   a query.
+//! - A load writes every file or nothing: everything is parsed and validated
+//!   first, then written in one atomic bulk load.
+//! - Domain rules (node classes, inherited couplings, the strongest of
+//!   several reifiers) live in [`crate::model`]; the store only fills its
+//!   types.
+//!
+//! Layout: a knowledge base in the default graph, the OMRKF ontology and the
+//! wasn vocabulary in [`ONTOLOGY_GRAPH`] (recreated by every store, left out
+//! of exports), one named graph per episode.
+
+mod error;
+mod export;
+mod inspect;
+mod load;
+mod queries;
+mod read;
+
+pub use error::{LoadError, StoreError};
+pub use export::{ExportFormat, UnknownExportFormat};
+pub use inspect::{Problem, Stats};
+pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, parse_slice};
+pub use queries::{PREFIXES, Query};
+pub use read::NodeFacts;
+
+use crate::vocab;
+use oxigraph::io::{RdfFormat, RdfParseError, RdfParser};
+use oxigraph::model::{
+    GraphNameRef, Literal, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term,
+};
+use oxigraph::store::{StorageError, Store as OxStore};
+use std::path::Path;
+
+/// The named graph the OMRKF ontology and the wasn vocabulary are kept in.
+pub const ONTOLOGY_GRAPH: NamedNodeRef<'static> =
+    NamedNodeRef::new_unchecked("https://w3id.org/wasn/omrkf");
+
+/// A wASN store: oxigraph with the ontology loaded and the named queries
+/// parsed.
+pub struct Store {
+    inner: OxStore,
+    queries: queries::Parsed,
+}
+
+fn is_lock_error(e: &StorageError) -> bool {
+    let text = e.to_string().to_lowercase();
+    text.contains("lock") || text.contains("resource temporarily unavailable")
+}
+
+impl Store {
+    /// Opens (creating when missing) an on-disk RocksDB store.
+    ///
+    /// # Errors
+    /// [`StoreError::Locked`] when another process holds it.
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, StoreError> {
+        let path = path.as_ref().to_path_buf();
+        if let Some(parent) = path.parent() {
+            std::fs::create_dir_all(parent).map_err(|source| StoreError::Io {
+                path: parent.display().to_string(),
+                source,
+            })?;
+        }
+        let inner = OxStore::open(&path).map_err(|source| {
+            if is_lock_error(&source) {
+                StoreError::Locked { path: path.clone() }
+            } else {
+                StoreError::Open {
+                    path: path.clone(),
+                    source,
+                }
+            }
+        })?;
+        Self::init(inner)
+    }
+
+    /// A fresh in-memory store (tests, benchmarks, one-shot runs).
+    ///
+    /// # Errors
+    /// Only on allocation failures of the backend.
+    pub fn in_memory() -> Result<Self, StoreError> {
+        Self::init(OxStore::new()?)
+    }
+
+    fn init(inner: OxStore) -> Result<Self, StoreError> {
+        let store = Self {
+            inner,
+            queries: queries::Parsed::new()?,
+        };
+        store.ensure_ontology()?;
+        Ok(store)
+    }
+
+    /// Loads the embedded ontology into [`ONTOLOGY_GRAPH`] when it is missing
+    /// or of another version, in one transaction.
+    fn ensure_ontology(&self) -> Result<(), StoreError> {
+        let version = Literal::new_simple_literal(ontology_version());
+        let marker = Quad::new(
+            ONTOLOGY_GRAPH,
+            NamedNode::new_unchecked("http://www.w3.org/2002/07/owl#versionInfo"),
+            version,
+            ONTOLOGY_GRAPH,
+        );
+        if self.inner.contains(&marker)? {
+            return Ok(());
+        }
+        let mut quads = Vec::new();
+        for (name, text) in [
+            ("omrkf.ttl", vocab::OMRKF_TTL),
+            ("wasn.ttl", vocab::WASN_TTL),
+        ] {
+            let parser = RdfParser::from_format(RdfFormat::Turtle)
+                .with_default_graph(ONTOLOGY_GRAPH)
+                .rename_blank_nodes();
+            for quad in parser.for_slice(text) {
+                quads.push(
+                    quad.map_err(|e| LoadError::from_parse(name, RdfParseError::Syntax(e)))?,
+                );
+            }
+        }
+        let mut transaction = self.inner.start_transaction()?;
+        transaction.clear_graph(ONTOLOGY_GRAPH)?;
+        transaction.extend(quads.iter());
+        transaction.commit()?;
+        Ok(())
+    }
+
+    /// Number of quads in all graphs.
+    ///
+    /// # Errors
+    /// On storage failures.
+    pub fn len(&self) -> Result<usize, StoreError> {
+        Ok(self.inner.len()?)
+    }
+
+    /// Whether the store holds nothing but the ontology.
+    ///
+    /// # Errors
+    /// On storage failures.
+    pub fn is_empty(&self) -> Result<bool, StoreError> {
+        Ok(self
+            .inner
+            .quads_for_pattern(None, None, None, Some(GraphNameRef::DefaultGraph))
+            .next()
+            .is_none())
+    }
+
+    /// Applies quads to insert and remove in one transaction.
+    ///
+    /// # Errors
+    /// On storage failures; nothing is written then.
+    pub fn apply(&self, insert: &[Quad], remove: &[Quad]) -> Result<(), StoreError> {
+        let mut transaction = self.inner.start_transaction()?;
+        for q in remove {
+            transaction.remove(q);
+        }
+        for q in insert {
+            transaction.insert(q);
+        }
+        transaction.commit()?;
+        Ok(())
+    }
+
+    /// The quads of one named graph.
+    ///
+    /// # Errors
+    /// On storage failures.
+    pub fn graph_quads(&self, graph: &NamedNode) -> Result<Vec<Quad>, StoreError> {
+        Ok(self
+            .inner
+            .quads_for_pattern(None, None, None, Some(graph.as_ref().into()))
+            .collect::<Result<Vec<_>, _>>()?)
+    }
+
+    /// Quads matching a pattern in the default graph.
+    ///
+    /// # Errors
+    /// On storage failures.
+    pub fn default_graph_quads(
+        &self,
+        subject: Option<&NamedOrBlankNode>,
+        predicate: Option<&NamedNode>,
+        object: Option<&Term>,
+    ) -> Result<Vec<Quad>, StoreError> {
+        Ok(self
+            .inner
+            .quads_for_pattern(
+                subject.map(Into::into),
+                predicate.map(Into::into),
+                object.map(Into::into),
+                Some(GraphNameRef::DefaultGraph),
+            )
+            .collect::<Result<Vec<_>, _>>()?)
+    }
+}
+
+/// The ontology version the store must hold (owl:versionInfo of omrkf.ttl).
+fn ontology_version() -> &'static str {
+    vocab::OMRKF_TTL
+        .split("owl:versionInfo \"")
+        .nth(1)
+        .and_then(|rest| rest.split('"').next())
+        .unwrap_or("0")
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_new_store_holds_the_ontology_and_nothing_else() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        assert!(store.is_empty()?);
+        assert!(store.len()? > 0, "the ontology graph is loaded");
+        assert!(!store.graph_quads(&ONTOLOGY_GRAPH.into_owned())?.is_empty());
+        assert_ne!(ontology_version(), "0");
+        Ok(())
+    }
+
+    #[test]
+    fn apply_inserts_and_removes_in_one_transaction() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let iri = |l: &str| NamedNode::new_unchecked(format!("http://example.org/t#{l}"));
+        let quad = |o: &str| {
+            Quad::new(
+                iri("a"),
+                iri("p"),
+                iri(o),
+                oxigraph::model::GraphName::DefaultGraph,
+            )
+        };
+        store.apply(&[quad("b")], &[])?;
+        store.apply(&[quad("c")], &[quad("b")])?;
+        let left = store.default_graph_quads(None, None, None)?;
+        assert_eq!(left, [quad("c")]);
+        Ok(())
+    }
+}

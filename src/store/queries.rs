@@ -1,0 +1,295 @@
+//! The named queries of `queries/`: [`Query`] names each file once, the
+//! store parses every one once at open ([`Parsed`]), and the helpers here
+//! run them with terms bound as parameters.
+//!
+//! Architecture invariant: no SPARQL text is written or assembled here.
+//! Terms are bound with `substitute_variable`, and the batched form is built
+//! in the algebra (`VALUES` from parsed terms), never from text.
+
+use super::{ONTOLOGY_GRAPH, Store, StoreError};
+use crate::vocab::{omrkf, wasn};
+use oxigraph::model::{GraphName, NamedNode, Term, Variable};
+use oxigraph::sparql::{
+    PreparedSparqlQuery, QueryResults, QuerySolution, QuerySolutionIter, SparqlEvaluator,
+    SparqlSyntaxError,
+};
+use std::fmt;
+
+/// Writes the [`Query`] enum, its list and its files from one table, so a
+/// query cannot be listed in one place and missing from another.
+macro_rules! named_queries {
+    ($($(#[doc = $doc:literal])* $variant:ident => $file:literal,)*) => {
+        /// A query of `queries/`; the compiler checks every name.
+        #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+        pub enum Query {
+            $($(#[doc = $doc])* $variant,)*
+        }
+
+        impl Query {
+            /// Every query, in declaration order (`ALL[q as usize] == q`).
+            pub const ALL: &'static [Self] = &[$(Self::$variant,)*];
+
+            /// The file name in `queries/`.
+            #[must_use]
+            pub const fn file(self) -> &'static str {
+                match self {
+                    $(Self::$variant => $file,)*
+                }
+            }
+
+            /// The SPARQL text, embedded at build time.
+            #[must_use]
+            pub const fn text(self) -> &'static str {
+                match self {
+                    $(Self::$variant => include_str!(concat!("../../queries/", $file)),)*
+                }
+            }
+        }
+    };
+}
+
+named_queries! {
+    /// Weighted 1-hop neighbourhood of `?node`, both directions.
+    Neighbours => "neighbours.rq",
+    /// The edge predicates, their super-properties and own actions.
+    RelationSchema => "relation_schema.rq",
+    /// Whether `?node` appears in any triple (ASK).
+    NodeExists => "node_exists.rq",
+    /// Every IRI-to-IRI triple with its weight (the whole-wASN snapshot).
+    AllEdges => "all_edges.rq",
+    /// The reifiers of `?s ?p ?o` and their weights.
+    EdgeReifiers => "edge_reifiers.rq",
+    /// The mean stored weight of predicate `?p`.
+    PredicateMeanWeight => "predicate_mean_weight.rq",
+    /// Individuals per class (statistics).
+    StatsClasses => "stats_classes.rq",
+    /// Edges and weighted edges per predicate (statistics).
+    StatsPredicates => "stats_predicates.rq",
+    /// Every weight annotation with the triple it weighs.
+    Weights => "weights.rq",
+    /// `hasAction` targets that are not actions (validation).
+    ValidateHasAction => "validate_has_action.rq",
+    /// Spatially related IRIs without a class (validation).
+    ValidateUntyped => "validate_untyped.rq",
+    /// The episodes still searching, newest first.
+    ActiveEpisode => "active_episode.rq",
+    /// The recorded requests of `?episode`, in order.
+    EpisodeEvents => "episode_events.rq",
+    /// Whether `?action` is epistemic (ASK).
+    ActionIsEpistemic => "action_is_epistemic.rq",
+    /// Every class with all its superclasses.
+    ClassHierarchy => "class_hierarchy.rq",
+    /// The actions coupled with classes, with their weights.
+    ClassCouplings => "class_couplings.rq",
+    /// Types, own actions and features of `?node`.
+    NodeInfo => "node_info.rq",
+}
+
+impl fmt::Display for Query {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        f.write_str(self.file())
+    }
+}
+
+/// The prefixes every query may use without declaring them.
+pub const PREFIXES: &[(&str, &str)] = &[
+    ("rdf", "http://www.w3.org/1999/02/22-rdf-syntax-ns#"),
+    ("rdfs", "http://www.w3.org/2000/01/rdf-schema#"),
+    ("owl", "http://www.w3.org/2002/07/owl#"),
+    ("xsd", "http://www.w3.org/2001/XMLSchema#"),
+    ("omrkf", omrkf::NAMESPACE),
+    ("wasn", wasn::NAMESPACE),
+];
+
+/// An evaluator that knows [`PREFIXES`], for the user's queries.
+pub(super) fn evaluator() -> SparqlEvaluator {
+    let mut e = SparqlEvaluator::new();
+    for (p, iri) in PREFIXES {
+        e = e.with_prefix(*p, *iri).expect("static prefixes are valid");
+    }
+    e
+}
+
+/// Every [`Query`] parsed once: prepared for evaluation, and as algebra for
+/// the batched forms. Indexed by `query as usize`.
+pub(super) struct Parsed {
+    prepared: Vec<PreparedSparqlQuery>,
+    algebra: Vec<spargebra::Query>,
+}
+
+impl Parsed {
+    /// Parses every query.
+    ///
+    /// # Errors
+    /// When a file of `queries/` does not parse (a bug, caught by the tests).
+    pub(super) fn new() -> Result<Self, SparqlSyntaxError> {
+        let mut prepared = Vec::with_capacity(Query::ALL.len());
+        let mut algebra = Vec::with_capacity(Query::ALL.len());
+        for q in Query::ALL {
+            prepared.push(SparqlEvaluator::new().parse_query(q.text())?);
+            algebra.push(spargebra::SparqlParser::new().parse_query(q.text())?);
+        }
+        Ok(Self { prepared, algebra })
+    }
+
+    fn prepared(&self, q: Query) -> PreparedSparqlQuery {
+        self.prepared[q as usize].clone()
+    }
+
+    fn algebra(&self, q: Query) -> spargebra::Query {
+        self.algebra[q as usize].clone()
+    }
+}
+
+/// The graphs a named query sees as its default graph.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(super) enum Graphs {
+    /// The knowledge base and the ontology graph: what the engine reads.
+    WithOntology,
+    /// The knowledge base alone: statistics, validation, and queries that
+    /// name their graphs themselves (episodes).
+    KnowledgeBase,
+}
+
+fn set_graphs(prepared: &mut PreparedSparqlQuery, graphs: Graphs) {
+    if graphs == Graphs::WithOntology {
+        prepared.dataset_mut().set_default_graph(vec![
+            GraphName::DefaultGraph,
+            ONTOLOGY_GRAPH.into_owned().into(),
+        ]);
+    }
+}
+
+impl Store {
+    /// Runs a named query with `bindings` substituted.
+    pub(super) fn run(
+        &self,
+        q: Query,
+        graphs: Graphs,
+        bindings: &[(&str, Term)],
+    ) -> Result<QueryResults<'static>, StoreError> {
+        let mut prepared = self.queries.prepared(q);
+        set_graphs(&mut prepared, graphs);
+        let mut bound = prepared.on_store(&self.inner);
+        for (var, term) in bindings {
+            bound = bound.substitute_variable(Variable::new_unchecked(*var), term.clone());
+        }
+        Ok(bound.execute()?)
+    }
+
+    /// The solutions of a named SELECT query, one at a time (for the full
+    /// scans, which must not hold every row).
+    pub(super) fn stream(
+        &self,
+        q: Query,
+        graphs: Graphs,
+        bindings: &[(&str, Term)],
+    ) -> Result<QuerySolutionIter<'static>, StoreError> {
+        match self.run(q, graphs, bindings)? {
+            QueryResults::Solutions(s) => Ok(s),
+            _ => Err(StoreError::Shape(q)),
+        }
+    }
+
+    /// The solutions of a named SELECT query.
+    pub(super) fn select(
+        &self,
+        q: Query,
+        graphs: Graphs,
+        bindings: &[(&str, Term)],
+    ) -> Result<Vec<QuerySolution>, StoreError> {
+        Ok(self
+            .stream(q, graphs, bindings)?
+            .collect::<Result<Vec<_>, _>>()?)
+    }
+
+    /// The answer of a named ASK query.
+    pub(super) fn ask(&self, q: Query, bindings: &[(&str, Term)]) -> Result<bool, StoreError> {
+        match self.run(q, Graphs::WithOntology, bindings)? {
+            QueryResults::Boolean(b) => Ok(b),
+            _ => Err(StoreError::Shape(q)),
+        }
+    }
+
+    /// Runs a named query once for many values of `variable`: the query's
+    /// pattern is evaluated per value, as `VALUES ?variable { … } LATERAL
+    /// { pattern }` built in oxigraph's algebra from the parsed terms.
+    pub(super) fn select_batch(
+        &self,
+        q: Query,
+        variable: &str,
+        values: &[NamedNode],
+    ) -> Result<Vec<QuerySolution>, StoreError> {
+        use spargebra::algebra::GraphPattern;
+        let spargebra::Query::Select {
+            dataset,
+            pattern,
+            base_iri,
+        } = self.queries.algebra(q)
+        else {
+            return Err(StoreError::Shape(q));
+        };
+        let values = GraphPattern::Values {
+            variables: vec![Variable::new_unchecked(variable)],
+            bindings: values
+                .iter()
+                .map(|v| vec![Some(spargebra::term::GroundTerm::NamedNode(v.clone()))])
+                .collect(),
+        };
+        let lateral = |inner: GraphPattern| GraphPattern::Lateral {
+            left: Box::new(values.clone()),
+            right: Box::new(inner),
+        };
+        let pattern = match pattern {
+            GraphPattern::Project { inner, variables } => GraphPattern::Project {
+                inner: Box::new(lateral(*inner)),
+                variables,
+            },
+            other => lateral(other),
+        };
+        let query = spargebra::Query::Select {
+            dataset,
+            pattern,
+            base_iri,
+        };
+        let mut prepared = SparqlEvaluator::new().for_query(query);
+        set_graphs(&mut prepared, Graphs::WithOntology);
+        match prepared.on_store(&self.inner).execute()? {
+            QueryResults::Solutions(s) => Ok(s.collect::<Result<Vec<_>, _>>()?),
+            _ => Err(StoreError::Shape(q)),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+
+    #[test]
+    fn every_query_parses_both_ways() -> Result<(), SparqlSyntaxError> {
+        let parsed = Parsed::new()?;
+        assert_eq!(parsed.prepared.len(), Query::ALL.len());
+        assert_eq!(parsed.algebra.len(), Query::ALL.len());
+        Ok(())
+    }
+
+    #[test]
+    fn the_list_is_indexed_by_discriminant_and_files_are_distinct() {
+        let mut files = HashSet::new();
+        for (i, q) in Query::ALL.iter().enumerate() {
+            assert_eq!(*q as usize, i, "{q}");
+            assert!(files.insert(q.file()), "{q} is listed twice");
+            assert!(q.text().starts_with('#'), "{q} has a header comment");
+        }
+    }
+
+    #[test]
+    fn a_batched_query_is_a_select() -> Result<(), SparqlSyntaxError> {
+        let parsed = Parsed::new()?;
+        for q in [Query::Neighbours, Query::NodeInfo] {
+            assert!(matches!(parsed.algebra(q), spargebra::Query::Select { .. }), "{q}");
+        }
+        Ok(())
+    }
+}
