@@ -7,8 +7,7 @@
 //! the episode stay valid. No IO here: `improv` fetches from the store.
 
 use crate::activation::Csr;
-use crate::model::{NodeClass, Weight};
-use crate::model::CoupledAction;
+use crate::model::{CoupledAction, NodeClass, Weight};
 use oxigraph::model::NamedNode;
 use std::collections::{HashMap, HashSet};
 

@@ -193,7 +193,10 @@ mod tests {
         };
         let text = e.to_string();
         assert!(text.starts_with("kb.ttl:2:"), "{text}");
-        assert!(!text.contains("line"), "the parser's own prefix is dropped: {text}");
+        assert!(
+            !text.contains("line"),
+            "the parser's own prefix is dropped: {text}"
+        );
     }
 
     #[test]

@@ -107,12 +107,7 @@ impl Store {
             problems.push(Problem {
                 shape: "wasn:SpatialSubjectShape / wasn:SpatialObjectShape",
                 message: format!("{} has no class (rdf:type)", show(&s, "x")),
-                triple: format!(
-                    "{} {} {}",
-                    show(&s, "s1"),
-                    show(&s, "p1"),
-                    show(&s, "o1")
-                ),
+                triple: format!("{} {} {}", show(&s, "s1"), show(&s, "p1"), show(&s, "o1")),
             });
         }
         Ok(problems)
@@ -153,7 +148,8 @@ mod tests {
     use super::*;
 
     #[test]
-    fn validation_and_statistics_see_a_weight_a_load_would_refuse() -> Result<(), StoreError> {
+    fn validation_and_statistics_see_a_weight_a_load_would_refuse()
+    -> Result<(), Box<dyn std::error::Error>> {
         let store = Store::in_memory()?;
         // An update bypasses load validation; validate must still see it.
         store.update(
@@ -166,7 +162,7 @@ mod tests {
         let out_of_range = problems
             .iter()
             .find(|p| p.message.starts_with("weight is not a number in [0,1]"))
-            .ok_or(StoreError::UnknownIri("t:r".into()))?;
+            .ok_or("no problem for the weight 1.5")?;
         assert!(
             out_of_range.triple.contains("<http://example.org/t#a>"),
             "the weighed triple is named: {out_of_range:?}"
@@ -181,7 +177,10 @@ mod tests {
         let stats = store.stats()?;
         assert_eq!(stats.invalid_weights, 1);
         assert_eq!(stats.weight_histogram[5], 1);
-        assert_eq!(stats.classes, [("https://w3id.org/wasn/omrkf#Room".to_owned(), 2)]);
+        assert_eq!(
+            stats.classes,
+            [("https://w3id.org/wasn/omrkf#Room".to_owned(), 2)]
+        );
         Ok(())
     }
 }

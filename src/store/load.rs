@@ -234,15 +234,23 @@ mod tests {
             panic!("expected a weight error, got {result:?}");
         };
         assert_eq!(path, "bad.ttl");
-        assert_eq!(store.canonical_dump()?, before, "the good file is not written");
+        assert_eq!(
+            store.canonical_dump()?,
+            before,
+            "the good file is not written"
+        );
         Ok(())
     }
 
     #[test]
-    fn weights_outside_the_unit_interval_are_refused_naming_the_triple()
-    -> Result<(), StoreError> {
+    fn weights_outside_the_unit_interval_are_refused_naming_the_triple() -> Result<(), StoreError> {
         let store = Store::in_memory()?;
-        for weight in ["1.5", "-0.1", "\"NaN\"^^<http://www.w3.org/2001/XMLSchema#double>", "\"high\""] {
+        for weight in [
+            "1.5",
+            "-0.1",
+            "\"NaN\"^^<http://www.w3.org/2001/XMLSchema#double>",
+            "\"high\"",
+        ] {
             let body = format!("t:a t:on t:b {{| wasn:weight {weight} |}} .\n");
             let result = store.load(vec![source("kb.ttl", &body)]);
             let Err(StoreError::Load(e @ LoadError::Weight { .. })) = result else {
@@ -250,7 +258,9 @@ mod tests {
             };
             let text = e.to_string();
             assert!(
-                text.contains("<http://example.org/t#a> <http://example.org/t#on> <http://example.org/t#b>"),
+                text.contains(
+                    "<http://example.org/t#a> <http://example.org/t#on> <http://example.org/t#b>"
+                ),
                 "{weight}: the reified triple is named in {text}"
             );
             assert!(text.starts_with("kb.ttl: invalid weight on"), "{text}");
@@ -297,8 +307,14 @@ mod tests {
 
     #[test]
     fn formats_come_from_extensions() {
-        assert_eq!(format_from_path(Path::new("a.owl")), Some(RdfFormat::RdfXml));
-        assert_eq!(format_from_path(Path::new("a.TTL")), Some(RdfFormat::Turtle));
+        assert_eq!(
+            format_from_path(Path::new("a.owl")),
+            Some(RdfFormat::RdfXml)
+        );
+        assert_eq!(
+            format_from_path(Path::new("a.TTL")),
+            Some(RdfFormat::Turtle)
+        );
         assert_eq!(format_from_path(Path::new("a.trig")), Some(RdfFormat::TriG));
         assert_eq!(format_from_path(Path::new("a")), None);
     }

@@ -1,7 +1,8 @@
 //! The only module that talks to oxigraph: opening stores and
-//! transactions here; the named queries ([`queries`]), loading ([`load`]),
-//! the engine's reads ([`read`]), statistics and validation ([`inspect`]),
-//! and the user's query, update and export ([`export`]) beside it.
+//! transactions here; beside it the named queries (`queries.rs`), loading
+//! (`load.rs`), the engine's reads (`read.rs`), statistics and validation
+//! (`inspect.rs`), the user's query, update and export (`export.rs`), and
+//! the errors of the boundary (`error.rs`).
 //!
 //! Architecture invariants:
 //! - SPARQL text comes only from `queries/` or from the user. Terms are bound
@@ -120,9 +121,8 @@ impl Store {
                 .with_default_graph(ONTOLOGY_GRAPH)
                 .rename_blank_nodes();
             for quad in parser.for_slice(text) {
-                quads.push(
-                    quad.map_err(|e| LoadError::from_parse(name, RdfParseError::Syntax(e)))?,
-                );
+                quads
+                    .push(quad.map_err(|e| LoadError::from_parse(name, RdfParseError::Syntax(e)))?);
             }
         }
         let mut transaction = self.inner.start_transaction()?;

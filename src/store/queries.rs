@@ -288,7 +288,10 @@ mod tests {
     fn a_batched_query_is_a_select() -> Result<(), SparqlSyntaxError> {
         let parsed = Parsed::new()?;
         for q in [Query::Neighbours, Query::NodeInfo] {
-            assert!(matches!(parsed.algebra(q), spargebra::Query::Select { .. }), "{q}");
+            assert!(
+                matches!(parsed.algebra(q), spargebra::Query::Select { .. }),
+                "{q}"
+            );
         }
         Ok(())
     }

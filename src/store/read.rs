@@ -43,7 +43,10 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn is_epistemic(&self, action: &NamedNode) -> Result<bool, StoreError> {
-        self.ask(Query::ActionIsEpistemic, &[("action", action.clone().into())])
+        self.ask(
+            Query::ActionIsEpistemic,
+            &[("action", action.clone().into())],
+        )
     }
 
     /// Fails with [`StoreError::UnknownIri`] unless `node` is known.
@@ -466,11 +469,17 @@ mod tests {
     }
 
     #[test]
-    fn a_triple_with_two_reifiers_weighs_as_the_strongest() -> Result<(), StoreError> {
+    fn a_triple_with_two_reifiers_weighs_as_the_strongest() -> Result<(), Box<dyn std::error::Error>>
+    {
         let store = kitchen()?;
         let schema = store.relation_schema()?;
         let on = omrkf::ON.into_owned();
-        assert_eq!(store.reifiers(&Triple::new(iri("Mug_1"), on.clone(), iri("Table")))?.len(), 2);
+        assert_eq!(
+            store
+                .reifiers(&Triple::new(iri("Mug_1"), on.clone(), iri("Table")))?
+                .len(),
+            2
+        );
         let neighbours = store.neighbours(&iri("Mug_1"), &schema)?;
         let to_table: Vec<&Neighbour> = neighbours.iter().filter(|n| n.predicate == on).collect();
         assert_eq!(to_table.len(), 1, "{neighbours:?}");
@@ -480,7 +489,7 @@ mod tests {
         let edge = edges
             .iter()
             .find(|e| e.subject == iri("Mug_1") && e.predicate == on)
-            .ok_or(StoreError::UnknownIri("Mug_1 on Table".into()))?;
+            .ok_or("no edge Mug_1 on Table")?;
         assert_eq!(edge.weight.get(), 0.8);
         assert!(edge.explicit);
         let batch = store.neighbours_batch(&[iri("Table"), iri("Nowhere")], &schema)?;
@@ -497,16 +506,22 @@ mod tests {
         let facts = store.node_facts(&iri("Mug_1"))?;
         assert_eq!(facts.types, [iri("Mug")]);
         assert_eq!(index.node_class(&facts.types), NodeClass::Object);
-        assert_eq!(index.node_class(&[omrkf::FURNITURE.into_owned()]), NodeClass::Object);
+        assert_eq!(
+            index.node_class(&[omrkf::FURNITURE.into_owned()]),
+            NodeClass::Object
+        );
         // Class couplings of the ontology reach an individual of a subclass.
         let inherited = index.inherited(&facts.types);
-        assert!(inherited.contains_key(omrkf::RECOGNIZE_OBJECT.as_str()), "{inherited:?}");
+        assert!(
+            inherited.contains_key(omrkf::RECOGNIZE_OBJECT.as_str()),
+            "{inherited:?}"
+        );
         Ok(())
     }
 
     #[test]
-    fn a_spatial_relation_is_an_edge_coupled_through_its_super_property()
-    -> Result<(), StoreError> {
+    fn a_spatial_relation_is_an_edge_coupled_through_its_super_property() -> Result<(), StoreError>
+    {
         let schema = kitchen()?.relation_schema()?;
         assert!(schema.is_edge(&omrkf::ON.into_owned()));
         assert_eq!(
