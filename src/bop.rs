@@ -7,8 +7,7 @@
 //! the episode stay valid. No IO here: the engine fetches from the store.
 
 use crate::algo::activation::Csr;
-use crate::model::{NodeClass, Weight};
-use crate::store::CoupledAction;
+use crate::model::{CoupledAction, NodeClass, Weight};
 use oxigraph::model::NamedNode;
 use std::collections::{HashMap, HashSet};
 

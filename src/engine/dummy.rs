@@ -10,8 +10,8 @@ use super::grounding::mark_input;
 use super::{Engine, EngineError};
 use crate::algo::matching;
 use crate::bop::{Edge, EdgeKind, Node, NodeId};
+use crate::model::CoupledAction;
 use crate::model::{NodeClass, Weight};
-use crate::store::CoupledAction;
 use crate::vocab::{omrkf, wasn};
 use oxigraph::model::{NamedNode, Triple};
 

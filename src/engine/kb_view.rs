@@ -8,13 +8,14 @@
 
 use super::EngineError;
 use crate::algo::activation::Csr;
-use crate::model::{NodeClass, Weight};
-use crate::store::{
-    ClassIndex, CoupledAction, Neighbour, NodeFacts, RelationSchema, Store, WeightUpdate,
+use crate::model::{
+    ClassIndex, CoupledAction, Couplings, Neighbour, NodeClass, RelationSchema, Weight,
+    WeightUpdate,
 };
+use crate::store::{NodeFacts, Store};
 use crate::vocab::omrkf;
 use oxigraph::model::{NamedNode, NamedOrBlankNode, Term};
-use std::collections::{BTreeMap, HashMap};
+use std::collections::HashMap;
 
 /// The whole wASN as arrays, for the initial deliberation (Section IV.A).
 #[derive(Debug, Clone)]
@@ -82,16 +83,10 @@ impl<'s> KbView<'s> {
         let mut actions = Vec::new();
         let mut features = Vec::new();
         if class.is_cos() {
-            let mut merged = self.classes.inherited(&facts.types);
             // An individual's own coupling overrides its classes'.
-            let mut own: BTreeMap<String, (NamedNode, Weight)> = BTreeMap::new();
-            for (a, w) in facts.actions {
-                let e = own.entry(a.as_str().to_owned()).or_insert((a.clone(), w));
-                if w > e.1 {
-                    e.1 = w;
-                }
-            }
-            merged.extend(own);
+            let merged = self
+                .classes
+                .effective_couplings(&facts.types, &facts.actions);
             actions = self.coupled(merged)?;
             features = facts.features;
         }
@@ -111,10 +106,7 @@ impl<'s> KbView<'s> {
         self.coupled(inherited)
     }
 
-    fn coupled(
-        &mut self,
-        actions: BTreeMap<String, (NamedNode, Weight)>,
-    ) -> Result<Vec<CoupledAction>, EngineError> {
+    fn coupled(&mut self, actions: Couplings) -> Result<Vec<CoupledAction>, EngineError> {
         actions
             .into_values()
             .map(|(action, weight)| {
