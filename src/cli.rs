@@ -40,8 +40,8 @@ pub enum Command {
         format: Option<InputFormat>,
         /// How the files carry weights: owl and reification forms become
         /// RDF 1.2 reifiers (see `wasn export --profile`).
-        #[arg(long, value_enum, default_value_t = crate::interop::Profile::Rdf12)]
-        profile: crate::interop::Profile,
+        #[arg(long, value_enum, default_value_t = crate::rdf_io::profile::Profile::Rdf12)]
+        profile: crate::rdf_io::profile::Profile,
     },
     /// Run a SPARQL 1.2 query (text, or @FILE).
     Query {
@@ -73,8 +73,21 @@ pub enum Command {
         /// reification (RDF 1.1 tools), jsonld, jsonld-owl. Any profile
         /// but rdf12 writes the knowledge base (default graph) in its own
         /// syntax and ignores --format.
-        #[arg(long, value_enum, default_value_t = crate::interop::Profile::Rdf12)]
-        profile: crate::interop::Profile,
+        #[arg(long, value_enum, default_value_t = crate::rdf_io::profile::Profile::Rdf12)]
+        profile: crate::rdf_io::profile::Profile,
+        /// Write Turtle the way a person authors it, weights as annotations
+        /// (`ex:a omrkf:on ex:b {| wasn:weight 0.7 |} .`); holds the whole
+        /// knowledge base in memory. Turtle and the rdf12 profile only.
+        #[arg(long)]
+        pretty: bool,
+    },
+    /// Whether two knowledge bases hold the same weighted graph, and what
+    /// differs if not; exit 0 when the same, 1 when different.
+    Diff {
+        /// An RDF file (syntax from its extension) or a store directory.
+        a: PathBuf,
+        /// An RDF file or a store directory.
+        b: PathBuf,
     },
     /// Individuals per class, edges per predicate, weight distribution.
     Stats {
@@ -355,13 +368,38 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
     if let Command::Bench { what } = &cli.command {
         return bench(what, out);
     }
+    if let Command::Diff { a, b } = &cli.command {
+        use crate::rdf_io::diff;
+        let d = diff::diff(&diff::read_graph(a)?, &diff::read_graph(b)?)?;
+        if d.same {
+            writeln!(
+                out,
+                "same: {} and {} hold the same weighted graph",
+                a.display(),
+                b.display()
+            )?;
+        } else {
+            writeln!(
+                out,
+                "different:
+  A = {}
+  B = {}",
+                a.display(),
+                b.display()
+            )?;
+            write!(out, "{d}")?;
+        }
+        return Ok(d.same);
+    }
     if let Command::ImportMap {
         file,
         mapping,
         output: Some(path),
     } = &cli.command
     {
-        let (ttl, report) = import_map(file, mapping.as_deref())?;
+        let (quads, report) = import_map(file, mapping.as_deref())?;
+        let mut ttl = Vec::new();
+        crate::rdf_io::write_turtle(&quads, &[], &mut ttl)?;
         std::fs::write(path, ttl).with_context(|| format!("cannot write {}", path.display()))?;
         writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
         return Ok(true);
@@ -395,13 +433,25 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             format,
             output,
             profile,
+            pretty,
         } => {
+            if pretty
+                && (format != ExportFormat::Turtle
+                    || profile != crate::rdf_io::profile::Profile::Rdf12)
+            {
+                anyhow::bail!(
+                    "--pretty writes Turtle: use it with --format turtle and --profile rdf12"
+                );
+            }
             let write = |w: &mut dyn Write| -> Result<()> {
-                if profile == crate::interop::Profile::Rdf12 {
+                if pretty {
+                    let quads = store.default_graph_quads(None, None, None)?;
+                    crate::rdf_io::write_pretty_turtle(&quads, w)?;
+                } else if profile == crate::rdf_io::profile::Profile::Rdf12 {
                     store.export(format, w)?;
                 } else {
                     let quads = store.default_graph_quads(None, None, None)?;
-                    crate::interop::export(&quads, profile, w)?;
+                    crate::rdf_io::profile::export(&quads, profile, w)?;
                 }
                 Ok(())
             };
@@ -439,12 +489,13 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             writeln!(out, "{} problem(s)", problems.len())?;
             Ok(problems.is_empty())
         }
-        Command::Generate { .. } | Command::Bench { .. } => {
+        Command::Generate { .. } | Command::Bench { .. } | Command::Diff { .. } => {
             unreachable!("handled before opening a store")
         }
         Command::ImportMap { file, mapping, .. } => {
-            let (ttl, report) = import_map(&file, mapping.as_deref())?;
-            store.load_turtle(&file.display().to_string(), &ttl)?;
+            let (quads, report) = import_map(&file, mapping.as_deref())?;
+            // Fresh reifiers: the store may hold the labels of an earlier import.
+            store.apply(&crate::rdf_io::fresh_blank_nodes(quads), &[])?;
             writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
             Ok(true)
         }
@@ -495,7 +546,13 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             engine,
         } => {
             if !files.is_empty() {
-                load(&store, &files, None, crate::interop::Profile::Rdf12, out)?;
+                load(
+                    &store,
+                    &files,
+                    None,
+                    crate::rdf_io::profile::Profile::Rdf12,
+                    out,
+                )?;
             }
             let text = std::fs::read_to_string(&file)
                 .with_context(|| format!("cannot read {}", file.display()))?;
@@ -674,48 +731,14 @@ fn bench(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
 fn import_map(
     file: &std::path::Path,
     mapping: Option<&std::path::Path>,
-) -> Result<(String, crate::import_map::MapReport)> {
-    let parse =
-        |name: &str, bytes: &[u8], format: RdfFormat| -> Result<Vec<oxigraph::model::Quad>> {
-            // Lenient: published maps carry build-time placeholders in IRIs
-            // they do not use (KnowRob: `file://@OWL_PATH_PREFIX@/…` imports);
-            // only mapped individuals and relations reach the store.
-            oxigraph::io::RdfParser::from_format(format)
-                .lenient()
-                .for_slice(bytes)
-                .collect::<Result<Vec<_>, _>>()
-                .map_err(|e| anyhow::anyhow!("{name}: {e}"))
-        };
-    let name = file.display().to_string();
-    let format = format_from_path(file)
-        .ok_or_else(|| crate::store::LoadError::UnknownFormat { path: name.clone() })?;
-    let bytes = std::fs::read(file).with_context(|| format!("cannot read {name}"))?;
-    let source = if format == RdfFormat::RdfXml {
-        let text = String::from_utf8_lossy(&bytes);
-        parse(
-            &name,
-            crate::import_map::normalise_xml_entities(&text).as_bytes(),
-            format,
-        )?
-    } else {
-        parse(&name, &bytes, format)?
-    };
-    let mapping = match mapping {
-        Some(m) => {
-            let n = m.display().to_string();
-            parse(
-                &n,
-                &std::fs::read(m).with_context(|| format!("cannot read {n}"))?,
-                RdfFormat::Turtle,
-            )?
-        }
-        None => parse(
-            "knowrob-mapping.ttl",
-            crate::vocab::KNOWROB_MAPPING_TTL.as_bytes(),
-            RdfFormat::Turtle,
-        )?,
-    };
-    Ok(crate::import_map::import_map(&source, &mapping)?)
+) -> Result<(
+    Vec<oxigraph::model::Quad>,
+    crate::rdf_io::import_map::MapReport,
+)> {
+    use crate::rdf_io::import_map::{import_map, read_mapping_file, read_source};
+    let source = read_source(file)?;
+    let mapping = read_mapping_file(mapping)?;
+    Ok(import_map(&source, &mapping)?)
 }
 
 fn tempfile_dir() -> Result<PathBuf> {
@@ -734,7 +757,7 @@ fn load(
     store: &Store,
     files: &[PathBuf],
     format: Option<InputFormat>,
-    profile: crate::interop::Profile,
+    profile: crate::rdf_io::profile::Profile,
     out: &mut dyn Write,
 ) -> Result<bool> {
     let show_progress = std::io::stderr().is_terminal();
@@ -745,7 +768,9 @@ fn load(
             Some(f) => f.into(),
             // A profile names its own syntax (the owl profile is Turtle,
             // whatever the extension).
-            None if profile != crate::interop::Profile::Rdf12 => crate::interop::format(profile),
+            None if profile != crate::rdf_io::profile::Profile::Rdf12 => {
+                crate::rdf_io::profile::format(profile)
+            }
             None => format_from_path(path)
                 .ok_or_else(|| crate::store::LoadError::UnknownFormat { path: name.clone() })?,
         };
@@ -774,7 +799,7 @@ fn load(
             format,
         });
     }
-    let report = store.load_with(sources, |q| crate::interop::import(q, profile))?;
+    let report = store.load_with(sources, |q| crate::rdf_io::profile::import(q, profile))?;
     writeln!(
         out,
         "loaded {} file(s): {} triples parsed, {} new quads, {} weighted edges",

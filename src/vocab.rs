@@ -45,6 +45,8 @@ pub mod omrkf {
         TOPOLOGICAL_NODE = "TopologicalNode";
         /// A room (high-level space).
         ROOM = "Room";
+        /// A physical object (furniture and the objects on it).
+        PHYSICAL_OBJECT = "PhysicalObject";
         /// Furniture.
         FURNITURE = "Furniture";
         /// Action class.

@@ -10,9 +10,11 @@
 //! and then one hidden behind another. Objects of one category share most of
 //! their feature elements, so a partial view can be ambiguous.
 
+use crate::vocab::{omrkf, wasn};
+use oxigraph::model::vocab::rdf;
+use oxigraph::model::{BlankNode, GraphName, Literal, NamedNode, NamedNodeRef, Quad, Term, Triple};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use std::fmt::Write as _;
 
 /// Generator parameters.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
@@ -223,59 +225,105 @@ impl World {
         format!("{NAMESPACE}object{i}")
     }
 
-    /// The knowledge base as Turtle 1.2 in the OMRKF ontology.
+    /// The knowledge base as quads in the OMRKF ontology (default graph):
+    /// every weighted edge a triple plus a blank reifier carrying
+    /// `wasn:weight`, as `s p o {| wasn:weight w |}` reads in Turtle.
+    /// Reifiers are labelled `_:r0`, `_:r1`, … in generation order, so the
+    /// same parameters and seed give the same quads.
+    #[must_use]
+    pub fn to_quads(&self) -> Vec<Quad> {
+        QuadWriter::default().world(self)
+    }
+
+    /// The knowledge base as Turtle 1.2 (prefixed, written by oxigraph's
+    /// serializer from [`World::to_quads`]). The same parameters and seed
+    /// give the same bytes.
     #[must_use]
     pub fn to_turtle(&self) -> String {
-        let mut t = String::with_capacity(self.objects.len() * 400 + 1024);
-        t.push_str("@prefix w: <http://example.org/world#> .\n");
-        t.push_str("@prefix omrkf: <https://w3id.org/wasn/omrkf#> .\n");
-        t.push_str("@prefix wasn: <https://w3id.org/wasn#> .\n\n");
-        let ann = |w: f64| format!("{{| wasn:weight {w} |}}");
-        for (r, nodes) in self.rooms.iter().enumerate() {
-            let _ = writeln!(t, "w:room{r} a omrkf:Room .");
-            for n in nodes {
-                let _ = writeln!(
-                    t,
-                    "w:node{n} a omrkf:TopologicalNode ; omrkf:in w:room{r} {} .",
-                    ann(0.9)
-                );
+        let quads = self.to_quads();
+        let mut out = Vec::with_capacity(quads.len() * 80);
+        crate::rdf_io::write_turtle(&quads, &[("w", NAMESPACE)], &mut out)
+            .expect("writing to memory cannot fail");
+        String::from_utf8(out).expect("Turtle is UTF-8")
+    }
+}
+
+/// Builds the quads of a world: one place for the IRI scheme and the
+/// reifier counter.
+#[derive(Default)]
+struct QuadWriter {
+    quads: Vec<Quad>,
+    reifiers: usize,
+}
+
+impl QuadWriter {
+    fn iri(kind: &str, i: usize) -> NamedNode {
+        NamedNode::new_unchecked(format!("{NAMESPACE}{kind}{i}"))
+    }
+
+    fn plain(&mut self, s: &NamedNode, p: NamedNodeRef<'_>, o: impl Into<Term>) {
+        self.quads
+            .push(Quad::new(s.clone(), p, o, GraphName::DefaultGraph));
+    }
+
+    /// `s p o {| wasn:weight w |}`.
+    fn weighted(&mut self, s: &NamedNode, p: NamedNodeRef<'_>, o: &NamedNode, w: f64) {
+        self.plain(s, p, o.clone());
+        let reifier = BlankNode::new_unchecked(format!("r{}", self.reifiers));
+        self.reifiers += 1;
+        let triple = Triple::new(s.clone(), p, o.clone());
+        self.quads.push(Quad::new(
+            reifier.clone(),
+            rdf::REIFIES,
+            triple,
+            GraphName::DefaultGraph,
+        ));
+        self.quads.push(Quad::new(
+            reifier,
+            wasn::WEIGHT,
+            crate::rdf_io::decimal(w),
+            GraphName::DefaultGraph,
+        ));
+    }
+
+    fn world(mut self, world: &World) -> Vec<Quad> {
+        let room = |r: usize| Self::iri("room", r);
+        let node = |n: usize| Self::iri("node", n);
+        let furniture = |f: usize| Self::iri("furniture", f);
+        let object = |o: usize| Self::iri("object", o);
+        for (r, nodes) in world.rooms.iter().enumerate() {
+            self.plain(&room(r), rdf::TYPE, omrkf::ROOM);
+            for &n in nodes {
+                self.plain(&node(n), rdf::TYPE, omrkf::TOPOLOGICAL_NODE);
+                self.weighted(&node(n), omrkf::IN, &room(r), 0.9);
             }
         }
-        for (a, b, w) in &self.links {
-            let _ = writeln!(t, "w:node{a} omrkf:connectedTo w:node{b} {} .", ann(*w));
+        for &(a, b, w) in &world.links {
+            self.weighted(&node(a), omrkf::CONNECTED_TO, &node(b), w);
         }
-        for (i, f) in self.furniture.iter().enumerate() {
-            let _ = writeln!(
-                t,
-                "w:furniture{i} a omrkf:Furniture ; omrkf:in w:room{} {} ; omrkf:near w:node{} {} .",
-                f.room,
-                ann(0.9),
-                f.node,
-                ann(0.8)
-            );
+        for (i, f) in world.furniture.iter().enumerate() {
+            self.plain(&furniture(i), rdf::TYPE, omrkf::FURNITURE);
+            self.weighted(&furniture(i), omrkf::IN, &room(f.room), 0.9);
+            self.weighted(&furniture(i), omrkf::NEAR, &node(f.node), 0.8);
         }
-        for (i, o) in self.objects.iter().enumerate() {
-            let elements: Vec<String> = o.features.iter().map(|e| format!("\"{e}\"")).collect();
-            let _ = writeln!(
-                t,
-                "w:object{i} a omrkf:PhysicalObject ; omrkf:on w:furniture{} {} ; omrkf:hasFeature w:model{i} .",
-                o.furniture,
-                ann(o.on_weight)
-            );
-            let _ = writeln!(
-                t,
-                "w:model{i} a omrkf:Feature ; omrkf:element {} .",
-                elements.join(", ")
-            );
-            for (p, other, w) in &o.relations {
+        for (i, o) in world.objects.iter().enumerate() {
+            let model = Self::iri("model", i);
+            self.plain(&object(i), rdf::TYPE, omrkf::PHYSICAL_OBJECT);
+            self.weighted(&object(i), omrkf::ON, &furniture(o.furniture), o.on_weight);
+            self.plain(&object(i), omrkf::HAS_FEATURE, model.clone());
+            self.plain(&model, rdf::TYPE, omrkf::FEATURE);
+            for e in &o.features {
+                self.plain(&model, omrkf::ELEMENT, Literal::new_simple_literal(e));
+            }
+            for &(p, other, w) in &o.relations {
                 let p = match p {
-                    Placement::Left => "left",
-                    Placement::Behind => "behind",
+                    Placement::Left => omrkf::LEFT,
+                    Placement::Behind => omrkf::BEHIND,
                 };
-                let _ = writeln!(t, "w:object{i} omrkf:{p} w:object{other} {} .", ann(*w));
+                self.weighted(&object(i), p, &object(other), w);
             }
         }
-        t
+        self.quads
     }
 }
 
@@ -319,5 +367,39 @@ impl World {
             }
         }
         (rooms + nodes + furniture + self.objects.len(), edges)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn same_parameters_and_seed_give_the_same_bytes() {
+        let params = WorldParams::rooms(6, 9);
+        let (a, b) = (World::generate(params), World::generate(params));
+        assert_eq!(a.to_quads(), b.to_quads());
+        assert_eq!(a.to_turtle().as_bytes(), b.to_turtle().as_bytes());
+        let other = World::generate(WorldParams::rooms(6, 10));
+        assert_ne!(a.to_turtle(), other.to_turtle());
+    }
+
+    #[test]
+    fn the_turtle_is_prefixed_and_weighted() {
+        let ttl = World::generate(WorldParams::rooms(2, 1)).to_turtle();
+        assert!(ttl.starts_with("@prefix"), "{ttl}");
+        assert!(
+            ttl.contains("omrkf:in") && ttl.contains("wasn:weight 0.9"),
+            "{ttl}"
+        );
+        let quads: Vec<Quad> =
+            oxigraph::io::RdfParser::from_format(oxigraph::io::RdfFormat::Turtle)
+                .for_slice(ttl.as_bytes())
+                .collect::<Result<_, _>>()
+                .unwrap();
+        assert_eq!(
+            quads.len(),
+            World::generate(WorldParams::rooms(2, 1)).to_quads().len()
+        );
     }
 }

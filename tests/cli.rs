@@ -257,7 +257,7 @@ fn export_round_trips_through_every_format() -> Result {
             .output()?
             .stdout;
         assert!(
-            wasn::compare::isomorphic_nquads(
+            wasn::rdf_io::diff::isomorphic_nquads(
                 std::str::from_utf8(expected)?,
                 std::str::from_utf8(&got)?
             )?,
@@ -437,6 +437,7 @@ fn every_command_has_help() -> Result {
         "export",
         "stats",
         "validate",
+        "diff",
         "session",
         "recommend",
         "replay",

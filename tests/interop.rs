@@ -2,7 +2,7 @@
 //! independent reader (rdflib) sees the store's weights.
 
 use std::path::Path;
-use wasn::interop::{self, Profile};
+use wasn::rdf_io::profile::{self as interop, Profile};
 use wasn::store::{ExportFormat, LoadSource, Store};
 
 type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
@@ -66,7 +66,7 @@ fn every_profile_round_trips_to_the_same_weighted_graph() -> Result {
         )?;
         let back = ntriples(&fresh)?;
         assert!(
-            wasn::compare::isomorphic_nquads(&original, &back)?,
+            wasn::rdf_io::diff::isomorphic_nquads(&original, &back)?,
             "{profile:?} does not round-trip"
         );
         // No weight lost on the way (JSON-LD included).
@@ -80,16 +80,18 @@ fn every_profile_round_trips_to_the_same_weighted_graph() -> Result {
 fn profiles_write_what_their_tools_expect() -> Result {
     let store = learned_store()?;
     let star = String::from_utf8(exported(&store, Profile::RdfStar)?)?;
-    let line = star
-        .lines()
-        .find(|l| {
-            l.starts_with("<< <http://example.org/home#Milk_1> <https://w3id.org/wasn/omrkf#right> <http://example.org/home#Cocoball_1> >>")
-        })
+    // A quoted triple as the subject of its weight, as Turtle-star has it.
+    let quoted =
+        "<< <http://example.org/home#Milk_1> omrkf:right <http://example.org/home#Cocoball_1> >>";
+    let at = star
+        .find(quoted)
         .expect("the weighted edge is a quoted triple");
+    let statement = star[at..].split(".\n").next().unwrap_or_default();
     // 0.77 + 0.1·(1 − 0.77), eq. (12) after the episode.
+    assert!(statement.contains("wasn:weight \"0.793\""), "{statement}");
     assert!(
-        line.contains("<https://w3id.org/wasn#weight> \"0.793\""),
-        "{line}"
+        !star.contains('~') && !star.contains("{|"),
+        "no RDF 1.2 syntax"
     );
     let owl = String::from_utf8(exported(&store, Profile::Owl)?)?;
     assert!(owl.contains("owl:Axiom") && owl.contains("owl:annotatedSource"));
@@ -368,5 +370,136 @@ fn jena_riot_reads_the_rdf_star_weights() -> Result {
         }
     }
     assert_eq!(seen, expected, "riot sees other weights than the store");
+    Ok(())
+}
+
+fn wasn_cli() -> assert_cmd::Command {
+    assert_cmd::Command::cargo_bin("wasn").expect("the binary is built")
+}
+
+fn milk_kb() -> std::path::PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl")
+}
+
+/// `wasn diff`: the same graph in Turtle, in N-Quads (other blank-node
+/// labels) and in a store is the same; a changed weight is listed with
+/// both values and exits 1.
+#[test]
+fn diff_tells_the_same_graph_from_a_changed_weight() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("store");
+    let nquads = dir.path().join("kb.nq");
+    wasn_cli()
+        .arg("--store")
+        .arg(&store)
+        .arg("load")
+        .arg(milk_kb())
+        .assert()
+        .success();
+    let exported = wasn_cli()
+        .arg("--store")
+        .arg(&store)
+        .args(["export", "--format", "nquads"])
+        .output()?;
+    assert!(exported.status.success());
+    std::fs::write(&nquads, &exported.stdout)?;
+    let ttl = std::fs::read_to_string(milk_kb())?;
+    assert!(ttl.contains("{|"), "the Turtle has anonymous reifiers");
+    for (a, b) in [(milk_kb(), nquads.clone()), (milk_kb(), store.clone())] {
+        let run = wasn_cli().arg("diff").arg(&a).arg(&b).output()?;
+        let stdout = String::from_utf8(run.stdout)?;
+        assert_eq!(run.status.code(), Some(0), "{stdout}");
+        assert!(stdout.starts_with("same: "), "{stdout}");
+    }
+    wasn_cli()
+        .arg("--store")
+        .arg(&store)
+        .arg("update")
+        .arg(
+            "DELETE { ?r wasn:weight ?w } INSERT { ?r wasn:weight 0.5 } WHERE { \
+             ?r rdf:reifies <<( <http://example.org/home#Milk_1> omrkf:right <http://example.org/home#Cocoball_1> )>> ; \
+             wasn:weight ?w }",
+        )
+        .assert()
+        .success();
+    let run = wasn_cli().arg("diff").arg(milk_kb()).arg(&store).output()?;
+    let stdout = String::from_utf8(run.stdout)?;
+    assert_eq!(run.status.code(), Some(1), "{stdout}");
+    assert!(
+        stdout.contains(
+            "weights changed (1):\n  <http://example.org/home#Milk_1> <https://w3id.org/wasn/omrkf#right> <http://example.org/home#Cocoball_1>: 0.77 → 0.5\n"
+        ),
+        "{stdout}"
+    );
+    assert!(
+        !stdout.contains("triples only"),
+        "nothing else differs: {stdout}"
+    );
+    // A file that does not parse is an error (exit 2), with its position.
+    let broken = dir.path().join("broken.ttl");
+    std::fs::write(
+        &broken,
+        "@prefix ex: <http://example.org/> .\nex:a ex:b .\n",
+    )?;
+    let run = wasn_cli().arg("diff").arg(&broken).arg(&nquads).output()?;
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8(run.stderr)?;
+    assert!(stderr.contains("broken.ttl:2:"), "{stderr}");
+    Ok(())
+}
+
+/// `wasn export --pretty` writes annotation blocks, and parses back as the
+/// same graph as the plain export.
+#[test]
+fn pretty_turtle_is_the_same_graph_with_annotations() -> Result {
+    let store = learned_store()?;
+    let plain = ntriples(&store)?;
+    let mut pretty = Vec::new();
+    wasn::rdf_io::write_pretty_turtle(&store.default_graph_quads(None, None, None)?, &mut pretty)?;
+    let text = String::from_utf8(pretty.clone())?;
+    assert!(text.contains("{|"), "{text}");
+    let back: Vec<oxigraph::model::Quad> =
+        oxigraph::io::RdfParser::from_format(oxigraph::io::RdfFormat::Turtle)
+            .for_slice(&pretty)
+            .collect::<std::result::Result<_, _>>()?;
+    let back: String = back.iter().map(|q| format!("{q} .\n")).collect();
+    assert!(wasn::rdf_io::diff::isomorphic_nquads(&plain, &back)?);
+    // The same through the command line.
+    let dir = tempfile::tempdir()?;
+    let dir_store = dir.path().join("store");
+    wasn_cli()
+        .arg("--store")
+        .arg(&dir_store)
+        .arg("load")
+        .arg(milk_kb())
+        .assert()
+        .success();
+    let out = dir.path().join("pretty.ttl");
+    wasn_cli()
+        .arg("--store")
+        .arg(&dir_store)
+        .args(["export", "--format", "turtle", "--pretty", "-o"])
+        .arg(&out)
+        .assert()
+        .success();
+    let text = std::fs::read_to_string(&out)?;
+    assert!(
+        text.contains("{|") && text.contains("wasn:weight 0.77 |}"),
+        "{text}"
+    );
+    let run = wasn_cli().arg("diff").arg(milk_kb()).arg(&out).output()?;
+    assert_eq!(
+        run.status.code(),
+        Some(0),
+        "{}",
+        String::from_utf8_lossy(&run.stdout)
+    );
+    // --pretty is Turtle only.
+    wasn_cli()
+        .arg("--store")
+        .arg(&dir_store)
+        .args(["export", "--format", "nquads", "--pretty"])
+        .assert()
+        .code(2);
     Ok(())
 }

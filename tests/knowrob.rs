@@ -190,3 +190,34 @@ fn a_bad_mapping_is_an_error_and_loads_nothing() {
     assert!(out.status.success());
     assert!(out.stdout.is_empty(), "nothing of the map was loaded");
 }
+
+#[test]
+fn a_mapping_that_does_not_parse_names_file_line_and_column() {
+    let dir = tempfile::tempdir().unwrap();
+    let mapping = dir.path().join("broken.ttl");
+    std::fs::write(
+        &mapping,
+        "@prefix knowrob: <http://ias.cs.tum.edu/kb/knowrob.owl#> .\n\
+         @prefix wasn: <https://w3id.org/wasn#> .\n\
+         knowrob:Drawer wasn:mapsToClass .\n",
+    )
+    .unwrap();
+    let run = assert_cmd::Command::cargo_bin("wasn")
+        .unwrap()
+        .arg("--memory")
+        .arg("import-map")
+        .arg(fixture("ias_semantic_map.owl"))
+        .arg("--mapping")
+        .arg(&mapping)
+        .output()
+        .unwrap();
+    assert_eq!(run.status.code(), Some(2));
+    let stderr = String::from_utf8(run.stderr).unwrap();
+    let position = format!("{}:3:", mapping.display());
+    let at = stderr.find(&position).unwrap_or_else(|| panic!("{stderr}"));
+    let column: String = stderr[at + position.len()..]
+        .chars()
+        .take_while(char::is_ascii_digit)
+        .collect();
+    assert!(!column.is_empty(), "a column follows the line: {stderr}");
+}

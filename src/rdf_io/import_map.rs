@@ -5,14 +5,19 @@
 //! `wasn:mapsToInverse`, weighted by `wasn:mappingWeight`), and poses, from
 //! which topological viewpoints are made so the robot has places to go.
 //!
-//! Architecture invariant: pure — quads in, Turtle 1.2 out; nothing here
-//! names a class of any particular source ontology.
+//! Architecture invariant: [`import_map`] is pure — quads in, quads out
+//! (the caller writes or loads them); nothing here names a class of any
+//! particular source ontology. [`read_source`] and [`read_mapping_file`]
+//! are the only IO, and keep a syntax error's line and column.
 
 use crate::vocab::{omrkf, wasn};
+use oxigraph::io::{RdfFormat, RdfParser, RdfSyntaxError};
 use oxigraph::model::vocab::{rdf, rdfs};
-use oxigraph::model::{NamedNode, NamedOrBlankNode, Quad, Term};
+use oxigraph::model::{
+    BlankNode, GraphName, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple,
+};
 use std::collections::{BTreeMap, BTreeSet, HashMap};
-use std::fmt::Write as _;
+use std::path::Path;
 
 /// What an import made.
 #[derive(Debug, Clone, Default, PartialEq, serde::Serialize)]
@@ -29,10 +34,142 @@ pub struct MapReport {
     pub skipped: usize,
 }
 
-/// A mapping that cannot be used.
-#[derive(Debug, Clone, thiserror::Error, PartialEq)]
-#[error("invalid mapping: {0}")]
-pub struct MapError(pub String);
+/// A map or a mapping that cannot be read or used.
+#[derive(Debug, thiserror::Error)]
+#[non_exhaustive]
+pub enum MapError {
+    /// A syntax error in the map or the mapping, with its position
+    /// (1-based line and column).
+    #[error("{path}:{line}:{column}: {}", short_message(.source))]
+    Parse {
+        /// The file.
+        path: String,
+        /// Line, 1-based.
+        line: u64,
+        /// Column, 1-based.
+        column: u64,
+        /// The parser's error.
+        #[source]
+        source: RdfSyntaxError,
+    },
+    /// A syntax error the parser gave no position for.
+    #[error("{path}: invalid RDF")]
+    Syntax {
+        /// The file.
+        path: String,
+        /// The parser's error.
+        #[source]
+        source: RdfSyntaxError,
+    },
+    /// A file that cannot be read.
+    #[error("cannot read {path}")]
+    Io {
+        /// The file.
+        path: String,
+        /// The cause.
+        #[source]
+        source: std::io::Error,
+    },
+    /// A map whose syntax cannot be told from its extension.
+    #[error("{path}: unknown RDF format (use a known extension)")]
+    UnknownFormat {
+        /// The file.
+        path: String,
+    },
+    /// A `wasn:mappingWeight` that is not a number in \[0,1\].
+    #[error("invalid mapping: mapping weight not in [0,1]: {statement}")]
+    Weight {
+        /// The offending statement, in N-Triples.
+        statement: String,
+    },
+    /// A `wasn:mapsToClass`, `wasn:mapsToProperty` or `wasn:mapsToInverse`
+    /// whose target is not an IRI.
+    #[error("invalid mapping: {what} target is not an IRI: {statement}")]
+    Target {
+        /// `class` or `property`.
+        what: &'static str,
+        /// The offending statement, in N-Triples.
+        statement: String,
+    },
+}
+
+/// The parser's message without its own "Parser error at line … column …"
+/// prefix, which [`MapError::Parse`] replaces with `path:line:col`.
+fn short_message(e: &RdfSyntaxError) -> String {
+    let text = e.to_string();
+    match text.split_once(": ") {
+        Some((head, rest)) if head.contains("line") => rest.to_owned(),
+        _ => text,
+    }
+}
+
+/// Parses `bytes` leniently: published maps carry build-time placeholders
+/// in IRIs they do not use (KnowRob: `file://@OWL_PATH_PREFIX@/…` imports);
+/// only mapped individuals and relations reach the output.
+fn parse(path: &str, bytes: &[u8], format: RdfFormat) -> Result<Vec<Quad>, MapError> {
+    RdfParser::from_format(format)
+        .lenient()
+        .for_slice(bytes)
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|source| match source.location() {
+            Some(range) => MapError::Parse {
+                path: path.to_owned(),
+                line: range.start.line + 1,
+                column: range.start.column + 1,
+                source,
+            },
+            None => MapError::Syntax {
+                path: path.to_owned(),
+                source,
+            },
+        })
+}
+
+/// Reads a published map, in the syntax its extension names (`.owl` and
+/// `.xml` are RDF/XML, whose Protégé-era entity declarations are
+/// normalised first, see [`normalise_xml_entities`]).
+///
+/// # Errors
+/// [`MapError::Io`], [`MapError::UnknownFormat`], or a syntax error with
+/// its position.
+pub fn read_source(path: &Path) -> Result<Vec<Quad>, MapError> {
+    let name = path.display().to_string();
+    let format = crate::store::format_from_path(path)
+        .ok_or_else(|| MapError::UnknownFormat { path: name.clone() })?;
+    let bytes = std::fs::read(path).map_err(|source| MapError::Io {
+        path: name.clone(),
+        source,
+    })?;
+    if format == RdfFormat::RdfXml {
+        let text = String::from_utf8_lossy(&bytes);
+        parse(&name, normalise_xml_entities(&text).as_bytes(), format)
+    } else {
+        parse(&name, &bytes, format)
+    }
+}
+
+/// Reads a mapping file (Turtle), or the bundled
+/// `ontology/knowrob-mapping.ttl` when `path` is `None`.
+///
+/// # Errors
+/// [`MapError::Io`], or a syntax error with its position.
+pub fn read_mapping_file(path: Option<&Path>) -> Result<Vec<Quad>, MapError> {
+    match path {
+        Some(p) => {
+            let name = p.display().to_string();
+            let bytes = std::fs::read(p).map_err(|source| MapError::Io {
+                path: name.clone(),
+                source,
+            })?;
+            parse(&name, &bytes, RdfFormat::Turtle)
+        }
+        None => parse(
+            "knowrob-mapping.ttl",
+            crate::vocab::KNOWROB_MAPPING_TTL.as_bytes(),
+            RdfFormat::Turtle,
+        ),
+    }
+}
 
 #[derive(Debug, Default)]
 struct Mapping {
@@ -73,7 +210,9 @@ fn read_mapping(quads: &[Quad]) -> Result<Mapping, MapError> {
         if q.predicate == wasn::MAPPING_WEIGHT {
             let w = number(&q.object)
                 .filter(|w| (0.0..=1.0).contains(w))
-                .ok_or_else(|| MapError(format!("mapping weight not in [0,1]: {q}")))?;
+                .ok_or_else(|| MapError::Weight {
+                    statement: q.to_string(),
+                })?;
             if let Some(s) = subject(q) {
                 weights.insert(s.clone(), w);
             }
@@ -98,11 +237,16 @@ fn read_mapping(quads: &[Quad]) -> Result<Mapping, MapError> {
         };
         let target = named(&q.object);
         if *p == wasn::MAPS_TO_CLASS {
-            let t = target.ok_or_else(|| MapError(format!("class target is not an IRI: {q}")))?;
+            let t = target.ok_or_else(|| MapError::Target {
+                what: "class",
+                statement: q.to_string(),
+            })?;
             m.classes.insert(s.clone(), t.clone());
         } else if *p == wasn::MAPS_TO_PROPERTY || *p == wasn::MAPS_TO_INVERSE {
-            let t =
-                target.ok_or_else(|| MapError(format!("property target is not an IRI: {q}")))?;
+            let t = target.ok_or_else(|| MapError::Target {
+                what: "property",
+                statement: q.to_string(),
+            })?;
             let w = weights
                 .get(s)
                 .copied()
@@ -114,11 +258,50 @@ fn read_mapping(quads: &[Quad]) -> Result<Mapping, MapError> {
     Ok(m)
 }
 
-/// Maps `source` (the published map) with `mapping` to Turtle 1.2.
+/// The output of an import: default-graph quads, weighted edges as a
+/// triple plus a reifier `_:m0`, `_:m1`, … (in output order, so the same
+/// inputs give the same quads) carrying `wasn:weight`.
+#[derive(Default)]
+struct Out {
+    quads: Vec<Quad>,
+    reifiers: usize,
+}
+
+impl Out {
+    fn plain(&mut self, s: &NamedNode, p: NamedNodeRef<'_>, o: impl Into<Term>) {
+        self.quads
+            .push(Quad::new(s.clone(), p, o, GraphName::DefaultGraph));
+    }
+
+    /// `s p o {| wasn:weight w |}`.
+    fn weighted(&mut self, s: &NamedNode, p: NamedNodeRef<'_>, o: &NamedNode, w: f64) {
+        self.plain(s, p, o.clone());
+        let reifier = BlankNode::new_unchecked(format!("m{}", self.reifiers));
+        self.reifiers += 1;
+        let t = Triple::new(s.clone(), p, o.clone());
+        self.quads.push(Quad::new(
+            reifier.clone(),
+            rdf::REIFIES,
+            t,
+            GraphName::DefaultGraph,
+        ));
+        self.quads.push(Quad::new(
+            reifier,
+            wasn::WEIGHT,
+            super::decimal(w),
+            GraphName::DefaultGraph,
+        ));
+    }
+}
+
+/// Maps `source` (the published map) with `mapping` to OMRKF quads (default
+/// graph). Reifiers are blank nodes with readable labels: pass the quads
+/// through [`super::fresh_blank_nodes`] before adding them to a store that
+/// may hold those labels already.
 ///
 /// # Errors
 /// A mapping weight outside \[0,1\] or a mapping target that is not an IRI.
-pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(String, MapReport), MapError> {
+pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(Vec<Quad>, MapReport), MapError> {
     let mut m = read_mapping(mapping)?;
     // Source subclasses follow their mapped superclass.
     let mut changed = true;
@@ -162,16 +345,9 @@ pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(String, MapRepor
     for k in kept.values() {
         *report.individuals.entry(k.as_str().to_owned()).or_default() += 1;
     }
-    let mut t = String::new();
-    let weighted = |w: f64| format!("{{| <{}> {w:?} |}}", wasn::WEIGHT.as_str());
+    let mut t = Out::default();
     for (x, k) in &kept {
-        let _ = writeln!(
-            t,
-            "<{}> <{}> <{}> .",
-            x.as_str(),
-            rdf::TYPE.as_str(),
-            k.as_str()
-        );
+        t.plain(x, rdf::TYPE, k.clone());
     }
     // Relations between kept individuals; `in` targets remembered for
     // finding parts and rooms.
@@ -181,13 +357,7 @@ pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(String, MapRepor
         let Some((target, inverse, w)) = m.properties.get(&q.predicate) else {
             if q.predicate == rdfs::LABEL {
                 if let Some(x) = subject(q).filter(|x| kept.contains_key(*x)) {
-                    let _ = writeln!(
-                        t,
-                        "<{}> <{}> {} .",
-                        x.as_str(),
-                        rdfs::LABEL.as_str(),
-                        q.object
-                    );
+                    t.plain(x, rdfs::LABEL, q.object.clone());
                 }
             }
             continue;
@@ -200,14 +370,7 @@ pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(String, MapRepor
         }
         let (s, o) = if *inverse { (b, a) } else { (a, b) };
         if written.insert((s.clone(), target.clone(), o.clone())) {
-            let _ = writeln!(
-                t,
-                "<{}> <{}> <{}> {} .",
-                s.as_str(),
-                target.as_str(),
-                o.as_str(),
-                weighted(*w)
-            );
+            t.weighted(s, target.as_ref(), o, *w);
             report.relations += 1;
             if *target == omrkf::IN {
                 inside.entry(s.clone()).or_default().push(o.clone());
@@ -261,30 +424,15 @@ pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(String, MapRepor
                 placed.insert((*object).clone(), (*x, *y));
             }
         }
-        let viewpoint = |x: &NamedNode| format!("{}-viewpoint", x.as_str());
+        // The source's IRI with a suffix is an IRI too.
+        let viewpoint =
+            |x: &NamedNode| NamedNode::new_unchecked(format!("{}-viewpoint", x.as_str()));
         for x in placed.keys() {
             let vp = viewpoint(x);
-            let _ = writeln!(
-                t,
-                "<{vp}> <{}> <{}> .",
-                rdf::TYPE.as_str(),
-                omrkf::TOPOLOGICAL_NODE.as_str()
-            );
-            let _ = writeln!(
-                t,
-                "<{}> <{}> <{vp}> {} .",
-                x.as_str(),
-                omrkf::NEAR.as_str(),
-                weighted(0.8)
-            );
+            t.plain(&vp, rdf::TYPE, omrkf::TOPOLOGICAL_NODE);
+            t.weighted(x, omrkf::NEAR, &vp, 0.8);
             for room in inside.get(x).into_iter().flatten().filter(|r| is_room(r)) {
-                let _ = writeln!(
-                    t,
-                    "<{vp}> <{}> <{}> {} .",
-                    omrkf::IN.as_str(),
-                    room.as_str(),
-                    weighted(0.9)
-                );
+                t.weighted(&vp, omrkf::IN, room, 0.9);
             }
             report.viewpoints += 1;
         }
@@ -326,19 +474,17 @@ pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(String, MapRepor
                 // Nearer viewpoints are more reliably traversable; a
                 // derived link is trusted less than a mapped relation.
                 let w = ((0.7 - 0.3 * (dist / d).min(1.0)) * 100.0).round() / 100.0;
-                let _ = writeln!(
-                    t,
-                    "<{}> <{}> <{}> {} .",
-                    viewpoint(list[i].0),
-                    omrkf::CONNECTED_TO.as_str(),
-                    viewpoint(list[j].0),
-                    weighted(w)
+                t.weighted(
+                    &viewpoint(list[i].0),
+                    omrkf::CONNECTED_TO,
+                    &viewpoint(list[j].0),
+                    w,
                 );
                 report.links += 1;
             }
         }
     }
-    Ok((t, report))
+    Ok((t.quads, report))
 }
 
 /// Rewrites `<!ENTITY name 'value'>` declarations of an XML document's

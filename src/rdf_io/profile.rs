@@ -166,12 +166,32 @@ fn statement_form(plain: &[Triple], reified: &[Annotated], owl_form: bool) -> Ve
     out
 }
 
-fn prefixed(format: RdfFormat) -> RdfSerializer {
-    let mut s = RdfSerializer::from_format(format);
-    for (p, iri) in crate::store::PREFIXES {
-        s = s.with_prefix(*p, *iri).expect("static prefixes are valid");
+/// The `rdf-star` form's quoted statements: one blank reifier per reified
+/// statement, with its annotations and nothing else. Given only these, the
+/// reified triples are not asserted, and sophia's pretty serializer writes
+/// each reifier as the RDF-star subject `<< s p o >> wasn:weight w` (an
+/// asserted triple would become an annotation block, a named or referenced
+/// reifier `<< s p o ~ r >>`, neither of which Jena 4 reads).
+fn quoted_statements(reified: &[Annotated]) -> Vec<Quad> {
+    let mut out = Vec::new();
+    for a in reified.iter().filter(|a| !a.annotations.is_empty()) {
+        let node = BlankNode::default();
+        out.push(Quad::new(
+            node.clone(),
+            rdf::REIFIES,
+            a.triple.clone(),
+            GraphName::DefaultGraph,
+        ));
+        for (p, o) in &a.annotations {
+            out.push(Quad::new(
+                node.clone(),
+                p.clone(),
+                o.clone(),
+                GraphName::DefaultGraph,
+            ));
+        }
     }
-    s
+    out
 }
 
 /// Writes default-graph `quads` in `profile`.
@@ -181,43 +201,20 @@ fn prefixed(format: RdfFormat) -> RdfSerializer {
 pub fn export(quads: &[Quad], profile: Profile, mut w: impl Write) -> std::io::Result<()> {
     let (plain, reified) = split(quads);
     match profile {
-        Profile::Rdf12 => {
-            let mut s = prefixed(RdfFormat::Turtle).for_writer(w);
-            for q in quads {
-                s.serialize_triple(
-                    Triple::new(q.subject.clone(), q.predicate.clone(), q.object.clone()).as_ref(),
-                )?;
-            }
-            s.finish()?;
-        }
+        Profile::Rdf12 => super::write_turtle(quads, &[], w)?,
         Profile::RdfStar => {
-            // N-Triples-style lines are valid Turtle-star; one statement per
-            // quoted triple keeps its annotations on one reifier.
-            for t in &plain {
-                writeln!(w, "{t} .")?;
-            }
-            for a in &reified {
-                let t = &a.triple;
-                let body: Vec<String> = a
-                    .annotations
-                    .iter()
-                    .map(|(p, o)| format!("{p} {o}"))
-                    .collect();
-                if body.is_empty() {
-                    continue;
-                }
-                writeln!(
-                    w,
-                    "<< {} {} {} >> {} .",
-                    t.subject,
-                    t.predicate,
-                    t.object,
-                    body.join(" ; ")
-                )?;
-            }
+            // Two serializers, one document: the asserted triples through
+            // oxigraph, then the quoted statements through sophia (Turtle
+            // allows prefix declarations anywhere).
+            let plain: Vec<Quad> = plain
+                .into_iter()
+                .map(|t| t.in_graph(GraphName::DefaultGraph))
+                .collect();
+            super::write_turtle(&plain, &[], &mut w)?;
+            super::write_pretty_turtle(&quoted_statements(&reified), &mut w)?;
         }
         Profile::Owl | Profile::Reification => {
-            let mut s = prefixed(RdfFormat::Turtle).for_writer(w);
+            let mut s = super::serializer(RdfFormat::Turtle).for_writer(w);
             for t in statement_form(&plain, &reified, profile == Profile::Owl) {
                 s.serialize_triple(t.as_ref())?;
             }
@@ -355,4 +352,111 @@ pub fn default_graph(quads: Vec<Quad>) -> Vec<Quad> {
         .into_iter()
         .map(|q| Quad::new(q.subject, q.predicate, q.object, GraphName::DefaultGraph))
         .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vocab::omrkf;
+    use oxigraph::model::Literal;
+    use oxigraph::model::vocab::xsd;
+
+    fn parse(bytes: &[u8]) -> Vec<Quad> {
+        oxigraph::io::RdfParser::from_format(RdfFormat::Turtle)
+            .for_slice(bytes)
+            .collect::<Result<_, _>>()
+            .expect("the export parses")
+    }
+
+    fn dataset(quads: &[Quad]) -> String {
+        quads.iter().map(|q| format!("{q} .\n")).collect()
+    }
+
+    /// The rdf-star writer on terms that need escaping: every one reads
+    /// back as the same term, and the weight sits on a quoted triple.
+    #[test]
+    fn rdf_star_escapes_what_it_writes() {
+        let a = NamedNode::new_unchecked("http://example.org/t#a");
+        let b = NamedNode::new_unchecked("http://example.org/t#caf\u{e9}");
+        let tricky = [
+            "say \"hi\"",
+            "back\\slash",
+            "two\nlines\r\tand tab",
+            "unicode \u{2192} \u{1F95B}",
+            "'single' and \"\"\"triple\"\"\"",
+        ];
+        let mut quads = Vec::new();
+        for (i, text) in tricky.iter().enumerate() {
+            let reifier = BlankNode::new_unchecked(format!("r{i}"));
+            let o = Literal::new_simple_literal(*text);
+            let t = Triple::new(a.clone(), omrkf::ELEMENT, o.clone());
+            quads.push(Quad::new(
+                a.clone(),
+                omrkf::ELEMENT,
+                o,
+                GraphName::DefaultGraph,
+            ));
+            quads.push(Quad::new(
+                reifier.clone(),
+                rdf::REIFIES,
+                t,
+                GraphName::DefaultGraph,
+            ));
+            quads.push(Quad::new(
+                reifier.clone(),
+                wasn::WEIGHT,
+                Literal::new_typed_literal("0.5", xsd::DECIMAL),
+                GraphName::DefaultGraph,
+            ));
+            quads.push(Quad::new(
+                reifier,
+                rdf::VALUE,
+                Literal::new_language_tagged_literal_unchecked(*text, "fr"),
+                GraphName::DefaultGraph,
+            ));
+        }
+        let edge = Triple::new(a.clone(), omrkf::ON, b.clone());
+        let reifier = NamedNode::new_unchecked("http://example.org/t#named-reifier");
+        quads.push(Quad::new(a, omrkf::ON, b, GraphName::DefaultGraph));
+        quads.push(Quad::new(
+            reifier.clone(),
+            rdf::REIFIES,
+            edge,
+            GraphName::DefaultGraph,
+        ));
+        quads.push(Quad::new(
+            reifier,
+            wasn::WEIGHT,
+            crate::rdf_io::decimal(0.7),
+            GraphName::DefaultGraph,
+        ));
+        let mut out = Vec::new();
+        export(&quads, Profile::RdfStar, &mut out).unwrap();
+        let text = String::from_utf8(out.clone()).unwrap();
+        assert!(
+            !text.contains("~") && !text.contains("{|"),
+            "plain RDF-star:\n{text}"
+        );
+        assert_eq!(text.matches("<< ").count(), tricky.len() + 1, "{text}");
+        // A named reifier becomes a quoted triple: RDF-star has no names
+        // for its statements.
+        let named = NamedNode::new_unchecked("http://example.org/t#named-reifier");
+        let expected: Vec<Quad> = quads
+            .iter()
+            .map(|q| match &q.subject {
+                NamedOrBlankNode::NamedNode(n) if *n == named => Quad::new(
+                    BlankNode::new_unchecked("named"),
+                    q.predicate.clone(),
+                    q.object.clone(),
+                    GraphName::DefaultGraph,
+                ),
+                _ => q.clone(),
+            })
+            .collect();
+        assert!(
+            crate::rdf_io::diff::isomorphic_nquads(&dataset(&expected), &dataset(&parse(&out)))
+                .unwrap(),
+            "{text}"
+        );
+    }
 }
