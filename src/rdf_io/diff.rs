@@ -326,12 +326,14 @@ fn describe(quads: &[Quad]) -> Described {
 /// ```
 /// # fn main() -> Result<(), Box<dyn std::error::Error>> {
 /// use oxigraph::model::{GraphName, NamedNode, Quad};
-/// let q = |o: &str| Quad::new(
-///     NamedNode::new("http://example.org/a")?,
-///     NamedNode::new("http://example.org/p")?,
-///     NamedNode::new(o)?,
-///     GraphName::DefaultGraph,
-/// );
+/// let q = |o: &str| -> Result<Quad, Box<dyn std::error::Error>> {
+///     Ok(Quad::new(
+///         NamedNode::new("http://example.org/a")?,
+///         NamedNode::new("http://example.org/p")?,
+///         NamedNode::new(o)?,
+///         GraphName::DefaultGraph,
+///     ))
+/// };
 /// let d = wasn::rdf_io::diff::diff(&[q("http://example.org/b")?], &[q("http://example.org/c")?])?;
 /// assert!(!d.same);
 /// assert_eq!(d.triples_only_in_a, ["<http://example.org/a> <http://example.org/p> <http://example.org/b>"]);
