@@ -2,11 +2,9 @@
 
 pub mod algo;
 pub mod bop;
-pub mod compare;
 pub mod engine;
-pub mod import_map;
-pub mod interop;
 pub mod model;
+pub mod rdf_io;
 pub mod session;
 pub mod store;
 pub mod vocab;
