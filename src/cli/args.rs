@@ -1,0 +1,339 @@
+//! The command line's flags, parsed by clap into plain data; the library's
+//! types stay free of clap (the mirror enums here map onto them).
+
+use anyhow::{Context, Result};
+use clap::{Parser, Subcommand, ValueEnum};
+use oxigraph::io::RdfFormat;
+use std::path::PathBuf;
+use wasn::store::{ExportFormat, Store};
+
+/// Weighted action-coupled semantic networks: a robot knowledge base in RDF
+/// 1.2 that recommends the next action when the knowledge is wrong.
+#[derive(Debug, Parser)]
+#[command(name = "wasn", version, about, propagate_version = true)]
+pub struct Cli {
+    /// The store directory (RocksDB). Defaults to $XDG_DATA_HOME/wasn/default.
+    #[arg(long, global = true, env = "WASN_STORE", value_name = "DIR")]
+    pub store: Option<PathBuf>,
+    /// Use a throw-away in-memory store instead of a directory.
+    #[arg(long, global = true, conflicts_with = "store")]
+    pub memory: bool,
+    /// What to do.
+    #[command(subcommand)]
+    pub command: Command,
+}
+
+/// The subcommands.
+#[derive(Debug, Subcommand)]
+pub enum Command {
+    /// Load RDF files in one transaction: all of them or none.
+    Load {
+        /// Turtle 1.2, TriG, N-Triples, N-Quads or RDF/XML files.
+        #[arg(required = true)]
+        files: Vec<PathBuf>,
+        /// The syntax of every file, instead of guessing from extensions.
+        #[arg(long, value_enum)]
+        format: Option<InputFormat>,
+        /// How the files carry weights: owl and reification forms become
+        /// RDF 1.2 reifiers (see `wasn export --profile`).
+        #[arg(long, value_enum, default_value_t = wasn::rdf_io::profile::Profile::Rdf12)]
+        profile: wasn::rdf_io::profile::Profile,
+    },
+    /// Run a SPARQL 1.2 query (text, or @FILE).
+    Query {
+        /// The query, or @FILE to read it from a file.
+        query: String,
+        /// Output format of SELECT and ASK results.
+        #[arg(long, value_enum, default_value_t = ResultFormat::Table)]
+        format: ResultFormat,
+        /// Query the union of all graphs (episode graphs included).
+        #[arg(long)]
+        union: bool,
+    },
+    /// Run a SPARQL 1.2 update (text, or @FILE) atomically.
+    Update {
+        /// The update, or @FILE.
+        update: String,
+    },
+    /// Write the store; annotations and reifiers are preserved.
+    Export {
+        /// The syntax: turtle and ntriples write the knowledge base (default
+        /// graph), trig and nquads every graph but the ontology.
+        #[arg(long, value_enum, default_value_t = ExportSyntax::Turtle)]
+        format: ExportSyntax,
+        /// The output file (standard output when absent).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+        /// How weights are written for other tools: rdf12 (as stored),
+        /// rdf-star (Jena, RDF4J, GraphDB), owl (Protégé, OWL API),
+        /// reification (RDF 1.1 tools), jsonld, jsonld-owl. Any profile
+        /// but rdf12 writes the knowledge base (default graph) in its own
+        /// syntax and ignores --format.
+        #[arg(long, value_enum, default_value_t = wasn::rdf_io::profile::Profile::Rdf12)]
+        profile: wasn::rdf_io::profile::Profile,
+        /// Write Turtle the way a person authors it, weights as annotations
+        /// (`ex:a omrkf:on ex:b {| wasn:weight 0.7 |} .`); holds the whole
+        /// knowledge base in memory. Turtle and the rdf12 profile only.
+        #[arg(long)]
+        pretty: bool,
+    },
+    /// Whether two knowledge bases hold the same weighted graph, and what
+    /// differs if not; exit 0 when the same, 1 when different.
+    Diff {
+        /// An RDF file (syntax from its extension) or a store directory.
+        a: PathBuf,
+        /// An RDF file or a store directory.
+        b: PathBuf,
+    },
+    /// Individuals per class, edges per predicate, weight distribution.
+    Stats {
+        /// Print JSON instead of tables.
+        #[arg(long)]
+        json: bool,
+    },
+    /// Check the knowledge base against the ontology; non-zero exit on problems.
+    Validate,
+    /// Import a published semantic map (KnowRob OWL, RDF/XML or Turtle) as
+    /// an OMRKF wASN, driven by a mapping file; loads it unless -o is given.
+    ImportMap {
+        /// The map.
+        file: PathBuf,
+        /// The mapping (default: the bundled ontology/knowrob-mapping.ttl).
+        #[arg(long)]
+        mapping: Option<PathBuf>,
+        /// Write the Turtle here instead of loading it.
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Write a generated household or building KB (Turtle 1.2) of a given size.
+    Generate {
+        /// Rooms (about 130 quads each once loaded).
+        #[arg(long, default_value_t = 10)]
+        rooms: usize,
+        /// Seed: the same seed gives the same world.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// The output file (standard output when absent).
+        #[arg(short, long)]
+        output: Option<PathBuf>,
+    },
+    /// Measure the engine and the store (see docs/performance.md).
+    Bench {
+        /// What to measure.
+        #[command(subcommand)]
+        what: BenchCommand,
+    },
+    /// A robot session: JSON-lines requests on stdin, responses on stdout.
+    Session {
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
+    /// One-shot recommendation for a goal and an observation (writes nothing).
+    Recommend {
+        /// The goal target (a COS individual).
+        #[arg(long)]
+        goal: String,
+        /// The goal action (default omrkf:findObject).
+        #[arg(long)]
+        action: Option<String>,
+        /// Where the robot is.
+        #[arg(long)]
+        at: Option<String>,
+        /// An individual the robot recognises (repeatable).
+        #[arg(long = "observe")]
+        observe: Vec<String>,
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
+    /// Run a scripted session (JSON lines) and print the transcript.
+    Replay {
+        /// The script.
+        file: PathBuf,
+        /// Load these files first (one transaction), e.g. the example KB.
+        #[arg(long)]
+        load: Vec<PathBuf>,
+        /// Print the raw JSON responses instead of the transcript.
+        #[arg(long)]
+        json: bool,
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
+}
+
+/// The measurements of `wasn bench`.
+#[derive(Debug, Subcommand)]
+pub enum BenchCommand {
+    /// Full activation passes against the gather bound and petgraph.
+    Activation {
+        /// Edge counts.
+        #[arg(long, value_delimiter = ',', default_value = "100000,1000000,10000000")]
+        edges: Vec<usize>,
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 9)]
+        runs: usize,
+        /// Also write each random graph's edge list here for benches/scipy_csr.py.
+        #[arg(long)]
+        edge_lists: Option<PathBuf>,
+    },
+    /// Improvisation cycles on on-disk stores of growing size.
+    Cycle {
+        /// World sizes in rooms (about 130 quads per room).
+        #[arg(long, value_delimiter = ',', default_value = "80,800,8000")]
+        rooms: Vec<usize>,
+        /// Episodes per size.
+        #[arg(long, default_value_t = 30)]
+        episodes: usize,
+    },
+    /// Task success of six agents in the household simulator (docs/benchmarks.md).
+    Tasks {
+        /// A small grid that runs in under a minute.
+        #[arg(long)]
+        quick: bool,
+        /// Seed: the same seed gives the same table (latencies aside).
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+        /// Write results.csv, results.json and SVG plots here.
+        #[arg(long)]
+        out: Option<PathBuf>,
+        /// Episodes per cell (overrides the grid's).
+        #[arg(long)]
+        episodes: Option<usize>,
+    },
+    /// `wasn load` against oxigraph's bulk loader on the same file.
+    Load {
+        /// World size in rooms (7700 rooms ≈ 1e6 quads).
+        #[arg(long, default_value_t = 7700)]
+        rooms: usize,
+    },
+}
+
+/// Engine settings shared by session, recommend and replay.
+#[derive(Debug, Clone, clap::Args)]
+pub struct EngineArgs {
+    /// A JSON file of engine settings (see docs/algorithm.md); flags override it.
+    #[arg(long, value_name = "FILE")]
+    pub config: Option<PathBuf>,
+    /// Recommendations before giving up.
+    #[arg(long)]
+    pub iterations: Option<usize>,
+    /// Growth steps before a dummy node (the paper: 3).
+    #[arg(long)]
+    pub growth: Option<usize>,
+    /// Learning rate η of eq. (12).
+    #[arg(long)]
+    pub eta: Option<f64>,
+    /// A prefix requests may use, as NAME=IRI (repeatable).
+    #[arg(long = "prefix", value_name = "NAME=IRI")]
+    pub prefixes: Vec<String>,
+}
+
+impl EngineArgs {
+    /// The engine configuration the flags describe.
+    ///
+    /// # Errors
+    /// A config file that does not parse.
+    pub fn config(&self) -> Result<wasn::engine::Config> {
+        let mut config = match &self.config {
+            Some(path) => {
+                let text = std::fs::read_to_string(path)
+                    .with_context(|| format!("cannot read {}", path.display()))?;
+                serde_json::from_str(&text)
+                    .with_context(|| format!("{}: invalid engine configuration", path.display()))?
+            }
+            None => wasn::engine::Config::default(),
+        };
+        if let Some(i) = self.iterations {
+            config.iteration_limit = i;
+        }
+        if let Some(g) = self.growth {
+            config.growth_limit = g;
+        }
+        if let Some(e) = self.eta {
+            config.learning_rate = e;
+        }
+        Ok(config)
+    }
+
+    pub(crate) fn session<'s>(
+        &self,
+        store: &'s Store,
+        persist: bool,
+    ) -> Result<wasn::session::Session<'s>> {
+        let engine = wasn::engine::Engine::new(store, self.config()?)?;
+        let mut session = wasn::session::Session::new(engine, persist)?;
+        for p in &self.prefixes {
+            let (name, iri) = p
+                .split_once('=')
+                .with_context(|| format!("--prefix {p}: expected NAME=IRI"))?;
+            session.add_prefix(name, iri);
+        }
+        Ok(session)
+    }
+}
+
+/// Input syntaxes.
+#[derive(Debug, Clone, Copy, ValueEnum)]
+pub enum InputFormat {
+    /// Turtle 1.2.
+    Turtle,
+    /// TriG 1.2.
+    Trig,
+    /// N-Triples 1.2.
+    Ntriples,
+    /// N-Quads 1.2.
+    Nquads,
+    /// RDF/XML.
+    Rdfxml,
+}
+
+impl From<InputFormat> for RdfFormat {
+    fn from(f: InputFormat) -> Self {
+        match f {
+            InputFormat::Turtle => Self::Turtle,
+            InputFormat::Trig => Self::TriG,
+            InputFormat::Ntriples => Self::NTriples,
+            InputFormat::Nquads => Self::NQuads,
+            InputFormat::Rdfxml => Self::RdfXml,
+        }
+    }
+}
+
+/// Export syntaxes: the flag's face of [`ExportFormat`], which the library
+/// keeps free of clap.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExportSyntax {
+    /// Turtle 1.2 (default graph).
+    Turtle,
+    /// TriG 1.2 (all graphs).
+    Trig,
+    /// N-Quads 1.2 (all graphs).
+    Nquads,
+    /// N-Triples 1.2 (default graph).
+    Ntriples,
+}
+
+impl From<ExportSyntax> for ExportFormat {
+    fn from(f: ExportSyntax) -> Self {
+        match f {
+            ExportSyntax::Turtle => Self::Turtle,
+            ExportSyntax::Trig => Self::Trig,
+            ExportSyntax::Nquads => Self::Nquads,
+            ExportSyntax::Ntriples => Self::Ntriples,
+        }
+    }
+}
+
+/// Query result formats.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ResultFormat {
+    /// An aligned table.
+    Table,
+    /// SPARQL 1.1 Query Results JSON.
+    Json,
+    /// SPARQL 1.1 Query Results CSV.
+    Csv,
+    /// SPARQL 1.1 Query Results TSV.
+    Tsv,
+    /// SPARQL Query Results XML.
+    Xml,
+}

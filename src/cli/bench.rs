@@ -1,0 +1,200 @@
+//! `wasn bench`: runs the measurements of `wasn::workload` and prints them.
+
+use super::args::BenchCommand;
+use super::table::{peak_rss, table};
+use anyhow::Result;
+use std::io::{IsTerminal, Write};
+use std::path::PathBuf;
+
+/// Runs one `wasn bench` measurement.
+pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
+    use wasn::workload::bench;
+    match what {
+        BenchCommand::Activation {
+            edges,
+            runs,
+            edge_lists,
+        } => {
+            let mut t = table(&[
+                "graph",
+                "edges",
+                "gather ms",
+                "CSR ms",
+                "CSR/gather",
+                "CSR ×2 threads",
+                "shuffled ids",
+                "BFS-reordered",
+                "petgraph ms",
+                "petgraph/CSR",
+                "10 waves+WTA ms",
+                "peak RSS MiB",
+            ]);
+            for &e in edges {
+                for graph in ["random", "world"] {
+                    let r = bench::activation_row(graph, e, *runs);
+                    t.add_row([
+                        graph.to_owned(),
+                        r.edges.to_string(),
+                        format!("{:.2}", r.gather_ms),
+                        format!("{:.2}", r.csr_ms),
+                        format!("{:.2}", r.csr_ms / r.gather_ms),
+                        format!("{:.2}", r.csr_parallel_ms),
+                        format!("{:.2}", r.csr_shuffled_ms),
+                        format!("{:.2}", r.csr_reordered_ms),
+                        format!("{:.2}", r.petgraph_ms),
+                        format!("{:.2}", r.petgraph_ms / r.csr_ms),
+                        format!("{:.2}", r.waves10_wta_ms),
+                        // The process peak so far: the largest graph's figure.
+                        peak_rss(),
+                    ]);
+                    eprintln!("{graph} {e}: done");
+                }
+                if let Some(dir) = edge_lists {
+                    std::fs::create_dir_all(dir)?;
+                    let (n, list) = bench::random_graph(e, 7);
+                    bench::write_edge_list(&dir.join(format!("random-{e}.txt")), n, &list)?;
+                    let (n, list) = bench::world_graph(e, 7);
+                    bench::write_edge_list(&dir.join(format!("world-{e}.txt")), n, &list)?;
+                }
+            }
+            writeln!(out, "{t}")?;
+        }
+        BenchCommand::Cycle { rooms, episodes } => {
+            let mut t = table(&[
+                "quads",
+                "cycles",
+                "p50 ms",
+                "p99 ms",
+                "p50 / p50(smallest)",
+                "goal p50 ms",
+                "first goal (snapshot) ms",
+                "peak RSS MiB",
+            ]);
+            let mut base = None;
+            for &r in rooms {
+                let dir = tempfile_dir()?;
+                let row = bench::cycle_row(&dir, r, *episodes, 5)?;
+                let _ = std::fs::remove_dir_all(&dir);
+                let b = *base.get_or_insert(row.p50_ms);
+                t.add_row([
+                    row.quads.to_string(),
+                    row.cycles.to_string(),
+                    format!("{:.3}", row.p50_ms),
+                    format!("{:.3}", row.p99_ms),
+                    format!("{:.2}", row.p50_ms / b),
+                    format!("{:.2}", row.goal_p50_ms),
+                    format!("{:.0}", row.snapshot_ms),
+                    peak_rss(),
+                ]);
+                eprintln!("{r} rooms: done");
+            }
+            writeln!(out, "{t}")?;
+        }
+        BenchCommand::Tasks {
+            quick,
+            seed,
+            out: dir,
+            episodes,
+        } => {
+            let mut grid = if *quick {
+                wasn::workload::tasks::Grid::quick(*seed)
+            } else {
+                wasn::workload::tasks::Grid::full(*seed)
+            };
+            if let Some(e) = episodes {
+                grid.episodes = *e;
+            }
+            let cells = grid.cells().len() as u64;
+            let bar = if std::io::stderr().is_terminal() {
+                indicatif::ProgressBar::new(cells)
+            } else {
+                indicatif::ProgressBar::hidden()
+            };
+            let rows = wasn::workload::tasks::run(
+                &grid,
+                wasn::workload::env::Dynamics::default(),
+                |cell, i| {
+                    bar.set_position(i as u64);
+                    bar.set_message(format!(
+                        "rooms {} p_move {} p_fp {}",
+                        cell.rooms, cell.p_move, cell.p_fp
+                    ));
+                },
+            )?;
+            bar.finish_and_clear();
+            writeln!(out, "{}", tasks_table(&rows))?;
+            if let Some(dir) = dir {
+                wasn::workload::report::write(dir, &grid, &rows)?;
+                writeln!(out, "wrote {}", dir.display())?;
+            }
+        }
+        BenchCommand::Load { rooms } => {
+            let dir = tempfile_dir()?;
+            let row = bench::load_row(&dir, *rooms)?;
+            let _ = std::fs::remove_dir_all(&dir);
+            let mut t = table(&[
+                "quads",
+                "wasn load s",
+                "oxigraph bulk s",
+                "throughput ratio",
+                "peak RSS MiB",
+            ]);
+            t.add_row([
+                row.quads.to_string(),
+                format!("{:.2}", row.wasn_s),
+                format!("{:.2}", row.oxigraph_s),
+                format!("{:.2}", row.ratio),
+                peak_rss(),
+            ]);
+            writeln!(out, "{t}")?;
+        }
+    }
+    Ok(true)
+}
+
+fn tempfile_dir() -> Result<PathBuf> {
+    let dir = std::env::temp_dir().join(format!(
+        "wasn-bench-{}-{}",
+        std::process::id(),
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_nanos())
+    ));
+    std::fs::create_dir_all(&dir)?;
+    Ok(dir)
+}
+
+/// The table of `wasn bench tasks`.
+fn tasks_table(rows: &[wasn::workload::tasks::Summary]) -> comfy_table::Table {
+    let mut t = table(&[
+        "rooms",
+        "p_move",
+        "p_fp",
+        "agent",
+        "success",
+        "95% CI",
+        "cost",
+        "cost/oracle",
+        "epistemic",
+        "FP failures",
+        "p50 ms",
+        "p99 ms",
+    ]);
+    for r in rows {
+        t.add_row([
+            r.cell.rooms.to_string(),
+            format!("{:.1}", r.cell.p_move),
+            format!("{:.1}", r.cell.p_fp),
+            r.agent.to_owned(),
+            format!("{:.2}", r.success),
+            format!("[{:.2}, {:.2}]", r.success_low, r.success_high),
+            format!("{:.1}", r.cost),
+            format!("{:.2}", r.cost_ratio),
+            format!("{:.1}", r.epistemic),
+            r.fp_failures.to_string(),
+            format!("{:.2}", r.latency_p50_ms),
+            format!("{:.2}", r.latency_p99_ms),
+        ]);
+    }
+    t
+}

@@ -1,0 +1,83 @@
+//! The robot-facing commands: a JSON-lines session, a one-shot
+//! recommendation, and a scripted replay with its transcript.
+
+use super::args::EngineArgs;
+use super::transcript;
+use anyhow::{Context, Result};
+use std::io::{BufRead, Write};
+use std::path::Path;
+use wasn::session::{Request, Status};
+use wasn::store::Store;
+
+/// `wasn session`: requests on stdin, one response line each on stdout.
+pub fn session(store: &Store, engine: &EngineArgs, out: &mut dyn Write) -> Result<bool> {
+    let mut session = engine.session(store, true)?;
+    if let Some(ep) = session.episode() {
+        eprintln!("resumed episode {}", ep.iri);
+    }
+    let stdin = std::io::stdin();
+    let mut line = String::new();
+    loop {
+        line.clear();
+        if stdin.lock().read_line(&mut line)? == 0 {
+            break;
+        }
+        if line.trim().is_empty() {
+            continue;
+        }
+        let response = session.handle_line(line.trim());
+        serde_json::to_writer(&mut *out, &response)?;
+        writeln!(out)?;
+        out.flush()?;
+    }
+    Ok(true)
+}
+
+/// `wasn recommend`: one goal, its first recommendation, nothing written.
+pub fn recommend(
+    store: &Store,
+    request: &Request,
+    engine: &EngineArgs,
+    out: &mut dyn Write,
+) -> Result<bool> {
+    let mut session = engine.session(store, false)?;
+    let response = session.handle(request)?;
+    transcript::write_response(out, None, &response)?;
+    Ok(response.status != Status::Error)
+}
+
+/// `wasn replay`: a script of request lines (`//` lines narrate it).
+pub fn replay(
+    store: &Store,
+    file: &Path,
+    json: bool,
+    engine: &EngineArgs,
+    out: &mut dyn Write,
+) -> Result<bool> {
+    let text =
+        std::fs::read_to_string(file).with_context(|| format!("cannot read {}", file.display()))?;
+    let mut session = engine.session(store, true)?;
+    let mut ok = true;
+    for (n, line) in text.lines().enumerate() {
+        let line = line.trim();
+        if line.is_empty() {
+            continue;
+        }
+        if let Some(comment) = line.strip_prefix("//") {
+            if !json {
+                writeln!(out, "\n# {}", comment.trim())?;
+            }
+            continue;
+        }
+        let response = session.handle_line(line);
+        ok &= response.status != Status::Error;
+        if json {
+            serde_json::to_writer(&mut *out, &response)?;
+            writeln!(out)?;
+        } else {
+            let place = format!("{}:{}", file.display(), n + 1);
+            transcript::write_response(out, Some((&place, line)), &response)?;
+        }
+    }
+    Ok(ok)
+}
