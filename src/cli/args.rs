@@ -5,6 +5,7 @@ use anyhow::{Context, Result};
 use clap::{Parser, Subcommand, ValueEnum};
 use oxigraph::io::RdfFormat;
 use std::path::PathBuf;
+use wasn::rdf_io::profile::Profile;
 use wasn::store::{ExportFormat, Store};
 
 /// Weighted action-coupled semantic networks: a robot knowledge base in RDF
@@ -36,8 +37,8 @@ pub enum Command {
         format: Option<InputFormat>,
         /// How the files carry weights: owl and reification forms become
         /// RDF 1.2 reifiers (see `wasn export --profile`).
-        #[arg(long, value_enum, default_value_t = wasn::rdf_io::profile::Profile::Rdf12)]
-        profile: wasn::rdf_io::profile::Profile,
+        #[arg(long, value_enum, default_value_t = ProfileArg::Rdf12)]
+        profile: ProfileArg,
     },
     /// Run a SPARQL 1.2 query (text, or @FILE).
     Query {
@@ -69,8 +70,8 @@ pub enum Command {
         /// reification (RDF 1.1 tools), jsonld, jsonld-owl. Any profile
         /// but rdf12 writes the knowledge base (default graph) in its own
         /// syntax and ignores --format.
-        #[arg(long, value_enum, default_value_t = wasn::rdf_io::profile::Profile::Rdf12)]
-        profile: wasn::rdf_io::profile::Profile,
+        #[arg(long, value_enum, default_value_t = ProfileArg::Rdf12)]
+        profile: ProfileArg,
         /// Write Turtle the way a person authors it, weights as annotations
         /// (`ex:a omrkf:on ex:b {| wasn:weight 0.7 |} .`); holds the whole
         /// knowledge base in memory. Turtle and the rdf12 profile only.
@@ -319,6 +320,36 @@ impl From<ExportSyntax> for ExportFormat {
             ExportSyntax::Trig => Self::Trig,
             ExportSyntax::Nquads => Self::Nquads,
             ExportSyntax::Ntriples => Self::Ntriples,
+        }
+    }
+}
+
+/// Weight profiles: the flag's face of [`Profile`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ProfileArg {
+    /// RDF 1.2 reifiers and annotations (Turtle 1.2).
+    Rdf12,
+    /// RDF-star quoted triples (Turtle-star).
+    RdfStar,
+    /// OWL 2 axiom annotations (Turtle).
+    Owl,
+    /// RDF 1.1 statement reification (Turtle).
+    Reification,
+    /// JSON-LD with reified statements.
+    Jsonld,
+    /// JSON-LD with OWL axiom annotations.
+    JsonldOwl,
+}
+
+impl From<ProfileArg> for Profile {
+    fn from(p: ProfileArg) -> Self {
+        match p {
+            ProfileArg::Rdf12 => Self::Rdf12,
+            ProfileArg::RdfStar => Self::RdfStar,
+            ProfileArg::Owl => Self::Owl,
+            ProfileArg::Reification => Self::Reification,
+            ProfileArg::Jsonld => Self::Jsonld,
+            ProfileArg::JsonldOwl => Self::JsonldOwl,
         }
     }
 }

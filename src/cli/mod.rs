@@ -77,7 +77,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             files,
             format,
             profile,
-        } => kb::load(&store, &files, format, profile, out),
+        } => kb::load(&store, &files, format, profile.into(), out),
         Command::Query {
             query,
             format,
@@ -96,7 +96,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         } => kb::export(
             &store,
             format.into(),
-            profile,
+            profile.into(),
             pretty,
             output.as_deref(),
             out,

@@ -28,7 +28,7 @@ fn owl(local: &str) -> NamedNode {
 }
 
 /// An interchange profile.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 pub enum Profile {
     /// RDF 1.2 reifiers and annotations (Turtle 1.2).
     Rdf12,
