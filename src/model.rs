@@ -7,7 +7,9 @@
 //! from its named queries; everything here is plain computation on them.
 
 use crate::vocab::omrkf;
-use oxigraph::model::{Literal, NamedNode, NamedNodeRef, Term, Triple, vocab::xsd};
+use oxigraph::model::{
+    Literal, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple, vocab::xsd,
+};
 use std::collections::{BTreeMap, HashMap, HashSet, VecDeque};
 use std::fmt;
 
@@ -177,6 +179,20 @@ pub fn insert_strongest(couplings: &mut Couplings, action: &NamedNode, weight: W
     if weight > entry.1 {
         entry.1 = weight;
     }
+}
+
+/// Reifier → the triple it reifies (`r rdf:reifies <<( s p o )>>`), over
+/// a list of quads.
+#[must_use]
+pub fn reified(quads: &[Quad]) -> std::collections::HashMap<&NamedOrBlankNode, &Triple> {
+    quads
+        .iter()
+        .filter(|q| q.predicate == oxigraph::model::vocab::rdf::REIFIES)
+        .filter_map(|q| match &q.object {
+            Term::Triple(t) => Some((&q.subject, &**t)),
+            _ => None,
+        })
+        .collect()
 }
 
 /// A weight change to apply, computed by `learning`.

@@ -377,11 +377,7 @@ impl<'s> Session<'s> {
                 if let Some(ep) = &self.episode {
                     return Err(SessionError::EpisodeActive(ep.iri.to_string()));
                 }
-                let iri = episode_iri(time);
-                let (ep, step) = self.engine.start(iri, &goal, &obs, time, log)?;
-                let response = Response::step(&ep, step);
-                self.episode = Some(ep);
-                Ok(response)
+                self.start(episode_iri(time), &goal, &obs, time, log)
             }
             Command::Observe(obs) => {
                 let ep = self.episode.as_mut().ok_or(SessionError::NoEpisode)?;
@@ -402,6 +398,22 @@ impl<'s> Session<'s> {
                 })
             }
         }
+    }
+
+    /// Starts the episode `iri`: the one place a goal becomes an episode,
+    /// for a new goal and for a resumed one.
+    fn start(
+        &mut self,
+        iri: NamedNode,
+        goal: &Goal,
+        obs: &Observation,
+        time: &str,
+        log: Option<&str>,
+    ) -> Result<Response, SessionError> {
+        let (ep, step) = self.engine.start(iri, goal, obs, time, log)?;
+        let response = Response::step(&ep, step);
+        self.episode = Some(ep);
+        Ok(response)
     }
 
     /// Restores the newest active episode by replaying its requests.

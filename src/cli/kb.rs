@@ -4,7 +4,7 @@
 use super::args::{InputFormat, ResultFormat};
 use super::table::table;
 use anyhow::{Context, Result};
-use oxigraph::io::{RdfFormat, RdfSerializer};
+use oxigraph::io::RdfFormat;
 use oxigraph::model::Term;
 use oxigraph::sparql::QueryResults;
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
@@ -287,10 +287,7 @@ pub fn write_results(
 ) -> Result<()> {
     match results {
         QueryResults::Graph(triples) => {
-            let mut s = RdfSerializer::from_format(RdfFormat::Turtle)
-                .with_prefix("omrkf", wasn::vocab::omrkf::NAMESPACE)?
-                .with_prefix("wasn", wasn::vocab::wasn::NAMESPACE)?
-                .for_writer(&mut *out);
+            let mut s = wasn::rdf_io::serializer(RdfFormat::Turtle).for_writer(&mut *out);
             for t in triples {
                 s.serialize_triple(&t?)?;
             }

@@ -13,7 +13,6 @@
 
 use super::sophia_terms;
 use crate::vocab::wasn;
-use oxigraph::io::{RdfParseError, RdfParser, RdfSyntaxError};
 use oxigraph::model::vocab::rdf;
 use oxigraph::model::{NamedOrBlankNode, Quad, Term, TermRef, Triple};
 use std::collections::{BTreeMap, HashMap};
@@ -25,28 +24,10 @@ use std::path::Path;
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum DiffError {
-    /// A syntax error, with its position (1-based line and column).
-    #[error("{path}:{line}:{column}: {}", short_message(.source))]
-    Syntax {
-        /// The file.
-        path: String,
-        /// Line, 1-based.
-        line: u64,
-        /// Column, 1-based.
-        column: u64,
-        /// The parser's error.
-        #[source]
-        source: RdfSyntaxError,
-    },
-    /// A syntax error the parser gave no position for.
-    #[error("{path}: invalid RDF")]
-    Parse {
-        /// The file.
-        path: String,
-        /// The parser's error.
-        #[source]
-        source: RdfSyntaxError,
-    },
+    /// A file that cannot be read or parsed (syntax errors as
+    /// `path:line:col: message`).
+    #[error(transparent)]
+    Load(#[from] crate::store::LoadError),
     /// An N-Quads document that sophia cannot parse.
     #[error("cannot parse the {which} N-Quads document")]
     NQuads {
@@ -55,15 +36,6 @@ pub enum DiffError {
         /// sophia's error, with its position.
         #[source]
         source: sophia::turtle::parser::Error,
-    },
-    /// A file that cannot be read.
-    #[error("{path}: cannot read")]
-    Io {
-        /// The file.
-        path: String,
-        /// The cause.
-        #[source]
-        source: std::io::Error,
     },
     /// A file whose RDF syntax cannot be told from its extension.
     #[error("{path}: unknown RDF format (use a known extension: .ttl, .trig, .nt, .nq, .owl, …)")]
@@ -86,37 +58,6 @@ pub enum DiffError {
     Isomorphism(#[source] sophia::c14n::C14nError<Infallible>),
 }
 
-/// The parser's message without its own "Parser error at line … column …"
-/// prefix, which the variant's position replaces.
-fn short_message(e: &RdfSyntaxError) -> String {
-    let text = e.to_string();
-    match text.split_once(": ") {
-        Some((head, rest)) if head.contains("line") => rest.to_owned(),
-        _ => text,
-    }
-}
-
-fn syntax_error(path: &str, e: RdfParseError) -> DiffError {
-    match e {
-        RdfParseError::Syntax(source) => match source.location() {
-            Some(range) => DiffError::Syntax {
-                path: path.to_owned(),
-                line: range.start.line + 1,
-                column: range.start.column + 1,
-                source,
-            },
-            None => DiffError::Parse {
-                path: path.to_owned(),
-                source,
-            },
-        },
-        RdfParseError::Io(source) => DiffError::Io {
-            path: path.to_owned(),
-            source,
-        },
-    }
-}
-
 /// The knowledge base (default graph) of `path`: a store directory (opened
 /// as `--store` opens it), or an RDF file in any syntax the loader knows,
 /// told by its extension. Relative IRIs in a file resolve against the
@@ -137,25 +78,8 @@ pub fn read_graph(path: &Path) -> Result<Vec<Quad>, DiffError> {
     }
     let format = crate::store::format_from_path(path)
         .ok_or_else(|| DiffError::UnknownFormat { path: name.clone() })?;
-    let file = std::fs::File::open(path).map_err(|source| DiffError::Io {
-        path: name.clone(),
-        source,
-    })?;
-    let mut parser = RdfParser::from_format(format);
-    let absolute = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
-    if let Ok(with_base) = parser
-        .clone()
-        .with_base_iri(format!("file://{}", absolute.display()))
-    {
-        parser = with_base;
-    }
-    let mut quads = Vec::new();
-    for q in parser.for_reader(std::io::BufReader::new(file)) {
-        let q = q.map_err(|e| syntax_error(&name, e))?;
-        if q.graph_name.is_default_graph() {
-            quads.push(q);
-        }
-    }
+    let mut quads = crate::store::parse_file(path, format, crate::store::ParseMode::Strict)?;
+    quads.retain(|q| q.graph_name.is_default_graph());
     Ok(quads)
 }
 
@@ -265,14 +189,7 @@ fn describe_triple(t: &Triple, reified: &Reified<'_>) -> String {
 }
 
 fn describe(quads: &[Quad]) -> Described {
-    let reified: Reified<'_> = quads
-        .iter()
-        .filter(|q| q.predicate == rdf::REIFIES)
-        .filter_map(|q| match &q.object {
-            Term::Triple(t) => Some((&q.subject, &**t)),
-            _ => None,
-        })
-        .collect();
+    let reified: Reified<'_> = crate::model::reified(quads);
     let mut weights: BTreeMap<String, Vec<String>> = BTreeMap::new();
     let mut weighted_reifiers = std::collections::HashSet::new();
     for q in quads.iter().filter(|q| q.predicate == wasn::WEIGHT) {
@@ -422,7 +339,7 @@ mod tests {
     use super::*;
 
     fn turtle(text: &str) -> Vec<Quad> {
-        RdfParser::from_format(oxigraph::io::RdfFormat::Turtle)
+        oxigraph::io::RdfParser::from_format(oxigraph::io::RdfFormat::Turtle)
             .for_slice(text.as_bytes())
             .collect::<Result<_, _>>()
             .unwrap()

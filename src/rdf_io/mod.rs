@@ -20,10 +20,10 @@ use std::collections::HashMap;
 use std::io::Write;
 
 /// A serializer of `format` that declares the project's prefixes
-/// ([`crate::store::PREFIXES`]), so Turtle and TriG stay readable.
+/// ([`crate::vocab::PREFIXES`]), so Turtle and TriG stay readable.
 pub fn serializer(format: RdfFormat) -> RdfSerializer {
     let mut s = RdfSerializer::from_format(format);
-    for (p, iri) in crate::store::PREFIXES {
+    for (p, iri) in crate::vocab::PREFIXES {
         s = s.with_prefix(*p, *iri).expect("static prefixes are valid");
     }
     s

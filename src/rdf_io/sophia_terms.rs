@@ -75,7 +75,7 @@ pub(crate) fn quad(q: &Quad) -> Spog<SimpleTerm<'_>> {
 
 /// The project's prefixes for sophia's serializer.
 fn prefixes() -> Vec<PrefixMapPair> {
-    crate::store::PREFIXES
+    crate::vocab::PREFIXES
         .iter()
         .map(|(p, ns)| {
             (

@@ -2,7 +2,7 @@
 //! in the RDF 1.2 syntaxes, and the canonical dump tests compare.
 //!
 //! Architecture invariant: the user's text is parsed as given, with the
-//! [`PREFIXES`](super::PREFIXES) predeclared; nothing is added to it. The
+//! [`PREFIXES`](crate::vocab::PREFIXES) predeclared; nothing is added to it. The
 //! ontology graph never leaves through an export (every store recreates it).
 //! No command-line type lives here: the binary maps its flags onto
 //! [`ExportFormat`].

@@ -10,8 +10,8 @@ use crate::model::Weight;
 use crate::vocab::wasn;
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::vocab::rdf;
-use oxigraph::model::{NamedOrBlankNode, Quad, Term, Triple};
-use std::collections::{BTreeMap, HashMap};
+use oxigraph::model::{Quad, Term};
+use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
 
@@ -123,14 +123,7 @@ fn parse_source(source: LoadSource<'_>) -> Result<Vec<Quad>, LoadError> {
 /// typed individuals into `report`.
 fn check(name: &str, quads: &[Quad], report: &mut LoadReport) -> Result<(), LoadError> {
     // Reifier → reified triple, to name the edge a bad weight is on.
-    let reified: HashMap<&NamedOrBlankNode, &Triple> = quads
-        .iter()
-        .filter(|q| q.predicate == rdf::REIFIES)
-        .filter_map(|q| match &q.object {
-            Term::Triple(t) => Some((&q.subject, &**t)),
-            _ => None,
-        })
-        .collect();
+    let reified = crate::model::reified(quads);
     for quad in quads {
         if quad.predicate == wasn::WEIGHT {
             Weight::from_term(&quad.object).map_err(|e| LoadError::Weight {
@@ -161,8 +154,9 @@ fn base_iri(name: &str) -> String {
     format!("file://{}", absolute.display())
 }
 
-/// Parses `bytes` (named `name` in errors) without loading them: for inputs
-/// that are converted before they reach the store, such as published maps.
+/// Parses `bytes` (named `name` in errors, and its base IRI) without
+/// loading them: for inputs that are converted or compared before they
+/// reach a store, such as published maps.
 /// Blank node labels are kept as written.
 ///
 /// # Errors
@@ -175,6 +169,9 @@ pub fn parse_slice(
     mode: ParseMode,
 ) -> Result<Vec<Quad>, LoadError> {
     let mut parser = RdfParser::from_format(format);
+    if let Ok(with_base) = parser.clone().with_base_iri(base_iri(name)) {
+        parser = with_base;
+    }
     if mode == ParseMode::Lenient {
         parser = parser.lenient();
     }

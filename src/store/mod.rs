@@ -29,7 +29,7 @@ pub use error::{LoadError, StoreError};
 pub use export::{ExportFormat, UnknownExportFormat};
 pub use inspect::{Problem, Stats};
 pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, parse_slice};
-pub use queries::{PREFIXES, Query};
+pub use queries::Query;
 pub use read::NodeFacts;
 
 use crate::vocab;

@@ -7,7 +7,6 @@
 //! in the algebra (`VALUES` from parsed terms), never from text.
 
 use super::{ONTOLOGY_GRAPH, Store, StoreError};
-use crate::vocab::{omrkf, wasn};
 use oxigraph::model::{GraphName, NamedNode, Term, Variable};
 use oxigraph::sparql::{
     PreparedSparqlQuery, QueryResults, QuerySolution, QuerySolutionIter, SparqlEvaluator,
@@ -91,15 +90,7 @@ impl fmt::Display for Query {
     }
 }
 
-/// The prefixes every query may use without declaring them.
-pub const PREFIXES: &[(&str, &str)] = &[
-    ("rdf", "http://www.w3.org/1999/02/22-rdf-syntax-ns#"),
-    ("rdfs", "http://www.w3.org/2000/01/rdf-schema#"),
-    ("owl", "http://www.w3.org/2002/07/owl#"),
-    ("xsd", "http://www.w3.org/2001/XMLSchema#"),
-    ("omrkf", omrkf::NAMESPACE),
-    ("wasn", wasn::NAMESPACE),
-];
+pub use crate::vocab::PREFIXES;
 
 /// An evaluator that knows [`PREFIXES`], for the user's queries.
 pub(super) fn evaluator() -> SparqlEvaluator {
