@@ -204,3 +204,78 @@ impl Bop {
         Csr::from_edges(self.nodes.len(), &list)
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::vocab::omrkf;
+
+    fn node(iri: &str, class: NodeClass) -> Node {
+        Node {
+            iri: NamedNode::new_unchecked(iri),
+            class,
+            dummy: false,
+            removed: false,
+            actions: Vec::new(),
+            features: Vec::new(),
+            expanded: false,
+        }
+    }
+
+    fn edge(from: NodeId, to: NodeId, p: oxigraph::model::NamedNodeRef<'_>, w: f64) -> Edge {
+        Edge {
+            from,
+            to,
+            predicate: p.into_owned(),
+            weight: Weight::new(w).expect("in range"),
+            kind: EdgeKind::Stored,
+        }
+    }
+
+    #[test]
+    fn ids_are_never_reused_and_a_removed_node_revives() {
+        let mut bop = Bop::new();
+        let b = bop.insert(node("http://a/b", NodeClass::Object));
+        let a = bop.insert(node("http://a/a", NodeClass::Object));
+        assert_eq!((b, a), (0, 1));
+        bop.node_mut(b).removed = true;
+        assert_eq!(bop.len(), 1);
+        assert_eq!(bop.live_by_iri(), vec![a]);
+        assert_eq!(bop.insert(node("http://a/b", NodeClass::Object)), b);
+        // Live nodes in IRI order, whatever the insertion order.
+        assert_eq!(bop.live_by_iri(), vec![a, b]);
+    }
+
+    #[test]
+    fn an_edge_is_kept_once_and_containers_are_stored_in_edges() {
+        let mut bop = Bop::new();
+        let place = bop.insert(node("http://a/place", NodeClass::Space));
+        let room = bop.insert(node("http://a/room", NodeClass::Space));
+        let table = bop.insert(node("http://a/table", NodeClass::Object));
+        assert!(bop.insert_edge(edge(place, room, omrkf::IN, 0.9)));
+        assert!(!bop.insert_edge(edge(place, room, omrkf::IN, 0.9)));
+        bop.insert_edge(edge(table, place, omrkf::NEAR, 0.8));
+        assert_eq!(bop.containers(place), vec![room]);
+        assert!(bop.containers(table).is_empty());
+        assert_eq!(bop.edges_of(place).count(), 2);
+    }
+
+    #[test]
+    fn the_activation_graph_is_symmetric_without_actions_and_muted_nodes() {
+        let mut bop = Bop::new();
+        let place = bop.insert(node("http://a/place", NodeClass::Space));
+        let room = bop.insert(node("http://a/room", NodeClass::Space));
+        let table = bop.insert(node("http://a/table", NodeClass::Object));
+        let action = bop.insert(node("http://a/goto", NodeClass::Action));
+        bop.insert_edge(edge(place, room, omrkf::IN, 0.9));
+        bop.insert_edge(edge(table, place, omrkf::NEAR, 0.8));
+        bop.insert_edge(edge(table, action, omrkf::HAS_ACTION, 0.5));
+        let all = bop.csr(&[]);
+        assert_eq!(all.edge_count(), 4);
+        let pulls = |csr: &Csr, n| csr.incoming(n).collect::<Vec<_>>();
+        assert_eq!(pulls(&all, place), vec![(room, 0.9), (table, 0.8)]);
+        assert_eq!(pulls(&all, table), vec![(place, 0.8)]);
+        let muted = bop.csr(&[room]);
+        assert_eq!(muted.edge_count(), 2);
+    }
+}

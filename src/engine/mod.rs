@@ -19,6 +19,8 @@ mod deliberation;
 mod dummy;
 mod episode;
 mod explanation;
+#[cfg(test)]
+mod fixture;
 mod grounding;
 mod growth;
 mod kb_view;
@@ -455,4 +457,52 @@ struct Choice {
     action: NamedNode,
     scores: Vec<Scored>,
     reason: String,
+}
+
+#[cfg(test)]
+mod tests {
+    use super::fixture::{self, iri};
+    use super::{EngineError, Status};
+    use crate::vocab::omrkf;
+
+    #[test]
+    fn a_goto_is_done_only_once_the_robot_arrives() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (mut ep, step) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
+        let rec = step.recommendation.expect("searching");
+        assert_eq!(rec.action, omrkf::GOTO);
+        let target = ep.bop.id(&rec.target).expect("in the BoP");
+        // Still where it was: the goto is under way, not done.
+        let here = fixture::observation("Node_1", &[]);
+        engine.observe(&mut ep, &here, "t1", None).expect("valid");
+        assert!(!ep.done.contains(&(target, omrkf::GOTO.into_owned())));
+        let there = fixture::observation(&rec.target.as_str()[fixture::NS.len()..], &[]);
+        engine.observe(&mut ep, &there, "t2", None).expect("valid");
+        assert!(ep.done.contains(&(target, omrkf::GOTO.into_owned())));
+    }
+
+    #[test]
+    fn perceiving_the_goal_ends_the_episode_and_a_failed_call_changes_nothing() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
+        let before = (ep.bop.len(), ep.recommendations.len(), ep.done.len());
+        let mut bad = fixture::observation("Node_2", &[]);
+        bad.objects.push(iri("Nowhere"));
+        assert!(engine.observe(&mut ep, &bad, "t1", None).is_err());
+        assert_eq!(
+            before,
+            (ep.bop.len(), ep.recommendations.len(), ep.done.len())
+        );
+        let seen = fixture::observation("Node_2", &["Cup_2"]);
+        let step = engine.observe(&mut ep, &seen, "t2", None).expect("valid");
+        assert_eq!(step.status, Status::GoalReached);
+        assert!(step.recommendation.is_none());
+        let again = engine.observe(&mut ep, &seen, "t3", None);
+        assert!(matches!(
+            again,
+            Err(EngineError::Ended(Status::GoalReached))
+        ));
+    }
 }

@@ -187,3 +187,111 @@ mod tests {
         assert_eq!(winner(&[0.5], []), None);
     }
 }
+
+#[cfg(test)]
+mod rules {
+    use super::super::fixture::{self, iri};
+    use super::super::{Engine, Goal};
+    use super::is_candidate;
+    use crate::vocab::omrkf;
+    use oxigraph::model::NamedNode;
+
+    #[test]
+    fn the_robots_place_and_its_room_are_never_candidates() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (ep, step) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
+        let at = ep.bop.id(&iri("Node_1")).expect("in the BoP");
+        let room = ep.bop.id(&iri("Room_1")).expect("in the BoP");
+        let containers = ep.bop.containers(at);
+        assert_eq!(containers, vec![room]);
+        assert!(!is_candidate(&ep, at, &containers));
+        assert!(!is_candidate(&ep, room, &containers));
+        let next = ep.bop.id(&iri("Node_2")).expect("in the BoP");
+        assert!(is_candidate(&ep, next, &containers));
+        let rec = step.recommendation.expect("searching");
+        assert!(rec.target != iri("Node_1") && rec.target != iri("Room_1"));
+    }
+
+    #[test]
+    fn the_goal_is_a_candidate_only_for_an_ontic_goal_action() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        // findObject is epistemic: the goal is reached by perceiving it.
+        let (ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
+        assert!(!is_candidate(&ep, ep.goal_id, &[]));
+        // goto is ontic: the goal place is itself the thing to act on.
+        let goal = Goal {
+            target: iri("Node_3"),
+            action: Some(omrkf::GOTO.into_owned()),
+        };
+        let obs = fixture::observation("Node_1", &[]);
+        let id = NamedNode::new_unchecked("urn:wasn:episode:ontic");
+        let (mut ep, _) = engine
+            .start(id, &goal, &obs, "2026-01-01T00:00:00Z", None)
+            .expect("a valid goal");
+        assert!(is_candidate(&ep, ep.goal_id, &[]));
+        ep.done.insert((ep.goal_id, omrkf::GOTO.into_owned()));
+        assert!(!is_candidate(&ep, ep.goal_id, &[]));
+    }
+
+    #[test]
+    fn actions_carried_out_are_not_offered_again() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (mut ep, _) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
+        let node = ep.bop.id(&iri("Node_2")).expect("in the BoP");
+        let output = vec![0.0; ep.bop.nodes().count()];
+        let offered = |engine: &Engine<'_>, ep: &super::Episode| -> Vec<String> {
+            let scores = engine.action_activation(ep, node, &output);
+            scores.iter().map(|(a, _)| a.as_str().to_owned()).collect()
+        };
+        assert_eq!(
+            offered(&engine, &ep),
+            [omrkf::GOTO.as_str(), omrkf::LOCALIZE.as_str()]
+        );
+        ep.done.insert((node, omrkf::GOTO.into_owned()));
+        assert_eq!(offered(&engine, &ep), [omrkf::LOCALIZE.as_str()]);
+        assert!(is_candidate(&ep, node, &[]));
+        ep.done.insert((node, omrkf::LOCALIZE.into_owned()));
+        assert!(!is_candidate(&ep, node, &[]));
+    }
+
+    #[test]
+    fn eq_11_adds_each_coupled_relation_weighted_by_the_other_ends_output() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (ep, _) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
+        let node = ep.bop.id(&iri("Node_2")).expect("in the BoP");
+        let n = ep.bop.nodes().count();
+        let score = |output: &[f32], action: oxigraph::model::NamedNodeRef<'_>| {
+            let scores = engine.action_activation(&ep, node, output);
+            scores.iter().find(|(a, _)| *a == action).map(|(_, s)| *s)
+        };
+        // No activation: the class couplings of Space (goto 0.7, localize 0.4).
+        assert_eq!(score(&vec![0.0; n], omrkf::GOTO), Some(0.7));
+        assert_eq!(score(&vec![0.0; n], omrkf::LOCALIZE), Some(0.4));
+        // Every other end at output 1: goto gains the weight of each of
+        // Node_2's relations coupled with goto (connectedTo, near) that the
+        // BoP holds; nothing is coupled with localize.
+        let goto_relations = [
+            ("Node_1", 0.8),
+            ("Node_3", 0.8),
+            ("Table_2", 0.8),
+            ("Cup_2", 0.7),
+        ];
+        let expected: f32 = 0.7
+            + goto_relations
+                .iter()
+                .filter(|(other, _)| ep.bop.id(&iri(other)).is_some())
+                .map(|(_, w)| *w as f32)
+                .sum::<f32>();
+        let goto = score(&vec![1.0; n], omrkf::GOTO).expect("offered");
+        assert!((goto - expected).abs() < 1e-6, "{goto} != {expected}");
+        assert!(
+            expected > 0.7 + 1.5,
+            "the fixture puts several relations in the BoP"
+        );
+        assert_eq!(score(&vec![1.0; n], omrkf::LOCALIZE), Some(0.4));
+    }
+}
