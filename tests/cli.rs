@@ -428,25 +428,117 @@ fn store_directory_comes_from_the_environment() -> Result {
     Ok(())
 }
 
+/// The commands a `--help` text lists, with their one-line descriptions
+/// (continuation lines joined), `help` itself left out.
+fn listed_commands(help: &str) -> Vec<(String, String)> {
+    let mut out: Vec<(String, String)> = Vec::new();
+    let section = help.split("Commands:").nth(1).unwrap_or("");
+    // The rest of the "Commands:" line, then one line a command.
+    for line in section.lines().skip(1) {
+        if line.trim().is_empty() || !line.starts_with(' ') {
+            break;
+        }
+        let text = line.trim_start();
+        let indent = line.len() - text.len();
+        match text.split_once("  ") {
+            Some((name, about)) if indent == 2 => out.push((name.into(), about.trim().into())),
+            None if indent == 2 => out.push((text.into(), String::new())),
+            _ => {
+                if let Some(last) = out.last_mut() {
+                    last.1.push(' ');
+                    last.1.push_str(text);
+                }
+            }
+        }
+    }
+    out.retain(|(name, _)| name != "help");
+    out
+}
+
+/// Checks the help of `wasn <path…>` and of every subcommand below it: each
+/// is listed with a description, its own help starts with that
+/// description and shows its usage, and every flag it takes is described.
+fn check_help(path: &[String], checked: &mut Vec<String>) -> Result {
+    let out = Command::cargo_bin("wasn")?
+        .args(path)
+        .arg("--help")
+        .output()?;
+    assert!(out.status.success(), "{path:?} --help failed");
+    let help = String::from_utf8(out.stdout)?;
+    let usage = format!("Usage: wasn {}", path.join(" "));
+    assert!(
+        help.contains(usage.trim_end()),
+        "{path:?}: no usage line in\n{help}"
+    );
+    let lines: Vec<&str> = help.lines().collect();
+    for (i, line) in lines.iter().enumerate() {
+        let flag = line.trim_start();
+        let indent = line.len() - flag.len();
+        // Flags stand at clap's option indent; deeper lines are descriptions.
+        let is_flag =
+            flag.starts_with("--") || (flag.starts_with('-') && flag.get(2..4) == Some(", "));
+        if is_flag && indent <= 6 {
+            // Described on the same line, or (long help) on the next, deeper.
+            let same = flag
+                .split_once("  ")
+                .is_some_and(|(_, d)| !d.trim().is_empty());
+            let next = lines
+                .get(i + 1)
+                .is_some_and(|n| !n.trim().is_empty() && n.len() - n.trim_start().len() > indent);
+            assert!(same || next, "{path:?}: undocumented flag {flag:?}");
+        }
+    }
+    for (name, about) in listed_commands(&help) {
+        assert!(!about.is_empty(), "{path:?} {name}: no description");
+        let mut sub = path.to_vec();
+        sub.push(name.clone());
+        let out = Command::cargo_bin("wasn")?
+            .args(&sub)
+            .arg("--help")
+            .output()?;
+        let own = String::from_utf8(out.stdout)?;
+        let first: String = about
+            .split_whitespace()
+            .take(4)
+            .collect::<Vec<_>>()
+            .join(" ");
+        let own_first: String = own.split_whitespace().take(4).collect::<Vec<_>>().join(" ");
+        assert_eq!(
+            own_first, first,
+            "{sub:?}: its help does not open with its description"
+        );
+        checked.push(sub.join(" "));
+        check_help(&sub, checked)?;
+    }
+    Ok(())
+}
+
 #[test]
 fn every_command_has_help() -> Result {
+    let mut checked = Vec::new();
+    check_help(&[], &mut checked)?;
+    // Every command of the README's tour, and the benchmarks below `bench`.
     for cmd in [
         "load",
         "query",
         "update",
         "export",
+        "diff",
         "stats",
         "validate",
-        "diff",
+        "import-map",
+        "generate",
+        "bench",
+        "bench tasks",
+        "bench cycle",
         "session",
         "recommend",
         "replay",
     ] {
-        Command::cargo_bin("wasn")?
-            .args([cmd, "--help"])
-            .assert()
-            .success()
-            .stdout(predicate::str::contains("Usage"));
+        assert!(
+            checked.iter().any(|c| c == cmd),
+            "{cmd} not listed: {checked:?}"
+        );
     }
     Ok(())
 }

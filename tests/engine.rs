@@ -2,10 +2,12 @@
 //! example environments: recommendations, dummy nodes, learning, write-back,
 //! bad input and restarts.
 
+use oxigraph::model::NamedNode;
 use serde_json::{Value, json};
 use std::path::Path;
 use wasn::engine::{Config, Engine};
-use wasn::session::Session;
+use wasn::engine::{DummyStatus, Via};
+use wasn::session::{Response, Session, Status};
 use wasn::store::Store;
 
 type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
@@ -37,28 +39,31 @@ fn session(store: &Store) -> Result<Session<'_>> {
     Ok(s)
 }
 
-fn send(s: &mut Session<'_>, line: &Value) -> Value {
-    serde_json::to_value(s.handle_line(&line.to_string())).unwrap()
+fn send(s: &mut Session<'_>, line: &Value) -> Response {
+    s.handle_line(&line.to_string())
 }
 
-fn rec(v: &Value) -> (String, String) {
-    let r = &v["recommendation"];
-    (
-        r["action"]
-            .as_str()
-            .unwrap_or("-")
-            .rsplit('#')
-            .next()
-            .unwrap()
-            .to_owned(),
-        r["target"]
-            .as_str()
-            .unwrap_or("-")
-            .rsplit(['#', '/'])
-            .next()
-            .unwrap()
-            .to_owned(),
-    )
+/// The recommendation as (action, target) local names, ("-", "-") for none.
+fn rec(r: &Response) -> (String, String) {
+    match r.step.as_ref().and_then(|s| s.recommendation.as_ref()) {
+        Some(x) => (
+            wasn::vocab::short(x.action.as_str())
+                .trim_start_matches("omrkf:")
+                .to_owned(),
+            wasn::vocab::short(x.target.as_str()),
+        ),
+        None => ("-".into(), "-".into()),
+    }
+}
+
+/// The explanation of a step (a failure when the response has none).
+fn explanation(r: &Response) -> &wasn::engine::Explanation {
+    &r.step.as_ref().expect("a step").explanation
+}
+
+/// The error message of a response ("" for none).
+fn error(r: &Response) -> &str {
+    r.error.as_deref().unwrap_or_default()
 }
 
 fn h(local: &str) -> String {
@@ -87,13 +92,73 @@ fn ask(store: &Store, q: &str) -> Result<bool> {
     }
 }
 
-/// Runs the scenario file and returns the responses.
-fn replay(store: &Store, file: &str) -> Result<Vec<Value>> {
+/// One line per response, for the data-driven scenario checks: the status,
+/// the recommendation, how each input was grounded, and the dummy nodes
+/// (what they stand for, their state, the winner they are linked to).
+fn summary(r: &Response) -> String {
+    let short = |n: &NamedNode| wasn::vocab::short(n.as_str());
+    let mut line = r.status.to_string();
+    let Some(step) = &r.step else {
+        if let Some(a) = &r.acquisition {
+            line.push_str(&format!(
+                " | {} weight(s) changed, {} relation(s) inferred",
+                a.changes.len(),
+                a.inferred.len()
+            ));
+        }
+        return line;
+    };
+    if let Some(rec) = &step.recommendation {
+        line.push_str(&format!(" {}({})", short(&rec.action), short(&rec.target)));
+    }
+    let x = &step.explanation;
+    let inputs: Vec<String> = x
+        .grounding
+        .iter()
+        .map(|g| match &g.matched {
+            Some(m) => format!("{} via {}", short(m), g.via),
+            None => format!("{} via {}", wasn::vocab::short(&g.input), g.via),
+        })
+        .collect();
+    if !inputs.is_empty() {
+        line.push_str(&format!(" | inputs: {}", inputs.join(", ")));
+    }
+    let dummies: Vec<String> = x
+        .dummies
+        .iter()
+        .map(|d| {
+            let winner = d.winner.as_ref().map_or("-".into(), short);
+            format!(
+                "{} {} (winner {winner})",
+                wasn::vocab::short(&d.input),
+                d.status
+            )
+        })
+        .collect();
+    if !dummies.is_empty() {
+        line.push_str(&format!(" | dummies: {}", dummies.join(", ")));
+    }
+    if !x.subgoals.is_empty() {
+        let goals: Vec<String> = x.subgoals.iter().map(short).collect();
+        line.push_str(&format!(" | subgoals: {}", goals.join(", ")));
+    }
+    line
+}
+
+/// Checks the summaries of `responses` against `expected`, printing both
+/// in full on a mismatch.
+fn check(responses: &[Response], expected: &[&str]) {
+    let actual: Vec<String> = responses.iter().map(summary).collect();
+    assert_eq!(actual, expected, "\nactual:\n{}\n", actual.join("\n"));
+}
+
+/// Runs a scenario file through a session and returns the typed responses.
+fn run_script(store: &Store, file: &str) -> Result<Vec<Response>> {
     let mut s = session(store)?;
     Ok(example(file)
         .lines()
         .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with("//"))
-        .map(|l| serde_json::to_value(s.handle_line(l)).unwrap())
+        .map(|l| s.handle_line(l))
         .collect())
 }
 
@@ -101,30 +166,27 @@ fn replay(store: &Store, file: &str) -> Result<Vec<Value>> {
 fn milk_scenario_follows_the_paper() -> Result {
     let store = store_with("milk/kb.ttl")?;
     let before = weight(&store, &h("Milk_1"), "right", &h("Cocoball_1"))?;
-    let r = replay(&store, "milk/scenario.jsonl")?;
-    // At Node_1 with the goal Milk_1: goto(Node_2) (Section V).
-    assert_eq!(r[0]["status"], "searching");
-    assert_eq!(rec(&r[0]), ("goto".into(), "Node_2".into()));
-    assert_eq!(r[0]["recommendation"]["epistemic"], false);
-    // A spurious Coffee_1 on the way: a dummy and recognizeObject (V.A).
-    assert_eq!(rec(&r[1]), ("recognizeObject".into(), "Coffee_1".into()));
-    assert_eq!(r[1]["recommendation"]["epistemic"], true);
-    assert_eq!(r[1]["explanation"]["dummies"][0]["status"], "pending");
-    assert_eq!(
-        r[1]["explanation"]["dummies"][0]["winner"],
-        h("Node_2"),
-        "the dummy is linked to the previous winner (eq. 6)"
+    let r = run_script(&store, "milk/scenario.jsonl")?;
+    // Section V: at Node_1 with the goal Milk_1, goto(Node_2); a spurious
+    // Coffee_1 on the way gets a dummy linked to the previous winner (eq. 6)
+    // and recognizeObject (V.A); not seen again, it is retracted and the
+    // robot goes on to the subgoal; at Node_2 without the milk in view,
+    // lookAround(Cocoball_1) (V.B); the milk seen, the goal is reached.
+    check(
+        &r,
+        &[
+            "searching omrkf:goto(Node_2) | inputs: Waffle_1 via bop | subgoals: Node_2",
+            "searching omrkf:recognizeObject(Coffee_1) | inputs: Coffee_1 via dummy | dummies: Coffee_1 pending (winner Node_2) | subgoals: Node_2",
+            "searching omrkf:goto(Node_2) | inputs: Coffee_1 via retracted | dummies: Coffee_1 retracted (winner Node_2) | subgoals: Node_2",
+            "searching omrkf:lookAround(Cocoball_1) | inputs: Cocoball_1 via bop | dummies: Coffee_1 retracted (winner Node_2) | subgoals: Cocoball_1",
+            "goal_reached | inputs: Milk_1 via bop, Cocoball_1 via bop | dummies: Coffee_1 retracted (winner Node_2)",
+            "finished | 13 weight(s) changed, 0 relation(s) inferred",
+        ],
     );
-    // Not seen again: a false positive, retracted; back to the subgoal.
-    assert_eq!(r[2]["explanation"]["dummies"][0]["status"], "retracted");
-    assert_eq!(rec(&r[2]), ("goto".into(), "Node_2".into()));
-    // At Node_2 without the milk in view: lookAround(Cocoball_1) (V.B).
-    assert_eq!(rec(&r[3]), ("lookAround".into(), "Cocoball_1".into()));
-    // Milk_1 seen: goal reached.
-    assert_eq!(r[4]["status"], "goal_reached");
-    assert!(r[4].get("recommendation").is_none());
+    let rec = |i: usize| r[i].step.as_ref().and_then(|s| s.recommendation.clone());
+    assert_eq!(rec(0).map(|x| x.epistemic), Some(false));
+    assert_eq!(rec(1).map(|x| x.epistemic), Some(true));
     // Success raises the weights of edges linked to inputs by eq. (12).
-    assert_eq!(r[5]["status"], "finished");
     let after = weight(&store, &h("Milk_1"), "right", &h("Cocoball_1"))?;
     let eta = Config::default().learning_rate;
     assert!(
@@ -155,8 +217,8 @@ fn a_confirmed_dummy_merges_and_infers_a_relation() -> Result {
         &mut s,
         &json!({"op":"observe","at":h("Node_1"),"objects":[h("Coffee_1")]}),
     );
-    assert_eq!(r["explanation"]["dummies"][0]["status"], "merged");
-    assert_eq!(r["explanation"]["grounding"][0]["via"], "confirmed");
+    assert_eq!(explanation(&r).dummies[0].status, DummyStatus::Merged);
+    assert_eq!(explanation(&r).grounding[0].via, Via::Confirmed);
     // The inferred relation waits in the episode graph, not yet in the wASN.
     let inferred = format!(
         "ASK {{ GRAPH ?g {{ <{}> omrkf:near <{}> {{| wasn:inferred true |}} }} }}",
@@ -189,7 +251,7 @@ fn a_confirmed_dummy_merges_and_infers_a_relation() -> Result {
         &json!({"op":"observe","at":h("Node_2"),"objects":[h("Milk_1")]}),
     );
     let done = send(&mut s, &json!({"op":"outcome","success":true}));
-    assert_eq!(done["acquisition"]["inferred"].as_array().unwrap().len(), 1);
+    assert_eq!(done.acquisition.ok_or("an acquisition")?.inferred.len(), 1);
     let w = weight(&store, &h("Coffee_1"), "near", &h("Node_1"))?;
     assert!((w - mean_near.get()).abs() < 1e-9);
     assert!(in_wasn(&store));
@@ -206,24 +268,20 @@ fn failure_lowers_the_weights_by_eq_12() -> Result {
         &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}),
     );
     let r = send(&mut s, &json!({"op":"outcome","success":false}));
-    let change = r["acquisition"]["changes"]
-        .as_array()
-        .unwrap()
+    let changes = r.acquisition.ok_or("an acquisition")?.changes;
+    let change = changes
         .iter()
-        .find(|c| {
-            c["edge"].as_str().unwrap().contains("connectedTo")
-                && c["edge"].as_str().unwrap().contains("Node_1")
-        })
+        .find(|c| c.edge.contains("connectedTo") && c.edge.contains("Node_1"))
         .expect("the edge took part");
-    let after = change["after"].as_f64().unwrap();
+    let after = change.after;
     assert!(after < before);
     // w ← w + η(0 − w·A_j) with A_j in [0,1]: w(1 − η) ≤ after < w.
     let eta = Config::default().learning_rate;
     assert!(after >= before * (1.0 - eta) - 1e-9);
     assert!((weight(&store, &h("Node_1"), "connectedTo", &h("Node_2"))? - after).abs() < 1e-9);
     // Every edge the episode used went down, none up.
-    for c in r["acquisition"]["changes"].as_array().unwrap() {
-        assert!(c["after"].as_f64() <= c["before"].as_f64(), "{c}");
+    for c in &changes {
+        assert!(c.after <= c.before, "{c:?}");
     }
     Ok(())
 }
@@ -231,26 +289,27 @@ fn failure_lowers_the_weights_by_eq_12() -> Result {
 #[test]
 fn office_scenario_handles_a_false_positive_and_a_moved_object() -> Result {
     let store = store_with("office/kb.ttl")?;
-    let r = replay(&store, "office/scenario.jsonl")?;
-    let o = |l: &str| format!("{OFFICE}{l}");
-    // Toward the stapler's recorded office, through the first door.
-    assert_eq!(rec(&r[0]).0, "goto");
-    assert_eq!(r[0]["explanation"]["subgoals"][0], o("DoorA"));
-    // Toner_5 belongs to the print room, four hops away: a dummy.
-    assert_eq!(rec(&r[1]), ("recognizeObject".into(), "Toner_5".into()));
-    assert_eq!(r[1]["explanation"]["grounding"][0]["via"], "bop");
-    assert_eq!(r[1]["explanation"]["grounding"][1]["via"], "dummy");
-    assert_eq!(r[2]["explanation"]["dummies"][0]["status"], "retracted");
-    assert_eq!(rec(&r[2]), ("goto".into(), "DoorB".into()));
-    // The monitor, grounded by features (SIM = 1), is left of the stapler:
-    // look around it.
-    assert_eq!(
-        r[3]["explanation"]["grounding"][0]["matched"],
-        o("Monitor_3")
+    let r = run_script(&store, "office/scenario.jsonl")?;
+    // Toward the stapler's recorded office through the first door; Toner_5
+    // belongs to the print room, four hops away: a dummy, then retracted;
+    // the monitor, grounded by its features, is left of the stapler: look
+    // around it; the stapler behind it is found.
+    check(
+        &r,
+        &[
+            "searching omrkf:goto(DoorA) | subgoals: DoorA, DoorB",
+            "searching omrkf:recognizeObject(Toner_5) | inputs: Lamp_2 via bop, Toner_5 via dummy | dummies: Toner_5 pending (winner DoorA) | subgoals: DoorB",
+            "searching omrkf:goto(DoorB) | inputs: Toner_5 via retracted | dummies: Toner_5 retracted (winner DoorA) | subgoals: DoorB",
+            "searching omrkf:lookAround(Monitor_3) | inputs: Monitor_3 via bop | dummies: Toner_5 retracted (winner DoorA) | subgoals: Monitor_3",
+            "goal_reached | inputs: Stapler_7 via bop | dummies: Toner_5 retracted (winner DoorA)",
+            "finished | 15 weight(s) changed, 0 relation(s) inferred",
+        ],
     );
-    assert_eq!(rec(&r[3]), ("lookAround".into(), "Monitor_3".into()));
-    assert_eq!(r[4]["status"], "goal_reached");
-    assert_eq!(r[5]["status"], "finished");
+    let monitor = &r[3].step.as_ref().ok_or("a step")?.explanation.grounding[0];
+    assert_eq!(
+        monitor.sim, 1.0,
+        "every reported feature is in the model (eq. 7)"
+    );
     Ok(())
 }
 
@@ -269,20 +328,17 @@ fn unknown_features_get_a_dummy_of_their_own() -> Result {
     );
     let (action, target) = rec(&r);
     assert_eq!(action, "recognizeObject");
-    assert!(
-        r["recommendation"]["target"]
-            .as_str()
-            .unwrap()
-            .contains("/dummy/"),
-        "{target}"
-    );
+    // The target is the dummy standing for the anonymous feature set.
+    let dummy = &explanation(&r).dummies[0];
+    assert!(dummy.iri.as_str().contains("/dummy/"), "{}", dummy.iri);
+    assert_eq!(target, wasn::vocab::short(dummy.iri.as_str()));
     // Seen again: a new object, kept as a confirmed node.
     let r = send(
         &mut s,
         &json!({"op":"observe","at":o("Entrance"),"features":[{"elements":["green","leaf","pot"]}]}),
     );
-    assert_eq!(r["explanation"]["dummies"][0]["status"], "merged");
-    assert_eq!(r["status"], "searching");
+    assert_eq!(explanation(&r).dummies[0].status, DummyStatus::Merged);
+    assert_eq!(r.status, Status::Searching);
     Ok(())
 }
 
@@ -316,13 +372,9 @@ fn bad_requests_are_errors_and_write_nothing() -> Result {
             "not a context, object or space",
         ),
     ] {
-        let r: Value = serde_json::to_value(s.handle_line(&line))?;
-        assert_eq!(r["status"], "error", "{line}");
-        assert!(
-            r["error"].as_str().unwrap().contains(needle),
-            "{line}: {}",
-            r["error"]
-        );
+        let r = s.handle_line(&line);
+        assert_eq!(r.status, Status::Error, "{line}");
+        assert!(error(&r).contains(needle), "{line}: {}", error(&r));
         assert_eq!(clean, dump(&store), "{line} wrote something");
     }
     // A good goal, then bad observations: errors, episode and store intact.
@@ -330,12 +382,12 @@ fn bad_requests_are_errors_and_write_nothing() -> Result {
         &mut s,
         &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}),
     );
-    assert_eq!(first["status"], "searching");
+    assert_eq!(first.status, Status::Searching);
     let with_episode = dump(&store);
     let r = send(&mut s, &json!({"op":"observe","at":h("Nowhere")}));
-    assert!(r["error"].as_str().unwrap().contains("unknown IRI"));
+    assert!(error(&r).contains("unknown IRI"), "{}", error(&r));
     let r = send(&mut s, &json!({"op":"goal","target":h("Milk_1")}));
-    assert!(r["error"].as_str().unwrap().contains("episode is active"));
+    assert!(error(&r).contains("episode is active"), "{}", error(&r));
     assert_eq!(with_episode, dump(&store));
     // The session goes on as if nothing happened.
     let again = send(
@@ -345,12 +397,12 @@ fn bad_requests_are_errors_and_write_nothing() -> Result {
     assert_eq!(rec(&again), rec(&first));
     // An outcome twice.
     assert_eq!(
-        send(&mut s, &json!({"op":"outcome","success":true}))["status"],
-        "finished"
+        send(&mut s, &json!({"op":"outcome","success":true})).status,
+        Status::Finished
     );
     let finished = dump(&store);
     let r = send(&mut s, &json!({"op":"outcome","success":true}));
-    assert_eq!(r["status"], "error");
+    assert_eq!(r.status, Status::Error);
     assert_eq!(finished, dump(&store));
     Ok(())
 }
@@ -388,7 +440,7 @@ fn a_session_survives_a_restart() -> Result {
         &mut s,
         &json!({"op":"observe","at":h("Node_1"),"objects":[]}),
     );
-    assert_eq!(r["explanation"]["dummies"][0]["status"], "retracted");
+    assert_eq!(explanation(&r).dummies[0].status, DummyStatus::Retracted);
     assert_eq!(rec(&r), ("goto".into(), "Node_2".into()));
     Ok(())
 }
@@ -447,13 +499,13 @@ fn one_shot_recommendation_writes_nothing() -> Result {
     let store = store_with("milk/kb.ttl")?;
     let clean = store.canonical_dump()?;
     let mut s = Session::new(Engine::new(&store, Config::default())?, false)?;
-    let r = serde_json::to_value(s.handle(&wasn::session::Request::Goal {
+    let r = s.handle(&wasn::session::Request::Goal {
         target: h("Milk_1"),
         action: None,
         at: Some(h("Node_1")),
         objects: vec![],
         features: vec![],
-    })?)?;
+    })?;
     assert_eq!(rec(&r), ("goto".into(), "Node_2".into()));
     assert_eq!(clean, store.canonical_dump()?);
     Ok(())
@@ -467,18 +519,18 @@ fn the_engine_gives_up_at_the_iteration_threshold() -> Result {
         ..Config::default()
     };
     let mut s = Session::new(Engine::new(&store, config)?, false)?;
-    let mut send = |v: Value| serde_json::to_value(s.handle_line(&v.to_string())).unwrap();
+    let mut send = |v: Value| s.handle_line(&v.to_string());
     assert_eq!(
-        send(json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}))["status"],
-        "searching"
+        send(json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")})).status,
+        Status::Searching
     );
     assert_eq!(
-        send(json!({"op":"observe","at":h("Node_2"),"objects":[]}))["status"],
-        "searching"
+        send(json!({"op":"observe","at":h("Node_2"),"objects":[]})).status,
+        Status::Searching
     );
     let r = send(json!({"op":"observe","at":h("Node_2"),"objects":[]}));
-    assert_eq!(r["status"], "gave_up");
+    assert_eq!(r.status, Status::GaveUp);
     let r = send(json!({"op":"observe","at":h("Node_2"),"objects":[]}));
-    assert!(r["error"].as_str().unwrap().contains("send its outcome"));
+    assert!(error(&r).contains("send its outcome"), "{}", error(&r));
     Ok(())
 }
