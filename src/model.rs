@@ -104,6 +104,8 @@ impl Weight {
 }
 
 impl Default for Weight {
+    /// The weight of a triple stated without one: an RDF tuple (eq. 2) is
+    /// a wASN tuple (eq. 1) of strength unknown.
     fn default() -> Self {
         Self(DEFAULT_WEIGHT)
     }

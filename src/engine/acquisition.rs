@@ -31,8 +31,9 @@ fn activation_of(ep: &Episode, success: bool, from: NodeId, to: NodeId) -> Optio
     }
 }
 
-/// eq. (12) on every stored edge of the BoP (each triple once), with the
-/// report the session shows.
+/// The updates of Section IV.C, each through [`learning::update`], on
+/// every stored edge of the BoP (each triple once), with the report the
+/// session shows.
 pub(super) fn weight_updates(
     ep: &Episode,
     success: bool,

@@ -43,7 +43,7 @@ fn ring_via(hop: usize) -> Via {
     }
 }
 
-/// Adds the sensory input node of a grounded input (eq. 8): an input node
+/// Adds the sensory input node of a grounded input (IV.B): an input node
 /// linked to the matched node by `hasFeature` with weight SIM.
 pub(super) fn mark_input(ep: &mut Episode, label: &str, matched: NodeId, sim: f64) {
     let iri = ep.mint("input");
@@ -125,8 +125,9 @@ impl Engine<'_> {
         Ok(Grounding::unmatched(label, Via::Dummy, limit))
     }
 
-    /// Grounds an anonymous feature set: the best model by SIM (eq. 7)
-    /// above the match threshold.
+    /// Grounds an anonymous feature set: eq. (8), the models `F_m` are the
+    /// features of the BoP's COS nodes, then of each growth ring's; the
+    /// best by SIM (eq. 7) above the match threshold wins.
     pub(super) fn ground_features(
         &mut self,
         ep: &mut Episode,

@@ -210,8 +210,8 @@ impl<'s> Engine<'s> {
         self.cycle(ep, observation, time)
     }
 
-    /// Knowledge acquisition (Section IV.C): eq. (12) on the episode's
-    /// edges. With `log`, the weight changes, the relations inferred from
+    /// Knowledge acquisition (Section IV.C): the weight updates of the
+    /// episode's edges (`acquisition.rs`). With `log`, the weight changes, the relations inferred from
     /// merged dummies and the episode graph are written in one transaction,
     /// and the engine's caches follow.
     ///

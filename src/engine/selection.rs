@@ -30,7 +30,8 @@ fn sources(ep: &Episode) -> Vec<Source> {
 }
 
 impl Engine<'_> {
-    /// eq. (9) from the clamped sources, then the link score: the product
+    /// Activation from the clamped sources ([`activation::spread`]), then
+    /// the link score: the product
     /// of the activation spread from the goal side (goal and subgoals) and
     /// from the input side (place and inputs). A plain sum lets everything
     /// near the robot outshine the nodes that lead to the goal
@@ -117,7 +118,7 @@ impl Engine<'_> {
     }
 }
 
-/// Whether a node may win the COS winner-take-all (eq. 10): a live COS
+/// Whether a node is a candidate of the COS winner-take-all ([`winner`]): a live COS
 /// node with an action not yet carried out on it, other than the robot's
 /// place (and what contains it), and other than the goal unless the goal
 /// action is ontic.

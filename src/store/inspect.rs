@@ -85,7 +85,8 @@ impl Store {
 
     /// Checks the knowledge base against the shapes of
     /// `ontology/shapes.ttl`, natively: weights numeric in \[0,1\] and on a
-    /// reifier, `hasAction` targets are Actions, every individual in a
+    /// reifier, `hasAction` targets are Actions (the range of eq. 4; its
+    /// domain, eq. 3, is the ontology's), every individual in a
     /// spatial relation has a class. pyshacl on the same shapes reports the
     /// same problems (`tests/interop.rs`).
     ///

@@ -229,7 +229,9 @@ impl Store {
         Ok(out)
     }
 
-    /// Every edge of the wASN with its weight, for the whole-graph snapshot.
+    /// Every edge of the wASN as the tuple `predicate(subject, object,
+    /// weight)` of eq. (1), for the whole-graph snapshot; a triple without
+    /// a weight (an RDF tuple, eq. 2) weighs [`Weight::default`].
     ///
     /// # Complexity
     /// A scan of every IRI-to-IRI triple: O(triples). Run once per store
