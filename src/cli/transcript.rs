@@ -2,6 +2,7 @@
 //! `wasn recommend`). Formatting only.
 
 use std::io::Write;
+use wasn::engine::{Acquisition, Explanation};
 use wasn::session::Response;
 use wasn::vocab::short;
 
@@ -34,77 +35,78 @@ pub fn write_response(
             )?,
             None => writeln!(out, "  {}", r.status)?,
         }
-        let x = &step.explanation;
-        writeln!(out, "    why: {}", shorten_all(&x.reason))?;
-        for g in &x.grounding {
-            let what = match (&g.matched, g.via) {
-                (Some(m), via) => {
-                    format!("matched {} via {via} (SIM {:.2})", short(m.as_str()), g.sim)
-                }
-                (None, via) => via.to_string(),
-            };
-            writeln!(out, "    input {}: {what}", shorten_all(&g.input))?;
-        }
-        if !x.top_activations.is_empty() {
-            let top: Vec<String> = x
-                .top_activations
-                .iter()
-                .map(|s| format!("{} {:.3}", short(s.node.as_str()), s.activation))
-                .collect();
-            writeln!(out, "    COS activation: {}", top.join(", "))?;
-        }
-        if !x.action_activations.is_empty() {
-            let top: Vec<String> = x
-                .action_activations
-                .iter()
-                .map(|s| format!("{} {:.3}", short(s.node.as_str()), s.activation))
-                .collect();
-            writeln!(out, "    action activation: {}", top.join(", "))?;
-        }
-        for d in &x.dummies {
-            writeln!(
-                out,
-                "    dummy {} for {} (winner {}): {}",
-                short(d.iri.as_str()),
-                shorten_all(&d.input),
-                d.winner
-                    .as_ref()
-                    .map_or_else(|| "none".into(), |w| short(w.as_str())),
-                d.status
-            )?;
-        }
-        writeln!(
-            out,
-            "    BoP: {} nodes; subgoals: {}",
-            x.bop_size,
-            x.subgoals
-                .iter()
-                .map(|s| short(s.as_str()))
-                .collect::<Vec<_>>()
-                .join(", ")
-        )?;
+        write_explanation(out, &step.explanation)?;
     }
     if let Some(a) = &r.acquisition {
+        write_acquisition(out, r, a)?;
+    }
+    Ok(())
+}
+
+/// The reason, the grounding, both winner-take-alls, dummies and the BoP.
+fn write_explanation(out: &mut dyn Write, x: &Explanation) -> std::io::Result<()> {
+    writeln!(out, "    why: {}", shorten_all(&x.reason))?;
+    for g in &x.grounding {
+        let what = match (&g.matched, g.via) {
+            (Some(m), via) => format!("matched {} via {via} (SIM {:.2})", short(m.as_str()), g.sim),
+            (None, via) => via.to_string(),
+        };
+        writeln!(out, "    input {}: {what}", shorten_all(&g.input))?;
+    }
+    for (label, scores) in [
+        ("COS activation", &x.top_activations),
+        ("action activation", &x.action_activations),
+    ] {
+        if !scores.is_empty() {
+            let top: Vec<String> = scores
+                .iter()
+                .map(|s| format!("{} {:.3}", short(s.node.as_str()), s.activation))
+                .collect();
+            writeln!(out, "    {label}: {}", top.join(", "))?;
+        }
+    }
+    for d in &x.dummies {
         writeln!(
             out,
-            "  {}: outcome {} — {} weight(s) updated by eq. (12), {} relation(s) inferred",
-            r.status,
-            if a.success { "success" } else { "failure" },
-            a.changes.len(),
-            a.inferred.len()
+            "    dummy {} for {} (winner {}): {}",
+            short(d.iri.as_str()),
+            shorten_all(&d.input),
+            d.winner
+                .as_ref()
+                .map_or_else(|| "none".into(), |w| short(w.as_str())),
+            d.status
         )?;
-        for c in &a.changes {
-            writeln!(
-                out,
-                "    {}: {:.3} → {:.3}",
-                shorten_all(&c.edge),
-                c.before,
-                c.after
-            )?;
-        }
-        for i in &a.inferred {
-            writeln!(out, "    inferred {}", shorten_all(i))?;
-        }
+    }
+    let subgoals: Vec<String> = x.subgoals.iter().map(|s| short(s.as_str())).collect();
+    writeln!(
+        out,
+        "    BoP: {} nodes; subgoals: {}",
+        x.bop_size,
+        subgoals.join(", ")
+    )
+}
+
+/// The outcome and what eq. (12) and the merges changed.
+fn write_acquisition(out: &mut dyn Write, r: &Response, a: &Acquisition) -> std::io::Result<()> {
+    writeln!(
+        out,
+        "  {}: outcome {} — {} weight(s) updated by eq. (12), {} relation(s) inferred",
+        r.status,
+        if a.success { "success" } else { "failure" },
+        a.changes.len(),
+        a.inferred.len()
+    )?;
+    for c in &a.changes {
+        writeln!(
+            out,
+            "    {}: {:.3} → {:.3}",
+            shorten_all(&c.edge),
+            c.before,
+            c.after
+        )?;
+    }
+    for i in &a.inferred {
+        writeln!(out, "    inferred {}", shorten_all(i))?;
     }
     Ok(())
 }

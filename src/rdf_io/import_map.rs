@@ -265,7 +265,30 @@ impl Out {
 /// A mapping weight outside \[0,1\] or a mapping target that is not an IRI.
 pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(Vec<Quad>, MapReport), MapError> {
     let mut m = read_mapping(mapping)?;
-    // Source subclasses follow their mapped superclass.
+    close_subclasses(&mut m, source);
+    let (kept, skipped) = keep_individuals(&m, source);
+    let mut report = MapReport {
+        skipped,
+        ..MapReport::default()
+    };
+    for k in kept.values() {
+        *report.individuals.entry(k.as_str().to_owned()).or_default() += 1;
+    }
+    let mut t = Out::default();
+    for (x, k) in &kept {
+        t.plain(x, rdf::TYPE, k.clone());
+    }
+    let inside = relations(&m, source, &kept, &mut t, &mut report);
+    if let Some(pose) = Pose::of(&m) {
+        let placed = pose.placed(source, &kept, &inside);
+        viewpoints(&placed, &kept, &inside, &mut t, &mut report);
+        link_viewpoints(&placed, pose.distance, &mut t, &mut report);
+    }
+    Ok((t.quads, report))
+}
+
+/// Source subclasses follow their mapped superclass.
+fn close_subclasses(m: &mut Mapping, source: &[Quad]) {
     let mut changed = true;
     while changed {
         changed = false;
@@ -283,6 +306,11 @@ pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(Vec<Quad>, MapRe
             }
         }
     }
+}
+
+/// The individuals of a mapped class, with their OMRKF class, and how many
+/// typed individuals were left out.
+fn keep_individuals(m: &Mapping, source: &[Quad]) -> (BTreeMap<NamedNode, NamedNode>, usize) {
     let mut kept: BTreeMap<NamedNode, NamedNode> = BTreeMap::new();
     let mut typed: BTreeSet<NamedNode> = BTreeSet::new();
     for q in source {
@@ -300,19 +328,19 @@ pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(Vec<Quad>, MapRe
             kept.entry(x.clone()).or_insert_with(|| k.clone());
         }
     }
-    let mut report = MapReport {
-        skipped: typed.iter().filter(|x| !kept.contains_key(*x)).count(),
-        ..MapReport::default()
-    };
-    for k in kept.values() {
-        *report.individuals.entry(k.as_str().to_owned()).or_default() += 1;
-    }
-    let mut t = Out::default();
-    for (x, k) in &kept {
-        t.plain(x, rdf::TYPE, k.clone());
-    }
-    // Relations between kept individuals; `in` targets remembered for
-    // finding parts and rooms.
+    let skipped = typed.iter().filter(|x| !kept.contains_key(*x)).count();
+    (kept, skipped)
+}
+
+/// The mapped relations between kept individuals (and their labels);
+/// returns the `in` targets of each, for finding parts and rooms.
+fn relations(
+    m: &Mapping,
+    source: &[Quad],
+    kept: &BTreeMap<NamedNode, NamedNode>,
+    t: &mut Out,
+    report: &mut MapReport,
+) -> HashMap<NamedNode, Vec<NamedNode>> {
     let mut inside: HashMap<NamedNode, Vec<NamedNode>> = HashMap::new();
     let mut written = BTreeSet::new();
     for q in source {
@@ -339,39 +367,63 @@ pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(Vec<Quad>, MapRe
             }
         }
     }
-    // Viewpoints in front of every placed top-level object.
-    if let (Some(po), Some(pm), Some(px), Some(py), Some(d)) = (
-        &m.pose_object,
-        &m.pose_matrix,
-        &m.pose_x,
-        &m.pose_y,
-        m.viewpoint_distance,
-    ) {
+    inside
+}
+
+/// How the mapping reads poses: an event relates an object to a matrix
+/// whose translation the x and y properties give.
+struct Pose<'m> {
+    object: &'m NamedNode,
+    matrix: &'m NamedNode,
+    x: &'m NamedNode,
+    y: &'m NamedNode,
+    distance: f64,
+}
+
+impl<'m> Pose<'m> {
+    fn of(m: &'m Mapping) -> Option<Self> {
+        Some(Self {
+            object: m.pose_object.as_ref()?,
+            matrix: m.pose_matrix.as_ref()?,
+            x: m.pose_x.as_ref()?,
+            y: m.pose_y.as_ref()?,
+            distance: m.viewpoint_distance?,
+        })
+    }
+
+    /// Every placed top-level object (not a room, not inside anything but
+    /// rooms) with its position.
+    fn placed(
+        &self,
+        source: &[Quad],
+        kept: &BTreeMap<NamedNode, NamedNode>,
+        inside: &HashMap<NamedNode, Vec<NamedNode>>,
+    ) -> BTreeMap<NamedNode, (f64, f64)> {
         let mut object_of: HashMap<&NamedOrBlankNode, &NamedNode> = HashMap::new();
         let mut matrix_of: HashMap<&NamedOrBlankNode, &NamedNode> = HashMap::new();
         let mut xs: HashMap<&NamedNode, f64> = HashMap::new();
         let mut ys: HashMap<&NamedNode, f64> = HashMap::new();
         for q in source {
-            if q.predicate == *po {
+            if q.predicate == *self.object {
                 if let Some(o) = named(&q.object) {
                     object_of.insert(&q.subject, o);
                 }
-            } else if q.predicate == *pm {
+            } else if q.predicate == *self.matrix {
                 if let Some(o) = named(&q.object) {
                     matrix_of.insert(&q.subject, o);
                 }
-            } else if let (true, Some(s)) = (q.predicate == *px, subject(q)) {
+            } else if let (true, Some(s)) = (q.predicate == *self.x, subject(q)) {
                 if let Some(v) = number(&q.object) {
                     xs.insert(s, v);
                 }
-            } else if let (true, Some(s)) = (q.predicate == *py, subject(q)) {
+            } else if let (true, Some(s)) = (q.predicate == *self.y, subject(q)) {
                 if let Some(v) = number(&q.object) {
                     ys.insert(s, v);
                 }
             }
         }
         let is_room = |x: &NamedNode| kept.get(x).is_some_and(|k| *k == omrkf::ROOM);
-        let mut placed: BTreeMap<NamedNode, (f64, f64)> = BTreeMap::new();
+        let mut placed = BTreeMap::new();
         for (event, object) in &object_of {
             let Some(matrix) = matrix_of.get(event) else {
                 continue;
@@ -386,67 +438,72 @@ pub fn import_map(source: &[Quad], mapping: &[Quad]) -> Result<(Vec<Quad>, MapRe
                 placed.insert((*object).clone(), (*x, *y));
             }
         }
-        // The source's IRI with a suffix is an IRI too.
-        let viewpoint =
-            |x: &NamedNode| NamedNode::new_unchecked(format!("{}-viewpoint", x.as_str()));
-        for x in placed.keys() {
-            let vp = viewpoint(x);
-            t.plain(&vp, rdf::TYPE, omrkf::TOPOLOGICAL_NODE);
-            t.weighted(x, omrkf::NEAR, &vp, 0.8);
-            for room in inside.get(x).into_iter().flatten().filter(|r| is_room(r)) {
-                t.weighted(&vp, omrkf::IN, room, 0.9);
-            }
-            report.viewpoints += 1;
+        placed
+    }
+}
+
+/// The viewpoint of a placed object: the source's IRI with a suffix.
+fn viewpoint(x: &NamedNode) -> NamedNode {
+    NamedNode::new_unchecked(format!("{}-viewpoint", x.as_str()))
+}
+
+/// A viewpoint in front of every placed object, near it and in its rooms.
+fn viewpoints(
+    placed: &BTreeMap<NamedNode, (f64, f64)>,
+    kept: &BTreeMap<NamedNode, NamedNode>,
+    inside: &HashMap<NamedNode, Vec<NamedNode>>,
+    t: &mut Out,
+    report: &mut MapReport,
+) {
+    let is_room = |x: &NamedNode| kept.get(x).is_some_and(|k| *k == omrkf::ROOM);
+    for x in placed.keys() {
+        let vp = viewpoint(x);
+        t.plain(&vp, rdf::TYPE, omrkf::TOPOLOGICAL_NODE);
+        t.weighted(x, omrkf::NEAR, &vp, 0.8);
+        for room in inside.get(x).into_iter().flatten().filter(|r| is_room(r)) {
+            t.weighted(&vp, omrkf::IN, room, 0.9);
         }
-        // Links between viewpoints, nearest first.
-        let list: Vec<(&NamedNode, &(f64, f64))> = placed.iter().collect();
-        let dist = |i: usize, j: usize| {
-            let (a, b) = (list[i].1, list[j].1);
-            ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt()
-        };
-        let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
-        for i in 0..list.len() {
-            for j in i + 1..list.len() {
-                pairs.push((dist(i, j), i, j));
-            }
-        }
-        pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
-        let mut component: Vec<usize> = (0..list.len()).collect();
-        fn root(c: &mut [usize], mut i: usize) -> usize {
-            while c[i] != i {
-                c[i] = c[c[i]];
-                i = c[i];
-            }
-            i
-        }
-        // Each viewpoint links to its two nearest within the distance (a
-        // dense mesh would make every viewpoint look like the way to any
-        // goal), and the spanning tree links what is left apart.
-        let mut degree = vec![0usize; list.len()];
-        for (dist, i, j) in pairs {
-            let (ri, rj) = (root(&mut component, i), root(&mut component, j));
-            let spanning = ri != rj;
-            if spanning {
-                component[ri] = rj;
-            }
-            let near = dist <= d && (degree[i] < 2 || degree[j] < 2);
-            if near || spanning {
-                degree[i] += 1;
-                degree[j] += 1;
-                // Nearer viewpoints are more reliably traversable; a
-                // derived link is trusted less than a mapped relation.
-                let w = ((0.7 - 0.3 * (dist / d).min(1.0)) * 100.0).round() / 100.0;
-                t.weighted(
-                    &viewpoint(list[i].0),
-                    omrkf::CONNECTED_TO,
-                    &viewpoint(list[j].0),
-                    w,
-                );
-                report.links += 1;
-            }
+        report.viewpoints += 1;
+    }
+}
+
+/// Links between viewpoints, nearest first: each links to its two nearest
+/// within `d` (a dense mesh would make every viewpoint look like the way to
+/// any goal), and a spanning tree links what is left apart.
+fn link_viewpoints(
+    placed: &BTreeMap<NamedNode, (f64, f64)>,
+    d: f64,
+    t: &mut Out,
+    report: &mut MapReport,
+) {
+    let list: Vec<(&NamedNode, &(f64, f64))> = placed.iter().collect();
+    let dist = |i: usize, j: usize| {
+        let (a, b) = (list[i].1, list[j].1);
+        ((a.0 - b.0).powi(2) + (a.1 - b.1).powi(2)).sqrt()
+    };
+    let mut pairs: Vec<(f64, usize, usize)> = Vec::new();
+    for i in 0..list.len() {
+        for j in i + 1..list.len() {
+            pairs.push((dist(i, j), i, j));
         }
     }
-    Ok((t.quads, report))
+    pairs.sort_by(|a, b| a.0.total_cmp(&b.0).then((a.1, a.2).cmp(&(b.1, b.2))));
+    let mut components = petgraph::unionfind::UnionFind::<usize>::new(list.len());
+    let mut degree = vec![0usize; list.len()];
+    for (dist, i, j) in pairs {
+        let spanning = components.union(i, j);
+        let near = dist <= d && (degree[i] < 2 || degree[j] < 2);
+        if near || spanning {
+            degree[i] += 1;
+            degree[j] += 1;
+            // Nearer viewpoints are more reliably traversable; a derived
+            // link is trusted less than a mapped relation.
+            let w = ((0.7 - 0.3 * (dist / d).min(1.0)) * 100.0).round() / 100.0;
+            let (a, b) = (viewpoint(list[i].0), viewpoint(list[j].0));
+            t.weighted(&a, omrkf::CONNECTED_TO, &b, w);
+            report.links += 1;
+        }
+    }
 }
 
 /// Rewrites `<!ENTITY name 'value'>` declarations of an XML document's

@@ -374,10 +374,39 @@ mod tests {
 
     /// The rdf-star writer on terms that need escaping: every one reads
     /// back as the same term, and the weight sits on a quoted triple.
-    #[test]
-    fn rdf_star_escapes_what_it_writes() {
+    /// Quads whose literals need escaping, each reified with a weight and
+    /// a language-tagged note, and one edge with a named reifier.
+    fn tricky_quads(tricky: &[&str]) -> Vec<Quad> {
         let a = NamedNode::new_unchecked("http://example.org/t#a");
         let b = NamedNode::new_unchecked("http://example.org/t#caf\u{e9}");
+        let g = || GraphName::DefaultGraph;
+        let mut quads = Vec::new();
+        for (i, text) in tricky.iter().enumerate() {
+            let reifier = BlankNode::new_unchecked(format!("r{i}"));
+            let o = Literal::new_simple_literal(*text);
+            let t = Triple::new(a.clone(), omrkf::ELEMENT, o.clone());
+            let weight = Literal::new_typed_literal("0.5", xsd::DECIMAL);
+            let note = Literal::new_language_tagged_literal_unchecked(*text, "fr");
+            quads.push(Quad::new(a.clone(), omrkf::ELEMENT, o, g()));
+            quads.push(Quad::new(reifier.clone(), rdf::REIFIES, t, g()));
+            quads.push(Quad::new(reifier.clone(), wasn::WEIGHT, weight, g()));
+            quads.push(Quad::new(reifier, rdf::VALUE, note, g()));
+        }
+        let edge = Triple::new(a.clone(), omrkf::ON, b.clone());
+        let reifier = NamedNode::new_unchecked("http://example.org/t#named-reifier");
+        quads.push(Quad::new(a, omrkf::ON, b, g()));
+        quads.push(Quad::new(reifier.clone(), rdf::REIFIES, edge, g()));
+        quads.push(Quad::new(
+            reifier,
+            wasn::WEIGHT,
+            crate::rdf_io::decimal(0.7),
+            g(),
+        ));
+        quads
+    }
+
+    #[test]
+    fn rdf_star_escapes_what_it_writes() {
         let tricky = [
             "say \"hi\"",
             "back\\slash",
@@ -385,51 +414,7 @@ mod tests {
             "unicode \u{2192} \u{1F95B}",
             "'single' and \"\"\"triple\"\"\"",
         ];
-        let mut quads = Vec::new();
-        for (i, text) in tricky.iter().enumerate() {
-            let reifier = BlankNode::new_unchecked(format!("r{i}"));
-            let o = Literal::new_simple_literal(*text);
-            let t = Triple::new(a.clone(), omrkf::ELEMENT, o.clone());
-            quads.push(Quad::new(
-                a.clone(),
-                omrkf::ELEMENT,
-                o,
-                GraphName::DefaultGraph,
-            ));
-            quads.push(Quad::new(
-                reifier.clone(),
-                rdf::REIFIES,
-                t,
-                GraphName::DefaultGraph,
-            ));
-            quads.push(Quad::new(
-                reifier.clone(),
-                wasn::WEIGHT,
-                Literal::new_typed_literal("0.5", xsd::DECIMAL),
-                GraphName::DefaultGraph,
-            ));
-            quads.push(Quad::new(
-                reifier,
-                rdf::VALUE,
-                Literal::new_language_tagged_literal_unchecked(*text, "fr"),
-                GraphName::DefaultGraph,
-            ));
-        }
-        let edge = Triple::new(a.clone(), omrkf::ON, b.clone());
-        let reifier = NamedNode::new_unchecked("http://example.org/t#named-reifier");
-        quads.push(Quad::new(a, omrkf::ON, b, GraphName::DefaultGraph));
-        quads.push(Quad::new(
-            reifier.clone(),
-            rdf::REIFIES,
-            edge,
-            GraphName::DefaultGraph,
-        ));
-        quads.push(Quad::new(
-            reifier,
-            wasn::WEIGHT,
-            crate::rdf_io::decimal(0.7),
-            GraphName::DefaultGraph,
-        ));
+        let quads = tricky_quads(&tricky);
         let mut out = Vec::new();
         export(&quads, Profile::RdfStar, &mut out).unwrap();
         let text = String::from_utf8(out.clone()).unwrap();
