@@ -50,26 +50,32 @@ pub fn text_or_file(text: &str) -> Result<String> {
     }
 }
 
+/// Runs the commands that need no store; `None` for the others.
+fn without_store(command: &Command, out: &mut dyn Write) -> Option<Result<bool>> {
+    Some(match command {
+        Command::Generate {
+            rooms,
+            seed,
+            output,
+        } => kb::generate(*rooms, *seed, output.as_deref(), out),
+        Command::Bench { what } => bench::run(what, out),
+        Command::Diff { a, b } => kb::diff(a, b, out),
+        Command::ImportMap {
+            file,
+            mapping,
+            output: Some(path),
+        } => kb::import_map(None, file, mapping.as_deref(), Some(path), out),
+        _ => return None,
+    })
+}
+
 /// Runs one command.
 ///
 /// # Errors
 /// Whatever the command fails with; the caller prints the chain.
 pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
-    // The commands that need no store.
-    match &cli.command {
-        Command::Generate {
-            rooms,
-            seed,
-            output,
-        } => return kb::generate(*rooms, *seed, output.as_deref(), out),
-        Command::Bench { what } => return bench::run(what, out),
-        Command::Diff { a, b } => return kb::diff(a, b, out),
-        Command::ImportMap {
-            file,
-            mapping,
-            output: Some(path),
-        } => return kb::import_map(None, file, mapping.as_deref(), Some(path), out),
-        _ => {}
+    if let Some(done) = without_store(&cli.command, out) {
+        return done;
     }
     let store = open_store(&cli)?;
     match cli.command {
