@@ -334,14 +334,15 @@ fn validate_accepts_the_example_and_reports_a_bad_kb() -> Result {
         .arg(fixture("errors/invalid_kb.ttl"))
         .assert()
         .success();
-    // A weight out of range can still arrive through SPARQL Update.
+    // A weight out of range is refused by an update as by a load.
     wasn(&bad)
         .args([
             "update",
             "INSERT DATA { <http://example.org/t#A> omrkf:on <http://example.org/t#B> {| wasn:weight 2.0 |} }",
         ])
         .assert()
-        .success();
+        .code(2)
+        .stderr(predicate::str::contains("invalid weight on <http://example.org/t#A>"));
     wasn(&bad)
         .arg("validate")
         .assert()
@@ -352,8 +353,7 @@ fn validate_accepts_the_example_and_reports_a_bad_kb() -> Result {
         .stdout(predicate::str::contains("http://example.org/t#Dance"))
         .stdout(predicate::str::contains("has no class"))
         .stdout(predicate::str::contains("Untyped_1"))
-        .stdout(predicate::str::contains("weight is not a number in [0,1]"))
-        .stdout(predicate::str::contains("4 problem(s)"));
+        .stdout(predicate::str::contains("2 problem(s)"));
     Ok(())
 }
 

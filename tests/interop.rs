@@ -276,20 +276,14 @@ fn pyshacl_agrees_with_validate_on_the_shapes() -> Result {
                   ok, report, _ = pyshacl.validate(data, shacl_graph=shapes, ont_graph=ont, inference='none')\n\
                   n = len(set(report.subjects(rdflib.RDF.type, rdflib.URIRef('http://www.w3.org/ns/shacl#ValidationResult'))))\n\
                   print(ok, n)\n";
-    let bad_weight = "INSERT DATA { <http://example.org/t#A> omrkf:on <http://example.org/t#B> {| wasn:weight 2.0 |} }";
-    for (kb, update, expected) in [
-        (root.join("examples/milk/kb.ttl"), None, 0usize),
-        (
-            root.join("tests/fixtures/errors/invalid_kb.ttl"),
-            Some(bad_weight),
-            4,
-        ),
+    // (Out-of-range weights no write path admits any more; validate's
+    // weight shape is pinned by a unit test on a store written raw.)
+    for (kb, expected) in [
+        (root.join("examples/milk/kb.ttl"), 0usize),
+        (root.join("tests/fixtures/errors/invalid_kb.ttl"), 2),
     ] {
         let store = Store::in_memory()?;
         store.load_turtle("kb.ttl", &std::fs::read_to_string(&kb)?)?;
-        if let Some(u) = update {
-            store.update(u)?;
-        }
         let problems = store.validate()?;
         assert_eq!(problems.len(), expected, "{problems:?}");
         // rdflib reads RDF 1.1: both graphs go in the reification profile.

@@ -48,7 +48,7 @@ pub(super) struct KbView<'s> {
 }
 
 /// The strongest of several parallel relations: one association per pair.
-fn strongest(ws: &[(NamedNode, f32)]) -> f32 {
+fn strongest_relation(ws: &[(NamedNode, f32)]) -> f32 {
     ws.iter().map(|x| x.1).fold(0.0, f32::max)
 }
 
@@ -217,7 +217,7 @@ impl<'s> KbView<'s> {
         keys.sort_unstable();
         let mut list = Vec::with_capacity(pairs.len() * 2);
         for (a, b) in keys {
-            let w = strongest(&pairs[&(a, b)]);
+            let w = strongest_relation(&pairs[&(a, b)]);
             list.push((a, b, w));
             if a != b {
                 list.push((b, a, w));
@@ -271,7 +271,7 @@ impl Snapshot {
             for x in ws.iter_mut().filter(|x| x.0 == *p) {
                 x.1 = w;
             }
-            w = strongest(ws);
+            w = strongest_relation(ws);
         }
         self.csr.set_weight(a, b, w) && (a == b || self.csr.set_weight(b, a, w))
     }

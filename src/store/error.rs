@@ -56,6 +56,14 @@ pub enum StoreError {
     /// A load that was refused; the store is unchanged.
     #[error(transparent)]
     Load(#[from] LoadError),
+    /// A query or update nested deeper than
+    /// [`MAX_DEPTH`](super::depth::MAX_DEPTH) (groups, expressions, triple
+    /// terms): refused before the parser could overflow its stack.
+    #[error("invalid SPARQL: {0}")]
+    TooDeep(#[from] super::depth::TooDeep),
+    /// A write that would break a weight rule; the store is unchanged.
+    #[error("refused, the store is unchanged: {0}")]
+    Rule(#[from] super::rules::WeightRule),
     /// A term the knowledge base does not know.
     #[error("unknown IRI <{0}>: it appears in no triple of the knowledge base")]
     UnknownIri(String),
@@ -114,6 +122,30 @@ pub enum LoadError {
         #[source]
         source: WeightError,
     },
+    /// Terms, lists or annotations nested deeper than
+    /// [`MAX_DEPTH`](super::depth::MAX_DEPTH): refused before a parser or a
+    /// later reader could overflow its stack.
+    #[error(
+        "{path}:{line}:{column}: nested deeper than {} levels (triple terms, lists, annotations or blank node property lists)",
+        super::depth::MAX_DEPTH
+    )]
+    TooDeep {
+        /// The file.
+        path: String,
+        /// Line, 1-based.
+        line: u64,
+        /// Column, 1-based.
+        column: u64,
+    },
+    /// A weight on a node that reifies nothing, or several on one reifier.
+    #[error("{path}: {rule}")]
+    Rule {
+        /// The file.
+        path: String,
+        /// The rule broken.
+        #[source]
+        rule: super::rules::WeightRule,
+    },
     /// A file whose format cannot be told from its name.
     #[error("{path}: unknown RDF format (use a known extension or --format)")]
     UnknownFormat {
@@ -132,6 +164,21 @@ pub enum LoadError {
 }
 
 impl LoadError {
+    /// A weight rule broken in the file `path`.
+    pub(crate) fn rule(path: &str, rule: super::rules::WeightRule) -> Self {
+        match rule {
+            super::rules::WeightRule::Invalid { triple, source } => Self::Weight {
+                path: path.to_owned(),
+                triple,
+                source,
+            },
+            rule => Self::Rule {
+                path: path.to_owned(),
+                rule,
+            },
+        }
+    }
+
     /// The error of a parser reading `path`, with its 1-based position when
     /// the parser gives one.
     pub(crate) fn from_parse(path: &str, e: RdfParseError) -> Self {
@@ -148,9 +195,16 @@ impl LoadError {
                     message: e.to_string(),
                 },
             },
-            RdfParseError::Io(source) => Self::Io {
-                path: path.to_owned(),
-                source,
+            RdfParseError::Io(source) => match super::depth::too_deep(&source) {
+                Some(at) => Self::TooDeep {
+                    path: path.to_owned(),
+                    line: at.line,
+                    column: at.column,
+                },
+                None => Self::Io {
+                    path: path.to_owned(),
+                    source,
+                },
             },
         }
     }

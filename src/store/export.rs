@@ -7,6 +7,7 @@
 //! No command-line type lives here: the binary maps its flags onto
 //! [`ExportFormat`].
 
+use super::depth::{self, Language};
 use super::queries::{PREFIXES, evaluator};
 use super::{ONTOLOGY_GRAPH, Store, StoreError};
 use oxigraph::io::{RdfFormat, RdfSerializer};
@@ -92,6 +93,7 @@ impl Store {
     /// # Errors
     /// Syntax errors carry the position.
     pub fn query(&self, text: &str, union: bool) -> Result<QueryResults<'static>, StoreError> {
+        depth::check(text.as_bytes(), Language::Sparql)?;
         let mut prepared = evaluator().parse_query(text)?;
         if union {
             prepared.dataset_mut().set_default_graph_as_union();
@@ -104,15 +106,24 @@ impl Store {
         Ok(prepared.on_store(&self.inner).execute()?)
     }
 
-    /// Runs a SPARQL update atomically.
+    /// Runs a SPARQL update atomically, refused when it would leave a
+    /// weight that breaks a rule.
     ///
     /// # Errors
-    /// Syntax errors carry the position; a failing update changes nothing.
+    /// Syntax errors carry the position; a failing or refused update
+    /// changes nothing.
+    ///
+    /// # Complexity
+    /// The update, then O(weights) lookups to check every weight.
     pub fn update(&self, text: &str) -> Result<(), StoreError> {
-        evaluator()
-            .parse_update(text)?
-            .on_store(&self.inner)
-            .execute()?;
+        depth::check(text.as_bytes(), Language::Sparql)?;
+        let update = evaluator().parse_update(text)?;
+        // In a transaction, so that an update leaving a weight that breaks
+        // a rule (1.7, "abc", a second weight on a reifier) is undone.
+        let mut transaction = self.inner.start_transaction()?;
+        update.on_transaction(&mut transaction).execute()?;
+        super::check_all_in(&transaction)?;
+        transaction.commit()?;
         Ok(())
     }
 

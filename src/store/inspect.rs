@@ -152,12 +152,14 @@ mod tests {
     fn validation_and_statistics_see_a_weight_a_load_would_refuse()
     -> Result<(), Box<dyn std::error::Error>> {
         let store = Store::in_memory()?;
-        // An update bypasses load validation; validate must still see it.
-        store.update(
-            "PREFIX t: <http://example.org/t#>
+        // A store written before the weight rules, or by another tool:
+        // validate must still see what every write path now refuses.
+        let update = "PREFIX t: <http://example.org/t#>
+             PREFIX omrkf: <https://w3id.org/wasn/omrkf#> PREFIX wasn: <https://w3id.org/wasn#>
              INSERT DATA { t:a omrkf:on t:b ~ t:r . t:r wasn:weight 1.5 . t:q wasn:weight 0.5 .
-                           t:a a omrkf:Room . t:b a omrkf:Room }",
-        )?;
+                           t:a a omrkf:Room . t:b a omrkf:Room }";
+        assert!(store.update(update).is_err(), "the rules refuse it");
+        store.inner.update(update)?;
         let problems = store.validate()?;
         assert_eq!(problems.len(), 2, "{problems:?}");
         let out_of_range = problems

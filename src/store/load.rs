@@ -5,13 +5,14 @@
 //! is parsed and every `wasn:weight` validated before the first quad is
 //! written, and the write is one bulk load, ingested at commit only.
 
+use super::depth::{self, Guarded, Language};
+use super::rules;
 use super::{LoadError, Store, StoreError};
-use crate::model::Weight;
 use crate::vocab::wasn;
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::vocab::rdf;
-use oxigraph::model::{Quad, Term};
-use std::collections::BTreeMap;
+use oxigraph::model::{GraphName, NamedOrBlankNode, Quad, Term, Triple};
+use std::collections::{BTreeMap, HashMap};
 use std::io::Read;
 use std::path::Path;
 
@@ -77,13 +78,15 @@ impl Store {
             before: self.inner.len()?,
             ..LoadReport::default()
         };
-        let mut quads = Vec::new();
+        let mut files = Vec::new();
         for source in sources {
             let name = source.name.clone();
             let parsed = transform(parse_source(source)?);
-            check(&name, &parsed, &mut report)?;
-            quads.extend(parsed);
+            count(&parsed, &mut report);
+            files.push((name, parsed));
         }
+        self.check_weights(&files)?;
+        let quads: Vec<Quad> = files.into_iter().flat_map(|(_, q)| q).collect();
         report.quads = quads.len();
         // The bulk loader is atomic: its files are ingested at commit only.
         let mut loader = self.inner.bulk_loader();
@@ -113,27 +116,55 @@ fn parse_source(source: LoadSource<'_>) -> Result<Vec<Quad>, LoadError> {
     if let Ok(with_base) = parser.clone().with_base_iri(base_iri(&source.name)) {
         parser = with_base;
     }
+    // Turtle-family text is scanned for nesting as it streams (RDF/XML
+    // and JSON-LD nest elements and objects, not terms).
+    let reader: Box<dyn Read + '_> = if is_turtle_family(source.format) {
+        Box::new(Guarded::new(source.reader))
+    } else {
+        source.reader
+    };
     parser
-        .for_reader(source.reader)
+        .for_reader(reader)
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| LoadError::from_parse(&source.name, e))
 }
 
-/// Validates every `wasn:weight` of one file's quads and counts them and the
-/// typed individuals into `report`.
-fn check(name: &str, quads: &[Quad], report: &mut LoadReport) -> Result<(), LoadError> {
-    // Reifier → reified triple, to name the edge a bad weight is on.
-    let reified = crate::model::reified(quads);
+impl Store {
+    /// The weight rules ([`rules`]) on every file of a load, against what
+    /// the load and the store hold together: a named reifier may be stated
+    /// in another file or be in the store already.
+    fn check_weights(&self, files: &[(String, Vec<Quad>)]) -> Result<(), LoadError> {
+        let mut reified: HashMap<(&NamedOrBlankNode, &GraphName), &Triple> = HashMap::new();
+        for q in files.iter().flat_map(|(_, quads)| quads) {
+            if let (true, Term::Triple(t)) = (q.predicate == rdf::REIFIES, &q.object) {
+                reified.insert((&q.subject, &q.graph_name), t);
+            }
+        }
+        let lookup = |r: &NamedOrBlankNode, g: &GraphName| -> Option<Triple> {
+            reified
+                .get(&(r, g))
+                .map(|t| (*t).clone())
+                .or_else(|| self.stored_reified(r, g))
+        };
+        let mut weights: Vec<Quad> = Vec::new();
+        for (name, quads) in files {
+            for q in quads.iter().filter(|q| q.predicate == wasn::WEIGHT) {
+                // A named reifier's weights already stored count too.
+                if let NamedOrBlankNode::NamedNode(_) = &q.subject {
+                    weights.extend(self.stored_weights(&q.subject, &q.graph_name));
+                }
+                weights.push(q.clone());
+            }
+            rules::check(&weights, &lookup).map_err(|rule| LoadError::rule(name, rule))?;
+        }
+        Ok(())
+    }
+}
+
+/// Counts the weights and the typed individuals of one file into `report`.
+fn count(quads: &[Quad], report: &mut LoadReport) {
     for quad in quads {
         if quad.predicate == wasn::WEIGHT {
-            Weight::from_term(&quad.object).map_err(|e| LoadError::Weight {
-                path: name.to_owned(),
-                triple: match reified.get(&quad.subject) {
-                    Some(t) => format!("{t} (weight {})", quad.object),
-                    None => quad.to_string(),
-                },
-                source: e,
-            })?;
             report.weighted_edges += 1;
         }
         if quad.predicate == rdf::TYPE {
@@ -145,7 +176,17 @@ fn check(name: &str, quads: &[Quad], report: &mut LoadReport) -> Result<(), Load
             }
         }
     }
-    Ok(())
+}
+
+fn is_turtle_family(format: RdfFormat) -> bool {
+    matches!(
+        format,
+        RdfFormat::Turtle
+            | RdfFormat::TriG
+            | RdfFormat::NTriples
+            | RdfFormat::NQuads
+            | RdfFormat::N3
+    )
 }
 
 fn base_iri(name: &str) -> String {
@@ -168,6 +209,15 @@ pub fn parse_slice(
     format: RdfFormat,
     mode: ParseMode,
 ) -> Result<Vec<Quad>, LoadError> {
+    if is_turtle_family(format) {
+        if let Err(at) = depth::check(bytes, Language::Turtle) {
+            return Err(LoadError::TooDeep {
+                path: name.to_owned(),
+                line: at.line,
+                column: at.column,
+            });
+        }
+    }
     let mut parser = RdfParser::from_format(format);
     if let Ok(with_base) = parser.clone().with_base_iri(base_iri(name)) {
         parser = with_base;

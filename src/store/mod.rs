@@ -18,12 +18,14 @@
 //! wasn vocabulary in [`ONTOLOGY_GRAPH`] (recreated by every store, left out
 //! of exports), one named graph per episode.
 
+pub mod depth;
 mod error;
 mod export;
 mod inspect;
 mod load;
 mod queries;
 mod read;
+mod rules;
 
 pub use error::{LoadError, StoreError};
 pub use export::{ExportFormat, UnknownExportFormat};
@@ -33,11 +35,13 @@ pub use queries::Query;
 pub use read::NodeFacts;
 
 use crate::vocab;
+use crate::vocab::wasn;
 use oxigraph::io::{RdfFormat, RdfParseError, RdfParser};
+use oxigraph::model::vocab::rdf;
 use oxigraph::model::{
-    GraphNameRef, Literal, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term,
+    GraphName, GraphNameRef, Literal, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple,
 };
-use oxigraph::store::{StorageError, Store as OxStore};
+use oxigraph::store::{StorageError, Store as OxStore, Transaction};
 use std::path::Path;
 
 /// The named graph the OMRKF ontology and the wasn vocabulary are kept in.
@@ -164,8 +168,47 @@ impl Store {
         for q in insert {
             transaction.insert(q);
         }
+        // The reifiers whose weights or statements the change touches.
+        let touched: Vec<(NamedOrBlankNode, GraphName)> = insert
+            .iter()
+            .chain(remove)
+            .filter(|q| q.predicate == wasn::WEIGHT || q.predicate == rdf::REIFIES)
+            .map(|q| (q.subject.clone(), q.graph_name.clone()))
+            .collect();
+        check_in(&transaction, &touched)?;
         transaction.commit()?;
         Ok(())
+    }
+
+    /// What `reifier` reifies in `graph`, as stored.
+    pub(crate) fn stored_reified(
+        &self,
+        reifier: &NamedOrBlankNode,
+        graph: &GraphName,
+    ) -> Option<Triple> {
+        reified_in(self.inner.quads_for_pattern(
+            Some(reifier.as_ref()),
+            Some(rdf::REIFIES),
+            None,
+            Some(graph.as_ref()),
+        ))
+    }
+
+    /// The weight quads of `reifier` in `graph`, as stored.
+    pub(crate) fn stored_weights(
+        &self,
+        reifier: &NamedOrBlankNode,
+        graph: &GraphName,
+    ) -> Vec<Quad> {
+        self.inner
+            .quads_for_pattern(
+                Some(reifier.as_ref()),
+                Some(wasn::WEIGHT),
+                None,
+                Some(graph.as_ref()),
+            )
+            .filter_map(Result::ok)
+            .collect()
     }
 
     /// The quads of one named graph.
@@ -208,6 +251,54 @@ fn ontology_version() -> &'static str {
         .nth(1)
         .and_then(|rest| rest.split('"').next())
         .unwrap_or("0")
+}
+
+/// The triple the first `rdf:reifies` quad of `quads` reifies.
+fn reified_in(quads: impl Iterator<Item = Result<Quad, StorageError>>) -> Option<Triple> {
+    quads.filter_map(Result::ok).find_map(|q| match q.object {
+        Term::Triple(t) => Some(*t),
+        _ => None,
+    })
+}
+
+/// The weight rules on the reifiers `touched`, as the transaction would
+/// leave them: what a write has not touched was checked when it was written.
+fn check_in(
+    t: &Transaction<'_>,
+    touched: &[(NamedOrBlankNode, GraphName)],
+) -> Result<(), StoreError> {
+    let mut weights = Vec::new();
+    for (r, g) in touched {
+        for q in t.quads_for_pattern(Some(r.as_ref()), Some(wasn::WEIGHT), None, Some(g.as_ref())) {
+            weights.push(q?);
+        }
+    }
+    let lookup = |r: &NamedOrBlankNode, g: &GraphName| {
+        reified_in(t.quads_for_pattern(
+            Some(r.as_ref()),
+            Some(rdf::REIFIES),
+            None,
+            Some(g.as_ref()),
+        ))
+    };
+    rules::check(&weights, &lookup)?;
+    Ok(())
+}
+
+/// The weight rules on every weight the transaction would leave: for a
+/// user's update, whose changes are not known in advance.
+///
+/// # Complexity
+/// O(weights) index lookups.
+pub(crate) fn check_all_in(t: &Transaction<'_>) -> Result<(), StoreError> {
+    let mut touched = Vec::new();
+    for q in t.quads_for_pattern(None, Some(wasn::WEIGHT), None, None) {
+        let q = q?;
+        touched.push((q.subject, q.graph_name));
+    }
+    touched.sort_unstable_by_key(|a| (a.0.to_string(), a.1.to_string()));
+    touched.dedup();
+    check_in(t, &touched)
 }
 
 #[cfg(test)]
