@@ -184,7 +184,8 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 30)]
         episodes: usize,
     },
-    /// Task success of six agents in the household simulator (docs/benchmarks.md).
+    /// Task success of seven agents in the household simulator: independent
+    /// episodes and a persistent household (docs/benchmarks.md).
     Tasks {
         /// A small grid that runs in under a minute.
         #[arg(long)]
@@ -195,9 +196,20 @@ pub enum BenchCommand {
         /// Write results.csv, results.json and SVG plots here.
         #[arg(long)]
         out: Option<PathBuf>,
-        /// Episodes per cell (overrides the grid's).
+        /// Episodes per independent cell (overrides the grid's).
         #[arg(long)]
         episodes: Option<usize>,
+        /// Episodes of the persistent household (default 200).
+        #[arg(long)]
+        household_episodes: Option<usize>,
+        /// Write every episode of every cell here as JSON, with the hidden
+        /// truth in a separate file per episode (for benches/pomdp_search.py).
+        #[arg(long, value_name = "DIR")]
+        export_worlds: Option<PathBuf>,
+        /// Add the summary rows of an outside agent (benches/pomdp_search.py
+        /// --summary) to the table, the files and the plots.
+        #[arg(long, value_name = "CSV")]
+        peer: Vec<PathBuf>,
     },
     /// `wasn load` against oxigraph's bulk loader on the same file.
     Load {

@@ -95,37 +95,36 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             seed,
             out: dir,
             episodes,
+            household_episodes,
+            export_worlds,
+            peer,
         } => {
+            use wasn::workload::tasks;
             let mut grid = if *quick {
-                wasn::workload::tasks::Grid::quick(*seed)
+                tasks::Grid::quick(*seed)
             } else {
-                wasn::workload::tasks::Grid::full(*seed)
+                tasks::Grid::full(*seed)
             };
             if let Some(e) = episodes {
                 grid.episodes = *e;
             }
-            let cells = grid.cells().len() as u64;
-            let bar = if std::io::stderr().is_terminal() {
-                indicatif::ProgressBar::new(cells)
-            } else {
-                indicatif::ProgressBar::hidden()
+            if let Some(e) = household_episodes {
+                grid.household.episodes = *e;
+            }
+            let options = tasks::Options {
+                export_worlds: export_worlds.clone(),
             };
-            let rows = wasn::workload::tasks::run(
-                &grid,
-                wasn::workload::env::Dynamics::default(),
-                |cell, i| {
-                    bar.set_position(i as u64);
-                    bar.set_message(format!(
-                        "rooms {} p_move {} p_fp {}",
-                        cell.rooms, cell.p_move, cell.p_fp
-                    ));
-                },
-            )?;
-            bar.finish_and_clear();
+            let mut rows = run_tasks(&grid, &options)?;
+            for p in peer {
+                rows.extend(wasn::workload::report::read_peer(p)?);
+            }
             writeln!(out, "{}", tasks_table(&rows))?;
             if let Some(dir) = dir {
                 wasn::workload::report::write(dir, &grid, &rows)?;
                 writeln!(out, "wrote {}", dir.display())?;
+            }
+            if let Some(dir) = export_worlds {
+                writeln!(out, "exported worlds to {}", dir.display())?;
             }
         }
         BenchCommand::Load { rooms } => {
@@ -152,6 +151,30 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
     Ok(true)
 }
 
+/// Runs the grid with a progress bar on a terminal.
+fn run_tasks(
+    grid: &wasn::workload::tasks::Grid,
+    options: &wasn::workload::tasks::Options,
+) -> Result<Vec<wasn::workload::tasks::Summary>> {
+    let cells = grid.cells().len() as u64;
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(cells)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let rows = wasn::workload::tasks::run(
+        grid,
+        wasn::workload::env::Dynamics::default(),
+        options,
+        |cell, i| {
+            bar.set_position(i as u64);
+            bar.set_message(cell.label());
+        },
+    )?;
+    bar.finish_and_clear();
+    Ok(rows)
+}
+
 fn tempfile_dir() -> Result<PathBuf> {
     let dir = std::env::temp_dir().join(format!(
         "wasn-bench-{}-{}",
@@ -167,31 +190,42 @@ fn tempfile_dir() -> Result<PathBuf> {
 /// The table of `wasn bench tasks`.
 fn tasks_table(rows: &[wasn::workload::tasks::Summary]) -> comfy_table::Table {
     let mut t = table(&[
+        "world",
         "rooms",
         "p_move",
         "p_fp",
+        "p_conf",
         "agent",
         "success",
         "95% CI",
         "cost",
         "cost/oracle",
-        "epistemic",
-        "FP failures",
+        "moved",
+        "not moved",
+        "wrong decl.",
+        "infeasible",
+        "pointless",
         "p50 ms",
         "p99 ms",
     ]);
     for r in rows {
+        let c = &r.cell;
         t.add_row([
-            r.cell.rooms.to_string(),
-            format!("{:.1}", r.cell.p_move),
-            format!("{:.1}", r.cell.p_fp),
-            r.agent.to_owned(),
+            (if c.household { "household" } else { "indep." }).to_owned(),
+            c.rooms.to_string(),
+            format!("{:.2}", c.p_move),
+            format!("{:.1}", c.p_fp),
+            format!("{:.1}", c.p_confuse),
+            r.agent.clone(),
             format!("{:.2}", r.success),
             format!("[{:.2}, {:.2}]", r.success_low, r.success_high),
             format!("{:.1}", r.cost),
             format!("{:.2}", r.cost_ratio),
-            format!("{:.1}", r.epistemic),
-            r.fp_failures.to_string(),
+            format!("{:.2}", r.cost_ratio_moved),
+            format!("{:.2}", r.cost_ratio_still),
+            format!("{:.3}", r.wrong_declarations),
+            format!("{:.2}", r.infeasible),
+            format!("{:.2}", r.pointless),
             format!("{:.2}", r.latency_p50_ms),
             format!("{:.2}", r.latency_p99_ms),
         ]);

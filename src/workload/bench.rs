@@ -5,8 +5,9 @@
 //! noisy.
 
 use super::WorkloadError;
-use super::agents::run_engine;
-use super::env::{Dynamics, Env};
+use super::engine_agent::run_engine;
+use super::env::{Dynamics, Env, EpisodeSpec};
+use super::executor::Directory;
 use super::stats::percentile;
 use super::world::{World, WorldParams};
 use crate::algo::activation::{self, Csr, Params, Scratch, Source};
@@ -290,10 +291,11 @@ pub fn cycle_row_with(
     let quads = store.len()?;
     let engine = Engine::new(&store, Config::default())?;
     let mut session = Session::new(engine, write_back)?;
-    let recorded: Vec<usize> = world.objects.iter().map(|o| o.furniture).collect();
+    let directory = Directory::new(&world);
     let truthful = Dynamics {
         p_move: 0.0,
         p_fp: 0.0,
+        p_confuse: 0.0,
         miss: 0.0,
         budget: 10,
         ..Dynamics::default()
@@ -301,8 +303,9 @@ pub fn cycle_row_with(
     let (mut cycles, mut goals) = (Vec::new(), Vec::new());
     let mut snapshot_ms = 0.0;
     for e in 0..episodes.max(1) {
-        let mut env = Env::new(&world, &recorded, truthful, seed ^ 0x5eed ^ e as u64);
-        let r = run_engine(&mut session, &mut env)?;
+        let spec = EpisodeSpec::independent(&world, truthful, seed ^ 0x5eed ^ e as u64);
+        let mut env = Env::new(&world, &spec, truthful);
+        let r = run_engine(&mut session, &directory, &mut env)?;
         // [goal, observations…, outcome]
         let (goal, rest) = r.latencies_ms.split_first().unwrap_or((&0.0, &[]));
         if e == 0 {

@@ -1,11 +1,13 @@
 //! The incomplete-knowledge household simulator: the true state of a
-//! generated world drifts away from the robot's knowledge base (objects
-//! moved, hidden behind others), perception misses and lies, and actions
-//! cost what they would cost a robot.
+//! generated world (objects moved, hidden behind others), a recogniser that
+//! misses, confuses look-alikes and reports objects recorded nearby, and
+//! what each action costs. The executor that decides whether an action can
+//! be carried out is `executor.rs`.
 //!
-//! Architecture invariant: driven by a seeded generator only, so the same
+//! Architecture invariant: driven by seeded generators only, so the same
 //! seed gives the same episode.
 
+use super::executor::{Action, Entity};
 use super::world::World;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -15,18 +17,23 @@ use std::collections::VecDeque;
 /// perception fails. Defaults are house-like, see `docs/benchmarks.md`.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
 pub struct Dynamics {
-    /// Probability that the target (and each other object) was moved since
-    /// the knowledge base recorded it.
+    /// Independent episodes: probability that each object was moved since
+    /// the knowledge base recorded it. Persistent households: probability
+    /// that people move each object between two episodes.
     pub p_move: f64,
-    /// Of moves: hidden behind a neighbour on the same furniture.
+    /// Of moves: hidden behind a neighbour at the destination.
     pub move_behind: f64,
-    /// Of moves: to other furniture in the same room (the rest: another room).
+    /// Of moves in independent episodes: to other furniture in the same
+    /// room (the rest: another room).
     pub move_same_room: f64,
     /// Probability per perception of one spurious detection.
     pub p_fp: f64,
-    /// Of spurious detections: a known object that is elsewhere (the rest:
-    /// unknown features).
+    /// Of spurious detections: an object recorded near the robot's path
+    /// (the rest: unknown features).
     pub fp_known: f64,
+    /// Probability that a detected object is reported as a look-alike (an
+    /// object of its category), the target first when it is one.
+    pub p_confuse: f64,
     /// Probability that an object in view is not detected.
     pub miss: f64,
     /// Step budget per episode.
@@ -37,10 +44,11 @@ impl Default for Dynamics {
     fn default() -> Self {
         Self {
             p_move: 0.3,
-            move_behind: 0.4,
-            move_same_room: 0.4,
+            move_behind: 0.3,
+            move_same_room: 0.6,
             p_fp: 0.2,
             fp_known: 0.7,
+            p_confuse: 0.1,
             miss: 0.1,
             budget: 30,
         }
@@ -48,28 +56,123 @@ impl Default for Dynamics {
 }
 
 /// Where an object truly is.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-struct Place {
-    furniture: usize,
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Place {
+    /// The furniture it is on.
+    pub furniture: usize,
     /// Hidden behind this object (visible after lookAround on it).
-    behind: Option<usize>,
+    pub behind: Option<usize>,
+}
+
+/// The places every object has in the knowledge base as authored.
+#[must_use]
+pub fn recorded(world: &World) -> Vec<Place> {
+    world
+        .objects
+        .iter()
+        .map(|o| Place {
+            furniture: o.furniture,
+            behind: None,
+        })
+        .collect()
+}
+
+/// One episode before any agent runs: the truth, the target, the start.
+#[derive(Debug, Clone, PartialEq)]
+pub struct EpisodeSpec {
+    /// Every object's true place.
+    pub truth: Vec<Place>,
+    /// The target object.
+    pub target: usize,
+    /// The robot's start node.
+    pub start: usize,
+    /// The seed of the episode's perception.
+    pub seed: u64,
+}
+
+impl EpisodeSpec {
+    /// An independent episode: every object moved from its recorded place
+    /// with probability `p_move`, a random target, a start one to three
+    /// rooms before the target's recorded room.
+    #[must_use]
+    pub fn independent(world: &World, dynamics: Dynamics, seed: u64) -> Self {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let target = rng.random_range(0..world.objects.len());
+        let mut truth = recorded(world);
+        for o in 0..world.objects.len() {
+            if rng.random_bool(dynamics.p_move) {
+                let to = moved_furniture(world, truth[o].furniture, dynamics, &mut rng);
+                place(&mut truth, o, to, dynamics.move_behind, &mut rng);
+            }
+        }
+        let start = start_node(world, target, &mut rng);
+        Self {
+            truth,
+            target,
+            start,
+            seed: rng.random(),
+        }
+    }
+
+    /// Whether the target is not where the knowledge base recorded it
+    /// (other furniture, or hidden).
+    #[must_use]
+    pub fn target_moved(&self, world: &World) -> bool {
+        let p = self.truth[self.target];
+        p.furniture != world.objects[self.target].furniture || p.behind.is_some()
+    }
+}
+
+/// A start node one to three rooms before the target's recorded room.
+pub(super) fn start_node(world: &World, target: usize, rng: &mut ChaCha8Rng) -> usize {
+    let room = world.furniture[world.objects[target].furniture].room;
+    world.rooms[room.saturating_sub(rng.random_range(1..=3))][0]
+}
+
+/// Puts object `o` on furniture `to`, hidden behind a visible neighbour
+/// there with probability `behind`; whatever was hidden behind `o` comes
+/// into view (its occluder left).
+pub(super) fn place(truth: &mut [Place], o: usize, to: usize, behind: f64, rng: &mut ChaCha8Rng) {
+    for p in truth.iter_mut() {
+        if p.behind == Some(o) {
+            p.behind = None;
+        }
+    }
+    let neighbours: Vec<usize> = (0..truth.len())
+        .filter(|&x| x != o && truth[x].furniture == to && truth[x].behind.is_none())
+        .collect();
+    let hidden = !neighbours.is_empty() && rng.random_bool(behind);
+    truth[o] = Place {
+        furniture: to,
+        behind: hidden.then(|| neighbours[rng.random_range(0..neighbours.len())]),
+    };
+}
+
+fn moved_furniture(world: &World, here: usize, d: Dynamics, rng: &mut ChaCha8Rng) -> usize {
+    let room = world.furniture[here].room;
+    let same = rng.random_bool(d.move_same_room);
+    let candidates: Vec<usize> = (0..world.furniture.len())
+        .filter(|&f| f != here && (world.furniture[f].room == room) == same)
+        .collect();
+    if candidates.is_empty() {
+        return here;
+    }
+    candidates[rng.random_range(0..candidates.len())]
 }
 
 /// What the robot perceived.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct Percept {
-    /// Recognised objects (true detections and spurious known ones).
+    /// Recognised objects (true detections, look-alikes, spurious ones).
     pub objects: Vec<usize>,
     /// Spurious unknown feature sets.
     pub features: Vec<Vec<String>>,
-    /// Whether a spurious detection is in this percept.
-    pub spurious: bool,
 }
 
 /// One episode's environment: the truth, the robot, the cost so far.
 pub struct Env<'w> {
-    world: &'w World,
-    truth: Vec<Place>,
+    pub(super) world: &'w World,
+    pub(super) truth: Vec<Place>,
     /// How the world drifts and perception fails in this episode.
     pub dynamics: Dynamics,
     rng: ChaCha8Rng,
@@ -77,44 +180,40 @@ pub struct Env<'w> {
     pub at: usize,
     /// The target object.
     pub target: usize,
-    /// Cost so far (path length for goto, 1 per look, 0.5 per recognition).
+    /// Whether the target is not where the knowledge base recorded it.
+    pub moved: bool,
+    /// Cost so far (path length for goto, 1 per look, 0.5 per recognition,
+    /// 1 per refused action).
     pub cost: f64,
     /// Actions so far.
     pub steps: usize,
     /// Epistemic actions so far.
     pub epistemic: usize,
+    /// Recommendations the executor refused (preconditions not met).
+    pub infeasible: usize,
+    /// Recommendations carried out that could not help.
+    pub pointless: usize,
     /// Objects revealed by lookAround at the current node.
-    revealed: Vec<usize>,
-    /// Objects reported only by spurious detections this episode.
-    pub spurious_seen: Vec<usize>,
-    /// Whether the agent acted on a spurious detection.
+    pub(super) revealed: Vec<usize>,
+    /// Objects reported this episode while not truly in view.
+    pub lies: Vec<usize>,
+    /// Whether the agent acted on a report that was not true.
     pub acted_on_spurious: bool,
+    /// Nodes the robot has been at this episode.
+    path: Vec<usize>,
+    /// The last percept, which a refused action leaves standing.
+    pub last_percept: Percept,
+    /// Whether the last percept differs from the one before.
+    pub(super) fresh: bool,
+    /// The last action and its target, for "repeated with no new percept".
+    pub(super) last_action: Option<(Action, Option<Entity>)>,
     adjacency: Vec<Vec<usize>>,
 }
 
 impl<'w> Env<'w> {
-    /// A new episode: the world drifts from its record, the robot starts a
-    /// few rooms from the target's recorded room.
+    /// The environment of one episode.
     #[must_use]
-    pub fn new(world: &'w World, truth: &[usize], dynamics: Dynamics, seed: u64) -> Self {
-        let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let target = rng.random_range(0..world.objects.len());
-        let mut places: Vec<Place> = truth
-            .iter()
-            .map(|&f| Place {
-                furniture: f,
-                behind: None,
-            })
-            .collect();
-        // Other agents move objects (false negatives of the KB).
-        for o in 0..world.objects.len() {
-            if rng.random_bool(dynamics.p_move) {
-                places[o] = moved(world, &places, o, dynamics, &mut rng);
-            }
-        }
-        let room = world.furniture[world.objects[target].furniture].room;
-        let start_room = room.saturating_sub(rng.random_range(1..=3));
-        let at = world.rooms[start_room][0];
+    pub fn new(world: &'w World, spec: &EpisodeSpec, dynamics: Dynamics) -> Self {
         let mut adjacency = vec![Vec::new(); world.nodes.len()];
         for &(a, b, _) in &world.links {
             adjacency[a].push(b);
@@ -122,17 +221,24 @@ impl<'w> Env<'w> {
         }
         Self {
             world,
-            truth: places,
+            truth: spec.truth.clone(),
             dynamics,
-            rng,
-            at,
-            target,
+            rng: ChaCha8Rng::seed_from_u64(spec.seed),
+            at: spec.start,
+            target: spec.target,
+            moved: spec.target_moved(world),
             cost: 0.0,
             steps: 0,
             epistemic: 0,
+            infeasible: 0,
+            pointless: 0,
             revealed: Vec::new(),
-            spurious_seen: Vec::new(),
+            lies: Vec::new(),
             acted_on_spurious: false,
+            path: vec![spec.start],
+            last_percept: Percept::default(),
+            fresh: true,
+            last_action: None,
             adjacency,
         }
     }
@@ -169,18 +275,21 @@ impl<'w> Env<'w> {
         self.world.furniture[self.truth[o].furniture].node
     }
 
-    /// The object the target is truly hidden behind.
+    /// The object `o` is truly hidden behind.
     #[must_use]
     pub fn true_occluder(&self, o: usize) -> Option<usize> {
         self.truth[o].behind
     }
 
-    /// Hops between two nodes.
+    /// The node the knowledge base as authored puts object `o` at.
     #[must_use]
-    pub fn distance(&self, a: usize, b: usize) -> usize {
-        if a == b {
-            return 0;
-        }
+    pub fn recorded_node(&self, o: usize) -> usize {
+        self.world.furniture[self.world.objects[o].furniture].node
+    }
+
+    /// Hops from `a` to every node.
+    #[must_use]
+    pub fn distances(&self, a: usize) -> Vec<usize> {
         let mut seen = vec![usize::MAX; self.adjacency.len()];
         seen[a] = 0;
         let mut q = VecDeque::from([a]);
@@ -188,108 +297,117 @@ impl<'w> Env<'w> {
             for &u in &self.adjacency[v] {
                 if seen[u] == usize::MAX {
                     seen[u] = seen[v] + 1;
-                    if u == b {
-                        return seen[u];
-                    }
                     q.push_back(u);
                 }
             }
         }
-        self.adjacency.len()
+        seen
+    }
+
+    /// Hops between two nodes (the node count when unconnected).
+    #[must_use]
+    pub fn distance(&self, a: usize, b: usize) -> usize {
+        match self.distances(a)[b] {
+            usize::MAX => self.adjacency.len(),
+            d => d,
+        }
     }
 
     /// Moves the robot; cost is the path length.
-    pub fn goto(&mut self, node: usize) {
-        self.steps += 1;
+    pub(super) fn move_to(&mut self, node: usize) {
         self.cost += self.distance(self.at, node) as f64;
         if node != self.at {
             self.revealed.clear();
+            self.path.push(node);
         }
         self.at = node;
     }
 
-    /// Looks around an object: reveals what is hidden behind it when it is
-    /// truly in view. Cost 1.
-    pub fn look_around(&mut self, o: usize) {
-        self.steps += 1;
-        self.epistemic += 1;
-        self.cost += 1.0;
-        if self.visible(o) {
-            for (x, p) in self.truth.iter().enumerate() {
-                if p.behind == Some(o) {
+    /// Reveals what is hidden behind each of `occluders` that is in view.
+    pub(super) fn reveal_behind(&mut self, occluders: &[usize]) {
+        let seen: Vec<usize> = occluders
+            .iter()
+            .copied()
+            .filter(|&o| self.visible(o))
+            .collect();
+        for o in seen {
+            for x in 0..self.truth.len() {
+                if self.truth[x].behind == Some(o) && !self.revealed.contains(&x) {
                     self.revealed.push(x);
                 }
             }
         }
     }
 
-    /// Re-runs recognition (cost 0.5); the next percept is the check.
-    pub fn recognize(&mut self) {
-        self.steps += 1;
-        self.epistemic += 1;
-        self.cost += 0.5;
+    /// The objects truly at the robot's node (hidden or not).
+    pub(super) fn objects_here(&self) -> Vec<usize> {
+        (0..self.truth.len())
+            .filter(|&o| self.true_node(o) == self.at)
+            .collect()
     }
 
-    /// What the recogniser reports at the robot's node.
+    /// What the recogniser reports at the robot's node; also kept as the
+    /// last percept.
     pub fn perceive(&mut self) -> Percept {
         let mut p = Percept::default();
+        let target_category = self.world.objects[self.target].category;
         for o in 0..self.truth.len() {
-            if self.visible(o) && !self.rng.random_bool(self.dynamics.miss) {
-                p.objects.push(o);
+            if !self.visible(o) || self.rng.random_bool(self.dynamics.miss) {
+                continue;
+            }
+            let mut seen = o;
+            if self.rng.random_bool(self.dynamics.p_confuse) {
+                let category = self.world.objects[o].category;
+                seen = if category == target_category && o != self.target {
+                    self.target
+                } else {
+                    let alike: Vec<usize> = (0..self.truth.len())
+                        .filter(|&x| x != o && self.world.objects[x].category == category)
+                        .collect();
+                    if alike.is_empty() {
+                        o
+                    } else {
+                        alike[self.rng.random_range(0..alike.len())]
+                    }
+                };
+            }
+            if !p.objects.contains(&seen) {
+                p.objects.push(seen);
             }
         }
         if self.rng.random_bool(self.dynamics.p_fp) {
-            p.spurious = true;
-            if self.rng.random_bool(self.dynamics.fp_known) {
-                let o = self.rng.random_range(0..self.truth.len());
-                if !self.visible(o) && !p.objects.contains(&o) {
-                    p.objects.push(o);
-                    self.spurious_seen.push(o);
-                }
-            } else {
-                let n = self.rng.random_range(2..=4);
-                let f = (0..n)
-                    .map(|_| format!("f{}", self.rng.random_range(0..100)))
-                    .collect();
-                p.features.push(f);
+            self.spurious(&mut p);
+        }
+        for &o in &p.objects {
+            if !self.visible(o) && !self.lies.contains(&o) {
+                self.lies.push(o);
             }
         }
+        self.fresh = p != self.last_percept;
+        self.last_percept = p.clone();
         p
     }
-}
 
-fn moved(world: &World, places: &[Place], o: usize, d: Dynamics, rng: &mut ChaCha8Rng) -> Place {
-    let here = places[o].furniture;
-    let room = world.furniture[here].room;
-    let r: f64 = rng.random();
-    if r < d.move_behind {
-        let neighbours: Vec<usize> = world.furniture[here]
-            .objects
-            .iter()
-            .copied()
-            .filter(|&x| x != o && places[x].furniture == here && places[x].behind.is_none())
-            .collect();
-        if !neighbours.is_empty() {
-            return Place {
-                furniture: here,
-                behind: Some(neighbours[rng.random_range(0..neighbours.len())]),
-            };
+    /// One spurious detection: an object recorded at a node of the path or
+    /// next to the robot's node, or a feature set matching nothing.
+    fn spurious(&mut self, p: &mut Percept) {
+        if self.rng.random_bool(self.dynamics.fp_known) {
+            let mut near = self.path.clone();
+            near.extend(self.adjacency[self.at].iter().copied());
+            let candidates: Vec<usize> = (0..self.truth.len())
+                .filter(|&o| near.contains(&self.recorded_node(o)) && !self.visible(o))
+                .filter(|o| !p.objects.contains(o))
+                .collect();
+            if !candidates.is_empty() {
+                p.objects
+                    .push(candidates[self.rng.random_range(0..candidates.len())]);
+            }
+        } else {
+            let n = self.rng.random_range(2..=4);
+            let f = (0..n)
+                .map(|_| format!("f{}", self.rng.random_range(0..100)))
+                .collect();
+            p.features.push(f);
         }
-    }
-    let candidates: Vec<usize> = if r < d.move_behind + d.move_same_room {
-        (0..world.furniture.len())
-            .filter(|&f| f != here && world.furniture[f].room == room)
-            .collect()
-    } else {
-        (0..world.furniture.len())
-            .filter(|&f| world.furniture[f].room != room)
-            .collect()
-    };
-    if candidates.is_empty() {
-        return places[o];
-    }
-    Place {
-        furniture: candidates[rng.random_range(0..candidates.len())],
-        behind: None,
     }
 }

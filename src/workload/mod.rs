@@ -9,7 +9,12 @@
 
 pub mod agents;
 pub mod bench;
+pub mod engine_agent;
 pub mod env;
+pub mod executor;
+pub mod export;
+pub mod household;
+pub mod plot;
 pub mod report;
 pub mod stats;
 pub mod tasks;
@@ -44,6 +49,16 @@ pub enum WorkloadError {
     /// The oxigraph bulk loader, the load benchmark's baseline, failed.
     #[error("the oxigraph baseline failed: {0}")]
     Baseline(#[source] Box<dyn std::error::Error + Send + Sync>),
+    /// An outside agent's summary file is malformed.
+    #[error("{}:{line}: {message}", path.display())]
+    Peer {
+        /// The file.
+        path: std::path::PathBuf,
+        /// The 1-based line.
+        line: usize,
+        /// What is wrong.
+        message: String,
+    },
     /// Drawing a plot failed.
     #[error("plotting failed: {0}")]
     Plot(#[source] Box<dyn std::error::Error + Send + Sync>),

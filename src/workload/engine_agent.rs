@@ -1,0 +1,135 @@
+//! The wASN engine as an agent: each episode goes through
+//! `wasn::session::Session` only, as a robot would drive it, and each
+//! recommendation through the executor. A refused recommendation is
+//! answered with the same percept again.
+
+use super::WorkloadError;
+use super::agents::{End, EpisodeResult, declare, finish};
+use super::env::{Env, Percept};
+use super::executor::{Action, Directory, Verdict};
+use super::world::World;
+use crate::session::{Request, Response, Session, Status};
+use std::time::Instant;
+
+/// The request reporting percept `p` (a goal when `goal`).
+fn percept_request(env: &Env<'_>, p: &Percept, goal: bool) -> Request {
+    let objects = p.objects.iter().map(|&o| World::object_iri(o)).collect();
+    let features = p
+        .features
+        .iter()
+        .map(|f| crate::engine::FeatureSet {
+            elements: f.clone(),
+        })
+        .collect();
+    let at = Some(World::node_iri(env.at));
+    if goal {
+        Request::Goal {
+            target: World::object_iri(env.target),
+            action: None,
+            at,
+            objects,
+            features,
+        }
+    } else {
+        Request::Observe {
+            at,
+            objects,
+            features,
+        }
+    }
+}
+
+/// A session driven through timed requests.
+struct Timed<'a, 's> {
+    session: &'a mut Session<'s>,
+    latencies: Vec<f64>,
+}
+
+impl Timed<'_, '_> {
+    fn handle(&mut self, r: &Request) -> Result<Response, WorkloadError> {
+        let t = Instant::now();
+        let resp = self.session.handle(r)?;
+        self.latencies.push(t.elapsed().as_secs_f64() * 1e3);
+        Ok(resp)
+    }
+}
+
+fn tracing() -> bool {
+    std::env::var_os("WASN_SIM_TRACE").is_some()
+}
+
+/// Carries out the recommendation of `resp` and returns the next request.
+fn act(
+    env: &mut Env<'_>,
+    directory: &Directory,
+    resp: &Response,
+) -> Result<Request, WorkloadError> {
+    let rec = resp
+        .step
+        .as_ref()
+        .and_then(|s| s.recommendation.as_ref())
+        .ok_or(WorkloadError::Protocol(
+            "searching without a recommendation",
+        ))?;
+    let action = Action::from_iri(rec.action.as_ref());
+    let target = directory.resolve(rec.target.as_str());
+    let verdict = env.execute(action, target);
+    if tracing() {
+        eprintln!(
+            "  at node{} (target truly at node{}): {}({}) -> {verdict:?}",
+            env.at,
+            env.true_node(env.target),
+            crate::vocab::short(rec.action.as_str()),
+            crate::vocab::short(rec.target.as_str()),
+        );
+    }
+    let p = match verdict {
+        Verdict::Infeasible(_) => env.last_percept.clone(),
+        _ => env.perceive(),
+    };
+    Ok(percept_request(env, &p, false))
+}
+
+/// An engine agent's episode through the session API.
+///
+/// # Errors
+/// Session errors (a bug: the simulator only sends known IRIs), or a
+/// searching response without a recommendation.
+pub fn run_engine(
+    session: &mut Session<'_>,
+    directory: &Directory,
+    env: &mut Env<'_>,
+) -> Result<EpisodeResult, WorkloadError> {
+    let mut timed = Timed {
+        session,
+        latencies: Vec::new(),
+    };
+    if tracing() {
+        eprintln!(
+            "episode: target object{} recorded at node{}, start node{}",
+            env.target,
+            env.recorded_node(env.target),
+            env.at
+        );
+    }
+    let p = env.perceive();
+    let mut resp = timed.handle(&percept_request(env, &p, true))?;
+    let result = loop {
+        match resp.status {
+            Status::GoalReached => break declare(env, Vec::new()),
+            Status::GaveUp => break finish(env, End::GaveUp, Vec::new()),
+            _ => {}
+        }
+        if env.exhausted() {
+            break finish(env, End::Budget, Vec::new());
+        }
+        let next = act(env, directory, &resp)?;
+        resp = timed.handle(&next)?;
+    };
+    let success = result.end == End::Success;
+    timed.handle(&Request::Outcome { success })?;
+    Ok(EpisodeResult {
+        latencies_ms: timed.latencies,
+        ..result
+    })
+}
