@@ -2,7 +2,8 @@
 //! for outside planners (`benches/pomdp_search.py`): what the robot knows
 //! in `episode-NNN.json`, the hidden truth in `truth-NNN.json`.
 //!
-//! Format `wasn-episode/1`: `nodes` (`id`, `room`), `edges` (`a`, `b`,
+//! Format `wasn-episode/1`: `world` (`household` or `independent`),
+//! `rooms`, `episode`, `nodes` (`id`, `room`), `edges` (`a`, `b`,
 //! `cost` in hops), `furniture` (`id`, `room`, `node`), `objects` (`id`,
 //! `category`, `features`, `recorded_furniture`), `target`, `start`,
 //! `budget`, `perception` (the rates) and `costs`. Format `wasn-truth/1`:
@@ -12,6 +13,7 @@
 
 use super::WorkloadError;
 use super::env::{Dynamics, EpisodeSpec};
+use super::tasks::Cell;
 use super::world::World;
 use serde::Serialize;
 use std::path::Path;
@@ -55,6 +57,8 @@ struct Costs {
 #[derive(Serialize)]
 struct EpisodeJson<'a> {
     format: &'static str,
+    world: &'static str,
+    rooms: usize,
     episode: usize,
     nodes: Vec<NodeJson>,
     edges: Vec<EdgeJson>,
@@ -85,12 +89,19 @@ struct TruthJson {
 
 fn episode_json<'a>(
     world: &'a World,
+    cell: &Cell,
     spec: &EpisodeSpec,
     i: usize,
     d: Dynamics,
 ) -> EpisodeJson<'a> {
     EpisodeJson {
         format: "wasn-episode/1",
+        world: if cell.household {
+            "household"
+        } else {
+            "independent"
+        },
+        rooms: world.rooms.len(),
         episode: i,
         nodes: (world.nodes.iter().enumerate())
             .map(|(id, n)| NodeJson { id, room: n.room })
@@ -133,6 +144,7 @@ fn episode_json<'a>(
 /// IO or serialisation failures.
 pub fn write_cell(
     dir: &Path,
+    cell: &Cell,
     world: &World,
     specs: &[EpisodeSpec],
     dynamics: Dynamics,
@@ -142,7 +154,7 @@ pub fn write_cell(
         let file = std::fs::File::create(dir.join(format!("episode-{i:03}.json")))?;
         serde_json::to_writer(
             std::io::BufWriter::new(file),
-            &episode_json(world, spec, i, dynamics),
+            &episode_json(world, cell, spec, i, dynamics),
         )?;
         let truth = TruthJson {
             format: "wasn-truth/1",

@@ -213,6 +213,7 @@ pub fn run(
         if let Some(dir) = &options.export_worlds {
             super::export::write_cell(
                 &dir.join(cell.label()),
+                cell,
                 &world,
                 &specs,
                 cell.dynamics(dynamics),
