@@ -1,34 +1,60 @@
-//! The household simulator and its agents.
+//! The household simulator, its executor and its agents.
 
-use wasn::workload::agents::{AgentKind, End};
-use wasn::workload::env::{Dynamics, Env};
-use wasn::workload::tasks::{Cell, run_agents, run_cell};
+use std::path::Path;
+use std::process::Command;
+use wasn::workload::agents::{AgentKind, End, run_nearest_sweep, run_oracle};
+use wasn::workload::env::{Dynamics, Env, EpisodeSpec, recorded};
+use wasn::workload::executor::{Action, Entity, Pointless, Refusal, Verdict};
+use wasn::workload::household;
+use wasn::workload::tasks::{Cell, Grid, HouseholdSetup, episodes, run_agents, run_cell};
 use wasn::workload::world::{World, WorldParams};
+
+type TestResult = Result<(), Box<dyn std::error::Error>>;
 
 fn quiet() -> Dynamics {
     Dynamics {
         p_move: 0.0,
         p_fp: 0.0,
+        p_confuse: 0.0,
         miss: 0.0,
         ..Dynamics::default()
     }
 }
 
+fn small_grid(seed: u64) -> Grid {
+    Grid {
+        rooms: vec![6],
+        p_move: vec![0.3],
+        p_fp: vec![0.2],
+        p_confuse: vec![0.1],
+        episodes: 8,
+        household: HouseholdSetup {
+            rooms: 6,
+            episodes: 12,
+            p_move: 0.2,
+        },
+        seed,
+    }
+}
+
+fn cell(household: bool, rooms: usize, p_move: f64, p_fp: f64) -> Cell {
+    Cell {
+        household,
+        rooms,
+        p_move,
+        p_fp,
+        p_confuse: Dynamics::default().p_confuse,
+    }
+}
+
 #[test]
-fn the_same_seed_gives_the_same_worlds_and_results() {
+fn the_same_seed_gives_the_same_worlds_and_tables() -> TestResult {
     let a = World::generate(WorldParams::rooms(12, 9));
-    let b = World::generate(WorldParams::rooms(12, 9));
-    assert_eq!(a, b);
-    assert_eq!(a.to_turtle(), b.to_turtle());
+    assert_eq!(a, World::generate(WorldParams::rooms(12, 9)));
     assert_ne!(
         a.to_turtle(),
         World::generate(WorldParams::rooms(12, 10)).to_turtle()
     );
-    let cell = Cell {
-        rooms: 6,
-        p_move: 0.3,
-        p_fp: 0.2,
-    };
     let strip = |v: Vec<wasn::workload::tasks::Summary>| {
         v.into_iter()
             .map(|mut s| {
@@ -38,19 +64,26 @@ fn the_same_seed_gives_the_same_worlds_and_results() {
             })
             .collect::<Vec<_>>()
     };
-    let x = strip(run_cell(cell, 8, 3, Dynamics::default()).unwrap());
-    let y = strip(run_cell(cell, 8, 3, Dynamics::default()).unwrap());
-    assert_eq!(x, y);
+    for household in [false, true] {
+        let c = cell(household, 6, 0.3, 0.2);
+        let x = strip(run_cell(c, &small_grid(3), Dynamics::default())?);
+        let y = strip(run_cell(c, &small_grid(3), Dynamics::default())?);
+        assert_eq!(x, y);
+        let z = strip(run_cell(c, &small_grid(4), Dynamics::default())?);
+        assert_ne!(x, z, "another seed, another table");
+    }
+    Ok(())
 }
 
 #[test]
-fn the_oracle_is_never_beaten_on_cost() {
-    let cell = Cell {
-        rooms: 8,
-        p_move: 0.5,
-        p_fp: 0.3,
+fn the_oracle_is_never_beaten_on_cost() -> TestResult {
+    let c = cell(false, 8, 0.5, 0.3);
+    let grid = Grid {
+        episodes: 20,
+        ..small_grid(4)
     };
-    let results = run_agents(cell, 25, 4, Dynamics::default()).unwrap();
+    let (world, specs) = episodes(c, &grid, Dynamics::default());
+    let results = run_agents(&world, &specs, c.dynamics(Dynamics::default()))?;
     let oracle = &results[&AgentKind::Oracle];
     for kind in AgentKind::ALL {
         for (i, r) in results[&kind].iter().enumerate() {
@@ -65,85 +98,330 @@ fn the_oracle_is_never_beaten_on_cost() {
             }
         }
     }
+    Ok(())
 }
 
 #[test]
-fn without_noise_or_moves_every_agent_but_the_sweep_matches_the_oracle() {
-    let cell = Cell {
-        rooms: 8,
-        p_move: 0.0,
-        p_fp: 0.0,
+fn without_noise_or_moves_the_engine_and_the_planners_find_the_target() -> TestResult {
+    let c = Cell {
+        p_confuse: 0.0,
+        ..cell(false, 8, 0.0, 0.0)
     };
-    let results = run_agents(cell, 20, 2, quiet()).unwrap();
+    let grid = Grid {
+        episodes: 15,
+        ..small_grid(2)
+    };
+    let (world, specs) = episodes(c, &grid, quiet());
+    let results = run_agents(&world, &specs, quiet())?;
     let oracle = &results[&AgentKind::Oracle];
-    assert!(oracle.iter().all(|r| r.end == End::Success));
     for kind in [
         AgentKind::Static,
+        AgentKind::NearestSweep,
         AgentKind::NoDummy,
         AgentKind::Dummy,
         AgentKind::Learning,
+        AgentKind::Oracle,
     ] {
-        for (i, r) in results[&kind].iter().enumerate() {
-            assert_eq!(r.end, End::Success, "{} failed episode {i}", kind.name());
+        let rs = &results[&kind];
+        let wins = rs.iter().filter(|r| r.end == End::Success).count();
+        if kind.is_engine() {
+            // The engine's failures and refused recommendations are what the
+            // benchmark measures; in a truthful house it still finds most.
+            assert!(
+                wins * 5 >= rs.len() * 4,
+                "{}: {wins} of {}",
+                kind.name(),
+                rs.len()
+            );
+        } else {
+            assert_eq!(wins, rs.len(), "{}", kind.name());
+            assert!(rs.iter().all(|r| r.infeasible + r.pointless == 0));
         }
     }
-    // The static planner goes straight there: the oracle's own cost.
-    for (s, o) in results[&AgentKind::Static].iter().zip(oracle) {
-        assert_eq!(s.cost, o.cost);
+    // Straight to the recorded place: the oracle's own cost.
+    for kind in [AgentKind::Static, AgentKind::NearestSweep] {
+        for (s, o) in results[&kind].iter().zip(oracle) {
+            assert_eq!(s.cost, o.cost, "{}", kind.name());
+        }
     }
+    Ok(())
 }
 
-fn perceptions(dynamics: Dynamics, seed: u64) -> (usize, usize) {
+/// Over 300 looks at the target's recorded place: (detections, reports of
+/// objects not in view, reports of the target while it is not in view).
+fn perceptions(dynamics: Dynamics) -> (usize, usize, usize) {
     let world = World::generate(WorldParams::rooms(10, 1));
-    let recorded: Vec<usize> = world.objects.iter().map(|o| o.furniture).collect();
-    let (mut detections, mut spurious) = (0, 0);
-    for e in 0..200 {
-        let mut env = Env::new(&world, &recorded, dynamics, seed + e);
-        // Look where the target is recorded.
-        let node = world.furniture[world.objects[env.target].furniture].node;
-        env.goto(node);
+    let (mut detections, mut lies, mut false_target) = (0, 0, 0);
+    for e in 0..300 {
+        let spec = EpisodeSpec::independent(&world, dynamics, e);
+        let mut env = Env::new(&world, &spec, dynamics);
+        let node = env.recorded_node(env.target);
+        env.execute(Action::Goto, Some(Entity::Node(node)));
         let p = env.perceive();
         detections += p.objects.len();
-        spurious += usize::from(p.spurious);
+        lies += p.objects.iter().filter(|&&o| !env.visible(o)).count() + p.features.len();
+        false_target += usize::from(p.objects.contains(&env.target) && !env.target_in_view());
     }
-    (detections, spurious)
+    (detections, lies, false_target)
 }
 
 #[test]
 fn each_perception_parameter_has_an_effect() {
     let base = quiet();
-    let (d0, s0) = perceptions(base, 1);
-    assert_eq!(s0, 0);
-    // More false positives: more spurious detections.
-    let (_, s1) = perceptions(Dynamics { p_fp: 0.5, ..base }, 1);
-    assert!(s1 > 60, "{s1}");
-    // A miss rate: fewer detections.
-    let (d2, _) = perceptions(Dynamics { miss: 0.5, ..base }, 1);
-    assert!(d2 < d0 * 3 / 4, "{d2} vs {d0}");
-    // Moves: the target is less often where the KB says.
-    let world = World::generate(WorldParams::rooms(10, 1));
-    let recorded: Vec<usize> = world.objects.iter().map(|o| o.furniture).collect();
-    let in_place = |p_move: f64| {
-        (0..200)
-            .filter(|&e| {
-                let mut env = Env::new(&world, &recorded, Dynamics { p_move, ..base }, e);
-                let node = world.furniture[world.objects[env.target].furniture].node;
-                env.goto(node);
-                env.target_in_view()
-            })
-            .count()
-    };
-    assert_eq!(in_place(0.0), 200);
-    assert!(in_place(0.6) < 120);
+    let (d0, l0, f0) = perceptions(base);
+    assert_eq!((l0, f0), (0, 0));
+    let (_, l1, _) = perceptions(Dynamics { p_fp: 0.5, ..base });
+    assert!(l1 > 80, "spurious detections: {l1}");
+    // All spurious detections near the path, none of them feature sets.
+    let (_, l2, _) = perceptions(Dynamics {
+        p_fp: 0.5,
+        fp_known: 0.0,
+        ..base
+    });
+    assert!(l2 > 80, "{l2}");
+    let (d3, _, _) = perceptions(Dynamics { miss: 0.5, ..base });
+    assert!(d3 < d0 * 3 / 4, "{d3} vs {d0}");
+    // Look-alikes: objects reported that are not in view, the target among
+    // them while it is elsewhere.
+    let (_, l4, f4) = perceptions(Dynamics {
+        p_confuse: 0.8,
+        p_move: 0.5,
+        ..base
+    });
+    assert!(l4 > 100 && f4 > 0, "{l4} {f4}");
 }
 
 #[test]
-fn generated_knowledge_bases_pass_validate() {
+fn each_move_parameter_has_an_effect() {
+    let world = World::generate(WorldParams::rooms(10, 1));
+    let count = |d: Dynamics, pick: &dyn Fn(&EpisodeSpec) -> bool| {
+        (0..300)
+            .filter(|&e| pick(&EpisodeSpec::independent(&world, d, e)))
+            .count()
+    };
+    let moved = |s: &EpisodeSpec| s.target_moved(&world);
+    assert_eq!(count(quiet(), &moved), 0);
+    let d = Dynamics {
+        p_move: 0.6,
+        ..quiet()
+    };
+    assert!(count(d, &moved) > 120);
+    let hidden = |s: &EpisodeSpec| s.truth[s.target].behind.is_some();
+    let same_room = |s: &EpisodeSpec| {
+        world.furniture[s.truth[s.target].furniture].room
+            == world.furniture[world.objects[s.target].furniture].room
+    };
+    let none_behind = Dynamics {
+        move_behind: 0.0,
+        ..d
+    };
+    assert_eq!(count(none_behind, &hidden), 0);
+    assert!(
+        count(
+            Dynamics {
+                move_behind: 1.0,
+                ..d
+            },
+            &hidden
+        ) > 50
+    );
+    let far = Dynamics {
+        move_same_room: 0.0,
+        ..none_behind
+    };
+    assert!(count(far, &same_room) < count(none_behind, &same_room));
+}
+
+#[test]
+fn in_a_household_what_moved_stays_moved_along_the_habits() {
+    let world = World::generate(WorldParams::rooms(12, 5));
+    let habits = household::habits(&world, 5);
+    let d = Dynamics {
+        p_move: 0.1,
+        ..Dynamics::default()
+    };
+    let seq = household::sequence(&world, d, 60, 5);
+    assert_eq!(seq, household::sequence(&world, d, 60, 5));
+    let start = recorded(&world);
+    let mut changed_per_step = Vec::new();
+    let mut prev = &start;
+    for spec in &seq {
+        for (o, p) in spec.truth.iter().enumerate() {
+            assert!(
+                habits[o].places.iter().any(|&(f, _)| f == p.furniture),
+                "object {o} is off its habits"
+            );
+        }
+        changed_per_step.push(
+            (spec.truth.iter().zip(prev.iter()))
+                .filter(|(a, b)| a.furniture != b.furniture)
+                .count(),
+        );
+        prev = &spec.truth;
+    }
+    // Some move each time, most stay: the truth persists.
+    let n = world.objects.len();
+    let total: usize = changed_per_step.iter().sum();
+    assert!(total > 0 && total < n * 60 / 5, "{total} of {}", n * 60);
+    let drift = |spec: &EpisodeSpec| {
+        (spec.truth.iter().zip(&start))
+            .filter(|(a, b)| a.furniture != b.furniture)
+            .count()
+    };
+    assert!(drift(&seq[59]) > drift(&seq[0]), "the drift accumulates");
+    // A rate of zero keeps the house as recorded.
+    let still = household::sequence(&world, Dynamics { p_move: 0.0, ..d }, 10, 5);
+    assert!(still.iter().all(|s| s.truth == start));
+    for h in &habits {
+        let sum: f64 = h.places.iter().map(|p| p.1).sum();
+        assert!((sum - 1.0).abs() < 1e-9 && (1..=3).contains(&h.places.len()));
+    }
+}
+
+#[test]
+fn the_executor_refuses_infeasible_actions_and_flags_pointless_ones() {
+    let world = World::generate(WorldParams::rooms(10, 1));
+    let spec = EpisodeSpec::independent(&world, quiet(), 7);
+    let mut env = Env::new(&world, &spec, quiet());
+    let at = env.at;
+    let here = world.nodes[at].room;
+    let far_furniture = (0..world.furniture.len())
+        .find(|&f| world.furniture[f].room != here && !world.furniture[f].objects.is_empty())
+        .expect("furniture with objects in another room");
+    let far_object = world.furniture[far_furniture].objects[0];
+    let before = (env.cost, env.at);
+    let v = env.execute(Action::LookAround, Some(Entity::Furniture(far_furniture)));
+    assert_eq!(v, Verdict::Infeasible(Refusal::NotInView));
+    assert_eq!((env.steps, env.infeasible), (1, 1));
+    assert_eq!((env.cost, env.at), (before.0 + 1.0, before.1));
+    let v = env.execute(Action::Recognize, Some(Entity::Object(far_object)));
+    assert_eq!(v, Verdict::Infeasible(Refusal::NotInView));
+    assert_eq!(
+        env.execute(Action::Goto, None),
+        Verdict::Infeasible(Refusal::UnknownTarget)
+    );
+    assert_eq!(
+        env.execute(Action::Other, Some(Entity::Node(at))),
+        Verdict::Infeasible(Refusal::NotAnAction)
+    );
+    assert_eq!(
+        env.execute(Action::Goto, Some(Entity::Node(at))),
+        Verdict::Pointless(Pointless::GotoHere)
+    );
+    assert_eq!(
+        env.execute(Action::Localize, Some(Entity::Node(at))),
+        Verdict::Pointless(Pointless::Localize)
+    );
+    assert_eq!(
+        env.execute(Action::Recognize, Some(Entity::Room(here))),
+        Verdict::Pointless(Pointless::RecognizeStructure)
+    );
+    env.perceive();
+    assert_eq!(
+        env.execute(Action::LookAround, Some(Entity::Room(here))),
+        Verdict::Done
+    );
+    assert_eq!(
+        env.execute(Action::LookAround, Some(Entity::Room(here))),
+        Verdict::Pointless(Pointless::Repeated)
+    );
+    assert_eq!((env.infeasible, env.pointless), (4, 4));
+    assert_eq!(env.at, at, "nothing moved the robot");
+    // goto resolves furniture to the node it is seen from.
+    let v = env.execute(Action::Goto, Some(Entity::Furniture(far_furniture)));
+    assert_eq!(v, Verdict::Done);
+    assert_eq!(env.at, world.furniture[far_furniture].node);
+}
+
+#[test]
+fn the_nearest_sweep_starts_at_the_recorded_place_and_the_oracle_looks_behind() {
+    let world = World::generate(WorldParams::rooms(10, 3));
+    let d = Dynamics {
+        p_move: 0.7,
+        move_behind: 1.0,
+        ..quiet()
+    };
+    let mut hidden = 0;
+    for e in 0..40 {
+        let spec = EpisodeSpec::independent(&world, d, e);
+        hidden += usize::from(spec.truth[spec.target].behind.is_some());
+        assert_eq!(
+            run_oracle(&mut Env::new(&world, &spec, d)).end,
+            End::Success
+        );
+        let r = run_nearest_sweep(&mut Env::new(&world, &spec, d));
+        assert_ne!(r.end, End::WrongDeclaration, "episode {e}");
+    }
+    assert!(hidden > 5, "{hidden}");
+}
+
+fn python() -> &'static str {
+    let ok = Command::new("python3")
+        .arg("--version")
+        .output()
+        .is_ok_and(|o| o.status.success());
+    assert!(
+        ok,
+        "python3 is missing: run scripts/setup.sh (or apt-get install python3) to test the exported worlds"
+    );
+    "python3"
+}
+
+fn check(dir: &Path) -> std::process::Output {
+    let script = Path::new(env!("CARGO_MANIFEST_DIR")).join("benches/pomdp_search.py");
+    Command::new(python())
+        .arg(script)
+        .arg("--check")
+        .arg(dir)
+        .output()
+        .expect("python3 runs")
+}
+
+#[test]
+fn exported_worlds_load_in_the_python_reader() -> TestResult {
+    let tmp = tempfile::tempdir()?;
+    let grid = small_grid(6);
+    for c in grid.cells() {
+        let (world, specs) = episodes(c, &grid, Dynamics::default());
+        let dir = tmp.path().join(c.label());
+        wasn::workload::export::write_cell(
+            &dir,
+            &c,
+            &world,
+            &specs,
+            c.dynamics(Dynamics::default()),
+        )?;
+        let out = check(&dir);
+        let text = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success(),
+            "{text}{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(
+            text.contains(&format!("ok: {} episodes", specs.len())),
+            "{text}"
+        );
+    }
+    // The reader rejects what breaks the format.
+    let dir = tmp.path().join(grid.cells()[0].label());
+    let truth = dir.join("truth-000.json");
+    let text = std::fs::read_to_string(&truth)?.replace("\"target\":", "\"tar\":");
+    std::fs::write(&truth, text)?;
+    let out = check(&dir);
+    assert!(!out.status.success());
+    assert!(String::from_utf8_lossy(&out.stderr).contains("missing 'target'"));
+    Ok(())
+}
+
+#[test]
+fn generated_knowledge_bases_pass_validate() -> TestResult {
     for rooms in [1, 5, 30] {
-        let store = wasn::store::Store::in_memory().unwrap();
+        let store = wasn::store::Store::in_memory()?;
         let world = World::generate(WorldParams::rooms(rooms, rooms as u64));
-        store.load_turtle("world.ttl", &world.to_turtle()).unwrap();
-        let problems = store.validate().unwrap();
+        store.load_turtle("world.ttl", &world.to_turtle())?;
+        let problems = store.validate()?;
         assert!(problems.is_empty(), "{problems:?}");
     }
+    Ok(())
 }

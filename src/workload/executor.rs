@@ -148,12 +148,13 @@ impl Env<'_> {
     pub fn execute(&mut self, action: Action, target: Option<Entity>) -> Verdict {
         self.steps += 1;
         let verdict = self.check(action, target);
-        let repeated = self.last_action == Some((action, target));
+        let repeated = self.last_action == Some((action, target)) && !self.fresh;
         self.last_action = Some((action, target));
+        // A percept is new only until the next action.
+        self.fresh = false;
         if let Verdict::Infeasible(_) = verdict {
             self.infeasible += 1;
             self.cost += 1.0;
-            self.fresh = false;
             return verdict;
         }
         if let Some(Entity::Object(o)) = target {
@@ -162,7 +163,7 @@ impl Env<'_> {
             }
         }
         let verdict = match verdict {
-            Verdict::Done if repeated && !self.fresh => Verdict::Pointless(Pointless::Repeated),
+            Verdict::Done if repeated => Verdict::Pointless(Pointless::Repeated),
             v => v,
         };
         if let Verdict::Pointless(_) = verdict {
