@@ -4,7 +4,7 @@ use super::args::BenchCommand;
 use super::table::{peak_rss, table};
 use anyhow::Result;
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Runs one `wasn bench` measurement.
 pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
@@ -14,51 +14,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             edges,
             runs,
             edge_lists,
-        } => {
-            let mut t = table(&[
-                "graph",
-                "edges",
-                "gather ms",
-                "CSR ms",
-                "CSR/gather",
-                "CSR ×2 threads",
-                "shuffled ids",
-                "BFS-reordered",
-                "petgraph ms",
-                "petgraph/CSR",
-                "10 waves+WTA ms",
-                "peak RSS MiB",
-            ]);
-            for &e in edges {
-                for graph in ["random", "world"] {
-                    let r = bench::activation_row(graph, e, *runs);
-                    t.add_row([
-                        graph.to_owned(),
-                        r.edges.to_string(),
-                        format!("{:.2}", r.gather_ms),
-                        format!("{:.2}", r.csr_ms),
-                        format!("{:.2}", r.csr_ms / r.gather_ms),
-                        format!("{:.2}", r.csr_parallel_ms),
-                        format!("{:.2}", r.csr_shuffled_ms),
-                        format!("{:.2}", r.csr_reordered_ms),
-                        format!("{:.2}", r.petgraph_ms),
-                        format!("{:.2}", r.petgraph_ms / r.csr_ms),
-                        format!("{:.2}", r.waves10_wta_ms),
-                        // The process peak so far: the largest graph's figure.
-                        peak_rss(),
-                    ]);
-                    eprintln!("{graph} {e}: done");
-                }
-                if let Some(dir) = edge_lists {
-                    std::fs::create_dir_all(dir)?;
-                    let (n, list) = bench::random_graph(e, 7);
-                    bench::write_edge_list(&dir.join(format!("random-{e}.txt")), n, &list)?;
-                    let (n, list) = bench::world_graph(e, 7);
-                    bench::write_edge_list(&dir.join(format!("world-{e}.txt")), n, &list)?;
-                }
-            }
-            writeln!(out, "{t}")?;
-        }
+        } => activation(edges, *runs, edge_lists.as_deref(), out)?,
         BenchCommand::Cycle { rooms, episodes } => {
             let mut t = table(&[
                 "quads",
@@ -98,35 +54,16 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             household_episodes,
             export_worlds,
             peer,
-        } => {
-            use wasn::workload::tasks;
-            let mut grid = if *quick {
-                tasks::Grid::quick(*seed)
-            } else {
-                tasks::Grid::full(*seed)
-            };
-            if let Some(e) = episodes {
-                grid.episodes = *e;
-            }
-            if let Some(e) = household_episodes {
-                grid.household.episodes = *e;
-            }
-            let options = tasks::Options {
-                export_worlds: export_worlds.clone(),
-            };
-            let mut rows = run_tasks(&grid, &options)?;
-            for p in peer {
-                rows.extend(wasn::workload::report::read_peer(p)?);
-            }
-            writeln!(out, "{}", tasks_table(&rows))?;
-            if let Some(dir) = dir {
-                wasn::workload::report::write(dir, &grid, &rows)?;
-                writeln!(out, "wrote {}", dir.display())?;
-            }
-            if let Some(dir) = export_worlds {
-                writeln!(out, "exported worlds to {}", dir.display())?;
-            }
-        }
+        } => tasks(
+            *quick,
+            *seed,
+            dir.as_deref(),
+            *episodes,
+            *household_episodes,
+            export_worlds.as_deref(),
+            peer,
+            out,
+        )?,
         BenchCommand::Load { rooms } => {
             let dir = tempfile_dir()?;
             let row = bench::load_row(&dir, *rooms)?;
@@ -149,6 +86,106 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
         }
     }
     Ok(true)
+}
+
+/// `wasn bench activation`.
+fn activation(
+    edges: &[usize],
+    runs: usize,
+    edge_lists: Option<&Path>,
+    out: &mut dyn Write,
+) -> Result<()> {
+    use wasn::workload::bench;
+
+    let mut t = table(&[
+        "graph",
+        "edges",
+        "gather ms",
+        "CSR ms",
+        "CSR/gather",
+        "CSR ×2 threads",
+        "shuffled ids",
+        "BFS-reordered",
+        "petgraph ms",
+        "petgraph/CSR",
+        "10 waves+WTA ms",
+        "peak RSS MiB",
+    ]);
+    for &e in edges {
+        for graph in ["random", "world"] {
+            let r = bench::activation_row(graph, e, runs);
+            t.add_row([
+                graph.to_owned(),
+                r.edges.to_string(),
+                format!("{:.2}", r.gather_ms),
+                format!("{:.2}", r.csr_ms),
+                format!("{:.2}", r.csr_ms / r.gather_ms),
+                format!("{:.2}", r.csr_parallel_ms),
+                format!("{:.2}", r.csr_shuffled_ms),
+                format!("{:.2}", r.csr_reordered_ms),
+                format!("{:.2}", r.petgraph_ms),
+                format!("{:.2}", r.petgraph_ms / r.csr_ms),
+                format!("{:.2}", r.waves10_wta_ms),
+                // The process peak so far: the largest graph's figure.
+                peak_rss(),
+            ]);
+            eprintln!("{graph} {e}: done");
+        }
+        if let Some(dir) = edge_lists {
+            std::fs::create_dir_all(dir)?;
+            let (n, list) = bench::random_graph(e, 7);
+            bench::write_edge_list(&dir.join(format!("random-{e}.txt")), n, &list)?;
+            let (n, list) = bench::world_graph(e, 7);
+            bench::write_edge_list(&dir.join(format!("world-{e}.txt")), n, &list)?;
+        }
+    }
+    writeln!(out, "{t}")?;
+    Ok(())
+}
+
+/// `wasn bench tasks`: the grid, the household, the outside agents' rows.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "one argument per flag of the subcommand"
+)]
+fn tasks(
+    quick: bool,
+    seed: u64,
+    dir: Option<&Path>,
+    episodes: Option<usize>,
+    household_episodes: Option<usize>,
+    export_worlds: Option<&Path>,
+    peer: &[PathBuf],
+    out: &mut dyn Write,
+) -> Result<()> {
+    use wasn::workload::tasks;
+    let mut grid = if quick {
+        tasks::Grid::quick(seed)
+    } else {
+        tasks::Grid::full(seed)
+    };
+    if let Some(e) = episodes {
+        grid.episodes = e;
+    }
+    if let Some(e) = household_episodes {
+        grid.household.episodes = e;
+    }
+    let options = tasks::Options {
+        export_worlds: export_worlds.map(Path::to_path_buf),
+    };
+    let mut rows = run_tasks(&grid, &options)?;
+    for p in peer {
+        rows.extend(wasn::workload::report::read_peer(p)?);
+    }
+    writeln!(out, "{}", tasks_table(&rows))?;
+    if let Some(dir) = dir {
+        wasn::workload::report::write(dir, &grid, &rows)?;
+        writeln!(out, "wrote {}", dir.display())?;
+    }
+    if let Some(dir) = export_worlds {
+        writeln!(out, "exported worlds to {}", dir.display())?;
+    }
+    Ok(())
 }
 
 /// Runs the grid with a progress bar on a terminal.

@@ -13,6 +13,8 @@ use std::path::Path;
 
 type PlotResult = Result<(), Box<dyn std::error::Error + Send + Sync>>;
 type Area<'a> = DrawingArea<SVGBackend<'a>, Shift>;
+/// (episode, mean, low, high) of a moving window.
+type Band = Vec<(f64, f64, f64, f64)>;
 
 /// The moving-average window of the learning curve, in episodes.
 pub const WINDOW: usize = 25;
@@ -31,7 +33,7 @@ pub fn all(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), WorkloadErro
 
 /// (episode, mean, low, high) over a trailing window: Wilson for success,
 /// mean ± 1.96 standard errors for cost.
-fn moving(values: &[f64], binary: bool) -> Vec<(f64, f64, f64, f64)> {
+fn moving(values: &[f64], binary: bool) -> Band {
     (0..values.len())
         .map(|i| {
             let w = &values[i.saturating_sub(WINDOW - 1)..=i];
@@ -49,11 +51,7 @@ fn moving(values: &[f64], binary: bool) -> Vec<(f64, f64, f64, f64)> {
         .collect()
 }
 
-fn band_chart(
-    area: &Area<'_>,
-    title: &str,
-    series: &[(&str, Vec<(f64, f64, f64, f64)>)],
-) -> PlotResult {
+fn band_chart(area: &Area<'_>, title: &str, series: &[(&str, Band)]) -> PlotResult {
     let x_max = series.iter().map(|s| s.1.len()).max().unwrap_or(1) as f64;
     let y_max = series
         .iter()

@@ -125,10 +125,6 @@ impl World {
                 v
             })
             .collect();
-        let colours = [
-            "red", "green", "blue", "white", "black", "yellow", "brown", "grey",
-        ];
-
         let mut world = Self {
             params,
             rooms: Vec::new(),
@@ -162,43 +158,59 @@ impl World {
             }
             world.rooms.push(ids.clone());
             for _ in 0..rng.random_range(2..=5) {
-                let f = world.furniture.len();
-                let node = ids[rng.random_range(0..ids.len())];
-                world.furniture.push(Furniture {
-                    room,
-                    node,
-                    objects: Vec::new(),
-                });
-                for _ in 0..rng.random_range(0..=4) {
-                    let o = world.objects.len();
-                    let category = rng.random_range(0..categories);
-                    let mut features = looks[category].clone();
-                    features.push(colours[rng.random_range(0..colours.len())].to_owned());
-                    world.objects.push(Object {
-                        furniture: f,
-                        category,
-                        features,
-                        on_weight: round(rng.random_range(0.6..0.9)),
-                        relations: Vec::new(),
-                    });
-                    world.furniture[f].objects.push(o);
-                }
-                let row = world.furniture[f].objects.clone();
-                for pair in row.windows(2) {
-                    let w = round(rng.random_range(0.5..0.8));
-                    world.objects[pair[0]]
-                        .relations
-                        .push((Placement::Left, pair[1], w));
-                }
-                if row.len() >= 2 && rng.random_bool(0.25) {
-                    let w = round(rng.random_range(0.4..0.7));
-                    world.objects[row[0]]
-                        .relations
-                        .push((Placement::Behind, row[1], w));
-                }
+                world.add_furniture(room, &ids, &looks, &mut rng);
             }
         }
         world
+    }
+
+    /// One piece of furniture in `room`, near one of its nodes `ids`, with
+    /// zero to four objects on it and their relations.
+    fn add_furniture(
+        &mut self,
+        room: usize,
+        ids: &[usize],
+        looks: &[Vec<String>],
+        rng: &mut ChaCha8Rng,
+    ) {
+        let categories = looks.len();
+        let colours = [
+            "red", "green", "blue", "white", "black", "yellow", "brown", "grey",
+        ];
+        let f = self.furniture.len();
+        let node = ids[rng.random_range(0..ids.len())];
+        self.furniture.push(Furniture {
+            room,
+            node,
+            objects: Vec::new(),
+        });
+        for _ in 0..rng.random_range(0..=4) {
+            let o = self.objects.len();
+            let category = rng.random_range(0..categories);
+            let mut features = looks[category].clone();
+            features.push(colours[rng.random_range(0..colours.len())].to_owned());
+            self.objects.push(Object {
+                furniture: f,
+                category,
+                features,
+                on_weight: round(rng.random_range(0.6..0.9)),
+                relations: Vec::new(),
+            });
+            self.furniture[f].objects.push(o);
+        }
+        let row = self.furniture[f].objects.clone();
+        for pair in row.windows(2) {
+            let w = round(rng.random_range(0.5..0.8));
+            self.objects[pair[0]]
+                .relations
+                .push((Placement::Left, pair[1], w));
+        }
+        if row.len() >= 2 && rng.random_bool(0.25) {
+            let w = round(rng.random_range(0.4..0.7));
+            self.objects[row[0]]
+                .relations
+                .push((Placement::Behind, row[1], w));
+        }
     }
 
     /// The IRI of node `i`.
