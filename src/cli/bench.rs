@@ -4,7 +4,7 @@ use super::args::BenchCommand;
 use super::table::{peak_rss, table};
 use anyhow::Result;
 use std::io::{IsTerminal, Write};
-use std::path::PathBuf;
+use std::path::{Path, PathBuf};
 
 /// Runs one `wasn bench` measurement.
 pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
@@ -14,51 +14,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             edges,
             runs,
             edge_lists,
-        } => {
-            let mut t = table(&[
-                "graph",
-                "edges",
-                "gather ms",
-                "CSR ms",
-                "CSR/gather",
-                "CSR ×2 threads",
-                "shuffled ids",
-                "BFS-reordered",
-                "petgraph ms",
-                "petgraph/CSR",
-                "10 waves+WTA ms",
-                "peak RSS MiB",
-            ]);
-            for &e in edges {
-                for graph in ["random", "world"] {
-                    let r = bench::activation_row(graph, e, *runs);
-                    t.add_row([
-                        graph.to_owned(),
-                        r.edges.to_string(),
-                        format!("{:.2}", r.gather_ms),
-                        format!("{:.2}", r.csr_ms),
-                        format!("{:.2}", r.csr_ms / r.gather_ms),
-                        format!("{:.2}", r.csr_parallel_ms),
-                        format!("{:.2}", r.csr_shuffled_ms),
-                        format!("{:.2}", r.csr_reordered_ms),
-                        format!("{:.2}", r.petgraph_ms),
-                        format!("{:.2}", r.petgraph_ms / r.csr_ms),
-                        format!("{:.2}", r.waves10_wta_ms),
-                        // The process peak so far: the largest graph's figure.
-                        peak_rss(),
-                    ]);
-                    eprintln!("{graph} {e}: done");
-                }
-                if let Some(dir) = edge_lists {
-                    std::fs::create_dir_all(dir)?;
-                    let (n, list) = bench::random_graph(e, 7);
-                    bench::write_edge_list(&dir.join(format!("random-{e}.txt")), n, &list)?;
-                    let (n, list) = bench::world_graph(e, 7);
-                    bench::write_edge_list(&dir.join(format!("world-{e}.txt")), n, &list)?;
-                }
-            }
-            writeln!(out, "{t}")?;
-        }
+        } => activation(edges, *runs, edge_lists.as_deref(), out)?,
         BenchCommand::Cycle { rooms, episodes } => {
             let mut t = table(&[
                 "quads",
@@ -95,39 +51,19 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             seed,
             out: dir,
             episodes,
-        } => {
-            let mut grid = if *quick {
-                wasn::workload::tasks::Grid::quick(*seed)
-            } else {
-                wasn::workload::tasks::Grid::full(*seed)
-            };
-            if let Some(e) = episodes {
-                grid.episodes = *e;
-            }
-            let cells = grid.cells().len() as u64;
-            let bar = if std::io::stderr().is_terminal() {
-                indicatif::ProgressBar::new(cells)
-            } else {
-                indicatif::ProgressBar::hidden()
-            };
-            let rows = wasn::workload::tasks::run(
-                &grid,
-                wasn::workload::env::Dynamics::default(),
-                |cell, i| {
-                    bar.set_position(i as u64);
-                    bar.set_message(format!(
-                        "rooms {} p_move {} p_fp {}",
-                        cell.rooms, cell.p_move, cell.p_fp
-                    ));
-                },
-            )?;
-            bar.finish_and_clear();
-            writeln!(out, "{}", tasks_table(&rows))?;
-            if let Some(dir) = dir {
-                wasn::workload::report::write(dir, &grid, &rows)?;
-                writeln!(out, "wrote {}", dir.display())?;
-            }
-        }
+            household_episodes,
+            export_worlds,
+            peer,
+        } => tasks(
+            *quick,
+            *seed,
+            dir.as_deref(),
+            *episodes,
+            *household_episodes,
+            export_worlds.as_deref(),
+            peer,
+            out,
+        )?,
         BenchCommand::Load { rooms } => {
             let dir = tempfile_dir()?;
             let row = bench::load_row(&dir, *rooms)?;
@@ -152,6 +88,130 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
     Ok(true)
 }
 
+/// `wasn bench activation`.
+fn activation(
+    edges: &[usize],
+    runs: usize,
+    edge_lists: Option<&Path>,
+    out: &mut dyn Write,
+) -> Result<()> {
+    use wasn::workload::bench;
+
+    let mut t = table(&[
+        "graph",
+        "edges",
+        "gather ms",
+        "CSR ms",
+        "CSR/gather",
+        "CSR ×2 threads",
+        "shuffled ids",
+        "BFS-reordered",
+        "petgraph ms",
+        "petgraph/CSR",
+        "10 waves+WTA ms",
+        "peak RSS MiB",
+    ]);
+    for &e in edges {
+        for graph in ["random", "world"] {
+            let r = bench::activation_row(graph, e, runs);
+            t.add_row([
+                graph.to_owned(),
+                r.edges.to_string(),
+                format!("{:.2}", r.gather_ms),
+                format!("{:.2}", r.csr_ms),
+                format!("{:.2}", r.csr_ms / r.gather_ms),
+                format!("{:.2}", r.csr_parallel_ms),
+                format!("{:.2}", r.csr_shuffled_ms),
+                format!("{:.2}", r.csr_reordered_ms),
+                format!("{:.2}", r.petgraph_ms),
+                format!("{:.2}", r.petgraph_ms / r.csr_ms),
+                format!("{:.2}", r.waves10_wta_ms),
+                // The process peak so far: the largest graph's figure.
+                peak_rss(),
+            ]);
+            eprintln!("{graph} {e}: done");
+        }
+        if let Some(dir) = edge_lists {
+            std::fs::create_dir_all(dir)?;
+            let (n, list) = bench::random_graph(e, 7);
+            bench::write_edge_list(&dir.join(format!("random-{e}.txt")), n, &list)?;
+            let (n, list) = bench::world_graph(e, 7);
+            bench::write_edge_list(&dir.join(format!("world-{e}.txt")), n, &list)?;
+        }
+    }
+    writeln!(out, "{t}")?;
+    Ok(())
+}
+
+/// `wasn bench tasks`: the grid, the household, the outside agents' rows.
+#[expect(
+    clippy::too_many_arguments,
+    reason = "one argument per flag of the subcommand"
+)]
+fn tasks(
+    quick: bool,
+    seed: u64,
+    dir: Option<&Path>,
+    episodes: Option<usize>,
+    household_episodes: Option<usize>,
+    export_worlds: Option<&Path>,
+    peer: &[PathBuf],
+    out: &mut dyn Write,
+) -> Result<()> {
+    use wasn::workload::tasks;
+    let mut grid = if quick {
+        tasks::Grid::quick(seed)
+    } else {
+        tasks::Grid::full(seed)
+    };
+    if let Some(e) = episodes {
+        grid.episodes = e;
+    }
+    if let Some(e) = household_episodes {
+        grid.household.episodes = e;
+    }
+    let options = tasks::Options {
+        export_worlds: export_worlds.map(Path::to_path_buf),
+    };
+    let mut rows = run_tasks(&grid, &options)?;
+    for p in peer {
+        rows.extend(wasn::workload::report::read_peer(p)?);
+    }
+    writeln!(out, "{}", tasks_table(&rows))?;
+    if let Some(dir) = dir {
+        wasn::workload::report::write(dir, &grid, &rows)?;
+        writeln!(out, "wrote {}", dir.display())?;
+    }
+    if let Some(dir) = export_worlds {
+        writeln!(out, "exported worlds to {}", dir.display())?;
+    }
+    Ok(())
+}
+
+/// Runs the grid with a progress bar on a terminal.
+fn run_tasks(
+    grid: &wasn::workload::tasks::Grid,
+    options: &wasn::workload::tasks::Options,
+) -> Result<Vec<wasn::workload::tasks::Summary>> {
+    let cells = grid.cells().len() as u64;
+    let bar = if std::io::stderr().is_terminal() {
+        indicatif::ProgressBar::new(cells)
+    } else {
+        indicatif::ProgressBar::hidden()
+    };
+    let rows = wasn::workload::tasks::run(
+        grid,
+        wasn::workload::env::Dynamics::default(),
+        options,
+        |cell, i| {
+            bar.set_position(i as u64);
+            bar.set_message(cell.label());
+        },
+    )?;
+    bar.finish_and_clear();
+    Ok(rows)
+}
+
 fn tempfile_dir() -> Result<PathBuf> {
     let dir = std::env::temp_dir().join(format!(
         "wasn-bench-{}-{}",
@@ -167,31 +227,42 @@ fn tempfile_dir() -> Result<PathBuf> {
 /// The table of `wasn bench tasks`.
 fn tasks_table(rows: &[wasn::workload::tasks::Summary]) -> comfy_table::Table {
     let mut t = table(&[
+        "world",
         "rooms",
         "p_move",
         "p_fp",
+        "p_conf",
         "agent",
         "success",
         "95% CI",
         "cost",
         "cost/oracle",
-        "epistemic",
-        "FP failures",
+        "moved",
+        "not moved",
+        "wrong decl.",
+        "infeasible",
+        "pointless",
         "p50 ms",
         "p99 ms",
     ]);
     for r in rows {
+        let c = &r.cell;
         t.add_row([
-            r.cell.rooms.to_string(),
-            format!("{:.1}", r.cell.p_move),
-            format!("{:.1}", r.cell.p_fp),
-            r.agent.to_owned(),
+            (if c.household { "household" } else { "indep." }).to_owned(),
+            c.rooms.to_string(),
+            format!("{:.2}", c.p_move),
+            format!("{:.1}", c.p_fp),
+            format!("{:.1}", c.p_confuse),
+            r.agent.clone(),
             format!("{:.2}", r.success),
             format!("[{:.2}, {:.2}]", r.success_low, r.success_high),
             format!("{:.1}", r.cost),
             format!("{:.2}", r.cost_ratio),
-            format!("{:.1}", r.epistemic),
-            r.fp_failures.to_string(),
+            format!("{:.2}", r.cost_ratio_moved),
+            format!("{:.2}", r.cost_ratio_still),
+            format!("{:.3}", r.wrong_declarations),
+            format!("{:.2}", r.infeasible),
+            format!("{:.2}", r.pointless),
             format!("{:.2}", r.latency_p50_ms),
             format!("{:.2}", r.latency_p99_ms),
         ]);
