@@ -50,6 +50,8 @@ pub struct Node {
     pub iri: NamedNode,
     /// Its knowledge class.
     pub class: NodeClass,
+    /// Its `rdf:type`s (empty for the episode's own input and dummy nodes).
+    pub types: Vec<NamedNode>,
     /// A dummy node (eq. 5).
     pub dummy: bool,
     /// Removed (a retracted dummy or its input, or a merged dummy).
@@ -214,6 +216,7 @@ mod tests {
         Node {
             iri: NamedNode::new_unchecked(iri),
             class,
+            types: Vec::new(),
             dummy: false,
             removed: false,
             actions: Vec::new(),

@@ -197,6 +197,17 @@ pub fn reified(quads: &[Quad]) -> std::collections::HashMap<&NamedOrBlankNode, &
         .collect()
 }
 
+/// What an action needs before a robot can carry it out: its
+/// preconditions (`wasn:precondition`) and the classes it is not for
+/// (`wasn:notForClass`), as the ontology or the user's KB states them.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct ActionRules {
+    /// The preconditions (`wasn:TargetInView`, …).
+    pub needs: Vec<NamedNode>,
+    /// Classes whose individuals the action is not recommended on.
+    pub not_for: Vec<NamedNode>,
+}
+
 /// A weight change to apply, computed by `learning`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WeightUpdate {
@@ -298,6 +309,19 @@ pub struct ClassIndex {
 }
 
 impl ClassIndex {
+    /// Whether an individual of `types` is a `class` (through
+    /// `rdfs:subClassOf*`).
+    #[must_use]
+    pub fn is_a(&self, types: &[NamedNode], class: NamedNodeRef<'_>) -> bool {
+        types.iter().any(|t| {
+            t.as_ref() == class
+                || self
+                    .supers
+                    .get(t)
+                    .is_some_and(|s| s.iter().any(|x| x.as_ref() == class))
+        })
+    }
+
     /// The knowledge class of an individual of `types`.
     #[must_use]
     pub fn node_class(&self, types: &[NamedNode]) -> NodeClass {

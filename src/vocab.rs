@@ -167,6 +167,18 @@ pub mod wasn {
         DUMMY = "Dummy";
         /// Dummy → sensory input.
         DUMMY_FOR = "dummyFor";
+        /// Action → a precondition it needs.
+        PRECONDITION = "precondition";
+        /// Action → a class it is not for.
+        NOT_FOR_CLASS = "notForClass";
+        /// The class of preconditions.
+        PRECONDITION_CLASS = "Precondition";
+        /// The target (or what it rests on) is in view.
+        TARGET_IN_VIEW = "TargetInView";
+        /// The robot's place is unknown.
+        PLACE_UNKNOWN = "PlaceUnknown";
+        /// The target is another place.
+        TARGET_ELSEWHERE = "TargetElsewhere";
         /// Dummy → previous winner.
         DUMMY_OF = "dummyOf";
         /// Dummy → individual it merged with.

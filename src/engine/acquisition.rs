@@ -1,14 +1,16 @@
 //! Knowledge acquisition (Section IV.C): eq. (12) on the episode's edges and
 //! the merged relations, as the quads of one transaction.
 
+use super::Policy;
 use super::episode::Episode;
 use super::explanation::{Acquisition, WeightChange};
 use crate::algo::learning;
 use crate::bop::{EdgeKind, NodeId};
+use crate::model::NodeClass;
 use crate::model::Weight;
 use crate::model::WeightUpdate;
 use crate::store::{Store, StoreError};
-use crate::vocab::wasn;
+use crate::vocab::{omrkf, wasn};
 use oxigraph::model::vocab::{rdf, xsd};
 use oxigraph::model::{BlankNode, GraphName, Literal, NamedOrBlankNode, Quad, Term, Triple};
 use std::collections::HashSet;
@@ -31,15 +33,51 @@ fn activation_of(ep: &Episode, success: bool, from: NodeId, to: NodeId) -> Optio
     }
 }
 
-/// The updates of Section IV.C, each through [`learning::update`], on
-/// every stored edge of the BoP (each triple once), with the report the
-/// session shows.
+/// The places `x` stands for: itself for a place, else the places it is
+/// recorded near (furniture and objects are seen from places).
+fn places_of(ep: &Episode, x: NodeId) -> Vec<NodeId> {
+    if ep.bop.node(x).class == NodeClass::Space {
+        return vec![x];
+    }
+    ep.bop
+        .edges_of(x)
+        .filter(|(e, _)| e.from == x && e.predicate == omrkf::NEAR && e.kind != EdgeKind::Grounding)
+        .map(|(_, p)| p)
+        .collect()
+}
+
+/// The robot policy's target and A_j of eq. (12) for the edge `from — to`:
+/// only the goal's own links learn. A link to where the goal was found
+/// pointed right (t = 1); a link to a place searched without it pointed
+/// wrong (t = 0); A_j = 1, the link having been tried in full.
+fn goal_link(ep: &Episode, from: NodeId, to: NodeId) -> Option<(f64, f64)> {
+    let other = if from == ep.goal_id {
+        to
+    } else if to == ep.goal_id {
+        from
+    } else {
+        return None;
+    };
+    let places = places_of(ep, other);
+    if ep.found_at.is_some_and(|f| places.contains(&f)) {
+        Some((1.0, 1.0))
+    } else if places.iter().any(|p| ep.exhausted.contains(p)) {
+        Some((0.0, 1.0))
+    } else {
+        None
+    }
+}
+
+/// The updates of Section IV.C, each through [`learning::update`], with
+/// the report the session shows: under the paper's policy on every stored
+/// edge of the BoP, under the robot's on the goal's links that pointed
+/// right or wrong ([`goal_link`]); each triple once.
 pub(super) fn weight_updates(
     ep: &Episode,
     success: bool,
     eta: f64,
+    policy: Policy,
 ) -> (Acquisition, Vec<WeightUpdate>) {
-    let target = if success { 1.0 } else { 0.0 };
     let mut updates = Vec::new();
     let mut changes = Vec::new();
     let mut seen = HashSet::new();
@@ -47,7 +85,12 @@ pub(super) fn weight_updates(
         if e.kind != EdgeKind::Stored {
             continue;
         }
-        let Some(a_j) = activation_of(ep, success, e.from, e.to) else {
+        let learnt = match policy {
+            Policy::Paper => activation_of(ep, success, e.from, e.to)
+                .map(|a| (if success { 1.0 } else { 0.0 }, a)),
+            Policy::Robot => goal_link(ep, e.from, e.to),
+        };
+        let Some((target, a_j)) = learnt else {
             continue;
         };
         let triple = Triple::new(

@@ -3,10 +3,29 @@
 
 use crate::algo::activation::{Params, ParamsError};
 
+/// How the engine turns activation into a recommendation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Policy {
+    /// The paper's method as published: the two winner-take-alls decide,
+    /// whatever the robot can do where it stands; a sighting of the goal
+    /// ends the episode; eq. (12) on every edge the episode touched.
+    Paper,
+    /// What a robot can carry out (`docs/algorithm.md`): only actions whose
+    /// preconditions hold (a look needs its target in view, else the goto
+    /// that brings it into view); places searched without the goal are not
+    /// revisited; a sighting of the goal is verified before it is declared;
+    /// eq. (12) on the goal's links that pointed right or wrong.
+    #[default]
+    Robot,
+}
+
 /// Engine settings.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Config {
+    /// The recommendation policy: the paper's, or the robot's (default).
+    pub policy: Policy,
     /// Waves and decay in the BoP (eq. 9).
     pub activation: Params,
     /// Waves and decay over the whole wASN in the initial deliberation.
@@ -31,6 +50,7 @@ pub struct Config {
 impl Default for Config {
     fn default() -> Self {
         Self {
+            policy: Policy::default(),
             activation: Params::default(),
             deliberation: Params {
                 waves: 6,

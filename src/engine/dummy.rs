@@ -40,6 +40,7 @@ impl Engine<'_> {
         let input_node = ep.bop.insert(Node {
             iri: input_iri,
             class: NodeClass::Perception,
+            types: Vec::new(),
             dummy: false,
             removed: false,
             actions: Vec::new(),
@@ -50,6 +51,7 @@ impl Engine<'_> {
         let node = ep.bop.insert(Node {
             iri,
             class,
+            types: Vec::new(),
             dummy: true,
             removed: false,
             actions: vec![CoupledAction {
@@ -85,6 +87,7 @@ impl Engine<'_> {
             action,
             status: DummyStatus::Pending,
             merged_with: None,
+            misses: 0,
             time: time.to_owned(),
         });
         new_dummies.push(node);
@@ -102,20 +105,30 @@ impl Engine<'_> {
         features: &mut Vec<FeatureSet>,
         grounding: &mut Vec<Grounding>,
         time: &str,
-    ) -> Result<(), EngineError> {
+    ) -> Result<Option<NodeId>, EngineError> {
         let pending: Vec<usize> = (0..ep.dummies.len())
             .filter(|&i| ep.dummies[i].status == DummyStatus::Pending)
             .collect();
+        let mut recheck = None;
         for i in pending {
             let dummy = ep.dummies[i].clone();
             let threshold = self.config.match_threshold;
+            let second_chance = self.config.policy == super::Policy::Robot
+                && dummy.input == DummyInput::Named(ep.goal.clone())
+                && dummy.misses == 0;
             let g = match confirmation(&dummy.input, named, features, threshold) {
                 Some(seen) => self.merge(ep, i, seen, time)?,
+                None if second_chance => {
+                    ep.dummies[i].misses += 1;
+                    ep.done.remove(&(dummy.node, dummy.action.clone()));
+                    recheck = Some(dummy.node);
+                    Grounding::unmatched(dummy.input.describe(), Via::Dummy, 0)
+                }
                 None => retract(ep, i),
             };
             grounding.push(g);
         }
-        Ok(())
+        Ok(recheck)
     }
 
     /// Merge: the individual (or, for an unknown object, the dummy itself)
@@ -143,7 +156,15 @@ impl Engine<'_> {
         // Where it was seen: the robot's place, else the winner the dummy
         // was linked to.
         let anchor = ep.location.or(dummy.winner).filter(|&a| a != target);
-        if let Some(a) = anchor {
+        // The robot policy infers only what the wASN does not record yet:
+        // one reifier per confirmed relation, not one per episode.
+        let known = |a: NodeId| {
+            ep.bop
+                .edges_of(target)
+                .any(|(e, o)| o == a && e.predicate == omrkf::NEAR && e.kind != EdgeKind::Grounding)
+        };
+        let robot = self.config.policy == super::Policy::Robot;
+        if let Some(a) = anchor.filter(|&a| !(robot && known(a))) {
             let predicate = omrkf::NEAR.into_owned();
             let weight = self.kb.store.mean_weight(&predicate)?;
             ep.bop.insert_edge(Edge {

@@ -7,7 +7,7 @@
 use crate::bop::{Bop, NodeId};
 use crate::model::Weight;
 use oxigraph::model::{NamedNode, Quad, Triple};
-use std::collections::{BTreeMap, HashSet};
+use std::collections::{BTreeMap, BTreeSet, HashSet};
 
 /// One perceived feature set.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize, serde::Deserialize)]
@@ -121,6 +121,10 @@ pub struct Dummy {
     pub status: DummyStatus,
     /// The individual it merged with.
     pub merged_with: Option<NamedNode>,
+    /// Re-observations that did not show it yet (a goal's sighting gets a
+    /// second chance under the robot policy: a true sighting is missed at
+    /// the check one time in ten).
+    pub misses: u8,
     /// When it was created.
     pub time: String,
 }
@@ -191,6 +195,11 @@ pub struct Episode {
     pub(super) current_inputs: Vec<NodeId>,
     /// The last cycle's outputs (A_j of eq. 12 on failure).
     pub(super) last_output: Vec<f32>,
+    /// Places the robot left without perceiving the goal (negative
+    /// evidence, robot policy).
+    pub(super) exhausted: BTreeSet<NodeId>,
+    /// Where the robot was when the goal was perceived.
+    pub(super) found_at: Option<NodeId>,
     minted: usize,
     pub(super) journal: Journal,
 }
@@ -224,6 +233,8 @@ impl Episode {
             inputs_seen: BTreeMap::new(),
             current_inputs: Vec::new(),
             last_output: Vec::new(),
+            exhausted: BTreeSet::new(),
+            found_at: None,
             minted: 0,
             journal: Journal::default(),
         }

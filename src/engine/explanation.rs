@@ -138,6 +138,70 @@ pub struct Explanation {
     pub grounding: Vec<Grounding>,
     /// The episode's dummy nodes.
     pub dummies: Vec<DummyView>,
+    /// Robot policy: the three strongest alternatives and why they lost.
+    #[serde(skip_serializing_if = "Vec::is_empty")]
+    pub alternatives: Vec<Alternative>,
+    /// Robot policy: how many (node, action) pairs the preconditions
+    /// refused in this cycle.
+    #[serde(skip_serializing_if = "is_zero")]
+    pub refused: usize,
+}
+
+fn is_zero(n: &usize) -> bool {
+    *n == 0
+}
+
+/// Why an alternative lost.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Lost {
+    /// A lower link score (eq. 10).
+    LowerScore,
+    /// Its preconditions do not hold.
+    Infeasible(super::feasibility::Blocked),
+}
+
+/// An alternative to the recommendation, and why it lost.
+#[derive(Debug, Clone, PartialEq, serde::Serialize)]
+pub struct Alternative {
+    /// The node.
+    #[serde(serialize_with = "iri::one")]
+    pub node: NamedNode,
+    /// The action, when one was refused.
+    #[serde(
+        serialize_with = "iri::option",
+        skip_serializing_if = "Option::is_none"
+    )]
+    pub action: Option<NamedNode>,
+    /// Its link score, for a lower score.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub score: Option<f32>,
+    /// Why it lost.
+    pub reason: Lost,
+}
+
+impl Alternative {
+    pub(super) fn lower(ep: &Episode, node: crate::bop::NodeId, score: f32) -> Self {
+        Self {
+            node: ep.bop.node(node).iri.clone(),
+            action: None,
+            score: Some(score),
+            reason: Lost::LowerScore,
+        }
+    }
+
+    pub(super) fn blocked(
+        node: NamedNode,
+        action: Option<NamedNode>,
+        why: super::feasibility::Blocked,
+    ) -> Self {
+        Self {
+            node,
+            action,
+            score: None,
+            reason: Lost::Infeasible(why),
+        }
+    }
 }
 
 fn iris<S: serde::Serializer>(v: &[NamedNode], s: S) -> Result<S::Ok, S::Error> {

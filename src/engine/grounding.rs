@@ -50,6 +50,7 @@ pub(super) fn mark_input(ep: &mut Episode, label: &str, matched: NodeId, sim: f6
     let input = ep.bop.insert(Node {
         iri,
         class: NodeClass::Perception,
+        types: Vec::new(),
         dummy: false,
         removed: false,
         actions: Vec::new(),

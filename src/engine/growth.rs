@@ -31,6 +31,7 @@ impl Engine<'_> {
         let id = ep.bop.insert(Node {
             iri: iri.clone(),
             class: info.class,
+            types: info.types,
             dummy: false,
             removed: false,
             actions: info.actions,

@@ -9,8 +9,8 @@
 use super::EngineError;
 use crate::algo::activation::Csr;
 use crate::model::{
-    ClassIndex, CoupledAction, Couplings, Neighbour, NodeClass, RelationSchema, Weight,
-    WeightUpdate,
+    ActionRules, ClassIndex, CoupledAction, Couplings, Neighbour, NodeClass, RelationSchema,
+    Weight, WeightUpdate,
 };
 use crate::store::{NodeFacts, Store};
 use crate::vocab::omrkf;
@@ -32,6 +32,7 @@ pub(super) struct Snapshot {
 #[derive(Debug, Clone)]
 pub(super) struct NodeInfo {
     pub(super) class: NodeClass,
+    pub(super) types: Vec<NamedNode>,
     pub(super) actions: Vec<CoupledAction>,
     pub(super) features: Vec<Vec<String>>,
 }
@@ -41,6 +42,7 @@ pub(super) struct KbView<'s> {
     pub(super) store: &'s Store,
     pub(super) schema: RelationSchema,
     classes: ClassIndex,
+    rules: HashMap<NamedNode, ActionRules>,
     epistemic: HashMap<NamedNode, bool>,
     snapshot: Option<Snapshot>,
     neighbours: HashMap<NamedNode, Vec<Neighbour>>,
@@ -58,11 +60,22 @@ impl<'s> KbView<'s> {
             store,
             schema: store.relation_schema()?,
             classes: store.class_index()?,
+            rules: store.action_rules()?,
             epistemic: HashMap::new(),
             snapshot: None,
             neighbours: HashMap::new(),
             info: HashMap::new(),
         })
+    }
+
+    /// What `action` needs before a robot can carry it out.
+    pub(super) fn rules(&self, action: &NamedNode) -> Option<&ActionRules> {
+        self.rules.get(action)
+    }
+
+    /// Whether an individual of `types` is a `class`.
+    pub(super) fn is_a(&self, types: &[NamedNode], class: &NamedNode) -> bool {
+        self.classes.is_a(types, class.as_ref())
     }
 
     /// The class, actions and features of `iri`, one query on a miss.
@@ -92,6 +105,7 @@ impl<'s> KbView<'s> {
         }
         Ok(NodeInfo {
             class,
+            types: facts.types,
             actions,
             features,
         })

@@ -14,11 +14,13 @@
 //! `docs/algorithm.md`.
 
 mod acquisition;
+mod choice;
 mod config;
 mod deliberation;
 mod dummy;
 mod episode;
 mod explanation;
+mod feasibility;
 #[cfg(test)]
 mod fixture;
 mod grounding;
@@ -27,18 +29,19 @@ mod kb_view;
 mod record;
 mod selection;
 
-pub use config::{Config, ConfigError};
+pub use config::{Config, ConfigError, Policy};
 pub use episode::{
     Dummy, DummyInput, DummyStatus, Episode, Event, FeatureSet, Goal, Inferred, Observation, Status,
 };
 pub use explanation::{
-    Acquisition, DummyView, Explanation, Grounding, Recommendation, Scored, Step, Via, WeightChange,
+    Acquisition, Alternative, DummyView, Explanation, Grounding, Lost, Recommendation, Scored,
+    Step, Via, WeightChange,
 };
+pub use feasibility::Blocked;
 pub use record::episode_quads;
 pub use selection::winner;
 
 use crate::algo::activation::Scratch;
-use crate::bop::NodeId;
 use crate::model::NodeClass;
 use crate::store::{Store, StoreError};
 use crate::vocab::omrkf;
@@ -228,7 +231,8 @@ impl<'s> Engine<'s> {
         if ep.outcome.is_some() {
             return Err(EngineError::Finished);
         }
-        let (report, updates) = acquisition::weight_updates(ep, success, self.config.learning_rate);
+        let (report, updates) =
+            acquisition::weight_updates(ep, success, self.config.learning_rate, self.config.policy);
         ep.outcome = Some(success);
         if let Some(request) = log {
             let written = acquisition::quads(self.kb.store, ep, &updates, time)
@@ -295,7 +299,11 @@ impl<'s> Engine<'s> {
         let mut grounding = Vec::new();
         let mut named: Vec<NamedNode> = observation.objects.clone();
         let mut features: Vec<FeatureSet> = observation.features.clone();
-        self.resolve_dummies(ep, &mut named, &mut features, &mut grounding, time)?;
+        let recheck = self.resolve_dummies(ep, &mut named, &mut features, &mut grounding, time)?;
+        // A sighting of the goal confirmed by a second look (robot policy).
+        let confirmed = grounding
+            .iter()
+            .any(|g| g.via == Via::Confirmed && g.matched.as_ref() == Some(&ep.goal));
         let mut goal_seen = ep.goal_ontic && ep.location == Some(ep.goal_id);
         let mut new_dummies = Vec::new();
         for x in &named {
@@ -308,7 +316,18 @@ impl<'s> Engine<'s> {
             goal_seen |= g.matched.as_ref() == Some(&ep.goal);
             grounding.push(g);
         }
-        if goal_seen {
+        let robot = self.config.policy == Policy::Robot;
+        if goal_seen && robot && self.config.dummies && !ep.goal_ontic && !confirmed {
+            // Verified sightings: a look-alike or a confused recogniser
+            // reports the goal too; a dummy for the goal (eq. 5–6) asks for
+            // a second look before the goal is declared.
+            let class = self.kb.info(&ep.goal.clone())?.class;
+            let input = DummyInput::Named(ep.goal.clone());
+            self.make_dummy(ep, input, class, time, &mut new_dummies)?;
+            goal_seen = false;
+        }
+        if goal_seen || (robot && confirmed) {
+            ep.found_at = ep.location;
             let reason = format!("the goal {} is perceived", ep.goal);
             return Ok(ended(ep, Status::GoalReached, grounding, reason));
         }
@@ -317,12 +336,18 @@ impl<'s> Engine<'s> {
             let reason = format!("the iteration threshold ({limit}) is reached");
             return Ok(ended(ep, Status::GaveUp, grounding, reason));
         }
-        self.select(ep, new_dummies.last().copied(), grounding)
+        // A dummy made in this cycle wins (both policies): acting on a
+        // percept that may be false is what dummy nodes exist to prevent.
+        self.select(ep, new_dummies.last().copied().or(recheck), grounding)
     }
 
     /// The robot's place: a clamped input node, expanded on arrival.
     fn locate(&mut self, ep: &mut Episode, at: &NamedNode) -> Result<(), EngineError> {
         let id = self.add_node(ep, at)?.expect("validated COS node");
+        // Negative evidence: a place left without the goal perceived.
+        if let Some(old) = ep.location.filter(|&old| old != id) {
+            ep.exhausted.insert(old);
+        }
         if !ep.bop.node(id).expanded {
             self.expand(ep, id)?;
         }
@@ -331,132 +356,6 @@ impl<'s> Engine<'s> {
         ep.inputs_seen.insert(id, 1.0);
         Ok(())
     }
-
-    /// Selection: activation, then a dummy made in this cycle wins (acting
-    /// on a percept that may be false is the failure the paper's dummy
-    /// nodes exist to prevent); otherwise the two winner-take-alls.
-    fn select(
-        &mut self,
-        ep: &mut Episode,
-        new_dummy: Option<NodeId>,
-        grounding: Vec<Grounding>,
-    ) -> Result<Step, EngineError> {
-        // What contains the robot's place (its room) links everything in it
-        // to everything else: it says nothing about direction, so it does
-        // not carry activation (docs/algorithm.md).
-        let containers: Vec<NodeId> = ep
-            .location
-            .map(|l| ep.bop.containers(l))
-            .unwrap_or_default();
-        let csr = ep.bop.csr(&containers);
-        let act = self.activate(ep, &csr);
-        ep.last_output.clone_from(&act.output);
-        let order = ep.bop.live_by_iri();
-        let top = selection::top(ep, &order, &act.score);
-        let choice = match new_dummy {
-            Some(d) => self.dummy_choice(ep, d),
-            None => {
-                let candidates = order
-                    .iter()
-                    .copied()
-                    .filter(|&id| selection::is_candidate(ep, id, &containers));
-                let Some(winner) = selection::winner(&act.score, candidates) else {
-                    let reason =
-                        "no node of the BoP is linked to the goal with an action left to try";
-                    return Ok(ended(ep, Status::GaveUp, grounding, reason.into()));
-                };
-                let scores = self.action_activation(ep, winner, &act.output);
-                let Some(best) = scores.first().cloned() else {
-                    let reason = "the winner has no action left".into();
-                    return Ok(ended(ep, Status::GaveUp, grounding, reason));
-                };
-                let reason = format!(
-                    "{} wins the COS activation ({:.3}) and {} its actions ({:.3})",
-                    ep.bop.node(winner).iri,
-                    act.score[winner as usize],
-                    best.0,
-                    best.1
-                );
-                Choice {
-                    winner,
-                    target: ep.bop.node(winner).iri.clone(),
-                    action: best.0,
-                    scores: scores
-                        .into_iter()
-                        .map(|(node, activation)| Scored { node, activation })
-                        .collect(),
-                    reason,
-                }
-            }
-        };
-        self.recommend(ep, choice, top, grounding)
-    }
-
-    /// The choice when a dummy was made in this cycle: its epistemic action
-    /// on what was sensed (the named individual, or the dummy standing for
-    /// an anonymous feature set).
-    fn dummy_choice(&self, ep: &Episode, d: NodeId) -> Choice {
-        let dummy = ep.dummies.iter().find(|x| x.node == d).expect("just made");
-        let target = match &dummy.input {
-            DummyInput::Named(x) => x.clone(),
-            DummyInput::Features(_) => ep.bop.node(d).iri.clone(),
-        };
-        let reason = format!(
-            "{} matched nothing in the BoP or within {} growth steps: a dummy node couples it with the epistemic action {}",
-            dummy.input.describe(),
-            self.config.growth_limit,
-            dummy.action
-        );
-        Choice {
-            winner: d,
-            target,
-            action: dummy.action.clone(),
-            scores: Vec::new(),
-            reason,
-        }
-    }
-
-    /// Records the choice: the winner becomes a subgoal (the recursion of
-    /// IV.B) and the recommendation is given.
-    fn recommend(
-        &mut self,
-        ep: &mut Episode,
-        choice: Choice,
-        top_activations: Vec<Scored>,
-        grounding: Vec<Grounding>,
-    ) -> Result<Step, EngineError> {
-        let winner = choice.winner;
-        if !ep.bop.node(winner).dummy {
-            if winner != ep.goal_id && !ep.subgoals.contains(&winner) {
-                ep.subgoals.push(winner);
-            }
-            ep.last_winner = Some(winner);
-        }
-        let recommendation = Recommendation {
-            epistemic: self.kb.epistemic(&choice.action)?,
-            action: choice.action.clone(),
-            target: choice.target,
-        };
-        ep.last = Some((winner, choice.action));
-        ep.recommendations.push(recommendation.clone());
-        let mut explanation = Explanation::of(ep, choice.reason, grounding);
-        explanation.top_activations = top_activations;
-        explanation.action_activations = choice.scores;
-        Ok(Step {
-            status: Status::Searching,
-            recommendation: Some(recommendation),
-            explanation,
-        })
-    }
-}
-
-/// What a cycle chose.
-struct Choice {
-    winner: NodeId,
-    target: NamedNode,
-    action: NamedNode,
-    scores: Vec<Scored>,
-    reason: String,
 }
 
 #[cfg(test)]

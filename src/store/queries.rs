@@ -52,6 +52,8 @@ named_queries! {
     Neighbours => "neighbours.rq",
     /// The edge predicates, their super-properties and own actions.
     RelationSchema => "relation_schema.rq",
+    /// Every action's preconditions and the classes it is not for.
+    ActionPreconditions => "action_preconditions.rq",
     /// Whether `?node` appears in any triple (ASK).
     NodeExists => "node_exists.rq",
     /// Every IRI-to-IRI triple with its weight (the whole-wASN snapshot).

@@ -11,7 +11,7 @@
 use super::queries::Graphs;
 use super::{Query, Store, StoreError};
 use crate::model::{
-    self, ClassIndex, DEFAULT_WEIGHT, Neighbour, RelationSchema, Weight, WeightedEdge,
+    self, ActionRules, ClassIndex, DEFAULT_WEIGHT, Neighbour, RelationSchema, Weight, WeightedEdge,
 };
 use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
 use oxigraph::sparql::QuerySolution;
@@ -195,6 +195,32 @@ impl Store {
                 .push((a.clone(), w));
         }
         Ok(index)
+    }
+
+    /// Every action's preconditions (`wasn:precondition`) and the classes it
+    /// is not for (`wasn:notForClass`), from the ontology and the user's KB.
+    ///
+    /// # Errors
+    /// On storage failures.
+    pub fn action_rules(&self) -> Result<HashMap<NamedNode, ActionRules>, StoreError> {
+        let mut rules: HashMap<NamedNode, ActionRules> = HashMap::new();
+        for s in self.select(Query::ActionPreconditions, Graphs::WithOntology, &[])? {
+            let Some(Term::NamedNode(a)) = s.get("action") else {
+                continue;
+            };
+            let entry = rules.entry(a.clone()).or_default();
+            if let Some(Term::NamedNode(p)) = s.get("precondition") {
+                entry.needs.push(p.clone());
+            }
+            if let Some(Term::NamedNode(c)) = s.get("excluded") {
+                entry.not_for.push(c.clone());
+            }
+        }
+        for r in rules.values_mut() {
+            r.needs.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+            r.not_for.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        }
+        Ok(rules)
     }
 
     /// Types, own actions and features of `node` in one query.

@@ -82,22 +82,49 @@ pub enum AgentKind {
     /// Visits nodes nearest the target's recorded place first, looking
     /// around every object in view once, within the budget.
     NearestSweep,
-    /// The wASN engine without dummy nodes (the 2008 method).
+    /// The paper's policy without dummy nodes (the 2008 method).
+    PaperNoDummy,
+    /// The paper's policy with dummy nodes, as published.
+    Paper,
+    /// The paper's policy keeping what it learns (eq. 12 as published).
+    PaperLearning,
+    /// The robot policy (the engine's default) without dummy nodes.
     NoDummy,
-    /// The wASN engine with dummy nodes (this paper).
+    /// The robot policy with dummy nodes: the engine's default.
     Dummy,
-    /// The dummy engine keeping what it learns over the episodes of a run.
+    /// The default engine keeping what it learns over the episodes of a run.
     Learning,
     /// Knows the true location.
     Oracle,
 }
 
 impl AgentKind {
+    /// The engine configuration of an engine agent.
+    #[must_use]
+    pub fn config(self) -> crate::engine::Config {
+        use crate::engine::{Config, Policy};
+        let paper = matches!(self, Self::PaperNoDummy | Self::Paper | Self::PaperLearning);
+        Config {
+            policy: if paper { Policy::Paper } else { Policy::Robot },
+            dummies: !matches!(self, Self::PaperNoDummy | Self::NoDummy),
+            ..Config::default()
+        }
+    }
+
+    /// Whether the agent keeps what it learns from one episode to the next.
+    #[must_use]
+    pub fn learns(self) -> bool {
+        matches!(self, Self::PaperLearning | Self::Learning)
+    }
+
     /// Every agent, in table order.
-    pub const ALL: [Self; 7] = [
+    pub const ALL: [Self; 10] = [
         Self::Static,
         Self::ExhaustiveSweep,
         Self::NearestSweep,
+        Self::PaperNoDummy,
+        Self::Paper,
+        Self::PaperLearning,
         Self::NoDummy,
         Self::Dummy,
         Self::Learning,
@@ -111,6 +138,9 @@ impl AgentKind {
             Self::Static => "static",
             Self::ExhaustiveSweep => "exhaustive-sweep",
             Self::NearestSweep => "nearest-sweep",
+            Self::PaperNoDummy => "paper-no-dummy",
+            Self::Paper => "paper",
+            Self::PaperLearning => "paper-learning",
             Self::NoDummy => "no-dummy",
             Self::Dummy => "dummy",
             Self::Learning => "learning",
@@ -121,7 +151,15 @@ impl AgentKind {
     /// Whether the agent is the engine (through the session protocol).
     #[must_use]
     pub fn is_engine(self) -> bool {
-        matches!(self, Self::NoDummy | Self::Dummy | Self::Learning)
+        matches!(
+            self,
+            Self::PaperNoDummy
+                | Self::Paper
+                | Self::PaperLearning
+                | Self::NoDummy
+                | Self::Dummy
+                | Self::Learning
+        )
     }
 }
 

@@ -203,6 +203,9 @@ pub struct Env<'w> {
     path: Vec<usize>,
     /// The last percept, which a refused action leaves standing.
     pub last_percept: Percept,
+    /// What was reported at the robot's node since it arrived: where its
+    /// camera can point again.
+    pub seen_here: Vec<usize>,
     /// Whether the last percept differs from the one before.
     pub(super) fresh: bool,
     /// The last action and its target, for "repeated with no new percept".
@@ -237,6 +240,7 @@ impl<'w> Env<'w> {
             acted_on_spurious: false,
             path: vec![spec.start],
             last_percept: Percept::default(),
+            seen_here: Vec::new(),
             fresh: true,
             last_action: None,
             adjacency,
@@ -318,6 +322,7 @@ impl<'w> Env<'w> {
         self.cost += self.distance(self.at, node) as f64;
         if node != self.at {
             self.revealed.clear();
+            self.seen_here.clear();
             self.path.push(node);
         }
         self.at = node;
@@ -384,6 +389,7 @@ impl<'w> Env<'w> {
             }
         }
         self.fresh = p != self.last_percept;
+        self.seen_here.extend(p.objects.iter().copied());
         self.last_percept = p.clone();
         p
     }

@@ -9,8 +9,12 @@
 //!   is seen from) or an object (the node of its recorded place); always
 //!   feasible when x resolves.
 //! - `lookAround(x)`, `recognizeObject(x)`: x, or the place x is on, in
-//!   view of the robot's node (an object truly or by record at the node,
-//!   furniture seen from it, the room the node is in, the node itself).
+//!   view of the robot's node (an object truly or by record at the node, or
+//!   reported at the node since the robot arrived — it can point its camera
+//!   at a detection again, even a false one; furniture seen from it, the room the node
+//!   is in, the node itself). `recognizeObject` of a recommender's name for
+//!   an unidentified detection (a dummy node) re-checks that detection when
+//!   the last percept had one.
 //! - `localize`: for a robot whose place is unknown; feasible, but the
 //!   simulated robot always knows its place, so it is pointless here.
 //! - An infeasible action (target unknown to the world, out of view, or not
@@ -183,6 +187,9 @@ impl Env<'_> {
         match (action, target) {
             (Action::Other, _) => Verdict::Infeasible(Refusal::NotAnAction),
             (Action::Localize, _) => Verdict::Pointless(Pointless::Localize),
+            // A recommender's name for the unidentified thing just
+            // reported (a dummy node): re-checking that detection.
+            (Action::Recognize, None) if !self.last_percept.features.is_empty() => Verdict::Done,
             (_, None) => Verdict::Infeasible(Refusal::UnknownTarget),
             (Action::Goto, Some(t)) => {
                 if self.node_of(t) == self.at {
@@ -222,7 +229,13 @@ impl Env<'_> {
             Entity::Node(n) => n == self.at,
             Entity::Room(r) => self.world.nodes[self.at].room == r,
             Entity::Furniture(f) => self.world.furniture[f].node == self.at,
-            Entity::Object(o) => self.true_node(o) == self.at || self.recorded_node(o) == self.at,
+            // What the robot just perceived is in view to it, rightly or
+            // not: it can point its camera at a detection, even a false one.
+            Entity::Object(o) => {
+                self.true_node(o) == self.at
+                    || self.recorded_node(o) == self.at
+                    || self.seen_here.contains(&o)
+            }
         }
     }
 

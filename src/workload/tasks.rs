@@ -12,7 +12,7 @@ use super::executor::Directory;
 use super::household;
 use super::stats::{mean, percentile, wilson};
 use super::world::{World, WorldParams};
-use crate::engine::{Config, Engine};
+use crate::engine::Engine;
 use crate::session::Session;
 use crate::store::Store;
 use std::collections::HashMap;
@@ -241,12 +241,8 @@ pub fn run_agents(
     for kind in AgentKind::ALL {
         let store = Store::in_memory()?;
         store.load_turtle("world.ttl", &ttl)?;
-        let config = Config {
-            dummies: kind != AgentKind::NoDummy,
-            ..Config::default()
-        };
-        let engine = Engine::new(&store, config)?;
-        let mut session = Session::new(engine, kind == AgentKind::Learning)?;
+        let engine = Engine::new(&store, kind.config())?;
+        let mut session = Session::new(engine, kind.learns())?;
         let list = results.entry(kind).or_default();
         for spec in specs {
             let mut env = Env::new(world, spec, dynamics);

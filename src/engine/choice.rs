@@ -1,0 +1,262 @@
+//! The choice of a cycle (Section IV.B): a dummy made in this cycle, or
+//! the two winner-take-alls — as the paper publishes them, or as a robot
+//! can carry them out (only feasible actions, searched places left out).
+
+use super::episode::{DummyInput, Episode};
+use super::explanation::{
+    Alternative, Explanation, Grounding, Recommendation, Scored, Step, ended,
+};
+use super::feasibility::{self, Blocked};
+use super::selection::{self, Activations};
+use super::{Engine, EngineError, Policy, Status};
+use crate::bop::NodeId;
+use oxigraph::model::NamedNode;
+
+/// What the explanation says beyond the choice: why the alternatives
+/// lost, and how many actions the preconditions refused.
+#[derive(Default)]
+pub(super) struct Explained {
+    alternatives: Vec<Alternative>,
+    refused: usize,
+}
+
+impl Engine<'_> {
+    /// Selection: activation, then a dummy made in this cycle wins (acting
+    /// on a percept that may be false is the failure the paper's dummy
+    /// nodes exist to prevent); otherwise the two winner-take-alls.
+    pub(super) fn select(
+        &mut self,
+        ep: &mut Episode,
+        new_dummy: Option<NodeId>,
+        grounding: Vec<Grounding>,
+    ) -> Result<Step, EngineError> {
+        // What contains the robot's place (its room) links everything in it
+        // to everything else: it says nothing about direction, so it does
+        // not carry activation (docs/algorithm.md).
+        let containers: Vec<NodeId> = ep
+            .location
+            .map(|l| ep.bop.containers(l))
+            .unwrap_or_default();
+        let csr = ep.bop.csr(&containers);
+        let act = self.activate(ep, &csr);
+        ep.last_output.clone_from(&act.output);
+        let order = ep.bop.live_by_iri();
+        let top = selection::top(ep, &order, &act.score);
+        let mut explained = Explained::default();
+        let choice = match (new_dummy, self.config.policy) {
+            (Some(d), _) => self.dummy_choice(ep, d),
+            (None, Policy::Robot) => {
+                match self.robot_choice(ep, &act, &order, &containers, &mut explained) {
+                    Some(c) => c,
+                    None => {
+                        let reason = "no node of the BoP linked to the goal has an action the robot can carry out";
+                        return Ok(ended(ep, Status::GaveUp, grounding, reason.into()));
+                    }
+                }
+            }
+            (None, Policy::Paper) => {
+                let candidates = order
+                    .iter()
+                    .copied()
+                    .filter(|&id| selection::is_candidate(ep, id, &containers));
+                let Some(winner) = selection::winner(&act.score, candidates) else {
+                    let reason =
+                        "no node of the BoP is linked to the goal with an action left to try";
+                    return Ok(ended(ep, Status::GaveUp, grounding, reason.into()));
+                };
+                let scores = self.action_activation(ep, winner, &act.output);
+                let Some(best) = scores.first().cloned() else {
+                    let reason = "the winner has no action left".into();
+                    return Ok(ended(ep, Status::GaveUp, grounding, reason));
+                };
+                let reason = format!(
+                    "{} wins the COS activation ({:.3}) and {} its actions ({:.3})",
+                    ep.bop.node(winner).iri,
+                    act.score[winner as usize],
+                    best.0,
+                    best.1
+                );
+                Choice {
+                    winner,
+                    target_id: winner,
+                    target: ep.bop.node(winner).iri.clone(),
+                    action: best.0,
+                    scores: scores
+                        .into_iter()
+                        .map(|(node, activation)| Scored { node, activation })
+                        .collect(),
+                    reason,
+                }
+            }
+        };
+        self.recommend(ep, choice, top, grounding, explained)
+    }
+
+    /// The robot policy's choice: the candidates in score order (eq. 10,
+    /// ties by IRI), each with its actions in eq. (11) order; the first
+    /// feasible action wins, a look out of view becoming the goto that
+    /// brings its target into view. Places searched without the goal are
+    /// not candidates.
+    fn robot_choice(
+        &self,
+        ep: &Episode,
+        act: &Activations,
+        order: &[NodeId],
+        containers: &[NodeId],
+        explained: &mut Explained,
+    ) -> Option<Choice> {
+        let mut candidates: Vec<NodeId> = order
+            .iter()
+            .copied()
+            .filter(|&id| selection::is_candidate(ep, id, containers))
+            .filter(|&id| act.score[id as usize] > 0.0)
+            .collect();
+        // Stable: equal scores keep the IRI order.
+        candidates.sort_by(|a, b| act.score[*b as usize].total_cmp(&act.score[*a as usize]));
+        let mut refused = Vec::new();
+        let mut chosen: Option<Choice> = None;
+        for &c in &candidates {
+            if chosen.is_some() {
+                if explained.alternatives.len() < 3 {
+                    explained
+                        .alternatives
+                        .push(Alternative::lower(ep, c, act.score[c as usize]));
+                }
+                continue;
+            }
+            if ep.exhausted.contains(&c) {
+                refused.push((ep.bop.node(c).iri.clone(), None, Blocked::Exhausted));
+                continue;
+            }
+            let scores = self.action_activation(ep, c, &act.output);
+            let mut why = Vec::new();
+            let found = self.feasible(ep, c, &scores, containers, &mut why);
+            refused.extend(why.into_iter().map(|(n, a, b)| (n, Some(a), b)));
+            if let Some(f) = found {
+                chosen = Some(self.robot_reason(ep, c, act, f, scores));
+            }
+        }
+        explained.refused = refused.len();
+        for (node, action, why) in refused.into_iter().take(3) {
+            explained
+                .alternatives
+                .insert(0, Alternative::blocked(node, action, why));
+        }
+        explained.alternatives.truncate(3);
+        chosen
+    }
+
+    fn robot_reason(
+        &self,
+        ep: &Episode,
+        winner: NodeId,
+        act: &Activations,
+        f: feasibility::Feasible,
+        scores: Vec<(NamedNode, f32)>,
+    ) -> Choice {
+        let w = &ep.bop.node(winner).iri;
+        let mut reason = format!(
+            "{w} wins the COS activation ({:.3}) and {} is the best of its actions the robot can carry out",
+            act.score[winner as usize], f.action
+        );
+        if let Some(look) = &f.for_look {
+            reason = format!(
+                "{w} wins the COS activation ({:.3}) and {look} its actions, but it is not in view: {} {} brings it into view",
+                act.score[winner as usize],
+                f.action,
+                ep.bop.node(f.target).iri
+            );
+        }
+        Choice {
+            winner,
+            target_id: f.target,
+            target: ep.bop.node(f.target).iri.clone(),
+            action: f.action,
+            scores: feasibility::scored(scores),
+            reason,
+        }
+    }
+
+    /// The choice when a dummy was made in this cycle: its epistemic action
+    /// on what was sensed (the named individual, or the dummy standing for
+    /// an anonymous feature set).
+    fn dummy_choice(&self, ep: &Episode, d: NodeId) -> Choice {
+        let dummy = ep.dummies.iter().find(|x| x.node == d).expect("just made");
+        let target = match &dummy.input {
+            DummyInput::Named(x) => x.clone(),
+            DummyInput::Features(_) => ep.bop.node(d).iri.clone(),
+        };
+        let reason = if dummy.input == DummyInput::Named(ep.goal.clone())
+            && self.config.policy == Policy::Robot
+        {
+            format!(
+                "the goal {} is reported: a dummy node asks for {} before it is declared (verified sighting)",
+                ep.goal, dummy.action
+            )
+        } else {
+            format!(
+                "{} matched nothing in the BoP or within {} growth steps: a dummy node couples it with the epistemic action {}",
+                dummy.input.describe(),
+                self.config.growth_limit,
+                dummy.action
+            )
+        };
+        Choice {
+            winner: d,
+            target_id: d,
+            target,
+            action: dummy.action.clone(),
+            scores: Vec::new(),
+            reason,
+        }
+    }
+
+    /// Records the choice: the winner becomes a subgoal (the recursion of
+    /// IV.B) and the recommendation is given.
+    fn recommend(
+        &mut self,
+        ep: &mut Episode,
+        choice: Choice,
+        top_activations: Vec<Scored>,
+        grounding: Vec<Grounding>,
+        explained: Explained,
+    ) -> Result<Step, EngineError> {
+        let winner = choice.winner;
+        if !ep.bop.node(winner).dummy {
+            if winner != ep.goal_id && !ep.subgoals.contains(&winner) {
+                ep.subgoals.push(winner);
+            }
+            ep.last_winner = Some(winner);
+        }
+        let recommendation = Recommendation {
+            epistemic: self.kb.epistemic(&choice.action)?,
+            action: choice.action.clone(),
+            target: choice.target,
+        };
+        ep.last = Some((choice.target_id, choice.action));
+        ep.recommendations.push(recommendation.clone());
+        let mut explanation = Explanation::of(ep, choice.reason, grounding);
+        explanation.top_activations = top_activations;
+        explanation.action_activations = choice.scores;
+        explanation.alternatives = explained.alternatives;
+        explanation.refused = explained.refused;
+        Ok(Step {
+            status: Status::Searching,
+            recommendation: Some(recommendation),
+            explanation,
+        })
+    }
+}
+
+/// What a cycle chose.
+pub(super) struct Choice {
+    /// The COS winner (or the dummy), which becomes a subgoal.
+    pub(super) winner: NodeId,
+    /// What the action is on: the winner, or the place that brings it
+    /// into view.
+    pub(super) target_id: NodeId,
+    pub(super) target: NamedNode,
+    pub(super) action: NamedNode,
+    pub(super) scores: Vec<Scored>,
+    pub(super) reason: String,
+}

@@ -1,0 +1,203 @@
+//! What a robot can carry out where it stands (the robot policy): each
+//! action's preconditions, stated in the ontology (`wasn:precondition`,
+//! `wasn:notForClass`), checked against the robot's state — its place, what
+//! it perceives now, and what the BoP records as seen from that place.
+//!
+//! Architecture invariant: no action is named here; the rules come from
+//! the store ([`crate::model::ActionRules`]), so a user's own actions state
+//! theirs in Turtle.
+
+use super::Engine;
+use super::episode::Episode;
+use super::explanation::Scored;
+use crate::bop::{EdgeKind, NodeId};
+use crate::model::NodeClass;
+use crate::vocab::{omrkf, wasn};
+use oxigraph::model::NamedNode;
+
+/// Why an action is not recommended now.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "snake_case")]
+pub enum Blocked {
+    /// A look at something not in view, with no place to see it from.
+    NotInView,
+    /// `localize` while the robot knows its place.
+    PlaceKnown,
+    /// A `goto` to where the robot is.
+    NotElsewhere,
+    /// An action on a class it is not for (`recognizeObject` of furniture).
+    NotForClass,
+    /// A place searched without the goal.
+    Exhausted,
+}
+
+/// A recorded relation of the BoP (not an input's or a dummy's link).
+fn recorded(kind: EdgeKind) -> bool {
+    matches!(kind, EdgeKind::Stored | EdgeKind::Inferred)
+}
+
+/// Whether `x` is perceived in the current observation.
+fn perceived(ep: &Episode, x: NodeId) -> bool {
+    ep.current_inputs.iter().any(|&i| {
+        ep.bop
+            .edges_of(i)
+            .any(|(e, m)| e.kind == EdgeKind::Grounding && m == x)
+    })
+}
+
+/// Whether `x` is seen from place `at`: perceived, the place itself, or
+/// recorded `near` it.
+fn seen_from(ep: &Episode, x: NodeId, at: NodeId) -> bool {
+    x == at
+        || perceived(ep, x)
+        || ep
+            .bop
+            .edges_of(x)
+            .any(|(e, o)| o == at && e.predicate == omrkf::NEAR && recorded(e.kind))
+}
+
+/// What `x` rests on or in (`x on y`, `x in y`), as recorded.
+fn rests_on(ep: &Episode, x: NodeId) -> impl Iterator<Item = (NodeId, f64)> + '_ {
+    ep.bop.edges_of(x).filter_map(move |(e, y)| {
+        let rest = e.predicate == omrkf::ON || e.predicate == omrkf::IN;
+        (e.from == x && rest && recorded(e.kind)).then(|| (y, e.weight.get()))
+    })
+}
+
+/// `wasn:TargetInView`: `x`, or what it rests on or in, is seen from the
+/// robot's place, or `x` contains the place (the room it is in). With the
+/// place unknown, only what is perceived now is in view.
+pub(super) fn in_view(ep: &Episode, x: NodeId, containers: &[NodeId]) -> bool {
+    let Some(at) = ep.location else {
+        return perceived(ep, x);
+    };
+    seen_from(ep, x, at)
+        || containers.contains(&x)
+        || rests_on(ep, x).any(|(y, _)| seen_from(ep, y, at))
+}
+
+/// The place to go to bring `x` into view: a place `x` (or what it rests
+/// on) is recorded `near`, not the robot's place and not searched already;
+/// the most reliable (weight product), ties to the smaller IRI.
+pub(super) fn view_place(ep: &Episode, x: NodeId) -> Option<NodeId> {
+    let near = |y: NodeId, w: f64| {
+        ep.bop.edges_of(y).filter_map(move |(e, p)| {
+            let is_place = ep.bop.node(p).class == NodeClass::Space;
+            (e.from == y && e.predicate == omrkf::NEAR && recorded(e.kind) && is_place)
+                .then(|| (p, w * e.weight.get()))
+        })
+    };
+    let mut places: Vec<(NodeId, f64)> = near(x, 1.0).collect();
+    for (y, w) in rests_on(ep, x).collect::<Vec<_>>() {
+        places.extend(near(y, w));
+    }
+    places
+        .into_iter()
+        .filter(|(p, _)| Some(*p) != ep.location && !ep.exhausted.contains(p))
+        .max_by(|a, b| {
+            a.1.total_cmp(&b.1).then_with(|| {
+                let iri = |n: NodeId| ep.bop.node(n).iri.as_str();
+                iri(b.0).cmp(iri(a.0))
+            })
+        })
+        .map(|(p, _)| p)
+}
+
+/// A robot-policy choice: the action and its target, and the look a goto
+/// is for.
+pub(super) struct Feasible {
+    pub(super) target: NodeId,
+    pub(super) action: NamedNode,
+    /// For a goto that brings the winner into view: the look it is for.
+    pub(super) for_look: Option<NamedNode>,
+}
+
+impl Engine<'_> {
+    /// Why `action` on `node` cannot be carried out now, if it cannot.
+    pub(super) fn blocked(
+        &self,
+        ep: &Episode,
+        node: NodeId,
+        action: &NamedNode,
+        containers: &[NodeId],
+    ) -> Option<Blocked> {
+        if ep.exhausted.contains(&node) {
+            return Some(Blocked::Exhausted);
+        }
+        let rules = self.kb.rules(action)?;
+        let n = ep.bop.node(node);
+        if rules.not_for.iter().any(|c| self.kb.is_a(&n.types, c)) {
+            return Some(Blocked::NotForClass);
+        }
+        for need in &rules.needs {
+            let holds = if *need == wasn::TARGET_IN_VIEW {
+                in_view(ep, node, containers)
+            } else if *need == wasn::PLACE_UNKNOWN {
+                ep.location.is_none()
+            } else if *need == wasn::TARGET_ELSEWHERE {
+                ep.location != Some(node) && !containers.contains(&node)
+            } else {
+                true // a precondition this engine does not know: no claim
+            };
+            if !holds {
+                return Some(match need.as_ref() {
+                    n if n == wasn::TARGET_IN_VIEW => Blocked::NotInView,
+                    n if n == wasn::PLACE_UNKNOWN => Blocked::PlaceKnown,
+                    _ => Blocked::NotElsewhere,
+                });
+            }
+        }
+        None
+    }
+
+    /// The best feasible action on `node` among `scores` (best first): the
+    /// first whose preconditions hold, or, for a look at something out of
+    /// view, the goto to a place it is seen from. The reasons the others
+    /// were passed over are pushed to `refused`.
+    pub(super) fn feasible(
+        &self,
+        ep: &Episode,
+        node: NodeId,
+        scores: &[(NamedNode, f32)],
+        containers: &[NodeId],
+        refused: &mut Vec<(NamedNode, NamedNode, Blocked)>,
+    ) -> Option<Feasible> {
+        for (action, _) in scores {
+            match self.blocked(ep, node, action, containers) {
+                None => {
+                    return Some(Feasible {
+                        target: node,
+                        action: action.clone(),
+                        for_look: None,
+                    });
+                }
+                Some(Blocked::NotInView) => {
+                    let goto = omrkf::GOTO.into_owned();
+                    if let Some(place) = view_place(ep, node) {
+                        if !ep.done.contains(&(place, goto.clone())) {
+                            return Some(Feasible {
+                                target: place,
+                                action: goto,
+                                for_look: Some(action.clone()),
+                            });
+                        }
+                    }
+                    let iri = ep.bop.node(node).iri.clone();
+                    refused.push((iri, action.clone(), Blocked::NotInView));
+                }
+                Some(why) => {
+                    refused.push((ep.bop.node(node).iri.clone(), action.clone(), why));
+                }
+            }
+        }
+        None
+    }
+}
+
+/// The scores of `scores` as the explanation shows them.
+pub(super) fn scored(scores: Vec<(NamedNode, f32)>) -> Vec<Scored> {
+    scores
+        .into_iter()
+        .map(|(node, activation)| Scored { node, activation })
+        .collect()
+}
