@@ -15,6 +15,10 @@ use crate::vocab;
 use oxigraph::model::NamedNode;
 use std::collections::BTreeMap;
 
+mod line;
+
+pub use line::{LINE_LIMIT, read_line};
+
 /// A request line.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
 #[serde(tag = "op", rename_all = "lowercase", deny_unknown_fields)]
@@ -92,6 +96,20 @@ impl Command {
 #[derive(Debug, thiserror::Error)]
 #[non_exhaustive]
 pub enum SessionError {
+    /// A request line longer than the limit (it was read and dropped).
+    #[error("request line too long: {length} bytes, the limit is {limit}")]
+    LineTooLong {
+        /// The line's length in bytes.
+        length: usize,
+        /// The limit ([`LINE_LIMIT`] for `wasn session`).
+        limit: usize,
+    },
+    /// A request line that is not UTF-8.
+    #[error("request line is not UTF-8 at byte {}", .source.valid_up_to())]
+    NotUtf8 {
+        /// Where the bytes stop being UTF-8.
+        source: std::str::Utf8Error,
+    },
     /// A line that is not a valid request.
     #[error("malformed request: {0}")]
     Json(#[from] serde_json::Error),
@@ -295,6 +313,12 @@ impl<'s> Session<'s> {
                 .unwrap_or_else(|e| Response::error(&e)),
             Err(e) => Response::error(&SessionError::Json(e)),
         }
+    }
+
+    /// Answers a line that could not be read as text ([`read_line`]'s
+    /// refusals): an error response, nothing changed.
+    pub fn refuse(&mut self, error: &SessionError) -> Response {
+        Response::error(error)
     }
 
     /// Handles one request.

@@ -639,3 +639,59 @@ fn recommend_answers_once_and_rejects_unknown_iris() -> Result {
     assert_eq!(before, dump(&store), "recommend writes nothing");
     Ok(())
 }
+
+/// Issue #12: a line of invalid UTF-8 ended the session; an over-long line
+/// was held whole. Both are answered with an error and the session goes on.
+#[test]
+fn session_answers_invalid_utf8_and_over_long_lines_and_goes_on() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let mut input = Vec::new();
+    input.extend_from_slice(b"{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\"}\n");
+    input.extend_from_slice(b"{\"op\":\"observe\",\"at\":\"ex:Node_\xff\xfe\"}\n");
+    input.extend(std::iter::repeat_n(b' ', 10 << 20));
+    input.extend_from_slice(b"\n");
+    input.extend_from_slice(
+        b"\r\n{\"op\":\"observe\",\"at\":\"ex:Node_2\",\"objects\":[\"ex:Milk_1\"]}\r\n",
+    );
+    input.extend_from_slice(b"{\"op\":\"outcome\",\"success\":true}\n");
+    input.extend(std::iter::repeat_n(b'x', 2 << 20));
+    let out = wasn(&store)
+        .args(["session", "--prefix", "ex=http://example.org/home#"])
+        .write_stdin(input)
+        .output()?;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)?
+        .lines()
+        .map(serde_json::from_str)
+        .collect::<std::result::Result<_, _>>()?;
+    let statuses: Vec<&str> = lines
+        .iter()
+        .map(|l| l["status"].as_str().unwrap_or(""))
+        .collect();
+    assert_eq!(
+        statuses,
+        [
+            "searching",
+            "error",
+            "error",
+            "goal_reached",
+            "finished",
+            "error"
+        ]
+    );
+    let error = |i: usize| lines[i]["error"].as_str().unwrap_or("").to_owned();
+    assert!(error(1).contains("not UTF-8 at byte 30"), "{}", error(1));
+    assert!(
+        error(2).contains("too long: 10485760 bytes"),
+        "{}",
+        error(2)
+    );
+    assert!(error(5).contains("too long: 2097152 bytes"), "{}", error(5));
+    Ok(())
+}

@@ -4,9 +4,9 @@
 use super::args::EngineArgs;
 use super::transcript;
 use anyhow::{Context, Result};
-use std::io::{BufRead, Write};
+use std::io::Write;
 use std::path::Path;
-use wasn::session::{Request, Status};
+use wasn::session::{LINE_LIMIT, Request, Status, read_line};
 use wasn::store::Store;
 
 /// `wasn session`: requests on stdin, one response line each on stdout.
@@ -16,16 +16,14 @@ pub fn session(store: &Store, engine: &EngineArgs, out: &mut dyn Write) -> Resul
         eprintln!("resumed episode {}", ep.iri);
     }
     let stdin = std::io::stdin();
-    let mut line = String::new();
-    loop {
-        line.clear();
-        if stdin.lock().read_line(&mut line)? == 0 {
-            break;
-        }
-        if line.trim().is_empty() {
-            continue;
-        }
-        let response = session.handle_line(line.trim());
+    let mut input = stdin.lock();
+    // A line that is too long or not UTF-8 is answered, never fatal.
+    while let Some(line) = read_line(&mut input, LINE_LIMIT)? {
+        let response = match line {
+            Ok(text) if text.trim().is_empty() => continue,
+            Ok(text) => session.handle_line(text.trim()),
+            Err(refused) => session.refuse(&refused),
+        };
         serde_json::to_writer(&mut *out, &response)?;
         writeln!(out)?;
         out.flush()?;
