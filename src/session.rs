@@ -2,13 +2,17 @@
 //! request line is parsed once, at this edge, into terms; the engine does
 //! the rest, including every write. With persistence on, each request is
 //! logged in the episode's named graph, so a session survives a restart of
-//! the process (the log is replayed).
+//! the process (the log is replayed); an episode that can no longer be
+//! replayed is marked abandoned instead (`resume.rs`), so a robot is never
+//! locked out. A request may carry a `request_id`: a retried request gets the
+//! response it had, without being applied twice (`memory.rs`).
 //!
 //! Architecture invariant: a request that fails writes nothing and leaves
 //! the episode as it was; the response says why and the session goes on.
 
 use crate::engine::{
-    Acquisition, Engine, EngineError, Episode, Event, FeatureSet, Goal, Observation, Step,
+    Acquisition, Engine, EngineError, Episode, Explanation, FeatureSet, Goal, Observation,
+    Recommendation, Step,
 };
 use crate::store::StoreError;
 use crate::vocab;
@@ -16,8 +20,11 @@ use oxigraph::model::NamedNode;
 use std::collections::BTreeMap;
 
 mod line;
+mod memory;
+mod resume;
 
 pub use line::{LINE_LIMIT, read_line};
+pub use memory::{LastRequest, SessionState};
 
 /// A request line.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
@@ -57,6 +64,21 @@ pub enum Request {
         /// Whether the goal was achieved.
         success: bool,
     },
+    /// Ask what the session is doing: the episode, the last applied request.
+    Status,
+}
+
+impl Request {
+    /// The `op` of the request, as sent.
+    #[must_use]
+    pub fn op(&self) -> &'static str {
+        match self {
+            Self::Goal { .. } => "goal",
+            Self::Observe { .. } => "observe",
+            Self::Outcome { .. } => "outcome",
+            Self::Status => "status",
+        }
+    }
 }
 
 /// A request with its IRIs parsed.
@@ -113,6 +135,15 @@ pub enum SessionError {
     /// A line that is not a valid request.
     #[error("malformed request: {0}")]
     Json(#[from] serde_json::Error),
+    /// A `request_id` that is not a string.
+    #[error("malformed request: request_id must be a string")]
+    RequestIdType,
+    /// A `request_id` already answered, sent again with another request.
+    #[error("request_id {0:?} was already used for another request")]
+    RequestIdReused(String),
+    /// A request log that cannot be the log of an episode.
+    #[error("the request log is damaged: {0}")]
+    DamagedLog(&'static str),
     /// An IRI that does not parse or whose prefix is unknown.
     #[error("invalid IRI {text:?}: {source}")]
     Iri {
@@ -149,6 +180,8 @@ pub enum Status {
     Finished,
     /// The request was refused; nothing changed.
     Error,
+    /// No episode is active (the answer to `status`).
+    Idle,
 }
 
 impl From<crate::engine::Status> for Status {
@@ -169,6 +202,7 @@ impl std::fmt::Display for Status {
             Self::GaveUp => "gave_up",
             Self::Finished => "finished",
             Self::Error => "error",
+            Self::Idle => "idle",
         })
     }
 }
@@ -178,12 +212,28 @@ impl std::fmt::Display for Status {
 pub struct Response {
     /// What state the episode is in, or that the request failed.
     pub status: Status,
+    /// The request's `request_id`, when it had one.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub request_id: Option<String>,
     /// The episode.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub episode: Option<String>,
-    /// The step (recommendation and explanation).
-    #[serde(flatten, skip_serializing_if = "Option::is_none")]
+    /// Something the robot should know that is not about this request: on
+    /// the first response of a session, that an episode was resumed or could
+    /// not be and was abandoned.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub notice: Option<String>,
+    /// The step (recommendation and explanation), its keys inline; its
+    /// status is the response's.
+    #[serde(
+        flatten,
+        serialize_with = "step_inline",
+        skip_serializing_if = "Option::is_none"
+    )]
     pub step: Option<Step>,
+    /// The answer to `status`.
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub session: Option<SessionState>,
     /// The knowledge acquisition report of an outcome.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub acquisition: Option<Acquisition>,
@@ -192,42 +242,81 @@ pub struct Response {
     pub error: Option<String>,
 }
 
-impl Response {
-    fn error(e: &SessionError) -> Self {
-        let mut message = e.to_string();
-        let mut source = std::error::Error::source(e);
-        while let Some(s) = source {
-            message.push_str(": ");
-            message.push_str(&s.to_string());
-            source = s.source();
-        }
-        Self {
-            status: Status::Error,
-            episode: None,
-            step: None,
-            acquisition: None,
-            error: Some(message),
-        }
+/// A step's keys but its status (the response has it already: JSON keys
+/// must be unique).
+fn step_inline<S: serde::Serializer>(step: &Option<Step>, s: S) -> Result<S::Ok, S::Error> {
+    #[derive(serde::Serialize)]
+    struct Inline<'a> {
+        #[serde(skip_serializing_if = "Option::is_none")]
+        recommendation: Option<&'a Recommendation>,
+        explanation: &'a Explanation,
     }
+    match step {
+        Some(step) => serde::Serialize::serialize(
+            &Inline {
+                recommendation: step.recommendation.as_ref(),
+                explanation: &step.explanation,
+            },
+            s,
+        ),
+        None => s.serialize_none(),
+    }
+}
 
-    fn step(ep: &Episode, step: Step) -> Self {
+/// An error and its causes, as one line.
+fn chain(e: &dyn std::error::Error) -> String {
+    let mut message = e.to_string();
+    let mut source = e.source();
+    while let Some(s) = source {
+        message.push_str(": ");
+        message.push_str(&s.to_string());
+        source = s.source();
+    }
+    message
+}
+
+impl Response {
+    fn new(status: Status) -> Self {
         Self {
-            status: step.status.into(),
-            episode: Some(ep.iri.as_str().to_owned()),
-            step: Some(step),
+            status,
+            request_id: None,
+            episode: None,
+            notice: None,
+            step: None,
+            session: None,
             acquisition: None,
             error: None,
         }
     }
+
+    fn error(e: &SessionError) -> Self {
+        Self {
+            error: Some(chain(e)),
+            ..Self::new(Status::Error)
+        }
+    }
+
+    fn step(ep: &Episode, step: Step) -> Self {
+        let status = step.status.into();
+        Self {
+            episode: Some(ep.iri.as_str().to_owned()),
+            step: Some(step),
+            ..Self::new(status)
+        }
+    }
 }
 
-/// A session: an engine, the prefixes requests may use, and the episode.
+/// A session: an engine, the prefixes requests may use, the episode, and
+/// what it remembers of the requests it answered.
 pub struct Session<'s> {
     engine: Engine<'s>,
     prefixes: BTreeMap<String, String>,
     episode: Option<Episode>,
     clock: Box<dyn FnMut() -> String + 's>,
     persist: bool,
+    memory: memory::Memory,
+    /// Said once, on the next response.
+    notice: Option<String>,
 }
 
 /// The current time as `xsd:dateTime` (UTC, millisecond precision).
@@ -263,7 +352,8 @@ impl<'s> Session<'s> {
     /// active episode found in the store is resumed.
     ///
     /// # Errors
-    /// When resuming fails.
+    /// Storage failures only: an episode that cannot be replayed is marked
+    /// abandoned, and the first response says so ([`Response::notice`]).
     pub fn new(engine: Engine<'s>, persist: bool) -> Result<Self, SessionError> {
         let prefixes = vocab::PREFIXES
             .iter()
@@ -275,6 +365,8 @@ impl<'s> Session<'s> {
             episode: None,
             clock: Box::new(now),
             persist,
+            memory: memory::Memory::default(),
+            notice: None,
         };
         if persist {
             session.resume()?;
@@ -305,20 +397,60 @@ impl<'s> Session<'s> {
         &mut self.engine
     }
 
-    /// Handles one JSON line; errors become error responses.
+    /// What the session would say first (resumed, or abandoned and why),
+    /// until a response has said it.
+    #[must_use]
+    pub fn notice(&self) -> Option<&str> {
+        self.notice.as_deref()
+    }
+
+    /// Handles one JSON line, with its optional `request_id`; errors become
+    /// error responses.
     pub fn handle_line(&mut self, line: &str) -> Response {
-        match serde_json::from_str::<Request>(line) {
-            Ok(request) => self
-                .handle(&request)
-                .unwrap_or_else(|e| Response::error(&e)),
-            Err(e) => Response::error(&SessionError::Json(e)),
-        }
+        let mut response = match parse_line(line) {
+            Ok((id, request)) => self.handle_with_id(id.as_deref(), &request),
+            Err((id, e)) => Response {
+                request_id: id,
+                ..Response::error(&e)
+            },
+        };
+        response.notice = response.notice.or_else(|| self.notice.take());
+        response
     }
 
     /// Answers a line that could not be read as text ([`read_line`]'s
     /// refusals): an error response, nothing changed.
     pub fn refuse(&mut self, error: &SessionError) -> Response {
-        Response::error(error)
+        Response {
+            notice: self.notice.take(),
+            ..Response::error(error)
+        }
+    }
+
+    /// Handles one request under `request_id`: a request already answered
+    /// under that id gets its first response again and is not applied twice.
+    pub fn handle_with_id(&mut self, request_id: Option<&str>, request: &Request) -> Response {
+        if let Some(id) = request_id {
+            match self.memory.recall(id, request) {
+                Ok(Some(response)) => return response,
+                Ok(None) => {}
+                Err(e) => {
+                    return Response {
+                        request_id: Some(id.to_owned()),
+                        ..Response::error(&e)
+                    };
+                }
+            }
+        }
+        let time = (self.clock)();
+        let mut response = self
+            .handle_at(request, &time)
+            .unwrap_or_else(|e| Response::error(&e));
+        response.request_id = request_id.map(str::to_owned);
+        if response.status != Status::Error && *request != Request::Status {
+            self.memory.applied(request, request_id, &time, &response);
+        }
+        response
     }
 
     /// Handles one request.
@@ -328,8 +460,33 @@ impl<'s> Session<'s> {
     /// session and the store are unchanged then.
     pub fn handle(&mut self, request: &Request) -> Result<Response, SessionError> {
         let time = (self.clock)();
+        let response = self.handle_at(request, &time)?;
+        if *request != Request::Status {
+            self.memory.applied(request, None, &time, &response);
+        }
+        Ok(response)
+    }
+
+    fn handle_at(&mut self, request: &Request, time: &str) -> Result<Response, SessionError> {
+        if *request == Request::Status {
+            return Ok(self.status());
+        }
         let command = self.parse(request)?;
-        self.apply(command, &time, self.persist)
+        self.apply(command, time, self.persist)
+    }
+
+    /// The answer to `status`: the episode's state, or idle.
+    fn status(&self) -> Response {
+        let state = self.memory.state(self.episode.as_ref());
+        Response {
+            episode: state.episode.clone(),
+            session: Some(state),
+            ..Response::new(
+                self.episode
+                    .as_ref()
+                    .map_or(Status::Idle, |e| e.status.into()),
+            )
+        }
     }
 
     fn iri(&self, text: &str) -> Result<NamedNode, SessionError> {
@@ -385,6 +542,7 @@ impl<'s> Session<'s> {
                 features,
             } => Command::Observe(self.observation(at.as_ref(), objects, features)?),
             Request::Outcome { success } => Command::Outcome(*success),
+            Request::Status => return Err(SessionError::DamagedLog("status is not logged")),
         })
     }
 
@@ -414,11 +572,9 @@ impl<'s> Session<'s> {
                 let iri = ep.iri.as_str().to_owned();
                 self.episode = None;
                 Ok(Response {
-                    status: Status::Finished,
                     episode: Some(iri),
-                    step: None,
                     acquisition: Some(acquisition),
-                    error: None,
+                    ..Response::new(Status::Finished)
                 })
             }
         }
@@ -439,39 +595,21 @@ impl<'s> Session<'s> {
         self.episode = Some(ep);
         Ok(response)
     }
+}
 
-    /// Restores the newest active episode by replaying its requests.
-    fn resume(&mut self) -> Result<(), SessionError> {
-        let store = self.engine.store();
-        let Some(iri) = store.active_episodes()?.into_iter().next() else {
-            return Ok(());
-        };
-        let events: Vec<Event> = store
-            .episode_events(&iri)?
-            .into_iter()
-            .map(|(request, time)| Event { request, time })
-            .collect();
-        for (i, event) in events.iter().enumerate() {
-            let request: Request = serde_json::from_str(&event.request)?;
-            let command = self.parse(&request)?;
-            match (i, command) {
-                // The episode keeps its IRI across the restart.
-                (0, Command::Goal(goal, obs)) => {
-                    let (ep, _) = self
-                        .engine
-                        .start(iri.clone(), &goal, &obs, &event.time, None)?;
-                    self.episode = Some(ep);
-                }
-                (0, _) => return Err(SessionError::NoEpisode),
-                (_, command) => {
-                    self.apply(command, &event.time, false)?;
-                }
-            }
-        }
-        if let Some(ep) = self.episode.as_mut() {
-            self.engine.resumed(ep, events)?;
-        }
-        Ok(())
+/// A request line: its `request_id` (a string, when present) and the
+/// request. The id is kept even when the request is refused, so the
+/// response can carry it.
+fn parse_line(line: &str) -> Result<(Option<String>, Request), (Option<String>, SessionError)> {
+    let mut value: serde_json::Value = serde_json::from_str(line).map_err(|e| (None, e.into()))?;
+    let id = match value.as_object_mut().and_then(|o| o.remove("request_id")) {
+        None => None,
+        Some(serde_json::Value::String(id)) => Some(id),
+        Some(_) => return Err((None, SessionError::RequestIdType)),
+    };
+    match serde_json::from_value(value) {
+        Ok(request) => Ok((id, request)),
+        Err(e) => Err((id, e.into())),
     }
 }
 

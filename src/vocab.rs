@@ -215,6 +215,10 @@ pub mod wasn {
         ACTIVE = "Active";
         /// Episode finished.
         FINISHED = "Finished";
+        /// Episode ended without an outcome.
+        ABANDONED = "Abandoned";
+        /// Why an episode was abandoned.
+        REASON = "reason";
         /// Mapping: source class → OMRKF class.
         MAPS_TO_CLASS = "mapsToClass";
         /// Mapping: source property → OMRKF relation.

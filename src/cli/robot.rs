@@ -12,8 +12,9 @@ use wasn::store::Store;
 /// `wasn session`: requests on stdin, one response line each on stdout.
 pub fn session(store: &Store, engine: &EngineArgs, out: &mut dyn Write) -> Result<bool> {
     let mut session = engine.session(store, true)?;
-    if let Some(ep) = session.episode() {
-        eprintln!("resumed episode {}", ep.iri);
+    // Resumed, or abandoned and why; the first response says it too.
+    if let Some(notice) = session.notice() {
+        eprintln!("{notice}");
     }
     let stdin = std::io::stdin();
     let mut input = stdin.lock();

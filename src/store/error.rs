@@ -76,6 +76,17 @@ pub enum StoreError {
         #[source]
         source: WeightError,
     },
+    /// An IRI that names no recorded episode.
+    #[error("no episode <{0}> in the store (`wasn episodes list` lists them)")]
+    UnknownEpisode(String),
+    /// An episode that is not active, where only an active one will do.
+    #[error("episode <{episode}> is not active (it is {status})")]
+    EpisodeNotActive {
+        /// The episode.
+        episode: String,
+        /// Its status, as stored.
+        status: String,
+    },
     /// A result of the wrong shape from a named query (a bug in `queries/`).
     #[error("query {0} returned an unexpected result form")]
     Shape(Query),

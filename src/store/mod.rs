@@ -1,7 +1,8 @@
 //! The only module that talks to oxigraph: opening stores and
 //! transactions here; beside it the named queries (`queries.rs`), loading
 //! (`load.rs`), the engine's reads (`read.rs`), statistics and validation
-//! (`inspect.rs`), the user's query, update and export (`export.rs`), and
+//! (`inspect.rs`), the recorded episodes (`episodes.rs`), the user's query,
+//! update and export (`export.rs`), and
 //! the errors of the boundary (`error.rs`).
 //!
 //! Architecture invariants:
@@ -19,6 +20,7 @@
 //! of exports), one named graph per episode.
 
 pub mod depth;
+mod episodes;
 mod error;
 mod export;
 mod inspect;
@@ -27,6 +29,7 @@ mod queries;
 mod read;
 mod rules;
 
+pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary};
 pub use error::{LoadError, StoreError};
 pub use export::{ExportFormat, UnknownExportFormat};
 pub use inspect::{Problem, Stats};

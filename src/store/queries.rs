@@ -82,6 +82,10 @@ named_queries! {
     ClassCouplings => "class_couplings.rq",
     /// Types, own actions and features of `?node`.
     NodeInfo => "node_info.rq",
+    /// Every episode (or `?episode`) with status, goal and times.
+    Episodes => "episodes.rq",
+    /// The recommendations of `?episode`, in order.
+    EpisodeRecommendations => "episode_recommendations.rq",
 }
 
 impl fmt::Display for Query {
