@@ -695,3 +695,120 @@ fn session_answers_invalid_utf8_and_over_long_lines_and_goes_on() -> Result {
     assert!(error(5).contains("too long: 2097152 bytes"), "{}", error(5));
     Ok(())
 }
+
+fn session_lines(
+    store: &Path,
+    input: &str,
+) -> std::result::Result<Vec<serde_json::Value>, Box<dyn std::error::Error>> {
+    let out = wasn(store)
+        .args(["session", "--prefix", "ex=http://example.org/home#"])
+        .write_stdin(input)
+        .output()?;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok(String::from_utf8(out.stdout)?
+        .lines()
+        .map(serde_json::from_str)
+        .collect::<std::result::Result<_, _>>()?)
+}
+
+/// Issue #12: a KB changed under an active episode locked every session out
+/// at start-up; `wasn episodes` lets a person look and end an episode.
+#[test]
+fn episodes_are_listed_shown_abandoned_and_never_lock_a_session_out() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let lines = session_lines(
+        &store,
+        "{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\",\"objects\":[\"ex:Waffle_1\"]}\n",
+    )?;
+    let episode = lines[0]["episode"].as_str().ok_or("an episode")?.to_owned();
+    wasn(&store)
+        .args(["episodes", "list"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(episode.as_str()).and(predicate::str::contains("active")));
+    wasn(&store)
+        .args(["episodes", "show", &episode])
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("\"op\":\"goal\"")
+                .and(predicate::str::contains("omrkf:goto(Node_2)")),
+        );
+    // The KB changes under the episode: the next session abandons it.
+    wasn(&store)
+        .args([
+            "update",
+            "DELETE WHERE { <http://example.org/home#Waffle_1> ?p ?o }",
+        ])
+        .assert()
+        .success();
+    let lines = session_lines(&store, "{\"op\":\"status\"}\n")?;
+    assert_eq!(lines[0]["status"], "idle");
+    let notice = lines[0]["notice"].as_str().unwrap_or("");
+    assert!(
+        notice.contains("was abandoned") && notice.contains("Waffle_1"),
+        "{notice}"
+    );
+    let list = wasn(&store).args(["episodes", "list", "--json"]).output()?;
+    let list: serde_json::Value = serde_json::from_slice(&list.stdout)?;
+    assert_eq!(list[0]["status"], "abandoned");
+    assert!(
+        list[0]["reason"]
+            .as_str()
+            .unwrap_or("")
+            .contains("cannot be resumed")
+    );
+    wasn(&store)
+        .args(["episodes", "abandon", &episode])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("is not active (it is abandoned)"));
+    wasn(&store)
+        .args(["episodes", "show", "urn:wasn:episode:none"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "no episode <urn:wasn:episode:none>",
+        ));
+    Ok(())
+}
+
+#[test]
+fn an_active_episode_is_abandoned_by_hand_and_not_resumed() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let lines = session_lines(
+        &store,
+        "{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\"}\n",
+    )?;
+    let episode = lines[0]["episode"].as_str().ok_or("an episode")?.to_owned();
+    wasn(&store)
+        .args([
+            "episodes",
+            "abandon",
+            &episode,
+            "--reason",
+            "the robot was carried away",
+        ])
+        .assert()
+        .success();
+    let lines = session_lines(&store, "{\"op\":\"status\"}\n")?;
+    assert_eq!(lines[0]["status"], "idle");
+    assert_eq!(lines[0]["session"]["active"], false);
+    assert!(lines[0].get("notice").is_none(), "nothing to resume");
+    wasn(&store)
+        .args(["episodes", "list"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "abandoned: the robot was carried away",
+        ));
+    Ok(())
+}

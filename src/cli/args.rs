@@ -124,6 +124,12 @@ pub enum Command {
         #[command(subcommand)]
         what: BenchCommand,
     },
+    /// The recorded episodes: list them, show one, abandon an active one.
+    Episodes {
+        /// What to do.
+        #[command(subcommand)]
+        what: EpisodesCommand,
+    },
     /// A robot session: JSON-lines requests on stdin, responses on stdout.
     Session {
         #[command(flatten)]
@@ -158,6 +164,33 @@ pub enum Command {
         json: bool,
         #[command(flatten)]
         engine: EngineArgs,
+    },
+}
+
+/// The subcommands of `wasn episodes`.
+#[derive(Debug, Subcommand)]
+pub enum EpisodesCommand {
+    /// Every episode, newest first: status, goal, started and updated time.
+    List {
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
+    /// One episode: its header, its requests and its recommendations.
+    Show {
+        /// The episode IRI.
+        iri: String,
+        /// Print JSON instead of text.
+        #[arg(long)]
+        json: bool,
+    },
+    /// End an active episode without an outcome, so no session resumes it.
+    Abandon {
+        /// The episode IRI.
+        iri: String,
+        /// Why (recorded as wasn:reason).
+        #[arg(long, default_value = "abandoned by hand")]
+        reason: String,
     },
 }
 

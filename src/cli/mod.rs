@@ -4,6 +4,7 @@
 
 mod args;
 mod bench;
+mod episodes;
 mod kb;
 mod robot;
 mod table;
@@ -112,6 +113,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         Command::ImportMap { file, mapping, .. } => {
             kb::import_map(Some(&store), &file, mapping.as_deref(), None, out)
         }
+        Command::Episodes { what } => episodes::run(&store, &what, out),
         Command::Session { engine } => robot::session(&store, &engine, out),
         Command::Recommend {
             goal,
