@@ -812,3 +812,36 @@ fn an_active_episode_is_abandoned_by_hand_and_not_resumed() -> Result {
         ));
     Ok(())
 }
+
+/// Issue #12: two reifiers weighing one triple differently passed
+/// `validate` silently; now they are a warning, and validation still passes.
+#[test]
+fn validate_warns_about_one_triple_weighed_differently() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    let kb = dir.path().join("merged.ttl");
+    std::fs::write(
+        &kb,
+        "@prefix ex: <http://example.org/home#> . @prefix wasn: <https://w3id.org/wasn#> .\n\
+         @prefix omrkf: <https://w3id.org/wasn/omrkf#> .\n\
+         ex:Waffle_1 omrkf:right ex:Coffee_1 ~ ex:r1 {| wasn:weight 0.9 |} ~ ex:r2 {| wasn:weight 0.25 |} .\n",
+    )?;
+    wasn(&store)
+        .arg("load")
+        .arg(milk())
+        .arg(&kb)
+        .assert()
+        .success();
+    wasn(&store)
+        .arg("validate")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "warning: 2 reifiers weigh one triple differently (0.25, 0.9)",
+        ))
+        .stdout(predicate::str::contains(
+            "<http://example.org/home#Coffee_1>",
+        ))
+        .stdout(predicate::str::contains("0 problem(s), 1 warning(s)"));
+    Ok(())
+}

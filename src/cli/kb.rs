@@ -11,7 +11,7 @@ use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
 use std::io::{IsTerminal, Read, Write};
 use std::path::{Path, PathBuf};
 use wasn::rdf_io::profile::Profile;
-use wasn::store::{ExportFormat, LoadSource, Store, format_from_path};
+use wasn::store::{ExportFormat, LoadSource, Severity, Store, format_from_path};
 use wasn::vocab::compact;
 
 /// `wasn update`: one atomic SPARQL Update.
@@ -72,18 +72,28 @@ pub fn stats(store: &Store, json: bool, out: &mut dyn Write) -> Result<bool> {
     Ok(true)
 }
 
-/// `wasn validate`: false when there are problems.
+/// `wasn validate`: false when there are errors (warnings are reported and
+/// pass).
 pub fn validate(store: &Store, out: &mut dyn Write) -> Result<bool> {
     let problems = store.validate()?;
+    let mut errors = 0;
     for p in &problems {
+        let kind = match p.severity {
+            Severity::Error => {
+                errors += 1;
+                "problem"
+            }
+            Severity::Warning => "warning",
+        };
         writeln!(
             out,
-            "problem: {} [{}]\n  in: {}",
+            "{kind}: {} [{}]\n  in: {}",
             p.message, p.shape, p.triple
         )?;
     }
-    writeln!(out, "{} problem(s)", problems.len())?;
-    Ok(problems.is_empty())
+    let warnings = problems.len() - errors;
+    writeln!(out, "{errors} problem(s), {warnings} warning(s)")?;
+    Ok(errors == 0)
 }
 
 /// `wasn generate`: a seeded household or building as Turtle.

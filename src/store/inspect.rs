@@ -10,9 +10,21 @@ use crate::model::Weight;
 use oxigraph::model::Term;
 use oxigraph::sparql::QuerySolution;
 
+/// How bad a [`Problem`] is.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Severity {
+    /// The knowledge base breaks a rule: `validate` fails.
+    Error,
+    /// Allowed, but probably not meant: reported, `validate` passes.
+    Warning,
+}
+
 /// One problem `validate` found.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct Problem {
+    /// An error or a warning.
+    pub severity: Severity,
     /// The shape of `ontology/shapes.ttl` the problem violates.
     pub shape: &'static str,
     /// What is wrong.
@@ -88,7 +100,10 @@ impl Store {
     /// reifier, `hasAction` targets are Actions (the range of eq. 4; its
     /// domain, eq. 3, is the ontology's), every individual in a
     /// spatial relation has a class. pyshacl on the same shapes reports the
-    /// same problems (`tests/interop.rs`).
+    /// same errors (`tests/interop.rs`). A triple whose reifiers carry
+    /// different weights is a [`Severity::Warning`] (the engine takes the
+    /// strongest, `model::strongest`; a merge of two exports looks like
+    /// this).
     ///
     /// # Errors
     /// On storage failures (problems are returned, not raised).
@@ -99,6 +114,7 @@ impl Store {
         }
         for s in self.select(Query::ValidateHasAction, Graphs::WithOntology, &[])? {
             problems.push(Problem {
+                severity: Severity::Error,
                 shape: "wasn:HasActionShape",
                 message: "hasAction target is not an omrkf:Action (eq. 4)".into(),
                 triple: format!("{} omrkf:hasAction {}", show(&s, "s"), show(&s, "a")),
@@ -106,12 +122,43 @@ impl Store {
         }
         for s in self.select(Query::ValidateUntyped, Graphs::WithOntology, &[])? {
             problems.push(Problem {
+                severity: Severity::Error,
                 shape: "wasn:SpatialSubjectShape / wasn:SpatialObjectShape",
                 message: format!("{} has no class (rdf:type)", show(&s, "x")),
                 triple: format!("{} {} {}", show(&s, "s1"), show(&s, "p1"), show(&s, "o1")),
             });
         }
+        for s in self.select(Query::ValidateWeightConflicts, Graphs::KnowledgeBase, &[])? {
+            problems.push(weight_conflict(&s));
+        }
         Ok(problems)
+    }
+}
+
+/// The warning of one `validate_weight_conflicts.rq` row: the triple and
+/// its weights, sorted.
+fn weight_conflict(row: &QuerySolution) -> Problem {
+    let listed = match row.get("weights") {
+        Some(Term::Literal(l)) => l.value().to_owned(),
+        _ => String::new(),
+    };
+    let mut weights: Vec<&str> = listed.split('|').collect();
+    weights.sort_by(|a, b| {
+        let n = |x: &str| x.parse::<f64>().unwrap_or(f64::NAN);
+        n(a).total_cmp(&n(b))
+    });
+    let n = match row.get("n") {
+        Some(Term::Literal(l)) => l.value().to_owned(),
+        _ => "several".into(),
+    };
+    Problem {
+        severity: Severity::Warning,
+        shape: "wasn:WeightShape",
+        message: format!(
+            "{n} reifiers weigh one triple differently ({}); the engine uses the strongest",
+            weights.join(", ")
+        ),
+        triple: show(row, "t"),
     }
 }
 
@@ -127,6 +174,7 @@ fn weight_problems(row: &QuerySolution, problems: &mut Vec<Problem>) {
     let weighed = row.get("t").map(ToString::to_string);
     if let Some(Err(e)) = row.get("w").map(Weight::from_term) {
         problems.push(Problem {
+            severity: Severity::Error,
             shape: "wasn:WeightShape",
             message: format!("weight is not a number in [0,1]: {e}"),
             triple: format!(
@@ -137,6 +185,7 @@ fn weight_problems(row: &QuerySolution, problems: &mut Vec<Problem>) {
     }
     if weighed.is_none() {
         problems.push(Problem {
+            severity: Severity::Error,
             shape: "wasn:WeightShape",
             message: "weight on a node that reifies no triple".into(),
             triple: format!("{r} wasn:weight {w}"),
@@ -147,6 +196,38 @@ fn weight_problems(row: &QuerySolution, problems: &mut Vec<Problem>) {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn reifiers_weighing_one_triple_differently_are_a_warning() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        store.load_turtle(
+            "merged.ttl",
+            "@prefix t: <http://example.org/t#> . @prefix omrkf: <https://w3id.org/wasn/omrkf#> .
+             @prefix wasn: <https://w3id.org/wasn#> .
+             t:a a omrkf:Room . t:b a omrkf:Room .
+             t:a omrkf:on t:b ~ t:r1 {| wasn:weight 0.8 |} ~ t:r2 {| wasn:weight 0.3 |} .
+             t:b omrkf:on t:a ~ t:r3 {| wasn:weight 0.5 |} ~ t:r4 {| wasn:weight 0.50 |} .",
+        )?;
+        let problems = store.validate()?;
+        assert_eq!(
+            problems.len(),
+            1,
+            "equal weights are no conflict: {problems:?}"
+        );
+        let p = &problems[0];
+        assert_eq!(p.severity, Severity::Warning);
+        assert!(
+            p.message.contains("2 reifiers") && p.message.contains("(0.3, 0.8)"),
+            "{p:?}"
+        );
+        assert!(
+            p.triple.contains(
+                "<http://example.org/t#a> <https://w3id.org/wasn/omrkf#on> <http://example.org/t#b>"
+            ),
+            "{p:?}"
+        );
+        Ok(())
+    }
 
     #[test]
     fn validation_and_statistics_see_a_weight_a_load_would_refuse()

@@ -32,7 +32,7 @@ mod rules;
 pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary};
 pub use error::{LoadError, StoreError};
 pub use export::{ExportFormat, UnknownExportFormat};
-pub use inspect::{Problem, Stats};
+pub use inspect::{Problem, Severity, Stats};
 pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, parse_slice};
 pub use queries::Query;
 pub use read::NodeFacts;

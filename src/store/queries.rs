@@ -70,6 +70,8 @@ named_queries! {
     ValidateHasAction => "validate_has_action.rq",
     /// Spatially related IRIs without a class (validation).
     ValidateUntyped => "validate_untyped.rq",
+    /// Triples whose reifiers carry different weights (validation).
+    ValidateWeightConflicts => "validate_weight_conflicts.rq",
     /// The episodes still searching, newest first.
     ActiveEpisode => "active_episode.rq",
     /// The recorded requests of `?episode`, in order.
