@@ -133,7 +133,7 @@ pub enum SessionError {
         source: std::str::Utf8Error,
     },
     /// A line that is not a valid request.
-    #[error("malformed request: {0}")]
+    #[error("malformed request")]
     Json(#[from] serde_json::Error),
     /// A `request_id` that is not a string.
     #[error("malformed request: request_id must be a string")]
@@ -145,7 +145,7 @@ pub enum SessionError {
     #[error("the request log is damaged: {0}")]
     DamagedLog(&'static str),
     /// An IRI that does not parse or whose prefix is unknown.
-    #[error("invalid IRI {text:?}: {source}")]
+    #[error("invalid IRI {text:?}")]
     Iri {
         /// The text as sent.
         text: String,
