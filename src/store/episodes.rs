@@ -232,7 +232,7 @@ mod tests {
         let store = Store::in_memory()?;
         let iri = NamedNode::new_unchecked("urn:wasn:episode:1");
         episode_graph(&store, &iri)?;
-        assert_eq!(store.active_episodes()?, [iri.clone()]);
+        assert_eq!(store.active_episodes()?, std::slice::from_ref(&iri));
         assert_eq!(store.episodes()?[0].status, EpisodeStatus::Active);
         store.abandon_episode(&iri, "the log is damaged", "2026-01-02T00:00:00Z")?;
         assert!(store.active_episodes()?.is_empty());
