@@ -19,10 +19,13 @@ use crate::vocab;
 use oxigraph::model::NamedNode;
 use std::collections::BTreeMap;
 
+mod clock;
 mod line;
 mod memory;
 mod resume;
 
+use clock::episode_iri;
+pub use clock::now;
 pub use line::{LINE_LIMIT, read_line};
 pub use memory::{LastRequest, SessionState};
 
@@ -319,33 +322,6 @@ pub struct Session<'s> {
     notice: Option<String>,
 }
 
-/// The current time as `xsd:dateTime` (UTC, millisecond precision).
-#[must_use]
-pub fn now() -> String {
-    let d = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .unwrap_or_default();
-    let secs = d.as_secs();
-    let (days, rem) = (secs / 86_400, secs % 86_400);
-    // Civil date from days since 1970-01-01 (Howard Hinnant's algorithm).
-    let z = days as i64 + 719_468;
-    let era = z.div_euclid(146_097);
-    let doe = z.rem_euclid(146_097);
-    let yoe = (doe - doe / 1460 + doe / 36_524 - doe / 146_096) / 365;
-    let doy = doe - (365 * yoe + yoe / 4 - yoe / 100);
-    let mp = (5 * doy + 2) / 153;
-    let day = doy - (153 * mp + 2) / 5 + 1;
-    let month = if mp < 10 { mp + 3 } else { mp - 9 };
-    let year = yoe + era * 400 + i64::from(month <= 2);
-    format!(
-        "{year:04}-{month:02}-{day:02}T{:02}:{:02}:{:02}.{:03}Z",
-        rem / 3600,
-        (rem % 3600) / 60,
-        rem % 60,
-        d.subsec_millis()
-    )
-}
-
 impl<'s> Session<'s> {
     /// A session over `engine`. With `persist`, every request is written to
     /// the episode's named graph, an outcome's learning to the wASN, and an
@@ -611,16 +587,4 @@ fn parse_line(line: &str) -> Result<(Option<String>, Request), (Option<String>, 
         Ok(request) => Ok((id, request)),
         Err(e) => Err((id, e.into())),
     }
-}
-
-fn episode_iri(time: &str) -> NamedNode {
-    let nanos = std::time::SystemTime::now()
-        .duration_since(std::time::UNIX_EPOCH)
-        .map_or(0, |d| d.as_nanos());
-    let stamp: String = time.chars().filter(char::is_ascii_digit).collect();
-    NamedNode::new_unchecked(format!(
-        "urn:wasn:episode:{stamp}-{:x}-{}",
-        nanos & 0xffff_ffff,
-        std::process::id()
-    ))
 }

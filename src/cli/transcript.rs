@@ -19,6 +19,9 @@ pub fn write_response(
     if let Some((place, line)) = request {
         writeln!(out, "\n> {line}    ({place})")?;
     }
+    if let Some(notice) = &r.notice {
+        writeln!(out, "  notice: {notice}")?;
+    }
     if let Some(e) = &r.error {
         writeln!(out, "  error: {e}")?;
         return Ok(());
