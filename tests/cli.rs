@@ -639,3 +639,209 @@ fn recommend_answers_once_and_rejects_unknown_iris() -> Result {
     assert_eq!(before, dump(&store), "recommend writes nothing");
     Ok(())
 }
+
+/// Issue #12: a line of invalid UTF-8 ended the session; an over-long line
+/// was held whole. Both are answered with an error and the session goes on.
+#[test]
+fn session_answers_invalid_utf8_and_over_long_lines_and_goes_on() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let mut input = Vec::new();
+    input.extend_from_slice(b"{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\"}\n");
+    input.extend_from_slice(b"{\"op\":\"observe\",\"at\":\"ex:Node_\xff\xfe\"}\n");
+    input.extend(std::iter::repeat_n(b' ', 10 << 20));
+    input.extend_from_slice(b"\n");
+    input.extend_from_slice(
+        b"\r\n{\"op\":\"observe\",\"at\":\"ex:Node_2\",\"objects\":[\"ex:Milk_1\"]}\r\n",
+    );
+    input.extend_from_slice(b"{\"op\":\"outcome\",\"success\":true}\n");
+    input.extend(std::iter::repeat_n(b'x', 2 << 20));
+    let out = wasn(&store)
+        .args(["session", "--prefix", "ex=http://example.org/home#"])
+        .write_stdin(input)
+        .output()?;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)?
+        .lines()
+        .map(serde_json::from_str)
+        .collect::<std::result::Result<_, _>>()?;
+    let statuses: Vec<&str> = lines
+        .iter()
+        .map(|l| l["status"].as_str().unwrap_or(""))
+        .collect();
+    assert_eq!(
+        statuses,
+        [
+            "searching",
+            "error",
+            "error",
+            "goal_reached",
+            "finished",
+            "error"
+        ]
+    );
+    let error = |i: usize| lines[i]["error"].as_str().unwrap_or("").to_owned();
+    assert!(error(1).contains("not UTF-8 at byte 30"), "{}", error(1));
+    assert!(
+        error(2).contains("too long: 10485760 bytes"),
+        "{}",
+        error(2)
+    );
+    assert!(error(5).contains("too long: 2097152 bytes"), "{}", error(5));
+    Ok(())
+}
+
+fn session_lines(
+    store: &Path,
+    input: &str,
+) -> std::result::Result<Vec<serde_json::Value>, Box<dyn std::error::Error>> {
+    let out = wasn(store)
+        .args(["session", "--prefix", "ex=http://example.org/home#"])
+        .write_stdin(input)
+        .output()?;
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok(String::from_utf8(out.stdout)?
+        .lines()
+        .map(serde_json::from_str)
+        .collect::<std::result::Result<_, _>>()?)
+}
+
+/// Issue #12: a KB changed under an active episode locked every session out
+/// at start-up; `wasn episodes` lets a person look and end an episode.
+#[test]
+fn episodes_are_listed_shown_abandoned_and_never_lock_a_session_out() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let lines = session_lines(
+        &store,
+        "{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\",\"objects\":[\"ex:Waffle_1\"]}\n",
+    )?;
+    let episode = lines[0]["episode"].as_str().ok_or("an episode")?.to_owned();
+    wasn(&store)
+        .args(["episodes", "list"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(episode.as_str()).and(predicate::str::contains("active")));
+    wasn(&store)
+        .args(["episodes", "show", &episode])
+        .assert()
+        .success()
+        .stdout(
+            predicate::str::contains("\"op\":\"goal\"")
+                .and(predicate::str::contains("omrkf:goto(Node_2)")),
+        );
+    // The KB changes under the episode: the next session abandons it.
+    wasn(&store)
+        .args([
+            "update",
+            "DELETE WHERE { <http://example.org/home#Waffle_1> ?p ?o }",
+        ])
+        .assert()
+        .success();
+    let lines = session_lines(&store, "{\"op\":\"status\"}\n")?;
+    assert_eq!(lines[0]["status"], "idle");
+    let notice = lines[0]["notice"].as_str().unwrap_or("");
+    assert!(
+        notice.contains("was abandoned") && notice.contains("Waffle_1"),
+        "{notice}"
+    );
+    let list = wasn(&store).args(["episodes", "list", "--json"]).output()?;
+    let list: serde_json::Value = serde_json::from_slice(&list.stdout)?;
+    assert_eq!(list[0]["status"], "abandoned");
+    assert!(
+        list[0]["reason"]
+            .as_str()
+            .unwrap_or("")
+            .contains("cannot be resumed")
+    );
+    wasn(&store)
+        .args(["episodes", "abandon", &episode])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("is not active (it is abandoned)"));
+    wasn(&store)
+        .args(["episodes", "show", "urn:wasn:episode:none"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains(
+            "no episode <urn:wasn:episode:none>",
+        ));
+    Ok(())
+}
+
+#[test]
+fn an_active_episode_is_abandoned_by_hand_and_not_resumed() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    let lines = session_lines(
+        &store,
+        "{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\"}\n",
+    )?;
+    let episode = lines[0]["episode"].as_str().ok_or("an episode")?.to_owned();
+    wasn(&store)
+        .args([
+            "episodes",
+            "abandon",
+            &episode,
+            "--reason",
+            "the robot was carried away",
+        ])
+        .assert()
+        .success();
+    let lines = session_lines(&store, "{\"op\":\"status\"}\n")?;
+    assert_eq!(lines[0]["status"], "idle");
+    assert_eq!(lines[0]["session"]["active"], false);
+    assert!(lines[0].get("notice").is_none(), "nothing to resume");
+    wasn(&store)
+        .args(["episodes", "list"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "abandoned: the robot was carried away",
+        ));
+    Ok(())
+}
+
+/// Issue #12: two reifiers weighing one triple differently passed
+/// `validate` silently; now they are a warning, and validation still passes.
+#[test]
+fn validate_warns_about_one_triple_weighed_differently() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    let kb = dir.path().join("merged.ttl");
+    std::fs::write(
+        &kb,
+        "@prefix ex: <http://example.org/home#> . @prefix wasn: <https://w3id.org/wasn#> .\n\
+         @prefix omrkf: <https://w3id.org/wasn/omrkf#> .\n\
+         ex:Waffle_1 omrkf:right ex:Coffee_1 ~ ex:r1 {| wasn:weight 0.9 |} ~ ex:r2 {| wasn:weight 0.25 |} .\n",
+    )?;
+    wasn(&store)
+        .arg("load")
+        .arg(milk())
+        .arg(&kb)
+        .assert()
+        .success();
+    wasn(&store)
+        .arg("validate")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains(
+            "warning: 2 reifiers weigh one triple differently (0.25, 0.9)",
+        ))
+        .stdout(predicate::str::contains(
+            "<http://example.org/home#Coffee_1>",
+        ))
+        .stdout(predicate::str::contains("0 problem(s), 1 warning(s)"));
+    Ok(())
+}

@@ -72,6 +72,8 @@ named_queries! {
     ValidateHasAction => "validate_has_action.rq",
     /// Spatially related IRIs without a class (validation).
     ValidateUntyped => "validate_untyped.rq",
+    /// Triples whose reifiers carry different weights (validation).
+    ValidateWeightConflicts => "validate_weight_conflicts.rq",
     /// The episodes still searching, newest first.
     ActiveEpisode => "active_episode.rq",
     /// The recorded requests of `?episode`, in order.
@@ -84,6 +86,10 @@ named_queries! {
     ClassCouplings => "class_couplings.rq",
     /// Types, own actions and features of `?node`.
     NodeInfo => "node_info.rq",
+    /// Every episode (or `?episode`) with status, goal and times.
+    Episodes => "episodes.rq",
+    /// The recommendations of `?episode`, in order.
+    EpisodeRecommendations => "episode_recommendations.rq",
 }
 
 impl fmt::Display for Query {
