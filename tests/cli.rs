@@ -549,7 +549,7 @@ fn replay_prints_the_transcript_of_the_paper_scenario() -> Result {
     let store = dir.path().join("s");
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     wasn(&store)
-        .arg("replay")
+        .args(["replay", "--policy", "paper"])
         .arg(root.join("examples/milk/scenario.jsonl"))
         .arg("--load")
         .arg(milk())
@@ -578,7 +578,13 @@ fn session_speaks_json_lines_and_survives_bad_lines() -> Result {
                  {\"op\":\"observe\",\"at\":\"ex:Node_2\",\"objects\":[\"ex:Milk_1\"]}\n\
                  {\"op\":\"outcome\",\"success\":true}\n";
     let out = wasn(&store)
-        .args(["session", "--prefix", "ex=http://example.org/home#"])
+        .args([
+            "session",
+            "--policy",
+            "paper",
+            "--prefix",
+            "ex=http://example.org/home#",
+        ])
         .write_stdin(input)
         .output()?;
     assert!(out.status.success());
@@ -658,7 +664,13 @@ fn session_answers_invalid_utf8_and_over_long_lines_and_goes_on() -> Result {
     input.extend_from_slice(b"{\"op\":\"outcome\",\"success\":true}\n");
     input.extend(std::iter::repeat_n(b'x', 2 << 20));
     let out = wasn(&store)
-        .args(["session", "--prefix", "ex=http://example.org/home#"])
+        .args([
+            "session",
+            "--policy",
+            "paper",
+            "--prefix",
+            "ex=http://example.org/home#",
+        ])
         .write_stdin(input)
         .output()?;
     assert!(

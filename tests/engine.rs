@@ -5,7 +5,7 @@
 use oxigraph::model::NamedNode;
 use serde_json::{Value, json};
 use std::path::Path;
-use wasn::engine::{Config, Engine};
+use wasn::engine::{Config, Engine, Policy};
 use wasn::engine::{DummyStatus, Via};
 use wasn::session::{Response, Session, Status};
 use wasn::store::Store;
@@ -30,9 +30,21 @@ fn store_with(kb: &str) -> Result<Store> {
     Ok(store)
 }
 
+/// The paper's method: these scenarios pin the published behaviour.
+fn paper() -> Config {
+    Config {
+        policy: Policy::Paper,
+        ..Config::default()
+    }
+}
+
 fn session(store: &Store) -> Result<Session<'_>> {
+    session_with(store, paper())
+}
+
+fn session_with(store: &Store, config: Config) -> Result<Session<'_>> {
     let mut tick = 0u32;
-    let s = Session::new(Engine::new(store, Config::default())?, true)?.with_clock(move || {
+    let s = Session::new(Engine::new(store, config)?, true)?.with_clock(move || {
         tick += 1;
         format!("2026-01-01T00:00:{:02}Z", tick % 60)
     });
@@ -154,7 +166,11 @@ fn check(responses: &[Response], expected: &[&str]) {
 
 /// Runs a scenario file through a session and returns the typed responses.
 fn run_script(store: &Store, file: &str) -> Result<Vec<Response>> {
-    let mut s = session(store)?;
+    run_script_with(store, file, paper())
+}
+
+fn run_script_with(store: &Store, file: &str, config: Config) -> Result<Vec<Response>> {
+    let mut s = session_with(store, config)?;
     Ok(example(file)
         .lines()
         .filter(|l| !l.trim().is_empty() && !l.trim_start().starts_with("//"))
@@ -196,6 +212,40 @@ fn milk_scenario_follows_the_paper() -> Result {
     assert!(after > before);
     // An edge far from every input is untouched.
     assert_eq!(weight(&store, &h("Coffee_1"), "on", &h("Counter_1"))?, 0.8);
+    Ok(())
+}
+
+#[test]
+fn both_scenarios_keep_the_papers_recommendations_under_the_robot_policy() -> Result {
+    for (kb, script, verified) in [
+        ("milk/kb.ttl", "milk/scenario.jsonl", "Milk_1"),
+        ("office/kb.ttl", "office/scenario.jsonl", "Stapler_7"),
+    ] {
+        let paper_run = run_script(&store_with(kb)?, script)?;
+        let store = store_with(kb)?;
+        let robot_run = run_script_with(&store, script, Config::default())?;
+        let recs = |r: &[Response]| -> Vec<(String, String)> {
+            r.iter().map(rec).filter(|x| x.0 != "-").collect()
+        };
+        // The paper's recommendations, then the second look that verifies
+        // the goal's sighting before it is declared.
+        let mut expected = recs(&paper_run);
+        expected.push(("recognizeObject".into(), verified.into()));
+        assert_eq!(recs(&robot_run), expected, "{script}");
+        // The goal's link to where it was found learns (eq. 12, robot).
+        let done = robot_run
+            .last()
+            .and_then(|r| r.acquisition.clone())
+            .ok_or("no outcome")?;
+        assert!(
+            done.changes
+                .iter()
+                .all(|c| c.edge.contains(verified) && c.after >= c.before),
+            "{script}: {:?}",
+            done.changes
+        );
+        assert!(!done.changes.is_empty(), "{script}: nothing learnt");
+    }
     Ok(())
 }
 
@@ -498,7 +548,7 @@ fn the_episode_graph_holds_the_working_state() -> Result {
 fn one_shot_recommendation_writes_nothing() -> Result {
     let store = store_with("milk/kb.ttl")?;
     let clean = store.canonical_dump()?;
-    let mut s = Session::new(Engine::new(&store, Config::default())?, false)?;
+    let mut s = Session::new(Engine::new(&store, paper())?, false)?;
     let r = s.handle(&wasn::session::Request::Goal {
         target: h("Milk_1"),
         action: None,

@@ -21,7 +21,13 @@ fn learned_store() -> Result<Store> {
     let store = Store::in_memory()?;
     let kb = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl");
     store.load_turtle("kb.ttl", &std::fs::read_to_string(kb)?)?;
-    let engine = wasn::engine::Engine::new(&store, wasn::engine::Config::default())?;
+    let engine = wasn::engine::Engine::new(
+        &store,
+        wasn::engine::Config {
+            policy: wasn::engine::Policy::Paper,
+            ..wasn::engine::Config::default()
+        },
+    )?;
     let mut session = wasn::session::Session::new(engine, true)?;
     for line in [
         r#"{"op":"goal","target":"http://example.org/home#Milk_1","at":"http://example.org/home#Node_1"}"#,

@@ -110,10 +110,11 @@ fn following_the_recommendations_finds_our_objects_in_the_kitchen() {
                 assert!(aim.ends_with("-viewpoint"), "goto a place: {aim}");
                 at = aim;
             } else if at == viewpoint {
-                assert_eq!(
-                    aim,
-                    format!("{IAS}{furniture}"),
-                    "look at the furniture it is in"
+                // Look at the furniture it is in, then (the robot policy)
+                // verify the sighting with a second look at the object.
+                assert!(
+                    aim == format!("{IAS}{furniture}") || aim == target,
+                    "look at the furniture it is in, or check the object: {aim}"
                 );
                 objects.push(target.clone());
             }

@@ -151,7 +151,16 @@ fn real_requests_and_responses_follow_the_schema() -> Result {
     let store = Store::in_memory()?;
     let kb = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl");
     store.load_turtle("kb.ttl", &std::fs::read_to_string(kb)?)?;
-    let mut session = Session::new(Engine::new(&store, Config::default())?, true)?;
+    let mut session = Session::new(
+        Engine::new(
+            &store,
+            Config {
+                policy: wasn::engine::Policy::Paper,
+                ..Config::default()
+            },
+        )?,
+        true,
+    )?;
     let mut statuses = Vec::new();
     for request in scenario()? {
         let wrong = validate(&root, "request", &request);
@@ -163,7 +172,16 @@ fn real_requests_and_responses_follow_the_schema() -> Result {
     }
     // A resumed session's first response, with its notice.
     drop(session);
-    let mut resumed = Session::new(Engine::new(&store, Config::default())?, true)?;
+    let mut resumed = Session::new(
+        Engine::new(
+            &store,
+            Config {
+                policy: wasn::engine::Policy::Paper,
+                ..Config::default()
+            },
+        )?,
+        true,
+    )?;
     let response = serde_json::to_value(resumed.handle_line("{\"op\":\"status\"}"))?;
     assert!(response["notice"].is_string(), "{response}");
     assert_eq!(validate(&root, "response", &response), Vec::<String>::new());

@@ -24,12 +24,20 @@ fn milk() -> Result<Store> {
 
 fn session(store: &Store) -> Result<Session<'_>> {
     let mut tick = 0u32;
-    Ok(
-        Session::new(Engine::new(store, Config::default())?, true)?.with_clock(move || {
-            tick += 1;
-            format!("2026-01-01T00:00:{:02}Z", tick % 60)
-        }),
-    )
+    Ok(Session::new(
+        Engine::new(
+            store,
+            Config {
+                policy: wasn::engine::Policy::Paper,
+                ..Config::default()
+            },
+        )?,
+        true,
+    )?
+    .with_clock(move || {
+        tick += 1;
+        format!("2026-01-01T00:00:{:02}Z", tick % 60)
+    }))
 }
 
 fn send(s: &mut Session<'_>, line: &Value) -> Response {

@@ -268,6 +268,10 @@ pub struct EngineArgs {
     /// Learning rate η of eq. (12).
     #[arg(long)]
     pub eta: Option<f64>,
+    /// The recommendation policy: robot (default: feasible actions only,
+    /// verified sightings) or paper (the published method).
+    #[arg(long, value_enum)]
+    pub policy: Option<PolicyArg>,
     /// A prefix requests may use, as NAME=IRI (repeatable).
     #[arg(long = "prefix", value_name = "NAME=IRI")]
     pub prefixes: Vec<String>,
@@ -296,6 +300,12 @@ impl EngineArgs {
         }
         if let Some(e) = self.eta {
             config.learning_rate = e;
+        }
+        if let Some(p) = self.policy {
+            config.policy = match p {
+                PolicyArg::Robot => wasn::engine::Policy::Robot,
+                PolicyArg::Paper => wasn::engine::Policy::Paper,
+            };
         }
         Ok(config)
     }
@@ -397,6 +407,15 @@ impl From<ProfileArg> for Profile {
             ProfileArg::JsonldOwl => Self::JsonldOwl,
         }
     }
+}
+
+/// Recommendation policies: the flag's face of `wasn::engine::Policy`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum PolicyArg {
+    /// What a robot can carry out (the default).
+    Robot,
+    /// The paper's method as published.
+    Paper,
 }
 
 /// Query result formats.

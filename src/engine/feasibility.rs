@@ -201,3 +201,60 @@ pub(super) fn scored(scores: Vec<(NamedNode, f32)>) -> Vec<Scored> {
         .map(|(node, activation)| Scored { node, activation })
         .collect()
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixture::{self, iri};
+    use super::*;
+
+    #[test]
+    fn what_is_in_view_and_where_to_see_the_rest() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (ep, _) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
+        let id = |s: &str| ep.bop.id(&iri(s)).expect("in the BoP");
+        let containers = ep.bop.containers(id("Node_1"));
+        // Seen from here, resting on what is seen from here, the room.
+        for here in ["Table_1", "Cup_1", "Room_1"] {
+            assert!(in_view(&ep, id(here), &containers), "{here}");
+        }
+        // Another room's table and what rests on it.
+        for there in ["Table_2", "Cup_2"] {
+            assert!(!in_view(&ep, id(there), &containers), "{there}");
+            assert_eq!(view_place(&ep, id(there)), Some(id("Node_2")), "{there}");
+        }
+    }
+
+    #[test]
+    fn the_ontologys_preconditions_block_what_a_robot_cannot_do() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (mut ep, _) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
+        let id = |ep: &Episode, s: &str| ep.bop.id(&iri(s)).expect("in the BoP");
+        let containers = ep.bop.containers(id(&ep, "Node_1"));
+        let check = |ep: &Episode, node: &str, action: oxigraph::model::NamedNodeRef<'_>| {
+            engine.blocked(ep, id(ep, node), &action.into_owned(), &containers)
+        };
+        assert_eq!(
+            check(&ep, "Table_1", omrkf::RECOGNIZE_OBJECT),
+            Some(Blocked::NotForClass)
+        );
+        assert_eq!(check(&ep, "Cup_1", omrkf::RECOGNIZE_OBJECT), None);
+        assert_eq!(
+            check(&ep, "Cup_2", omrkf::LOOK_AROUND),
+            Some(Blocked::NotInView)
+        );
+        assert_eq!(
+            check(&ep, "Node_2", omrkf::LOCALIZE),
+            Some(Blocked::PlaceKnown)
+        );
+        assert_eq!(
+            check(&ep, "Node_1", omrkf::GOTO),
+            Some(Blocked::NotElsewhere)
+        );
+        assert_eq!(check(&ep, "Node_2", omrkf::GOTO), None);
+        let node2 = id(&ep, "Node_2");
+        ep.exhausted.insert(node2);
+        assert_eq!(check(&ep, "Node_2", omrkf::GOTO), Some(Blocked::Exhausted));
+    }
+}

@@ -231,6 +231,11 @@ impl<'s> Engine<'s> {
         if ep.outcome.is_some() {
             return Err(EngineError::Finished);
         }
+        // A success reported without the goal declared: found where the
+        // robot last was.
+        if success && ep.found_at.is_none() {
+            ep.found_at = ep.location;
+        }
         let (report, updates) =
             acquisition::weight_updates(ep, success, self.config.learning_rate, self.config.policy);
         ep.outcome = Some(success);
@@ -382,9 +387,9 @@ mod tests {
     }
 
     #[test]
-    fn perceiving_the_goal_ends_the_episode_and_a_failed_call_changes_nothing() {
+    fn a_failed_call_changes_nothing_and_the_paper_declares_at_first_sight() {
         let store = fixture::store();
-        let mut engine = fixture::engine(&store, |_| {});
+        let mut engine = fixture::engine(&store, |c| c.policy = super::Policy::Paper);
         let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
         let before = (ep.bop.len(), ep.recommendations.len(), ep.done.len());
         let mut bad = fixture::observation("Node_2", &[]);
@@ -403,5 +408,37 @@ mod tests {
             again,
             Err(EngineError::Ended(Status::GoalReached))
         ));
+    }
+
+    #[test]
+    fn the_robot_verifies_a_sighting_of_the_goal_with_a_second_chance() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
+        let seen = fixture::observation("Node_2", &["Cup_2"]);
+        let step = engine.observe(&mut ep, &seen, "t1", None).expect("valid");
+        assert_eq!(step.status, Status::Searching);
+        let rec = step.recommendation.expect("a check");
+        assert_eq!(
+            (rec.action, rec.target),
+            (omrkf::RECOGNIZE_OBJECT.into_owned(), iri("Cup_2"))
+        );
+        // Missed once (a true sighting is missed now and then): checked again.
+        let missed = fixture::observation("Node_2", &[]);
+        let step = engine.observe(&mut ep, &missed, "t2", None).expect("valid");
+        let rec = step.recommendation.expect("a second check");
+        assert_eq!(rec.target, iri("Cup_2"));
+        let step = engine.observe(&mut ep, &seen, "t3", None).expect("valid");
+        assert_eq!(step.status, Status::GoalReached);
+        // A sighting not confirmed twice was a look-alike: the search goes on.
+        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
+        engine.observe(&mut ep, &seen, "t1", None).expect("valid");
+        engine.observe(&mut ep, &missed, "t2", None).expect("valid");
+        let step = engine.observe(&mut ep, &missed, "t3", None).expect("valid");
+        assert_eq!(step.status, Status::Searching);
+        assert!(
+            step.recommendation
+                .is_some_and(|r| r.target != iri("Cup_2"))
+        );
     }
 }
