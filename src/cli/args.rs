@@ -209,6 +209,16 @@ pub enum BenchCommand {
         #[arg(long)]
         edge_lists: Option<PathBuf>,
     },
+    /// The deliberation's chain: petgraph's visit traits on the engine's
+    /// CSR against a copy into petgraph's own CSR.
+    Chain {
+        /// Edge counts.
+        #[arg(long, value_delimiter = ',', default_value = "100000,1000000")]
+        edges: Vec<usize>,
+        /// Repetitions (the median is reported).
+        #[arg(long, default_value_t = 5)]
+        runs: usize,
+    },
     /// Improvisation cycles on on-disk stores of growing size.
     Cycle {
         /// World sizes in rooms (about 130 quads per room).

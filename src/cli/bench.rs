@@ -10,6 +10,26 @@ use std::path::{Path, PathBuf};
 pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
     use wasn::workload::bench;
     match what {
+        BenchCommand::Chain { edges, runs } => {
+            let mut t = table(&[
+                "edges",
+                "visit traits ms",
+                "petgraph Csr build ms",
+                "petgraph Csr query ms",
+                "copy (build + query) / traits",
+            ]);
+            for &e in edges {
+                let r = bench::chain_row(e, *runs);
+                t.add_row([
+                    r.edges.to_string(),
+                    format!("{:.2}", r.traits_ms),
+                    format!("{:.2}", r.copy_build_ms),
+                    format!("{:.2}", r.copy_query_ms),
+                    format!("{:.2}", (r.copy_build_ms + r.copy_query_ms) / r.traits_ms),
+                ]);
+            }
+            writeln!(out, "{t}")?;
+        }
         BenchCommand::Activation {
             edges,
             runs,

@@ -377,3 +377,59 @@ pub fn load_row(dir: &std::path::Path, rooms: usize) -> Result<LoadRow, Workload
         ratio: oxigraph_s / wasn_s,
     })
 }
+
+/// One row of the chain table: the deliberation's most reliable chain
+/// through petgraph's visit traits on the engine's own CSR, against
+/// petgraph's own `csr::Csr` built from the same edges.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ChainRow {
+    /// Directed edges.
+    pub edges: usize,
+    /// One chain query on the engine's CSR (no copy), milliseconds.
+    pub traits_ms: f64,
+    /// Building petgraph's `Csr` once, milliseconds.
+    pub copy_build_ms: f64,
+    /// One Dijkstra query on petgraph's `Csr`, milliseconds.
+    pub copy_query_ms: f64,
+}
+
+/// Times chain queries between far-apart nodes of a world graph of about
+/// `edges` edges, both ways.
+#[must_use]
+pub fn chain_row(edges: usize, runs: usize) -> ChainRow {
+    let (n, list) = world_graph(edges, 7);
+    let csr = Csr::from_edges(n, &list);
+    let (from, to) = (0u32, (n as u32).saturating_sub(1));
+    let traits = median(runs, || {
+        std::hint::black_box(crate::algo::path::most_reliable_chain(
+            &csr,
+            &[from],
+            to,
+            &[],
+        ));
+    });
+    // petgraph's CSR takes each pair once, sorted: the strongest weight,
+    // as the engine's snapshot keeps it.
+    let mut sorted = list.clone();
+    sorted.sort_by(|x, y| (x.0, x.1).cmp(&(y.0, y.1)).then(y.2.total_cmp(&x.2)));
+    sorted.dedup_by_key(|e| (e.0, e.1));
+    let mut copy = None;
+    let build = median(runs, || {
+        copy =
+            petgraph::csr::Csr::<(), f32, petgraph::Directed, u32>::from_sorted_edges(&sorted).ok();
+    });
+    let copy = copy.expect("the edges are sorted above");
+    let query = median(runs, || {
+        let cost = |e: petgraph::csr::EdgeReference<'_, f32, petgraph::Directed, u32>| {
+            0.1 - f64::from(e.weight().max(0.01)).ln()
+        };
+        std::hint::black_box(petgraph::algo::dijkstra(&copy, from, Some(to), cost));
+    });
+    let ms = |d: Duration| d.as_secs_f64() * 1e3;
+    ChainRow {
+        edges: list.len(),
+        traits_ms: ms(traits),
+        copy_build_ms: ms(build),
+        copy_query_ms: ms(query),
+    }
+}
