@@ -20,5 +20,8 @@ echo
 echo "== the weighted neighbours of Milk_1 (queries/neighbours.rq style, by hand)"
 "$wasn" --store "$store" query @examples/milk/neighbours.rq
 echo
-echo "== the paper's scenario: examples/milk/scenario.jsonl"
-"$wasn" --store "$store" replay examples/milk/scenario.jsonl
+echo "== the paper's scenario, as the paper's method runs it: examples/milk/scenario.jsonl"
+"$wasn" --store "$store" replay --policy paper examples/milk/scenario.jsonl
+echo
+echo "== the same under the engine's default policy (robot): the milk's sighting is checked before it is declared"
+"$wasn" --memory replay --load examples/milk/kb.ttl examples/milk/scenario.jsonl
