@@ -10,26 +10,7 @@ use std::path::{Path, PathBuf};
 pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
     use wasn::workload::bench;
     match what {
-        BenchCommand::Chain { edges, runs } => {
-            let mut t = table(&[
-                "edges",
-                "visit traits ms",
-                "petgraph Csr build ms",
-                "petgraph Csr query ms",
-                "copy (build + query) / traits",
-            ]);
-            for &e in edges {
-                let r = bench::chain_row(e, *runs);
-                t.add_row([
-                    r.edges.to_string(),
-                    format!("{:.2}", r.traits_ms),
-                    format!("{:.2}", r.copy_build_ms),
-                    format!("{:.2}", r.copy_query_ms),
-                    format!("{:.2}", (r.copy_build_ms + r.copy_query_ms) / r.traits_ms),
-                ]);
-            }
-            writeln!(out, "{t}")?;
-        }
+        BenchCommand::Chain { edges, runs } => chain(edges, *runs, out)?,
         BenchCommand::Activation {
             edges,
             runs,
@@ -288,4 +269,27 @@ fn tasks_table(rows: &[wasn::workload::tasks::Summary]) -> comfy_table::Table {
         ]);
     }
     t
+}
+
+/// `wasn bench chain`: the deliberation's chain, visit traits against a copy.
+fn chain(edges: &[usize], runs: usize, out: &mut dyn Write) -> Result<()> {
+    let mut t = table(&[
+        "edges",
+        "visit traits ms",
+        "petgraph Csr build ms",
+        "petgraph Csr query ms",
+        "copy (build + query) / traits",
+    ]);
+    for &e in edges {
+        let r = wasn::workload::bench::chain_row(e, runs);
+        t.add_row([
+            r.edges.to_string(),
+            format!("{:.2}", r.traits_ms),
+            format!("{:.2}", r.copy_build_ms),
+            format!("{:.2}", r.copy_query_ms),
+            format!("{:.2}", (r.copy_build_ms + r.copy_query_ms) / r.traits_ms),
+        ]);
+    }
+    writeln!(out, "{t}")?;
+    Ok(())
 }
