@@ -5,7 +5,7 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use wasn::algo::activation::{Csr, Params, Source};
-use wasn::workload::bench::{petgraph_spread, random_graph, to_petgraph, world_graph};
+use wasn::workload::bench::{bench_graph, petgraph_spread, to_petgraph};
 
 fn sizes() -> Vec<usize> {
     let mut s = vec![100_000, 1_000_000];
@@ -20,11 +20,7 @@ fn pass(c: &mut Criterion) {
         let mut group = c.benchmark_group(format!("pass/{graph}"));
         group.sample_size(20);
         for edges in sizes() {
-            let (n, list) = if graph == "world" {
-                world_graph(edges, 7)
-            } else {
-                random_graph(edges, 7)
-            };
+            let (n, list) = bench_graph(graph, edges);
             let csr = Csr::from_edges(n, &list);
             let output: Vec<f32> = (0..n).map(|i| (i % 7) as f32 / 7.0).collect();
             let mut next = vec![0f32; n];

@@ -143,14 +143,21 @@ pub struct ActivationRow {
     pub waves10_wta_ms: f64,
 }
 
-/// Measures one full activation pass and a 10-wave spread with WTA.
+/// The benchmark graph `graph` (`world`, else random) of about `edges`
+/// edges, seed 7: the same graphs in `wasn bench` and `benches/`.
 #[must_use]
-pub fn activation_row(graph: &'static str, edges: usize, runs: usize) -> ActivationRow {
-    let (n, list) = if graph == "world" {
+pub fn bench_graph(graph: &str, edges: usize) -> (usize, Vec<(u32, u32, f32)>) {
+    if graph == "world" {
         world_graph(edges, 7)
     } else {
         random_graph(edges, 7)
-    };
+    }
+}
+
+/// Measures one full activation pass and a 10-wave spread with WTA.
+#[must_use]
+pub fn activation_row(graph: &'static str, edges: usize, runs: usize) -> ActivationRow {
+    let (n, list) = bench_graph(graph, edges);
     let csr = Csr::from_edges(n, &list);
     let output: Vec<f32> = (0..n).map(|i| (i % 7) as f32 / 7.0).collect();
     let mut next = vec![0f32; n];
