@@ -37,7 +37,25 @@ impl Engine<'_> {
             .location
             .map(|l| ep.bop.containers(l))
             .unwrap_or_default();
-        let csr = ep.bop.csr(&containers);
+        let muted: Vec<NodeId> =
+            if self.config.policy == Policy::Robot && recorded_place_searched(ep) {
+                // Once the goal's recorded place is searched, its room carries
+                // activation even with the robot in it: the furniture around
+                // the recorded place is where a moved object most often is.
+                let goal_rooms: Vec<NodeId> = ep
+                    .bop
+                    .edges_of(ep.goal_id)
+                    .flat_map(|(_, o)| ep.bop.containers(o))
+                    .collect();
+                containers
+                    .iter()
+                    .copied()
+                    .filter(|c| !goal_rooms.contains(c))
+                    .collect()
+            } else {
+                containers.clone()
+            };
+        let csr = ep.bop.csr(&muted);
         let act = self.activate(ep, &csr);
         ep.last_output.clone_from(&act.output);
         let order = ep.bop.live_by_iri();
@@ -259,4 +277,15 @@ pub(super) struct Choice {
     pub(super) action: NamedNode,
     pub(super) scores: Vec<Scored>,
     pub(super) reason: String,
+}
+
+/// Whether a place the goal is recorded near (itself, or through what it
+/// rests on) has been searched without it.
+fn recorded_place_searched(ep: &Episode) -> bool {
+    ep.bop.edges_of(ep.goal_id).any(|(_, o)| {
+        ep.exhausted.contains(&o)
+            || ep.bop.edges_of(o).any(|(e, p)| {
+                e.from == o && e.predicate == crate::vocab::omrkf::NEAR && ep.exhausted.contains(&p)
+            })
+    })
 }
