@@ -47,14 +47,22 @@ pub enum Command {
         /// Output format of SELECT and ASK results.
         #[arg(long, value_enum, default_value_t = ResultFormat::Table)]
         format: ResultFormat,
-        /// Query the union of all graphs (episode graphs included).
+        /// Query the union of all graphs (episode graphs included); refused
+        /// with a query that names its own dataset (FROM, FROM NAMED).
         #[arg(long)]
         union: bool,
+        /// Cancel the query after this many seconds (exit 2).
+        #[arg(long, value_name = "SECONDS", value_parser = clap::value_parser!(u64).range(1..))]
+        timeout: Option<u64>,
     },
     /// Run a SPARQL 1.2 update (text, or @FILE) atomically.
     Update {
         /// The update, or @FILE.
         update: String,
+        /// Cancel the update after this many seconds and roll it back
+        /// (exit 2).
+        #[arg(long, value_name = "SECONDS", value_parser = clap::value_parser!(u64).range(1..))]
+        timeout: Option<u64>,
     },
     /// Write the store; annotations and reifiers are preserved.
     Export {

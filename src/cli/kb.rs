@@ -11,13 +11,48 @@ use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsSerializer};
 use std::io::{IsTerminal, Read, Write};
 use std::path::{Path, PathBuf};
 use wasn::rdf_io::profile::Profile;
-use wasn::store::{ExportFormat, LoadSource, Severity, Store, format_from_path};
+use wasn::store::{Deadline, ExportFormat, LoadSource, Severity, Store, format_from_path};
 use wasn::vocab::compact;
 
-/// `wasn update`: one atomic SPARQL Update.
-pub fn update(store: &Store, text: &str, out: &mut dyn Write) -> Result<bool> {
+/// `wasn query`: a SPARQL query, its results written as they come,
+/// cancelled after `timeout` seconds.
+pub fn query(
+    store: &Store,
+    text: &str,
+    union: bool,
+    timeout: Option<u64>,
+    format: ResultFormat,
+    out: &mut dyn Write,
+) -> Result<bool> {
+    let deadline = deadline(timeout)?;
+    let written = store
+        .query_within(text, union, deadline.as_ref())
+        .map_err(anyhow::Error::from)
+        .and_then(|results| write_results(results, format, out));
+    match (written, &deadline) {
+        // The rows are lazy: past the deadline, the next one fails.
+        (Err(_), Some(d)) if d.expired() => Err(d.cancelled().into()),
+        (written, _) => written.map(|()| true),
+    }
+}
+
+fn deadline(timeout: Option<u64>) -> Result<Option<Deadline>> {
+    Ok(timeout
+        .map(|s| Deadline::start(std::time::Duration::from_secs(s)))
+        .transpose()?)
+}
+
+/// `wasn update`: one atomic SPARQL Update, rolled back after `timeout`
+/// seconds.
+pub fn update(
+    store: &Store,
+    text: &str,
+    timeout: Option<u64>,
+    out: &mut dyn Write,
+) -> Result<bool> {
+    let deadline = deadline(timeout)?;
     let before = store.len()?;
-    store.update(text)?;
+    store.update_within(text, deadline.as_ref())?;
     let after = store.len()?;
     writeln!(out, "update applied: {before} → {after} quads")?;
     Ok(true)

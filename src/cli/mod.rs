@@ -89,12 +89,11 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             query,
             format,
             union,
-        } => {
-            let results = store.query(&text_or_file(&query)?, union)?;
-            kb::write_results(results, format, out)?;
-            Ok(true)
+            timeout,
+        } => kb::query(&store, &text_or_file(&query)?, union, timeout, format, out),
+        Command::Update { update, timeout } => {
+            kb::update(&store, &text_or_file(&update)?, timeout, out)
         }
-        Command::Update { update } => kb::update(&store, &text_or_file(&update)?, out),
         Command::Export {
             format,
             output,

@@ -35,15 +35,39 @@ pub enum StoreError {
     #[error("storage error")]
     Storage(#[from] StorageError),
     /// A SPARQL query or update that does not parse; the message starts
-    /// with the position (`error at LINE:COLUMN`).
-    #[error("invalid SPARQL: {}", shorten_syntax(.0))]
-    Syntax(SparqlSyntaxError),
+    /// with the position (`error at LINE:COLUMN`) and ends with the likely
+    /// fix when one is cheap to tell.
+    #[error("invalid SPARQL: {}{}", shorten_syntax(.syntax), hint.as_ref().map(|h| format!("; {h}")).unwrap_or_default())]
+    Syntax {
+        /// The parser's error.
+        syntax: SparqlSyntaxError,
+        /// The likely fix ("this is an update; use `wasn update`").
+        hint: Option<String>,
+    },
+    /// A query stopped by its [`Deadline`](super::Deadline).
+    #[error("query cancelled after {seconds} s")]
+    QueryCancelled {
+        /// The limit, in seconds.
+        seconds: f64,
+    },
+    /// An update stopped by its [`Deadline`](super::Deadline) and rolled
+    /// back.
+    #[error("update cancelled after {seconds} s, the store is unchanged")]
+    UpdateCancelled {
+        /// The limit, in seconds.
+        seconds: f64,
+    },
     /// A query that failed to evaluate.
     #[error("query evaluation failed")]
     Query(#[from] QueryEvaluationError),
     /// An update that failed to evaluate.
     #[error("update failed")]
     Update(#[from] UpdateEvaluationError),
+    /// `--union` together with a query that has `FROM` or `FROM NAMED`.
+    #[error(
+        "the query names its dataset with FROM / FROM NAMED, which --union would override: drop --union, or drop FROM to query every graph"
+    )]
+    UnionWithFrom,
     /// A file could not be read or written.
     #[error("{path}: {source}")]
     Io {
@@ -94,7 +118,10 @@ pub enum StoreError {
 
 impl From<SparqlSyntaxError> for StoreError {
     fn from(e: SparqlSyntaxError) -> Self {
-        Self::Syntax(e)
+        Self::Syntax {
+            syntax: e,
+            hint: None,
+        }
     }
 }
 

@@ -8,6 +8,8 @@
 //! [`ExportFormat`].
 
 use super::depth::{self, Language};
+use super::hint::{Expected, hint};
+use super::limit::Deadline;
 use super::queries::{PREFIXES, evaluator};
 use super::{ONTOLOGY_GRAPH, Store, StoreError};
 use oxigraph::io::{RdfFormat, RdfSerializer};
@@ -87,42 +89,100 @@ impl FromStr for ExportFormat {
 }
 
 impl Store {
-    /// Runs a user's SPARQL query. The default graph is the knowledge base
-    /// plus the ontology graph, or every graph with `union`.
+    /// Runs a user's SPARQL query without a time limit; see
+    /// [`Store::query_within`].
     ///
     /// # Errors
-    /// Syntax errors carry the position.
+    /// As [`Store::query_within`].
     pub fn query(&self, text: &str, union: bool) -> Result<QueryResults<'static>, StoreError> {
+        self.query_within(text, union, None)
+    }
+
+    /// Runs a user's SPARQL query, cancelled at `deadline`: the results are
+    /// lazy, and a row asked for past the deadline is an error (which
+    /// [`Deadline::cancelled`] names). The dataset is the query's own when
+    /// it has `FROM` or `FROM NAMED`; otherwise the default graph is the
+    /// knowledge base plus the ontology graph, or every graph with `union`
+    /// (refused together with `FROM`: the two say different things).
+    ///
+    /// # Errors
+    /// Syntax errors carry the position and a hint; `union` with `FROM` is
+    /// [`StoreError::UnionWithFrom`].
+    pub fn query_within(
+        &self,
+        text: &str,
+        union: bool,
+        deadline: Option<&Deadline>,
+    ) -> Result<QueryResults<'static>, StoreError> {
         depth::check(text.as_bytes(), Language::Sparql)?;
-        let mut prepared = evaluator().parse_query(text)?;
-        if union {
-            prepared.dataset_mut().set_default_graph_as_union();
-        } else {
-            prepared.dataset_mut().set_default_graph(vec![
+        let mut evaluator = evaluator();
+        if let Some(deadline) = deadline {
+            evaluator = evaluator.with_cancellation_token(deadline.token());
+        }
+        let mut prepared = evaluator
+            .parse_query(text)
+            .map_err(|e| syntax(e, text, Expected::Query))?;
+        let own_dataset = !prepared.dataset().is_default_dataset();
+        match (own_dataset, union) {
+            (true, true) => return Err(StoreError::UnionWithFrom),
+            // FROM / FROM NAMED: oxigraph evaluates the query's dataset.
+            (true, false) => {}
+            (false, true) => prepared.dataset_mut().set_default_graph_as_union(),
+            (false, false) => prepared.dataset_mut().set_default_graph(vec![
                 GraphName::DefaultGraph,
                 ONTOLOGY_GRAPH.into_owned().into(),
-            ]);
+            ]),
         }
-        Ok(prepared.on_store(&self.inner).execute()?)
+        prepared
+            .on_store(&self.inner)
+            .execute()
+            .map_err(|e| cancelled_or(deadline, e.into()))
+    }
+
+    /// Runs a SPARQL update without a time limit; see
+    /// [`Store::update_within`].
+    ///
+    /// # Errors
+    /// As [`Store::update_within`].
+    pub fn update(&self, text: &str) -> Result<(), StoreError> {
+        self.update_within(text, None)
     }
 
     /// Runs a SPARQL update atomically, refused when it would leave a
-    /// weight that breaks a rule.
+    /// weight that breaks a rule, and rolled back when `deadline` passes
+    /// before it commits (oxigraph checks the deadline while it evaluates
+    /// a `WHERE`; see [`Deadline`]).
     ///
     /// # Errors
-    /// Syntax errors carry the position; a failing or refused update
-    /// changes nothing.
+    /// Syntax errors carry the position and a hint; a failing, refused or
+    /// cancelled update changes nothing.
     ///
     /// # Complexity
     /// The update, then O(weights) lookups to check every weight.
-    pub fn update(&self, text: &str) -> Result<(), StoreError> {
+    pub fn update_within(&self, text: &str, deadline: Option<&Deadline>) -> Result<(), StoreError> {
         depth::check(text.as_bytes(), Language::Sparql)?;
-        let update = evaluator().parse_update(text)?;
+        let mut evaluator = evaluator();
+        if let Some(deadline) = deadline {
+            evaluator = evaluator.with_cancellation_token(deadline.token());
+        }
+        let update = evaluator
+            .parse_update(text)
+            .map_err(|e| syntax(e, text, Expected::Update))?;
         // In a transaction, so that an update leaving a weight that breaks
         // a rule (1.7, "abc", a second weight on a reifier) is undone.
         let mut transaction = self.inner.start_transaction()?;
-        update.on_transaction(&mut transaction).execute()?;
+        update
+            .on_transaction(&mut transaction)
+            .execute()
+            .map_err(|e| match deadline {
+                Some(d) if d.expired() => d.cancelled_update(),
+                _ => e.into(),
+            })?;
         super::check_all_in(&transaction)?;
+        if let Some(deadline) = deadline.filter(|d| d.expired()) {
+            // Dropping the transaction rolls it back.
+            return Err(deadline.cancelled_update());
+        }
         transaction.commit()?;
         Ok(())
     }
@@ -177,6 +237,23 @@ impl Store {
     }
 }
 
+/// A syntax error with the likely fix.
+fn syntax(e: oxigraph::sparql::SparqlSyntaxError, text: &str, expected: Expected) -> StoreError {
+    StoreError::Syntax {
+        syntax: e,
+        hint: hint(text, expected),
+    }
+}
+
+/// A query's evaluation error, or the cancellation it is once `deadline`
+/// passed.
+fn cancelled_or(deadline: Option<&Deadline>, e: StoreError) -> StoreError {
+    match deadline {
+        Some(deadline) if deadline.expired() => deadline.cancelled(),
+        _ => e,
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -187,6 +264,64 @@ mod tests {
             assert_eq!(f.name().parse::<ExportFormat>(), Ok(f));
         }
         assert!("rdfxml".parse::<ExportFormat>().is_err());
+    }
+
+    fn count(store: &Store, query: &str, union: bool) -> Result<usize, StoreError> {
+        match store.query(query, union)? {
+            QueryResults::Solutions(rows) => Ok(rows.collect::<Result<Vec<_>, _>>()?.len()),
+            _ => Err(StoreError::UnionWithFrom),
+        }
+    }
+
+    #[test]
+    fn from_and_from_named_are_honoured_and_refused_with_union() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        store.update(
+            "INSERT DATA { <http://e/kb> <http://e/p> 1 . \
+             GRAPH <http://e/g> { <http://e/a> <http://e/p> 2 . <http://e/b> <http://e/p> 3 } }",
+        )?;
+        let all = "SELECT * WHERE { ?s <http://e/p> ?o }";
+        assert_eq!(count(&store, all, false)?, 1, "the knowledge base");
+        assert_eq!(count(&store, all, true)?, 3, "every graph");
+        let from = "SELECT * FROM <http://e/g> WHERE { ?s <http://e/p> ?o }";
+        assert_eq!(count(&store, from, false)?, 2, "the graph FROM names");
+        let named = "SELECT * FROM NAMED <http://e/g> WHERE { GRAPH ?g { ?s ?p ?o } }";
+        assert_eq!(count(&store, named, false)?, 2);
+        let refused = store.query(from, true).err().map(|e| e.to_string());
+        assert!(
+            refused
+                .as_deref()
+                .is_some_and(|m| m.contains("drop --union")),
+            "{refused:?}"
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn a_passed_deadline_cancels_a_query_and_rolls_an_update_back() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let deadline = Deadline::start(std::time::Duration::from_millis(1))?;
+        while !deadline.expired() {
+            std::thread::yield_now();
+        }
+        let before = store.canonical_dump()?;
+        let e = store.update_within(
+            "INSERT { <http://e/a> <http://e/p> ?o } WHERE { ?s ?p ?o }",
+            Some(&deadline),
+        );
+        assert!(
+            matches!(e, Err(StoreError::UpdateCancelled { .. })),
+            "{e:?}"
+        );
+        assert_eq!(store.canonical_dump()?, before);
+        let rows = store.query_within("SELECT * WHERE { ?s ?p ?o }", false, Some(&deadline));
+        let cancelled = match rows {
+            Err(StoreError::QueryCancelled { .. }) => true,
+            Ok(QueryResults::Solutions(mut rows)) => rows.next().is_some_and(|r| r.is_err()),
+            _ => false,
+        };
+        assert!(cancelled);
+        Ok(())
     }
 
     #[test]

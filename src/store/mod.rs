@@ -23,7 +23,9 @@ pub mod depth;
 mod episodes;
 mod error;
 mod export;
+mod hint;
 mod inspect;
+mod limit;
 mod load;
 mod queries;
 mod read;
@@ -33,6 +35,7 @@ pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary};
 pub use error::{LoadError, StoreError};
 pub use export::{ExportFormat, UnknownExportFormat};
 pub use inspect::{Problem, Severity, Stats};
+pub use limit::Deadline;
 pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, parse_slice};
 pub use queries::Query;
 pub use read::NodeFacts;
@@ -86,6 +89,7 @@ impl Store {
                 }
             }
         })?;
+        remove_staged_bulk_files(&path)?;
         Self::init(inner)
     }
 
@@ -304,9 +308,54 @@ pub(crate) fn check_all_in(t: &Transaction<'_>) -> Result<(), StoreError> {
     check_in(t, &touched)
 }
 
+/// Removes the `bulk-<random>.sst` files a killed bulk load left in the
+/// store directory. oxigraph's bulk loader writes them there
+/// (`rocksdb_wrapper.rs`, `new_sst_file`) and removes them itself after
+/// ingesting them or on an error (`rocksdb.rs`, `FileBulkLoader`), but a
+/// kill skips both, so they stayed forever (5 killed loads left 75 MB).
+/// Safe once the store is open: the open holds RocksDB's lock, so no other
+/// process is staging files, and RocksDB ingests a file by copying it under
+/// its own numbered name (`move_files` is off), so no `bulk-*` name is ever
+/// part of the database.
+fn remove_staged_bulk_files(path: &Path) -> Result<(), StoreError> {
+    let io = |source: std::io::Error| StoreError::Io {
+        path: path.display().to_string(),
+        source,
+    };
+    for entry in std::fs::read_dir(path).map_err(io)? {
+        let entry = entry.map_err(io)?;
+        let name = entry.file_name();
+        let name = name.to_string_lossy();
+        if name.starts_with("bulk-") && name.ends_with(".sst") {
+            std::fs::remove_file(entry.path()).map_err(io)?;
+        }
+    }
+    Ok(())
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn open_removes_the_files_a_killed_bulk_load_staged() -> Result<(), StoreError> {
+        let dir = tempfile::tempdir().map_err(|source| StoreError::Io {
+            path: "tempdir".into(),
+            source,
+        })?;
+        let path = dir.path().join("store");
+        drop(Store::open(&path)?);
+        let io = |source| StoreError::Io {
+            path: "fixture".into(),
+            source,
+        };
+        std::fs::write(path.join("bulk-1234.sst"), b"staged").map_err(io)?;
+        std::fs::write(path.join("bulk-notes.txt"), b"kept").map_err(io)?;
+        drop(Store::open(&path)?);
+        assert!(!path.join("bulk-1234.sst").exists());
+        assert!(path.join("bulk-notes.txt").exists(), "only bulk-*.sst goes");
+        Ok(())
+    }
 
     #[test]
     fn a_new_store_holds_the_ontology_and_nothing_else() -> Result<(), StoreError> {
