@@ -89,7 +89,7 @@ impl Store {
                 }
             }
         })?;
-        remove_staged_bulk_files(&path)?;
+        remove_files_a_kill_left(&path)?;
         Self::init(inner)
     }
 
@@ -317,7 +317,13 @@ pub(crate) fn check_all_in(t: &Transaction<'_>) -> Result<(), StoreError> {
 /// process is staging files, and RocksDB ingests a file by copying it under
 /// its own numbered name (`move_files` is off), so no `bulk-*` name is ever
 /// part of the database.
-fn remove_staged_bulk_files(path: &Path) -> Result<(), StoreError> {
+///
+/// Also the `OPTIONS-<n>.dbtmp` a kill during RocksDB's own open leaves
+/// (`tests/crash.rs` found one; RocksDB does not remove it at the next
+/// open). RocksDB writes options files only while opening and creating
+/// column families, which oxigraph does only at open, so once the open has
+/// returned none is in flight.
+fn remove_files_a_kill_left(path: &Path) -> Result<(), StoreError> {
     let io = |source: std::io::Error| StoreError::Io {
         path: path.display().to_string(),
         source,
@@ -326,7 +332,9 @@ fn remove_staged_bulk_files(path: &Path) -> Result<(), StoreError> {
         let entry = entry.map_err(io)?;
         let name = entry.file_name();
         let name = name.to_string_lossy();
-        if name.starts_with("bulk-") && name.ends_with(".sst") {
+        let staged = name.starts_with("bulk-") && name.ends_with(".sst");
+        let options = name.starts_with("OPTIONS-") && name.ends_with(".dbtmp");
+        if staged || options {
             std::fs::remove_file(entry.path()).map_err(io)?;
         }
     }
@@ -350,9 +358,11 @@ mod tests {
             source,
         };
         std::fs::write(path.join("bulk-1234.sst"), b"staged").map_err(io)?;
+        std::fs::write(path.join("OPTIONS-000099.dbtmp"), b"half").map_err(io)?;
         std::fs::write(path.join("bulk-notes.txt"), b"kept").map_err(io)?;
         drop(Store::open(&path)?);
         assert!(!path.join("bulk-1234.sst").exists());
+        assert!(!path.join("OPTIONS-000099.dbtmp").exists());
         assert!(path.join("bulk-notes.txt").exists(), "only bulk-*.sst goes");
         Ok(())
     }
