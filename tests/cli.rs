@@ -756,7 +756,7 @@ fn episodes_are_listed_shown_abandoned_and_never_lock_a_session_out() -> Result 
     wasn(&store)
         .args([
             "update",
-            "DELETE WHERE { <http://example.org/home#Waffle_1> ?p ?o }",
+            "DELETE WHERE { <http://example.org/home#Milk_1> ?p ?o }",
         ])
         .assert()
         .success();
@@ -764,7 +764,7 @@ fn episodes_are_listed_shown_abandoned_and_never_lock_a_session_out() -> Result 
     assert_eq!(lines[0]["status"], "idle");
     let notice = lines[0]["notice"].as_str().unwrap_or("");
     assert!(
-        notice.contains("was abandoned") && notice.contains("Waffle_1"),
+        notice.contains("was abandoned") && notice.contains("Milk_1"),
         "{notice}"
     );
     let list = wasn(&store).args(["episodes", "list", "--json"]).output()?;

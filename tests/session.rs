@@ -73,9 +73,10 @@ fn check_abandoned_after(damage: &str, cause: &str) -> Result {
     let reason = summary.reason.unwrap_or_default();
     assert!(reason.contains(cause), "{reason}");
     assert!(store.active_episodes()?.is_empty());
+    // A new goal, on what the KB still knows.
     let first = send(
         &mut s,
-        &json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1")}),
+        &json!({"op":"goal","target":h("Coffee_1"),"at":h("Node_1")}),
     );
     assert_eq!(first.status, Status::Searching, "{:?}", first.error);
     let notice = first.notice.unwrap_or_default();
@@ -92,8 +93,10 @@ fn check_abandoned_after(damage: &str, cause: &str) -> Result {
 #[test]
 fn an_episode_whose_kb_changed_is_abandoned_and_the_session_goes_on() -> Result {
     check_abandoned_after(
-        "DELETE WHERE { <http://example.org/home#Coffee_1> ?p ?o }",
-        "unknown IRI <http://example.org/home#Coffee_1>",
+        // The goal itself gone (an unknown recognised object would only be
+        // an unmatched input, issue #12).
+        "DELETE WHERE { <http://example.org/home#Milk_1> ?p ?o }",
+        "unknown IRI <http://example.org/home#Milk_1>",
     )
 }
 

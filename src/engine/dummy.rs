@@ -142,15 +142,21 @@ impl Engine<'_> {
         time: &str,
     ) -> Result<Grounding, EngineError> {
         let dummy = ep.dummies[i].clone();
-        let target = match &individual {
-            Some(x) => self.add_node(ep, x)?.expect("validated COS node"),
+        let known = match &individual {
+            Some(x) => self.add_node(ep, x)?,
+            None => None,
+        };
+        // An anonymous feature set, or an individual the KB does not know:
+        // the dummy itself becomes the new object.
+        let target = match known {
+            Some(id) => id,
             None => {
                 ep.bop.node_mut(dummy.node).dummy = false;
                 dummy.node
             }
         };
         ep.bop.node_mut(dummy.input_node).removed = true;
-        if individual.is_some() {
+        if known.is_some() {
             ep.bop.node_mut(dummy.node).removed = true;
         }
         // Where it was seen: the robot's place, else the winner the dummy

@@ -110,7 +110,10 @@ impl Engine<'_> {
         }
         let limit = self.config.growth_limit;
         if !self.config.dummies {
-            let id = self.add_node(ep, x)?.expect("validated COS node");
+            let Some(id) = self.add_node(ep, x)? else {
+                // Unknown to the KB: nothing to take at face value.
+                return Ok(Grounding::unmatched(label, Via::Unmatched, limit));
+            };
             self.expand(ep, id)?;
             mark_input(ep, &label, id, 1.0);
             return Ok(Grounding::matched(
@@ -121,7 +124,10 @@ impl Engine<'_> {
                 limit,
             ));
         }
-        let class = self.kb.info(x)?.class;
+        let class = match self.kb.info(x)?.class {
+            c if c.is_cos() => c,
+            _ => NodeClass::Object, // unknown to the KB: a new object, or none
+        };
         self.make_dummy(ep, DummyInput::Named(x.clone()), class, time, new_dummies)?;
         Ok(Grounding::unmatched(label, Via::Dummy, limit))
     }

@@ -108,9 +108,18 @@ impl<'s> Engine<'s> {
         self.kb.store
     }
 
+    /// The robot's place must be a known COS individual; a recognised
+    /// individual the KB does not know is an unmatched input (a false
+    /// positive, or something new), not an error — but a known IRI that is
+    /// no COS individual (a class, an action) is.
     fn validate_observation(&mut self, obs: &Observation) -> Result<(), EngineError> {
-        for o in obs.at.iter().chain(&obs.objects) {
-            self.kb.require_cos(o)?;
+        if let Some(at) = &obs.at {
+            self.kb.require_cos(at)?;
+        }
+        for o in &obs.objects {
+            if self.kb.store.exists(o)? {
+                self.kb.require_cos(o)?;
+            }
         }
         Ok(())
     }
@@ -366,7 +375,7 @@ impl<'s> Engine<'s> {
 #[cfg(test)]
 mod tests {
     use super::fixture::{self, iri};
-    use super::{EngineError, Status};
+    use super::{EngineError, Status, Via};
     use crate::vocab::omrkf;
 
     #[test]
@@ -393,7 +402,7 @@ mod tests {
         let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
         let before = (ep.bop.len(), ep.recommendations.len(), ep.done.len());
         let mut bad = fixture::observation("Node_2", &[]);
-        bad.objects.push(iri("Nowhere"));
+        bad.at = Some(iri("Nowhere"));
         assert!(engine.observe(&mut ep, &bad, "t1", None).is_err());
         assert_eq!(
             before,
@@ -440,5 +449,26 @@ mod tests {
             step.recommendation
                 .is_some_and(|r| r.target != iri("Cup_2"))
         );
+    }
+
+    #[test]
+    fn an_object_the_kb_does_not_know_is_an_unmatched_input() {
+        let store = fixture::store();
+        for dummies in [true, false] {
+            let mut engine = fixture::engine(&store, |c| c.dummies = dummies);
+            let (mut ep, _) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
+            let mut seen = fixture::observation("Node_1", &[]);
+            seen.objects.push(iri("Stranger"));
+            let step = engine
+                .observe(&mut ep, &seen, "t1", None)
+                .expect("not an error");
+            let via = step.explanation.grounding[0].via;
+            assert_eq!(via, if dummies { Via::Dummy } else { Via::Unmatched });
+            // Seen again, the stranger becomes a new object of the BoP.
+            let step = engine
+                .observe(&mut ep, &seen, "t2", None)
+                .expect("not an error");
+            assert_eq!(step.status, Status::Searching);
+        }
     }
 }
