@@ -37,24 +37,7 @@ impl Engine<'_> {
             .location
             .map(|l| ep.bop.containers(l))
             .unwrap_or_default();
-        let muted: Vec<NodeId> =
-            if self.config.policy == Policy::Robot && recorded_place_searched(ep) {
-                // Once the goal's recorded place is searched, its room carries
-                // activation even with the robot in it: the furniture around
-                // the recorded place is where a moved object most often is.
-                let goal_rooms: Vec<NodeId> = ep
-                    .bop
-                    .edges_of(ep.goal_id)
-                    .flat_map(|(_, o)| ep.bop.containers(o))
-                    .collect();
-                containers
-                    .iter()
-                    .copied()
-                    .filter(|c| !goal_rooms.contains(c))
-                    .collect()
-            } else {
-                containers.clone()
-            };
+        let muted = self.muted(ep, &containers);
         let csr = ep.bop.csr(&muted);
         let act = self.activate(ep, &csr);
         ep.last_output.clone_from(&act.output);
@@ -277,6 +260,28 @@ pub(super) struct Choice {
     pub(super) action: NamedNode,
     pub(super) scores: Vec<Scored>,
     pub(super) reason: String,
+}
+
+impl Engine<'_> {
+    /// The nodes that carry no activation this cycle: what contains the
+    /// robot's place; under the robot policy, once the goal's recorded
+    /// place is searched, not the goal's own room — a moved object is most
+    /// often elsewhere in the same room.
+    fn muted(&self, ep: &Episode, containers: &[NodeId]) -> Vec<NodeId> {
+        if self.config.policy != Policy::Robot || !recorded_place_searched(ep) {
+            return containers.to_vec();
+        }
+        let goal_rooms: Vec<NodeId> = ep
+            .bop
+            .edges_of(ep.goal_id)
+            .flat_map(|(_, o)| ep.bop.containers(o))
+            .collect();
+        containers
+            .iter()
+            .copied()
+            .filter(|c| !goal_rooms.contains(c))
+            .collect()
+    }
 }
 
 /// Whether a place the goal is recorded near (itself, or through what it
