@@ -17,6 +17,16 @@ fn milk() -> PathBuf {
     Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl")
 }
 
+/// A fresh store in a temporary directory, loaded with the paper's KB (the
+/// directory lives as long as the returned guard).
+fn milk_store()
+-> std::result::Result<(tempfile::TempDir, std::path::PathBuf), Box<dyn std::error::Error>> {
+    let dir = tempfile::tempdir()?;
+    let store = dir.path().join("s");
+    wasn(&store).arg("load").arg(milk()).assert().success();
+    Ok((dir, store))
+}
+
 fn wasn(store: &Path) -> Command {
     let mut c = Command::cargo_bin("wasn").expect("binary built");
     c.arg("--store").arg(store).env_remove("WASN_STORE");
@@ -105,9 +115,7 @@ fn format_flag_overrides_the_extension() -> Result {
 
 #[test]
 fn query_in_every_result_format() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (dir, store) = milk_store()?;
     let q = "PREFIX ex: <http://example.org/home#>
         SELECT ?o ?w WHERE { ex:Milk_1 omrkf:right ?o {| wasn:weight ?w |} }";
     wasn(&store)
@@ -171,9 +179,7 @@ fn query_in_every_result_format() -> Result {
 
 #[test]
 fn update_is_applied_and_a_broken_one_changes_nothing() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (_dir, store) = milk_store()?;
     wasn(&store)
         .args([
             "update",
@@ -273,9 +279,7 @@ fn export_round_trips_through_every_format() -> Result {
 
 #[test]
 fn malformed_turtle_names_file_line_and_column_and_changes_nothing() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (_dir, store) = milk_store()?;
     let before = dump(&store);
     let bad = fixture("errors/syntax.ttl");
     wasn(&store)
@@ -295,9 +299,7 @@ fn malformed_turtle_names_file_line_and_column_and_changes_nothing() -> Result {
 
 #[test]
 fn weights_outside_the_unit_interval_are_refused() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (_dir, store) = milk_store()?;
     let before = dump(&store);
     for (file, shown) in [
         ("errors/weight_high.ttl", "1.5"),
@@ -359,9 +361,7 @@ fn validate_accepts_the_example_and_reports_a_bad_kb() -> Result {
 
 #[test]
 fn stats_counts_classes_predicates_and_weights() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (_dir, store) = milk_store()?;
     let out = wasn(&store).args(["stats", "--json"]).output()?;
     let v: serde_json::Value = serde_json::from_slice(&out.stdout)?;
     let classes = v["classes"].as_array().unwrap();
@@ -384,9 +384,7 @@ fn stats_counts_classes_predicates_and_weights() -> Result {
 
 #[test]
 fn a_store_held_by_another_process_gives_a_clear_error() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (_dir, store) = milk_store()?;
     // A session holds the store while it waits on stdin.
     let mut holder = std::process::Command::new(assert_cmd::cargo::cargo_bin("wasn"))
         .arg("--store")
@@ -570,9 +568,7 @@ fn replay_prints_the_transcript_of_the_paper_scenario() -> Result {
 
 #[test]
 fn session_speaks_json_lines_and_survives_bad_lines() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (_dir, store) = milk_store()?;
     let input = "{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\"}\n\
                  {oops\n\
                  {\"op\":\"observe\",\"at\":\"ex:Node_2\",\"objects\":[\"ex:Milk_1\"]}\n\
@@ -612,9 +608,7 @@ fn session_speaks_json_lines_and_survives_bad_lines() -> Result {
 
 #[test]
 fn recommend_answers_once_and_rejects_unknown_iris() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (_dir, store) = milk_store()?;
     let before = dump(&store);
     wasn(&store)
         .args([
@@ -650,9 +644,7 @@ fn recommend_answers_once_and_rejects_unknown_iris() -> Result {
 /// was held whole. Both are answered with an error and the session goes on.
 #[test]
 fn session_answers_invalid_utf8_and_over_long_lines_and_goes_on() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (_dir, store) = milk_store()?;
     let mut input = Vec::new();
     input.extend_from_slice(b"{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\"}\n");
     input.extend_from_slice(b"{\"op\":\"observe\",\"at\":\"ex:Node_\xff\xfe\"}\n");
@@ -731,9 +723,7 @@ fn session_lines(
 /// at start-up; `wasn episodes` lets a person look and end an episode.
 #[test]
 fn episodes_are_listed_shown_abandoned_and_never_lock_a_session_out() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (_dir, store) = milk_store()?;
     let lines = session_lines(
         &store,
         "{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\",\"objects\":[\"ex:Waffle_1\"]}\n",
@@ -793,9 +783,7 @@ fn episodes_are_listed_shown_abandoned_and_never_lock_a_session_out() -> Result 
 
 #[test]
 fn an_active_episode_is_abandoned_by_hand_and_not_resumed() -> Result {
-    let dir = tempfile::tempdir()?;
-    let store = dir.path().join("s");
-    wasn(&store).arg("load").arg(milk()).assert().success();
+    let (_dir, store) = milk_store()?;
     let lines = session_lines(
         &store,
         "{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\"}\n",
