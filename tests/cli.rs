@@ -27,6 +27,24 @@ fn milk_store()
     Ok((dir, store))
 }
 
+/// `wasn session` under the paper's policy, with the `ex:` prefix, fed
+/// `input`.
+fn paper_session(
+    store: &std::path::Path,
+    input: impl Into<Vec<u8>>,
+) -> std::result::Result<std::process::Output, Box<dyn std::error::Error>> {
+    Ok(wasn(store)
+        .args([
+            "session",
+            "--policy",
+            "paper",
+            "--prefix",
+            "ex=http://example.org/home#",
+        ])
+        .write_stdin(input)
+        .output()?)
+}
+
 fn wasn(store: &Path) -> Command {
     let mut c = Command::cargo_bin("wasn").expect("binary built");
     c.arg("--store").arg(store).env_remove("WASN_STORE");
@@ -573,16 +591,7 @@ fn session_speaks_json_lines_and_survives_bad_lines() -> Result {
                  {oops\n\
                  {\"op\":\"observe\",\"at\":\"ex:Node_2\",\"objects\":[\"ex:Milk_1\"]}\n\
                  {\"op\":\"outcome\",\"success\":true}\n";
-    let out = wasn(&store)
-        .args([
-            "session",
-            "--policy",
-            "paper",
-            "--prefix",
-            "ex=http://example.org/home#",
-        ])
-        .write_stdin(input)
-        .output()?;
+    let out = paper_session(&store, input)?;
     assert!(out.status.success());
     let lines: Vec<serde_json::Value> = String::from_utf8(out.stdout)?
         .lines()
@@ -655,16 +664,7 @@ fn session_answers_invalid_utf8_and_over_long_lines_and_goes_on() -> Result {
     );
     input.extend_from_slice(b"{\"op\":\"outcome\",\"success\":true}\n");
     input.extend(std::iter::repeat_n(b'x', 2 << 20));
-    let out = wasn(&store)
-        .args([
-            "session",
-            "--policy",
-            "paper",
-            "--prefix",
-            "ex=http://example.org/home#",
-        ])
-        .write_stdin(input)
-        .output()?;
+    let out = paper_session(&store, input)?;
     assert!(
         out.status.success(),
         "{}",
