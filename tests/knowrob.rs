@@ -5,7 +5,7 @@
 use serde_json::{Value, json};
 use std::path::Path;
 use wasn::engine::{Config, Engine};
-use wasn::session::Session;
+use wasn::session::{Session, Status};
 use wasn::store::Store;
 
 const IAS: &str = "http://ias.cs.tum.edu/kb/ias_semantic_map.owl#";
@@ -86,24 +86,38 @@ fn following_the_recommendations_finds_our_objects_in_the_kitchen() {
         ("Pan_1", "cupboard2"),
     ] {
         let mut s = Session::new(Engine::new(&store, Config::default()).unwrap(), false).unwrap();
-        let mut send =
-            |v: Value| -> Value { serde_json::to_value(s.handle_line(&v.to_string())).unwrap() };
+        let mut send = |v: Value| s.handle_line(&v.to_string());
         let target = format!("{EX}{object}");
         let viewpoint = format!("{IAS}{furniture}-viewpoint");
         let mut at = format!("{IAS}oven0-viewpoint");
         let mut r = send(json!({"op":"goal","target":target,"at":at}));
-        let subgoals = r["explanation"]["subgoals"].to_string();
+        let subgoals: Vec<String> = r
+            .step
+            .as_ref()
+            .map(|s| {
+                s.explanation
+                    .subgoals
+                    .iter()
+                    .map(|g| g.as_str().to_owned())
+                    .collect()
+            })
+            .unwrap_or_default();
         assert!(
-            subgoals.contains(&format!("{IAS}{furniture}\"")),
-            "{object}: {subgoals}"
+            subgoals.contains(&format!("{IAS}{furniture}")),
+            "{object}: {subgoals:?}"
         );
         let mut steps = Vec::new();
         for _ in 0..12 {
-            if r["status"] != "searching" {
+            if r.status != Status::Searching {
                 break;
             }
-            let action = r["recommendation"]["action"].as_str().unwrap().to_owned();
-            let aim = r["recommendation"]["target"].as_str().unwrap().to_owned();
+            let rec = r
+                .step
+                .as_ref()
+                .and_then(|s| s.recommendation.clone())
+                .expect("searching");
+            let action = rec.action.as_str().to_owned();
+            let aim = rec.target.as_str().to_owned();
             steps.push(format!("{action} {aim}"));
             let mut objects = Vec::new();
             if action.ends_with("#goto") {
@@ -120,7 +134,7 @@ fn following_the_recommendations_finds_our_objects_in_the_kitchen() {
             }
             r = send(json!({"op":"observe","at":at,"objects":objects}));
         }
-        assert_eq!(r["status"], "goal_reached", "{object}: {steps:#?}");
+        assert_eq!(r.status, Status::GoalReached, "{object}: {steps:#?}");
         assert_eq!(at, viewpoint, "{object}");
     }
 }
