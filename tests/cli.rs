@@ -845,3 +845,37 @@ fn validate_warns_about_one_triple_weighed_differently() -> Result {
         .stdout(predicate::str::contains("0 problem(s), 1 warning(s)"));
     Ok(())
 }
+
+/// Issue #12: a KB merged from two robots' exports doubled the learned
+/// weights silently; `--merge` keeps one weight per triple.
+#[test]
+fn load_merge_keeps_one_weight_per_triple() -> Result {
+    let (dir, store) = milk_store()?;
+    let other = dir.path().join("other.ttl");
+    std::fs::write(
+        &other,
+        "@prefix ex: <http://example.org/home#> . @prefix omrkf: <https://w3id.org/wasn/omrkf#> .\n\
+         @prefix wasn: <https://w3id.org/wasn#> .\n\
+         ex:Milk_1 omrkf:right ex:Cocoball_1 {| wasn:weight 0.9 |} .\n",
+    )?;
+    wasn(&store)
+        .args(["load", "--merge", "mean"])
+        .arg(&other)
+        .assert()
+        .success();
+    let weights = "SELECT ?w WHERE { <http://example.org/home#Milk_1> omrkf:right \
+                   <http://example.org/home#Cocoball_1> {| wasn:weight ?w |} }";
+    wasn(&store)
+        .args(["query", weights, "--format", "csv"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("0.835"))
+        .stdout(predicate::str::contains("0.77").not())
+        .stdout(predicate::str::contains("0.9\n").not());
+    wasn(&store)
+        .arg("validate")
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("0 warning(s)"));
+    Ok(())
+}

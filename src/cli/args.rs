@@ -39,6 +39,11 @@ pub enum Command {
         /// RDF 1.2 reifiers (see `wasn export --profile`).
         #[arg(long, value_enum, default_value_t = ProfileArg::Rdf12)]
         profile: ProfileArg,
+        /// A weight on a triple the store already weighs (a KB merged from
+        /// two robots' exports): add a second reifier (default), or keep
+        /// the max, the mean, or the loaded weight on the stored reifier.
+        #[arg(long, value_enum, default_value_t = MergeArg::Add)]
+        merge: MergeArg,
     },
     /// Run a SPARQL 1.2 query (text, or @FILE).
     Query {
@@ -434,6 +439,30 @@ pub enum PolicyArg {
     Robot,
     /// The paper's method as published.
     Paper,
+}
+
+/// Weight merges at load: the flag's face of `wasn::store::Merge`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum MergeArg {
+    /// A second reifier beside the stored one.
+    Add,
+    /// The larger weight.
+    Max,
+    /// The mean of the two.
+    Mean,
+    /// The loaded weight.
+    Replace,
+}
+
+impl From<MergeArg> for wasn::store::Merge {
+    fn from(m: MergeArg) -> Self {
+        match m {
+            MergeArg::Add => Self::Add,
+            MergeArg::Max => Self::Max,
+            MergeArg::Mean => Self::Mean,
+            MergeArg::Replace => Self::Replace,
+        }
+    }
 }
 
 /// Query result formats.

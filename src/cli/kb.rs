@@ -206,6 +206,19 @@ pub fn load(
     profile: Profile,
     out: &mut dyn Write,
 ) -> Result<bool> {
+    load_merging(store, files, format, profile, wasn::store::Merge::Add, out)
+}
+
+/// `wasn load --merge`: as [`load`], weights on already weighed triples
+/// merged.
+pub fn load_merging(
+    store: &Store,
+    files: &[PathBuf],
+    format: Option<InputFormat>,
+    profile: Profile,
+    merge: wasn::store::Merge,
+    out: &mut dyn Write,
+) -> Result<bool> {
     let show_progress = std::io::stderr().is_terminal();
     let mut sources = Vec::new();
     for path in files {
@@ -243,7 +256,11 @@ pub fn load(
             format,
         });
     }
-    let report = store.load_with(sources, |q| wasn::rdf_io::profile::import(q, profile))?;
+    let report = store.load_merging(
+        sources,
+        |q| wasn::rdf_io::profile::import(q, profile),
+        merge,
+    )?;
     writeln!(
         out,
         "loaded {} file(s): {} triples parsed, {} new quads, {} weighted edges",

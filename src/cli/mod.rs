@@ -84,7 +84,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             files,
             format,
             profile,
-        } => kb::load(&store, &files, format, profile.into(), out),
+            merge,
+        } => kb::load_merging(&store, &files, format, profile.into(), merge.into(), out),
         Command::Query {
             query,
             format,

@@ -74,6 +74,21 @@ impl Store {
         sources: Vec<LoadSource<'_>>,
         transform: impl Fn(Vec<Quad>) -> Vec<Quad>,
     ) -> Result<LoadReport, StoreError> {
+        self.load_merging(sources, transform, super::Merge::Add)
+    }
+
+    /// [`Store::load_with`], with each loaded weight on a triple the store
+    /// already weighs merged by `merge` (one transaction; see
+    /// [`super::Merge`]).
+    ///
+    /// # Errors
+    /// As [`Store::load`].
+    pub fn load_merging(
+        &self,
+        sources: Vec<LoadSource<'_>>,
+        transform: impl Fn(Vec<Quad>) -> Vec<Quad>,
+        merge: super::Merge,
+    ) -> Result<LoadReport, StoreError> {
         let mut report = LoadReport {
             before: self.inner.len()?,
             ..LoadReport::default()
@@ -85,13 +100,18 @@ impl Store {
             count(&parsed, &mut report);
             files.push((name, parsed));
         }
-        self.check_weights(&files)?;
+        self.check_weights(&files, merge == super::Merge::Add)?;
         let quads: Vec<Quad> = files.into_iter().flat_map(|(_, q)| q).collect();
         report.quads = quads.len();
-        // The bulk loader is atomic: its files are ingested at commit only.
-        let mut loader = self.inner.bulk_loader();
-        loader.load_quads(quads)?;
-        loader.commit()?;
+        if merge == super::Merge::Add {
+            // The bulk loader is atomic: its files are ingested at commit only.
+            let mut loader = self.inner.bulk_loader();
+            loader.load_quads(quads)?;
+            loader.commit()?;
+        } else {
+            let (insert, remove) = self.merged(quads, merge)?;
+            self.apply(&insert, &remove)?;
+        }
         report.after = self.inner.len()?;
         Ok(report)
     }
@@ -133,7 +153,7 @@ impl Store {
     /// The weight rules ([`rules`]) on every file of a load, against what
     /// the load and the store hold together: a named reifier may be stated
     /// in another file or be in the store already.
-    fn check_weights(&self, files: &[(String, Vec<Quad>)]) -> Result<(), LoadError> {
+    fn check_weights(&self, files: &[(String, Vec<Quad>)], stored: bool) -> Result<(), LoadError> {
         let mut reified: HashMap<(&NamedOrBlankNode, &GraphName), &Triple> = HashMap::new();
         for q in files.iter().flat_map(|(_, quads)| quads) {
             if let (true, Term::Triple(t)) = (q.predicate == rdf::REIFIES, &q.object) {
@@ -150,7 +170,7 @@ impl Store {
         for (name, quads) in files {
             for q in quads.iter().filter(|q| q.predicate == wasn::WEIGHT) {
                 // A named reifier's weights already stored count too.
-                if let NamedOrBlankNode::NamedNode(_) = &q.subject {
+                if let (true, NamedOrBlankNode::NamedNode(_)) = (stored, &q.subject) {
                     weights.extend(self.stored_weights(&q.subject, &q.graph_name));
                 }
                 weights.push(q.clone());

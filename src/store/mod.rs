@@ -27,6 +27,7 @@ mod hint;
 mod inspect;
 mod limit;
 mod load;
+mod merge;
 mod queries;
 mod read;
 mod rules;
@@ -37,6 +38,7 @@ pub use export::{ExportFormat, UnknownExportFormat};
 pub use inspect::{Problem, Severity, Stats};
 pub use limit::Deadline;
 pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, parse_slice};
+pub use merge::Merge;
 pub use queries::Query;
 pub use read::NodeFacts;
 
