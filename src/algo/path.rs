@@ -1,17 +1,17 @@
 //! The most reliable chain between nodes of a weighted graph, for the
 //! initial deliberation's subgoals (Section IV.A): petgraph's Dijkstra over
-//! the activation CSR, through a zero-copy adapter that implements
-//! petgraph's visit traits.
+//! a copy of the activation CSR into petgraph's own CSR, which measured
+//! faster than visit traits implemented on ours (`wasn bench chain`,
+//! release: 0.70–0.81× the time, copy included).
 //!
 //! Architecture invariant: no RDF and no IO; the graph is symmetric (the
 //! wASN snapshot holds every edge both ways), which the path read-back
 //! relies on.
 
 use super::activation::Csr;
-use petgraph::visit::{
-    Data, EdgeRef, GraphBase, GraphRef, IntoEdgeReferences, IntoEdges, IntoNeighbors, VisitMap,
-    Visitable,
-};
+use petgraph::Directed;
+use petgraph::csr::Csr as PetCsr;
+use petgraph::visit::EdgeRef;
 use std::ops::Add;
 
 /// A path cost, ordered by value and then by the node it leads to, so that
@@ -41,140 +41,28 @@ fn hop_cost(w: f32) -> f64 {
     0.1 - f64::from(w.max(0.01)).ln()
 }
 
-/// The CSR seen as a petgraph graph with one extra node, the virtual
-/// source, linked at cost 0 to every start node (a multi-source search).
-/// Edges into blocked nodes are left out.
-#[derive(Clone, Copy)]
-struct Chains<'a> {
-    csr: &'a Csr,
-    blocked: &'a [bool],
-    starts: &'a [u32],
-}
-
-impl Chains<'_> {
-    fn virtual_source(&self) -> u32 {
-        self.csr.node_count() as u32
+/// The search graph as petgraph's own CSR: every edge of `graph` reversed
+/// into its pull direction (the snapshot is symmetric), none into a
+/// blocked node, and one extra node, the virtual source, linked to every
+/// start (weight −1: cost 0) — a multi-source search.
+fn search_graph(graph: &Csr, blocked: &[bool], starts: &[u32]) -> PetCsr<(), f32, Directed, u32> {
+    let n = graph.node_count() as u32;
+    let mut edges: Vec<(u32, u32, f32)> = Vec::with_capacity(graph.edge_count() + starts.len());
+    for v in 0..n {
+        let mut row: Vec<(u32, u32, f32)> = graph
+            .incoming(v)
+            .filter(|&(u, _)| !blocked[u as usize])
+            .map(|(u, w)| (v, u, w))
+            .collect();
+        row.sort_by_key(|e| e.1);
+        row.dedup_by_key(|e| e.1);
+        edges.extend(row);
     }
-}
-
-/// One hop of a search.
-#[derive(Debug, Clone, Copy)]
-struct Hop {
-    from: u32,
-    to: u32,
-    cost: Cost,
-}
-
-impl EdgeRef for Hop {
-    type NodeId = u32;
-    type EdgeId = (u32, u32);
-    type Weight = Cost;
-
-    fn source(&self) -> u32 {
-        self.from
-    }
-
-    fn target(&self) -> u32 {
-        self.to
-    }
-
-    fn weight(&self) -> &Cost {
-        &self.cost
-    }
-
-    fn id(&self) -> (u32, u32) {
-        (self.from, self.to)
-    }
-}
-
-impl GraphBase for Chains<'_> {
-    type EdgeId = (u32, u32);
-    type NodeId = u32;
-}
-
-impl GraphRef for Chains<'_> {}
-
-impl Data for Chains<'_> {
-    type NodeWeight = ();
-    type EdgeWeight = Cost;
-}
-
-impl<'a> IntoEdges for Chains<'a> {
-    type Edges = Box<dyn Iterator<Item = Hop> + 'a>;
-
-    fn edges(self, from: u32) -> Self::Edges {
-        if from == self.virtual_source() {
-            return Box::new(self.starts.iter().map(move |&to| Hop {
-                from,
-                to,
-                cost: Cost {
-                    value: 0.0,
-                    node: to,
-                },
-            }));
-        }
-        let blocked = self.blocked;
-        Box::new(
-            self.csr
-                .incoming(from)
-                .filter(move |&(to, _)| !blocked[to as usize])
-                .map(move |(to, w)| Hop {
-                    from,
-                    to,
-                    cost: Cost {
-                        value: hop_cost(w),
-                        node: to,
-                    },
-                }),
-        )
-    }
-}
-
-impl<'a> IntoNeighbors for Chains<'a> {
-    type Neighbors = Box<dyn Iterator<Item = u32> + 'a>;
-
-    fn neighbors(self, a: u32) -> Self::Neighbors {
-        Box::new(self.edges(a).map(|h| h.to))
-    }
-}
-
-impl<'a> IntoEdgeReferences for Chains<'a> {
-    type EdgeRef = Hop;
-    type EdgeReferences = Box<dyn Iterator<Item = Hop> + 'a>;
-
-    fn edge_references(self) -> Self::EdgeReferences {
-        Box::new((0..=self.virtual_source()).flat_map(move |n| self.edges(n)))
-    }
-}
-
-/// A visit map over dense ids.
-struct Visited(Vec<bool>);
-
-impl VisitMap<u32> for Visited {
-    fn visit(&mut self, a: u32) -> bool {
-        !std::mem::replace(&mut self.0[a as usize], true)
-    }
-
-    fn is_visited(&self, a: &u32) -> bool {
-        self.0[*a as usize]
-    }
-
-    fn unvisit(&mut self, a: u32) -> bool {
-        std::mem::replace(&mut self.0[a as usize], false)
-    }
-}
-
-impl Visitable for Chains<'_> {
-    type Map = Visited;
-
-    fn visit_map(&self) -> Visited {
-        Visited(vec![false; self.csr.node_count() + 1])
-    }
-
-    fn reset_map(&self, map: &mut Visited) {
-        map.0.clear();
-        map.0.resize(self.csr.node_count() + 1, false);
-    }
+    let mut starts: Vec<u32> = starts.to_vec();
+    starts.sort_unstable();
+    starts.dedup();
+    edges.extend(starts.into_iter().map(|f| (n, f, -1.0)));
+    PetCsr::from_sorted_edges(&edges).expect("rows in order, targets sorted and distinct")
 }
 
 /// The most reliable chain from any of `from` to `to`, both ends included,
@@ -207,21 +95,20 @@ pub fn most_reliable_chain(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) ->
             blocked[a as usize] = true;
         }
     }
-    let chains = Chains {
-        csr: graph,
-        blocked: &blocked,
-        starts: from,
-    };
-    let found = petgraph::algo::dijkstra::with_dynamic_goal(
-        chains,
-        chains.virtual_source(),
-        |&n| n == to,
-        |hop: Hop| hop.cost,
-    );
-    if found.goal_node.is_none() || from.contains(&to) {
+    let search = search_graph(graph, &blocked, from);
+    let source = graph.node_count() as u32;
+    let scores = petgraph::algo::dijkstra(&search, source, Some(to), |e| Cost {
+        value: if *e.weight() < 0.0 {
+            0.0
+        } else {
+            hop_cost(*e.weight())
+        },
+        node: e.target(),
+    });
+    if !scores.contains_key(&to) || from.contains(&to) {
         return vec![to];
     }
-    let cost = |n: u32| found.scores.get(&n).map(|c| c.value);
+    let cost = |n: u32| scores.get(&n).map(|c| c.value);
     let mut path = vec![to];
     let mut v = to;
     while !from.contains(&v) {

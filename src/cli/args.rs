@@ -222,8 +222,8 @@ pub enum BenchCommand {
         #[arg(long)]
         edge_lists: Option<PathBuf>,
     },
-    /// The deliberation's chain: petgraph's visit traits on the engine's
-    /// CSR against a copy into petgraph's own CSR.
+    /// The deliberation's chain as the engine computes it, against its two
+    /// petgraph parts (copy into petgraph's CSR, Dijkstra).
     Chain {
         /// Edge counts.
         #[arg(long, value_delimiter = ',', default_value = "100000,1000000")]

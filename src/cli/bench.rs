@@ -271,23 +271,23 @@ fn tasks_table(rows: &[wasn::workload::tasks::Summary]) -> comfy_table::Table {
     t
 }
 
-/// `wasn bench chain`: the deliberation's chain, visit traits against a copy.
+/// `wasn bench chain`: the deliberation's chain and its petgraph parts.
 fn chain(edges: &[usize], runs: usize, out: &mut dyn Write) -> Result<()> {
     let mut t = table(&[
         "edges",
-        "visit traits ms",
+        "chain ms (engine)",
         "petgraph Csr build ms",
-        "petgraph Csr query ms",
-        "copy (build + query) / traits",
+        "petgraph Dijkstra ms",
+        "chain / (build + Dijkstra)",
     ]);
     for &e in edges {
         let r = wasn::workload::bench::chain_row(e, runs);
         t.add_row([
             r.edges.to_string(),
-            format!("{:.2}", r.traits_ms),
+            format!("{:.2}", r.chain_ms),
             format!("{:.2}", r.copy_build_ms),
             format!("{:.2}", r.copy_query_ms),
-            format!("{:.2}", (r.copy_build_ms + r.copy_query_ms) / r.traits_ms),
+            format!("{:.2}", r.chain_ms / (r.copy_build_ms + r.copy_query_ms)),
         ]);
     }
     writeln!(out, "{t}")?;

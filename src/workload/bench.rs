@@ -385,15 +385,15 @@ pub fn load_row(dir: &std::path::Path, rooms: usize) -> Result<LoadRow, Workload
     })
 }
 
-/// One row of the chain table: the deliberation's most reliable chain
-/// through petgraph's visit traits on the engine's own CSR, against
-/// petgraph's own `csr::Csr` built from the same edges.
+/// One row of the chain table: the deliberation's most reliable chain as
+/// the engine computes it (a copy into petgraph's CSR, Dijkstra, the chain
+/// read back), and its two petgraph parts alone.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ChainRow {
     /// Directed edges.
     pub edges: usize,
-    /// One chain query on the engine's CSR (no copy), milliseconds.
-    pub traits_ms: f64,
+    /// One chain as the engine computes it, milliseconds.
+    pub chain_ms: f64,
     /// Building petgraph's `Csr` once, milliseconds.
     pub copy_build_ms: f64,
     /// One Dijkstra query on petgraph's `Csr`, milliseconds.
@@ -407,7 +407,7 @@ pub fn chain_row(edges: usize, runs: usize) -> ChainRow {
     let (n, list) = world_graph(edges, 7);
     let csr = Csr::from_edges(n, &list);
     let (from, to) = (0u32, (n as u32).saturating_sub(1));
-    let traits = median(runs, || {
+    let chain = median(runs, || {
         std::hint::black_box(crate::algo::path::most_reliable_chain(
             &csr,
             &[from],
@@ -435,7 +435,7 @@ pub fn chain_row(edges: usize, runs: usize) -> ChainRow {
     let ms = |d: Duration| d.as_secs_f64() * 1e3;
     ChainRow {
         edges: list.len(),
-        traits_ms: ms(traits),
+        chain_ms: ms(chain),
         copy_build_ms: ms(build),
         copy_query_ms: ms(query),
     }
