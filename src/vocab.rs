@@ -46,7 +46,7 @@ pub fn compact(iri: &str) -> String {
 ///
 /// # Example
 /// ```
-/// assert_eq!(wasn::vocab::short("http://example.org/home#Milk_1"), "Milk_1");
+/// assert_eq!(wasn::vocab::short("http://example.org/t#thing_1"), "thing_1");
 /// assert_eq!(wasn::vocab::short("https://w3id.org/wasn/omrkf#goto"), "omrkf:goto");
 /// ```
 #[must_use]

@@ -342,8 +342,8 @@ mod resolution {
     fn a_far_input_gets_a_dummy_and_its_check_is_recommended() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
-        let obs = fixture::observation("Node_1", &["Pen_4"]);
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
+        let obs = fixture::observation("Spot_1", &["Tin_4"]);
         let step = engine
             .observe(&mut ep, &obs, "2026-01-01T00:00:01Z", None)
             .expect("valid");
@@ -352,7 +352,7 @@ mod resolution {
         // The Object class's strongest epistemic coupling, on what was sensed.
         let rec = step.recommendation.expect("searching");
         assert_eq!(rec.action, omrkf::RECOGNIZE_OBJECT);
-        assert_eq!(rec.target, iri("Pen_4"));
+        assert_eq!(rec.target, iri("Tin_4"));
         // eq. (6): linked to the input and to the previous winner.
         let d = ep.dummies[0].node;
         let links = ep.bop.edges_of(d).count();
@@ -363,18 +363,18 @@ mod resolution {
     fn a_dummy_seen_again_merges_and_infers_where_it_was_seen() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
-        let obs = fixture::observation("Node_1", &["Pen_4"]);
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
+        let obs = fixture::observation("Spot_1", &["Tin_4"]);
         engine.observe(&mut ep, &obs, "t1", None).expect("valid");
         let step = engine.observe(&mut ep, &obs, "t2", None).expect("valid");
         assert_eq!(step.explanation.grounding[0].via, Via::Confirmed);
         assert_eq!(ep.dummies[0].status, DummyStatus::Merged);
-        assert_eq!(ep.dummies[0].merged_with, Some(iri("Pen_4")));
+        assert_eq!(ep.dummies[0].merged_with, Some(iri("Tin_4")));
         assert!(ep.bop.node(ep.dummies[0].node).removed);
         let near = omrkf::NEAR.into_owned();
         assert_eq!(
             ep.inferred[0].triple,
-            Triple::new(iri("Pen_4"), near.clone(), iri("Node_1"))
+            Triple::new(iri("Tin_4"), near.clone(), iri("Spot_1"))
         );
         assert_eq!(
             ep.inferred[0].weight,
@@ -386,10 +386,10 @@ mod resolution {
     fn a_dummy_not_seen_again_is_retracted() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
-        let seen = fixture::observation("Node_1", &["Pen_4"]);
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
+        let seen = fixture::observation("Spot_1", &["Tin_4"]);
         engine.observe(&mut ep, &seen, "t1", None).expect("valid");
-        let gone = fixture::observation("Node_1", &[]);
+        let gone = fixture::observation("Spot_1", &[]);
         let step = engine.observe(&mut ep, &gone, "t2", None).expect("valid");
         assert_eq!(step.explanation.grounding[0].via, Via::Retracted);
         assert_eq!(ep.dummies[0].status, DummyStatus::Retracted);
@@ -402,8 +402,8 @@ mod resolution {
     fn without_dummies_a_far_input_is_taken_at_face_value() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |c| c.dummies = false);
-        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
-        let obs = fixture::observation("Node_1", &["Pen_4"]);
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
+        let obs = fixture::observation("Spot_1", &["Tin_4"]);
         let step = engine.observe(&mut ep, &obs, "t1", None).expect("valid");
         assert_eq!(step.explanation.grounding[0].via, Via::Accepted);
         assert!(ep.dummies.is_empty());

@@ -211,17 +211,17 @@ mod tests {
     fn what_is_in_view_and_where_to_see_the_rest() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (ep, _) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
+        let (ep, _) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
         let id = |s: &str| ep.bop.id(&iri(s)).expect("in the BoP");
-        let containers = ep.bop.containers(id("Node_1"));
+        let containers = ep.bop.containers(id("Spot_1"));
         // Seen from here, resting on what is seen from here, the room.
-        for here in ["Table_1", "Cup_1", "Room_1"] {
+        for here in ["Shelf_1", "Mug_1", "Zone_1"] {
             assert!(in_view(&ep, id(here), &containers), "{here}");
         }
-        // Another room's table and what rests on it.
-        for there in ["Table_2", "Cup_2"] {
+        // Another room's shelf and what rests on it.
+        for there in ["Shelf_2", "Mug_2"] {
             assert!(!in_view(&ep, id(there), &containers), "{there}");
-            assert_eq!(view_place(&ep, id(there)), Some(id("Node_2")), "{there}");
+            assert_eq!(view_place(&ep, id(there)), Some(id("Spot_2")), "{there}");
         }
     }
 
@@ -229,32 +229,32 @@ mod tests {
     fn the_ontologys_preconditions_block_what_a_robot_cannot_do() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (mut ep, _) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
         let id = |ep: &Episode, s: &str| ep.bop.id(&iri(s)).expect("in the BoP");
-        let containers = ep.bop.containers(id(&ep, "Node_1"));
+        let containers = ep.bop.containers(id(&ep, "Spot_1"));
         let check = |ep: &Episode, node: &str, action: oxigraph::model::NamedNodeRef<'_>| {
             engine.blocked(ep, id(ep, node), &action.into_owned(), &containers)
         };
         assert_eq!(
-            check(&ep, "Table_1", omrkf::RECOGNIZE_OBJECT),
+            check(&ep, "Shelf_1", omrkf::RECOGNIZE_OBJECT),
             Some(Blocked::NotForClass)
         );
-        assert_eq!(check(&ep, "Cup_1", omrkf::RECOGNIZE_OBJECT), None);
+        assert_eq!(check(&ep, "Mug_1", omrkf::RECOGNIZE_OBJECT), None);
         assert_eq!(
-            check(&ep, "Cup_2", omrkf::LOOK_AROUND),
+            check(&ep, "Mug_2", omrkf::LOOK_AROUND),
             Some(Blocked::NotInView)
         );
         assert_eq!(
-            check(&ep, "Node_2", omrkf::LOCALIZE),
+            check(&ep, "Spot_2", omrkf::LOCALIZE),
             Some(Blocked::PlaceKnown)
         );
         assert_eq!(
-            check(&ep, "Node_1", omrkf::GOTO),
+            check(&ep, "Spot_1", omrkf::GOTO),
             Some(Blocked::NotElsewhere)
         );
-        assert_eq!(check(&ep, "Node_2", omrkf::GOTO), None);
-        let node2 = id(&ep, "Node_2");
+        assert_eq!(check(&ep, "Spot_2", omrkf::GOTO), None);
+        let node2 = id(&ep, "Spot_2");
         ep.exhausted.insert(node2);
-        assert_eq!(check(&ep, "Node_2", omrkf::GOTO), Some(Blocked::Exhausted));
+        assert_eq!(check(&ep, "Spot_2", omrkf::GOTO), Some(Blocked::Exhausted));
     }
 }

@@ -1,6 +1,6 @@
 //! The household of `tests/fixtures/row/kb.ttl` for the engine's unit
-//! tests: six rooms in a row, one node each, joined by doors; a table near
-//! each node and a cup and a pen on each table.
+//! tests: six rooms in a row, one node each, joined by doors; a shelf near
+//! each node and a mug and a tin on each shelf.
 
 use super::{Config, Engine, Episode, Goal, Observation, Step};
 use crate::store::Store;

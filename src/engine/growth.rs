@@ -148,13 +148,13 @@ mod tests {
     use super::super::Via;
     use super::super::fixture;
 
-    /// How the engine grounds `object` seen from Node_1, with `limit`
-    /// growth steps, during a search for Cup_2.
+    /// How the engine grounds `object` seen from Spot_1, with `limit`
+    /// growth steps, during a search for Mug_2.
     fn grounding(object: &str, limit: usize) -> (Via, usize) {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |c| c.growth_limit = limit);
-        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
-        let obs = fixture::observation("Node_1", &[object]);
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
+        let obs = fixture::observation("Spot_1", &[object]);
         let step = engine
             .observe(&mut ep, &obs, "2026-01-01T00:00:01Z", None)
             .expect("a valid observation");
@@ -164,17 +164,17 @@ mod tests {
 
     #[test]
     fn what_the_bop_holds_is_matched_first() {
-        // Cup_1 is near the robot's node, which the start expanded.
-        assert_eq!(grounding("Cup_1", 3), (Via::Bop, 0));
+        // Mug_1 is near the robot's node, which the start expanded.
+        assert_eq!(grounding("Mug_1", 3), (Via::Bop, 0));
     }
 
     #[test]
     fn rings_grow_outward_up_to_the_limit() {
-        // Pen_4 is five rings from Node_1 (Node_2 … Node_5, then its table's
+        // Tin_4 is five rings from Spot_1 (Spot_2 … Spot_5, then its shelf's
         // objects): beyond the paper's three growth steps a dummy stands
         // for it; with five it is found in the fifth ring.
-        assert_eq!(grounding("Pen_4", 3), (Via::Dummy, 3));
-        assert_eq!(grounding("Pen_4", 4), (Via::Dummy, 4));
-        assert_eq!(grounding("Pen_4", 5), (Via::Growth, 5));
+        assert_eq!(grounding("Tin_4", 3), (Via::Dummy, 3));
+        assert_eq!(grounding("Tin_4", 4), (Via::Dummy, 4));
+        assert_eq!(grounding("Tin_4", 5), (Via::Growth, 5));
     }
 }

@@ -185,6 +185,11 @@ impl<'s> KbView<'s> {
     /// Fails unless `iri` is a known COS individual.
     pub(super) fn require_cos(&mut self, iri: &NamedNode) -> Result<NodeInfo, EngineError> {
         self.store.require(iri)?;
+        self.cos(iri)
+    }
+
+    /// Fails unless `iri`, known, is a COS individual.
+    pub(super) fn cos(&mut self, iri: &NamedNode) -> Result<NodeInfo, EngineError> {
         let info = self.info(iri)?;
         if info.class.is_cos() {
             Ok(info)

@@ -118,7 +118,7 @@ impl<'s> Engine<'s> {
         }
         for o in &obs.objects {
             if self.kb.store.exists(o)? {
-                self.kb.require_cos(o)?;
+                self.kb.cos(o)?;
             }
         }
         Ok(())
@@ -382,12 +382,12 @@ mod tests {
     fn a_goto_is_done_only_once_the_robot_arrives() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (mut ep, step) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
+        let (mut ep, step) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
         let rec = step.recommendation.expect("searching");
         assert_eq!(rec.action, omrkf::GOTO);
         let target = ep.bop.id(&rec.target).expect("in the BoP");
         // Still where it was: the goto is under way, not done.
-        let here = fixture::observation("Node_1", &[]);
+        let here = fixture::observation("Spot_1", &[]);
         engine.observe(&mut ep, &here, "t1", None).expect("valid");
         assert!(!ep.done.contains(&(target, omrkf::GOTO.into_owned())));
         let there = fixture::observation(&rec.target.as_str()[fixture::NS.len()..], &[]);
@@ -399,16 +399,16 @@ mod tests {
     fn a_failed_call_changes_nothing_and_the_paper_declares_at_first_sight() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |c| c.policy = super::Policy::Paper);
-        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
         let before = (ep.bop.len(), ep.recommendations.len(), ep.done.len());
-        let mut bad = fixture::observation("Node_2", &[]);
+        let mut bad = fixture::observation("Spot_2", &[]);
         bad.at = Some(iri("Nowhere"));
         assert!(engine.observe(&mut ep, &bad, "t1", None).is_err());
         assert_eq!(
             before,
             (ep.bop.len(), ep.recommendations.len(), ep.done.len())
         );
-        let seen = fixture::observation("Node_2", &["Cup_2"]);
+        let seen = fixture::observation("Spot_2", &["Mug_2"]);
         let step = engine.observe(&mut ep, &seen, "t2", None).expect("valid");
         assert_eq!(step.status, Status::GoalReached);
         assert!(step.recommendation.is_none());
@@ -423,31 +423,31 @@ mod tests {
     fn the_robot_verifies_a_sighting_of_the_goal_with_a_second_chance() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
-        let seen = fixture::observation("Node_2", &["Cup_2"]);
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
+        let seen = fixture::observation("Spot_2", &["Mug_2"]);
         let step = engine.observe(&mut ep, &seen, "t1", None).expect("valid");
         assert_eq!(step.status, Status::Searching);
         let rec = step.recommendation.expect("a check");
         assert_eq!(
             (rec.action, rec.target),
-            (omrkf::RECOGNIZE_OBJECT.into_owned(), iri("Cup_2"))
+            (omrkf::RECOGNIZE_OBJECT.into_owned(), iri("Mug_2"))
         );
         // Missed once (a true sighting is missed now and then): checked again.
-        let missed = fixture::observation("Node_2", &[]);
+        let missed = fixture::observation("Spot_2", &[]);
         let step = engine.observe(&mut ep, &missed, "t2", None).expect("valid");
         let rec = step.recommendation.expect("a second check");
-        assert_eq!(rec.target, iri("Cup_2"));
+        assert_eq!(rec.target, iri("Mug_2"));
         let step = engine.observe(&mut ep, &seen, "t3", None).expect("valid");
         assert_eq!(step.status, Status::GoalReached);
         // A sighting not confirmed twice was a look-alike: the search goes on.
-        let (mut ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
         engine.observe(&mut ep, &seen, "t1", None).expect("valid");
         engine.observe(&mut ep, &missed, "t2", None).expect("valid");
         let step = engine.observe(&mut ep, &missed, "t3", None).expect("valid");
         assert_eq!(step.status, Status::Searching);
         assert!(
             step.recommendation
-                .is_some_and(|r| r.target != iri("Cup_2"))
+                .is_some_and(|r| r.target != iri("Mug_2"))
         );
     }
 
@@ -456,8 +456,8 @@ mod tests {
         let store = fixture::store();
         for dummies in [true, false] {
             let mut engine = fixture::engine(&store, |c| c.dummies = dummies);
-            let (mut ep, _) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
-            let mut seen = fixture::observation("Node_1", &[]);
+            let (mut ep, _) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
+            let mut seen = fixture::observation("Spot_1", &[]);
             seen.objects.push(iri("Stranger"));
             let step = engine
                 .observe(&mut ep, &seen, "t1", None)

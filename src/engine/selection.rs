@@ -201,17 +201,17 @@ mod rules {
     fn the_robots_place_and_its_room_are_never_candidates() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (ep, step) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
-        let at = ep.bop.id(&iri("Node_1")).expect("in the BoP");
-        let room = ep.bop.id(&iri("Room_1")).expect("in the BoP");
+        let (ep, step) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
+        let at = ep.bop.id(&iri("Spot_1")).expect("in the BoP");
+        let room = ep.bop.id(&iri("Zone_1")).expect("in the BoP");
         let containers = ep.bop.containers(at);
         assert_eq!(containers, vec![room]);
         assert!(!is_candidate(&ep, at, &containers));
         assert!(!is_candidate(&ep, room, &containers));
-        let next = ep.bop.id(&iri("Node_2")).expect("in the BoP");
+        let next = ep.bop.id(&iri("Spot_2")).expect("in the BoP");
         assert!(is_candidate(&ep, next, &containers));
         let rec = step.recommendation.expect("searching");
-        assert!(rec.target != iri("Node_1") && rec.target != iri("Room_1"));
+        assert!(rec.target != iri("Spot_1") && rec.target != iri("Zone_1"));
     }
 
     #[test]
@@ -219,14 +219,14 @@ mod rules {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
         // findObject is epistemic: the goal is reached by perceiving it.
-        let (ep, _) = fixture::start(&mut engine, "Cup_2", "Node_1", &[]);
+        let (ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
         assert!(!is_candidate(&ep, ep.goal_id, &[]));
         // goto is ontic: the goal place is itself the thing to act on.
         let goal = Goal {
-            target: iri("Node_3"),
+            target: iri("Spot_3"),
             action: Some(omrkf::GOTO.into_owned()),
         };
-        let obs = fixture::observation("Node_1", &[]);
+        let obs = fixture::observation("Spot_1", &[]);
         let id = NamedNode::new_unchecked("urn:wasn:episode:ontic");
         let (mut ep, _) = engine
             .start(id, &goal, &obs, "2026-01-01T00:00:00Z", None)
@@ -240,8 +240,8 @@ mod rules {
     fn actions_carried_out_are_not_offered_again() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (mut ep, _) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
-        let node = ep.bop.id(&iri("Node_2")).expect("in the BoP");
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
+        let node = ep.bop.id(&iri("Spot_2")).expect("in the BoP");
         let output = vec![0.0; ep.bop.nodes().count()];
         let offered = |engine: &Engine<'_>, ep: &super::Episode| -> Vec<String> {
             let scores = engine.action_activation(ep, node, &output);
@@ -262,8 +262,8 @@ mod rules {
     fn eq_11_adds_each_coupled_relation_weighted_by_the_other_ends_output() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (ep, _) = fixture::start(&mut engine, "Cup_3", "Node_1", &[]);
-        let node = ep.bop.id(&iri("Node_2")).expect("in the BoP");
+        let (ep, _) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
+        let node = ep.bop.id(&iri("Spot_2")).expect("in the BoP");
         let n = ep.bop.nodes().count();
         let score = |output: &[f32], action: oxigraph::model::NamedNodeRef<'_>| {
             let scores = engine.action_activation(&ep, node, output);
@@ -273,13 +273,13 @@ mod rules {
         assert_eq!(score(&vec![0.0; n], omrkf::GOTO), Some(0.7));
         assert_eq!(score(&vec![0.0; n], omrkf::LOCALIZE), Some(0.4));
         // Every other end at output 1: goto gains the weight of each of
-        // Node_2's relations coupled with goto (connectedTo, near) that the
+        // Spot_2's relations coupled with goto (connectedTo, near) that the
         // BoP holds; nothing is coupled with localize.
         let goto_relations = [
-            ("Node_1", 0.8),
-            ("Node_3", 0.8),
-            ("Table_2", 0.8),
-            ("Cup_2", 0.7),
+            ("Spot_1", 0.8),
+            ("Spot_3", 0.8),
+            ("Shelf_2", 0.8),
+            ("Mug_2", 0.7),
         ];
         let expected: f32 = 0.7
             + goto_relations

@@ -338,9 +338,11 @@ impl fmt::Display for Diff {
 mod tests {
     use super::*;
 
-    fn turtle(text: &str) -> Vec<Quad> {
+    /// The prefixes, then `body`, parsed.
+    fn turtle(body: &str) -> Vec<Quad> {
+        use std::io::Read;
         oxigraph::io::RdfParser::from_format(oxigraph::io::RdfFormat::Turtle)
-            .for_slice(text.as_bytes())
+            .for_reader(PREFIXES.as_bytes().chain(body.as_bytes()))
             .collect::<Result<_, _>>()
             .unwrap()
     }
@@ -350,11 +352,7 @@ mod tests {
 
     /// One case: A, B, and the report expected (`""` when the same).
     fn check(a: &str, b: &str, expected: &str) {
-        let d = diff(
-            &turtle(&format!("{PREFIXES}{a}")),
-            &turtle(&format!("{PREFIXES}{b}")),
-        )
-        .unwrap();
+        let d = diff(&turtle(a), &turtle(b)).unwrap();
         let expected = if expected.is_empty() {
             "same weighted graph\n".to_owned()
         } else {

@@ -291,31 +291,32 @@ mod tests {
         check(text.as_bytes(), language).is_ok()
     }
 
+    /// A file of the depth fixtures, or of the bad-input corpus.
+    macro_rules! fixture {
+        ($path:literal) => {
+            include_str!(concat!("../../tests/fixtures/", $path))
+        };
+    }
+
     #[test]
     fn strings_comments_and_iris_do_not_count() {
-        let nested = "(".repeat(MAX_DEPTH + 5);
-        for text in [
-            format!("<http://a/b> <http://a/p> \"{nested}\" ."),
-            format!("<http://a/b> <http://a/p> '''{nested}\n''' ."),
-            format!("<http://a/b> <http://a/p> \"\"\"a \"\" {nested}\"\"\" ."),
-            format!("# {nested}\n<http://a/b> <http://a/p> <http://a/c> ."),
-            format!("<http://a/b#x> <http://a/p> \"\\\"{nested}\" ."),
-        ] {
-            assert!(depth_ok(&text, Language::Turtle), "{text}");
-        }
+        assert!(depth_ok(fixture!("depth/strings.ttl"), Language::Turtle));
     }
 
     #[test]
     fn triple_terms_collections_annotations_and_groups_count() {
-        let n = MAX_DEPTH + 1;
-        let deep_terms = format!("{}<a> <p> <b>{}", "<<( ".repeat(n), " )>>".repeat(n));
-        assert!(!depth_ok(&deep_terms, Language::Turtle));
-        let reified = format!("{}<a> <p> <b>{}", "<< ".repeat(n), " >>".repeat(n));
-        assert!(!depth_ok(&reified, Language::Turtle));
-        let lists = format!("<a> <p> {}{} .", "( ".repeat(n), ")".repeat(n));
-        assert!(!depth_ok(&lists, Language::Turtle));
-        let groups = format!("SELECT * WHERE {}{}", "{ ".repeat(n), "}".repeat(n));
-        assert!(!depth_ok(&groups, Language::Sparql));
+        for (text, language) in [
+            (fixture!("bad/deep_triple_term.ttl"), Language::Turtle),
+            (fixture!("bad/deep_reified_triple.ttl"), Language::Turtle),
+            (fixture!("bad/deep_list.ttl"), Language::Turtle),
+            (fixture!("bad/deep_annotation.ttl"), Language::Turtle),
+            (fixture!("bad/deep_blank_node.ttl"), Language::Turtle),
+            (fixture!("bad/query_deep_groups.rq"), Language::Sparql),
+            (fixture!("bad/query_deep_expression.rq"), Language::Sparql),
+            (fixture!("bad/update_deep_groups.ru"), Language::Sparql),
+        ] {
+            assert!(!depth_ok(text, language), "{}", &text[..60.min(text.len())]);
+        }
         // Shallow nesting, however long, is fine.
         let wide = "<a> <p> ( ( <b> ) ) .\n".repeat(10_000);
         assert!(depth_ok(&wide, Language::Turtle));
@@ -323,13 +324,7 @@ mod tests {
 
     #[test]
     fn sparql_operators_do_not_hide_depth() {
-        let n = MAX_DEPTH + 1;
-        let sneaky = format!(
-            "SELECT * WHERE {{ FILTER(?a <{}1{}) }}",
-            "(".repeat(n),
-            ")".repeat(n)
-        );
-        assert!(!depth_ok(&sneaky, Language::Sparql));
+        assert!(!depth_ok(fixture!("depth/operator.rq"), Language::Sparql));
         assert!(depth_ok(
             "SELECT * WHERE { FILTER(?a < ?b && ?c <= 2) }",
             Language::Sparql
@@ -338,8 +333,7 @@ mod tests {
 
     #[test]
     fn the_position_is_of_the_first_opening_too_deep() {
-        let text = format!("<a> <p>\n  {}", "[ <q> ".repeat(MAX_DEPTH + 1));
-        let e = check(text.as_bytes(), Language::Turtle).unwrap_err();
+        let e = check(fixture!("depth/position.ttl").as_bytes(), Language::Turtle).unwrap_err();
         assert_eq!((e.line, e.column), (2, 3 + 6 * MAX_DEPTH as u64));
     }
 

@@ -281,10 +281,11 @@ mod tests {
     const PREFIXES: &str = "@prefix t: <http://example.org/t#> .\n\
                             @prefix wasn: <https://w3id.org/wasn#> .\n";
 
-    fn source(name: &str, body: &str) -> LoadSource<'static> {
+    /// A file of the prefixes, then `body`.
+    fn source(name: &str, body: &'static str) -> LoadSource<'static> {
         LoadSource {
             name: name.to_owned(),
-            reader: Box::new(std::io::Cursor::new(format!("{PREFIXES}{body}"))),
+            reader: Box::new(PREFIXES.as_bytes().chain(body.as_bytes())),
             format: RdfFormat::Turtle,
         }
     }
@@ -312,14 +313,16 @@ mod tests {
     #[test]
     fn weights_outside_the_unit_interval_are_refused_naming_the_triple() -> Result<(), StoreError> {
         let store = Store::in_memory()?;
-        for weight in [
-            "1.5",
-            "-0.1",
-            "\"NaN\"^^<http://www.w3.org/2001/XMLSchema#double>",
-            "\"high\"",
+        for (weight, body) in [
+            ("1.5", "t:a t:on t:b {| wasn:weight 1.5 |} .\n"),
+            ("-0.1", "t:a t:on t:b {| wasn:weight -0.1 |} .\n"),
+            (
+                "NaN",
+                "t:a t:on t:b {| wasn:weight \"NaN\"^^<http://www.w3.org/2001/XMLSchema#double> |} .\n",
+            ),
+            ("high", "t:a t:on t:b {| wasn:weight \"high\" |} .\n"),
         ] {
-            let body = format!("t:a t:on t:b {{| wasn:weight {weight} |}} .\n");
-            let result = store.load(vec![source("kb.ttl", &body)]);
+            let result = store.load(vec![source("kb.ttl", body)]);
             let Err(StoreError::Load(e @ LoadError::Weight { .. })) = result else {
                 panic!("{weight} must be refused, got {result:?}");
             };

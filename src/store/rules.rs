@@ -176,20 +176,27 @@ mod write_paths {
     fn an_update_that_breaks_a_rule_is_refused_and_changes_nothing() -> Result<(), StoreError> {
         let store = store()?;
         let clean = store.canonical_dump()?;
-        let set = |w: &str| {
-            format!(
-                "PREFIX t: <http://example.org/t#> \
-                 DELETE {{ t:r wasn:weight ?w }} INSERT {{ t:r wasn:weight {w} }} \
-                 WHERE {{ t:r wasn:weight ?w }}"
-            )
-        };
-        for (w, needle) in [
-            ("1.7", "invalid weight"),
-            ("-0.1", "invalid weight"),
-            ("\"abc\"", "invalid weight"),
-            ("\"NaN\"^^xsd:double", "invalid weight"),
+        // One weight rewritten in place, to each value a rule refuses.
+        for (w, update) in [
+            (
+                "1.7",
+                "DELETE { <http://example.org/t#r> wasn:weight ?w } INSERT { <http://example.org/t#r> wasn:weight 1.7 } WHERE { <http://example.org/t#r> wasn:weight ?w }",
+            ),
+            (
+                "-0.1",
+                "DELETE { <http://example.org/t#r> wasn:weight ?w } INSERT { <http://example.org/t#r> wasn:weight -0.1 } WHERE { <http://example.org/t#r> wasn:weight ?w }",
+            ),
+            (
+                "abc",
+                "DELETE { <http://example.org/t#r> wasn:weight ?w } INSERT { <http://example.org/t#r> wasn:weight \"abc\" } WHERE { <http://example.org/t#r> wasn:weight ?w }",
+            ),
+            (
+                "NaN",
+                "DELETE { <http://example.org/t#r> wasn:weight ?w } INSERT { <http://example.org/t#r> wasn:weight \"NaN\"^^xsd:double } WHERE { <http://example.org/t#r> wasn:weight ?w }",
+            ),
         ] {
-            let e = store.update(&set(w)).unwrap_err();
+            let needle = "invalid weight";
+            let e = store.update(update).unwrap_err();
             assert!(e.to_string().contains(needle), "{w}: {e}");
             assert!(
                 e.to_string().contains("<http://example.org/t#a>"),
@@ -205,7 +212,9 @@ mod write_paths {
         assert!(e.to_string().contains("reifies no triple"), "{e}");
         assert_eq!(clean, store.canonical_dump()?);
         // A valid change goes through.
-        store.update(&set("0.6"))?;
+        store.update(
+            "DELETE { <http://example.org/t#r> wasn:weight ?w } INSERT { <http://example.org/t#r> wasn:weight 0.6 } WHERE { <http://example.org/t#r> wasn:weight ?w }",
+        )?;
         assert_ne!(clean, store.canonical_dump()?);
         Ok(())
     }
@@ -231,38 +240,6 @@ mod write_paths {
         }
         // The same weight again is no second weight.
         store.load_turtle("again.ttl", KB)?;
-        assert_eq!(clean, store.canonical_dump()?);
-        Ok(())
-    }
-
-    #[test]
-    fn too_deep_input_is_refused_with_its_position() -> Result<(), StoreError> {
-        let store = store()?;
-        let clean = store.canonical_dump()?;
-        let n = 10 * crate::store::depth::MAX_DEPTH;
-        let term = format!(
-            "<http://a/s> <http://a/p> {}<http://a/x> <http://a/p> <http://a/y>{} .",
-            "<<( <http://a/x> <http://a/p> ".repeat(n),
-            " )>>".repeat(n)
-        );
-        let e = store.load_turtle("deep.ttl", &term).unwrap_err();
-        assert!(e.to_string().starts_with("deep.ttl:1:"), "{e}");
-        assert!(e.to_string().contains("nested deeper"), "{e}");
-        let list = format!(
-            "<http://a/s> <http://a/p> {}{} .",
-            "(".repeat(n),
-            ")".repeat(n)
-        );
-        assert!(store.load_turtle("list.ttl", &list).is_err());
-        let query = format!(
-            "SELECT * WHERE {{ FILTER({}1{}) }}",
-            "(".repeat(n),
-            ")".repeat(n)
-        );
-        let refused = store.query(&query, false).err().map(|e| e.to_string());
-        assert!(refused.is_some_and(|e| e.contains("nested deeper")));
-        let groups = format!("INSERT DATA {{ {}{} }}", "{".repeat(n), "}".repeat(n));
-        assert!(store.update(&groups).is_err());
         assert_eq!(clean, store.canonical_dump()?);
         Ok(())
     }
