@@ -83,7 +83,7 @@ fn the_oracle_is_never_beaten_on_cost() -> TestResult {
         ..small_grid(4)
     };
     let (world, specs) = episodes(c, &grid, Dynamics::default());
-    let results = run_agents(&world, &specs, c.dynamics(Dynamics::default()))?;
+    let results = run_agents(&world, &specs, c.dynamics(Dynamics::default()), &[])?;
     let oracle = &results[&AgentKind::Oracle];
     for kind in AgentKind::ALL {
         for (i, r) in results[&kind].iter().enumerate() {
@@ -112,7 +112,7 @@ fn without_noise_or_moves_the_engine_and_the_planners_find_the_target() -> TestR
         ..small_grid(2)
     };
     let (world, specs) = episodes(c, &grid, quiet());
-    let results = run_agents(&world, &specs, quiet())?;
+    let results = run_agents(&world, &specs, quiet(), &[])?;
     let oracle = &results[&AgentKind::Oracle];
     for kind in [
         AgentKind::Static,

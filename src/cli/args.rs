@@ -267,6 +267,13 @@ pub enum BenchCommand {
         /// --summary) to the table, the files and the plots.
         #[arg(long, value_name = "CSV")]
         peer: Vec<PathBuf>,
+        /// Only these agents (table names, comma-separated); the oracle,
+        /// the cost reference, always runs.
+        #[arg(long, value_delimiter = ',', value_parser = agent_name)]
+        agents: Vec<wasn::workload::agents::AgentKind>,
+        /// Only the persistent household, not the independent cells.
+        #[arg(long)]
+        household_only: bool,
     },
     /// `wasn load` against oxigraph's bulk loader on the same file.
     Load {
@@ -478,4 +485,13 @@ pub enum ResultFormat {
     Tsv,
     /// SPARQL Query Results XML.
     Xml,
+}
+
+/// An agent of `wasn bench tasks --agents`, by its table name.
+fn agent_name(s: &str) -> Result<wasn::workload::agents::AgentKind, String> {
+    use wasn::workload::agents::AgentKind;
+    AgentKind::from_name(s).ok_or_else(|| {
+        let names: Vec<&str> = AgentKind::ALL.iter().map(|k| k.name()).collect();
+        format!("unknown agent {s:?} (one of {})", names.join(", "))
+    })
 }

@@ -55,16 +55,25 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             household_episodes,
             export_worlds,
             peer,
-        } => tasks(
-            *quick,
-            *seed,
-            dir.as_deref(),
-            *episodes,
-            *household_episodes,
-            export_worlds.as_deref(),
-            peer,
-            out,
-        )?,
+            agents,
+            household_only,
+        } => {
+            let options = wasn::workload::tasks::Options {
+                export_worlds: export_worlds.clone(),
+                agents: agents.clone(),
+                household_only: *household_only,
+            };
+            tasks(
+                *quick,
+                *seed,
+                dir.as_deref(),
+                *episodes,
+                *household_episodes,
+                &options,
+                peer,
+                out,
+            )?;
+        }
         BenchCommand::Load { rooms } => {
             let dir = tempfile_dir()?;
             let row = bench::load_row(&dir, *rooms)?;
@@ -155,7 +164,7 @@ fn tasks(
     dir: Option<&Path>,
     episodes: Option<usize>,
     household_episodes: Option<usize>,
-    export_worlds: Option<&Path>,
+    options: &wasn::workload::tasks::Options,
     peer: &[PathBuf],
     out: &mut dyn Write,
 ) -> Result<()> {
@@ -171,10 +180,7 @@ fn tasks(
     if let Some(e) = household_episodes {
         grid.household.episodes = e;
     }
-    let options = tasks::Options {
-        export_worlds: export_worlds.map(Path::to_path_buf),
-    };
-    let mut rows = run_tasks(&grid, &options)?;
+    let mut rows = run_tasks(&grid, options)?;
     for p in peer {
         rows.extend(wasn::workload::report::read_peer(p)?);
     }
@@ -183,7 +189,7 @@ fn tasks(
         wasn::workload::report::write(dir, &grid, &rows)?;
         writeln!(out, "wrote {}", dir.display())?;
     }
-    if let Some(dir) = export_worlds {
+    if let Some(dir) = &options.export_worlds {
         writeln!(out, "exported worlds to {}", dir.display())?;
     }
     Ok(())

@@ -148,6 +148,12 @@ impl AgentKind {
         }
     }
 
+    /// The agent of a table name.
+    #[must_use]
+    pub fn from_name(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|k| k.name() == name)
+    }
+
     /// Whether the agent is the engine (through the session protocol).
     #[must_use]
     pub fn is_engine(self) -> bool {

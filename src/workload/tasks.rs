@@ -173,6 +173,11 @@ impl Cell {
 pub struct Options {
     /// Write every episode of every cell here as JSON.
     pub export_worlds: Option<PathBuf>,
+    /// The agents to run (all when empty); the oracle, the cost
+    /// reference, always runs.
+    pub agents: Vec<AgentKind>,
+    /// Only the persistent household, not the independent cells.
+    pub household_only: bool,
 }
 
 /// The world and the episodes of one cell, drawn before any agent runs.
@@ -207,7 +212,11 @@ pub fn run(
     mut started: impl FnMut(&Cell, usize),
 ) -> Result<Vec<Summary>, WorkloadError> {
     let mut all = Vec::new();
-    for (i, cell) in grid.cells().iter().enumerate() {
+    let cells = grid.cells();
+    let cells = cells
+        .iter()
+        .filter(|c| c.household || !options.household_only);
+    for (i, cell) in cells.enumerate() {
         started(cell, i);
         let (world, specs) = episodes(*cell, grid, dynamics);
         if let Some(dir) = &options.export_worlds {
@@ -219,14 +228,15 @@ pub fn run(
                 cell.dynamics(dynamics),
             )?;
         }
-        let results = run_agents(&world, &specs, cell.dynamics(dynamics))?;
+        let results = run_agents(&world, &specs, cell.dynamics(dynamics), &options.agents)?;
         all.extend(summarise(*cell, &results));
     }
     Ok(all)
 }
 
-/// Every agent on the same episodes of one world; the learning agent alone
-/// keeps its store's weights from one episode to the next.
+/// Every agent (of `only`, when not empty, and the oracle) on the same
+/// episodes of one world; the learning agents alone keep their store's
+/// weights from one episode to the next.
 ///
 /// # Errors
 /// Store or session failures.
@@ -234,11 +244,13 @@ pub fn run_agents(
     world: &World,
     specs: &[EpisodeSpec],
     dynamics: Dynamics,
+    only: &[AgentKind],
 ) -> Result<HashMap<AgentKind, Vec<EpisodeResult>>, WorkloadError> {
     let ttl = world.to_turtle();
     let directory = Directory::new(world);
     let mut results: HashMap<AgentKind, Vec<EpisodeResult>> = HashMap::new();
-    for kind in AgentKind::ALL {
+    let run = |k: &AgentKind| only.is_empty() || *k == AgentKind::Oracle || only.contains(k);
+    for kind in AgentKind::ALL.into_iter().filter(run) {
         let store = Store::in_memory()?;
         store.load_turtle("world.ttl", &ttl)?;
         let engine = Engine::new(&store, kind.config())?;
@@ -268,7 +280,7 @@ pub fn run_cell(
     dynamics: Dynamics,
 ) -> Result<Vec<Summary>, WorkloadError> {
     let (world, specs) = episodes(cell, grid, dynamics);
-    let results = run_agents(&world, &specs, cell.dynamics(dynamics))?;
+    let results = run_agents(&world, &specs, cell.dynamics(dynamics), &[])?;
     Ok(summarise(cell, &results))
 }
 
