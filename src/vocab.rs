@@ -179,6 +179,8 @@ pub mod wasn {
         PLACE_UNKNOWN = "PlaceUnknown";
         /// The target is another place.
         TARGET_ELSEWHERE = "TargetElsewhere";
+        /// What the target is matters and is not known yet.
+        IDENTITY_IN_QUESTION = "IdentityInQuestion";
         /// Dummy → previous winner.
         DUMMY_OF = "dummyOf";
         /// Dummy → individual it merged with.

@@ -5,7 +5,7 @@
 use oxigraph::model::NamedNode;
 use serde_json::{Value, json};
 use std::path::Path;
-use wasn::engine::{Config, Engine, Policy};
+use wasn::engine::{Config, Engine, Policy, Travel};
 use wasn::engine::{DummyStatus, Via};
 use wasn::session::{Response, Session, Status};
 use wasn::store::Store;
@@ -217,21 +217,29 @@ fn milk_scenario_follows_the_paper() -> Result {
 
 #[test]
 fn both_scenarios_keep_the_papers_recommendations_under_the_robot_policy() -> Result {
-    for (kb, script, verified) in [
+    for (kb, script, goal) in [
         ("milk/kb.ttl", "milk/scenario.jsonl", "Milk_1"),
         ("office/kb.ttl", "office/scenario.jsonl", "Stapler_7"),
     ] {
         let paper_run = run_script(&store_with(kb)?, script)?;
-        let store = store_with(kb)?;
-        let robot_run = run_script_with(&store, script, Config::default())?;
         let recs = |r: &[Response]| -> Vec<(String, String)> {
             r.iter().map(rec).filter(|x| x.0 != "-").collect()
         };
-        // The paper's recommendations, then the second look that verifies
-        // the goal's sighting before it is declared.
-        let mut expected = recs(&paper_run);
-        expected.push(("recognizeObject".into(), verified.into()));
-        assert_eq!(recs(&robot_run), expected, "{script}");
+        // Going subgoal by subgoal, the paper's recommendations: the goal is
+        // found where the wASN places it, so its sighting needs no second
+        // look.
+        let by_subgoal = Config {
+            travel: Travel::Subgoal,
+            ..Config::default()
+        };
+        let subgoal_run = run_script_with(&store_with(kb)?, script, by_subgoal)?;
+        assert_eq!(recs(&subgoal_run), recs(&paper_run), "{script}");
+        // Direct travel (the default) differs at most in the first goto,
+        // which goes to where the goal is recorded, past the first subgoal.
+        let store = store_with(kb)?;
+        let robot_run = run_script_with(&store, script, Config::default())?;
+        assert_eq!(recs(&robot_run)[1..], recs(&paper_run)[1..], "{script}");
+        assert_eq!(recs(&robot_run)[0].0, "goto", "{script}");
         // The goal's link to where it was found learns (eq. 12, robot).
         let done = robot_run
             .last()
@@ -240,7 +248,7 @@ fn both_scenarios_keep_the_papers_recommendations_under_the_robot_policy() -> Re
         assert!(
             done.changes
                 .iter()
-                .all(|c| c.edge.contains(verified) && c.after >= c.before),
+                .all(|c| c.edge.contains(goal) && c.after >= c.before),
             "{script}: {:?}",
             done.changes
         );

@@ -45,11 +45,14 @@ impl Engine<'_> {
         let top = selection::top(ep, &order, &act.score);
         let mut explained = Explained::default();
         let choice = match (new_dummy, self.config.policy) {
-            (Some(d), _) => self.dummy_choice(ep, d),
-            (None, Policy::Robot) => {
-                match self.robot_choice(ep, &act, &order, &containers, &mut explained) {
-                    Some(c) => c,
-                    None => {
+            (Some(d), Policy::Paper) => self.dummy_choice(ep, d),
+            (_, Policy::Robot) => {
+                let search = self.robot_choice(ep, &act, &order, &containers, &mut explained);
+                match (new_dummy, search) {
+                    (Some(d), Some(c)) if !check_later(ep, d, &c) => self.dummy_choice(ep, d),
+                    (Some(d), None) => self.dummy_choice(ep, d),
+                    (_, Some(c)) => c,
+                    (None, None) => {
                         let reason = "no node of the BoP linked to the goal has an action the robot can carry out";
                         return Ok(ended(ep, Status::GaveUp, grounding, reason.into()));
                     }
@@ -134,6 +137,10 @@ impl Engine<'_> {
             let found = self.feasible(ep, c, &scores, containers, &mut why);
             refused.extend(why.into_iter().map(|(n, a, b)| (n, Some(a), b)));
             if let Some(f) = found {
+                let f = match self.config.travel {
+                    super::Travel::Direct => direct(ep, f, containers),
+                    super::Travel::Subgoal => f,
+                };
                 chosen = Some(self.robot_reason(ep, c, act, f, scores));
             }
         }
@@ -282,6 +289,49 @@ impl Engine<'_> {
             .filter(|c| !goal_rooms.contains(c))
             .collect()
     }
+}
+
+/// Travel goes where the chain leads (robot policy): a goto to a subgoal
+/// place on the deliberation's chain becomes the goto to the chain's last
+/// place not yet reached — the navigation stack plans the path between, and
+/// stopping at every node on the way only perceives more false positives
+/// (docs/algorithm.md, "Direct travel").
+fn direct(ep: &Episode, f: feasibility::Feasible, containers: &[NodeId]) -> feasibility::Feasible {
+    let goto = crate::vocab::omrkf::GOTO;
+    if f.action != goto || f.for_look.is_some() {
+        return f;
+    }
+    // Where the wASN places the goal comes first: its look is what the
+    // search is for.
+    if let Some(p) = feasibility::view_place(ep, ep.goal_id) {
+        return feasibility::Feasible { target: p, ..f };
+    }
+    if !ep.subgoals.contains(&f.target) {
+        return f;
+    }
+    let reachable = |p: NodeId| {
+        ep.bop.node(p).class == crate::model::NodeClass::Space
+            && Some(p) != ep.location
+            && !containers.contains(&p)
+            && !ep.exhausted.contains(&p)
+            && !ep.done.contains(&(p, goto.into_owned()))
+    };
+    match ep.subgoals.iter().rev().copied().find(|&p| reachable(p)) {
+        Some(p) => feasibility::Feasible { target: p, ..f },
+        None => f,
+    }
+}
+
+/// Whether a dummy's check can wait for the search's next action (robot
+/// policy). The goal's cannot (a verified sighting). Another input's waits
+/// while the search's next action is a look where the robot stands: it
+/// costs what the check costs, and the observation after it confirms or
+/// retracts the dummy all the same (eq. 5–6). Before the robot moves on,
+/// the dummy is checked, as the paper does (Section V.A).
+fn check_later(ep: &Episode, d: NodeId, next: &Choice) -> bool {
+    let goal = DummyInput::Named(ep.goal.clone());
+    let for_goal = ep.dummies.iter().any(|x| x.node == d && x.input == goal);
+    !for_goal && next.action != crate::vocab::omrkf::GOTO
 }
 
 /// Whether a place the goal is recorded near (itself, or through what it

@@ -20,12 +20,28 @@ pub enum Policy {
     Robot,
 }
 
+/// Where a robot-policy `goto` leads.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Travel {
+    /// To the place the search wants to look from: where the wASN places
+    /// the goal, else the deliberation chain's last place; the robot's
+    /// navigation plans the way (`docs/algorithm.md`, "Direct travel").
+    #[default]
+    Direct,
+    /// To the next subgoal of the chain, as the paper's recursion does.
+    Subgoal,
+}
+
 /// Engine settings.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
 pub struct Config {
     /// The recommendation policy: the paper's, or the robot's (default).
     pub policy: Policy,
+    /// Where the robot policy's gotos lead (the paper's policy always goes
+    /// subgoal by subgoal).
+    pub travel: Travel,
     /// Waves and decay in the BoP (eq. 9).
     pub activation: Params,
     /// Waves and decay over the whole wASN in the initial deliberation.
@@ -51,6 +67,7 @@ impl Default for Config {
     fn default() -> Self {
         Self {
             policy: Policy::default(),
+            travel: Travel::default(),
             activation: Params::default(),
             deliberation: Params {
                 waves: 6,

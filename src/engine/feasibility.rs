@@ -29,6 +29,8 @@ pub enum Blocked {
     NotForClass,
     /// A place searched without the goal.
     Exhausted,
+    /// `recognizeObject` of something already recognised, not the goal.
+    IdentityKnown,
 }
 
 /// A recorded relation of the BoP (not an input's or a dummy's link).
@@ -76,10 +78,9 @@ pub(super) fn in_view(ep: &Episode, x: NodeId, containers: &[NodeId]) -> bool {
         || rests_on(ep, x).any(|(y, _)| seen_from(ep, y, at))
 }
 
-/// The place to go to bring `x` into view: a place `x` (or what it rests
-/// on) is recorded `near`, not the robot's place and not searched already;
-/// the most reliable (weight product), ties to the smaller IRI.
-pub(super) fn view_place(ep: &Episode, x: NodeId) -> Option<NodeId> {
+/// The places `x` (or what it rests on) is recorded `near`, with the
+/// product of the weights on the way.
+fn recorded_places(ep: &Episode, x: NodeId) -> Vec<(NodeId, f64)> {
     let near = |y: NodeId, w: f64| {
         ep.bop.edges_of(y).filter_map(move |(e, p)| {
             let is_place = ep.bop.node(p).class == NodeClass::Space;
@@ -92,6 +93,19 @@ pub(super) fn view_place(ep: &Episode, x: NodeId) -> Option<NodeId> {
         places.extend(near(y, w));
     }
     places
+}
+
+/// Whether the wASN records `x` at place `at` (directly, or through what it
+/// rests on): a sighting of `x` there is what the knowledge predicts.
+pub(super) fn recorded_at(ep: &Episode, x: NodeId, at: NodeId) -> bool {
+    recorded_places(ep, x).iter().any(|&(p, _)| p == at)
+}
+
+/// The place to go to bring `x` into view: a place `x` (or what it rests
+/// on) is recorded `near`, not the robot's place and not searched already;
+/// the most reliable (weight product), ties to the smaller IRI.
+pub(super) fn view_place(ep: &Episode, x: NodeId) -> Option<NodeId> {
+    recorded_places(ep, x)
         .into_iter()
         .filter(|(p, _)| Some(*p) != ep.location && !ep.exhausted.contains(p))
         .max_by(|a, b| {
@@ -101,6 +115,14 @@ pub(super) fn view_place(ep: &Episode, x: NodeId) -> Option<NodeId> {
             })
         })
         .map(|(p, _)| p)
+}
+
+/// `wasn:IdentityInQuestion`: recognising `x` can tell the search
+/// something — `x` is the goal, a dummy, or was perceived only by its
+/// features. Recognising an object the KB names and nothing confused with
+/// it finds nothing out about the goal.
+fn identity_in_question(ep: &Episode, x: NodeId) -> bool {
+    x == ep.goal_id || ep.bop.node(x).dummy || ep.inputs_seen.get(&x).is_some_and(|&sim| sim < 1.0)
 }
 
 /// A robot-policy choice: the action and its target, and the look a goto
@@ -136,6 +158,8 @@ impl Engine<'_> {
                 ep.location.is_none()
             } else if *need == wasn::TARGET_ELSEWHERE {
                 ep.location != Some(node) && !containers.contains(&node)
+            } else if *need == wasn::IDENTITY_IN_QUESTION {
+                identity_in_question(ep, node)
             } else {
                 true // a precondition this engine does not know: no claim
             };
@@ -143,6 +167,7 @@ impl Engine<'_> {
                 return Some(match need.as_ref() {
                     n if n == wasn::TARGET_IN_VIEW => Blocked::NotInView,
                     n if n == wasn::PLACE_UNKNOWN => Blocked::PlaceKnown,
+                    n if n == wasn::IDENTITY_IN_QUESTION => Blocked::IdentityKnown,
                     _ => Blocked::NotElsewhere,
                 });
             }
@@ -239,7 +264,13 @@ mod tests {
             check(&ep, "Shelf_1", omrkf::RECOGNIZE_OBJECT),
             Some(Blocked::NotForClass)
         );
-        assert_eq!(check(&ep, "Mug_1", omrkf::RECOGNIZE_OBJECT), None);
+        // An object the KB names and nothing confused with it: recognising
+        // it tells the search nothing; the goal's identity is in question.
+        assert_eq!(
+            check(&ep, "Mug_1", omrkf::RECOGNIZE_OBJECT),
+            Some(Blocked::IdentityKnown)
+        );
+        assert!(identity_in_question(&ep, ep.goal_id));
         assert_eq!(
             check(&ep, "Mug_2", omrkf::LOOK_AROUND),
             Some(Blocked::NotInView)

@@ -29,7 +29,7 @@ mod kb_view;
 mod record;
 mod selection;
 
-pub use config::{Config, ConfigError, Policy};
+pub use config::{Config, ConfigError, Policy, Travel};
 pub use episode::{
     Dummy, DummyInput, DummyStatus, Episode, Event, FeatureSet, Goal, Inferred, Observation, Status,
 };
@@ -331,10 +331,14 @@ impl<'s> Engine<'s> {
             grounding.push(g);
         }
         let robot = self.config.policy == Policy::Robot;
-        if goal_seen && robot && self.config.dummies && !ep.goal_ontic && !confirmed {
+        let predicted = ep
+            .location
+            .is_some_and(|at| feasibility::recorded_at(ep, ep.goal_id, at));
+        if goal_seen && robot && self.config.dummies && !ep.goal_ontic && !confirmed && !predicted {
             // Verified sightings: a look-alike or a confused recogniser
-            // reports the goal too; a dummy for the goal (eq. 5–6) asks for
-            // a second look before the goal is declared.
+            // reports the goal too; where the wASN does not place the goal,
+            // a dummy for it (eq. 5–6) asks for a second look before the
+            // goal is declared.
             let class = self.kb.info(&ep.goal.clone())?.class;
             let input = DummyInput::Named(ep.goal.clone());
             self.make_dummy(ep, input, class, time, &mut new_dummies)?;
@@ -423,8 +427,14 @@ mod tests {
     fn the_robot_verifies_a_sighting_of_the_goal_with_a_second_chance() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
+        // Where the wASN places the goal, a sighting is what it predicts.
         let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
-        let seen = fixture::observation("Spot_2", &["Mug_2"]);
+        let home = fixture::observation("Spot_2", &["Mug_2"]);
+        let step = engine.observe(&mut ep, &home, "t1", None).expect("valid");
+        assert_eq!(step.status, Status::GoalReached);
+        // Elsewhere it is checked before it is declared.
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &[]);
+        let seen = fixture::observation("Spot_3", &["Mug_2"]);
         let step = engine.observe(&mut ep, &seen, "t1", None).expect("valid");
         assert_eq!(step.status, Status::Searching);
         let rec = step.recommendation.expect("a check");
@@ -433,7 +443,7 @@ mod tests {
             (omrkf::RECOGNIZE_OBJECT.into_owned(), iri("Mug_2"))
         );
         // Missed once (a true sighting is missed now and then): checked again.
-        let missed = fixture::observation("Spot_2", &[]);
+        let missed = fixture::observation("Spot_3", &[]);
         let step = engine.observe(&mut ep, &missed, "t2", None).expect("valid");
         let rec = step.recommendation.expect("a second check");
         assert_eq!(rec.target, iri("Mug_2"));
