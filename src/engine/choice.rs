@@ -344,3 +344,89 @@ fn recorded_place_searched(ep: &Episode) -> bool {
             })
     })
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixture::{self, iri};
+    use super::super::{Status, Travel};
+    use crate::vocab::omrkf;
+
+    #[test]
+    fn direct_travel_goes_where_the_goal_is_recorded() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (_, step) = fixture::start(&mut engine, "Mug_4", "Spot_1", &[]);
+        let rec = step.recommendation.expect("searching");
+        assert_eq!(
+            (rec.action, rec.target),
+            (omrkf::GOTO.into_owned(), iri("Spot_4"))
+        );
+        // Subgoal by subgoal, the first goto stops on the way.
+        let mut engine = fixture::engine(&store, |c| c.travel = Travel::Subgoal);
+        let (_, step) = fixture::start(&mut engine, "Mug_4", "Spot_1", &[]);
+        let rec = step.recommendation.expect("searching");
+        assert_eq!(rec.action, omrkf::GOTO);
+        assert_ne!(rec.target, iri("Spot_4"));
+    }
+
+    #[test]
+    fn another_inputs_check_waits_while_a_look_is_in_view() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_1", "Spot_1", &[]);
+        // A tin kept five rooms away is reported: a dummy.
+        let seen = fixture::observation("Spot_1", &["Tin_6"]);
+        let step = engine.observe(&mut ep, &seen, "t1", None).expect("valid");
+        assert_eq!(step.status, Status::Searching);
+        let dummy = ep.dummies.last().expect("a dummy").node;
+        let next = |action: oxigraph::model::NamedNodeRef<'_>| super::Choice {
+            winner: ep.goal_id,
+            target_id: ep.goal_id,
+            target: iri("Shelf_1"),
+            action: action.into_owned(),
+            scores: Vec::new(),
+            reason: String::new(),
+        };
+        // It waits for a look where the robot stands, not for a goto away.
+        assert!(super::check_later(&ep, dummy, &next(omrkf::LOOK_AROUND)));
+        assert!(!super::check_later(&ep, dummy, &next(omrkf::GOTO)));
+        // Here the search would leave: the check comes first, as in the paper.
+        let rec = step.recommendation.expect("a check");
+        assert_eq!(
+            (rec.action, rec.target),
+            (omrkf::RECOGNIZE_OBJECT.into_owned(), iri("Tin_6"))
+        );
+        // A sighting of the goal away from its place is checked at once.
+        let far = fixture::observation("Spot_3", &["Mug_1"]);
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_1", "Spot_1", &[]);
+        let step = engine.observe(&mut ep, &far, "t1", None).expect("valid");
+        let goal_dummy = ep.dummies.last().expect("a dummy").node;
+        assert!(!super::check_later(
+            &ep,
+            goal_dummy,
+            &next(omrkf::LOOK_AROUND)
+        ));
+        assert_eq!(step.recommendation.map(|r| r.target), Some(iri("Mug_1")));
+    }
+
+    #[test]
+    fn an_individual_seen_twice_where_it_is_not_recorded_is_inferred_there() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_2", "Spot_1", &["Tin_1"]);
+        let moved = fixture::observation("Spot_1", &["Tin_1", "Mug_3"]);
+        engine.observe(&mut ep, &moved, "t1", None).expect("valid");
+        let near = |ep: &super::Episode| {
+            ep.inferred
+                .iter()
+                .filter(|i| i.triple.predicate == omrkf::NEAR)
+                .map(|i| i.triple.subject.to_string())
+                .collect::<Vec<_>>()
+        };
+        assert!(near(&ep).is_empty(), "one report may be false");
+        engine.observe(&mut ep, &moved, "t2", None).expect("valid");
+        // Seen twice away from its shelf: moved here. The tin, where it is
+        // recorded, teaches nothing.
+        assert_eq!(near(&ep), vec![iri("Mug_3").to_string()]);
+    }
+}

@@ -171,24 +171,7 @@ impl Engine<'_> {
         };
         let robot = self.config.policy == super::Policy::Robot;
         if let Some(a) = anchor.filter(|&a| !(robot && known(a))) {
-            let predicate = omrkf::NEAR.into_owned();
-            let weight = self.kb.store.mean_weight(&predicate)?;
-            ep.bop.insert_edge(Edge {
-                from: target,
-                to: a,
-                predicate: predicate.clone(),
-                weight,
-                kind: EdgeKind::Inferred,
-            });
-            ep.inferred.push(Inferred {
-                triple: Triple::new(
-                    ep.bop.node(target).iri.clone(),
-                    predicate,
-                    ep.bop.node(a).iri.clone(),
-                ),
-                weight,
-                time: time.to_owned(),
-            });
+            self.infer_near(ep, target, a, time)?;
         }
         let label = dummy.input.describe();
         mark_input(ep, &label, target, sim);
@@ -203,6 +186,67 @@ impl Engine<'_> {
             via: Via::Confirmed,
             growth: 0,
         })
+    }
+}
+
+impl Engine<'_> {
+    /// Infers `x near place` (Section V.A) with the wASN's mean weight for
+    /// `near`: an edge of the BoP now, a reified statement of the wASN at
+    /// the outcome.
+    pub(super) fn infer_near(
+        &mut self,
+        ep: &mut Episode,
+        x: NodeId,
+        place: NodeId,
+        time: &str,
+    ) -> Result<(), EngineError> {
+        let predicate = omrkf::NEAR.into_owned();
+        let weight = self.kb.store.mean_weight(&predicate)?;
+        ep.bop.insert_edge(Edge {
+            from: x,
+            to: place,
+            predicate: predicate.clone(),
+            weight,
+            kind: EdgeKind::Inferred,
+        });
+        ep.inferred.push(Inferred {
+            triple: Triple::new(
+                ep.bop.node(x).iri.clone(),
+                predicate,
+                ep.bop.node(place).iri.clone(),
+            ),
+            weight,
+            time: time.to_owned(),
+        });
+        Ok(())
+    }
+
+    /// Sightings (robot policy): an individual perceived twice at a place
+    /// the wASN does not record it at has been moved there; where it was
+    /// seen becomes an inferred `near`, so a later search for it looks
+    /// there (docs/algorithm.md, "Sightings"). Twice, because one report
+    /// may be a false positive.
+    pub(super) fn record_sighting(
+        &mut self,
+        ep: &mut Episode,
+        x: NodeId,
+        time: &str,
+    ) -> Result<(), EngineError> {
+        let Some(at) = ep.location else {
+            return Ok(());
+        };
+        if x == at
+            || ep.bop.node(x).class == NodeClass::Space
+            || super::feasibility::recorded_at(ep, x, at)
+        {
+            return Ok(());
+        }
+        let seen = ep.sightings.entry((x, at)).or_insert(0);
+        *seen += 1;
+        if *seen == 2 {
+            self.infer_near(ep, x, at, time)?;
+        }
+        Ok(())
     }
 }
 

@@ -200,6 +200,9 @@ pub struct Episode {
     pub(super) exhausted: BTreeSet<NodeId>,
     /// Where the robot was when the goal was perceived.
     pub(super) found_at: Option<NodeId>,
+    /// How often each individual was perceived at a place the wASN does
+    /// not record it at (robot policy).
+    pub(super) sightings: BTreeMap<(NodeId, NodeId), u32>,
     minted: usize,
     pub(super) journal: Journal,
 }
@@ -235,6 +238,7 @@ impl Episode {
             last_output: Vec::new(),
             exhausted: BTreeSet::new(),
             found_at: None,
+            sightings: BTreeMap::new(),
             minted: 0,
             journal: Journal::default(),
         }

@@ -322,6 +322,12 @@ impl<'s> Engine<'s> {
         let mut new_dummies = Vec::new();
         for x in &named {
             let g = self.ground_named(ep, x, time, &mut new_dummies)?;
+            let seen = g.matched.as_ref().filter(|_| g.via != Via::Dummy);
+            if let Some(id) = seen.and_then(|m| ep.bop.id(m)) {
+                if self.config.policy == Policy::Robot && id != ep.goal_id {
+                    self.record_sighting(ep, id, time)?;
+                }
+            }
             goal_seen |= g.matched.as_ref() == Some(&ep.goal) && g.via != Via::Dummy;
             grounding.push(g);
         }

@@ -57,6 +57,11 @@ impl Engine<'_> {
         for &s in &ep.subgoals {
             from_goal[s as usize] += 1.0;
         }
+        // Robot policy: when nothing links the robot's side to the goal's
+        // (an input far from where it is recorded can lead the chain
+        // astray), the goal's side alone ranks the candidates rather than
+        // the search giving up where it starts.
+        let linked = |score: &[f32]| score.iter().any(|&x| x > 0.0);
         if input_side.is_empty() {
             return Activations {
                 output,
@@ -72,11 +77,17 @@ impl Engine<'_> {
                 }
             }
         }
-        let score = from_goal
+        let score: Vec<f32> = from_goal
             .iter()
             .zip(&from_inputs)
             .map(|(g, i)| g * i)
             .collect();
+        if self.config.policy == super::Policy::Robot && !linked(&score) {
+            return Activations {
+                output,
+                score: from_goal,
+            };
+        }
         Activations { output, score }
     }
 

@@ -115,6 +115,13 @@ pub fn run_engine(
     let p = env.perceive();
     let mut resp = timed.handle(&percept_request(env, &p, true))?;
     let result = loop {
+        if tracing() && resp.status != Status::Searching {
+            let why = resp.step.as_ref().map(|s| s.explanation.reason.as_str());
+            eprintln!("  ended: {:?} ({})", resp.status, why.unwrap_or("-"));
+            if std::env::var_os("WASN_SIM_TRACE_JSON").is_some() {
+                eprintln!("{}", serde_json::to_string(&resp).unwrap_or_default());
+            }
+        }
         match resp.status {
             Status::GoalReached => break declare(env, Vec::new()),
             Status::GaveUp => break finish(env, End::GaveUp, Vec::new()),
