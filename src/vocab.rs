@@ -7,8 +7,10 @@
 pub const OMRKF_TTL: &str = include_str!("../ontology/omrkf.ttl");
 /// The wasn vocabulary text.
 pub const WASN_TTL: &str = include_str!("../ontology/wasn.ttl");
-/// The default mapping of `wasn import-map`: KnowRob semantic maps.
+/// The bundled mapping of `wasn import-map` for KnowRob 1 (IAS) maps.
 pub const KNOWROB_MAPPING_TTL: &str = include_str!("../ontology/knowrob-mapping.ttl");
+/// The bundled mapping for KnowRob 2 maps in SOMA and DUL.
+pub const SOMA_MAPPING_TTL: &str = include_str!("../ontology/soma-mapping.ttl");
 
 /// The one prefix table: what user queries predeclare, what exports and
 /// session requests may use, and what transcripts shorten IRIs with.
@@ -251,5 +253,10 @@ pub mod wasn {
         POSE_Y = "poseY";
         /// Mapping: viewpoint connection distance.
         VIEWPOINT_DISTANCE = "viewpointDistance";
+        // Map import, any ontology (#17).
+        /// Mapping: the SPARQL SELECT that reads the source's poses.
+        POSE_QUERY = "poseQuery";
+        /// Mapping: a source class left out on purpose.
+        IGNORES_CLASS = "ignoresClass";
     }
 }

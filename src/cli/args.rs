@@ -107,17 +107,24 @@ pub enum Command {
     },
     /// Check the knowledge base against the ontology; non-zero exit on problems.
     Validate,
-    /// Import a published semantic map (KnowRob OWL, RDF/XML or Turtle) as
-    /// an OMRKF wASN, driven by a mapping file; loads it unless -o is given.
+    /// Import a published semantic map (KnowRob 1 or 2 / SOMA OWL, RDF/XML
+    /// or Turtle, or any ontology a mapping file describes) as an OMRKF
+    /// wASN; loads it unless -o is given. An import that maps nothing or
+    /// skips more than half of the map's individuals writes nothing and
+    /// exits 1, listing what it skipped.
     ImportMap {
         /// The map.
         file: PathBuf,
-        /// The mapping (default: the bundled ontology/knowrob-mapping.ttl).
+        /// The mapping (default: the bundled one whose namespaces the map
+        /// uses, ontology/knowrob-mapping.ttl or ontology/soma-mapping.ttl).
         #[arg(long)]
         mapping: Option<PathBuf>,
         /// Write the Turtle here instead of loading it.
         #[arg(short, long)]
         output: Option<PathBuf>,
+        /// Write (or load) a partial import anyway.
+        #[arg(long)]
+        allow_partial: bool,
     },
     /// Write a generated household or building KB (Turtle 1.2) of a given size.
     Generate {

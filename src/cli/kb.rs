@@ -173,29 +173,78 @@ pub fn diff(a: &Path, b: &Path, out: &mut dyn Write) -> Result<bool> {
     Ok(d.same)
 }
 
-/// `wasn import-map`: into `output` as Turtle, or into the store.
+/// `wasn import-map`: into `output` as Turtle, or into the store. Without
+/// `--mapping` the bundled mapping fitting the map's namespaces is used,
+/// and named on stderr. A partial import (it maps nothing, or skips more
+/// than half of the map's individuals) lists what it skipped by class on
+/// stderr, and unless `allow_partial` writes nothing and returns false.
 pub fn import_map(
     store: Option<&Store>,
     file: &Path,
     mapping: Option<&Path>,
     output: Option<&Path>,
+    allow_partial: bool,
     out: &mut dyn Write,
 ) -> Result<bool> {
-    use wasn::rdf_io::import_map::{import_map, read_mapping_file, read_source};
-    let (quads, report) = import_map(&read_source(file)?, &read_mapping_file(mapping)?)?;
-    match (output, store) {
-        (Some(path), _) => {
-            let mut ttl = Vec::new();
-            wasn::rdf_io::write_turtle(&quads, &[], &mut ttl)?;
-            std::fs::write(path, ttl)
-                .with_context(|| format!("cannot write {}", path.display()))?;
+    use wasn::rdf_io::import_map::{Mapping, choose, import_map, read_source};
+    let source = read_source(file)?;
+    let mapping = match mapping {
+        Some(path) => Mapping::read(path)?,
+        None => {
+            let c = choose(&source)?;
+            eprintln!(
+                "import-map: using the bundled {} mapping ({}): {} of the map's {} typed individuals are in its namespaces (--mapping to use another)",
+                c.bundled.name, c.bundled.file, c.matched, c.typed
+            );
+            c.bundled.mapping()?
         }
-        // Fresh reifiers: the store may hold the labels of an earlier import.
-        (None, Some(store)) => store.apply(&wasn::rdf_io::fresh_blank_nodes(quads), &[])?,
-        (None, None) => anyhow::bail!("import-map needs a store or -o"),
+    };
+    let (quads, report) = import_map(&source, &mapping)?;
+    let partial = report.is_partial();
+    if partial {
+        eprint!("{}", skipped_listing(file, &report, allow_partial));
+    }
+    if !partial || allow_partial {
+        match (output, store) {
+            (Some(path), _) => {
+                let mut ttl = Vec::new();
+                wasn::rdf_io::write_turtle(&quads, &[], &mut ttl)?;
+                std::fs::write(path, ttl)
+                    .with_context(|| format!("cannot write {}", path.display()))?;
+            }
+            // Fresh reifiers: the store may hold the labels of an earlier import.
+            (None, Some(store)) => store.apply(&wasn::rdf_io::fresh_blank_nodes(quads), &[])?,
+            (None, None) => anyhow::bail!("import-map needs a store or -o"),
+        }
     }
     writeln!(out, "{}", serde_json::to_string_pretty(&report)?)?;
-    Ok(true)
+    Ok(!partial || allow_partial)
+}
+
+/// What a partial import left out, by class, most first, and what to do.
+fn skipped_listing(
+    file: &Path,
+    report: &wasn::rdf_io::import_map::MapReport,
+    allow_partial: bool,
+) -> String {
+    let kept: usize = report.individuals.values().sum();
+    let mut text = format!(
+        "import-map: {}: mapped {kept} individuals and skipped {} ({} more ignored on purpose); skipped by class:\n",
+        file.display(),
+        report.skipped,
+        report.ignored
+    );
+    let mut classes: Vec<(&String, &usize)> = report.unmapped_classes.iter().collect();
+    classes.sort_by(|a, b| b.1.cmp(a.1).then_with(|| a.0.cmp(b.0)));
+    for (class, n) in classes {
+        text.push_str(&format!("  {n:>5}  <{class}>\n"));
+    }
+    text.push_str(if allow_partial {
+        "import-map: written anyway (--allow-partial)\n"
+    } else {
+        "import-map: nothing written: map these classes in a mapping file (wasn:mapsToClass, or wasn:ignoresClass for what is no place or object) and pass --mapping, or pass --allow-partial\n"
+    });
+    text
 }
 
 /// `wasn load`: every file in one transaction, or none.

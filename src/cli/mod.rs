@@ -65,7 +65,15 @@ fn without_store(command: &Command, out: &mut dyn Write) -> Option<Result<bool>>
             file,
             mapping,
             output: Some(path),
-        } => kb::import_map(None, file, mapping.as_deref(), Some(path), out),
+            allow_partial,
+        } => kb::import_map(
+            None,
+            file,
+            mapping.as_deref(),
+            Some(path),
+            *allow_partial,
+            out,
+        ),
         _ => return None,
     })
 }
@@ -110,9 +118,19 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         ),
         Command::Stats { json } => kb::stats(&store, json, out),
         Command::Validate => kb::validate(&store, out),
-        Command::ImportMap { file, mapping, .. } => {
-            kb::import_map(Some(&store), &file, mapping.as_deref(), None, out)
-        }
+        Command::ImportMap {
+            file,
+            mapping,
+            allow_partial,
+            ..
+        } => kb::import_map(
+            Some(&store),
+            &file,
+            mapping.as_deref(),
+            None,
+            allow_partial,
+            out,
+        ),
         Command::Episodes { what } => episodes::run(&store, &what, out),
         Command::Session { engine } => robot::session(&store, &engine, out),
         Command::Recommend {

@@ -114,6 +114,9 @@ pub enum StoreError {
     /// A result of the wrong shape from a named query (a bug in `queries/`).
     #[error("query {0} returned an unexpected result form")]
     Shape(Query),
+    /// A query that had to be a SELECT (a mapping's pose query) and is not.
+    #[error("the query is not a SELECT")]
+    NotASelect,
 }
 
 impl From<SparqlSyntaxError> for StoreError {

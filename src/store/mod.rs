@@ -2,7 +2,8 @@
 //! transactions here; beside it the named queries (`queries.rs`), loading
 //! (`load.rs`), the engine's reads (`read.rs`), statistics and validation
 //! (`inspect.rs`), the recorded episodes (`episodes.rs`), the user's query,
-//! update and export (`export.rs`), and
+//! update and export (`export.rs`), a SELECT over quads that are no
+//! knowledge base (`select.rs`, the map import's pose query), and
 //! the errors of the boundary (`error.rs`).
 //!
 //! Architecture invariants:
@@ -31,6 +32,7 @@ mod merge;
 mod queries;
 mod read;
 mod rules;
+mod select;
 
 pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary};
 pub use error::{LoadError, StoreError};
@@ -41,6 +43,7 @@ pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, 
 pub use merge::Merge;
 pub use queries::Query;
 pub use read::NodeFacts;
+pub use select::{Selection, select_over};
 
 use crate::vocab;
 use crate::vocab::wasn;
