@@ -141,7 +141,8 @@ fn following_the_recommendations_finds_our_objects_in_the_kitchen() {
 
 #[test]
 fn the_mapping_is_data_not_code() {
-    // The same map with a mapping that keeps only drawers: no cupboards.
+    // The same map with a mapping that keeps only drawers: no cupboards
+    // (a partial import, written because it is asked for).
     let mapping = "@prefix knowrob: <http://ias.cs.tum.edu/kb/knowrob.owl#> .\n\
                    @prefix omrkf: <https://w3id.org/wasn/omrkf#> .\n\
                    @prefix wasn: <https://w3id.org/wasn#> .\n\
@@ -155,6 +156,7 @@ fn the_mapping_is_data_not_code() {
         .arg(fixture("ias_semantic_map.owl"))
         .arg("--mapping")
         .arg(file.path())
+        .arg("--allow-partial")
         .arg("-o")
         .arg(out.path())
         .output()
