@@ -118,7 +118,12 @@ impl Graph {
         })
     }
 
-    fn weight(&self, s: &NamedNode, p: oxigraph::model::NamedNodeRef<'_>, o: &NamedNode) -> Option<f64> {
+    fn weight(
+        &self,
+        s: &NamedNode,
+        p: oxigraph::model::NamedNodeRef<'_>,
+        o: &NamedNode,
+    ) -> Option<f64> {
         self.weights
             .get(&(s.clone(), p.into_owned(), o.clone()))
             .copied()
@@ -217,8 +222,14 @@ fn the_iai_part_structure_is_kept() -> Result {
         ("drawer_oven_left_handle", "drawer_oven_left"),
         ("drawer_sinkblock_upper", "kitchen_sink_block"),
         ("drawer_island_right_lower", "kitchen_island"),
-        ("drawer_sinkblock_dishwasher_door", "drawer_sinkblock_dishwasher"),
-        ("drawer_sinkblock_dishwasher_handle", "drawer_sinkblock_dishwasher_door"),
+        (
+            "drawer_sinkblock_dishwasher_door",
+            "drawer_sinkblock_dishwasher",
+        ),
+        (
+            "drawer_sinkblock_dishwasher_handle",
+            "drawer_sinkblock_dishwasher_door",
+        ),
     ] {
         assert_eq!(part_of(part, whole), Some(0.9), "{part} in {whole}");
     }
@@ -234,10 +245,12 @@ fn the_iai_part_structure_is_kept() -> Result {
     // Every drawer with a handle in the map keeps it.
     let quads = wasn::rdf_io::import_map::read_source(&fixture("knowrob/iai_room_v1.owl"))?;
     let component = NamedNode::new(format!("{SOMA}hasPhysicalComponent"))?;
-    let handles: BTreeSet<NamedNode> =
-        source_individuals(&fixture("knowrob/iai_room_v1.owl"), &format!("{SOMA}DesignedHandle"))?
-            .into_iter()
-            .collect();
+    let handles: BTreeSet<NamedNode> = source_individuals(
+        &fixture("knowrob/iai_room_v1.owl"),
+        &format!("{SOMA}DesignedHandle"),
+    )?
+    .into_iter()
+    .collect();
     let mut checked = 0;
     for q in quads.iter().filter(|q| q.predicate == component) {
         let (NamedOrBlankNode::NamedNode(whole), Term::NamedNode(part)) = (&q.subject, &q.object)
@@ -277,7 +290,11 @@ fn the_imported_iai_kitchen_validates_and_answers_a_goal() -> Result {
     };
     let map = fixture("knowrob/iai_room_v1.owl");
     let objects = fixture("knowrob/iai_objects.ttl");
-    assert!(run(&["import-map", map.to_str().unwrap()])?.status.success());
+    assert!(
+        run(&["import-map", map.to_str().unwrap()])?
+            .status
+            .success()
+    );
     assert!(run(&["load", objects.to_str().unwrap()])?.status.success());
     let validate = run(&["validate"])?;
     assert!(
@@ -295,7 +312,10 @@ fn the_imported_iai_kitchen_validates_and_answers_a_goal() -> Result {
     );
     let text = String::from_utf8(answer.stdout)?;
     assert!(text.contains("searching"), "{text}");
-    assert!(text.contains("drawer_oven_lower"), "its drawer is a subgoal: {text}");
+    assert!(
+        text.contains("drawer_oven_lower"),
+        "its drawer is a subgoal: {text}"
+    );
     Ok(())
 }
 
@@ -321,7 +341,10 @@ fn following_the_recommendations_finds_our_objects_in_the_iai_kitchen() -> Resul
             .iter()
             .flat_map(|s| s.explanation.subgoals.iter().map(|g| g.as_str().to_owned()))
             .collect();
-        assert!(subgoals.contains(&format!("{IAI}{drawer}")), "{object}: {subgoals:?}");
+        assert!(
+            subgoals.contains(&format!("{IAI}{drawer}")),
+            "{object}: {subgoals:?}"
+        );
         let mut steps = Vec::new();
         for _ in 0..16 {
             if r.status != Status::Searching {
@@ -340,6 +363,13 @@ fn following_the_recommendations_finds_our_objects_in_the_iai_kitchen() -> Resul
                 assert!(aim.ends_with("-viewpoint"), "goto a place: {aim}");
                 at = aim;
             } else if at == viewpoint {
+                // Look at the whole the drawer is in (or the drawer), then
+                // (the robot policy) check the sighting on the object.
+                let looked_at = [seen_from, drawer].map(|l| format!("{IAI}{l}"));
+                assert!(
+                    looked_at.contains(&aim) || aim == target,
+                    "{object}: look at its furniture or the object: {aim}"
+                );
                 objects.push(target.clone());
             }
             r = send(json!({"op":"observe","at":at,"objects":objects}));
@@ -367,8 +397,16 @@ fn the_bundled_mapping_is_chosen_by_the_maps_namespaces() -> Result {
     // A map in namespaces no bundled mapping knows: an error naming them.
     let got = import(&fixture("map/home.ttl"), &[])?;
     assert_eq!(got.code, Some(2));
-    assert!(got.stderr.contains("no bundled mapping fits"), "{}", got.stderr);
-    assert!(got.stderr.contains("<http://example.org/home-onto#>"), "{}", got.stderr);
+    assert!(
+        got.stderr.contains("no bundled mapping fits"),
+        "{}",
+        got.stderr
+    );
+    assert!(
+        got.stderr.contains("<http://example.org/home-onto#>"),
+        "{}",
+        got.stderr
+    );
     assert!(got.quads.is_empty(), "nothing written");
     Ok(())
 }
@@ -428,9 +466,16 @@ fn a_partial_import_is_refused_unless_allowed() -> Result {
     );
     let skipped = refused.report["skipped"].as_u64().unwrap_or(0) as usize;
     assert!(skipped > drawers, "{}", refused.report);
-    let allowed = import(&map, &["--mapping", mapping.to_str().unwrap(), "--allow-partial"])?;
+    let allowed = import(
+        &map,
+        &["--mapping", mapping.to_str().unwrap(), "--allow-partial"],
+    )?;
     assert!(allowed.ok, "{}", allowed.stderr);
-    assert!(allowed.stderr.contains("--allow-partial"), "{}", allowed.stderr);
+    assert!(
+        allowed.stderr.contains("--allow-partial"),
+        "{}",
+        allowed.stderr
+    );
     let g = Graph::new(&allowed.quads);
     assert_eq!(
         g.class(&iai("drawer_sinkblock_upper")),
@@ -443,7 +488,10 @@ fn a_partial_import_is_refused_unless_allowed() -> Result {
 fn a_map_in_an_ontology_of_our_own_imports_through_its_own_pose_query() -> Result {
     let got = import(
         &fixture("map/home.ttl"),
-        &["--mapping", fixture("map/home-mapping.ttl").to_str().unwrap()],
+        &[
+            "--mapping",
+            fixture("map/home-mapping.ttl").to_str().unwrap(),
+        ],
     )?;
     assert!(got.ok, "{}", got.stderr);
     assert!(!got.stderr.contains("bundled"), "{}", got.stderr);
@@ -452,9 +500,15 @@ fn a_map_in_an_ontology_of_our_own_imports_through_its_own_pose_query() -> Resul
     assert_eq!(g.class(&home("hall")), Some(omrkf::ROOM.into_owned()));
     assert_eq!(g.class(&home("bench")), Some(omrkf::FURNITURE.into_owned()));
     // A subclass the map declares follows its mapped superclass.
-    assert_eq!(g.class(&home("tallCabinet")), Some(omrkf::FURNITURE.into_owned()));
+    assert_eq!(
+        g.class(&home("tallCabinet")),
+        Some(omrkf::FURNITURE.into_owned())
+    );
     assert_eq!(g.class(&home("knob")), Some(OBJECT_PART.into_owned()));
-    assert_eq!(g.weight(&home("knob"), omrkf::IN, &home("tallCabinet")), Some(0.85));
+    assert_eq!(
+        g.weight(&home("knob"), omrkf::IN, &home("tallCabinet")),
+        Some(0.85)
+    );
     // Both top-level pieces have a viewpoint in the hall; the part has none.
     for x in ["bench", "tallCabinet"] {
         let vp = NamedNode::new_unchecked(format!("{}-viewpoint", home(x).as_str()));
@@ -467,9 +521,9 @@ fn a_map_in_an_ontology_of_our_own_imports_through_its_own_pose_query() -> Resul
     let label = |x: &str| g.objects.get(&(home(x), rdfs::LABEL.into_owned())).cloned();
     assert_eq!(
         label("bench"),
-        Some(HashSet::from([Term::from(oxigraph::model::Literal::new_simple_literal(
-            "hall bench"
-        ))]))
+        Some(HashSet::from([Term::from(
+            oxigraph::model::Literal::new_simple_literal("hall bench")
+        )]))
     );
     Ok(())
 }

@@ -7,7 +7,8 @@
 //! the errors of the boundary (`error.rs`).
 //!
 //! Architecture invariants:
-//! - SPARQL text comes only from `queries/` or from the user. Terms are bound
+//! - SPARQL text comes only from `queries/` or from the user (a mapping
+//!   file's pose query counts as the user's). Terms are bound
 //!   with `substitute_variable` or in the algebra; nothing is formatted into
 //!   a query.
 //! - A load writes every file or nothing: everything is parsed and validated
