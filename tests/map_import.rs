@@ -533,8 +533,16 @@ fn a_bad_pose_query_or_a_retired_pose_setting_is_an_error() -> Result {
     for (case, expected) in [
         ("no-y", "it lacks ?y"),
         ("ask", "is not a SELECT"),
-        ("syntax", "does not parse"),
-        ("retired", "is retired; read poses with a wasn:poseQuery"),
+        // Positioned in the query, with the fix the user's queries get.
+        (
+            "syntax",
+            "does not parse (line:column of the query): invalid SPARQL: error at 2:",
+        ),
+        ("syntax", "prefix `hm:` is not declared"),
+        (
+            "retired",
+            "wasn:poseMatrix is retired; read poses with a wasn:poseQuery",
+        ),
     ] {
         let mapping = fixture(&format!("map/bad-{case}.ttl"));
         let got = import(

@@ -188,6 +188,7 @@ pub fn import_map(
 ) -> Result<bool> {
     use wasn::rdf_io::import_map::{Mapping, choose, import_map, read_source};
     let source = read_source(file)?;
+    let mapping_path = mapping;
     let mapping = match mapping {
         Some(path) => Mapping::read(path)?,
         None => {
@@ -203,6 +204,12 @@ pub fn import_map(
     let partial = report.is_partial();
     if partial {
         eprint!("{}", skipped_listing(file, &report, allow_partial));
+        if let (Some(_), Ok(c)) = (mapping_path, choose(&source)) {
+            eprintln!(
+                "import-map: without --mapping, the bundled {} mapping ({}) would be used",
+                c.bundled.name, c.bundled.file
+            );
+        }
     }
     if !partial || allow_partial {
         match (output, store) {

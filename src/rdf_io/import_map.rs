@@ -105,13 +105,13 @@ pub enum MapError {
     },
     /// A pose setting of the fixed matrix path the pose query replaced.
     #[error(
-        "invalid mapping {mapping}: {statement} is retired; read poses with a wasn:poseQuery SELECT (README, \"Importing a semantic map\")"
+        "invalid mapping {mapping}: {setting} is retired; read poses with a wasn:poseQuery SELECT (README, \"Importing a semantic map\")"
     )]
     RetiredSetting {
         /// The mapping file.
         mapping: String,
-        /// The offending statement, in N-Triples.
-        statement: String,
+        /// The setting, as `wasn:poseMatrix`.
+        setting: String,
     },
     /// No bundled mapping knows the source's namespaces.
     #[error(

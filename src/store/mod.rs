@@ -44,7 +44,7 @@ pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, 
 pub use merge::Merge;
 pub use queries::Query;
 pub use read::NodeFacts;
-pub use select::{Selection, select_over};
+pub use select::{Selection, parse_select, select_over};
 
 use crate::vocab;
 use crate::vocab::wasn;

@@ -4,6 +4,8 @@
 //! module.
 
 use super::StoreError;
+use super::depth::{self, Language};
+use super::hint::{Expected, hint};
 use oxigraph::model::{Quad, Variable};
 use oxigraph::sparql::{QueryResults, QuerySolution, SparqlEvaluator};
 use oxigraph::store::Store as OxStore;
@@ -15,6 +17,27 @@ pub struct Selection {
     pub variables: Vec<Variable>,
     /// The rows, in evaluation order.
     pub rows: Vec<QuerySolution>,
+}
+
+/// Parses a SELECT given as text from outside `queries/` (a mapping
+/// file's pose query): scanned for depth first, a syntax error positioned
+/// inside the text and shortened as for the user's queries.
+///
+/// # Errors
+/// [`StoreError::TooDeep`], [`StoreError::Syntax`], or
+/// [`StoreError::NotASelect`] for another query form.
+pub fn parse_select(text: &str) -> Result<spargebra::Query, StoreError> {
+    depth::check(text.as_bytes(), Language::Sparql)?;
+    let query = spargebra::SparqlParser::new()
+        .parse_query(text)
+        .map_err(|syntax| StoreError::Syntax {
+            syntax,
+            hint: hint(text, Expected::Query),
+        })?;
+    match query {
+        spargebra::Query::Select { .. } => Ok(query),
+        _ => Err(StoreError::NotASelect),
+    }
 }
 
 /// Runs `query` (already parsed, a SELECT) on `quads` alone: the default
@@ -77,6 +100,20 @@ mod tests {
             select_over(&[], &query),
             Err(StoreError::NotASelect)
         ));
+        assert!(matches!(
+            parse_select("ASK { ?s ?p ?o }"),
+            Err(StoreError::NotASelect)
+        ));
         Ok(())
+    }
+
+    #[test]
+    fn a_broken_select_is_positioned_and_short() {
+        let Err(e) = parse_select("SELECT ?x WHERE {\n  ?x ex:p ?y }") else {
+            panic!("an undeclared prefix parses");
+        };
+        let text = e.to_string();
+        assert!(text.contains("2:"), "{text}");
+        assert!(text.chars().count() < 300, "{text}");
     }
 }

@@ -60,7 +60,7 @@ impl Mapping {
             {
                 return Err(MapError::RetiredSetting {
                     mapping: m.name.clone(),
-                    statement: q.to_string(),
+                    setting: crate::vocab::compact(p.as_str()),
                 });
             } else if *p == wasn::POSE_QUERY {
                 m.pose_query = Some(pose_query(&m.name, &q.object)?);
@@ -147,31 +147,22 @@ fn target<'q>(q: &'q Quad, what: &'static str) -> Result<&'q NamedNode, MapError
     })
 }
 
-/// The pose query: a literal holding a SELECT, scanned for depth before
-/// the parser sees it (as every text input is).
+/// The pose query: a literal holding a SELECT.
 fn pose_query(mapping: &str, object: &Term) -> Result<spargebra::Query, MapError> {
-    let Term::Literal(text) = object else {
-        return Err(MapError::PoseQuery {
-            mapping: mapping.to_owned(),
-            message: "wasn:poseQuery must be a string holding a SPARQL SELECT".to_owned(),
-        });
-    };
     let bad = |message: String| MapError::PoseQuery {
         mapping: mapping.to_owned(),
         message,
     };
-    crate::store::depth::check(
-        text.value().as_bytes(),
-        crate::store::depth::Language::Sparql,
-    )
-    .map_err(|e| bad(e.to_string()))?;
-    let query = spargebra::SparqlParser::new()
-        .parse_query(text.value())
-        .map_err(|e| bad(format!("does not parse: {e}")))?;
-    match query {
-        spargebra::Query::Select { .. } => Ok(query),
-        _ => Err(bad("is not a SELECT".to_owned())),
-    }
+    let Term::Literal(text) = object else {
+        return Err(bad("must be a string holding a SPARQL SELECT".to_owned()));
+    };
+    crate::store::parse_select(text.value()).map_err(|e| match e {
+        crate::store::StoreError::NotASelect => bad("is not a SELECT".to_owned()),
+        // The position is the query's own line and column.
+        other => bad(format!(
+            "does not parse (line:column of the query): {other}"
+        )),
+    })
 }
 
 /// The namespace of an IRI: up to its last `#` or `/`.
