@@ -517,6 +517,16 @@ fn a_map_in_an_ontology_of_our_own_imports_through_its_own_pose_query() -> Resul
     }
     assert_eq!(got.report["viewpoints"], 2);
     assert_eq!(got.report["links"], 1);
+    // The marker's class is a subclass of an ignored one: left out, and
+    // not counted as skipped.
+    assert_eq!(g.class(&home("marker1")), None);
+    assert_eq!(
+        (
+            got.report["ignored"].as_u64(),
+            got.report["skipped"].as_u64()
+        ),
+        (Some(1), Some(0))
+    );
     // The query's ?label names what the map labels no other way.
     let label = |x: &str| g.objects.get(&(home(x), rdfs::LABEL.into_owned())).cloned();
     assert_eq!(
@@ -567,6 +577,9 @@ fn the_ias_import_is_the_same_as_before_the_pose_query() -> Result {
     // before poses were read by a query (commit 27c2913).
     let got = import(&fixture("knowrob/ias_semantic_map.owl"), &[])?;
     assert!(got.ok, "{}", got.stderr);
+    // Poses, matrices, time points and walls are ignored by the mapping:
+    // nothing is skipped unawares.
+    assert_eq!(got.report["skipped"], 0, "{}", got.report);
     let before = wasn::rdf_io::diff::read_graph(&fixture("knowrob/ias_import.ttl"))?;
     assert!(wasn::rdf_io::diff::isomorphic(&got.quads, &before)?);
     Ok(())
