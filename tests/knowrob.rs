@@ -63,15 +63,23 @@ fn the_imported_map_is_a_valid_wasn() {
             oxigraph::sparql::QueryResults::Boolean(true)
         )
     };
-    assert!(ask(&format!(
-        "ASK {{ <{IAS}door19> omrkf:in <{IAS}drawer6> {{| wasn:weight 0.9 |}} }}"
-    )));
-    assert!(ask(&format!(
-        "ASK {{ <{IAS}drawer6> omrkf:in ?room . ?room a omrkf:Room }}"
-    )));
-    assert!(ask(&format!(
-        "ASK {{ <{IAS}drawer6> omrkf:near <{IAS}drawer6-viewpoint> }}"
-    )));
+    // The map's own namespace as a prefix: whole queries, nothing pasted.
+    for q in [
+        concat!(
+            "PREFIX ias: <http://ias.cs.tum.edu/kb/ias_semantic_map.owl#> ",
+            "ASK { ias:door19 omrkf:in ias:drawer6 {| wasn:weight 0.9 |} }"
+        ),
+        concat!(
+            "PREFIX ias: <http://ias.cs.tum.edu/kb/ias_semantic_map.owl#> ",
+            "ASK { ias:drawer6 omrkf:in ?room . ?room a omrkf:Room }"
+        ),
+        concat!(
+            "PREFIX ias: <http://ias.cs.tum.edu/kb/ias_semantic_map.owl#> ",
+            "ASK { ias:drawer6 omrkf:near ias:drawer6-viewpoint }"
+        ),
+    ] {
+        assert!(ask(q), "{q}");
+    }
 }
 
 #[test]

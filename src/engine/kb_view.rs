@@ -14,7 +14,7 @@ use crate::model::{
 };
 use crate::store::{NodeFacts, Store};
 use crate::vocab::omrkf;
-use oxigraph::model::{NamedNode, NamedOrBlankNode, Term};
+use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
 use std::collections::HashMap;
 
 /// The whole wASN as arrays, for the initial deliberation (Section IV.A).
@@ -255,9 +255,18 @@ impl<'s> KbView<'s> {
     /// Brings the caches up to date with an applied acquisition: the
     /// snapshot's weights are patched in place (no rescan of the store) and
     /// the changed nodes' neighbour lists are refetched on demand. New edges
-    /// (inferred relations) make the snapshot rebuild.
-    pub(super) fn learned(&mut self, updates: &[WeightUpdate], new_edges: bool) {
-        let mut ok = !new_edges;
+    /// (inferred relations) make the snapshot rebuild and their ends'
+    /// neighbour lists refetch.
+    pub(super) fn learned(&mut self, updates: &[WeightUpdate], inferred: &[Triple]) {
+        let mut ok = inferred.is_empty();
+        // The ends of a new edge have a neighbour more than their cached
+        // lists say.
+        for t in inferred {
+            if let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) = (&t.subject, &t.object) {
+                self.neighbours.remove(s);
+                self.neighbours.remove(o);
+            }
+        }
         for u in updates {
             let (NamedOrBlankNode::NamedNode(s), Term::NamedNode(o)) =
                 (&u.triple.subject, &u.triple.object)

@@ -42,6 +42,7 @@ pub use record::episode_quads;
 pub use selection::winner;
 
 use crate::algo::activation::Scratch;
+use crate::bop::NodeId;
 use crate::model::NodeClass;
 use crate::store::{Store, StoreError};
 use crate::vocab::omrkf;
@@ -215,6 +216,16 @@ impl<'s> Engine<'s> {
             if action == omrkf::GOTO && !arrived {
                 ep.last = Some((target, action));
             } else {
+                // Direct travel has passed the chain's places on the way:
+                // they are no longer the way to the goal (docs/algorithm.md).
+                let direct = self.config.policy == Policy::Robot
+                    && self.config.travel == Travel::Direct
+                    && action == omrkf::GOTO;
+                if direct {
+                    let bop = &ep.bop;
+                    ep.subgoals
+                        .retain(|&s| bop.node(s).class != NodeClass::Space);
+                }
                 ep.done.insert((target, action));
                 ep.drop_subgoal(target);
             }
@@ -256,7 +267,8 @@ impl<'s> Engine<'s> {
                 ep.outcome = None;
                 return Err(e);
             }
-            self.kb.learned(&updates, !ep.inferred.is_empty());
+            let inferred: Vec<_> = ep.inferred.iter().map(|i| i.triple.clone()).collect();
+            self.kb.learned(&updates, &inferred);
         }
         Ok(report)
     }
@@ -362,7 +374,55 @@ impl<'s> Engine<'s> {
         }
         // A dummy made in this cycle wins (both policies): acting on a
         // percept that may be false is what dummy nodes exist to prevent.
-        self.select(ep, new_dummies.last().copied().or(recheck), grounding)
+        if robot {
+            self.know_the_goals_places(ep)?;
+        }
+        let check = new_dummies.last().copied().or(recheck);
+        let mut step = self.select(ep, check, grounding.clone())?;
+        // Robot policy: with nothing left to try, the search goes outward
+        // (a growth ring around the places of the BoP) before it gives up.
+        let mut rings = 0;
+        while robot && step.status == Status::GaveUp && rings < self.config.growth_limit {
+            if !self.grow_outward(ep)? {
+                break;
+            }
+            rings += 1;
+            ep.status = Status::Searching;
+            step = self.select(ep, None, grounding.clone())?;
+        }
+        Ok(step)
+    }
+
+    /// The places where the wASN records the goal (through what it rests
+    /// on or in) are in the BoP, so that the search can go to each in turn.
+    fn know_the_goals_places(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
+        let g = ep.goal_id;
+        let rests: Vec<NodeId> = ep
+            .bop
+            .edges_of(g)
+            .filter(|(e, _)| e.from == g && (e.predicate == omrkf::ON || e.predicate == omrkf::IN))
+            .map(|(_, y)| y)
+            .filter(|&y| !ep.bop.node(y).expanded)
+            .collect();
+        for y in rests {
+            self.expand(ep, y)?;
+        }
+        Ok(())
+    }
+
+    /// One growth ring outward: every place of the BoP not expanded yet
+    /// gets its wASN neighbours. False when there was none.
+    fn grow_outward(&mut self, ep: &mut Episode) -> Result<bool, EngineError> {
+        let frontier: Vec<NodeId> = ep
+            .bop
+            .nodes()
+            .filter(|(_, n)| n.class == NodeClass::Space && !n.expanded && !n.removed)
+            .map(|(id, _)| id)
+            .collect();
+        for &id in &frontier {
+            self.expand(ep, id)?;
+        }
+        Ok(!frontier.is_empty())
     }
 
     /// The robot's place: a clamped input node, expanded on arrival.
