@@ -3,6 +3,8 @@
 pub mod algo;
 pub mod bop;
 pub mod engine;
+#[cfg(feature = "explain")]
+pub mod explain;
 pub mod model;
 pub mod rdf_io;
 pub mod session;

@@ -178,6 +178,30 @@ pub enum Command {
         #[command(flatten)]
         engine: EngineArgs,
     },
+    // --- `wasn explain` (#16) ---
+    /// Draw an episode's Board of Processing at every step: step-NNN.svg and
+    /// one self-contained index.html (or step-NNN.dot). Writes nothing to
+    /// the store: a stored episode is replayed from its request log.
+    Explain {
+        /// A recorded episode (finished or running) of the store.
+        #[arg(long, value_name = "IRI", required_unless_present = "replay")]
+        episode: Option<String>,
+        /// A script of request lines, as for `wasn replay`.
+        #[arg(long, value_name = "FILE", conflicts_with = "episode")]
+        replay: Option<PathBuf>,
+        /// Load these files into a throw-away in-memory store first (with
+        /// --replay); without them the script runs on the store's KB.
+        #[arg(long, requires = "replay")]
+        load: Vec<PathBuf>,
+        /// Where to write the files.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// SVG and the page, or DOT for one's own tools.
+        #[arg(long, value_enum, default_value_t = ExplainFormat::Svg)]
+        format: ExplainFormat,
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
 }
 
 /// The subcommands of `wasn episodes`.
@@ -478,4 +502,23 @@ pub enum ResultFormat {
     Tsv,
     /// SPARQL Query Results XML.
     Xml,
+}
+
+// --- `wasn explain` (#16) ---
+/// What `wasn explain` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExplainFormat {
+    /// step-NNN.svg and index.html.
+    Svg,
+    /// step-NNN.dot.
+    Dot,
+}
+
+impl From<ExplainFormat> for wasn::explain::Format {
+    fn from(f: ExplainFormat) -> Self {
+        match f {
+            ExplainFormat::Svg => Self::Svg,
+            ExplainFormat::Dot => Self::Dot,
+        }
+    }
 }

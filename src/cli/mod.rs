@@ -5,6 +5,7 @@
 mod args;
 mod bench;
 mod episodes;
+mod explain;
 mod kb;
 mod robot;
 mod table;
@@ -66,6 +67,15 @@ fn without_store(command: &Command, out: &mut dyn Write) -> Option<Result<bool>>
             mapping,
             output: Some(path),
         } => kb::import_map(None, file, mapping.as_deref(), Some(path), out),
+        // A script with its own KB runs on a throw-away store.
+        Command::Explain {
+            replay: Some(file),
+            load,
+            out: dir,
+            format,
+            engine,
+            ..
+        } if !load.is_empty() => explain::replay_loaded(file, load, dir, *format, engine, out),
         _ => return None,
     })
 }
@@ -142,6 +152,14 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             }
             robot::replay(&store, &file, json, &engine, out)
         }
+        Command::Explain {
+            episode,
+            replay,
+            out: dir,
+            format,
+            engine,
+            ..
+        } => explain::run(&store, episode.as_deref(), replay.as_deref(), &dir, format, &engine, out),
         Command::Generate { .. } | Command::Bench { .. } | Command::Diff { .. } => {
             unreachable!("handled before opening a store")
         }
