@@ -136,10 +136,11 @@ fn layered(nodes: &[(String, String)], edges: &[EdgeKey]) -> Layout {
         );
         handles.insert(key.clone(), vg.add_node(element));
     }
-    for (i, (from, predicate, to)) in edges.iter().enumerate() {
-        // The label reserves room for the predicate along the edge.
-        let text = crate::vocab::short(predicate);
-        let arrow = Arrow::simple_with_properties(&text, i.to_string());
+    for (i, (from, _, to)) in edges.iter().enumerate() {
+        // No text: layout-rs would give each label a rank of its own, and
+        // the drawing twice the width (measured on the milk scenario: 2847
+        // against 1187 px); the SVG puts the predicate at the route's middle.
+        let arrow = Arrow::simple_with_properties("", i.to_string());
         vg.add_edge(arrow, handles[from], handles[to]);
     }
     let mut routes = Routes::default();
@@ -215,6 +216,7 @@ fn normalise(l: &mut Layout) {
             *c = (c.0 + dx, c.1 + dy);
         }
     }
-    l.width = x1 - x0 + 2.0 * margin;
+    // Room on the right for the labels of the edges furthest out.
+    l.width = x1 - x0 + 2.0 * margin + 120.0;
     l.height = y1 - y0 + 2.0 * margin;
 }

@@ -28,6 +28,8 @@ body { font-family: sans-serif; margin: 1em 2em; color: #1a202c; }
 .columns { display: flex; gap: 2em; align-items: flex-start; flex-wrap: wrap; }
 .panel { min-width: 22em; max-width: 34em; }
 .bop { max-width: 100%; height: auto; border: 1px solid #e2e8f0; }
+.sketch svg { max-height: 240px; width: auto; }
+.sketch h3 { margin: 0.3em 0; }
 pre { background: #f7fafc; padding: 0.5em; white-space: pre-wrap; word-break: break-all; }
 .bar { background: #edf2f7; height: 0.7em; width: 16em; position: relative; margin: 2px 0 6px; }
 .bar span { position: absolute; left: 0; top: 0; bottom: 0; }
@@ -123,9 +125,13 @@ fn body(w: &mut Xml, trace: &Trace, svgs: &[String]) -> io::Result<()> {
         el(w, "p", Some("note"), note)?;
     }
     let count = trace.steps.len().max(1).to_string();
+    w.create_element("div")
+        .with_attribute(("class", "sketch"))
+        .write_inner_content(|w| {
+            el(w, "h3", None, "The robot's path over the place graph (gold: this step)")?;
+            path_sketch(w, trace)
+        })?;
     controls(w, &count)?;
-    el(w, "h2", None, "The robot's path over the place graph")?;
-    path_sketch(w, trace)?;
     for (i, step) in trace.steps.iter().enumerate() {
         section(w, i, step, svgs.get(i).map_or("", String::as_str))?;
     }
@@ -174,16 +180,11 @@ fn section(w: &mut Xml, i: usize, step: &TraceStep, svg: &str) -> io::Result<()>
     e.write_inner_content(|w| {
         el(w, "h2", None, &svg::caption(i, step))?;
         w.create_element("div")
+            .with_attribute(("class", "drawing"))
+            .write_inner_content(|w| raw(w, svg))?;
+        w.create_element("div")
             .with_attribute(("class", "columns"))
-            .write_inner_content(|w| {
-                w.create_element("div")
-                    .with_attribute(("class", "panel"))
-                    .write_inner_content(|w| panel(w, step))?;
-                w.create_element("div")
-                    .with_attribute(("class", "drawing"))
-                    .write_inner_content(|w| raw(w, svg))?;
-                Ok(())
-            })?;
+            .write_inner_content(|w| panel(w, step))?;
         Ok(())
     })?;
     Ok(())
@@ -203,7 +204,27 @@ fn bar(w: &mut Xml, value: f64, scale: f64) -> io::Result<()> {
     Ok(())
 }
 
+/// The step's text in two columns: what was asked and answered, and why.
 fn panel(w: &mut Xml, step: &TraceStep) -> io::Result<()> {
+    w.create_element("div")
+        .with_attribute(("class", "panel"))
+        .write_inner_content(|w| asked(w, step))?;
+    let r = &step.response;
+    w.create_element("div")
+        .with_attribute(("class", "panel"))
+        .write_inner_content(|w| {
+            if let Some(s) = &r.step {
+                explanation(w, &s.explanation)?;
+            }
+            if let Some(a) = &r.acquisition {
+                acquisition(w, a)?;
+            }
+            Ok(())
+        })?;
+    Ok(())
+}
+
+fn asked(w: &mut Xml, step: &TraceStep) -> io::Result<()> {
     if let Some(n) = &step.narration {
         el(w, "p", Some("narration"), n)?;
     }
@@ -226,11 +247,9 @@ fn panel(w: &mut Xml, step: &TraceStep) -> io::Result<()> {
     for text in [&r.notice, &r.error].into_iter().flatten() {
         el(w, "p", Some("note"), text)?;
     }
-    if let Some(s) = &r.step {
-        explanation(w, &s.explanation)?;
-    }
-    if let Some(a) = &r.acquisition {
-        acquisition(w, a)?;
+    if let Some(reason) = r.step.as_ref().map(|s| &s.explanation.reason) {
+        el(w, "h3", None, "Why")?;
+        el(w, "p", Some("reason"), reason)?;
     }
     Ok(())
 }
@@ -250,8 +269,6 @@ fn scores(w: &mut Xml, title: &str, list: &[crate::engine::Scored]) -> io::Resul
 }
 
 fn explanation(w: &mut Xml, x: &crate::engine::Explanation) -> io::Result<()> {
-    el(w, "h3", None, "Why")?;
-    el(w, "p", Some("reason"), &x.reason)?;
     scores(w, "Top activations (link score, eq. 10)", &x.top_activations)?;
     scores(w, "The winner's actions (eq. 11)", &x.action_activations)?;
     if !x.grounding.is_empty() {
@@ -367,6 +384,7 @@ fn path_sketch(w: &mut Xml, trace: &Trace) -> io::Result<()> {
             ("class", "path"),
             ("width", format!("{width:.0}").as_str()),
             ("height", format!("{height:.0}").as_str()),
+            ("viewBox", format!("0 0 {width:.0} {height:.0}").as_str()),
         ])
         .write_inner_content(|w| {
             for e in &places.edges {

@@ -363,7 +363,16 @@ fn route(layout: &Layout, e: &BoardEdge, from: &Place, to: &Place) -> (String, (
             let start = r[0].0;
             let dist = |p: &Place| (p.x - start.0).hypot(p.y - start.1);
             let reversed = dist(to) < dist(from);
-            (d, r[r.len() / 2].1, reversed)
+            // The label halfway along: between the two middle points.
+            let mut ends = vec![r[0].0];
+            ends.extend(r[1..].iter().map(|(_, end)| *end));
+            let (a, b) = (ends[(ends.len() - 1) / 2], ends[ends.len() / 2]);
+            let mid = if ends.len() % 2 == 0 {
+                ((a.0 + b.0) / 2.0, (a.1 + b.1) / 2.0)
+            } else {
+                a
+            };
+            (d, mid, reversed)
         }
         None => {
             let d = format!("M {} {} L {} {}", n(from.x), n(from.y), n(to.x), n(to.y));
