@@ -597,3 +597,41 @@ fn labels_of_the_episode_own_nodes_are_short() {
     let iri = NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#goto");
     assert_eq!(wasn::explain::board::label(iri.as_str(), ep), "omrkf:goto");
 }
+
+/// `wasn bench tasks --trace-episode`: the simulated episode, replayed from
+/// its log, is the episode the benchmark ran (the same recommendations, one
+/// step per request), and its page is written.
+#[test]
+fn a_simulated_episode_is_traced_as_the_benchmark_ran_it() -> Result {
+    use wasn::workload::tasks::Grid;
+    let grid = Grid::quick(1);
+    let cell = grid.cells()[1].label();
+    let dynamics = wasn::workload::env::Dynamics::default();
+    for n in [0, 1, 2] {
+        let (c, result, trace) =
+            wasn::workload::trace::trace_episode(&grid, dynamics, Some(&cell), n)?;
+        assert_eq!(c.label(), cell);
+        // One latency per request: goal, observations, outcome.
+        assert_eq!(trace.steps.len(), result.latencies_ms.len(), "episode {n}");
+        assert!(
+            !trace.notes.iter().any(|t| t.contains("differs")),
+            "episode {n}: {:?}",
+            trace.notes
+        );
+        assert!(trace.steps.iter().all(|s| !s.board.nodes.is_empty()));
+    }
+    let unknown = wasn::workload::trace::trace_episode(&grid, dynamics, Some("no-such-cell"), 0);
+    assert!(unknown.is_err_and(|e| e.to_string().contains(&cell)));
+    let dir = tempfile::tempdir()?;
+    let out = dir.path().join("trace");
+    wasn()
+        .args(["bench", "tasks", "--quick", "--trace-episode", "2", "--trace-cell", &cell])
+        .arg("--trace-out")
+        .arg(&out)
+        .assert()
+        .success();
+    let html = std::fs::read_to_string(out.join("index.html"))?;
+    parse(html.trim_start_matches("<!DOCTYPE html>"))?;
+    assert!(html.contains(&cell));
+    Ok(())
+}

@@ -291,6 +291,18 @@ pub enum BenchCommand {
         /// --summary) to the table, the files and the plots.
         #[arg(long, value_name = "CSV")]
         peer: Vec<PathBuf>,
+        // --- `wasn explain` (#16) ---
+        /// Instead of the table: draw episode N (0-based) of the default
+        /// engine agent step by step, as `wasn explain` does.
+        #[arg(long, value_name = "N")]
+        trace_episode: Option<usize>,
+        /// The cell of the traced episode, by its label (default: the
+        /// grid's first cell).
+        #[arg(long, value_name = "LABEL", requires = "trace_episode")]
+        trace_cell: Option<String>,
+        /// Where the traced episode's page goes (default: trace-episode-N).
+        #[arg(long, value_name = "DIR", requires = "trace_episode")]
+        trace_out: Option<PathBuf>,
     },
     /// `wasn load` against oxigraph's bulk loader on the same file.
     Load {

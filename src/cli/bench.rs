@@ -9,6 +9,13 @@ use std::path::{Path, PathBuf};
 /// Runs one `wasn bench` measurement.
 pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
     use wasn::workload::bench;
+    if let BenchCommand::Tasks {
+        trace_episode: Some(_),
+        ..
+    } = what
+    {
+        return super::explain::bench_trace(what, out);
+    }
     match what {
         BenchCommand::Chain { edges, runs } => chain(edges, *runs, out)?,
         BenchCommand::Activation {
@@ -55,6 +62,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             household_episodes,
             export_worlds,
             peer,
+            ..
         } => tasks(
             *quick,
             *seed,

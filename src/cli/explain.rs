@@ -79,3 +79,43 @@ pub fn write(trace: &Trace, dir: &Path, format: ExplainFormat, out: &mut dyn Wri
     )?;
     Ok(failed.is_empty())
 }
+
+/// `wasn bench tasks --trace-episode N`: one simulated episode drawn.
+pub fn bench_trace(what: &super::args::BenchCommand, out: &mut dyn Write) -> Result<bool> {
+    use wasn::workload::tasks::Grid;
+    let super::args::BenchCommand::Tasks {
+        quick,
+        seed,
+        episodes,
+        household_episodes,
+        trace_episode: Some(n),
+        trace_cell,
+        trace_out,
+        ..
+    } = what
+    else {
+        anyhow::bail!("not a traced `bench tasks`");
+    };
+    // The grid as `bench tasks` makes it, so the episode is the table's.
+    let mut grid = if *quick { Grid::quick(*seed) } else { Grid::full(*seed) };
+    if let Some(e) = episodes {
+        grid.episodes = *e;
+    }
+    if let Some(e) = household_episodes {
+        grid.household.episodes = *e;
+    }
+    let dynamics = wasn::workload::env::Dynamics::default();
+    let (cell, result, trace) =
+        wasn::workload::trace::trace_episode(&grid, dynamics, trace_cell.as_deref(), *n)?;
+    let dir = trace_out
+        .clone()
+        .unwrap_or_else(|| format!("trace-episode-{n}").into());
+    writeln!(
+        out,
+        "{} episode {n}: {:?} (cost {:.1})",
+        cell.label(),
+        result.end,
+        result.cost
+    )?;
+    write(&trace, &dir, ExplainFormat::Svg, out)
+}

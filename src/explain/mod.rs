@@ -17,7 +17,7 @@ pub mod svg;
 
 use crate::engine::{Config, Engine, EngineError};
 use crate::session::{Request, Response, Session, SessionError, Status};
-use crate::store::{Store, StoreError};
+use crate::store::{EpisodeDetail, Store, StoreError};
 use board::Board;
 use oxigraph::model::NamedNode;
 use std::collections::BTreeSet;
@@ -227,13 +227,29 @@ pub fn replay_episode(
     episode: &NamedNode,
 ) -> Result<Trace, ExplainError> {
     let detail = store.episode_detail(episode)?;
+    replay_log(store, config, &detail)
+}
+
+/// Replays the request log of `detail` (an episode recorded in any store)
+/// on `store`, in a session that writes nothing, at the recorded times;
+/// [`Trace::notes`] says where the replay's recommendations first differ
+/// from the recorded ones.
+///
+/// # Errors
+/// An empty or unreadable log, storage failures.
+pub fn replay_log(
+    store: &Store,
+    config: Config,
+    detail: &EpisodeDetail,
+) -> Result<Trace, ExplainError> {
+    let episode = &detail.summary.iri;
     if detail.events.is_empty() {
-        return Err(ExplainError::Empty(episode.as_str().to_owned()));
+        return Err(ExplainError::Empty(episode.clone()));
     }
     let times = detail.events.iter().map(|(_, t)| t.clone()).collect();
     let engine = Engine::new(store, config)?;
     let mut session = Session::new(engine, false)?.with_clock(recorded_clock(times));
-    let mut recorder = Recorder::new(&mut session, episode.as_str());
+    let mut recorder = Recorder::new(&mut session, episode);
     for (i, (line, _)) in detail.events.iter().enumerate() {
         let place = format!("{episode} event {}", i + 1);
         let request: Request =
@@ -244,13 +260,31 @@ pub fn replay_episode(
         recorder.request(&request, place)?;
     }
     let mut trace = recorder.finish();
-    let replayed = trace.recommendations();
+    // The replay mints its own episode IRI: its dummies are the recorded
+    // episode's under the recorded IRI.
+    let minted = trace.steps.iter().find_map(|s| s.response.episode.clone());
+    let rebase = |iri: String| match minted.as_deref().and_then(|m| iri.strip_prefix(m)) {
+        Some(rest) => format!("{episode}{rest}"),
+        None => iri,
+    };
+    let replayed: Vec<(String, String)> = trace
+        .recommendations()
+        .into_iter()
+        .map(|(a, t)| (a, rebase(t)))
+        .collect();
     if let Some(i) = (0..replayed.len().max(detail.recommendations.len()))
         .find(|&i| replayed.get(i) != detail.recommendations.get(i))
     {
+        let say = |r: Option<&(String, String)>| {
+            r.map_or("nothing".into(), |(a, t)| {
+                format!("{}({})", crate::vocab::short(a), crate::vocab::short(t))
+            })
+        };
         trace.notes.push(format!(
-            "the replay on today's weights differs from the recorded recommendations from recommendation {} on (the weights moved since the episode, by its own outcome or later ones)",
-            i + 1
+            "the replay differs from the recorded episode at recommendation {}: recorded {}, replayed {} (the weights moved since, by the episode's own outcome or later ones)",
+            i + 1,
+            say(detail.recommendations.get(i)),
+            say(replayed.get(i)),
         ));
     }
     Ok(trace)

@@ -9,7 +9,7 @@
 //! writer (escaped); only the SVGs this module's siblings wrote, the style
 //! and the script, all constants or escaped, go in raw.
 
-use super::board::{Board, BoardEdge, BoardNode, Kind};
+use super::board::{Board, BoardEdge, BoardNode, Kind, label};
 use super::layout;
 use super::svg;
 use super::{ExplainError, Trace, TraceStep};
@@ -27,7 +27,8 @@ body { font-family: sans-serif; margin: 1em 2em; color: #1a202c; }
 .step[hidden] { display: none; }
 .columns { display: flex; gap: 2em; align-items: flex-start; flex-wrap: wrap; }
 .panel { min-width: 22em; max-width: 34em; }
-.bop { max-width: 100%; height: auto; border: 1px solid #e2e8f0; }
+.drawing { overflow: auto; max-height: 85vh; border: 1px solid #e2e8f0; }
+.bop { display: block; }
 .sketch svg { max-height: 240px; width: auto; }
 .sketch h3 { margin: 0.3em 0; }
 pre { background: #f7fafc; padding: 0.5em; white-space: pre-wrap; word-break: break-all; }
@@ -214,7 +215,7 @@ fn panel(w: &mut Xml, step: &TraceStep) -> io::Result<()> {
         .with_attribute(("class", "panel"))
         .write_inner_content(|w| {
             if let Some(s) = &r.step {
-                explanation(w, &s.explanation)?;
+                explanation(w, &s.explanation, r.episode.as_deref().unwrap_or(""))?;
             }
             if let Some(a) = &r.acquisition {
                 acquisition(w, a)?;
@@ -268,7 +269,8 @@ fn scores(w: &mut Xml, title: &str, list: &[crate::engine::Scored]) -> io::Resul
     Ok(())
 }
 
-fn explanation(w: &mut Xml, x: &crate::engine::Explanation) -> io::Result<()> {
+/// The explanation; `episode` is cut from the episode's own nodes' IRIs.
+fn explanation(w: &mut Xml, x: &crate::engine::Explanation, episode: &str) -> io::Result<()> {
     scores(w, "Top activations (link score, eq. 10)", &x.top_activations)?;
     scores(w, "The winner's actions (eq. 11)", &x.action_activations)?;
     if !x.grounding.is_empty() {
@@ -294,7 +296,7 @@ fn explanation(w: &mut Xml, x: &crate::engine::Explanation) -> io::Result<()> {
             let winner = d.winner.as_ref().map_or("none".into(), |w| short(w.as_str()));
             let line = format!(
                 "{} for {} (linked to {winner}): {}",
-                short(d.iri.as_str()),
+                label(d.iri.as_str(), episode),
                 short(&d.input),
                 d.status
             );

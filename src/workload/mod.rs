@@ -18,6 +18,8 @@ pub mod plot;
 pub mod report;
 pub mod stats;
 pub mod tasks;
+#[cfg(feature = "explain")]
+pub mod trace;
 pub mod world;
 
 use crate::engine::EngineError;
