@@ -147,7 +147,11 @@ fn expected_kind(n: &wasn::bop::Node) -> &'static str {
 /// One step as an independent session saw it: every BoP node (IRI, kind),
 /// the recommendation (action, target) and the node it is about (the
 /// target, or the dummy standing for it).
-type Seen = (Vec<(String, &'static str)>, Option<(String, String)>, Option<String>);
+type Seen = (
+    Vec<(String, &'static str)>,
+    Option<(String, String)>,
+    Option<String>,
+);
 
 fn store_of(name: &str) -> Result<Store> {
     let store = Store::in_memory()?;
@@ -169,18 +173,21 @@ fn seen(name: &str) -> Result<Vec<Seen>> {
         let r = session.handle_line(line);
         let rec = r.step.as_ref().and_then(|s| s.recommendation.as_ref());
         let rec = rec.map(|r| (r.action.as_str().to_owned(), r.target.as_str().to_owned()));
-        let about = session.episode().zip(rec.as_ref()).and_then(|(ep, (_, target))| {
-            let t = NamedNode::new(target.as_str()).ok()?;
-            match ep.bop.id(&t).filter(|&id| !ep.bop.node(id).removed) {
-                Some(_) => Some(key(target)),
-                None => ep
-                    .dummies
-                    .iter()
-                    .rev()
-                    .find(|d| d.input == wasn::engine::DummyInput::Named(t.clone()))
-                    .map(|d| key(ep.bop.node(d.node).iri.as_str())),
-            }
-        });
+        let about = session
+            .episode()
+            .zip(rec.as_ref())
+            .and_then(|(ep, (_, target))| {
+                let t = NamedNode::new(target.as_str()).ok()?;
+                match ep.bop.id(&t).filter(|&id| !ep.bop.node(id).removed) {
+                    Some(_) => Some(key(target)),
+                    None => ep
+                        .dummies
+                        .iter()
+                        .rev()
+                        .find(|d| d.input == wasn::engine::DummyInput::Named(t.clone()))
+                        .map(|d| key(ep.bop.node(d.node).iri.as_str())),
+                }
+            });
         let nodes = session.episode().map_or_else(Vec::new, |ep| {
             ep.bop
                 .nodes()
@@ -201,7 +208,10 @@ fn drawn(name: &str) -> Result<(wasn::explain::Trace, Vec<El>)> {
     let dir = tempfile::tempdir()?;
     let files = wasn::explain::write(&trace, dir.path(), wasn::explain::Format::Svg)?;
     let mut svgs = Vec::new();
-    for f in files.iter().filter(|f| f.extension().is_some_and(|e| e == "svg")) {
+    for f in files
+        .iter()
+        .filter(|f| f.extension().is_some_and(|e| e == "svg"))
+    {
         svgs.push(parse(&std::fs::read_to_string(f)?)?);
     }
     Ok((trace, svgs))
@@ -234,11 +244,17 @@ fn every_step_draws_every_bop_node_with_its_class() -> Result {
                 let g = drawn
                     .get(iri)
                     .unwrap_or_else(|| panic!("{name} step {}: {iri} not drawn", i + 1));
-                assert!(g.classes().contains(kind), "{name}: {iri} is not drawn as {kind}");
+                assert!(
+                    g.classes().contains(kind),
+                    "{name}: {iri} is not drawn as {kind}"
+                );
                 // The activation is in the tooltip.
                 let title = g.children.iter().find(|c| c.name == "title");
                 let tip = title.map(El::text_all).unwrap_or_default();
-                assert!(tip.contains("activation"), "{name}: {iri} has no activation: {tip}");
+                assert!(
+                    tip.contains("activation"),
+                    "{name}: {iri} has no activation: {tip}"
+                );
             }
             if !bop.is_empty() {
                 last.clone_from(bop);
@@ -246,7 +262,8 @@ fn every_step_draws_every_bop_node_with_its_class() -> Result {
         }
         // The paper's scenario and the office both make a dummy node.
         assert!(
-            svgs.iter().any(|s| nodes(s).values().any(|g| g.classes().contains(&"dummy"))),
+            svgs.iter()
+                .any(|s| nodes(s).values().any(|g| g.classes().contains(&"dummy"))),
             "{name}: no dummy drawn"
         );
     }
@@ -271,7 +288,10 @@ fn the_winner_and_its_action_are_outlined() -> Result {
                     let mut expected = vec![action, about];
                     expected.sort();
                     assert_eq!(winners, expected, "{name} step {}", i + 1);
-                    let halo = drawn[about].children.iter().any(|c| c.classes() == ["halo"]);
+                    let halo = drawn[about]
+                        .children
+                        .iter()
+                        .any(|c| c.classes() == ["halo"]);
                     assert!(halo, "{name} step {}: the winner has no outline", i + 1);
                     outlined += 1;
                 }
@@ -361,7 +381,11 @@ fn the_page_is_self_contained_and_has_every_step() -> Result {
             for (k, v) in &e.attrs {
                 assert!(!external(k, v), "{name}: <{} {k}={v:?}> fetches", e.name);
             }
-            assert!(e.name != "link" && e.name != "iframe", "{name}: a <{}>", e.name);
+            assert!(
+                e.name != "link" && e.name != "iframe",
+                "{name}: a <{}>",
+                e.name
+            );
         }
         let scripts: Vec<&&El> = all.iter().filter(|e| e.name == "script").collect();
         assert_eq!(scripts.len(), 1, "{name}: one inline script");
@@ -375,20 +399,35 @@ fn the_page_is_self_contained_and_has_every_step() -> Result {
         assert_eq!(sections.len(), truth.len(), "{name}: one section per step");
         for (i, (s, (_, rec, _))) in sections.iter().zip(&truth).enumerate() {
             assert_eq!(s.attr("data-step"), Some((i + 1).to_string().as_str()));
-            assert!(s.all().iter().any(|e| e.name == "svg"), "{name}: step {} has no SVG", i + 1);
+            assert!(
+                s.all().iter().any(|e| e.name == "svg"),
+                "{name}: step {} has no SVG",
+                i + 1
+            );
             if let Some((action, target)) = rec {
                 let text = s.text_all();
                 let short = |iri: &str| wasn::vocab::short(iri);
                 let said = format!("{}({})", short(action), short(target));
-                assert!(text.contains(&said), "{name} step {}: {said} not in the page", i + 1);
+                assert!(
+                    text.contains(&said),
+                    "{name} step {}: {said} not in the page",
+                    i + 1
+                );
             }
         }
         // The outcome's eq. (12) changes are drawn as before → after bars.
         let last = sections.last().ok_or("no step")?;
-        let bars = last.all().into_iter().filter(|e| e.classes().contains(&"after")).count();
+        let bars = last
+            .all()
+            .into_iter()
+            .filter(|e| e.classes().contains(&"after"))
+            .count();
         assert!(bars > 0, "{name}: no eq. (12) bars at the outcome");
         // The path sketch dots every step that reported a place.
-        let visits = all.iter().filter(|e| e.classes().contains(&"visit")).count();
+        let visits = all
+            .iter()
+            .filter(|e| e.classes().contains(&"visit"))
+            .count();
         assert!(visits >= truth.len() - 1, "{name}: {visits} visits");
     }
     Ok(())
@@ -410,7 +449,12 @@ fn dot_parses_and_names_every_node() -> Result {
             for (iri, kind) in expected {
                 let ids: Vec<String> = text
                     .lines()
-                    .filter_map(|l| l.trim().strip_prefix('"')?.split_once("\" [label=").map(|(k, _)| key(k)))
+                    .filter_map(|l| {
+                        l.trim()
+                            .strip_prefix('"')?
+                            .split_once("\" [label=")
+                            .map(|(k, _)| key(k))
+                    })
                     .collect();
                 assert!(ids.contains(iri), "{}: {iri} missing", path.display());
                 assert!(text.contains(&format!("class=\"{kind}\"")));
@@ -426,10 +470,21 @@ fn dot_parses_and_names_every_node() -> Result {
 
 /// Everything of a store a command could write: its quads, episodes included.
 fn dump(store: &Path) -> Result<(String, String)> {
-    let export = wasn().arg("--store").arg(store).args(["export", "--format", "nquads"]).output()?;
-    let episodes = wasn().arg("--store").arg(store).args(["episodes", "list", "--json"]).output()?;
+    let export = wasn()
+        .arg("--store")
+        .arg(store)
+        .args(["export", "--format", "nquads"])
+        .output()?;
+    let episodes = wasn()
+        .arg("--store")
+        .arg(store)
+        .args(["episodes", "list", "--json"])
+        .output()?;
     assert!(export.status.success() && episodes.status.success());
-    Ok((String::from_utf8(export.stdout)?, String::from_utf8(episodes.stdout)?))
+    Ok((
+        String::from_utf8(export.stdout)?,
+        String::from_utf8(episodes.stdout)?,
+    ))
 }
 
 #[test]
@@ -438,7 +493,10 @@ fn a_stored_episode_is_explained_without_writing_to_the_store() -> Result {
     let store = tmp.path().join("store");
     // The script stops before its outcome: a running episode.
     let script = std::fs::read_to_string(example("milk", "scenario.jsonl"))?;
-    let running: Vec<&str> = script.lines().filter(|l| !l.contains("\"outcome\"")).collect();
+    let running: Vec<&str> = script
+        .lines()
+        .filter(|l| !l.contains("\"outcome\""))
+        .collect();
     let file = tmp.path().join("running.jsonl");
     std::fs::write(&file, running.join("\n"))?;
     wasn()
@@ -465,14 +523,20 @@ fn a_stored_episode_is_explained_without_writing_to_the_store() -> Result {
     assert_eq!(dump(&store)?, before, "explain wrote to the store");
     let requests = running.iter().filter(|l| l.starts_with('{')).count();
     let svgs = std::fs::read_dir(&out)?
-        .filter(|f| f.as_ref().is_ok_and(|f| f.path().extension().is_some_and(|e| e == "svg")))
+        .filter(|f| {
+            f.as_ref()
+                .is_ok_and(|f| f.path().extension().is_some_and(|e| e == "svg"))
+        })
         .count();
     assert_eq!(svgs, requests);
     // The replay starts from the recorded log: the page names the episode.
     let html = std::fs::read_to_string(out.join("index.html"))?;
     assert!(html.contains(&episode));
     // The store's episode is resumable still: a session picks it up.
-    assert_eq!(serde_json::from_str::<serde_json::Value>(&dump(&store)?.1)?[0]["status"], "active");
+    assert_eq!(
+        serde_json::from_str::<serde_json::Value>(&dump(&store)?.1)?[0]["status"],
+        "active"
+    );
     Ok(())
 }
 
@@ -480,7 +544,13 @@ fn a_stored_episode_is_explained_without_writing_to_the_store() -> Result {
 fn an_unknown_episode_is_refused_by_name() -> Result {
     let tmp = tempfile::tempdir()?;
     let store = tmp.path().join("store");
-    wasn().arg("--store").arg(&store).arg("load").arg(example("milk", "kb.ttl")).assert().success();
+    wasn()
+        .arg("--store")
+        .arg(&store)
+        .arg("load")
+        .arg(example("milk", "kb.ttl"))
+        .assert()
+        .success();
     let out = wasn()
         .arg("--store")
         .arg(&store)
@@ -514,7 +584,10 @@ fn text_from_a_robot_is_escaped_in_the_svg_and_the_page() -> Result {
         .success();
     let html = std::fs::read_to_string(out.join("index.html"))?;
     let page = parse(html.trim_start_matches("<!DOCTYPE html>"))?;
-    assert!(page.text_all().contains(nasty), "the text is not shown as sent");
+    assert!(
+        page.text_all().contains(nasty),
+        "the text is not shown as sent"
+    );
     assert!(!html.contains(nasty), "the text is not escaped");
     parse(&std::fs::read_to_string(out.join("step-001.svg"))?)?;
     Ok(())
@@ -524,7 +597,11 @@ fn text_from_a_robot_is_escaped_in_the_svg_and_the_page() -> Result {
 fn chromium() -> PathBuf {
     for name in ["chromium", "chromium-browser"] {
         let found = std::process::Command::new("which").arg(name).output();
-        if let Ok(o) = found.as_ref().map_err(|_| ()).and_then(|o| if o.status.success() { Ok(o) } else { Err(()) }) {
+        if let Ok(o) = found
+            .as_ref()
+            .map_err(|_| ())
+            .and_then(|o| if o.status.success() { Ok(o) } else { Err(()) })
+        {
             return PathBuf::from(String::from_utf8_lossy(&o.stdout).trim());
         }
     }
@@ -534,7 +611,12 @@ fn chromium() -> PathBuf {
 fn headless(args: &[&str], url: &str) -> Result<std::process::Output> {
     let profile = tempfile::tempdir()?;
     Ok(std::process::Command::new(chromium())
-        .args(["--headless", "--no-sandbox", "--disable-gpu", "--no-first-run"])
+        .args([
+            "--headless",
+            "--no-sandbox",
+            "--disable-gpu",
+            "--no-first-run",
+        ])
         .arg(format!("--user-data-dir={}", profile.path().display()))
         .args(args)
         .arg(url)
@@ -550,10 +632,17 @@ fn the_page_works_in_headless_chromium() -> Result {
     let last = steps.len();
     for k in [1, 4, last] {
         let out = headless(&["--dump-dom"], &url(&format!("#step={k}")))?;
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         let dom = String::from_utf8(out.stdout)?;
         // The script ran: it marks the body and shows step k alone.
-        assert!(dom.contains(&format!("<body data-step=\"{k}\"")), "step {k} not chosen");
+        assert!(
+            dom.contains(&format!("<body data-step=\"{k}\"")),
+            "step {k} not chosen"
+        );
         let shown = format!("step {k} of {last}");
         assert!(dom.contains(&shown), "{shown} not in the DOM");
         let visible: Vec<&str> = dom
@@ -561,10 +650,19 @@ fn the_page_works_in_headless_chromium() -> Result {
             .skip(1)
             .filter(|s| !s.split('>').next().unwrap_or("").contains("hidden"))
             .collect();
-        assert_eq!(visible.len(), 1, "step {k}: {} sections shown", visible.len());
+        assert_eq!(
+            visible.len(),
+            1,
+            "step {k}: {} sections shown",
+            visible.len()
+        );
         assert!(visible[0].contains(&format!("data-step=\"{k}\"")));
         if let Some((action, target)) = &steps[k - 1].1 {
-            let said = format!("{}({})", wasn::vocab::short(action), wasn::vocab::short(target));
+            let said = format!(
+                "{}({})",
+                wasn::vocab::short(action),
+                wasn::vocab::short(target)
+            );
             assert!(visible[0].contains(&said), "step {k}: {said} not shown");
         }
     }
@@ -580,12 +678,22 @@ fn the_page_works_in_headless_chromium() -> Result {
     ] {
         let png = dir.path().join(name);
         let shot = format!("--screenshot={}", png.display());
-        let out = headless(&[&shot, "--window-size=1400,1000", "--hide-scrollbars"], &page)?;
-        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let out = headless(
+            &[&shot, "--window-size=1400,1000", "--hide-scrollbars"],
+            &page,
+        )?;
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
         sizes.push(std::fs::read(&png)?);
     }
     assert!(sizes[1].len() > 2 * sizes[0].len(), "step 1 looks blank");
-    assert!(sizes[2].len() > 2 * sizes[0].len(), "the last step looks blank");
+    assert!(
+        sizes[2].len() > 2 * sizes[0].len(),
+        "the last step looks blank"
+    );
     assert_ne!(sizes[1], sizes[2], "the slider changed nothing");
     Ok(())
 }
@@ -593,7 +701,10 @@ fn the_page_works_in_headless_chromium() -> Result {
 #[test]
 fn labels_of_the_episode_own_nodes_are_short() {
     let ep = "urn:wasn:episode:1-2-3";
-    assert_eq!(wasn::explain::board::label("urn:wasn:episode:1-2-3/dummy/4", ep), "dummy 4");
+    assert_eq!(
+        wasn::explain::board::label("urn:wasn:episode:1-2-3/dummy/4", ep),
+        "dummy 4"
+    );
     let iri = NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#goto");
     assert_eq!(wasn::explain::board::label(iri.as_str(), ep), "omrkf:goto");
 }
@@ -625,7 +736,15 @@ fn a_simulated_episode_is_traced_as_the_benchmark_ran_it() -> Result {
     let dir = tempfile::tempdir()?;
     let out = dir.path().join("trace");
     wasn()
-        .args(["bench", "tasks", "--quick", "--trace-episode", "2", "--trace-cell", &cell])
+        .args([
+            "bench",
+            "tasks",
+            "--quick",
+            "--trace-episode",
+            "2",
+            "--trace-cell",
+            &cell,
+        ])
         .arg("--trace-out")
         .arg(&out)
         .assert()

@@ -24,7 +24,8 @@ pub fn run(
 ) -> Result<bool> {
     let trace = match (episode, replay) {
         (Some(iri), _) => {
-            let iri = NamedNode::new(iri).with_context(|| format!("--episode {iri}: not an IRI"))?;
+            let iri =
+                NamedNode::new(iri).with_context(|| format!("--episode {iri}: not an IRI"))?;
             explain::replay_episode(store, engine.config()?, &iri)?
         }
         (None, Some(file)) => {
@@ -56,7 +57,12 @@ pub fn replay_loaded(
 }
 
 /// Writes the files and says what was written; false when a step failed.
-pub fn write(trace: &Trace, dir: &Path, format: ExplainFormat, out: &mut dyn Write) -> Result<bool> {
+pub fn write(
+    trace: &Trace,
+    dir: &Path,
+    format: ExplainFormat,
+    out: &mut dyn Write,
+) -> Result<bool> {
     let written = explain::write(trace, dir, format.into())?;
     for note in &trace.notes {
         eprintln!("note: {note}");
@@ -97,7 +103,11 @@ pub fn bench_trace(what: &super::args::BenchCommand, out: &mut dyn Write) -> Res
         anyhow::bail!("not a traced `bench tasks`");
     };
     // The grid as `bench tasks` makes it, so the episode is the table's.
-    let mut grid = if *quick { Grid::quick(*seed) } else { Grid::full(*seed) };
+    let mut grid = if *quick {
+        Grid::quick(*seed)
+    } else {
+        Grid::full(*seed)
+    };
     if let Some(e) = episodes {
         grid.episodes = *e;
     }

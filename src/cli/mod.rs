@@ -159,7 +159,15 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             format,
             engine,
             ..
-        } => explain::run(&store, episode.as_deref(), replay.as_deref(), &dir, format, &engine, out),
+        } => explain::run(
+            &store,
+            episode.as_deref(),
+            replay.as_deref(),
+            &dir,
+            format,
+            &engine,
+            out,
+        ),
         Command::Generate { .. } | Command::Bench { .. } | Command::Diff { .. } => {
             unreachable!("handled before opening a store")
         }

@@ -226,7 +226,10 @@ pub fn snapshot(
                 .collect()
         })
         .unwrap_or_default();
-    let rec = response.step.as_ref().and_then(|s| s.recommendation.as_ref());
+    let rec = response
+        .step
+        .as_ref()
+        .and_then(|s| s.recommendation.as_ref());
     let winner = rec.and_then(|r| winner(ep, &r.target));
     let subgoals: BTreeSet<String> = ep.subgoals().iter().map(|s| s.as_str().into()).collect();
     let episode = ep.iri.as_str();
@@ -252,7 +255,13 @@ pub fn snapshot(
         .live_edges()
         .map(|e| {
             let (from, to) = (ep.bop.node(e.from), ep.bop.node(e.to));
-            edge(from.iri.as_str(), &e.predicate, to.iri.as_str(), e.weight.get(), e.kind)
+            edge(
+                from.iri.as_str(),
+                &e.predicate,
+                to.iri.as_str(),
+                e.weight.get(),
+                e.kind,
+            )
         })
         .collect();
     removed_edges(ep, &mut edges);
@@ -365,7 +374,13 @@ fn action_nodes(
             .find(|a| a.action == action)
             .map_or(1.0, |a| a.weight.get());
         let has = omrkf::HAS_ACTION.into_owned();
-        edges.push(edge(target.iri.as_str(), &has, &key, weight, EdgeKind::Stored));
+        edges.push(edge(
+            target.iri.as_str(),
+            &has,
+            &key,
+            weight,
+            EdgeKind::Stored,
+        ));
     }
 }
 

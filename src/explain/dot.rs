@@ -49,8 +49,18 @@ fn node_line(out: &mut String, node: &BoardNode) {
     } else {
         format!("{}{alpha:02x}", colour(node.kind))
     };
-    let outline = if node.winner { "#d69e2e" } else { colour(node.kind) };
-    let width = if node.winner { 4 } else if node.new { 3 } else { 1 };
+    let outline = if node.winner {
+        "#d69e2e"
+    } else {
+        colour(node.kind)
+    };
+    let width = if node.winner {
+        4
+    } else if node.new {
+        3
+    } else {
+        1
+    };
     let tooltip = format!(
         "{}: activation {:.3}{}",
         node.kind.name(),

@@ -86,7 +86,15 @@ struct Routes {
 }
 
 impl RenderBackend for Routes {
-    fn draw_rect(&mut self, _: Point, _: Point, _: &StyleAttr, _: Option<String>, _: Option<ClipHandle>) {}
+    fn draw_rect(
+        &mut self,
+        _: Point,
+        _: Point,
+        _: &StyleAttr,
+        _: Option<String>,
+        _: Option<ClipHandle>,
+    ) {
+    }
     fn draw_line(&mut self, _: Point, _: Point, _: &StyleAttr, _: Option<String>) {}
     fn draw_circle(&mut self, _: Point, _: Point, _: &StyleAttr, _: Option<String>) {}
     fn draw_text(&mut self, _: Point, _: &str, _: &StyleAttr) {}
@@ -100,8 +108,10 @@ impl RenderBackend for Routes {
         _: &str,
     ) {
         if let Some(i) = properties.and_then(|p| p.parse().ok()) {
-            self.paths
-                .insert(i, path.iter().map(|(p, c)| ((p.x, p.y), (c.x, c.y))).collect());
+            self.paths.insert(
+                i,
+                path.iter().map(|(p, c)| ((p.x, p.y), (c.x, c.y))).collect(),
+            );
         }
     }
     fn create_clip(&mut self, _: Point, _: Point, _: usize) -> ClipHandle {

@@ -111,10 +111,12 @@ fn document(w: &mut Xml, trace: &Trace, svgs: &[String]) -> io::Result<()> {
                     .with_attribute(("charset", "utf-8"))
                     .write_empty()?;
                 el(w, "title", None, &format!("wasn explain: {}", trace.title))?;
-                w.create_element("style").write_inner_content(|w| raw(w, STYLE))?;
+                w.create_element("style")
+                    .write_inner_content(|w| raw(w, STYLE))?;
                 Ok(())
             })?;
-            w.create_element("body").write_inner_content(|w| body(w, trace, svgs))?;
+            w.create_element("body")
+                .write_inner_content(|w| body(w, trace, svgs))?;
             Ok(())
         })?;
     Ok(())
@@ -129,14 +131,20 @@ fn body(w: &mut Xml, trace: &Trace, svgs: &[String]) -> io::Result<()> {
     w.create_element("div")
         .with_attribute(("class", "sketch"))
         .write_inner_content(|w| {
-            el(w, "h3", None, "The robot's path over the place graph (gold: this step)")?;
+            el(
+                w,
+                "h3",
+                None,
+                "The robot's path over the place graph (gold: this step)",
+            )?;
             path_sketch(w, trace)
         })?;
     controls(w, &count)?;
     for (i, step) in trace.steps.iter().enumerate() {
         section(w, i, step, svgs.get(i).map_or("", String::as_str))?;
     }
-    w.create_element("script").write_inner_content(|w| raw(w, SCRIPT))?;
+    w.create_element("script")
+        .write_inner_content(|w| raw(w, SCRIPT))?;
     Ok(())
 }
 
@@ -193,12 +201,19 @@ fn section(w: &mut Xml, i: usize, step: &TraceStep, svg: &str) -> io::Result<()>
 
 /// A value as a bar of `scale` full width.
 fn bar(w: &mut Xml, value: f64, scale: f64) -> io::Result<()> {
-    let pct = if scale > 0.0 { (value / scale * 100.0).clamp(0.0, 100.0) } else { 0.0 };
+    let pct = if scale > 0.0 {
+        (value / scale * 100.0).clamp(0.0, 100.0)
+    } else {
+        0.0
+    };
     w.create_element("div")
         .with_attribute(("class", "bar"))
         .write_inner_content(|w| {
             w.create_element("span")
-                .with_attributes([("class", "value"), ("style", format!("width:{pct:.1}%").as_str())])
+                .with_attributes([
+                    ("class", "value"),
+                    ("style", format!("width:{pct:.1}%").as_str()),
+                ])
                 .write_text_content(BytesText::new(""))?;
             Ok(())
         })?;
@@ -260,7 +275,10 @@ fn scores(w: &mut Xml, title: &str, list: &[crate::engine::Scored]) -> io::Resul
         return Ok(());
     }
     el(w, "h3", None, title)?;
-    let top = list.iter().map(|s| f64::from(s.activation)).fold(0.0, f64::max);
+    let top = list
+        .iter()
+        .map(|s| f64::from(s.activation))
+        .fold(0.0, f64::max);
     for s in list {
         let line = format!("{} {:.3}", short(s.node.as_str()), s.activation);
         el(w, "div", Some("score"), &line)?;
@@ -271,7 +289,11 @@ fn scores(w: &mut Xml, title: &str, list: &[crate::engine::Scored]) -> io::Resul
 
 /// The explanation; `episode` is cut from the episode's own nodes' IRIs.
 fn explanation(w: &mut Xml, x: &crate::engine::Explanation, episode: &str) -> io::Result<()> {
-    scores(w, "Top activations (link score, eq. 10)", &x.top_activations)?;
+    scores(
+        w,
+        "Top activations (link score, eq. 10)",
+        &x.top_activations,
+    )?;
     scores(w, "The winner's actions (eq. 11)", &x.action_activations)?;
     if !x.grounding.is_empty() {
         el(w, "h3", None, "Grounding")?;
@@ -293,7 +315,10 @@ fn explanation(w: &mut Xml, x: &crate::engine::Explanation, episode: &str) -> io
     if !x.dummies.is_empty() {
         el(w, "h3", None, "Dummy nodes")?;
         for d in &x.dummies {
-            let winner = d.winner.as_ref().map_or("none".into(), |w| short(w.as_str()));
+            let winner = d
+                .winner
+                .as_ref()
+                .map_or("none".into(), |w| short(w.as_str()));
             let line = format!(
                 "{} for {} (linked to {winner}): {}",
                 label(d.iri.as_str(), episode),
@@ -304,13 +329,22 @@ fn explanation(w: &mut Xml, x: &crate::engine::Explanation, episode: &str) -> io
         }
     }
     let subgoals: Vec<String> = x.subgoals.iter().map(|s| short(s.as_str())).collect();
-    let line = format!("BoP: {} nodes; subgoals: {}", x.bop_size, subgoals.join(", "));
+    let line = format!(
+        "BoP: {} nodes; subgoals: {}",
+        x.bop_size,
+        subgoals.join(", ")
+    );
     el(w, "p", None, &line)
 }
 
 fn acquisition(w: &mut Xml, a: &crate::engine::Acquisition) -> io::Result<()> {
     let outcome = if a.success { "success" } else { "failure" };
-    el(w, "h3", None, &format!("Outcome: {outcome}; eq. (12) weight changes"))?;
+    el(
+        w,
+        "h3",
+        None,
+        &format!("Outcome: {outcome}; eq. (12) weight changes"),
+    )?;
     for c in &a.changes {
         let line = format!("{}: {:.3} → {:.3}", shorten(&c.edge), c.before, c.after);
         el(w, "div", Some("change"), &line)?;
@@ -327,7 +361,12 @@ fn acquisition(w: &mut Xml, a: &crate::engine::Acquisition) -> io::Result<()> {
             })?;
     }
     for i in &a.inferred {
-        el(w, "div", Some("inferred"), &format!("inferred {}", shorten(i)))?;
+        el(
+            w,
+            "div",
+            Some("inferred"),
+            &format!("inferred {}", shorten(i)),
+        )?;
     }
     Ok(())
 }
@@ -348,7 +387,10 @@ fn place_board(trace: &Trace) -> Board {
     for step in &trace.steps {
         for n in step.board.nodes.iter().filter(|n| n.kind == Kind::Place) {
             if b.node(&n.key).is_none() {
-                b.nodes.push(BoardNode { new: false, ..n.clone() });
+                b.nodes.push(BoardNode {
+                    new: false,
+                    ..n.clone()
+                });
             }
         }
     }
@@ -360,7 +402,10 @@ fn place_board(trace: &Trace) -> Board {
                 .iter()
                 .any(|k| k.from == e.from && k.to == e.to && k.predicate == e.predicate);
             if both && !known {
-                b.edges.push(BoardEdge { change: None, ..e.clone() });
+                b.edges.push(BoardEdge {
+                    change: None,
+                    ..e.clone()
+                });
             }
         }
     }

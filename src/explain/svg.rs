@@ -272,9 +272,17 @@ fn classes(node: &BoardNode) -> String {
 }
 
 fn tooltip(node: &BoardNode) -> String {
-    let mut t = format!("{}\n<{}>\nclass: {}", node.label, node.key, node.kind.name());
+    let mut t = format!(
+        "{}\n<{}>\nclass: {}",
+        node.label,
+        node.key,
+        node.kind.name()
+    );
     if node.kind == Kind::Action {
-        t.push_str(&format!("\naction activation (eq. 11): {:.3}", node.activation));
+        t.push_str(&format!(
+            "\naction activation (eq. 11): {:.3}",
+            node.activation
+        ));
     } else {
         t.push_str(&format!(
             "\nactivation (eq. 9 output, recomputed): {:.3}",
@@ -396,7 +404,11 @@ fn edge(w: &mut Xml, board: &Board, layout: &Layout, e: &BoardEdge) -> io::Resul
         EdgeKind::Dummy => "dummy",
     };
     let mut class = format!("edge {kind}");
-    for (on, name) in [(removed, " removed"), (e.new, " new"), (e.change.is_some(), " changed")] {
+    for (on, name) in [
+        (removed, " removed"),
+        (e.new, " new"),
+        (e.change.is_some(), " changed"),
+    ] {
         if on {
             class.push_str(name);
         }
@@ -406,8 +418,15 @@ fn edge(w: &mut Xml, board: &Board, layout: &Layout, e: &BoardEdge) -> io::Resul
         Some((before, after)) => format!("{} {before:.2}→{after:.2}", e.label),
         None => format!("{} {:.2}", e.label, e.weight),
     };
-    let title = format!("<{}> <{}> <{}>\nweight {:.3}", e.from, e.predicate, e.to, e.weight);
-    let marker = if reversed { "marker-start" } else { "marker-end" };
+    let title = format!(
+        "<{}> <{}> <{}>\nweight {:.3}",
+        e.from, e.predicate, e.to, e.weight
+    );
+    let marker = if reversed {
+        "marker-start"
+    } else {
+        "marker-end"
+    };
     let width = format!("{:.1}", 0.8 + 4.0 * e.weight);
     w.create_element("g")
         .with_attribute(("class", class.as_str()))

@@ -72,9 +72,7 @@ pub fn trace_episode(
         ));
     };
     let (world, specs) = episodes(chosen, grid, dynamics);
-    let spec = specs
-        .get(n)
-        .ok_or(TraceError::NoEpisode(n, specs.len()))?;
+    let spec = specs.get(n).ok_or(TraceError::NoEpisode(n, specs.len()))?;
     let ttl = world.to_turtle();
     let fresh = || -> Result<Store, TraceError> {
         let store = Store::in_memory()?;
@@ -91,7 +89,9 @@ pub fn trace_episode(
     let result = run_engine(&mut session, &Directory::new(&world), &mut env)?;
     drop(session);
     let recorded = run_store.episodes()?;
-    let iri = recorded.first().ok_or(ExplainError::Empty(chosen.label()))?;
+    let iri = recorded
+        .first()
+        .ok_or(ExplainError::Empty(chosen.label()))?;
     let detail = run_store.episode_detail(&oxigraph::model::NamedNode::new_unchecked(&iri.iri))?;
     let mut trace = explain::replay_log(&fresh()?, AGENT.config(), &detail)?;
     trace.title = format!("{} episode {n} ({})", chosen.label(), AGENT.name());
