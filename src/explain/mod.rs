@@ -290,7 +290,7 @@ pub fn replay_log(
     Ok(trace)
 }
 
-/// What [`write`] writes.
+/// What [`write()`] writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Format {
     /// `step-NNN.svg` and `index.html`.
