@@ -148,8 +148,8 @@ fn layered(nodes: &[(String, String)], edges: &[EdgeKey]) -> Layout {
     }
     for (i, (from, _, to)) in edges.iter().enumerate() {
         // No text: layout-rs would give each label a rank of its own, and
-        // the drawing twice the width (measured on the milk scenario: 2847
-        // against 1187 px); the SVG puts the predicate at the route's middle.
+        // the drawing 2.4 times the width (measured, README); the SVG puts
+        // the predicate at the route's middle.
         let arrow = Arrow::simple_with_properties("", i.to_string());
         vg.add_edge(arrow, handles[from], handles[to]);
     }
