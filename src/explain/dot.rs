@@ -110,3 +110,15 @@ pub fn draw(board: &Board) -> String {
     out.push_str("}\n");
     out
 }
+
+#[cfg(test)]
+mod tests {
+    use super::quote;
+
+    #[test]
+    fn a_quoted_string_cannot_end_early() {
+        assert_eq!(quote("a"), "\"a\"");
+        assert_eq!(quote("say \"hi\""), "\"say \\\"hi\\\"\"");
+        assert_eq!(quote("back\\slash\nline"), "\"back\\\\slash\\nline\"");
+    }
+}

@@ -230,3 +230,26 @@ fn normalise(l: &mut Layout) {
     l.width = x1 - x0 + 2.0 * margin + 120.0;
     l.height = y1 - y0 + 2.0 * margin;
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_grid_and_normalising_keep_every_node_inside_the_drawing() {
+        let nodes: Vec<(String, String)> = (0..5)
+            .map(|i| (format!("urn:n{i}"), format!("node {i}")))
+            .collect();
+        let mut l = grid(&nodes);
+        normalise(&mut l);
+        assert_eq!(l.nodes.len(), 5);
+        for p in l.nodes.values() {
+            assert!(p.x - p.width / 2.0 >= 0.0 && p.y - p.height / 2.0 >= 0.0);
+            assert!(p.x + p.width / 2.0 <= l.width && p.y + p.height / 2.0 <= l.height);
+        }
+        let mut at: Vec<(i64, i64)> = l.nodes.values().map(|p| (p.x as i64, p.y as i64)).collect();
+        at.sort_unstable();
+        at.dedup();
+        assert_eq!(at.len(), 5, "two nodes share a cell");
+    }
+}
