@@ -754,3 +754,39 @@ fn a_simulated_episode_is_traced_as_the_benchmark_ran_it() -> Result {
     assert!(html.contains(&cell));
     Ok(())
 }
+
+#[test]
+fn a_refused_request_is_named_by_line_and_drawn() -> Result {
+    let tmp = tempfile::tempdir()?;
+    let file = tmp.path().join("bad.jsonl");
+    let goal = r#"{"op":"goal","target":"http://example.org/home#Milk_1","at":"http://example.org/home#Node_1"}"#;
+    std::fs::write(
+        &file,
+        format!("{goal}\n// a comment\n{{\"op\":\"observe\",\"at\":\"nowhere\"}}\n"),
+    )?;
+    let out = tmp.path().join("out");
+    let run = wasn()
+        .args(["--memory", "explain", "--replay"])
+        .arg(&file)
+        .arg("--load")
+        .arg(example("milk", "kb.ttl"))
+        .arg("--out")
+        .arg(&out)
+        .output()?;
+    assert!(!run.status.success());
+    let err = String::from_utf8(run.stderr)?;
+    assert!(err.contains("bad.jsonl:3: "), "{err}");
+    assert!(!err.contains("bad.jsonl:1:"), "{err}");
+    // The page shows both steps; the refused one keeps the last BoP.
+    let html = std::fs::read_to_string(out.join("index.html"))?;
+    assert!(html.contains("invalid IRI"));
+    let (one, two) = (
+        parse(&std::fs::read_to_string(out.join("step-001.svg"))?)?,
+        parse(&std::fs::read_to_string(out.join("step-002.svg"))?)?,
+    );
+    assert_eq!(
+        nodes(&one).keys().collect::<Vec<_>>(),
+        nodes(&two).keys().collect::<Vec<_>>()
+    );
+    Ok(())
+}

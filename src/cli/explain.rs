@@ -67,14 +67,14 @@ pub fn write(
     for note in &trace.notes {
         eprintln!("note: {note}");
     }
-    let failed: Vec<&str> = trace
+    let failed: Vec<&wasn::explain::TraceStep> = trace
         .steps
         .iter()
         .filter(|s| s.response.status == Status::Error)
-        .map(|s| s.place.as_str())
         .collect();
-    for place in &failed {
-        eprintln!("{place}: the request was refused (see the page)");
+    for step in &failed {
+        let why = step.response.error.as_deref().unwrap_or("refused");
+        eprintln!("{}: {why}", step.place);
     }
     writeln!(
         out,

@@ -126,8 +126,13 @@ impl RenderBackend for Routes {
 #[must_use]
 pub fn layout(boards: &[&Board]) -> Layout {
     let (nodes, edges) = union(boards);
-    // layout-rs asserts on some inputs; a grid is better than no picture.
-    let laid = std::panic::catch_unwind(|| layered(&nodes, &edges));
+    // layout-rs asserts on some inputs (an empty graph, for one); a grid is
+    // better than no picture.
+    let laid = if nodes.is_empty() {
+        Ok(Layout::default())
+    } else {
+        std::panic::catch_unwind(|| layered(&nodes, &edges))
+    };
     let mut out = laid.unwrap_or_else(|_| grid(&nodes));
     normalise(&mut out);
     out
