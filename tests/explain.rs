@@ -423,6 +423,13 @@ fn the_page_is_self_contained_and_has_every_step() -> Result {
             .filter(|e| e.classes().contains(&"after"))
             .count();
         assert!(bars > 0, "{name}: no eq. (12) bars at the outcome");
+        // Every change is on an edge of the BoP, and the drawing marks it.
+        let changed = last
+            .all()
+            .into_iter()
+            .filter(|e| e.name == "g" && e.classes().contains(&"changed"))
+            .count();
+        assert_eq!(changed, bars, "{name}: changed edges drawn");
         // The path sketch dots every step that reported a place.
         let visits = all
             .iter()

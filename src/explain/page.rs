@@ -29,6 +29,8 @@ body { font-family: sans-serif; margin: 1em 2em; color: #1a202c; }
 .panel { min-width: 22em; max-width: 34em; }
 .drawing { overflow: auto; max-height: 85vh; border: 1px solid #e2e8f0; }
 .bop { display: block; }
+.fit .drawing { max-height: none; }
+.fit .drawing svg.bop { width: 100%; height: auto; }
 .sketch svg { max-height: 240px; width: auto; }
 .sketch h3 { margin: 0.3em 0; }
 pre { background: #f7fafc; padding: 0.5em; white-space: pre-wrap; word-break: break-all; }
@@ -63,6 +65,9 @@ const SCRIPT: &str = "
     shown.textContent = 'step ' + k + ' of ' + steps.length;
     document.body.dataset.step = k;
   }
+  document.getElementById('fit').addEventListener('change', function (e) {
+    document.body.classList.toggle('fit', e.target.checked);
+  });
   slider.addEventListener('input', function () { show(Number(slider.value)); });
   document.getElementById('prev').addEventListener('click', function () { show(Number(slider.value) - 1); });
   document.getElementById('next').addEventListener('click', function () { show(Number(slider.value) + 1); });
@@ -171,7 +176,14 @@ fn controls(w: &mut Xml, count: &str) -> io::Result<()> {
             w.create_element("output")
                 .with_attribute(("id", "shown"))
                 .write_text_content(BytesText::new(&format!("step 1 of {count}")))?;
-            el(w, "span", Some("badge"), "  (← → keys)")
+            el(w, "span", Some("badge"), "  (← → keys)  ")?;
+            w.create_element("label").write_inner_content(|w| {
+                w.create_element("input")
+                    .with_attributes([("id", "fit"), ("type", "checkbox")])
+                    .write_empty()?;
+                raw(w, " fit the drawing to the window")
+            })?;
+            Ok(())
         })?;
     Ok(())
 }
