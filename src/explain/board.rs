@@ -135,12 +135,6 @@ impl Board {
     pub fn node(&self, key: &str) -> Option<&BoardNode> {
         self.nodes.iter().find(|n| n.key == key)
     }
-
-    /// The keys of its nodes.
-    #[must_use]
-    pub fn keys(&self) -> BTreeSet<&str> {
-        self.nodes.iter().map(|n| n.key.as_str()).collect()
-    }
 }
 
 /// A node's label: the local name, or `input 3` for the episode's own nodes.
