@@ -185,6 +185,30 @@ pub enum Command {
         #[command(flatten)]
         engine: EngineArgs,
     },
+    // --- `wasn explain` (#16) ---
+    /// Draw an episode's Board of Processing at every step: step-NNN.svg and
+    /// one self-contained index.html (or step-NNN.dot). Writes nothing to
+    /// the store: a stored episode is replayed from its request log.
+    Explain {
+        /// A recorded episode (finished or running) of the store.
+        #[arg(long, value_name = "IRI", required_unless_present = "replay")]
+        episode: Option<String>,
+        /// A script of request lines, as for `wasn replay`.
+        #[arg(long, value_name = "FILE", conflicts_with = "episode")]
+        replay: Option<PathBuf>,
+        /// Load these files into a throw-away in-memory store first (with
+        /// --replay); without them the script runs on the store's KB.
+        #[arg(long, requires = "replay")]
+        load: Vec<PathBuf>,
+        /// Where to write the files.
+        #[arg(long, value_name = "DIR")]
+        out: PathBuf,
+        /// SVG and the page, or DOT for one's own tools.
+        #[arg(long, value_enum, default_value_t = ExplainFormat::Svg)]
+        format: ExplainFormat,
+        #[command(flatten)]
+        engine: EngineArgs,
+    },
 }
 
 /// The subcommands of `wasn episodes`.
@@ -281,6 +305,18 @@ pub enum BenchCommand {
         /// Only the persistent household, not the independent cells.
         #[arg(long)]
         household_only: bool,
+        // --- `wasn explain` (#16) ---
+        /// Instead of the table: draw episode N (0-based) of the default
+        /// engine agent step by step, as `wasn explain` does.
+        #[arg(long, value_name = "N")]
+        trace_episode: Option<usize>,
+        /// The cell of the traced episode, by its label (default: the
+        /// grid's first cell).
+        #[arg(long, value_name = "LABEL", requires = "trace_episode")]
+        trace_cell: Option<String>,
+        /// Where the traced episode's page goes (default: trace-episode-N).
+        #[arg(long, value_name = "DIR", requires = "trace_episode")]
+        trace_out: Option<PathBuf>,
     },
     /// `wasn load` against oxigraph's bulk loader on the same file.
     Load {
@@ -501,4 +537,23 @@ fn agent_name(s: &str) -> Result<wasn::workload::agents::AgentKind, String> {
         let names: Vec<&str> = AgentKind::ALL.iter().map(|k| k.name()).collect();
         format!("unknown agent {s:?} (one of {})", names.join(", "))
     })
+}
+
+// --- `wasn explain` (#16) ---
+/// What `wasn explain` writes.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
+pub enum ExplainFormat {
+    /// step-NNN.svg and index.html.
+    Svg,
+    /// step-NNN.dot.
+    Dot,
+}
+
+impl From<ExplainFormat> for wasn::explain::Format {
+    fn from(f: ExplainFormat) -> Self {
+        match f {
+            ExplainFormat::Svg => Self::Svg,
+            ExplainFormat::Dot => Self::Dot,
+        }
+    }
 }
