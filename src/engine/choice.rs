@@ -119,6 +119,13 @@ impl Engine<'_> {
         candidates.sort_by(|a, b| act.score[*b as usize].total_cmp(&act.score[*a as usize]));
         let mut refused = Vec::new();
         let mut chosen: Option<Choice> = None;
+        // At a place where the wASN records the goal, every look there comes
+        // before a goto away (a hidden goal is seen only by looking around
+        // what hides it).
+        let at_recorded = ep
+            .location
+            .is_some_and(|l| feasibility::recorded_at(ep, ep.goal_id, l));
+        let mut leave: Option<Choice> = None;
         for &c in &candidates {
             if chosen.is_some() {
                 if explained.alternatives.len() < 3 {
@@ -141,9 +148,15 @@ impl Engine<'_> {
                     super::Travel::Direct => direct(ep, f, containers),
                     super::Travel::Subgoal => f,
                 };
-                chosen = Some(self.robot_reason(ep, c, act, f, scores));
+                let choice = self.robot_reason(ep, c, act, f, scores);
+                if at_recorded && choice.action == crate::vocab::omrkf::GOTO {
+                    leave.get_or_insert(choice);
+                } else if leave.is_none() || beside_the_goal(ep, c) {
+                    chosen = Some(choice);
+                }
             }
         }
+        let chosen = chosen.or(leave);
         explained.refused = refused.len();
         for (node, action, why) in refused.into_iter().take(3) {
             explained
@@ -320,6 +333,34 @@ fn direct(ep: &Episode, f: feasibility::Feasible, containers: &[NodeId]) -> feas
         Some(p) => feasibility::Feasible { target: p, ..f },
         None => f,
     }
+}
+
+/// Whether `x` is where the goal could hide at its recorded place: what
+/// the goal rests on, what rests on that, or a thing the wASN relates to
+/// the goal directly (`left`, `behind`, …).
+fn beside_the_goal(ep: &Episode, x: NodeId) -> bool {
+    let g = ep.goal_id;
+    let rests = |a: NodeId, b: NodeId| {
+        ep.bop.edges_of(a).any(|(e, o)| {
+            o == b
+                && e.from == a
+                && (e.predicate == crate::vocab::omrkf::ON
+                    || e.predicate == crate::vocab::omrkf::IN)
+        })
+    };
+    let supports: Vec<NodeId> = ep
+        .bop
+        .edges_of(g)
+        .filter(|(e, _)| e.from == g)
+        .map(|(_, o)| o)
+        .filter(|&o| rests(g, o))
+        .collect();
+    supports.contains(&x)
+        || supports.iter().any(|&y| rests(x, y))
+        || ep
+            .bop
+            .edges_of(x)
+            .any(|(e, o)| o == g && e.kind == crate::bop::EdgeKind::Stored)
 }
 
 /// Whether a dummy's check can wait for the search's next action (robot

@@ -80,7 +80,7 @@ pub(super) fn in_view(ep: &Episode, x: NodeId, containers: &[NodeId]) -> bool {
 
 /// The places `x` (or what it rests on) is recorded `near`, with the
 /// product of the weights on the way.
-fn recorded_places(ep: &Episode, x: NodeId) -> Vec<(NodeId, f64)> {
+pub(super) fn recorded_places(ep: &Episode, x: NodeId) -> Vec<(NodeId, f64)> {
     let near = |y: NodeId, w: f64| {
         ep.bop.edges_of(y).filter_map(move |(e, p)| {
             let is_place = ep.bop.node(p).class == NodeClass::Space;
