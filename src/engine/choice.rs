@@ -431,11 +431,16 @@ mod tests {
         // It waits for a look where the robot stands, not for a goto away.
         assert!(super::check_later(&ep, dummy, &next(omrkf::LOOK_AROUND)));
         assert!(!super::check_later(&ep, dummy, &next(omrkf::GOTO)));
-        // Here the search would leave: the check comes first, as in the paper.
-        let rec = step.recommendation.expect("a check");
+        // Here, where the goal is recorded, the tin beside it is looked
+        // around first; the dummy waits, pending.
+        let rec = step.recommendation.expect("a look");
         assert_eq!(
             (rec.action, rec.target),
-            (omrkf::RECOGNIZE_OBJECT.into_owned(), iri("Tin_6"))
+            (omrkf::LOOK_AROUND.into_owned(), iri("Tin_1"))
+        );
+        assert_eq!(
+            ep.dummies.last().map(|d| d.status),
+            Some(super::super::DummyStatus::Pending)
         );
         // A sighting of the goal away from its place is checked at once.
         let far = fixture::observation("Spot_3", &["Mug_1"]);
