@@ -218,8 +218,12 @@ fn milk_scenario_follows_the_paper() -> Result {
 #[test]
 fn both_scenarios_keep_the_papers_recommendations_under_the_robot_policy() -> Result {
     for (kb, script, goal) in [
-        ("milk/kb.ttl", "milk/scenario.jsonl", "Milk_1"),
-        ("office/kb.ttl", "office/scenario.jsonl", "Stapler_7"),
+        ("milk/kb.ttl", "milk/scenario.jsonl", h("Milk_1")),
+        (
+            "office/kb.ttl",
+            "office/scenario.jsonl",
+            "http://example.org/office#Stapler_7".to_owned(),
+        ),
     ] {
         let paper_run = run_script(&store_with(kb)?, script)?;
         let recs = |r: &[Response]| -> Vec<(String, String)> {
@@ -240,19 +244,23 @@ fn both_scenarios_keep_the_papers_recommendations_under_the_robot_policy() -> Re
         let robot_run = run_script_with(&store, script, Config::default())?;
         assert_eq!(recs(&robot_run)[1..], recs(&paper_run)[1..], "{script}");
         assert_eq!(recs(&robot_run)[0].0, "goto", "{script}");
-        // The goal's link to where it was found learns (eq. 12, robot).
+        // The goal's links to where it was found learn (eq. 12, robot), and
+        // so do the links of what was seen where the wASN records it; every
+        // object seen where recorded, all pointed right.
         let done = robot_run
             .last()
             .and_then(|r| r.acquisition.clone())
             .ok_or("no outcome")?;
         assert!(
-            done.changes
-                .iter()
-                .all(|c| c.edge.contains(goal) && c.after >= c.before),
+            done.changes.iter().all(|c| c.after >= c.before),
             "{script}: {:?}",
             done.changes
         );
-        assert!(!done.changes.is_empty(), "{script}: nothing learnt");
+        assert!(
+            done.changes.iter().any(|c| c.edge.contains(goal.as_str())),
+            "{script}: the goal learnt nothing: {:?}",
+            done.changes
+        );
     }
     Ok(())
 }

@@ -68,6 +68,31 @@ fn goal_link(ep: &Episode, from: NodeId, to: NodeId) -> Option<(f64, f64)> {
     }
 }
 
+/// The robot policy's target and A_j for an edge of an individual seen in
+/// the episode (other than the goal): its `near`/`on`/`in` link to where it
+/// was seen pointed right (t = 1), one to a place elsewhere pointed wrong
+/// (t = 0), A_j = 1. An object is in one place at a time, so a sighting is
+/// evidence about all of its recorded places.
+fn sighting_link(
+    ep: &Episode,
+    from: NodeId,
+    predicate: &oxigraph::model::NamedNode,
+    to: NodeId,
+) -> Option<(f64, f64)> {
+    let at = *ep.seen_at.get(&from)?;
+    if from == ep.goal_id || ![omrkf::NEAR, omrkf::ON, omrkf::IN].contains(&predicate.as_ref()) {
+        return None;
+    }
+    let places = places_of(ep, to);
+    if places.is_empty() {
+        None
+    } else if places.contains(&at) {
+        Some((1.0, 1.0))
+    } else {
+        Some((0.0, 1.0))
+    }
+}
+
 /// The updates of Section IV.C, each through [`learning::update`], with
 /// the report the session shows: under the paper's policy on every stored
 /// edge of the BoP, under the robot's on the goal's links that pointed
@@ -88,7 +113,8 @@ pub(super) fn weight_updates(
         let learnt = match policy {
             Policy::Paper => activation_of(ep, success, e.from, e.to)
                 .map(|a| (if success { 1.0 } else { 0.0 }, a)),
-            Policy::Robot => goal_link(ep, e.from, e.to),
+            Policy::Robot => goal_link(ep, e.from, e.to)
+                .or_else(|| sighting_link(ep, e.from, &e.predicate, e.to)),
         };
         let Some((target, a_j)) = learnt else {
             continue;

@@ -47,7 +47,12 @@ impl Engine<'_> {
         let choice = match (new_dummy, self.config.policy) {
             (Some(d), Policy::Paper) => self.dummy_choice(ep, d),
             (_, Policy::Robot) => {
-                let search = self.robot_choice(ep, &act, &order, &containers, &mut explained);
+                let goal_place = match self.config.travel {
+                    super::Travel::Direct => self.goal_place(ep)?,
+                    super::Travel::Subgoal => None,
+                };
+                let search =
+                    self.robot_choice(ep, &act, &order, &containers, goal_place, &mut explained);
                 match (new_dummy, search) {
                     (Some(d), Some(c)) if !check_later(ep, d, &c) => self.dummy_choice(ep, d),
                     (Some(d), None) => self.dummy_choice(ep, d),
@@ -107,6 +112,7 @@ impl Engine<'_> {
         act: &Activations,
         order: &[NodeId],
         containers: &[NodeId],
+        goal_place: Option<NodeId>,
         explained: &mut Explained,
     ) -> Option<Choice> {
         let mut candidates: Vec<NodeId> = order
@@ -145,7 +151,7 @@ impl Engine<'_> {
             refused.extend(why.into_iter().map(|(n, a, b)| (n, Some(a), b)));
             if let Some(f) = found {
                 let f = match self.config.travel {
-                    super::Travel::Direct => direct(ep, f, containers),
+                    super::Travel::Direct => direct(ep, f, containers, goal_place),
                     super::Travel::Subgoal => f,
                 };
                 let choice = self.robot_reason(ep, c, act, f, scores);
@@ -309,14 +315,19 @@ impl Engine<'_> {
 /// place not yet reached — the navigation stack plans the path between, and
 /// stopping at every node on the way only perceives more false positives
 /// (docs/algorithm.md, "Direct travel").
-fn direct(ep: &Episode, f: feasibility::Feasible, containers: &[NodeId]) -> feasibility::Feasible {
+fn direct(
+    ep: &Episode,
+    f: feasibility::Feasible,
+    containers: &[NodeId],
+    goal_place: Option<NodeId>,
+) -> feasibility::Feasible {
     let goto = crate::vocab::omrkf::GOTO;
     if f.action != goto || f.for_look.is_some() {
         return f;
     }
     // Where the wASN places the goal comes first: its look is what the
     // search is for.
-    if let Some(p) = feasibility::view_place(ep, ep.goal_id) {
+    if let Some(p) = goal_place {
         return feasibility::Feasible { target: p, ..f };
     }
     if !ep.subgoals.contains(&f.target) {

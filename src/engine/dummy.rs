@@ -235,10 +235,12 @@ impl Engine<'_> {
         let Some(at) = ep.location else {
             return Ok(());
         };
-        if x == at
-            || ep.bop.node(x).class == NodeClass::Space
-            || super::feasibility::recorded_at(ep, x, at)
-        {
+        if x == at || ep.bop.node(x).class == NodeClass::Space {
+            return Ok(());
+        }
+        // Where it is now, for the outcome's learning (acquisition.rs).
+        ep.seen_at.insert(x, at);
+        if super::feasibility::recorded_at(ep, x, at) {
             return Ok(());
         }
         let seen = ep.sightings.entry((x, at)).or_insert(0);

@@ -203,6 +203,9 @@ pub struct Episode {
     /// How often each individual was perceived at a place the wASN does
     /// not record it at (robot policy).
     pub(super) sightings: BTreeMap<(NodeId, NodeId), u32>,
+    /// Where each individual other than the goal was last perceived
+    /// (robot policy).
+    pub(super) seen_at: BTreeMap<NodeId, NodeId>,
     minted: usize,
     pub(super) journal: Journal,
 }
@@ -239,6 +242,7 @@ impl Episode {
             exhausted: BTreeSet::new(),
             found_at: None,
             sightings: BTreeMap::new(),
+            seen_at: BTreeMap::new(),
             minted: 0,
             journal: Journal::default(),
         }

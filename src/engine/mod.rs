@@ -28,6 +28,7 @@ mod growth;
 mod kb_view;
 mod record;
 mod selection;
+mod travel;
 
 pub use config::{Config, ConfigError, Policy, Travel};
 pub use episode::{
