@@ -600,3 +600,54 @@ fn the_engine_gives_up_at_the_iteration_threshold() -> Result {
     assert!(error(&r).contains("send its outcome"), "{}", error(&r));
     Ok(())
 }
+
+#[test]
+fn a_sighting_where_a_look_alike_is_kept_is_checked_unless_both_are_seen() -> Result {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("tests/fixtures/lookalike/kb.ttl");
+    // One session per case on its own store: nothing carries over.
+    let fresh = || -> Result<Store> {
+        let store = Store::in_memory()?;
+        store.load_turtle("lookalike/kb.ttl", &std::fs::read_to_string(&path)?)?;
+        Ok(store)
+    };
+    let l = |x: &str| format!("http://example.org/lookalike#{x}");
+    let start = |s: &mut Session<'_>| {
+        send(s, &json!({"op":"goal","target":l("CupRed"),"at":l("Door")}));
+    };
+    // The red cup reported where both cups are kept, the blue one not seen:
+    // it may be the blue one; a second look first.
+    let store = fresh()?;
+    let mut s = session_with(&store, Config::default())?;
+    start(&mut s);
+    let r = send(
+        &mut s,
+        &json!({"op":"observe","at":l("Corner"),"objects":[l("CupRed")]}),
+    );
+    assert_eq!(r.status, Status::Searching);
+    let (action, target) = rec(&r);
+    assert_eq!(action, "recognizeObject");
+    assert!(target.ends_with("CupRed"), "{target}");
+    // Both seen side by side: the recogniser told them apart.
+    let store = fresh()?;
+    let mut s = session_with(&store, Config::default())?;
+    start(&mut s);
+    let r = send(
+        &mut s,
+        &json!({"op":"observe","at":l("Corner"),"objects":[l("CupRed"), l("CupBlue")]}),
+    );
+    assert_eq!(r.status, Status::GoalReached);
+    // The plate looks like neither: a sighting of it where it is kept is
+    // declared at once.
+    let store = fresh()?;
+    let mut s = session_with(&store, Config::default())?;
+    send(
+        &mut s,
+        &json!({"op":"goal","target":l("Plate"),"at":l("Door")}),
+    );
+    let r = send(
+        &mut s,
+        &json!({"op":"observe","at":l("Corner"),"objects":[l("Plate")]}),
+    );
+    assert_eq!(r.status, Status::GoalReached);
+    Ok(())
+}

@@ -350,9 +350,10 @@ impl<'s> Engine<'s> {
             grounding.push(g);
         }
         let robot = self.config.policy == Policy::Robot;
-        let predicted = ep
-            .location
-            .is_some_and(|at| feasibility::recorded_at(ep, ep.goal_id, at));
+        let threshold = self.config.match_threshold;
+        let predicted = ep.location.is_some_and(|at| {
+            feasibility::recorded_at(ep, ep.goal_id, at) && !lookalike_at(ep, at, threshold)
+        });
         if goal_seen && robot && self.config.dummies && !ep.goal_ontic && !confirmed && !predicted {
             // Verified sightings: a look-alike or a confused recogniser
             // reports the goal too; where the wASN does not place the goal,
@@ -441,6 +442,32 @@ impl<'s> Engine<'s> {
         ep.inputs_seen.insert(id, 1.0);
         Ok(())
     }
+}
+
+/// Whether the wASN records at `at` something that looks like the goal
+/// (features matching the goal's at the match threshold, eq. 7) and that
+/// is not perceived apart from it now: a sighting of the goal there may be
+/// that look-alike. Seen side by side, the recogniser told them apart.
+fn lookalike_at(ep: &Episode, at: NodeId, threshold: f64) -> bool {
+    let goal = &ep.bop.node(ep.goal_id).features;
+    let perceived = |x: NodeId| {
+        ep.current_inputs.iter().any(|&i| {
+            ep.bop
+                .edges_of(i)
+                .any(|(e, m)| m == x && e.kind == crate::bop::EdgeKind::Grounding)
+        })
+    };
+    ep.bop.nodes().any(|(id, n)| {
+        id != ep.goal_id
+            && !n.removed
+            && n.class == NodeClass::Object
+            && n.features.iter().any(|f| {
+                goal.iter()
+                    .any(|g| crate::algo::matching::sim(f, g) >= threshold)
+            })
+            && feasibility::recorded_at(ep, id, at)
+            && !perceived(id)
+    })
 }
 
 #[cfg(test)]
