@@ -23,5 +23,5 @@ echo
 echo "== the paper's scenario, as the paper's method runs it: examples/milk/scenario.jsonl"
 "$wasn" --store "$store" replay --policy paper examples/milk/scenario.jsonl
 echo
-echo "== the same under the engine's default policy (robot): the milk's sighting is checked before it is declared"
+echo "== the same under the engine's default policy (robot): straight to where the milk is recorded, then the paper's recommendations"
 "$wasn" --memory replay --load examples/milk/kb.ttl examples/milk/scenario.jsonl

@@ -14,8 +14,10 @@ pub enum Policy {
     /// What a robot can carry out (`docs/algorithm.md`): only actions whose
     /// preconditions hold (a look needs its target in view, else the goto
     /// that brings it into view); places searched without the goal are not
-    /// revisited; a sighting of the goal is verified before it is declared;
-    /// eq. (12) on the goal's links that pointed right or wrong.
+    /// revisited; travel goes straight to where the wASN places the goal; a
+    /// sighting of the goal the wASN does not predict is verified before it
+    /// is declared; eq. (12) on the goal's links and on the links of what
+    /// was seen, that pointed right or wrong.
     #[default]
     Robot,
 }

@@ -48,14 +48,16 @@ fn perceived(ep: &Episode, x: NodeId) -> bool {
 }
 
 /// Whether `x` is seen from place `at`: perceived, the place itself, or
-/// recorded `near` it.
+/// recorded `near` it in the wASN as authored. A relation inferred from a
+/// sighting says where to go and look, not that the thing is in view: it
+/// may have been moved again.
 fn seen_from(ep: &Episode, x: NodeId, at: NodeId) -> bool {
     x == at
         || perceived(ep, x)
         || ep
             .bop
             .edges_of(x)
-            .any(|(e, o)| o == at && e.predicate == omrkf::NEAR && recorded(e.kind))
+            .any(|(e, o)| o == at && e.predicate == omrkf::NEAR && e.kind == EdgeKind::Stored)
 }
 
 /// What `x` rests on or in (`x on y`, `x in y`), as recorded.
