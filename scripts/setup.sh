@@ -27,6 +27,13 @@ if ! python3 -c "import rdflib, pyshacl" 2>/dev/null; then
   python3 -m pip install --quiet rdflib pyshacl 2>/dev/null \
     || python3 -m pip install --quiet --break-system-packages rdflib pyshacl
 fi
+# `wasn serve`'s tests drive the server with SPARQLWrapper and curl.
+command -v curl >/dev/null 2>&1 || { $sudo_cmd apt-get update -qq && $sudo_cmd apt-get install -y -qq curl >/dev/null; }
+if ! python3 -c "import SPARQLWrapper" 2>/dev/null; then
+  echo "setup: installing SPARQLWrapper" >&2
+  python3 -m pip install --quiet sparqlwrapper 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages sparqlwrapper
+fi
 if ! command -v cargo >/dev/null 2>&1 && [ ! -x "$HOME/.cargo/bin/cargo" ]; then
   echo "setup: installing Rust with rustup" >&2
   curl --proto '=https' --tlsv1.2 -sSf https://sh.rustup.rs | sh -s -- -y --profile minimal

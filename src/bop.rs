@@ -170,6 +170,17 @@ impl Bop {
         })
     }
 
+    /// Sets the weight of every edge for which `weight` gives one (a front
+    /// end re-reading stored weights another writer changed since the edge
+    /// was copied in); ends, predicates and kinds stay as they are.
+    pub fn reweigh(&mut self, mut weight: impl FnMut(&Edge) -> Option<Weight>) {
+        for e in &mut self.edges {
+            if let Some(w) = weight(e) {
+                e.weight = w;
+            }
+        }
+    }
+
     /// What contains `place`: the objects of its stored `omrkf:in` edges
     /// (the room of a node, the cupboard of a drawer).
     #[must_use]

@@ -10,3 +10,5 @@ pub mod store;
 pub mod vocab;
 #[cfg(feature = "workload")]
 pub mod workload;
+#[cfg(feature = "serve")]
+pub mod serve;

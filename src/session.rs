@@ -23,14 +23,18 @@ mod clock;
 mod line;
 mod memory;
 mod resume;
+mod shared;
+mod status;
 
 use clock::episode_iri;
 pub use clock::now;
 pub use line::{LINE_LIMIT, read_line};
 pub use memory::{LastRequest, SessionState};
+pub use status::Status;
 
 /// A request line.
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
+#[cfg_attr(feature = "serve", derive(utoipa::ToSchema))]
 #[serde(tag = "op", rename_all = "lowercase", deny_unknown_fields)]
 pub enum Request {
     /// Start an episode: a target, where the robot is, what it sees.
@@ -48,6 +52,7 @@ pub enum Request {
         objects: Vec<String>,
         /// Feature sets.
         #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        #[cfg_attr(feature = "serve", schema(value_type = Vec<Object>))]
         features: Vec<FeatureSet>,
     },
     /// Report a perception.
@@ -60,6 +65,7 @@ pub enum Request {
         objects: Vec<String>,
         /// Feature sets (empty: none seen).
         #[serde(default)]
+        #[cfg_attr(feature = "serve", schema(value_type = Vec<Object>))]
         features: Vec<FeatureSet>,
     },
     /// End the episode.
@@ -169,49 +175,9 @@ pub enum SessionError {
     Store(#[from] StoreError),
 }
 
-/// The state a response reports.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
-#[serde(rename_all = "snake_case")]
-pub enum Status {
-    /// The episode goes on: do the recommendation.
-    Searching,
-    /// The goal was perceived: send the outcome.
-    GoalReached,
-    /// The engine gave up: send the outcome.
-    GaveUp,
-    /// The outcome was recorded; the episode is over.
-    Finished,
-    /// The request was refused; nothing changed.
-    Error,
-    /// No episode is active (the answer to `status`).
-    Idle,
-}
-
-impl From<crate::engine::Status> for Status {
-    fn from(s: crate::engine::Status) -> Self {
-        match s {
-            crate::engine::Status::Searching => Self::Searching,
-            crate::engine::Status::GoalReached => Self::GoalReached,
-            crate::engine::Status::GaveUp => Self::GaveUp,
-        }
-    }
-}
-
-impl std::fmt::Display for Status {
-    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
-        f.write_str(match self {
-            Self::Searching => "searching",
-            Self::GoalReached => "goal_reached",
-            Self::GaveUp => "gave_up",
-            Self::Finished => "finished",
-            Self::Error => "error",
-            Self::Idle => "idle",
-        })
-    }
-}
-
 /// The response to a request.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
+#[cfg_attr(feature = "serve", derive(utoipa::ToSchema))]
 pub struct Response {
     /// What state the episode is in, or that the request failed.
     pub status: Status,
@@ -233,12 +199,14 @@ pub struct Response {
         serialize_with = "step_inline",
         skip_serializing_if = "Option::is_none"
     )]
+    #[cfg_attr(feature = "serve", schema(value_type = Option<Object>))]
     pub step: Option<Step>,
     /// The answer to `status`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub session: Option<SessionState>,
     /// The knowledge acquisition report of an outcome.
     #[serde(skip_serializing_if = "Option::is_none")]
+    #[cfg_attr(feature = "serve", schema(value_type = Option<Object>))]
     pub acquisition: Option<Acquisition>,
     /// The problem, for `error`.
     #[serde(skip_serializing_if = "Option::is_none")]
@@ -315,7 +283,8 @@ pub struct Session<'s> {
     engine: Engine<'s>,
     prefixes: BTreeMap<String, String>,
     episode: Option<Episode>,
-    clock: Box<dyn FnMut() -> String + 's>,
+    // Send, so that a server can hand a session from thread to thread.
+    clock: Box<dyn FnMut() -> String + Send + 's>,
     persist: bool,
     memory: memory::Memory,
     /// Said once, on the next response.
@@ -331,11 +300,20 @@ impl<'s> Session<'s> {
     /// Storage failures only: an episode that cannot be replayed is marked
     /// abandoned, and the first response says so ([`Response::notice`]).
     pub fn new(engine: Engine<'s>, persist: bool) -> Result<Self, SessionError> {
+        let mut session = Self::idle(engine, persist);
+        if persist {
+            session.resume()?;
+        }
+        Ok(session)
+    }
+
+    /// A session over `engine` with no episode, resuming nothing.
+    fn idle(engine: Engine<'s>, persist: bool) -> Self {
         let prefixes = vocab::PREFIXES
             .iter()
             .map(|(name, iri)| ((*name).to_owned(), (*iri).to_owned()))
             .collect();
-        let mut session = Self {
+        Self {
             engine,
             prefixes,
             episode: None,
@@ -343,16 +321,12 @@ impl<'s> Session<'s> {
             persist,
             memory: memory::Memory::default(),
             notice: None,
-        };
-        if persist {
-            session.resume()?;
         }
-        Ok(session)
     }
 
     /// Replaces the clock (tests and replays use a fixed one).
     #[must_use]
-    pub fn with_clock(mut self, clock: impl FnMut() -> String + 's) -> Self {
+    pub fn with_clock(mut self, clock: impl FnMut() -> String + Send + 's) -> Self {
         self.clock = Box::new(clock);
         self
     }

@@ -8,7 +8,7 @@ type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
 
 /// The library's layers, in the order data flows.
 const LAYERS: &[&str] = &[
-    "vocab", "model", "algo", "bop", "store", "rdf_io", "engine", "session", "workload",
+    "vocab", "model", "algo", "bop", "store", "rdf_io", "engine", "session", "serve", "workload",
 ];
 
 fn root() -> PathBuf {

@@ -178,6 +178,9 @@ pub enum Command {
         #[command(flatten)]
         engine: EngineArgs,
     },
+    /// Serve robots (sessions) and SPARQL clients over HTTP: one process
+    /// owns the store.
+    Serve(ServeArgs),
 }
 
 /// The subcommands of `wasn episodes`.
@@ -478,4 +481,30 @@ pub enum ResultFormat {
     Tsv,
     /// SPARQL Query Results XML.
     Xml,
+}
+
+/// The flags of `wasn serve` (issue #13).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeArgs {
+    /// The address to listen on (loopback unless told otherwise).
+    #[arg(long, default_value = "127.0.0.1:7878")]
+    pub bind: std::net::SocketAddr,
+    /// A file holding the bearer token writes need (mode 600). Without
+    /// one, SPARQL update and POST /store are refused.
+    #[arg(long, value_name = "FILE")]
+    pub token_file: Option<PathBuf>,
+    /// Refuse every write: sessions, updates and loads.
+    #[arg(long)]
+    pub read_only: bool,
+    /// Seconds a query or update may run before it is cancelled.
+    #[arg(long, default_value_t = 30)]
+    pub timeout: u64,
+    /// The largest body POST /store takes, in MiB.
+    #[arg(long, default_value_t = 64)]
+    pub load_limit: usize,
+    /// Active sessions one client address may hold.
+    #[arg(long, default_value_t = 32)]
+    pub sessions_per_client: usize,
+    #[command(flatten)]
+    pub engine: EngineArgs,
 }

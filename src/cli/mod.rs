@@ -7,6 +7,7 @@ mod bench;
 mod episodes;
 mod kb;
 mod robot;
+mod serve;
 mod table;
 mod transcript;
 
@@ -142,6 +143,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             }
             robot::replay(&store, &file, json, &engine, out)
         }
+        Command::Serve(args) => serve::run(store, &args, out),
         Command::Generate { .. } | Command::Bench { .. } | Command::Diff { .. } => {
             unreachable!("handled before opening a store")
         }

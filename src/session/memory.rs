@@ -14,6 +14,7 @@ pub const REMEMBERED: usize = 64;
 
 /// The last applied request, as `status` reports it.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "serve", derive(utoipa::ToSchema))]
 pub struct LastRequest {
     /// Its `op`.
     pub op: String,
@@ -26,6 +27,7 @@ pub struct LastRequest {
 
 /// The answer to `{"op":"status"}`.
 #[derive(Debug, Clone, PartialEq, Eq, serde::Serialize)]
+#[cfg_attr(feature = "serve", derive(utoipa::ToSchema))]
 pub struct SessionState {
     /// Whether an episode is being pursued.
     pub active: bool,

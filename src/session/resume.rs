@@ -36,6 +36,17 @@ impl Session<'_> {
         let Some(iri) = store.active_episodes()?.into_iter().next() else {
             return Ok(());
         };
+        self.resume_episode(&iri)
+    }
+
+    /// Restores the active episode `iri`, or abandons it when it cannot be
+    /// replayed; [`Session::notice`] says which.
+    ///
+    /// # Errors
+    /// Storage failures only.
+    pub(super) fn resume_episode(&mut self, iri: &NamedNode) -> Result<(), SessionError> {
+        let store = self.engine.store();
+        let iri = iri.clone();
         match self.replay(&iri) {
             Ok(replayed) => {
                 self.notice = Some(format!(

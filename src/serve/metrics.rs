@@ -1,0 +1,135 @@
+//! `GET /health` and `GET /metrics`: request counts by route, method and
+//! status, and the latency of session requests (a goal's deliberation and
+//! first cycle, an observation's cycle, an outcome's learning) as
+//! Prometheus histograms, in the Prometheus text format.
+
+use super::Shared;
+use axum::Router;
+use axum::extract::{MatchedPath, Request, State};
+use axum::http::header;
+use axum::middleware::Next;
+use axum::response::{IntoResponse, Response};
+use axum::routing::get;
+use std::collections::BTreeMap;
+use std::fmt::Write;
+use std::sync::Mutex;
+use std::time::Duration;
+
+/// Upper bounds of the latency buckets, in seconds.
+const BUCKETS: [f64; 12] = [
+    0.001, 0.0025, 0.005, 0.01, 0.025, 0.05, 0.1, 0.25, 0.5, 1.0, 2.5, 10.0,
+];
+
+#[derive(Default, Clone)]
+struct Histogram {
+    /// Observations at or below each bound of [`BUCKETS`].
+    counts: [u64; BUCKETS.len()],
+    count: u64,
+    sum: f64,
+}
+
+/// The counters.
+#[derive(Default)]
+pub(crate) struct Metrics {
+    requests: Mutex<BTreeMap<(String, String, u16), u64>>,
+    cycles: Mutex<BTreeMap<&'static str, Histogram>>,
+}
+
+impl Metrics {
+    /// Records one session request of `op` that took `took`.
+    pub(crate) fn cycle(&self, op: &'static str, took: Duration) {
+        let Ok(mut cycles) = self.cycles.lock() else {
+            return;
+        };
+        let h = cycles.entry(op).or_default();
+        let seconds = took.as_secs_f64();
+        for (count, bound) in h.counts.iter_mut().zip(BUCKETS) {
+            if seconds <= bound {
+                *count += 1;
+            }
+        }
+        h.count += 1;
+        h.sum += seconds;
+    }
+
+    fn request(&self, route: String, method: String, status: u16) {
+        if let Ok(mut requests) = self.requests.lock() {
+            *requests.entry((route, method, status)).or_default() += 1;
+        }
+    }
+
+    /// The Prometheus text exposition.
+    fn render(&self) -> String {
+        let mut out = String::new();
+        out.push_str("# HELP wasn_http_requests_total HTTP requests by route, method and status.\n");
+        out.push_str("# TYPE wasn_http_requests_total counter\n");
+        if let Ok(requests) = self.requests.lock() {
+            for ((route, method, status), n) in requests.iter() {
+                let _ = writeln!(
+                    out,
+                    "wasn_http_requests_total{{route=\"{route}\",method=\"{method}\",status=\"{status}\"}} {n}"
+                );
+            }
+        }
+        out.push_str("# HELP wasn_cycle_seconds Time to answer a session request, by op.\n");
+        out.push_str("# TYPE wasn_cycle_seconds histogram\n");
+        if let Ok(cycles) = self.cycles.lock() {
+            for (op, h) in cycles.iter() {
+                for (count, bound) in h.counts.iter().zip(BUCKETS) {
+                    let _ = writeln!(
+                        out,
+                        "wasn_cycle_seconds_bucket{{op=\"{op}\",le=\"{bound}\"}} {count}"
+                    );
+                }
+                let _ = writeln!(
+                    out,
+                    "wasn_cycle_seconds_bucket{{op=\"{op}\",le=\"+Inf\"}} {}",
+                    h.count
+                );
+                let _ = writeln!(out, "wasn_cycle_seconds_sum{{op=\"{op}\"}} {}", h.sum);
+                let _ = writeln!(out, "wasn_cycle_seconds_count{{op=\"{op}\"}} {}", h.count);
+            }
+        }
+        out
+    }
+}
+
+/// Counts every request under its route pattern (`/sessions/{id}`, not
+/// the id: the label set stays bounded).
+pub(crate) async fn count(State(state): State<Shared>, request: Request, next: Next) -> Response {
+    let route = request
+        .extensions()
+        .get::<MatchedPath>()
+        .map_or_else(|| "unmatched".to_owned(), |p| p.as_str().to_owned());
+    let method = request.method().as_str().to_owned();
+    let response = next.run(request).await;
+    state
+        .metrics
+        .request(route, method, response.status().as_u16());
+    response
+}
+
+pub(crate) fn routes() -> Router<Shared> {
+    Router::new()
+        .route("/health", get(health))
+        .route("/metrics", get(metrics))
+}
+
+#[utoipa::path(get, path = "/health", responses((status = 200, description = "the server answers and its store is readable")))]
+pub(crate) async fn health(State(state): State<Shared>) -> Response {
+    let store = state.store;
+    let quads = super::blocking(move || Ok(store.len()?)).await;
+    match quads {
+        Ok(quads) => axum::Json(serde_json::json!({ "status": "ok", "quads": quads })).into_response(),
+        Err(e) => e.into_response(),
+    }
+}
+
+#[utoipa::path(get, path = "/metrics", responses((status = 200, description = "Prometheus text format")))]
+pub(crate) async fn metrics(State(state): State<Shared>) -> Response {
+    (
+        [(header::CONTENT_TYPE, "text/plain; version=0.0.4; charset=utf-8")],
+        state.metrics.render(),
+    )
+        .into_response()
+}

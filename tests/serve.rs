@@ -1,0 +1,623 @@
+//! `wasn serve` as robots and people's tools meet it: the real binary on an
+//! ephemeral 127.0.0.1 port, stopped by a guard when the test ends.
+//! Sessions give `wasn session`'s responses, concurrent robots lose no
+//! learning, writes need the token, bad input writes nothing, and SPARQL
+//! clients nobody here wrote (SPARQLWrapper, curl) work unchanged.
+
+use serde_json::{Value, json};
+use std::io::{BufRead, BufReader, Write};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+
+type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
+
+const EX: &str = "ex=http://example.org/home#";
+
+fn root() -> PathBuf {
+    PathBuf::from(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn fixture(name: &str) -> PathBuf {
+    root().join("tests/fixtures/serve").join(name)
+}
+
+fn wasn() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_wasn"))
+}
+
+/// A store directory holding the paper's example knowledge base.
+fn milk_store() -> Result<tempfile::TempDir> {
+    let dir = tempfile::tempdir()?;
+    let status = wasn()
+        .arg("--store")
+        .arg(dir.path().join("store"))
+        .arg("load")
+        .arg(root().join("examples/milk/kb.ttl"))
+        .stdout(Stdio::null())
+        .status()?;
+    assert!(status.success(), "the example loads");
+    Ok(dir)
+}
+
+/// The scenario's request lines (narration dropped).
+fn scenario() -> Result<Vec<Value>> {
+    let text = std::fs::read_to_string(root().join("examples/milk/scenario.jsonl"))?;
+    Ok(text
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with("//"))
+        .map(serde_json::from_str)
+        .collect::<std::result::Result<_, _>>()?)
+}
+
+/// A running `wasn serve`, killed when dropped.
+struct Server {
+    child: Child,
+    base: String,
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+impl Server {
+    /// Starts the server on `store` with `flags`, on a port the OS picks,
+    /// and waits until `/health` answers.
+    fn start(store: &Path, flags: &[&str]) -> Result<Self> {
+        let mut child = wasn()
+            .arg("--store")
+            .arg(store)
+            .args(["serve", "--bind", "127.0.0.1:0", "--prefix", EX])
+            .args(flags)
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()?;
+        let mut line = String::new();
+        let stdout = child.stdout.take().ok_or("no stdout")?;
+        BufReader::new(stdout).read_line(&mut line)?;
+        let Some(base) = line.trim().strip_prefix("listening on ").map(str::to_owned) else {
+            let _ = child.kill();
+            let out = child.wait_with_output()?;
+            return Err(format!(
+                "the server did not start: {line:?} {}",
+                String::from_utf8_lossy(&out.stderr)
+            )
+            .into());
+        };
+        let server = Self { child, base };
+        for _ in 0..100 {
+            if server.get("/health", None)?.status == 200 {
+                return Ok(server);
+            }
+            std::thread::sleep(std::time::Duration::from_millis(50));
+        }
+        Err("the server never became healthy".into())
+    }
+
+    fn store(dir: &tempfile::TempDir) -> PathBuf {
+        dir.path().join("store")
+    }
+
+    fn url(&self, path: &str) -> String {
+        format!("{}{path}", self.base)
+    }
+
+    fn get(&self, path: &str, accept: Option<&str>) -> Result<Reply> {
+        let mut request = agent().get(&self.url(path));
+        if let Some(a) = accept {
+            request = request.header("Accept", a);
+        }
+        Reply::of(request.call()?)
+    }
+
+    fn post(&self, path: &str, content_type: &str, body: &str, headers: &[(&str, &str)]) -> Result<Reply> {
+        let mut request = agent()
+            .post(&self.url(path))
+            .header("Content-Type", content_type);
+        for (k, v) in headers {
+            request = request.header(*k, *v);
+        }
+        Reply::of(request.send(body)?)
+    }
+
+    fn post_json(&self, path: &str, body: &Value) -> Result<Reply> {
+        self.post(path, "application/json", &body.to_string(), &[])
+    }
+
+    /// A query's SPARQL JSON results.
+    fn select(&self, query: &str) -> Result<Value> {
+        let reply = self.post("/query", "application/sparql-query", query, &[])?;
+        assert_eq!(reply.status, 200, "{}", reply.body);
+        Ok(serde_json::from_str(&reply.body)?)
+    }
+
+    /// The export, to compare before and after a refused write.
+    fn dump(&self) -> Result<String> {
+        let reply = self.get("/store", Some("application/n-quads"))?;
+        assert_eq!(reply.status, 200);
+        let mut lines: Vec<&str> = reply.body.lines().collect();
+        lines.sort_unstable();
+        Ok(lines.join("\n"))
+    }
+}
+
+fn agent() -> ureq::Agent {
+    ureq::Agent::config_builder()
+        .http_status_as_error(false)
+        .build()
+        .into()
+}
+
+/// A reply: status, body, and the headers the tests look at.
+struct Reply {
+    status: u16,
+    body: String,
+    content_type: String,
+    authenticate: Option<String>,
+}
+
+impl Reply {
+    fn of(mut response: ureq::http::Response<ureq::Body>) -> Result<Self> {
+        let header = |name: &str| {
+            response
+                .headers()
+                .get(name)
+                .and_then(|v| v.to_str().ok())
+                .map(str::to_owned)
+        };
+        let content_type = header("content-type").unwrap_or_default();
+        let authenticate = header("www-authenticate");
+        Ok(Self {
+            status: response.status().as_u16(),
+            body: response.body_mut().read_to_string()?,
+            content_type,
+            authenticate,
+        })
+    }
+
+    fn json(&self) -> Result<Value> {
+        Ok(serde_json::from_str(&self.body)?)
+    }
+}
+
+/// Runs the scenario through the session routes; the responses, and the
+/// session id.
+fn run_scenario(server: &Server, lines: &[Value]) -> Result<(String, Vec<Value>)> {
+    let first = server.post_json("/sessions", &lines[0])?;
+    assert_eq!(first.status, 201, "{}", first.body);
+    let first = first.json()?;
+    let id = first["session_id"].as_str().ok_or("no session id")?.to_owned();
+    let mut responses = vec![first];
+    for line in &lines[1..] {
+        let op = line["op"].as_str().ok_or("no op")?;
+        let reply = server.post_json(&format!("/sessions/{id}/{op}"), line)?;
+        assert_eq!(reply.status, 200, "{}", reply.body);
+        responses.push(reply.json()?);
+    }
+    Ok((id, responses))
+}
+
+/// A response with its episode IRI (minted from the clock) replaced, and
+/// the keys only one front end has removed.
+fn comparable(response: &Value) -> Result<Value> {
+    let mut value = response.clone();
+    if let Some(object) = value.as_object_mut() {
+        object.remove("session_id");
+        object.remove("notice");
+    }
+    let episode = response["episode"].as_str().unwrap_or("none").to_owned();
+    let text = value.to_string().replace(&episode, "EPISODE");
+    Ok(serde_json::from_str(&text)?)
+}
+
+#[test]
+fn the_papers_scenario_over_http_answers_as_wasn_session_does() -> Result {
+    let lines = scenario()?;
+    let stdin_dir = milk_store()?;
+    let mut child = wasn()
+        .arg("--store")
+        .arg(Server::store(&stdin_dir))
+        .args(["session", "--prefix", EX])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .spawn()?;
+    {
+        let mut stdin = child.stdin.take().ok_or("no stdin")?;
+        for line in &lines {
+            writeln!(stdin, "{line}")?;
+        }
+    }
+    let out = child.wait_with_output()?;
+    let by_stdin: Vec<Value> = String::from_utf8(out.stdout)?
+        .lines()
+        .map(serde_json::from_str)
+        .collect::<std::result::Result<_, _>>()?;
+    let http_dir = milk_store()?;
+    let server = Server::start(&Server::store(&http_dir), &[])?;
+    let (id, by_http) = run_scenario(&server, &lines)?;
+    assert_eq!(by_http.len(), by_stdin.len());
+    for (h, s) in by_http.iter().zip(&by_stdin) {
+        assert_eq!(comparable(h)?, comparable(s)?);
+    }
+    assert_eq!(by_http.last().ok_or("no reply")?["status"], "finished");
+    // The session is kept, finished, for GET; another outcome conflicts.
+    let status = server.get(&format!("/sessions/{id}"), None)?.json()?;
+    assert_eq!(status["status"], "idle");
+    let again = server.post_json(&format!("/sessions/{id}/outcome"), &json!({"success": true}))?;
+    assert_eq!(again.status, 409, "{}", again.body);
+    // Both stores learnt the same weights.
+    let weights = std::fs::read_to_string(fixture("weights.rq"))?;
+    drop(server);
+    let stdin_server = Server::start(&Server::store(&stdin_dir), &[])?;
+    let http_server = Server::start(&Server::store(&http_dir), &[])?;
+    assert_eq!(stdin_server.select(&weights)?, http_server.select(&weights)?);
+    Ok(())
+}
+
+/// Runs `robots` copies of the scenario, concurrently (every goal, then
+/// every observation, then every outcome at once) or one after another.
+fn learn(robots: usize, concurrently: bool) -> Result<(Value, Vec<Value>)> {
+    let lines = scenario()?;
+    let dir = milk_store()?;
+    let server = Server::start(&Server::store(&dir), &[])?;
+    let mut reports = Vec::new();
+    if concurrently {
+        let barrier = std::sync::Barrier::new(robots);
+        std::thread::scope(|scope| -> Result {
+            let handles: Vec<_> = (0..robots)
+                .map(|_| {
+                    scope.spawn(|| -> std::result::Result<Value, String> {
+                        let fail = |e: Box<dyn std::error::Error>| e.to_string();
+                        let first = server.post_json("/sessions", &lines[0]).map_err(fail)?;
+                        let first = first.json().map_err(fail)?;
+                        let id = first["session_id"].as_str().unwrap_or_default().to_owned();
+                        let (outcome, observations) = lines[1..].split_last().ok_or("empty")?;
+                        for line in observations {
+                            let reply = server
+                                .post_json(&format!("/sessions/{id}/observe"), line)
+                                .map_err(fail)?;
+                            assert_eq!(reply.status, 200, "{}", reply.body);
+                        }
+                        barrier.wait();
+                        let reply = server
+                            .post_json(&format!("/sessions/{id}/outcome"), outcome)
+                            .map_err(fail)?;
+                        reply.json().map_err(fail)
+                    })
+                })
+                .collect();
+            for h in handles {
+                reports.push(h.join().map_err(|_| "a robot panicked")??);
+            }
+            Ok(())
+        })?;
+    } else {
+        for _ in 0..robots {
+            let (_, responses) = run_scenario(&server, &lines)?;
+            reports.push(responses.last().cloned().ok_or("no reply")?);
+        }
+    }
+    let weights = server.select(&std::fs::read_to_string(fixture("weights.rq"))?)?;
+    Ok((weights, reports))
+}
+
+#[test]
+fn concurrent_robots_lose_no_learning() -> Result {
+    const ROBOTS: usize = 6;
+    let (before, _) = learn(0, false)?;
+    let (sequential, reports) = learn(ROBOTS, false)?;
+    let (concurrent, concurrent_reports) = learn(ROBOTS, true)?;
+    assert!(concurrent_reports.iter().all(|r| r["status"] == "finished"));
+    assert_ne!(sequential, before, "the episodes learn");
+    // Every outcome's update landed, in some order: the final weights are
+    // the sequential run's, not those one outcome alone leaves (what
+    // outcomes all computed from the weight they read would leave).
+    assert_eq!(concurrent, sequential);
+    let one = &reports[0]["acquisition"]["changes"];
+    let last = &reports[ROBOTS - 1]["acquisition"]["changes"];
+    assert!(one.as_array().is_some_and(|c| !c.is_empty()));
+    assert_ne!(one, last, "later outcomes start from earlier ones' weights");
+    Ok(())
+}
+
+#[test]
+fn a_restarted_server_resumes_the_active_episode() -> Result {
+    let lines = scenario()?;
+    let dir = milk_store()?;
+    let server = Server::start(&Server::store(&dir), &[])?;
+    let first = server.post_json("/sessions", &lines[0])?.json()?;
+    let id = first["session_id"].as_str().ok_or("no id")?.to_owned();
+    let observed = server.post_json(&format!("/sessions/{id}/observe"), &lines[1])?;
+    assert_eq!(observed.status, 200);
+    // SIGTERM: a graceful stop; the episode stays in the store.
+    let mut server = server;
+    let pid = server.child.id().to_string();
+    assert!(Command::new("kill").args(["-TERM", &pid]).status()?.success());
+    assert!(server.child.wait()?.success(), "a graceful stop");
+    drop(server);
+    let server = Server::start(&Server::store(&dir), &[])?;
+    let status = server.get(&format!("/sessions/{id}"), None)?.json()?;
+    assert_eq!(status["status"], "searching", "{status}");
+    assert_eq!(status["episode"], first["episode"]);
+    for line in &lines[2..] {
+        let op = line["op"].as_str().ok_or("no op")?;
+        let reply = server.post_json(&format!("/sessions/{id}/{op}"), line)?;
+        assert_eq!(reply.status, 200, "{}", reply.body);
+    }
+    Ok(())
+}
+
+fn token_file(dir: &Path, mode: u32) -> Result<PathBuf> {
+    use std::os::unix::fs::PermissionsExt;
+    let path = dir.join("token");
+    std::fs::write(&path, "s3cret-token\n")?;
+    std::fs::set_permissions(&path, std::fs::Permissions::from_mode(mode))?;
+    Ok(path)
+}
+
+#[test]
+fn writes_need_the_token_and_a_refused_one_changes_nothing() -> Result {
+    let update = std::fs::read_to_string(fixture("insert.ru"))?;
+    let dir = milk_store()?;
+    // No token: updates and loads are refused, sessions still run.
+    let open = Server::start(&Server::store(&dir), &[])?;
+    let before = open.dump()?;
+    let refused = open.post("/update", "application/sparql-update", &update, &[])?;
+    assert_eq!(refused.status, 403, "{}", refused.body);
+    assert!(refused.json()?["error"].as_str().is_some_and(|e| e.contains("--token-file")));
+    let load = open.post("/store", "text/turtle", "<http://e/a> <http://e/b> <http://e/c> .", &[])?;
+    assert_eq!(load.status, 403);
+    assert_eq!(open.dump()?, before);
+    drop(open);
+    // A token file others can read is refused at start.
+    let loose = token_file(dir.path(), 0o644)?;
+    let out = wasn()
+        .arg("--store")
+        .arg(Server::store(&dir))
+        .args(["serve", "--bind", "127.0.0.1:0", "--token-file"])
+        .arg(&loose)
+        .output()?;
+    assert!(!out.status.success());
+    assert!(String::from_utf8(out.stderr)?.contains("readable by others"));
+    let token = token_file(dir.path(), 0o600)?;
+    let token = token.to_str().ok_or("path")?;
+    let guarded = Server::start(&Server::store(&dir), &["--token-file", token])?;
+    let missing = guarded.post("/update", "application/sparql-update", &update, &[])?;
+    assert_eq!(missing.status, 401);
+    assert_eq!(missing.authenticate.as_deref(), Some("Bearer realm=\"wasn\""));
+    let wrong = [("Authorization", "Bearer s3cret-tokem")];
+    assert_eq!(guarded.post("/update", "application/sparql-update", &update, &wrong)?.status, 401);
+    let session = guarded.post_json("/sessions", &scenario()?[0])?;
+    assert_eq!(session.status, 401, "with a token, sessions need it too");
+    assert_eq!(guarded.dump()?, before);
+    let right = [("Authorization", "Bearer s3cret-token")];
+    let applied = guarded.post("/update", "application/sparql-update", &update, &right)?;
+    assert_eq!(applied.status, 204, "{}", applied.body);
+    assert_ne!(guarded.dump()?, before);
+    drop(guarded);
+    let read_only = Server::start(&Server::store(&dir), &["--token-file", token, "--read-only"])?;
+    let refused = read_only.post("/update", "application/sparql-update", &update, &right)?;
+    assert_eq!(refused.status, 403);
+    assert_eq!(read_only.post_json("/sessions", &scenario()?[0])?.status, 403);
+    Ok(())
+}
+
+#[test]
+fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
+    let dir = milk_store()?;
+    let token = token_file(dir.path(), 0o600)?;
+    let server = Server::start(
+        &Server::store(&dir),
+        &["--token-file", token.to_str().ok_or("path")?, "--load-limit", "1"],
+    )?;
+    let auth = [("Authorization", "Bearer s3cret-token")];
+    let before = server.dump()?;
+    // Malformed JSON: the session's own message, with its position.
+    let reply = server.post("/sessions", "application/json", "{\"op\":\"goal\",", &[])?;
+    assert_eq!(reply.status, 400);
+    let error = reply.json()?["error"].as_str().unwrap_or_default().to_owned();
+    assert!(error.contains("malformed request") && error.contains("line 1"), "{error}");
+    // An unknown goal.
+    let reply = server.post_json("/sessions", &json!({"op":"goal","target":"ex:Nothing_9","at":"ex:Node_1"}))?;
+    assert_eq!(reply.status, 400, "{}", reply.body);
+    assert!(reply.body.contains("Nothing_9"), "{}", reply.body);
+    // Another op than the route's.
+    let reply = server.post_json("/sessions", &json!({"op":"outcome","success":true}))?;
+    assert_eq!(reply.status, 400);
+    assert_eq!(server.get("/sessions/none", None)?.status, 404);
+    // Bad SPARQL: the position and the hint the CLI gives.
+    let reply = server.post("/query", "application/sparql-query", "SELEKT * WHERE { ?s ?p ?o }", &[])?;
+    assert_eq!(reply.status, 400);
+    assert!(reply.body.contains("did you mean SELECT"), "{}", reply.body);
+    // A load with a syntax error on line 2, and one with a weight of 1.7.
+    let broken = "@prefix ex: <http://example.org/home#> .\nex:a ex:b .\n";
+    let reply = server.post("/store", "text/turtle", broken, &auth)?;
+    assert_eq!(reply.status, 400);
+    assert!(reply.body.contains("POST /store:2:"), "{}", reply.body);
+    let heavy = "@prefix ex: <http://example.org/home#> . @prefix wasn: <https://w3id.org/wasn#> .\n\
+                 ex:a ex:b ex:c {| wasn:weight 1.7 |} .\n";
+    let reply = server.post("/store", "text/turtle", heavy, &auth)?;
+    assert_eq!(reply.status, 400, "{}", reply.body);
+    assert!(reply.body.contains("weight"), "{}", reply.body);
+    let reply = server.post("/update", "application/sparql-update", "INSERT DATA { <http://e/r> wasn:weight 2 }", &auth)?;
+    assert_eq!(reply.status, 400, "{}", reply.body);
+    // Bodies over the limits: 413, as JSON.
+    let big = "#".repeat(2 << 20);
+    let reply = server.post("/store", "text/turtle", &big, &auth)?;
+    assert_eq!(reply.status, 413);
+    assert_eq!(reply.json()?["status"], "error");
+    let reply = server.post("/sessions", "application/json", &big, &[])?;
+    assert_eq!(reply.status, 413);
+    let reply = server.post("/store", "image/png", "x", &auth)?;
+    assert_eq!(reply.status, 415);
+    assert_eq!(server.dump()?, before);
+    // A good load goes in whole.
+    let good = "<http://example.org/home#Cup_9> <http://www.w3.org/2000/01/rdf-schema#label> \"cup\" .\n";
+    assert_eq!(server.post("/store", "application/n-triples", good, &auth)?.status, 204);
+    assert_ne!(server.dump()?, before);
+    Ok(())
+}
+
+#[test]
+fn queries_negotiate_every_result_format() -> Result {
+    let dir = milk_store()?;
+    let server = Server::start(&Server::store(&dir), &[])?;
+    let query = std::fs::read_to_string(fixture("milk_neighbours.rq"))?;
+    let json = server.select(&query)?;
+    let rows = json["results"]["bindings"].as_array().map_or(0, Vec::len);
+    assert!(rows > 0);
+    let encoded: String = query_parameter(&query);
+    for (accept, media) in [
+        ("application/sparql-results+json", "application/sparql-results+json"),
+        ("application/json", "application/sparql-results+json"),
+        ("application/sparql-results+xml", "application/sparql-results+xml"),
+        ("text/csv", "text/csv"),
+        ("text/tab-separated-values", "text/tab-separated-values"),
+        ("text/csv;q=0.2, text/tab-separated-values;q=0.9", "text/tab-separated-values"),
+    ] {
+        let reply = server.get(&format!("/query?{encoded}"), Some(accept))?;
+        assert_eq!(reply.status, 200, "{accept}: {}", reply.body);
+        assert!(reply.content_type.starts_with(media), "{accept}: {}", reply.content_type);
+        let count = match media {
+            "application/sparql-results+json" => reply.json()?["results"]["bindings"].as_array().map_or(0, Vec::len),
+            "application/sparql-results+xml" => reply.body.matches("<result>").count(),
+            _ => reply.body.trim().lines().count() - 1,
+        };
+        assert_eq!(count, rows, "{accept}");
+    }
+    assert_eq!(server.get(&format!("/query?{encoded}"), Some("image/png"))?.status, 406);
+    let construct = "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o } LIMIT 3";
+    for (accept, media) in [("text/turtle", "text/turtle"), ("application/n-triples", "application/n-triples"), ("application/rdf+xml", "application/rdf+xml")] {
+        let reply = agent()
+            .post(&server.url("/query"))
+            .header("Content-Type", "application/sparql-query")
+            .header("Accept", accept)
+            .send(construct)?;
+        let reply = Reply::of(reply)?;
+        assert_eq!(reply.status, 200);
+        assert!(reply.content_type.starts_with(media));
+    }
+    // The export in every syntax of wasn export.
+    for media in ["text/turtle", "application/trig", "application/n-quads", "application/n-triples"] {
+        let reply = server.get("/store", Some(media))?;
+        assert_eq!(reply.status, 200);
+        assert!(reply.content_type.starts_with(media));
+        assert!(reply.body.contains("Milk_1"));
+    }
+    Ok(())
+}
+
+/// `query=…` for a URL, through the form encoder curl and browsers use.
+fn query_parameter(query: &str) -> String {
+    let mut out = String::from("query=");
+    for b in query.bytes() {
+        match b {
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => out.push(b as char),
+            _ => out.push_str(&format!("%{b:02X}")),
+        }
+    }
+    out
+}
+
+#[test]
+fn curl_and_sparqlwrapper_work_unchanged() -> Result {
+    let dir = milk_store()?;
+    let token = token_file(dir.path(), 0o600)?;
+    let server = Server::start(&Server::store(&dir), &["--token-file", token.to_str().ok_or("path")?])?;
+    let query = fixture("milk_neighbours.rq");
+    let ours = server.select(&std::fs::read_to_string(&query)?)?;
+    let mut expected: Vec<Value> = ours["results"]["bindings"]
+        .as_array()
+        .ok_or("no bindings")?
+        .iter()
+        .map(|row| {
+            let object = row.as_object().cloned().unwrap_or_default();
+            Value::Object(object.into_iter().map(|(k, v)| (k, v["value"].clone())).collect())
+        })
+        .collect();
+    expected.sort_by_key(Value::to_string);
+    // curl, as a person would type it.
+    let out = Command::new("curl")
+        .args(["-sS", "-H", "Accept: text/csv", "--data-urlencode"])
+        .arg(format!("query@{}", query.display()))
+        .arg(server.url("/query"))
+        .output()?;
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let csv = String::from_utf8(out.stdout)?;
+    assert_eq!(csv.trim().lines().count() - 1, expected.len(), "{csv}");
+    let out = Command::new("curl")
+        .args(["-sS", "-o", "/dev/null", "-w", "%{http_code}", "-X", "POST", "-H", "Content-Type: application/sparql-update", "--data-binary"])
+        .arg(format!("@{}", fixture("insert.ru").display()))
+        .arg(server.url("/update"))
+        .output()?;
+    assert_eq!(String::from_utf8(out.stdout)?, "401");
+    // SPARQLWrapper (scripts/setup.sh installs it).
+    let out = Command::new("python3")
+        .arg(fixture("sparqlwrapper_client.py"))
+        .arg(&server.base)
+        .arg("s3cret-token")
+        .arg(&query)
+        .arg(fixture("insert.ru"))
+        .output()?;
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let seen: Value = serde_json::from_slice(&out.stdout)?;
+    assert_eq!(seen["select_json"], Value::Array(expected.clone()));
+    assert_eq!(seen["select_xml_rows"], expected.len());
+    assert_eq!(seen["select_csv_rows"], expected.len());
+    assert_eq!(seen["ask"], true);
+    assert!(seen["construct_turtle"].as_str().is_some_and(|t| t.contains("Milk_1") || t.contains("<http")));
+    assert!(seen["bad_query"].as_str().is_some_and(|e| e.contains("SELECT")), "{seen}");
+    assert_eq!(seen["update_without_token"], 401);
+    assert_eq!(seen["update_with_token"], "applied");
+    let ask = "PREFIX ex: <http://example.org/home#> ASK { ex:Milk_1 rdfs:comment \"seen by a client\" }";
+    assert_eq!(server.select(ask)?["boolean"], true);
+    Ok(())
+}
+
+#[test]
+fn service_is_refused() -> Result {
+    let dir = milk_store()?;
+    let server = Server::start(&Server::store(&dir), &[])?;
+    // oxigraph is built without its HTTP client: SERVICE (and LOAD) cannot
+    // reach out, whatever the endpoint.
+    let query = std::fs::read_to_string(fixture("service.rq"))?;
+    let reply = server.post("/query", "application/sparql-query", &query, &[])?;
+    assert_eq!(reply.status, 400, "{}", reply.body);
+    assert_eq!(reply.json()?["status"], "error");
+    Ok(())
+}
+
+#[test]
+fn limits_health_metrics_and_the_openapi_document() -> Result {
+    let dir = milk_store()?;
+    let server = Server::start(&Server::store(&dir), &["--sessions-per-client", "1", "--timeout", "1"])?;
+    let lines = scenario()?;
+    let first = server.post_json("/sessions", &lines[0])?;
+    assert_eq!(first.status, 201);
+    let second = server.post_json("/sessions", &lines[0])?;
+    assert_eq!(second.status, 429, "{}", second.body);
+    let id = first.json()?["session_id"].as_str().ok_or("id")?.to_owned();
+    let done = server.post_json(&format!("/sessions/{id}/outcome"), &json!({"success": false}))?;
+    assert_eq!(done.status, 200);
+    assert_eq!(server.post_json("/sessions", &lines[0])?.status, 201, "the outcome freed the slot");
+    // A query that runs past --timeout is cancelled.
+    let slow = "SELECT (COUNT(*) AS ?n) WHERE { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i }";
+    let reply = server.post("/query", "application/sparql-query", slow, &[])?;
+    assert_eq!(reply.status, 503, "{}", reply.body);
+    assert!(reply.body.contains("cancelled"));
+    let health = server.get("/health", None)?.json()?;
+    assert_eq!(health["status"], "ok");
+    let metrics = server.get("/metrics", None)?;
+    assert!(metrics.content_type.starts_with("text/plain"));
+    assert!(metrics.body.contains("wasn_http_requests_total{route=\"/sessions\",method=\"POST\",status=\"429\"} 1"), "{}", metrics.body);
+    assert!(metrics.body.contains("wasn_cycle_seconds_count{op=\"goal\"} 2"), "{}", metrics.body);
+    assert!(metrics.body.contains("wasn_cycle_seconds_bucket{op=\"outcome\",le=\"+Inf\"} 1"));
+    let api = server.get("/openapi.json", None)?.json()?;
+    for path in ["/sessions", "/sessions/{id}/observe", "/sessions/{id}/outcome", "/query", "/update", "/store", "/health", "/metrics"] {
+        assert!(api["paths"].get(path).is_some(), "{path} is documented");
+    }
+    assert!(api["components"]["schemas"]["Request"].is_object());
+    Ok(())
+}
