@@ -415,16 +415,18 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     let auth = [("Authorization", "Bearer s3cret-token")];
     let before = server.dump()?;
     // Malformed JSON: the session's own message, with its position.
-    let reply = server.post("/sessions", "application/json", "{\"op\":\"goal\",", &[])?;
+    let reply = server.post("/sessions", "application/json", "{\"op\":\"goal\",", &auth)?;
     assert_eq!(reply.status, 400);
     let error = reply.json()?["error"].as_str().unwrap_or_default().to_owned();
     assert!(error.contains("malformed request") && error.contains("line 1"), "{error}");
     // An unknown goal.
-    let reply = server.post_json("/sessions", &json!({"op":"goal","target":"ex:Nothing_9","at":"ex:Node_1"}))?;
+    let unknown = json!({"op":"goal","target":"ex:Nothing_9","at":"ex:Node_1"});
+    let reply = server.post("/sessions", "application/json", &unknown.to_string(), &auth)?;
     assert_eq!(reply.status, 400, "{}", reply.body);
     assert!(reply.body.contains("Nothing_9"), "{}", reply.body);
     // Another op than the route's.
-    let reply = server.post_json("/sessions", &json!({"op":"outcome","success":true}))?;
+    let outcome = json!({"op":"outcome","success":true});
+    let reply = server.post("/sessions", "application/json", &outcome.to_string(), &auth)?;
     assert_eq!(reply.status, 400);
     assert_eq!(server.get("/sessions/none", None)?.status, 404);
     // Bad SPARQL: the position and the hint the CLI gives.
@@ -443,13 +445,16 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     assert!(reply.body.contains("weight"), "{}", reply.body);
     let reply = server.post("/update", "application/sparql-update", "INSERT DATA { <http://e/r> wasn:weight 2 }", &auth)?;
     assert_eq!(reply.status, 400, "{}", reply.body);
-    // Bodies over the limits: 413, as JSON.
-    let big = "#".repeat(2 << 20);
-    let reply = server.post("/store", "text/turtle", &big, &auth)?;
-    assert_eq!(reply.status, 413);
-    assert_eq!(reply.json()?["status"], "error");
-    let reply = server.post("/sessions", "application/json", &big, &[])?;
-    assert_eq!(reply.status, 413);
+    // Bodies over the limits: 413, as JSON. Through curl, whose
+    // `Expect: 100-continue` lets the server refuse before the body is
+    // sent (a client that sends it all may see the connection closed).
+    let big = dir.path().join("big.ttl");
+    std::fs::write(&big, "#".repeat(2 << 20))?;
+    for (path, kind) in [("/store", "text/turtle"), ("/sessions", "application/json")] {
+        let (code, body) = curl_post(&server.url(path), kind, &big, "Authorization: Bearer s3cret-token")?;
+        assert_eq!(code, "413", "{path}: {body}");
+        assert!(body.contains("\"status\":\"error\""), "{body}");
+    }
     let reply = server.post("/store", "image/png", "x", &auth)?;
     assert_eq!(reply.status, 415);
     assert_eq!(server.dump()?, before);
@@ -458,6 +463,22 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     assert_eq!(server.post("/store", "application/n-triples", good, &auth)?.status, 204);
     assert_ne!(server.dump()?, before);
     Ok(())
+}
+
+/// POSTs `file` with curl; the status code and the body.
+fn curl_post(url: &str, content_type: &str, file: &Path, header: &str) -> Result<(String, String)> {
+    let body = file.with_extension("reply");
+    let out = Command::new("curl")
+        .args(["-sS", "-o"])
+        .arg(&body)
+        .args(["-w", "%{http_code}", "-H"])
+        .arg(format!("Content-Type: {content_type}"))
+        .args(["-H", header, "--data-binary"])
+        .arg(format!("@{}", file.display()))
+        .arg(url)
+        .output()?;
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    Ok((String::from_utf8(out.stdout)?, std::fs::read_to_string(body)?))
 }
 
 #[test]
@@ -563,7 +584,9 @@ fn curl_and_sparqlwrapper_work_unchanged() -> Result {
         .output()?;
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
     let seen: Value = serde_json::from_slice(&out.stdout)?;
-    assert_eq!(seen["select_json"], Value::Array(expected.clone()));
+    let mut rows = seen["select_json"].as_array().cloned().unwrap_or_default();
+    rows.sort_by_key(Value::to_string);
+    assert_eq!(rows, expected);
     assert_eq!(seen["select_xml_rows"], expected.len());
     assert_eq!(seen["select_csv_rows"], expected.len());
     assert_eq!(seen["ask"], true);

@@ -19,6 +19,7 @@ use axum::Router;
 use axum::extract::rejection::StringRejection;
 use axum::extract::{ConnectInfo, Path, State};
 use axum::http::{HeaderMap, StatusCode, header};
+use axum::response::IntoResponse;
 use axum::routing::{get, post};
 use serde_json::Value;
 use std::collections::{HashMap, VecDeque};
@@ -70,7 +71,7 @@ impl Sessions {
     /// A session for every active episode of the store, replayed from its
     /// log as `wasn session` resumes one (or abandoned, when it cannot be).
     pub(crate) fn resume(store: &'static Store, options: &Options) -> Result<Self, ServeError> {
-        let sessions = Self::default();
+        let mut resumed = HashMap::new();
         for iri in store.active_episodes()? {
             let engine = Engine::new(store, options.engine.clone())?;
             let mut session = Session::resuming(engine, &iri)?;
@@ -81,10 +82,17 @@ impl Sessions {
                 eprintln!("{notice}");
             }
             if session.episode().is_some() {
-                sessions.insert(session_id(iri.as_str()), session, None)?;
+                let entry = Entry {
+                    session: Arc::new(Mutex::new(session)),
+                    client: None,
+                    active: true,
+                };
+                resumed.insert(session_id(iri.as_str()), entry);
             }
         }
-        Ok(sessions)
+        Ok(Self {
+            table: Mutex::new((resumed, VecDeque::new())),
+        })
     }
 
     fn lock(&self) -> Result<MutexGuard<'_, (HashMap<String, Entry>, VecDeque<String>)>, ApiError> {
@@ -176,8 +184,13 @@ fn text(body: Result<String, StringRejection>) -> Result<String, ApiError> {
     body.map_err(|e| ApiError::new(e.status(), e.body_text()))
 }
 
-fn json(response: &Response) -> Value {
-    serde_json::to_value(response).unwrap_or(Value::Null)
+/// The first response of a session, with its id (the keys in the order
+/// `wasn session` writes them).
+#[derive(serde::Serialize)]
+struct Opened<'a> {
+    #[serde(flatten)]
+    response: &'a Response,
+    session_id: &'a str,
 }
 
 /// The status code of a session's response: errors are the client's.
@@ -198,7 +211,7 @@ pub(crate) async fn create(
     ConnectInfo(peer): ConnectInfo<SocketAddr>,
     headers: HeaderMap,
     body: Result<String, StringRejection>,
-) -> Result<(StatusCode, HeaderMap, Json<Value>), ApiError> {
+) -> Result<axum::response::Response, ApiError> {
     auth::check(&state, &headers, Write::Session)?;
     let limit = state.options.sessions_per_client;
     if state.sessions.active_of(peer.ip())? >= limit {
@@ -214,26 +227,31 @@ pub(crate) async fn create(
         let started = Instant::now();
         let response = session.handle_line(&line);
         shared.metrics.cycle("goal", started.elapsed());
-        let mut value = json(&response);
-        let Some(episode) = response.episode.as_deref().filter(|_| response.status != Status::Error)
+        let Some(episode) = response.episode.clone().filter(|_| response.status != Status::Error)
         else {
-            return Ok((StatusCode::BAD_REQUEST, HeaderMap::new(), Json(value)));
+            return Ok((StatusCode::BAD_REQUEST, Json(&response)).into_response());
         };
-        let id = session_id(episode);
+        let id = session_id(&episode);
+        let body = Json(Opened {
+            response: &response,
+            session_id: &id,
+        })
+        .into_response();
         shared.sessions.insert(id.clone(), session, Some(peer.ip()))?;
-        value["session_id"] = Value::String(id.clone());
-        let mut headers = HeaderMap::new();
-        if let Ok(location) = format!("/sessions/{id}").parse() {
-            headers.insert(header::LOCATION, location);
-        }
-        Ok((StatusCode::CREATED, headers, Json(value)))
+        let location = [(header::LOCATION, format!("/sessions/{id}"))];
+        Ok((StatusCode::CREATED, location, body).into_response())
     })
     .await
 }
 
 /// Applies one line to the session `id`; an outcome under the learning
 /// lock, from weights re-read inside it.
-async fn apply(state: Shared, id: String, line: String, op: &'static str) -> Result<(StatusCode, Json<Value>), ApiError> {
+async fn apply(
+    state: Shared,
+    id: String,
+    line: String,
+    op: &'static str,
+) -> Result<axum::response::Response, ApiError> {
     let held = state.sessions.get(&id)?;
     blocking(move || {
         let mut session = held.lock().map_err(poisoned)?;
@@ -252,7 +270,7 @@ async fn apply(state: Shared, id: String, line: String, op: &'static str) -> Res
         if response.status == Status::Finished {
             state.sessions.finished(&id)?;
         }
-        Ok((code(&response, idle_before), Json(json(&response))))
+        Ok((code(&response, idle_before), Json(&response)).into_response())
     })
     .await
 }
@@ -268,7 +286,7 @@ pub(crate) async fn observe(
     Path(id): Path<String>,
     headers: HeaderMap,
     body: Result<String, StringRejection>,
-) -> Result<(StatusCode, Json<Value>), ApiError> {
+) -> Result<axum::response::Response, ApiError> {
     auth::check(&state, &headers, Write::Session)?;
     let line = line_of(&text(body)?, "observe")?;
     apply(state, id, line, "observe").await
@@ -284,7 +302,7 @@ pub(crate) async fn outcome(
     Path(id): Path<String>,
     headers: HeaderMap,
     body: Result<String, StringRejection>,
-) -> Result<(StatusCode, Json<Value>), ApiError> {
+) -> Result<axum::response::Response, ApiError> {
     auth::check(&state, &headers, Write::Session)?;
     let line = line_of(&text(body)?, "outcome")?;
     apply(state, id, line, "outcome").await
@@ -297,11 +315,11 @@ pub(crate) async fn outcome(
 pub(crate) async fn status(
     State(state): State<Shared>,
     Path(id): Path<String>,
-) -> Result<Json<Value>, ApiError> {
+) -> Result<axum::response::Response, ApiError> {
     let held = state.sessions.get(&id)?;
     blocking(move || {
         let mut session = held.lock().map_err(poisoned)?;
-        Ok(Json(json(&session.handle_line(r#"{"op":"status"}"#))))
+        Ok(Json(session.handle_line(r#"{"op":"status"}"#)).into_response())
     })
     .await
 }
