@@ -5,10 +5,10 @@ pub mod bop;
 pub mod engine;
 pub mod model;
 pub mod rdf_io;
+#[cfg(feature = "serve")]
+pub mod serve;
 pub mod session;
 pub mod store;
 pub mod vocab;
 #[cfg(feature = "workload")]
 pub mod workload;
-#[cfg(feature = "serve")]
-pub mod serve;

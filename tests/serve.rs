@@ -112,7 +112,13 @@ impl Server {
         Reply::of(request.call()?)
     }
 
-    fn post(&self, path: &str, content_type: &str, body: &str, headers: &[(&str, &str)]) -> Result<Reply> {
+    fn post(
+        &self,
+        path: &str,
+        content_type: &str,
+        body: &str,
+        headers: &[(&str, &str)],
+    ) -> Result<Reply> {
         let mut request = agent()
             .post(&self.url(path))
             .header("Content-Type", content_type);
@@ -188,7 +194,10 @@ fn run_scenario(server: &Server, lines: &[Value]) -> Result<(String, Vec<Value>)
     let first = server.post_json("/sessions", &lines[0])?;
     assert_eq!(first.status, 201, "{}", first.body);
     let first = first.json()?;
-    let id = first["session_id"].as_str().ok_or("no session id")?.to_owned();
+    let id = first["session_id"]
+        .as_str()
+        .ok_or("no session id")?
+        .to_owned();
     let mut responses = vec![first];
     for line in &lines[1..] {
         let op = line["op"].as_str().ok_or("no op")?;
@@ -245,14 +254,20 @@ fn the_papers_scenario_over_http_answers_as_wasn_session_does() -> Result {
     // The session is kept, finished, for GET; another outcome conflicts.
     let status = server.get(&format!("/sessions/{id}"), None)?.json()?;
     assert_eq!(status["status"], "idle");
-    let again = server.post_json(&format!("/sessions/{id}/outcome"), &json!({"success": true}))?;
+    let again = server.post_json(
+        &format!("/sessions/{id}/outcome"),
+        &json!({"success": true}),
+    )?;
     assert_eq!(again.status, 409, "{}", again.body);
     // Both stores learnt the same weights.
     let weights = std::fs::read_to_string(fixture("weights.rq"))?;
     drop(server);
     let stdin_server = Server::start(&Server::store(&stdin_dir), &[])?;
     let http_server = Server::start(&Server::store(&http_dir), &[])?;
-    assert_eq!(stdin_server.select(&weights)?, http_server.select(&weights)?);
+    assert_eq!(
+        stdin_server.select(&weights)?,
+        http_server.select(&weights)?
+    );
     Ok(())
 }
 
@@ -334,7 +349,12 @@ fn a_restarted_server_resumes_the_active_episode() -> Result {
     // SIGTERM: a graceful stop; the episode stays in the store.
     let mut server = server;
     let pid = server.child.id().to_string();
-    assert!(Command::new("kill").args(["-TERM", &pid]).status()?.success());
+    assert!(
+        Command::new("kill")
+            .args(["-TERM", &pid])
+            .status()?
+            .success()
+    );
     assert!(server.child.wait()?.success(), "a graceful stop");
     drop(server);
     let server = Server::start(&Server::store(&dir), &[])?;
@@ -366,8 +386,17 @@ fn writes_need_the_token_and_a_refused_one_changes_nothing() -> Result {
     let before = open.dump()?;
     let refused = open.post("/update", "application/sparql-update", &update, &[])?;
     assert_eq!(refused.status, 403, "{}", refused.body);
-    assert!(refused.json()?["error"].as_str().is_some_and(|e| e.contains("--token-file")));
-    let load = open.post("/store", "text/turtle", "<http://e/a> <http://e/b> <http://e/c> .", &[])?;
+    assert!(
+        refused.json()?["error"]
+            .as_str()
+            .is_some_and(|e| e.contains("--token-file"))
+    );
+    let load = open.post(
+        "/store",
+        "text/turtle",
+        "<http://e/a> <http://e/b> <http://e/c> .",
+        &[],
+    )?;
     assert_eq!(load.status, 403);
     assert_eq!(open.dump()?, before);
     drop(open);
@@ -386,9 +415,17 @@ fn writes_need_the_token_and_a_refused_one_changes_nothing() -> Result {
     let guarded = Server::start(&Server::store(&dir), &["--token-file", token])?;
     let missing = guarded.post("/update", "application/sparql-update", &update, &[])?;
     assert_eq!(missing.status, 401);
-    assert_eq!(missing.authenticate.as_deref(), Some("Bearer realm=\"wasn\""));
+    assert_eq!(
+        missing.authenticate.as_deref(),
+        Some("Bearer realm=\"wasn\"")
+    );
     let wrong = [("Authorization", "Bearer s3cret-tokem")];
-    assert_eq!(guarded.post("/update", "application/sparql-update", &update, &wrong)?.status, 401);
+    assert_eq!(
+        guarded
+            .post("/update", "application/sparql-update", &update, &wrong)?
+            .status,
+        401
+    );
     let session = guarded.post_json("/sessions", &scenario()?[0])?;
     assert_eq!(session.status, 401, "with a token, sessions need it too");
     assert_eq!(guarded.dump()?, before);
@@ -397,10 +434,16 @@ fn writes_need_the_token_and_a_refused_one_changes_nothing() -> Result {
     assert_eq!(applied.status, 204, "{}", applied.body);
     assert_ne!(guarded.dump()?, before);
     drop(guarded);
-    let read_only = Server::start(&Server::store(&dir), &["--token-file", token, "--read-only"])?;
+    let read_only = Server::start(
+        &Server::store(&dir),
+        &["--token-file", token, "--read-only"],
+    )?;
     let refused = read_only.post("/update", "application/sparql-update", &update, &right)?;
     assert_eq!(refused.status, 403);
-    assert_eq!(read_only.post_json("/sessions", &scenario()?[0])?.status, 403);
+    assert_eq!(
+        read_only.post_json("/sessions", &scenario()?[0])?.status,
+        403
+    );
     Ok(())
 }
 
@@ -410,15 +453,26 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     let token = token_file(dir.path(), 0o600)?;
     let server = Server::start(
         &Server::store(&dir),
-        &["--token-file", token.to_str().ok_or("path")?, "--load-limit", "1"],
+        &[
+            "--token-file",
+            token.to_str().ok_or("path")?,
+            "--load-limit",
+            "1",
+        ],
     )?;
     let auth = [("Authorization", "Bearer s3cret-token")];
     let before = server.dump()?;
     // Malformed JSON: the session's own message, with its position.
     let reply = server.post("/sessions", "application/json", "{\"op\":\"goal\",", &auth)?;
     assert_eq!(reply.status, 400);
-    let error = reply.json()?["error"].as_str().unwrap_or_default().to_owned();
-    assert!(error.contains("malformed request") && error.contains("line 1"), "{error}");
+    let error = reply.json()?["error"]
+        .as_str()
+        .unwrap_or_default()
+        .to_owned();
+    assert!(
+        error.contains("malformed request") && error.contains("line 1"),
+        "{error}"
+    );
     // An unknown goal.
     let unknown = json!({"op":"goal","target":"ex:Nothing_9","at":"ex:Node_1"});
     let reply = server.post("/sessions", "application/json", &unknown.to_string(), &auth)?;
@@ -430,7 +484,12 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     assert_eq!(reply.status, 400);
     assert_eq!(server.get("/sessions/none", None)?.status, 404);
     // Bad SPARQL: the position and the hint the CLI gives.
-    let reply = server.post("/query", "application/sparql-query", "SELEKT * WHERE { ?s ?p ?o }", &[])?;
+    let reply = server.post(
+        "/query",
+        "application/sparql-query",
+        "SELEKT * WHERE { ?s ?p ?o }",
+        &[],
+    )?;
     assert_eq!(reply.status, 400);
     assert!(reply.body.contains("did you mean SELECT"), "{}", reply.body);
     // A load with a syntax error on line 2, and one with a weight of 1.7.
@@ -443,7 +502,12 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     let reply = server.post("/store", "text/turtle", heavy, &auth)?;
     assert_eq!(reply.status, 400, "{}", reply.body);
     assert!(reply.body.contains("weight"), "{}", reply.body);
-    let reply = server.post("/update", "application/sparql-update", "INSERT DATA { <http://e/r> wasn:weight 2 }", &auth)?;
+    let reply = server.post(
+        "/update",
+        "application/sparql-update",
+        "INSERT DATA { <http://e/r> wasn:weight 2 }",
+        &auth,
+    )?;
     assert_eq!(reply.status, 400, "{}", reply.body);
     // Bodies over the limits: 413, as JSON. Through curl, whose
     // `Expect: 100-continue` lets the server refuse before the body is
@@ -451,7 +515,12 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     let big = dir.path().join("big.ttl");
     std::fs::write(&big, "#".repeat(2 << 20))?;
     for (path, kind) in [("/store", "text/turtle"), ("/sessions", "application/json")] {
-        let (code, body) = curl_post(&server.url(path), kind, &big, "Authorization: Bearer s3cret-token")?;
+        let (code, body) = curl_post(
+            &server.url(path),
+            kind,
+            &big,
+            "Authorization: Bearer s3cret-token",
+        )?;
         assert_eq!(code, "413", "{path}: {body}");
         assert!(body.contains("\"status\":\"error\""), "{body}");
     }
@@ -459,8 +528,14 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     assert_eq!(reply.status, 415);
     assert_eq!(server.dump()?, before);
     // A good load goes in whole.
-    let good = "<http://example.org/home#Cup_9> <http://www.w3.org/2000/01/rdf-schema#label> \"cup\" .\n";
-    assert_eq!(server.post("/store", "application/n-triples", good, &auth)?.status, 204);
+    let good =
+        "<http://example.org/home#Cup_9> <http://www.w3.org/2000/01/rdf-schema#label> \"cup\" .\n";
+    assert_eq!(
+        server
+            .post("/store", "application/n-triples", good, &auth)?
+            .status,
+        204
+    );
     assert_ne!(server.dump()?, before);
     Ok(())
 }
@@ -477,8 +552,15 @@ fn curl_post(url: &str, content_type: &str, file: &Path, header: &str) -> Result
         .arg(format!("@{}", file.display()))
         .arg(url)
         .output()?;
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    Ok((String::from_utf8(out.stdout)?, std::fs::read_to_string(body)?))
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok((
+        String::from_utf8(out.stdout)?,
+        std::fs::read_to_string(body)?,
+    ))
 }
 
 #[test]
@@ -491,26 +573,50 @@ fn queries_negotiate_every_result_format() -> Result {
     assert!(rows > 0);
     let encoded: String = query_parameter(&query);
     for (accept, media) in [
-        ("application/sparql-results+json", "application/sparql-results+json"),
+        (
+            "application/sparql-results+json",
+            "application/sparql-results+json",
+        ),
         ("application/json", "application/sparql-results+json"),
-        ("application/sparql-results+xml", "application/sparql-results+xml"),
+        (
+            "application/sparql-results+xml",
+            "application/sparql-results+xml",
+        ),
         ("text/csv", "text/csv"),
         ("text/tab-separated-values", "text/tab-separated-values"),
-        ("text/csv;q=0.2, text/tab-separated-values;q=0.9", "text/tab-separated-values"),
+        (
+            "text/csv;q=0.2, text/tab-separated-values;q=0.9",
+            "text/tab-separated-values",
+        ),
     ] {
         let reply = server.get(&format!("/query?{encoded}"), Some(accept))?;
         assert_eq!(reply.status, 200, "{accept}: {}", reply.body);
-        assert!(reply.content_type.starts_with(media), "{accept}: {}", reply.content_type);
+        assert!(
+            reply.content_type.starts_with(media),
+            "{accept}: {}",
+            reply.content_type
+        );
         let count = match media {
-            "application/sparql-results+json" => reply.json()?["results"]["bindings"].as_array().map_or(0, Vec::len),
+            "application/sparql-results+json" => reply.json()?["results"]["bindings"]
+                .as_array()
+                .map_or(0, Vec::len),
             "application/sparql-results+xml" => reply.body.matches("<result>").count(),
             _ => reply.body.trim().lines().count() - 1,
         };
         assert_eq!(count, rows, "{accept}");
     }
-    assert_eq!(server.get(&format!("/query?{encoded}"), Some("image/png"))?.status, 406);
+    assert_eq!(
+        server
+            .get(&format!("/query?{encoded}"), Some("image/png"))?
+            .status,
+        406
+    );
     let construct = "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o } LIMIT 3";
-    for (accept, media) in [("text/turtle", "text/turtle"), ("application/n-triples", "application/n-triples"), ("application/rdf+xml", "application/rdf+xml")] {
+    for (accept, media) in [
+        ("text/turtle", "text/turtle"),
+        ("application/n-triples", "application/n-triples"),
+        ("application/rdf+xml", "application/rdf+xml"),
+    ] {
         let reply = agent()
             .post(&server.url("/query"))
             .header("Content-Type", "application/sparql-query")
@@ -521,7 +627,12 @@ fn queries_negotiate_every_result_format() -> Result {
         assert!(reply.content_type.starts_with(media));
     }
     // The export in every syntax of wasn export.
-    for media in ["text/turtle", "application/trig", "application/n-quads", "application/n-triples"] {
+    for media in [
+        "text/turtle",
+        "application/trig",
+        "application/n-quads",
+        "application/n-triples",
+    ] {
         let reply = server.get("/store", Some(media))?;
         assert_eq!(reply.status, 200);
         assert!(reply.content_type.starts_with(media));
@@ -535,7 +646,9 @@ fn query_parameter(query: &str) -> String {
     let mut out = String::from("query=");
     for b in query.bytes() {
         match b {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => out.push(b as char),
+            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => {
+                out.push(b as char)
+            }
             _ => out.push_str(&format!("%{b:02X}")),
         }
     }
@@ -546,7 +659,10 @@ fn query_parameter(query: &str) -> String {
 fn curl_and_sparqlwrapper_work_unchanged() -> Result {
     let dir = milk_store()?;
     let token = token_file(dir.path(), 0o600)?;
-    let server = Server::start(&Server::store(&dir), &["--token-file", token.to_str().ok_or("path")?])?;
+    let server = Server::start(
+        &Server::store(&dir),
+        &["--token-file", token.to_str().ok_or("path")?],
+    )?;
     let query = fixture("milk_neighbours.rq");
     let ours = server.select(&std::fs::read_to_string(&query)?)?;
     let mut expected: Vec<Value> = ours["results"]["bindings"]
@@ -555,7 +671,12 @@ fn curl_and_sparqlwrapper_work_unchanged() -> Result {
         .iter()
         .map(|row| {
             let object = row.as_object().cloned().unwrap_or_default();
-            Value::Object(object.into_iter().map(|(k, v)| (k, v["value"].clone())).collect())
+            Value::Object(
+                object
+                    .into_iter()
+                    .map(|(k, v)| (k, v["value"].clone()))
+                    .collect(),
+            )
         })
         .collect();
     expected.sort_by_key(Value::to_string);
@@ -565,11 +686,26 @@ fn curl_and_sparqlwrapper_work_unchanged() -> Result {
         .arg(format!("query@{}", query.display()))
         .arg(server.url("/query"))
         .output()?;
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let csv = String::from_utf8(out.stdout)?;
     assert_eq!(csv.trim().lines().count() - 1, expected.len(), "{csv}");
     let out = Command::new("curl")
-        .args(["-sS", "-o", "/dev/null", "-w", "%{http_code}", "-X", "POST", "-H", "Content-Type: application/sparql-update", "--data-binary"])
+        .args([
+            "-sS",
+            "-o",
+            "/dev/null",
+            "-w",
+            "%{http_code}",
+            "-X",
+            "POST",
+            "-H",
+            "Content-Type: application/sparql-update",
+            "--data-binary",
+        ])
         .arg(format!("@{}", fixture("insert.ru").display()))
         .arg(server.url("/update"))
         .output()?;
@@ -582,7 +718,11 @@ fn curl_and_sparqlwrapper_work_unchanged() -> Result {
         .arg(&query)
         .arg(fixture("insert.ru"))
         .output()?;
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let seen: Value = serde_json::from_slice(&out.stdout)?;
     let mut rows = seen["select_json"].as_array().cloned().unwrap_or_default();
     rows.sort_by_key(Value::to_string);
@@ -590,11 +730,21 @@ fn curl_and_sparqlwrapper_work_unchanged() -> Result {
     assert_eq!(seen["select_xml_rows"], expected.len());
     assert_eq!(seen["select_csv_rows"], expected.len());
     assert_eq!(seen["ask"], true);
-    assert!(seen["construct_turtle"].as_str().is_some_and(|t| t.contains("Milk_1") || t.contains("<http")));
-    assert!(seen["bad_query"].as_str().is_some_and(|e| e.contains("SELECT")), "{seen}");
+    assert!(
+        seen["construct_turtle"]
+            .as_str()
+            .is_some_and(|t| t.contains("Milk_1") || t.contains("<http"))
+    );
+    assert!(
+        seen["bad_query"]
+            .as_str()
+            .is_some_and(|e| e.contains("SELECT")),
+        "{seen}"
+    );
     assert_eq!(seen["update_without_token"], 401);
     assert_eq!(seen["update_with_token"], "applied");
-    let ask = "PREFIX ex: <http://example.org/home#> ASK { ex:Milk_1 rdfs:comment \"seen by a client\" }";
+    let ask =
+        "PREFIX ex: <http://example.org/home#> ASK { ex:Milk_1 rdfs:comment \"seen by a client\" }";
     assert_eq!(server.select(ask)?["boolean"], true);
     Ok(())
 }
@@ -615,16 +765,26 @@ fn service_is_refused() -> Result {
 #[test]
 fn limits_health_metrics_and_the_openapi_document() -> Result {
     let dir = milk_store()?;
-    let server = Server::start(&Server::store(&dir), &["--sessions-per-client", "1", "--timeout", "1"])?;
+    let server = Server::start(
+        &Server::store(&dir),
+        &["--sessions-per-client", "1", "--timeout", "1"],
+    )?;
     let lines = scenario()?;
     let first = server.post_json("/sessions", &lines[0])?;
     assert_eq!(first.status, 201);
     let second = server.post_json("/sessions", &lines[0])?;
     assert_eq!(second.status, 429, "{}", second.body);
     let id = first.json()?["session_id"].as_str().ok_or("id")?.to_owned();
-    let done = server.post_json(&format!("/sessions/{id}/outcome"), &json!({"success": false}))?;
+    let done = server.post_json(
+        &format!("/sessions/{id}/outcome"),
+        &json!({"success": false}),
+    )?;
     assert_eq!(done.status, 200);
-    assert_eq!(server.post_json("/sessions", &lines[0])?.status, 201, "the outcome freed the slot");
+    assert_eq!(
+        server.post_json("/sessions", &lines[0])?.status,
+        201,
+        "the outcome freed the slot"
+    );
     // A query that runs past --timeout is cancelled.
     let slow = "SELECT (COUNT(*) AS ?n) WHERE { ?a ?b ?c . ?d ?e ?f . ?g ?h ?i }";
     let reply = server.post("/query", "application/sparql-query", slow, &[])?;
@@ -634,11 +794,36 @@ fn limits_health_metrics_and_the_openapi_document() -> Result {
     assert_eq!(health["status"], "ok");
     let metrics = server.get("/metrics", None)?;
     assert!(metrics.content_type.starts_with("text/plain"));
-    assert!(metrics.body.contains("wasn_http_requests_total{route=\"/sessions\",method=\"POST\",status=\"429\"} 1"), "{}", metrics.body);
-    assert!(metrics.body.contains("wasn_cycle_seconds_count{op=\"goal\"} 2"), "{}", metrics.body);
-    assert!(metrics.body.contains("wasn_cycle_seconds_bucket{op=\"outcome\",le=\"+Inf\"} 1"));
+    assert!(
+        metrics.body.contains(
+            "wasn_http_requests_total{route=\"/sessions\",method=\"POST\",status=\"429\"} 1"
+        ),
+        "{}",
+        metrics.body
+    );
+    assert!(
+        metrics
+            .body
+            .contains("wasn_cycle_seconds_count{op=\"goal\"} 2"),
+        "{}",
+        metrics.body
+    );
+    assert!(
+        metrics
+            .body
+            .contains("wasn_cycle_seconds_bucket{op=\"outcome\",le=\"+Inf\"} 1")
+    );
     let api = server.get("/openapi.json", None)?.json()?;
-    for path in ["/sessions", "/sessions/{id}/observe", "/sessions/{id}/outcome", "/query", "/update", "/store", "/health", "/metrics"] {
+    for path in [
+        "/sessions",
+        "/sessions/{id}/observe",
+        "/sessions/{id}/outcome",
+        "/query",
+        "/update",
+        "/store",
+        "/health",
+        "/metrics",
+    ] {
         assert!(api["paths"].get(path).is_some(), "{path} is documented");
     }
     assert!(api["components"]["schemas"]["Request"].is_object());

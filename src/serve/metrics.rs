@@ -61,7 +61,9 @@ impl Metrics {
     /// The Prometheus text exposition.
     fn render(&self) -> String {
         let mut out = String::new();
-        out.push_str("# HELP wasn_http_requests_total HTTP requests by route, method and status.\n");
+        out.push_str(
+            "# HELP wasn_http_requests_total HTTP requests by route, method and status.\n",
+        );
         out.push_str("# TYPE wasn_http_requests_total counter\n");
         if let Ok(requests) = self.requests.lock() {
             for ((route, method, status), n) in requests.iter() {
@@ -120,7 +122,9 @@ pub(crate) async fn health(State(state): State<Shared>) -> Response {
     let store = state.store;
     let quads = super::blocking(move || Ok(store.len()?)).await;
     match quads {
-        Ok(quads) => axum::Json(serde_json::json!({ "status": "ok", "quads": quads })).into_response(),
+        Ok(quads) => {
+            axum::Json(serde_json::json!({ "status": "ok", "quads": quads })).into_response()
+        }
         Err(e) => e.into_response(),
     }
 }
@@ -128,7 +132,10 @@ pub(crate) async fn health(State(state): State<Shared>) -> Response {
 #[utoipa::path(get, path = "/metrics", responses((status = 200, description = "Prometheus text format")))]
 pub(crate) async fn metrics(State(state): State<Shared>) -> Response {
     (
-        [(header::CONTENT_TYPE, "text/plain; version=0.0.4; charset=utf-8")],
+        [(
+            header::CONTENT_TYPE,
+            "text/plain; version=0.0.4; charset=utf-8",
+        )],
         state.metrics.render(),
     )
         .into_response()

@@ -8,7 +8,7 @@
 //!
 //! Architecture invariants:
 //! - Every write that can change a weight — an outcome's learning, a SPARQL
-//!   update, a load — runs under one lock ([`State::learning`]), and an
+//!   update, a load — runs under one lock (`State::learning`), and an
 //!   outcome re-reads the weights it learns from inside it, so eq. (12)
 //!   never starts from a weight another writer has replaced
 //!   (`docs/serve.md`).
@@ -227,7 +227,11 @@ fn router(store: &'static Store, options: Options) -> Result<Router, ServeError>
 /// # Errors
 /// When the address cannot be bound, episodes cannot be resumed, or the
 /// runtime fails.
-pub fn run(store: Store, options: Options, ready: impl FnOnce(SocketAddr)) -> Result<(), ServeError> {
+pub fn run(
+    store: Store,
+    options: Options,
+    ready: impl FnOnce(SocketAddr),
+) -> Result<(), ServeError> {
     let store: &'static Store = Box::leak(Box::new(store));
     let runtime = tokio::runtime::Builder::new_multi_thread()
         .enable_all()

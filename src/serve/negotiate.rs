@@ -140,13 +140,21 @@ mod tests {
     fn ranges_q_values_and_aliases_choose_the_format() {
         assert_eq!(pick(None), Some(QueryResultsFormat::Json));
         assert_eq!(pick(Some("text/csv")), Some(QueryResultsFormat::Csv));
-        assert_eq!(pick(Some("application/json")), Some(QueryResultsFormat::Json));
         assert_eq!(
-            pick(Some("application/sparql-results+json;q=0.5, application/sparql-results+xml")),
+            pick(Some("application/json")),
+            Some(QueryResultsFormat::Json)
+        );
+        assert_eq!(
+            pick(Some(
+                "application/sparql-results+json;q=0.5, application/sparql-results+xml"
+            )),
             Some(QueryResultsFormat::Xml)
         );
         assert_eq!(pick(Some("text/*")), Some(QueryResultsFormat::Csv));
-        assert_eq!(pick(Some("*/*;q=0.1, text/csv;q=0")), Some(QueryResultsFormat::Json));
+        assert_eq!(
+            pick(Some("*/*;q=0.1, text/csv;q=0")),
+            Some(QueryResultsFormat::Json)
+        );
         assert_eq!(pick(Some("image/png")), None);
     }
 }

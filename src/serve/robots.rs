@@ -39,10 +39,13 @@ struct Entry {
     active: bool,
 }
 
+/// The sessions by id, and the finished ones' ids, oldest first.
+type Table = (HashMap<String, Entry>, VecDeque<String>);
+
 /// The sessions of the server, by id.
 #[derive(Default)]
 pub(crate) struct Sessions {
-    table: Mutex<(HashMap<String, Entry>, VecDeque<String>)>,
+    table: Mutex<Table>,
 }
 
 fn poisoned<T>(_: T) -> ApiError {
@@ -58,7 +61,7 @@ fn session_id(episode: &str) -> String {
 }
 
 fn new_session(store: &'static Store, options: &Options) -> Result<Session<'static>, ApiError> {
-    let engine = Engine::new(store, options.engine.clone())
+    let engine = Engine::new(store, options.engine)
         .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, super::chain(&e)))?;
     let mut session = Session::detached(engine);
     for (name, iri) in &options.prefixes {
@@ -73,7 +76,7 @@ impl Sessions {
     pub(crate) fn resume(store: &'static Store, options: &Options) -> Result<Self, ServeError> {
         let mut resumed = HashMap::new();
         for iri in store.active_episodes()? {
-            let engine = Engine::new(store, options.engine.clone())?;
+            let engine = Engine::new(store, options.engine)?;
             let mut session = Session::resuming(engine, &iri)?;
             for (name, prefix) in &options.prefixes {
                 session.add_prefix(name, prefix);
@@ -95,7 +98,7 @@ impl Sessions {
         })
     }
 
-    fn lock(&self) -> Result<MutexGuard<'_, (HashMap<String, Entry>, VecDeque<String>)>, ApiError> {
+    fn lock(&self) -> Result<MutexGuard<'_, Table>, ApiError> {
         self.table.lock().map_err(poisoned)
     }
 
@@ -227,7 +230,10 @@ pub(crate) async fn create(
         let started = Instant::now();
         let response = session.handle_line(&line);
         shared.metrics.cycle("goal", started.elapsed());
-        let Some(episode) = response.episode.clone().filter(|_| response.status != Status::Error)
+        let Some(episode) = response
+            .episode
+            .clone()
+            .filter(|_| response.status != Status::Error)
         else {
             return Ok((StatusCode::BAD_REQUEST, Json(&response)).into_response());
         };
@@ -237,7 +243,9 @@ pub(crate) async fn create(
             session_id: &id,
         })
         .into_response();
-        shared.sessions.insert(id.clone(), session, Some(peer.ip()))?;
+        shared
+            .sessions
+            .insert(id.clone(), session, Some(peer.ip()))?;
         let location = [(header::LOCATION, format!("/sessions/{id}"))];
         Ok((StatusCode::CREATED, location, body).into_response())
     })

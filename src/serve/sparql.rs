@@ -88,8 +88,12 @@ fn body_of(body: Result<Bytes, BytesRejection>) -> Result<Bytes, ApiError> {
 }
 
 fn utf8(bytes: &[u8]) -> Result<String, ApiError> {
-    String::from_utf8(bytes.to_vec())
-        .map_err(|e| ApiError::bad_request(format!("the body is not UTF-8 at byte {}", e.utf8_error().valid_up_to())))
+    String::from_utf8(bytes.to_vec()).map_err(|e| {
+        ApiError::bad_request(format!(
+            "the body is not UTF-8 at byte {}",
+            e.utf8_error().valid_up_to()
+        ))
+    })
 }
 
 fn accept(headers: &HeaderMap) -> Option<String> {
@@ -182,9 +186,13 @@ async fn run_query(
 fn write_results(results: QueryResults<'_>, accept: Option<&str>) -> Result<Response, ApiError> {
     let mut out = Vec::new();
     let io = |e: std::io::Error| {
-        ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, format!("cannot write the results: {e}"))
+        ApiError::new(
+            StatusCode::INTERNAL_SERVER_ERROR,
+            format!("cannot write the results: {e}"),
+        )
     };
-    let evaluation = |e: oxigraph::sparql::QueryEvaluationError| ApiError::from(StoreError::from(e));
+    let evaluation =
+        |e: oxigraph::sparql::QueryEvaluationError| ApiError::from(StoreError::from(e));
     let media = match results {
         QueryResults::Graph(triples) => {
             let offer = negotiate(accept, &GRAPH_OFFERS, "text/turtle")?;
@@ -245,7 +253,10 @@ pub(crate) async fn update(
     let timeout = state.options.query_timeout;
     blocking(move || {
         let _order = state.learning.lock().map_err(|_| {
-            ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "the learning lock is poisoned")
+            ApiError::new(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "the learning lock is poisoned",
+            )
         })?;
         let deadline = Deadline::start(timeout)?;
         state.store.update_within(&text, Some(&deadline))?;
@@ -303,7 +314,10 @@ pub(crate) async fn load(
     let format = RdfFormat::from_media_type(&kind).ok_or_else(|| unsupported(&kind))?;
     blocking(move || {
         let _order = state.learning.lock().map_err(|_| {
-            ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, "the learning lock is poisoned")
+            ApiError::new(
+                StatusCode::INTERNAL_SERVER_ERROR,
+                "the learning lock is poisoned",
+            )
         })?;
         load_body(state.store, &body, format)?;
         Ok(StatusCode::NO_CONTENT)
