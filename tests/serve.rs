@@ -656,7 +656,7 @@ fn query_parameter(query: &str) -> String {
 }
 
 #[test]
-fn curl_and_sparqlwrapper_work_unchanged() -> Result {
+fn curl_sparqlwrapper_and_rdflib_work_unchanged() -> Result {
     let dir = milk_store()?;
     let token = token_file(dir.path(), 0o600)?;
     let server = Server::start(
@@ -710,9 +710,9 @@ fn curl_and_sparqlwrapper_work_unchanged() -> Result {
         .arg(server.url("/update"))
         .output()?;
     assert_eq!(String::from_utf8(out.stdout)?, "401");
-    // SPARQLWrapper (scripts/setup.sh installs it).
+    // SPARQLWrapper and rdflib (scripts/setup.sh installs them).
     let out = Command::new("python3")
-        .arg(fixture("sparqlwrapper_client.py"))
+        .arg(fixture("sparql_clients.py"))
         .arg(&server.base)
         .arg("s3cret-token")
         .arg(&query)
@@ -727,6 +727,9 @@ fn curl_and_sparqlwrapper_work_unchanged() -> Result {
     let mut rows = seen["select_json"].as_array().cloned().unwrap_or_default();
     rows.sort_by_key(Value::to_string);
     assert_eq!(rows, expected);
+    let mut rows = seen["rdflib_rows"].as_array().cloned().unwrap_or_default();
+    rows.sort_by_key(Value::to_string);
+    assert_eq!(rows, expected, "rdflib's SPARQLStore");
     assert_eq!(seen["select_xml_rows"], expected.len());
     assert_eq!(seen["select_csv_rows"], expected.len());
     assert_eq!(seen["ask"], true);
@@ -767,7 +770,14 @@ fn limits_health_metrics_and_the_openapi_document() -> Result {
     let dir = milk_store()?;
     let server = Server::start(
         &Server::store(&dir),
-        &["--sessions-per-client", "1", "--timeout", "1"],
+        &[
+            "--sessions-per-client",
+            "1",
+            "--timeout",
+            "1",
+            "--result-limit",
+            "1",
+        ],
     )?;
     let lines = scenario()?;
     let first = server.post_json("/sessions", &lines[0])?;
@@ -790,6 +800,11 @@ fn limits_health_metrics_and_the_openapi_document() -> Result {
     let reply = server.post("/query", "application/sparql-query", slow, &[])?;
     assert_eq!(reply.status, 503, "{}", reply.body);
     assert!(reply.body.contains("cancelled"));
+    // Results past --result-limit: refused, not held.
+    let large = "SELECT * WHERE { ?a ?b ?c . ?d ?e ?f }";
+    let reply = server.post("/query", "application/sparql-query", large, &[])?;
+    assert_eq!(reply.status, 507, "{}", reply.body);
+    assert!(reply.body.contains("--result-limit"));
     let health = server.get("/health", None)?.json()?;
     assert_eq!(health["status"], "ok");
     let metrics = server.get("/metrics", None)?;

@@ -502,6 +502,9 @@ pub struct ServeArgs {
     /// The largest body POST /store takes, in MiB.
     #[arg(long, default_value_t = 64)]
     pub load_limit: usize,
+    /// The most results one query may return, in MiB.
+    #[arg(long, default_value_t = 256)]
+    pub result_limit: usize,
     /// Active sessions one client address may hold.
     #[arg(long, default_value_t = 32)]
     pub sessions_per_client: usize,

@@ -29,6 +29,7 @@ pub fn run(store: Store, args: &ServeArgs, out: &mut dyn Write) -> Result<bool> 
         prefixes,
         load_limit: args.load_limit << 20,
         query_timeout: std::time::Duration::from_secs(args.timeout),
+        result_limit: args.result_limit << 20,
         sessions_per_client: args.sessions_per_client,
     };
     let mut told = Ok(());

@@ -53,6 +53,8 @@ pub struct Options {
     pub load_limit: usize,
     /// The time a query or update may take before it is cancelled.
     pub query_timeout: Duration,
+    /// The most bytes of results one query may return.
+    pub result_limit: usize,
     /// Active sessions one client address may hold.
     pub sessions_per_client: usize,
 }
@@ -69,6 +71,7 @@ impl Options {
             prefixes: Vec::new(),
             load_limit: 64 << 20,
             query_timeout: Duration::from_secs(30),
+            result_limit: 256 << 20,
             sessions_per_client: 32,
         }
     }

@@ -109,7 +109,8 @@ fn accept(headers: &HeaderMap) -> Option<String> {
     responses((status = 200, description = "results in the negotiated format (SPARQL JSON, XML, CSV, TSV; Turtle, N-Triples, RDF/XML for graphs)"),
               (status = 400, description = "bad SPARQL, with its position"),
               (status = 406, description = "no acceptable format"),
-              (status = 503, description = "the query ran out of time and was cancelled")))]
+              (status = 503, description = "the query ran out of time and was cancelled"),
+              (status = 507, description = "the results are larger than --result-limit")))]
 pub(crate) async fn query_get(
     State(state): State<Shared>,
     RawQuery(raw): RawQuery,
@@ -170,10 +171,11 @@ async fn run_query(
 ) -> Result<Response, ApiError> {
     let store = state.store;
     let timeout = state.options.query_timeout;
+    let limit = state.options.result_limit;
     blocking(move || {
         let deadline = Deadline::start(timeout)?;
         let results = store.query_within(&text, union, Some(&deadline))?;
-        let written = write_results(results, accept.as_deref());
+        let written = write_results(results, accept.as_deref(), limit);
         match written {
             Err(_) if deadline.expired() => Err(deadline.cancelled().into()),
             other => other,
@@ -182,14 +184,53 @@ async fn run_query(
     .await
 }
 
-/// The results in the format `accept` asks for, with its media type.
-fn write_results(results: QueryResults<'_>, accept: Option<&str>) -> Result<Response, ApiError> {
-    let mut out = Vec::new();
+/// Results past the limit: the marker [`Bounded`] fails with.
+#[derive(Debug, thiserror::Error)]
+#[error(
+    "the results are larger than the limit of {0} bytes (--result-limit): narrow the query or add LIMIT"
+)]
+struct TooLarge(usize);
+
+/// A buffer that refuses to grow past its limit, so that a query cannot
+/// make the server hold more than `--result-limit` of results.
+struct Bounded {
+    out: Vec<u8>,
+    limit: usize,
+}
+
+impl std::io::Write for Bounded {
+    fn write(&mut self, buf: &[u8]) -> std::io::Result<usize> {
+        if self.out.len() + buf.len() > self.limit {
+            return Err(std::io::Error::other(TooLarge(self.limit)));
+        }
+        self.out.extend_from_slice(buf);
+        Ok(buf.len())
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+/// The results in the format `accept` asks for, with its media type, at
+/// most `limit` bytes of them.
+fn write_results(
+    results: QueryResults<'_>,
+    accept: Option<&str>,
+    limit: usize,
+) -> Result<Response, ApiError> {
+    let mut out = Bounded {
+        out: Vec::new(),
+        limit,
+    };
     let io = |e: std::io::Error| {
-        ApiError::new(
-            StatusCode::INTERNAL_SERVER_ERROR,
-            format!("cannot write the results: {e}"),
-        )
+        let status = if e.get_ref().is_some_and(|inner| inner.is::<TooLarge>()) {
+            // The representation is more than the server will hold.
+            StatusCode::INSUFFICIENT_STORAGE
+        } else {
+            StatusCode::INTERNAL_SERVER_ERROR
+        };
+        ApiError::new(status, format!("cannot write the results: {e}"))
     };
     let evaluation =
         |e: oxigraph::sparql::QueryEvaluationError| ApiError::from(StoreError::from(e));
@@ -223,7 +264,7 @@ fn write_results(results: QueryResults<'_>, accept: Option<&str>) -> Result<Resp
             offer.media
         }
     };
-    Ok(([(header::CONTENT_TYPE, media)], out).into_response())
+    Ok(([(header::CONTENT_TYPE, media)], out.out).into_response())
 }
 
 #[utoipa::path(post, path = "/update",
