@@ -844,3 +844,43 @@ fn limits_health_metrics_and_the_openapi_document() -> Result {
     assert!(api["components"]["schemas"]["Request"].is_object());
     Ok(())
 }
+
+#[test]
+fn query_and_export_go_through_the_server_that_holds_the_store() -> Result {
+    let dir = milk_store()?;
+    let store = Server::store(&dir);
+    let server = Server::start(&store, &[])?;
+    let query = fixture("milk_neighbours.rq");
+    // The store is held: the error says where to go instead.
+    let held = wasn().arg("--store").arg(&store).arg("stats").output()?;
+    assert_eq!(held.status.code(), Some(2));
+    assert!(String::from_utf8(held.stderr)?.contains("--server URL"));
+    let remote = |args: &[&str]| -> Result<String> {
+        let out = wasn()
+            .args(args)
+            .args(["--server", &server.base])
+            .output()?;
+        assert!(
+            out.status.success(),
+            "{}",
+            String::from_utf8_lossy(&out.stderr)
+        );
+        Ok(String::from_utf8(out.stdout)?)
+    };
+    let at_query = format!("@{}", query.display());
+    let json: Value = serde_json::from_str(&remote(&["query", &at_query, "--format", "json"])?)?;
+    assert_eq!(json, server.select(&std::fs::read_to_string(&query)?)?);
+    let rows = json["results"]["bindings"].as_array().map_or(0, Vec::len);
+    let table = remote(&["query", &at_query])?;
+    assert!(table.contains(&format!("{rows} row(s)")), "{table}");
+    let exported = remote(&["export", "--format", "nquads"])?;
+    let mut lines: Vec<&str> = exported.lines().collect();
+    lines.sort_unstable();
+    assert_eq!(lines.join("\n"), server.dump()?);
+    let bad = wasn()
+        .args(["query", "SELEKT *", "--server", &server.base])
+        .output()?;
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(String::from_utf8(bad.stderr)?.contains("did you mean SELECT"));
+    Ok(())
+}

@@ -59,6 +59,10 @@ pub enum Command {
         /// Cancel the query after this many seconds (exit 2).
         #[arg(long, value_name = "SECONDS", value_parser = clap::value_parser!(u64).range(1..))]
         timeout: Option<u64>,
+        /// Ask the `wasn serve` at this URL instead of opening the store
+        /// (the server's --timeout applies).
+        #[arg(long, value_name = "URL", conflicts_with = "timeout")]
+        server: Option<String>,
     },
     /// Run a SPARQL 1.2 update (text, or @FILE) atomically.
     Update {
@@ -90,6 +94,10 @@ pub enum Command {
         /// knowledge base in memory. Turtle and the rdf12 profile only.
         #[arg(long)]
         pretty: bool,
+        /// Export from the `wasn serve` at this URL instead of opening the
+        /// store (rdf12 syntaxes only).
+        #[arg(long, value_name = "URL", conflicts_with_all = ["profile", "pretty"])]
+        server: Option<String>,
     },
     /// Whether two knowledge bases hold the same weighted graph, and what
     /// differs if not; exit 0 when the same, 1 when different.
@@ -276,6 +284,22 @@ pub enum BenchCommand {
         /// World size in rooms (7700 rooms ≈ 1e6 quads).
         #[arg(long, default_value_t = 7700)]
         rooms: usize,
+    },
+    /// Robots over loopback against `wasn serve`, and in-process on the
+    /// same store: per-cycle p50/p99, cycles/s, errors.
+    Serve {
+        /// Client counts.
+        #[arg(long, value_delimiter = ',', default_value = "1,4,16")]
+        clients: Vec<usize>,
+        /// Seconds per client count and mode.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+        /// World size in rooms.
+        #[arg(long, default_value_t = 80)]
+        rooms: usize,
+        /// Observations per episode.
+        #[arg(long, default_value_t = 8)]
+        steps: usize,
     },
 }
 

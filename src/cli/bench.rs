@@ -65,6 +65,12 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             peer,
             out,
         )?,
+        BenchCommand::Serve {
+            clients,
+            seconds,
+            rooms,
+            steps,
+        } => super::bench_serve::run(clients, *seconds, *rooms, *steps, out)?,
         BenchCommand::Load { rooms } => {
             let dir = tempfile_dir()?;
             let row = bench::load_row(&dir, *rooms)?;

@@ -4,8 +4,10 @@
 
 mod args;
 mod bench;
+mod bench_serve;
 mod episodes;
 mod kb;
+mod remote;
 mod robot;
 mod serve;
 mod table;
@@ -62,6 +64,19 @@ fn without_store(command: &Command, out: &mut dyn Write) -> Option<Result<bool>>
         } => kb::generate(*rooms, *seed, output.as_deref(), out),
         Command::Bench { what } => bench::run(what, out),
         Command::Diff { a, b } => kb::diff(a, b, out),
+        Command::Query {
+            query,
+            format,
+            union,
+            server: Some(url),
+            ..
+        } => text_or_file(query).and_then(|q| remote::query(url, &q, *union, *format, out)),
+        Command::Export {
+            format,
+            output,
+            server: Some(url),
+            ..
+        } => remote::export(url, (*format).into(), output.as_deref(), out),
         Command::ImportMap {
             file,
             mapping,
@@ -92,6 +107,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             format,
             union,
             timeout,
+            ..
         } => kb::query(&store, &text_or_file(&query)?, union, timeout, format, out),
         Command::Update { update, timeout } => {
             kb::update(&store, &text_or_file(&update)?, timeout, out)
@@ -101,6 +117,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             output,
             profile,
             pretty,
+            ..
         } => kb::export(
             &store,
             format.into(),

@@ -17,7 +17,9 @@ use std::path::PathBuf;
 #[non_exhaustive]
 pub enum StoreError {
     /// Another process holds the store.
-    #[error("the store {path} is in use by another process (close it, or pass another --store)")]
+    #[error(
+        "the store {path} is in use by another process (close it, or pass another --store; if `wasn serve` holds it, give query and export --server URL)"
+    )]
     Locked {
         /// The store directory.
         path: PathBuf,
