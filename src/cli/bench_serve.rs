@@ -229,8 +229,9 @@ pub fn run(
         "cycles/s",
         "p50 ms",
         "p99 ms",
-        "errors",
         "p50 / in-process",
+        "goal p50 ms",
+        "errors",
     ]);
     for &n in clients {
         let local = {
