@@ -884,3 +884,88 @@ fn query_and_export_go_through_the_server_that_holds_the_store() -> Result {
     assert!(String::from_utf8(bad.stderr)?.contains("did you mean SELECT"));
     Ok(())
 }
+
+#[test]
+fn a_retried_outcome_is_answered_once_the_engine_went_on() -> Result {
+    let mut lines = scenario()?;
+    let dir = milk_store()?;
+    let server = Server::start(&Server::store(&dir), &[])?;
+    if let Some(outcome) = lines.last_mut() {
+        outcome["request_id"] = json!("done-1");
+    }
+    let (first, responses) = run_scenario(&server, &lines)?;
+    let answer = responses.last().cloned().ok_or("no reply")?;
+    // The next goal takes over the finished session's engine (nothing was
+    // written since its outcome): the first session keeps what it said.
+    let (second, again) = run_scenario(&server, &lines)?;
+    assert_ne!(first, second);
+    assert_eq!(again.last().ok_or("no reply")?["status"], "finished");
+    let metrics = server.get("/metrics", None)?.body;
+    assert!(
+        metrics.contains("wasn_engines_total{source=\"handed_on\"} 1"),
+        "{metrics}"
+    );
+    let outcome = lines.last().ok_or("no outcome")?;
+    let retried = server.post_json(&format!("/sessions/{first}/outcome"), outcome)?;
+    assert_eq!(retried.status, 200, "{}", retried.body);
+    assert_eq!(
+        retried.json()?,
+        answer,
+        "the first response again, not applied twice"
+    );
+    let mut other = outcome.clone();
+    other["success"] = json!(false);
+    let reused = server.post_json(&format!("/sessions/{first}/outcome"), &other)?;
+    assert_eq!(reused.status, 400, "{}", reused.body);
+    assert!(reused.body.contains("already used"));
+    let late = server.post_json(&format!("/sessions/{first}/observe"), &lines[1])?;
+    assert_eq!(late.status, 409);
+    let status = server.get(&format!("/sessions/{first}"), None)?.json()?;
+    assert_eq!(status["status"], "idle");
+    assert_eq!(status["session"]["last_request"]["op"], "outcome");
+    Ok(())
+}
+
+/// Opens a session with the scenario's goal; its id.
+fn open(server: &Server, lines: &[Value]) -> Result<String> {
+    let reply = server.post_json("/sessions", &lines[0])?;
+    assert_eq!(reply.status, 201, "{}", reply.body);
+    Ok(reply.json()?["session_id"]
+        .as_str()
+        .ok_or("no id")?
+        .to_owned())
+}
+
+/// Sends the scenario's other lines to session `id`.
+fn finish(server: &Server, id: &str, lines: &[Value]) -> Result {
+    for line in &lines[1..] {
+        let op = line["op"].as_str().ok_or("no op")?;
+        let reply = server.post_json(&format!("/sessions/{id}/{op}"), line)?;
+        assert_eq!(reply.status, 200, "{}", reply.body);
+    }
+    Ok(())
+}
+
+#[test]
+fn an_engine_goes_on_only_while_nobody_else_wrote() -> Result {
+    let lines = scenario()?;
+    let dir = milk_store()?;
+    let server = Server::start(&Server::store(&dir), &[])?;
+    let a = open(&server, &lines)?;
+    finish(&server, &a, &lines)?;
+    let b = open(&server, &lines)?; // takes a's engine
+    let c = open(&server, &lines)?; // built: b holds the only clean one
+    finish(&server, &b, &lines)?; // b's engine is the store's still
+    finish(&server, &c, &lines)?; // c learnt after b: b's engine is stale now
+    let _d = open(&server, &lines)?; // built
+    let metrics = server.get("/metrics", None)?.body;
+    assert!(
+        metrics.contains("wasn_engines_total{source=\"handed_on\"} 1"),
+        "{metrics}"
+    );
+    assert!(
+        metrics.contains("wasn_engines_total{source=\"built\"} 3"),
+        "{metrics}"
+    );
+    Ok(())
+}

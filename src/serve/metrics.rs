@@ -1,5 +1,5 @@
 //! `GET /health` and `GET /metrics`: request counts by route, method and
-//! status, and the latency of session requests (a goal's deliberation and
+//! status, the engines new sessions got (built or handed on), and the latency of session requests (a goal's deliberation and
 //! first cycle, an observation's cycle, an outcome's learning) as
 //! Prometheus histograms, in the Prometheus text format.
 
@@ -13,6 +13,7 @@ use axum::routing::get;
 use std::collections::BTreeMap;
 use std::fmt::Write;
 use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
 
 /// Upper bounds of the latency buckets, in seconds.
@@ -33,9 +34,16 @@ struct Histogram {
 pub(crate) struct Metrics {
     requests: Mutex<BTreeMap<(String, String, u16), u64>>,
     cycles: Mutex<BTreeMap<&'static str, Histogram>>,
+    /// Engines built for new sessions, and engines handed on to them.
+    engines: [AtomicU64; 2],
 }
 
 impl Metrics {
+    /// Counts the engine of a new session.
+    pub(crate) fn engine(&self, handed_on: bool) {
+        self.engines[usize::from(handed_on)].fetch_add(1, Ordering::Relaxed);
+    }
+
     /// Records one session request of `op` that took `took`.
     pub(crate) fn cycle(&self, op: &'static str, took: Duration) {
         let Ok(mut cycles) = self.cycles.lock() else {
@@ -72,6 +80,15 @@ impl Metrics {
                     "wasn_http_requests_total{{route=\"{route}\",method=\"{method}\",status=\"{status}\"}} {n}"
                 );
             }
+        }
+        out.push_str("# HELP wasn_engines_total Engines of new sessions: built, or handed on by a finished session.\n");
+        out.push_str("# TYPE wasn_engines_total counter\n");
+        for (source, n) in ["built", "handed_on"].iter().zip(&self.engines) {
+            let _ = writeln!(
+                out,
+                "wasn_engines_total{{source=\"{source}\"}} {}",
+                n.load(Ordering::Relaxed)
+            );
         }
         out.push_str("# HELP wasn_cycle_seconds Time to answer a session request, by op.\n");
         out.push_str("# TYPE wasn_cycle_seconds histogram\n");

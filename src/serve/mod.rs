@@ -22,6 +22,7 @@ mod negotiate;
 mod openapi;
 mod robots;
 mod sparql;
+mod table;
 
 pub use auth::{TokenError, read_token};
 
@@ -107,7 +108,7 @@ pub enum ServeError {
 pub(crate) struct State {
     pub(crate) store: &'static Store,
     pub(crate) options: Options,
-    pub(crate) sessions: robots::Sessions,
+    pub(crate) sessions: table::Sessions,
     /// Held by every write that can change a weight: outcomes, updates,
     /// loads. oxigraph's transactions are repeatable-read, not
     /// serializable, so two of them computing from the same weight would
@@ -197,7 +198,7 @@ pub(crate) async fn blocking<T: Send + 'static>(
 /// # Errors
 /// When the active episodes of the store cannot be resumed.
 fn router(store: &'static Store, options: Options) -> Result<Router, ServeError> {
-    let sessions = robots::Sessions::resume(store, &options)?;
+    let sessions = robots::resume(store, &options)?;
     let state = Arc::new(State {
         store,
         sessions,

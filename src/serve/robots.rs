@@ -6,10 +6,12 @@
 //!
 //! Architecture invariant: one [`Session`] per episode, each behind its
 //! own lock (a robot's requests are applied in order, robots run side by
-//! side); an outcome holds [`super::State::learning`] from the re-read of
-//! its weights to its commit.
+//! side); an outcome holds the learning lock from the re-read of its
+//! weights to its commit. Engines go on to new sessions only as
+//! `table.rs` allows.
 
 use super::auth::{self, Write};
+use super::table::{Answered, Found, Sessions, Tomb, poisoned};
 use super::{ApiError, Options, ServeError, Shared, blocking};
 use crate::engine::Engine;
 use crate::session::{Response, Session, Status};
@@ -22,47 +24,26 @@ use axum::http::{HeaderMap, StatusCode, header};
 use axum::response::IntoResponse;
 use axum::routing::{get, post};
 use serde_json::Value;
-use std::collections::{HashMap, VecDeque};
-use std::net::{IpAddr, SocketAddr};
-use std::sync::{Arc, Mutex, MutexGuard};
+use serde_json::json;
+use std::net::SocketAddr;
 use std::time::Instant;
-
-/// Finished sessions kept for `GET /sessions/{id}`; older ones are dropped.
-const FINISHED_KEPT: usize = 256;
-
-type Held = Arc<Mutex<Session<'static>>>;
-
-struct Entry {
-    session: Held,
-    /// The client that opened it (none for a session resumed at start).
-    client: Option<IpAddr>,
-    active: bool,
-}
-
-/// The sessions by id, and the finished ones' ids, oldest first.
-type Table = (HashMap<String, Entry>, VecDeque<String>);
-
-/// The sessions of the server, by id.
-#[derive(Default)]
-pub(crate) struct Sessions {
-    table: Mutex<Table>,
-}
-
-fn poisoned<T>(_: T) -> ApiError {
-    ApiError::new(
-        StatusCode::INTERNAL_SERVER_ERROR,
-        "a request failed while holding this lock",
-    )
-}
 
 /// The session id of an episode: its IRI's last segment.
 fn session_id(episode: &str) -> String {
     episode.rsplit(':').next().unwrap_or(episode).to_owned()
 }
 
-fn new_session(store: &'static Store, options: &Options) -> Result<Session<'static>, ApiError> {
-    let engine = Engine::new(store, options.engine)
-        .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, super::chain(&e)))?;
+/// A session for a new goal: on an engine a finished session handed on
+/// when one is still the store's, else on a new one.
+fn new_session(state: &super::State) -> Result<Session<'static>, ApiError> {
+    let handed_on = state.sessions.take_engine()?;
+    state.metrics.engine(handed_on.is_some());
+    let engine = match handed_on {
+        Some(engine) => engine,
+        None => Engine::new(state.store, state.options.engine)
+            .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, super::chain(&e)))?,
+    };
+    let options = &state.options;
     let mut session = Session::detached(engine);
     for (name, iri) in &options.prefixes {
         session.add_prefix(name, iri);
@@ -70,86 +51,24 @@ fn new_session(store: &'static Store, options: &Options) -> Result<Session<'stat
     Ok(session)
 }
 
-impl Sessions {
-    /// A session for every active episode of the store, replayed from its
-    /// log as `wasn session` resumes one (or abandoned, when it cannot be).
-    pub(crate) fn resume(store: &'static Store, options: &Options) -> Result<Self, ServeError> {
-        let mut resumed = HashMap::new();
-        for iri in store.active_episodes()? {
-            let engine = Engine::new(store, options.engine)?;
-            let mut session = Session::resuming(engine, &iri)?;
-            for (name, prefix) in &options.prefixes {
-                session.add_prefix(name, prefix);
-            }
-            if let Some(notice) = session.notice() {
-                eprintln!("{notice}");
-            }
-            if session.episode().is_some() {
-                let entry = Entry {
-                    session: Arc::new(Mutex::new(session)),
-                    client: None,
-                    active: true,
-                };
-                resumed.insert(session_id(iri.as_str()), entry);
-            }
+/// A session for every active episode of the store, replayed from its log
+/// as `wasn session` resumes one (or abandoned, when it cannot be).
+pub(crate) fn resume(store: &'static Store, options: &Options) -> Result<Sessions, ServeError> {
+    let mut resumed = Vec::new();
+    for iri in store.active_episodes()? {
+        let engine = Engine::new(store, options.engine)?;
+        let mut session = Session::resuming(engine, &iri)?;
+        for (name, prefix) in &options.prefixes {
+            session.add_prefix(name, prefix);
         }
-        Ok(Self {
-            table: Mutex::new((resumed, VecDeque::new())),
-        })
-    }
-
-    fn lock(&self) -> Result<MutexGuard<'_, Table>, ApiError> {
-        self.table.lock().map_err(poisoned)
-    }
-
-    fn insert(
-        &self,
-        id: String,
-        session: Session<'static>,
-        client: Option<IpAddr>,
-    ) -> Result<(), ApiError> {
-        let entry = Entry {
-            session: Arc::new(Mutex::new(session)),
-            client,
-            active: true,
-        };
-        self.lock()?.0.insert(id, entry);
-        Ok(())
-    }
-
-    fn get(&self, id: &str) -> Result<Held, ApiError> {
-        self.lock()?
-            .0
-            .get(id)
-            .map(|e| e.session.clone())
-            .ok_or_else(|| ApiError::new(StatusCode::NOT_FOUND, format!("no session {id:?}")))
-    }
-
-    fn active_of(&self, client: IpAddr) -> Result<usize, ApiError> {
-        Ok(self
-            .lock()?
-            .0
-            .values()
-            .filter(|e| e.active && e.client == Some(client))
-            .count())
-    }
-
-    /// Marks `id` finished; the oldest finished sessions beyond
-    /// [`FINISHED_KEPT`] are forgotten.
-    fn finished(&self, id: &str) -> Result<(), ApiError> {
-        let mut table = self.lock()?;
-        let (entries, done) = &mut *table;
-        if let Some(e) = entries.get_mut(id).filter(|e| e.active) {
-            e.active = false;
-            done.push_back(id.to_owned());
+        if let Some(notice) = session.notice() {
+            eprintln!("{notice}");
         }
-        while done.len() > FINISHED_KEPT {
-            if let Some(old) = done.pop_front() {
-                entries.remove(&old);
-            }
+        if session.episode().is_some() {
+            resumed.push((session_id(iri.as_str()), session));
         }
-        Ok(())
     }
+    Ok(Sessions::resumed(resumed))
 }
 
 pub(crate) fn routes() -> Router<Shared> {
@@ -226,7 +145,9 @@ pub(crate) async fn create(
     let line = line_of(&text(body)?, "goal")?;
     let shared = state.clone();
     blocking(move || {
-        let mut session = new_session(shared.store, &shared.options)?;
+        // Read before the engine is: a write in between leaves it unclean.
+        let born = shared.sessions.generation();
+        let mut session = new_session(&shared)?;
         let started = Instant::now();
         let response = session.handle_line(&line);
         shared.metrics.cycle("goal", started.elapsed());
@@ -245,11 +166,50 @@ pub(crate) async fn create(
         .into_response();
         shared
             .sessions
-            .insert(id.clone(), session, Some(peer.ip()))?;
+            .insert(id.clone(), session, Some(peer.ip()), born)?;
         let location = [(header::LOCATION, format!("/sessions/{id}"))];
         Ok((StatusCode::CREATED, location, body).into_response())
     })
     .await
+}
+
+/// An outcome as the tombstone keeps it.
+fn answered(line: &str, response: &Response) -> Answered {
+    let mut request: Value = serde_json::from_str(line).unwrap_or(Value::Null);
+    let request_id = request
+        .as_object_mut()
+        .and_then(|o| o.remove("request_id"))
+        .and_then(|v| v.as_str().map(str::to_owned));
+    Answered {
+        request,
+        request_id,
+        response: response.clone(),
+    }
+}
+
+/// A request to a session whose engine went on: a retried outcome gets
+/// its first response, anything else is answered as a finished session
+/// answers it.
+fn after_end(tomb: &Tomb, line: &str, op: &str) -> axum::response::Response {
+    let retry = answered(line, &tomb.status);
+    let error = |status: StatusCode, message: String| {
+        let body = json!({"status": "error", "request_id": retry.request_id, "error": message});
+        (status, Json(body)).into_response()
+    };
+    match (&tomb.outcome, &retry.request_id) {
+        (Some(first), Some(id)) if op == "outcome" && first.request_id.as_ref() == Some(id) => {
+            if first.request == retry.request {
+                (StatusCode::OK, Json(&first.response)).into_response()
+            } else {
+                let message = format!("request_id {id:?} was already used for another request");
+                error(StatusCode::BAD_REQUEST, message)
+            }
+        }
+        _ => error(
+            StatusCode::CONFLICT,
+            "no active episode: send {\"op\":\"goal\",...} first".to_owned(),
+        ),
+    }
 }
 
 /// Applies one line to the session `id`; an outcome under the learning
@@ -260,24 +220,34 @@ async fn apply(
     line: String,
     op: &'static str,
 ) -> Result<axum::response::Response, ApiError> {
-    let held = state.sessions.get(&id)?;
+    let (held, born) = match state.sessions.get(&id)? {
+        Found::Live(held, born) => (held, born),
+        Found::Gone(tomb) => return Ok(after_end(&tomb, &line, op)),
+    };
     blocking(move || {
         let mut session = held.lock().map_err(poisoned)?;
         let idle_before = session.episode().is_none();
         let started = Instant::now();
         let response = if op == "outcome" {
             let _order = state.learning.lock().map_err(poisoned)?;
+            // No write since the engine was made: its caches are the store's.
+            let clean = state.sessions.generation() == born;
             session
                 .reread_weights()
                 .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, super::chain(&e)))?;
-            session.handle_line(&line)
+            let response = session.handle_line(&line);
+            if response.status == Status::Finished && !idle_before {
+                let now = state.sessions.wrote();
+                let outcome = answered(&line, &response);
+                state
+                    .sessions
+                    .finished(&id, outcome, clean.then_some(now))?;
+            }
+            response
         } else {
             session.handle_line(&line)
         };
         state.metrics.cycle(op, started.elapsed());
-        if response.status == Status::Finished {
-            state.sessions.finished(&id)?;
-        }
         Ok((code(&response, idle_before), Json(&response)).into_response())
     })
     .await
@@ -324,7 +294,10 @@ pub(crate) async fn status(
     State(state): State<Shared>,
     Path(id): Path<String>,
 ) -> Result<axum::response::Response, ApiError> {
-    let held = state.sessions.get(&id)?;
+    let held = match state.sessions.get(&id)? {
+        Found::Live(held, _) => held,
+        Found::Gone(tomb) => return Ok(Json(&tomb.status).into_response()),
+    };
     blocking(move || {
         let mut session = held.lock().map_err(poisoned)?;
         Ok(Json(session.handle_line(r#"{"op":"status"}"#)).into_response())

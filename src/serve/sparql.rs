@@ -301,6 +301,8 @@ pub(crate) async fn update(
         })?;
         let deadline = Deadline::start(timeout)?;
         state.store.update_within(&text, Some(&deadline))?;
+        // Engines cached what the update may have changed.
+        state.sessions.wrote();
         Ok(StatusCode::NO_CONTENT)
     })
     .await
@@ -361,6 +363,7 @@ pub(crate) async fn load(
             )
         })?;
         load_body(state.store, &body, format)?;
+        state.sessions.wrote();
         Ok(StatusCode::NO_CONTENT)
     })
     .await

@@ -34,6 +34,13 @@ impl<'s> Session<'s> {
         Ok(session)
     }
 
+    /// The engine back, for another session: a server hands on an engine
+    /// whose caches are still the store's rather than building one.
+    #[must_use]
+    pub fn into_engine(self) -> Engine<'s> {
+        self.engine
+    }
+
     /// Sets every stored edge of the episode's BoP to the weight the store
     /// holds now (the strongest of its reifiers'; an edge without a stored
     /// weight keeps its own). The BoP copied each weight when the edge grew
