@@ -49,7 +49,7 @@ pub(crate) struct Tomb {
 /// A session, or what is left of it.
 pub(crate) enum Found {
     Live(Held, u64),
-    Gone(Tomb),
+    Gone(Box<Tomb>),
 }
 
 struct Entry {
@@ -131,7 +131,7 @@ impl Sessions {
             .ok_or_else(|| ApiError::new(StatusCode::NOT_FOUND, format!("no session {id:?}")))?;
         match (&entry.session, &entry.tomb) {
             (Some(held), _) => Ok(Found::Live(held.clone(), entry.born)),
-            (None, Some(tomb)) => Ok(Found::Gone(tomb.clone())),
+            (None, Some(tomb)) => Ok(Found::Gone(Box::new(tomb.clone()))),
             (None, None) => Err(poisoned(())),
         }
     }
