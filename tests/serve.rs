@@ -410,6 +410,14 @@ fn writes_need_the_token_and_a_refused_one_changes_nothing() -> Result {
         .output()?;
     assert!(!out.status.success());
     assert!(String::from_utf8(out.stderr)?.contains("readable by others"));
+    // So is an engine setting out of range, before any robot sees it.
+    let out = wasn()
+        .arg("--store")
+        .arg(Server::store(&dir))
+        .args(["serve", "--bind", "127.0.0.1:0", "--eta", "5"])
+        .output()?;
+    assert_eq!(out.status.code(), Some(2));
+    assert!(String::from_utf8(out.stderr)?.contains("learning_rate"));
     let token = token_file(dir.path(), 0o600)?;
     let token = token.to_str().ok_or("path")?;
     let guarded = Server::start(&Server::store(&dir), &["--token-file", token])?;

@@ -198,6 +198,11 @@ pub(crate) async fn blocking<T: Send + 'static>(
 /// # Errors
 /// When the active episodes of the store cannot be resumed.
 fn router(store: &'static Store, options: Options) -> Result<Router, ServeError> {
+    // Refused now rather than at every goal.
+    options
+        .engine
+        .validate()
+        .map_err(crate::engine::EngineError::from)?;
     let sessions = robots::resume(store, &options)?;
     let state = Arc::new(State {
         store,
