@@ -501,13 +501,12 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     assert_eq!(reply.status, 400);
     assert!(reply.body.contains("did you mean SELECT"), "{}", reply.body);
     // A load with a syntax error on line 2, and one with a weight of 1.7.
-    let broken = "@prefix ex: <http://example.org/home#> .\nex:a ex:b .\n";
-    let reply = server.post("/store", "text/turtle", broken, &auth)?;
+    let broken = std::fs::read_to_string(fixture("broken.ttl"))?;
+    let reply = server.post("/store", "text/turtle", &broken, &auth)?;
     assert_eq!(reply.status, 400);
     assert!(reply.body.contains("POST /store:2:"), "{}", reply.body);
-    let heavy = "@prefix ex: <http://example.org/home#> . @prefix wasn: <https://w3id.org/wasn#> .\n\
-                 ex:a ex:b ex:c {| wasn:weight 1.7 |} .\n";
-    let reply = server.post("/store", "text/turtle", heavy, &auth)?;
+    let heavy = std::fs::read_to_string(fixture("heavy.ttl"))?;
+    let reply = server.post("/store", "text/turtle", &heavy, &auth)?;
     assert_eq!(reply.status, 400, "{}", reply.body);
     assert!(reply.body.contains("weight"), "{}", reply.body);
     let reply = server.post(
@@ -536,11 +535,10 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     assert_eq!(reply.status, 415);
     assert_eq!(server.dump()?, before);
     // A good load goes in whole.
-    let good =
-        "<http://example.org/home#Cup_9> <http://www.w3.org/2000/01/rdf-schema#label> \"cup\" .\n";
+    let good = std::fs::read_to_string(fixture("cup.nt"))?;
     assert_eq!(
         server
-            .post("/store", "application/n-triples", good, &auth)?
+            .post("/store", "application/n-triples", &good, &auth)?
             .status,
         204
     );
@@ -579,7 +577,6 @@ fn queries_negotiate_every_result_format() -> Result {
     let json = server.select(&query)?;
     let rows = json["results"]["bindings"].as_array().map_or(0, Vec::len);
     assert!(rows > 0);
-    let encoded: String = query_parameter(&query);
     for (accept, media) in [
         (
             "application/sparql-results+json",
@@ -597,7 +594,13 @@ fn queries_negotiate_every_result_format() -> Result {
             "text/tab-separated-values",
         ),
     ] {
-        let reply = server.get(&format!("/query?{encoded}"), Some(accept))?;
+        let reply = Reply::of(
+            agent()
+                .get(&server.url("/query"))
+                .query("query", &query)
+                .header("Accept", accept)
+                .call()?,
+        )?;
         assert_eq!(reply.status, 200, "{accept}: {}", reply.body);
         assert!(
             reply.content_type.starts_with(media),
@@ -613,12 +616,12 @@ fn queries_negotiate_every_result_format() -> Result {
         };
         assert_eq!(count, rows, "{accept}");
     }
-    assert_eq!(
-        server
-            .get(&format!("/query?{encoded}"), Some("image/png"))?
-            .status,
-        406
-    );
+    let refused = agent()
+        .get(&server.url("/query"))
+        .query("query", &query)
+        .header("Accept", "image/png")
+        .call()?;
+    assert_eq!(refused.status().as_u16(), 406);
     let construct = "CONSTRUCT { ?s ?p ?o } WHERE { ?s ?p ?o } LIMIT 3";
     for (accept, media) in [
         ("text/turtle", "text/turtle"),
@@ -647,20 +650,6 @@ fn queries_negotiate_every_result_format() -> Result {
         assert!(reply.body.contains("Milk_1"));
     }
     Ok(())
-}
-
-/// `query=…` for a URL, through the form encoder curl and browsers use.
-fn query_parameter(query: &str) -> String {
-    let mut out = String::from("query=");
-    for b in query.bytes() {
-        match b {
-            b'A'..=b'Z' | b'a'..=b'z' | b'0'..=b'9' | b'-' | b'_' | b'.' | b'~' => {
-                out.push(b as char)
-            }
-            _ => out.push_str(&format!("%{b:02X}")),
-        }
-    }
-    out
 }
 
 #[test]
