@@ -750,7 +750,7 @@ fn curl_sparqlwrapper_and_rdflib_work_unchanged() -> Result {
 }
 
 #[test]
-fn service_is_refused() -> Result {
+fn service_and_load_are_refused() -> Result {
     let dir = milk_store()?;
     let server = Server::start(&Server::store(&dir), &[])?;
     // oxigraph is built without its HTTP client: SERVICE (and LOAD) cannot
@@ -759,6 +759,18 @@ fn service_is_refused() -> Result {
     let reply = server.post("/query", "application/sparql-query", &query, &[])?;
     assert_eq!(reply.status, 400, "{}", reply.body);
     assert_eq!(reply.json()?["status"], "error");
+    drop(server);
+    let token = token_file(dir.path(), 0o600)?;
+    let server = Server::start(
+        &Server::store(&dir),
+        &["--token-file", token.to_str().ok_or("path")?],
+    )?;
+    let before = server.dump()?;
+    let load = std::fs::read_to_string(fixture("load.ru"))?;
+    let auth = [("Authorization", "Bearer s3cret-token")];
+    let reply = server.post("/update", "application/sparql-update", &load, &auth)?;
+    assert_eq!(reply.status, 400, "{}", reply.body);
+    assert_eq!(server.dump()?, before);
     Ok(())
 }
 
