@@ -125,8 +125,8 @@ fn code(response: &Response, idle_before: bool) -> StatusCode {
 }
 
 #[utoipa::path(post, path = "/sessions", request_body = crate::session::Request,
-    responses((status = 201, description = "the session id and the first response"),
-              (status = 400, description = "a bad goal: the error response, nothing written"),
+    responses((status = 201, description = "the first response, with `session_id`", body = Response),
+              (status = 400, description = "a bad goal: the error response, nothing written", body = Response),
               (status = 429, description = "this client holds too many active sessions")))]
 pub(crate) async fn create(
     State(state): State<Shared>,
@@ -255,8 +255,8 @@ async fn apply(
 
 #[utoipa::path(post, path = "/sessions/{id}/observe", request_body = crate::session::Request,
     params(("id" = String, Path, description = "the session id")),
-    responses((status = 200, description = "the next recommendation"),
-              (status = 400, description = "a bad observation: nothing written"),
+    responses((status = 200, description = "the next recommendation", body = Response),
+              (status = 400, description = "a bad observation: nothing written", body = Response),
               (status = 404, description = "no such session"),
               (status = 409, description = "the session's episode is over")))]
 pub(crate) async fn observe(
@@ -272,7 +272,7 @@ pub(crate) async fn observe(
 
 #[utoipa::path(post, path = "/sessions/{id}/outcome", request_body = crate::session::Request,
     params(("id" = String, Path, description = "the session id")),
-    responses((status = 200, description = "the acquisition report (eq. 12)"),
+    responses((status = 200, description = "the acquisition report (eq. 12)", body = Response),
               (status = 404, description = "no such session"),
               (status = 409, description = "the session's episode is over")))]
 pub(crate) async fn outcome(
@@ -288,7 +288,7 @@ pub(crate) async fn outcome(
 
 #[utoipa::path(get, path = "/sessions/{id}",
     params(("id" = String, Path, description = "the session id")),
-    responses((status = 200, description = "the answer to {\"op\":\"status\"}"),
+    responses((status = 200, description = "the answer to {\"op\":\"status\"}", body = Response),
               (status = 404, description = "no such session")))]
 pub(crate) async fn status(
     State(state): State<Shared>,
