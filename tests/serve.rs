@@ -978,3 +978,45 @@ fn an_engine_goes_on_only_while_nobody_else_wrote() -> Result {
     );
     Ok(())
 }
+
+#[test]
+fn an_abandoned_session_frees_its_slot_and_is_not_resumed() -> Result {
+    let lines = scenario()?;
+    let dir = milk_store()?;
+    let flags = ["--sessions-per-client", "1"];
+    let server = Server::start(&Server::store(&dir), &flags)?;
+    let id = open(&server, &lines)?;
+    let weights = std::fs::read_to_string(fixture("weights.rq"))?;
+    let before = server.select(&weights)?;
+    let delete = |id: &str| -> Result<Reply> {
+        Reply::of(
+            agent()
+                .delete(&server.url(&format!("/sessions/{id}")))
+                .call()?,
+        )
+    };
+    let abandoned = delete(&id)?;
+    assert_eq!(abandoned.status, 200, "{}", abandoned.body);
+    assert_eq!(abandoned.json()?["status"], "abandoned");
+    assert_eq!(delete(&id)?.status, 409, "abandoned once");
+    assert_eq!(delete("none")?.status, 404);
+    let late = server.post_json(&format!("/sessions/{id}/observe"), &lines[1])?;
+    assert_eq!(late.status, 409);
+    assert_eq!(server.select(&weights)?, before, "no learning");
+    let episodes = "SELECT ?e WHERE { GRAPH ?e { ?e wasn:status wasn:Abandoned } }";
+    let listed = server.select(episodes)?;
+    assert_eq!(
+        listed["results"]["bindings"].as_array().map_or(0, Vec::len),
+        1
+    );
+    // The slot is free again; a restart resumes nothing abandoned.
+    let second = open(&server, &lines)?;
+    drop(server);
+    let server = Server::start(&Server::store(&dir), &flags)?;
+    assert_eq!(server.get(&format!("/sessions/{id}"), None)?.status, 404);
+    assert_eq!(
+        server.get(&format!("/sessions/{second}"), None)?.status,
+        200
+    );
+    Ok(())
+}

@@ -31,6 +31,7 @@ impl Modify for Bearer {
         super::robots::observe,
         super::robots::outcome,
         super::robots::status,
+        super::robots::abandon,
         super::sparql::query_get,
         super::sparql::query_post,
         super::sparql::update,

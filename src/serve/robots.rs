@@ -74,7 +74,7 @@ pub(crate) fn resume(store: &'static Store, options: &Options) -> Result<Session
 pub(crate) fn routes() -> Router<Shared> {
     Router::new()
         .route("/sessions", post(create))
-        .route("/sessions/{id}", get(status))
+        .route("/sessions/{id}", get(status).delete(abandon))
         .route("/sessions/{id}/observe", post(observe))
         .route("/sessions/{id}/outcome", post(outcome))
 }
@@ -241,7 +241,7 @@ async fn apply(
                 let outcome = answered(&line, &response);
                 state
                     .sessions
-                    .finished(&id, outcome, clean.then_some(now))?;
+                    .finished(&id, Some(outcome), clean.then_some(now))?;
             }
             response
         } else {
@@ -301,6 +301,35 @@ pub(crate) async fn status(
     blocking(move || {
         let mut session = held.lock().map_err(poisoned)?;
         Ok(Json(session.handle_line(r#"{"op":"status"}"#)).into_response())
+    })
+    .await
+}
+
+#[utoipa::path(delete, path = "/sessions/{id}",
+    params(("id" = String, Path, description = "the session id")),
+    responses((status = 200, description = "the episode is abandoned (no outcome, no learning); the session is idle"),
+              (status = 404, description = "no such session"),
+              (status = 409, description = "the session's episode is over")))]
+pub(crate) async fn abandon(
+    State(state): State<Shared>,
+    Path(id): Path<String>,
+    headers: HeaderMap,
+) -> Result<axum::response::Response, ApiError> {
+    auth::check(&state, &headers, Write::Session)?;
+    let over = || ApiError::new(StatusCode::CONFLICT, "the session's episode is over");
+    let Found::Live(held, _) = state.sessions.get(&id)? else {
+        return Err(over());
+    };
+    blocking(move || {
+        let mut session = held.lock().map_err(poisoned)?;
+        let reason = format!("abandoned over HTTP (DELETE /sessions/{id})");
+        let episode = session
+            .abandon(&reason)
+            .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, super::chain(&e)))?
+            .ok_or_else(over)?;
+        state.sessions.finished(&id, None, None)?;
+        let body = json!({"status": "abandoned", "episode": episode.as_str(), "session_id": id});
+        Ok(Json(body).into_response())
     })
     .await
 }

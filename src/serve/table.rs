@@ -146,13 +146,14 @@ impl Sessions {
             .count())
     }
 
-    /// Marks `id` finished with its outcome; `clean_at` when its engine is
+    /// Marks `id` finished with its outcome (none when abandoned);
+    /// `clean_at` when its engine is
     /// still the store's. The oldest finished sessions beyond
     /// [`FINISHED_KEPT`] are forgotten.
     pub(crate) fn finished(
         &self,
         id: &str,
-        outcome: Answered,
+        outcome: Option<Answered>,
         clean_at: Option<u64>,
     ) -> Result<(), ApiError> {
         let mut table = self.lock()?;
@@ -160,7 +161,7 @@ impl Sessions {
         if let Some(e) = entries.get_mut(id).filter(|e| e.active) {
             e.active = false;
             e.clean_at = clean_at;
-            e.outcome = Some(outcome);
+            e.outcome = outcome;
             done.push_back(id.to_owned());
         }
         while done.len() > FINISHED_KEPT {

@@ -4,8 +4,9 @@
 //! and the re-read of stored weights that lets eq. (12) start from the
 //! store rather than from what the episode read when it grew.
 //!
-//! Architecture invariant: nothing here writes; the outcome still goes
-//! through [`Session::handle_with_id`] and the engine.
+//! Architecture invariant: nothing here writes but the abandonment of an
+//! episode (which touches no weight and no engine cache); the outcome
+//! still goes through [`Session::handle_with_id`] and the engine.
 
 use super::{Session, SessionError};
 use crate::bop::EdgeKind;
@@ -32,6 +33,23 @@ impl<'s> Session<'s> {
         let mut session = Self::idle(engine, true);
         session.resume_episode(iri)?;
         Ok(session)
+    }
+
+    /// Abandons the episode without an outcome (marked `wasn:Abandoned`
+    /// with `reason` in its graph, as `wasn episodes abandon` does): the
+    /// session is idle again and writes nothing more for it. The episode's
+    /// IRI, or none when no episode was active.
+    ///
+    /// # Errors
+    /// Storage failures; the episode goes on then.
+    pub fn abandon(&mut self, reason: &str) -> Result<Option<NamedNode>, SessionError> {
+        let Some(iri) = self.episode.as_ref().map(|ep| ep.iri.clone()) else {
+            return Ok(None);
+        };
+        let time = (self.clock)();
+        self.engine.store().abandon_episode(&iri, reason, &time)?;
+        self.episode = None;
+        Ok(Some(iri))
     }
 
     /// The engine back, for another session: a server hands on an engine
