@@ -377,6 +377,15 @@ fn token_file(dir: &Path, mode: u32) -> Result<PathBuf> {
     Ok(path)
 }
 
+/// A server on the store of `dir` whose writes need the token of
+/// [`token_file`].
+fn guarded(dir: &tempfile::TempDir, flags: &[&str]) -> Result<Server> {
+    let token = token_file(dir.path(), 0o600)?;
+    let mut all = vec!["--token-file", token.to_str().ok_or("path")?];
+    all.extend_from_slice(flags);
+    Server::start(&Server::store(dir), &all)
+}
+
 #[test]
 fn writes_need_the_token_and_a_refused_one_changes_nothing() -> Result {
     let update = std::fs::read_to_string(fixture("insert.ru"))?;
@@ -456,18 +465,9 @@ fn writes_need_the_token_and_a_refused_one_changes_nothing() -> Result {
 }
 
 #[test]
-fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
+fn bad_requests_get_the_clis_located_messages_and_write_nothing() -> Result {
     let dir = milk_store()?;
-    let token = token_file(dir.path(), 0o600)?;
-    let server = Server::start(
-        &Server::store(&dir),
-        &[
-            "--token-file",
-            token.to_str().ok_or("path")?,
-            "--load-limit",
-            "1",
-        ],
-    )?;
+    let server = guarded(&dir, &["--load-limit", "1"])?;
     let auth = [("Authorization", "Bearer s3cret-token")];
     let before = server.dump()?;
     // Malformed JSON: the session's own message, with its position.
@@ -500,6 +500,16 @@ fn bad_input_gets_a_located_error_and_writes_nothing() -> Result {
     )?;
     assert_eq!(reply.status, 400);
     assert!(reply.body.contains("did you mean SELECT"), "{}", reply.body);
+    assert_eq!(server.dump()?, before);
+    Ok(())
+}
+
+#[test]
+fn bad_loads_and_bodies_over_the_limits_write_nothing() -> Result {
+    let dir = milk_store()?;
+    let server = guarded(&dir, &["--load-limit", "1"])?;
+    let auth = [("Authorization", "Bearer s3cret-token")];
+    let before = server.dump()?;
     // A load with a syntax error on line 2, and one with a weight of 1.7.
     let broken = std::fs::read_to_string(fixture("broken.ttl"))?;
     let reply = server.post("/store", "text/turtle", &broken, &auth)?;
@@ -652,31 +662,32 @@ fn queries_negotiate_every_result_format() -> Result {
     Ok(())
 }
 
-#[test]
-fn curl_sparqlwrapper_and_rdflib_work_unchanged() -> Result {
-    let dir = milk_store()?;
-    let token = token_file(dir.path(), 0o600)?;
-    let server = Server::start(
-        &Server::store(&dir),
-        &["--token-file", token.to_str().ok_or("path")?],
-    )?;
-    let query = fixture("milk_neighbours.rq");
-    let ours = server.select(&std::fs::read_to_string(&query)?)?;
-    let mut expected: Vec<Value> = ours["results"]["bindings"]
+/// The rows of a query's SPARQL JSON results as plain values, sorted.
+fn plain_rows(results: &Value) -> Vec<Value> {
+    let mut rows: Vec<Value> = results
         .as_array()
-        .ok_or("no bindings")?
-        .iter()
+        .into_iter()
+        .flatten()
         .map(|row| {
             let object = row.as_object().cloned().unwrap_or_default();
-            Value::Object(
-                object
-                    .into_iter()
-                    .map(|(k, v)| (k, v["value"].clone()))
-                    .collect(),
-            )
+            let plain = object.into_iter().map(|(k, v)| {
+                let value = if v.is_object() { v["value"].clone() } else { v };
+                (k, value)
+            });
+            Value::Object(plain.collect())
         })
         .collect();
-    expected.sort_by_key(Value::to_string);
+    rows.sort_by_key(Value::to_string);
+    rows
+}
+
+#[test]
+fn curl_works_unchanged() -> Result {
+    let dir = milk_store()?;
+    let server = guarded(&dir, &[])?;
+    let query = fixture("milk_neighbours.rq");
+    let expected =
+        plain_rows(&server.select(&std::fs::read_to_string(&query)?)?["results"]["bindings"]);
     // curl, as a person would type it.
     let out = Command::new("curl")
         .args(["-sS", "-H", "Accept: text/csv", "--data-urlencode"])
@@ -690,24 +701,32 @@ fn curl_sparqlwrapper_and_rdflib_work_unchanged() -> Result {
     );
     let csv = String::from_utf8(out.stdout)?;
     assert_eq!(csv.trim().lines().count() - 1, expected.len(), "{csv}");
-    let out = Command::new("curl")
-        .args([
-            "-sS",
-            "-o",
-            "/dev/null",
-            "-w",
-            "%{http_code}",
-            "-X",
-            "POST",
-            "-H",
-            "Content-Type: application/sparql-update",
-            "--data-binary",
-        ])
-        .arg(format!("@{}", fixture("insert.ru").display()))
-        .arg(server.url("/update"))
-        .output()?;
-    assert_eq!(String::from_utf8(out.stdout)?, "401");
-    // SPARQLWrapper and rdflib (scripts/setup.sh installs them).
+    let update = |auth: &str| -> Result<String> {
+        let out = Command::new("curl")
+            .args(["-sS", "-o", "/dev/null", "-w", "%{http_code}", "-H", auth])
+            .args([
+                "-H",
+                "Content-Type: application/sparql-update",
+                "--data-binary",
+            ])
+            .arg(format!("@{}", fixture("insert.ru").display()))
+            .arg(server.url("/update"))
+            .output()?;
+        Ok(String::from_utf8(out.stdout)?)
+    };
+    assert_eq!(update("X-Nothing: 1")?, "401");
+    assert_eq!(update("Authorization: Bearer s3cret-token")?, "204");
+    Ok(())
+}
+
+#[test]
+fn sparqlwrapper_and_rdflib_work_unchanged() -> Result {
+    let dir = milk_store()?;
+    let server = guarded(&dir, &[])?;
+    let query = fixture("milk_neighbours.rq");
+    let expected =
+        plain_rows(&server.select(&std::fs::read_to_string(&query)?)?["results"]["bindings"]);
+    // scripts/setup.sh installs both.
     let out = Command::new("python3")
         .arg(fixture("sparql_clients.py"))
         .arg(&server.base)
@@ -721,20 +740,17 @@ fn curl_sparqlwrapper_and_rdflib_work_unchanged() -> Result {
         String::from_utf8_lossy(&out.stderr)
     );
     let seen: Value = serde_json::from_slice(&out.stdout)?;
-    let mut rows = seen["select_json"].as_array().cloned().unwrap_or_default();
-    rows.sort_by_key(Value::to_string);
-    assert_eq!(rows, expected);
-    let mut rows = seen["rdflib_rows"].as_array().cloned().unwrap_or_default();
-    rows.sort_by_key(Value::to_string);
-    assert_eq!(rows, expected, "rdflib's SPARQLStore");
+    assert_eq!(plain_rows(&seen["select_json"]), expected, "SPARQLWrapper");
+    assert_eq!(
+        plain_rows(&seen["rdflib_rows"]),
+        expected,
+        "rdflib's SPARQLStore"
+    );
     assert_eq!(seen["select_xml_rows"], expected.len());
     assert_eq!(seen["select_csv_rows"], expected.len());
     assert_eq!(seen["ask"], true);
-    assert!(
-        seen["construct_turtle"]
-            .as_str()
-            .is_some_and(|t| t.contains("Milk_1") || t.contains("<http"))
-    );
+    let turtle = seen["construct_turtle"].as_str().unwrap_or_default();
+    assert!(turtle.contains("<http://example.org/home#"), "{turtle}");
     assert!(
         seen["bad_query"]
             .as_str()
