@@ -1036,3 +1036,25 @@ fn an_abandoned_session_frees_its_slot_and_is_not_resumed() -> Result {
     );
     Ok(())
 }
+
+#[test]
+fn a_client_that_never_finishes_its_headers_is_cut_off() -> Result {
+    use std::io::Read;
+    let dir = milk_store()?;
+    let server = Server::start(&Server::store(&dir), &["--header-timeout", "1"])?;
+    let addr = server.base.trim_start_matches("http://");
+    let mut slow = std::net::TcpStream::connect(addr)?;
+    // The start of a request, and then nothing (a slowloris client).
+    slow.write_all(b"GET /health HTTP/1.1\r\nHost: 127.0.0.1\r\n")?;
+    // Far past --header-timeout: the server must have closed it by then.
+    slow.set_read_timeout(Some(std::time::Duration::from_secs(20)))?;
+    let mut buf = [0u8; 256];
+    let closed = match slow.read(&mut buf) {
+        Ok(_) => true,
+        Err(e) => e.kind() == std::io::ErrorKind::ConnectionReset,
+    };
+    assert!(closed, "the connection is still open");
+    // Others are served meanwhile and after.
+    assert_eq!(server.get("/health", None)?.status, 200);
+    Ok(())
+}

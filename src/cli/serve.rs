@@ -31,6 +31,7 @@ pub fn run(store: Store, args: &ServeArgs, out: &mut dyn Write) -> Result<bool> 
         query_timeout: std::time::Duration::from_secs(args.timeout),
         result_limit: args.result_limit << 20,
         sessions_per_client: args.sessions_per_client,
+        header_timeout: std::time::Duration::from_secs(args.header_timeout),
     };
     let mut told = Ok(());
     wasn::serve::run(store, options, |addr| {

@@ -1,5 +1,6 @@
 //! `wasn serve`: one process owns the store and serves robots and people's
-//! tools over HTTP (axum on tokio; no HTTP of our own). Robot sessions speak
+//! tools over HTTP (hyper connections, axum routing, on tokio: no HTTP of
+//! our own; `listen.rs`). Robot sessions speak
 //! the JSON of `wasn session` lines (`robots.rs`, over
 //! [`crate::session::Session`]), people's tools the SPARQL 1.1 Protocol and
 //! the Graph Store Protocol's `GET`/`POST /store` (`sparql.rs`, over the
@@ -17,6 +18,7 @@
 //! - A refused request writes nothing and gets a JSON error.
 
 mod auth;
+mod listen;
 mod metrics;
 mod negotiate;
 mod openapi;
@@ -58,6 +60,8 @@ pub struct Options {
     pub result_limit: usize,
     /// Active sessions one client address may hold.
     pub sessions_per_client: usize,
+    /// The time a client has to send a request's headers.
+    pub header_timeout: Duration,
 }
 
 impl Options {
@@ -74,6 +78,7 @@ impl Options {
             query_timeout: Duration::from_secs(30),
             result_limit: 256 << 20,
             sessions_per_client: 32,
+            header_timeout: Duration::from_secs(10),
         }
     }
 }
@@ -227,7 +232,7 @@ fn router(store: &'static Store, options: Options) -> Result<Router, ServeError>
 
 /// Serves `store` until SIGTERM or Ctrl-C; `ready` is told the address
 /// listened on (the port of `:0` resolved) before the first request.
-/// Running requests finish before it returns; active episodes stay in the
+/// Requests under way finish before it returns; active episodes stay in the
 /// store, and the next server resumes them.
 ///
 /// The store is leaked: handlers on the blocking pool borrow it for the
@@ -247,17 +252,13 @@ pub fn run(
         .build()?;
     runtime.block_on(async move {
         let addr = options.bind;
+        let header_timeout = options.header_timeout;
         let app = router(store, options)?;
         let listener = tokio::net::TcpListener::bind(addr)
             .await
             .map_err(|source| ServeError::Bind { addr, source })?;
         ready(listener.local_addr()?);
-        axum::serve(
-            listener,
-            app.into_make_service_with_connect_info::<SocketAddr>(),
-        )
-        .with_graceful_shutdown(shutdown())
-        .await?;
+        listen::serve(listener, app, header_timeout, shutdown()).await;
         Ok(())
     })
 }
