@@ -40,6 +40,8 @@ pub(crate) async fn serve(
             },
             () = &mut stop => break,
         };
+        // Small JSON answers go out at once rather than waiting for an ACK.
+        let _ = stream.set_nodelay(true);
         // The client's address, for the per-client session limit.
         let routed = app
             .clone()
