@@ -532,8 +532,9 @@ pub struct ServeArgs {
     /// Active sessions one client address may hold.
     #[arg(long, default_value_t = 32)]
     pub sessions_per_client: usize,
-    /// Seconds a client has to send a request's headers.
-    #[arg(long, default_value_t = 10, value_parser = clap::value_parser!(u64).range(1..))]
+    /// Seconds a client has to send a request's headers (an idle
+    /// keep-alive connection is closed after as long).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..))]
     pub header_timeout: u64,
     #[command(flatten)]
     pub engine: EngineArgs,

@@ -60,7 +60,8 @@ pub struct Options {
     pub result_limit: usize,
     /// Active sessions one client address may hold.
     pub sessions_per_client: usize,
-    /// The time a client has to send a request's headers.
+    /// The time a client has to send a request's headers (hyper counts it
+    /// from the end of the previous response on a kept-alive connection).
     pub header_timeout: Duration,
 }
 
@@ -78,7 +79,7 @@ impl Options {
             query_timeout: Duration::from_secs(30),
             result_limit: 256 << 20,
             sessions_per_client: 32,
-            header_timeout: Duration::from_secs(10),
+            header_timeout: Duration::from_secs(30),
         }
     }
 }
