@@ -7,6 +7,8 @@ pub mod engine;
 pub mod explain;
 pub mod model;
 pub mod rdf_io;
+#[cfg(feature = "serve")]
+pub mod serve;
 pub mod session;
 pub mod store;
 pub mod vocab;

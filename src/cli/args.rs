@@ -59,6 +59,10 @@ pub enum Command {
         /// Cancel the query after this many seconds (exit 2).
         #[arg(long, value_name = "SECONDS", value_parser = clap::value_parser!(u64).range(1..))]
         timeout: Option<u64>,
+        /// Ask the `wasn serve` at this URL instead of opening the store
+        /// (the server's --timeout applies).
+        #[arg(long, value_name = "URL", conflicts_with = "timeout")]
+        server: Option<String>,
     },
     /// Run a SPARQL 1.2 update (text, or @FILE) atomically.
     Update {
@@ -90,6 +94,10 @@ pub enum Command {
         /// knowledge base in memory. Turtle and the rdf12 profile only.
         #[arg(long)]
         pretty: bool,
+        /// Export from the `wasn serve` at this URL instead of opening the
+        /// store (rdf12 syntaxes only).
+        #[arg(long, value_name = "URL", conflicts_with_all = ["profile", "pretty"])]
+        server: Option<String>,
     },
     /// Whether two knowledge bases hold the same weighted graph, and what
     /// differs if not; exit 0 when the same, 1 when different.
@@ -209,6 +217,9 @@ pub enum Command {
         #[command(flatten)]
         engine: EngineArgs,
     },
+    /// Serve robots (sessions) and SPARQL clients over HTTP: one process
+    /// owns the store.
+    Serve(ServeArgs),
 }
 
 /// The subcommands of `wasn episodes`.
@@ -323,6 +334,22 @@ pub enum BenchCommand {
         /// World size in rooms (7700 rooms ≈ 1e6 quads).
         #[arg(long, default_value_t = 7700)]
         rooms: usize,
+    },
+    /// Robots over loopback against `wasn serve`, and in-process on the
+    /// same store: per-cycle p50/p99, cycles/s, errors.
+    Serve {
+        /// Client counts.
+        #[arg(long, value_delimiter = ',', default_value = "1,4,16")]
+        clients: Vec<usize>,
+        /// Seconds per client count and mode.
+        #[arg(long, default_value_t = 5.0)]
+        seconds: f64,
+        /// World size in rooms.
+        #[arg(long, default_value_t = 80)]
+        rooms: usize,
+        /// Observations per episode.
+        #[arg(long, default_value_t = 8)]
+        steps: usize,
     },
 }
 
@@ -556,4 +583,37 @@ impl From<ExplainFormat> for wasn::explain::Format {
             ExplainFormat::Dot => Self::Dot,
         }
     }
+}
+
+/// The flags of `wasn serve` (issue #13).
+#[derive(Debug, Clone, clap::Args)]
+pub struct ServeArgs {
+    /// The address to listen on (loopback unless told otherwise).
+    #[arg(long, default_value = "127.0.0.1:7878")]
+    pub bind: std::net::SocketAddr,
+    /// A file holding the bearer token writes need (mode 600). Without
+    /// one, SPARQL update and POST /store are refused.
+    #[arg(long, value_name = "FILE")]
+    pub token_file: Option<PathBuf>,
+    /// Refuse every write: sessions, updates and loads.
+    #[arg(long)]
+    pub read_only: bool,
+    /// Seconds a query or update may run before it is cancelled.
+    #[arg(long, default_value_t = 30)]
+    pub timeout: u64,
+    /// The largest body POST /store takes, in MiB.
+    #[arg(long, default_value_t = 64)]
+    pub load_limit: usize,
+    /// The most results one query may return, in MiB.
+    #[arg(long, default_value_t = 256)]
+    pub result_limit: usize,
+    /// Active sessions one client address may hold.
+    #[arg(long, default_value_t = 32)]
+    pub sessions_per_client: usize,
+    /// Seconds a client has to send a request's headers (an idle
+    /// keep-alive connection is closed after as long).
+    #[arg(long, default_value_t = 30, value_parser = clap::value_parser!(u64).range(1..))]
+    pub header_timeout: u64,
+    #[command(flatten)]
+    pub engine: EngineArgs,
 }

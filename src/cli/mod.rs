@@ -4,10 +4,13 @@
 
 mod args;
 mod bench;
+mod bench_serve;
 mod episodes;
 mod explain;
 mod kb;
+mod remote;
 mod robot;
+mod serve;
 mod table;
 mod transcript;
 
@@ -62,6 +65,19 @@ fn without_store(command: &Command, out: &mut dyn Write) -> Option<Result<bool>>
         } => kb::generate(*rooms, *seed, output.as_deref(), out),
         Command::Bench { what } => bench::run(what, out),
         Command::Diff { a, b } => kb::diff(a, b, out),
+        Command::Query {
+            query,
+            format,
+            union,
+            server: Some(url),
+            ..
+        } => text_or_file(query).and_then(|q| remote::query(url, &q, *union, *format, out)),
+        Command::Export {
+            format,
+            output,
+            server: Some(url),
+            ..
+        } => remote::export(url, (*format).into(), output.as_deref(), out),
         Command::ImportMap {
             file,
             mapping,
@@ -109,6 +125,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             format,
             union,
             timeout,
+            ..
         } => kb::query(&store, &text_or_file(&query)?, union, timeout, format, out),
         Command::Update { update, timeout } => {
             kb::update(&store, &text_or_file(&update)?, timeout, out)
@@ -118,6 +135,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             output,
             profile,
             pretty,
+            ..
         } => kb::export(
             &store,
             format.into(),
@@ -186,6 +204,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             &engine,
             out,
         ),
+        Command::Serve(args) => serve::run(store, &args, out),
         Command::Generate { .. } | Command::Bench { .. } | Command::Diff { .. } => {
             unreachable!("handled before opening a store")
         }
