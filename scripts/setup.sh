@@ -38,3 +38,13 @@ if ! command -v chromium >/dev/null 2>&1 && ! command -v chromium-browser >/dev/
   $sudo_cmd apt-get update -qq
   $sudo_cmd apt-get install -y -qq chromium >/dev/null
 fi
+# --- fleet (#14): the reference SPARQL server for tests/remote.rs and
+# `wasn bench fleet`: `oxigraph serve` from the oxigraph-cli crate. Its first
+# build takes 20-30 minutes, so it is built into a target dir cached outside
+# the clone and skipped when the installed binary already has this version ---
+OXIGRAPH_CLI_VERSION=0.5.13
+if ! "$HOME/.cargo/bin/oxigraph" --version 2>/dev/null | grep -q " $OXIGRAPH_CLI_VERSION\$"; then
+  echo "setup: installing oxigraph-cli $OXIGRAPH_CLI_VERSION (first build: 20-30 min)" >&2
+  PATH="$HOME/.cargo/bin:$PATH" CARGO_TARGET_DIR="$HOME/.cache/wasn/target-oxigraph-cli" \
+    cargo install oxigraph-cli --locked --version "$OXIGRAPH_CLI_VERSION"
+fi

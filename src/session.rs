@@ -535,7 +535,8 @@ impl<'s> Session<'s> {
                 if let Some(ep) = &self.episode {
                     return Err(SessionError::EpisodeActive(ep.iri.to_string()));
                 }
-                self.start(episode_iri(time), &goal, &obs, time, log)
+                let prefix = self.engine.store().robot_episode_prefix();
+                self.start(episode_iri(time, prefix.as_deref()), &goal, &obs, time, log)
             }
             Command::Observe(obs) => {
                 let ep = self.episode.as_mut().ok_or(SessionError::NoEpisode)?;

@@ -260,5 +260,8 @@ pub mod wasn {
         POSE_QUERY = "poseQuery";
         /// Mapping: a source class left out on purpose.
         IGNORES_CLASS = "ignoresClass";
+        // A fleet sharing one wASN (#14).
+        /// The robot that inferred a relation.
+        OBSERVED_BY = "observedBy";
     }
 }

@@ -13,12 +13,34 @@ use wasn::store::{ExportFormat, Store};
 #[derive(Debug, Parser)]
 #[command(name = "wasn", version, about, propagate_version = true)]
 pub struct Cli {
-    /// The store directory (RocksDB). Defaults to $XDG_DATA_HOME/wasn/default.
-    #[arg(long, global = true, env = "WASN_STORE", value_name = "DIR")]
+    /// The store directory (RocksDB), or a SPARQL server's URL
+    /// (`http://HOST:PORT/`, its `query` and `update` endpoints). Defaults to
+    /// $XDG_DATA_HOME/wasn/default.
+    #[arg(long, global = true, env = "WASN_STORE", value_name = "DIR|URL")]
     pub store: Option<PathBuf>,
     /// Use a throw-away in-memory store instead of a directory.
     #[arg(long, global = true, conflicts_with = "store")]
     pub memory: bool,
+    // --- A fleet sharing one wASN (#14) ---
+    /// A SPARQL 1.1 query endpoint holding the knowledge base (with
+    /// --sparql-update), instead of --store.
+    #[arg(long, global = true, env = "WASN_SPARQL_QUERY", value_name = "URL", requires = "sparql_update", conflicts_with_all = ["store", "memory"])]
+    pub sparql_query: Option<String>,
+    /// The SPARQL 1.1 update endpoint that goes with --sparql-query.
+    #[arg(long, global = true, env = "WASN_SPARQL_UPDATE", value_name = "URL", requires = "sparql_query")]
+    pub sparql_update: Option<String>,
+    /// This robot's id: its episodes are named after it and the relations
+    /// it infers carry wasn:observedBy (letters, digits, '.', '_', '-').
+    #[arg(long, global = true, env = "WASN_ROBOT", value_name = "ID")]
+    pub robot: Option<String>,
+    /// Where writes a remote store could not send are kept and re-sent from
+    /// at the next start. Defaults to $XDG_DATA_HOME/wasn/spool/ROBOT.
+    #[arg(long, global = true, env = "WASN_SPOOL", value_name = "DIR")]
+    pub spool: Option<PathBuf>,
+    /// The longest one request to a remote store may take, in seconds.
+    #[arg(long, global = true, env = "WASN_REMOTE_TIMEOUT", default_value_t = 30.0, value_name = "SECONDS")]
+    pub remote_timeout: f64,
+    // --- end #14 ---
     /// What to do.
     #[command(subcommand)]
     pub command: Command,

@@ -34,12 +34,65 @@ pub fn default_store_dir() -> PathBuf {
 /// # Errors
 /// When the store cannot be opened (held by another process, say).
 pub fn open_store(cli: &Cli) -> Result<Store> {
-    if cli.memory {
-        return Ok(Store::in_memory()?);
-    }
-    let dir = cli.store.clone().unwrap_or_else(default_store_dir);
-    Ok(Store::open(&dir)?)
+    let store = if let Some(endpoint) = remote_endpoint(cli) {
+        connect(cli, endpoint)?
+    } else if cli.memory {
+        Store::in_memory()?
+    } else {
+        let dir = cli.store.clone().unwrap_or_else(default_store_dir);
+        Store::open(&dir)?
+    };
+    Ok(match &cli.robot {
+        Some(id) => store.with_robot(id)?,
+        None => store,
+    })
 }
+
+// --- A fleet sharing one wASN (#14) ---
+
+/// The SPARQL endpoint the flags name, if any: `--store http://…` or
+/// `--sparql-query` with `--sparql-update`.
+fn remote_endpoint(cli: &Cli) -> Option<wasn::store::Endpoint> {
+    if let (Some(query), Some(update)) = (&cli.sparql_query, &cli.sparql_update) {
+        return Some(wasn::store::Endpoint {
+            query: query.clone(),
+            update: update.clone(),
+        });
+    }
+    let url = cli.store.as_ref()?.to_str()?;
+    (url.starts_with("http://") || url.starts_with("https://"))
+        .then(|| wasn::store::Endpoint::server(url))
+}
+
+/// Connects to a remote store, with the spool of this robot.
+fn connect(cli: &Cli, endpoint: wasn::store::Endpoint) -> Result<Store> {
+    let spool = cli.spool.clone().unwrap_or_else(|| {
+        dirs::data_dir()
+            .unwrap_or_else(|| PathBuf::from("."))
+            .join("wasn")
+            .join("spool")
+            .join(cli.robot.as_deref().unwrap_or("default"))
+    });
+    let options = wasn::store::RemoteOptions {
+        spool: Some(spool),
+        timeout: std::time::Duration::from_secs_f64(cli.remote_timeout.max(0.1)),
+        ..wasn::store::RemoteOptions::default()
+    };
+    let url = endpoint.query.clone();
+    Store::connect(endpoint, &options).with_context(|| format!("cannot use the remote store {url}"))
+}
+
+/// Says on stderr what a remote store kept in its spool in this run.
+fn report_spooled(store: &Store) {
+    if let Some((n, dir)) = store.spooled().filter(|(n, _)| *n > 0) {
+        eprintln!(
+            "warning: the server did not answer; {n} write(s) kept in {} are re-sent at the next start",
+            dir.display()
+        );
+    }
+}
+
+// --- end #14 ---
 
 /// Reads `text`, or the file it names after `@`.
 ///
@@ -97,21 +150,28 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         return done;
     }
     let store = open_store(&cli)?;
+    let done = run_on(&store, cli, out);
+    report_spooled(&store);
+    done
+}
+
+/// Runs one command on `store`.
+fn run_on(store: &Store, cli: Cli, out: &mut dyn Write) -> Result<bool> {
     match cli.command {
         Command::Load {
             files,
             format,
             profile,
             merge,
-        } => kb::load_merging(&store, &files, format, profile.into(), merge.into(), out),
+        } => kb::load_merging(store, &files, format, profile.into(), merge.into(), out),
         Command::Query {
             query,
             format,
             union,
             timeout,
-        } => kb::query(&store, &text_or_file(&query)?, union, timeout, format, out),
+        } => kb::query(store, &text_or_file(&query)?, union, timeout, format, out),
         Command::Update { update, timeout } => {
-            kb::update(&store, &text_or_file(&update)?, timeout, out)
+            kb::update(store, &text_or_file(&update)?, timeout, out)
         }
         Command::Export {
             format,
@@ -119,30 +179,30 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             profile,
             pretty,
         } => kb::export(
-            &store,
+            store,
             format.into(),
             profile.into(),
             pretty,
             output.as_deref(),
             out,
         ),
-        Command::Stats { json } => kb::stats(&store, json, out),
-        Command::Validate => kb::validate(&store, out),
+        Command::Stats { json } => kb::stats(store, json, out),
+        Command::Validate => kb::validate(store, out),
         Command::ImportMap {
             file,
             mapping,
             allow_partial,
             ..
         } => kb::import_map(
-            Some(&store),
+            Some(store),
             &file,
             mapping.as_deref(),
             None,
             allow_partial,
             out,
         ),
-        Command::Episodes { what } => episodes::run(&store, &what, out),
-        Command::Session { engine } => robot::session(&store, &engine, out),
+        Command::Episodes { what } => episodes::run(store, &what, out),
+        Command::Session { engine } => robot::session(store, &engine, out),
         Command::Recommend {
             goal,
             action,
@@ -157,7 +217,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
                 objects: observe,
                 features: Vec::new(),
             };
-            robot::recommend(&store, &request, &engine, out)
+            robot::recommend(store, &request, &engine, out)
         }
         Command::Replay {
             file,
@@ -166,9 +226,9 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             engine,
         } => {
             if !load.is_empty() {
-                kb::load(&store, &load, None, Profile::Rdf12, out)?;
+                kb::load(store, &load, None, Profile::Rdf12, out)?;
             }
-            robot::replay(&store, &file, json, &engine, out)
+            robot::replay(store, &file, json, &engine, out)
         }
         Command::Explain {
             episode,
@@ -178,7 +238,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             engine,
             ..
         } => explain::run(
-            &store,
+            store,
             episode.as_deref(),
             replay.as_deref(),
             &dir,

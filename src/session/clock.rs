@@ -31,14 +31,17 @@ pub fn now() -> String {
 }
 
 /// A fresh episode IRI: the request time, the clock's nanoseconds and the
-/// process id, so two sessions on one store never mint the same one.
-pub(super) fn episode_iri(time: &str) -> NamedNode {
+/// process id, so two sessions on one store never mint the same one; after
+/// `prefix` (`urn:wasn:episode:ROBOT:`) when the store names its robot, so
+/// two robots of a fleet never write the same graph (#14).
+pub(super) fn episode_iri(time: &str, prefix: Option<&str>) -> NamedNode {
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)
         .map_or(0, |d| d.as_nanos());
     let stamp: String = time.chars().filter(char::is_ascii_digit).collect();
     NamedNode::new_unchecked(format!(
-        "urn:wasn:episode:{stamp}-{:x}-{}",
+        "{}{stamp}-{:x}-{}",
+        prefix.unwrap_or("urn:wasn:episode:"),
         nanos & 0xffff_ffff,
         std::process::id()
     ))

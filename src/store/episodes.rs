@@ -165,6 +165,9 @@ impl Store {
         time: &str,
     ) -> Result<(), StoreError> {
         let graph = GraphName::NamedNode(episode.clone());
+        if let Some(remote) = self.remote() {
+            return self.remote_abandon(remote, episode, reason, time);
+        }
         let mut t = self.inner.start_transaction()?;
         let header = |p| Quad::new(episode.clone(), p, Term::from(wasn::ACTIVE), graph.clone());
         if !t.contains(&header(wasn::STATUS))? {

@@ -117,6 +117,12 @@ pub enum StoreError {
     /// A query that had to be a SELECT (a mapping's pose query) and is not.
     #[error("the query is not a SELECT")]
     NotASelect,
+    /// A remote SPARQL endpoint that is down, slow or refusing (#14).
+    #[error(transparent)]
+    Remote(#[from] super::remote::RemoteError),
+    /// A robot id that cannot name episodes.
+    #[error("invalid robot id {0:?}: use letters, digits, '.', '_' and '-'")]
+    RobotId(String),
 }
 
 impl From<SparqlSyntaxError> for StoreError {

@@ -122,6 +122,9 @@ impl Store {
         let mut prepared = evaluator
             .parse_query(text)
             .map_err(|e| syntax(e, text, Expected::Query))?;
+        if let Some(remote) = self.remote() {
+            return self.remote_user_query(remote, text, union);
+        }
         let own_dataset = !prepared.dataset().is_default_dataset();
         match (own_dataset, union) {
             (true, true) => return Err(StoreError::UnionWithFrom),
@@ -168,6 +171,9 @@ impl Store {
         let update = evaluator
             .parse_update(text)
             .map_err(|e| syntax(e, text, Expected::Update))?;
+        if let Some(remote) = self.remote() {
+            return self.remote_user_update(remote, text);
+        }
         // In a transaction, so that an update leaving a weight that breaks
         // a rule (1.7, "abc", a second weight on a reifier) is undone.
         let mut transaction = self.inner.start_transaction()?;
@@ -204,6 +210,9 @@ impl Store {
                 .with_prefix(*prefix, *iri)
                 .expect("static prefixes are valid");
         }
+        if let Some(remote) = self.remote() {
+            return self.remote_export(remote, format, serializer, writer);
+        }
         if !format.has_graphs() {
             self.inner
                 .dump_graph_to_writer(GraphNameRef::DefaultGraph, serializer, writer)
@@ -227,6 +236,9 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn canonical_dump(&self) -> Result<String, StoreError> {
+        if let Some(remote) = self.remote() {
+            return self.remote_dump(remote);
+        }
         let mut lines = self
             .inner
             .iter()

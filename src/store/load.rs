@@ -90,7 +90,7 @@ impl Store {
         merge: super::Merge,
     ) -> Result<LoadReport, StoreError> {
         let mut report = LoadReport {
-            before: self.inner.len()?,
+            before: self.len()?,
             ..LoadReport::default()
         };
         let mut files = Vec::new();
@@ -103,7 +103,10 @@ impl Store {
         self.check_weights(&files, merge == super::Merge::Add)?;
         let quads: Vec<Quad> = files.into_iter().flat_map(|(_, q)| q).collect();
         report.quads = quads.len();
-        if merge == super::Merge::Add {
+        if let (Some(remote), super::Merge::Add) = (self.remote(), merge) {
+            // One INSERT DATA: the server applies all of it or none.
+            self.remote_load(remote, &quads)?;
+        } else if merge == super::Merge::Add {
             // The bulk loader is atomic: its files are ingested at commit only.
             let mut loader = self.inner.bulk_loader();
             loader.load_quads(quads)?;
@@ -112,7 +115,7 @@ impl Store {
             let (insert, remove) = self.merged(quads, merge)?;
             self.apply(&insert, &remove)?;
         }
-        report.after = self.inner.len()?;
+        report.after = self.len()?;
         Ok(report)
     }
 

@@ -27,11 +27,13 @@ mod error;
 mod export;
 mod hint;
 mod inspect;
+mod learn;
 mod limit;
 mod load;
 mod merge;
 mod queries;
 mod read;
+pub mod remote;
 mod rules;
 mod select;
 
@@ -39,11 +41,13 @@ pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary};
 pub use error::{LoadError, StoreError};
 pub use export::{ExportFormat, UnknownExportFormat};
 pub use inspect::{Problem, Severity, Stats};
+pub use learn::Learning;
 pub use limit::Deadline;
 pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, parse_slice};
 pub use merge::Merge;
 pub use queries::Query;
 pub use read::NodeFacts;
+pub use remote::{Endpoint, RemoteError, RemoteOptions};
 pub use select::{Selection, parse_select, select_over};
 
 use crate::vocab;
@@ -65,6 +69,11 @@ pub const ONTOLOGY_GRAPH: NamedNodeRef<'static> =
 pub struct Store {
     inner: OxStore,
     queries: queries::Parsed,
+    /// A SPARQL endpoint that holds the knowledge base instead of `inner`
+    /// (which then stays empty): see [`Store::connect`].
+    remote: Option<Box<remote::Remote>>,
+    /// The robot that writes through this store (`wasn:observedBy`).
+    robot: Option<NamedNode>,
 }
 
 fn is_lock_error(e: &StorageError) -> bool {
@@ -111,9 +120,84 @@ impl Store {
         let store = Self {
             inner,
             queries: queries::Parsed::new()?,
+            remote: None,
+            robot: None,
         };
         store.ensure_ontology()?;
         Ok(store)
+    }
+
+    /// A store backed by a SPARQL 1.1 Protocol endpoint that speaks RDF
+    /// 1.2 (#14): the knowledge base is the graph [`remote::KB_GRAPH`]
+    /// there, shared by every robot that connects. Writes kept in the
+    /// spool by an earlier run are re-sent first.
+    ///
+    /// # Errors
+    /// When the server does not answer (after the read retries) or
+    /// refuses the ontology graph.
+    pub fn connect(endpoint: Endpoint, options: &RemoteOptions) -> Result<Self, StoreError> {
+        let store = Self {
+            inner: OxStore::new()?,
+            queries: queries::Parsed::new()?,
+            remote: Some(Box::new(remote::Remote::new(endpoint, options))),
+            robot: None,
+        };
+        if let Some(remote) = store.remote() {
+            remote.flush()?;
+        }
+        store.ensure_ontology()?;
+        Ok(store)
+    }
+
+    /// The remote backend, if this store has one.
+    fn remote(&self) -> Option<&remote::Remote> {
+        self.remote.as_deref()
+    }
+
+    /// Whether the knowledge base is on a SPARQL server.
+    #[must_use]
+    pub fn is_remote(&self) -> bool {
+        self.remote.is_some()
+    }
+
+    /// Requests sent to the server so far (0 for an embedded store): the
+    /// round trips a caller measures per cycle.
+    #[must_use]
+    pub fn round_trips(&self) -> u64 {
+        self.remote().map_or(0, remote::Remote::round_trips)
+    }
+
+    /// Writes kept in the spool because the server did not answer, in
+    /// this run, and where.
+    #[must_use]
+    pub fn spooled(&self) -> Option<(u64, std::path::PathBuf)> {
+        let remote = self.remote()?;
+        let dir = remote.spool_dir()?.to_path_buf();
+        Some((remote.spooled(), dir))
+    }
+
+    /// Names the robot writing through this store: its episodes are named
+    /// after it and the relations it infers carry `wasn:observedBy` (#14).
+    ///
+    /// # Errors
+    /// [`StoreError::RobotId`] unless `id` is letters, digits, `.`, `_`
+    /// and `-` (it goes into IRIs).
+    pub fn with_robot(mut self, id: &str) -> Result<Self, StoreError> {
+        let ok = !id.is_empty()
+            && id
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
+        if !ok {
+            return Err(StoreError::RobotId(id.to_owned()));
+        }
+        self.robot = Some(NamedNode::new_unchecked(["urn:wasn:robot:", id].concat()));
+        Ok(self)
+    }
+
+    /// The robot writing through this store, as `urn:wasn:robot:ID`.
+    #[must_use]
+    pub fn robot(&self) -> Option<&NamedNode> {
+        self.robot.as_ref()
     }
 
     /// Loads the embedded ontology into [`ONTOLOGY_GRAPH`] when it is missing
@@ -126,7 +210,7 @@ impl Store {
             version,
             ONTOLOGY_GRAPH,
         );
-        if self.inner.contains(&marker)? {
+        if self.remote.is_none() && self.inner.contains(&marker)? {
             return Ok(());
         }
         let mut quads = Vec::new();
@@ -142,6 +226,9 @@ impl Store {
                     .push(quad.map_err(|e| LoadError::from_parse(name, RdfParseError::Syntax(e)))?);
             }
         }
+        if let Some(remote) = self.remote() {
+            return self.remote_ensure_ontology(remote, &marker, &quads);
+        }
         let mut transaction = self.inner.start_transaction()?;
         transaction.clear_graph(ONTOLOGY_GRAPH)?;
         transaction.extend(quads.iter());
@@ -154,6 +241,9 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn len(&self) -> Result<usize, StoreError> {
+        if let Some(remote) = self.remote() {
+            return self.remote_len(remote);
+        }
         Ok(self.inner.len()?)
     }
 
@@ -162,6 +252,15 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn is_empty(&self) -> Result<bool, StoreError> {
+        if let Some(remote) = self.remote() {
+            let kb = GraphName::DefaultGraph;
+            let pattern = remote::Pattern {
+                graph: Some(&kb),
+                limit: Some(1),
+                ..remote::Pattern::default()
+            };
+            return Ok(self.remote_quads(remote, &pattern)?.is_empty());
+        }
         Ok(self
             .inner
             .quads_for_pattern(None, None, None, Some(GraphNameRef::DefaultGraph))
@@ -174,6 +273,15 @@ impl Store {
     /// # Errors
     /// On storage failures; nothing is written then.
     pub fn apply(&self, insert: &[Quad], remove: &[Quad]) -> Result<(), StoreError> {
+        let observed = self.observed_by(insert);
+        let insert: &[Quad] = if observed.is_empty() {
+            insert
+        } else {
+            &[insert, &observed].concat()
+        };
+        if let Some(remote) = self.remote() {
+            return self.remote_apply(remote, insert, remove);
+        }
         let mut transaction = self.inner.start_transaction()?;
         for q in remove {
             transaction.remove(q);
@@ -193,12 +301,42 @@ impl Store {
         Ok(())
     }
 
+    /// `r wasn:observedBy robot` for each inferred relation's reifier
+    /// `r` among `insert`, when the store names its robot (#14).
+    fn observed_by(&self, insert: &[Quad]) -> Vec<Quad> {
+        let Some(robot) = &self.robot else {
+            return Vec::new();
+        };
+        insert
+            .iter()
+            .filter(|q| q.predicate == wasn::INFERRED)
+            .map(|q| {
+                Quad::new(
+                    q.subject.clone(),
+                    wasn::OBSERVED_BY,
+                    robot.clone(),
+                    q.graph_name.clone(),
+                )
+            })
+            .collect()
+    }
+
     /// What `reifier` reifies in `graph`, as stored.
     pub(crate) fn stored_reified(
         &self,
         reifier: &NamedOrBlankNode,
         graph: &GraphName,
     ) -> Option<Triple> {
+        if let Some(remote) = self.remote() {
+            let pattern = remote::Pattern {
+                subject: Some(reifier),
+                predicate: Some(&rdf::REIFIES.into_owned()),
+                graph: Some(graph),
+                ..remote::Pattern::default()
+            };
+            let quads = self.remote_quads(remote, &pattern).ok()?;
+            return reified_in(quads.into_iter().map(Ok));
+        }
         reified_in(self.inner.quads_for_pattern(
             Some(reifier.as_ref()),
             Some(rdf::REIFIES),
@@ -213,6 +351,15 @@ impl Store {
         reifier: &NamedOrBlankNode,
         graph: &GraphName,
     ) -> Vec<Quad> {
+        if let Some(remote) = self.remote() {
+            let pattern = remote::Pattern {
+                subject: Some(reifier),
+                predicate: Some(&wasn::WEIGHT.into_owned()),
+                graph: Some(graph),
+                ..remote::Pattern::default()
+            };
+            return self.remote_quads(remote, &pattern).unwrap_or_default();
+        }
         self.inner
             .quads_for_pattern(
                 Some(reifier.as_ref()),
@@ -229,6 +376,14 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn graph_quads(&self, graph: &NamedNode) -> Result<Vec<Quad>, StoreError> {
+        if let Some(remote) = self.remote() {
+            let g = GraphName::NamedNode(graph.clone());
+            let pattern = remote::Pattern {
+                graph: Some(&g),
+                ..remote::Pattern::default()
+            };
+            return self.remote_quads(remote, &pattern);
+        }
         Ok(self
             .inner
             .quads_for_pattern(None, None, None, Some(graph.as_ref().into()))
@@ -245,6 +400,22 @@ impl Store {
         predicate: Option<&NamedNode>,
         object: Option<&Term>,
     ) -> Result<Vec<Quad>, StoreError> {
+        if let Some(remote) = self.remote() {
+            if subject.is_some_and(|s| remote.stood_in(s).is_some()) {
+                // A stand-in reifier's old values are the server's to
+                // replace (`queries/learn.ru`).
+                return Ok(Vec::new());
+            }
+            let kb = GraphName::DefaultGraph;
+            let pattern = remote::Pattern {
+                subject,
+                predicate,
+                object,
+                graph: Some(&kb),
+                limit: None,
+            };
+            return self.remote_quads(remote, &pattern);
+        }
         Ok(self
             .inner
             .quads_for_pattern(

@@ -90,6 +90,10 @@ named_queries! {
     Episodes => "episodes.rq",
     /// The recommendations of `?episode`, in order.
     EpisodeRecommendations => "episode_recommendations.rq",
+    /// Every quad of the named graphs (a remote store's pattern reads).
+    Quads => "quads.rq",
+    /// How many quads the named graphs hold (a remote store's length).
+    CountQuads => "count_quads.rq",
 }
 
 impl fmt::Display for Query {
@@ -135,7 +139,7 @@ impl Parsed {
         self.prepared[q as usize].clone()
     }
 
-    fn algebra(&self, q: Query) -> spargebra::Query {
+    pub(in crate::store) fn algebra(&self, q: Query) -> spargebra::Query {
         self.algebra[q as usize].clone()
     }
 }
@@ -167,6 +171,9 @@ impl Store {
         graphs: Graphs,
         bindings: &[(&str, Term)],
     ) -> Result<QueryResults<'static>, StoreError> {
+        if let Some(remote) = self.remote() {
+            return remote.query(&self.remote_named(q, graphs, bindings)?);
+        }
         let mut prepared = self.queries.prepared(q);
         set_graphs(&mut prepared, graphs);
         let mut bound = prepared.on_store(&self.inner);
@@ -220,6 +227,9 @@ impl Store {
         values: &[NamedNode],
     ) -> Result<Vec<QuerySolution>, StoreError> {
         use spargebra::algebra::GraphPattern;
+        if let Some(remote) = self.remote() {
+            return self.remote_batch(remote, q, variable, values);
+        }
         let spargebra::Query::Select {
             dataset,
             pattern,

@@ -102,6 +102,7 @@ impl Store {
             Graphs::WithOntology,
             &[("node", node.clone().into())],
         )?;
+        self.remember_weights(&rows, schema);
         Ok(neighbour_rows(rows, schema)?
             .remove(node)
             .unwrap_or_default())
@@ -123,17 +124,21 @@ impl Store {
             return Ok(HashMap::new());
         }
         let rows = self.select_batch(Query::Neighbours, "node", nodes)?;
+        self.remember_weights(&rows, schema);
         let mut out: HashMap<NamedNode, Vec<Neighbour>> =
             nodes.iter().map(|n| (n.clone(), Vec::new())).collect();
         out.extend(neighbour_rows(rows, schema)?);
         Ok(out)
     }
 
-    /// Episodes still searching, newest first.
+    /// Episodes still searching, newest first; with a robot named
+    /// ([`Store::with_robot`]), that robot's only: a robot resumes its own
+    /// episode, never another's on a shared store.
     ///
     /// # Errors
     /// On storage failures.
     pub fn active_episodes(&self) -> Result<Vec<NamedNode>, StoreError> {
+        let own = self.robot_episode_prefix();
         Ok(self
             .select(Query::ActiveEpisode, Graphs::KnowledgeBase, &[])?
             .into_iter()
@@ -141,7 +146,49 @@ impl Store {
                 Some(Term::NamedNode(n)) => Some(n.clone()),
                 _ => None,
             })
+            .filter(|n| own.as_ref().is_none_or(|p| n.as_str().starts_with(p.as_str())))
             .collect())
+    }
+
+    /// What the IRIs of this robot's episodes start with, when the store
+    /// names its robot: `urn:wasn:episode:ID:` (see
+    /// `session::clock::episode_iri`).
+    #[must_use]
+    pub fn robot_episode_prefix(&self) -> Option<String> {
+        let id = self.robot()?.as_str().strip_prefix("urn:wasn:robot:")?;
+        Some(["urn:wasn:episode:", id, ":"].concat())
+    }
+
+    /// On a remote store, remembers the strongest weight each row of
+    /// `neighbours.rq` served, so the engine's learning can be sent as an
+    /// increment over it (see `remote::write`).
+    fn remember_weights(&self, rows: &[QuerySolution], schema: &RelationSchema) {
+        let Some(remote) = self.remote() else {
+            return;
+        };
+        let mut by_edge: HashMap<Triple, Option<Weight>> = HashMap::new();
+        for row in rows {
+            let (Some(Term::NamedNode(n)), Some(Term::NamedNode(p)), Some(Term::NamedNode(o))) =
+                (row.get("node"), row.get("p"), row.get("other"))
+            else {
+                continue;
+            };
+            if !schema.is_edge(p) {
+                continue;
+            }
+            let outgoing = matches!(row.get("out"), Some(Term::Literal(l)) if l.value() == "true");
+            let triple = if outgoing {
+                Triple::new(n.clone(), p.clone(), o.clone())
+            } else {
+                Triple::new(o.clone(), p.clone(), n.clone())
+            };
+            let w = row.get("w").and_then(|w| Weight::from_term(w).ok());
+            let slot = by_edge.entry(triple).or_insert(None);
+            *slot = model::strongest(*slot, w);
+        }
+        for (triple, w) in by_edge {
+            remote.saw(triple, w.map(Weight::get));
+        }
     }
 
     /// The recorded requests of an episode: (JSON, time) in order.
@@ -280,6 +327,12 @@ impl Store {
                 explicit: w.is_some(),
             })
             .collect();
+        if let Some(remote) = self.remote() {
+            for e in &edges {
+                let triple = Triple::new(e.subject.clone(), e.predicate.clone(), e.object.clone());
+                remote.saw(triple, e.explicit.then(|| e.weight.get()));
+            }
+        }
         edges.sort_by(|a, b| {
             (a.subject.as_str(), a.predicate.as_str(), a.object.as_str()).cmp(&(
                 b.subject.as_str(),
@@ -298,6 +351,11 @@ impl Store {
         &self,
         triple: &Triple,
     ) -> Result<Vec<(NamedOrBlankNode, Option<Term>)>, StoreError> {
+        if let Some(remote) = self.remote() {
+            // A server's blank reifiers cannot be addressed: the engine
+            // gets a stand-in that its write names by the triple.
+            return self.remote_stand_ins(remote, triple);
+        }
         let rows = self.select(
             Query::EdgeReifiers,
             Graphs::WithOntology,

@@ -1,0 +1,123 @@
+//! eq. (12) computed by the store from the weight it holds at that moment:
+//! `queries/learn.ru` with the changes of one outcome as a `VALUES` block
+//! built in the algebra from terms, one update for all of them. On a
+//! remote store this is what makes learning lost-update free: the server
+//! reads and writes each weight inside one write transaction, so two
+//! robots that learn at once both count. The embedded store runs the same
+//! update (the serial replay the fleet tests compare with).
+//!
+//! Architecture invariant: the update rule's arithmetic is the template's;
+//! no weight is computed here.
+
+use super::{Store, StoreError};
+use oxigraph::model::{Literal, NamedNode, Triple, Variable};
+use oxigraph::model::vocab::xsd;
+use spargebra::term::GroundTerm;
+use spargebra::{GraphUpdateOperation, Update};
+
+/// The update template (eq. 12 on the stored weight).
+pub(super) const TEMPLATE: &str = include_str!("../../queries/learn.ru");
+
+/// One edge's change under eq. (12): `w ← clamp(w + η (t − w·A))`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Learning {
+    /// The weighted triple (every reifier of it learns).
+    pub triple: Triple,
+    /// t: 1 on success, 0 on failure.
+    pub target: f64,
+    /// A_j, the activation the edge is credited with.
+    pub activation: f64,
+    /// η, the learning rate.
+    pub eta: f64,
+}
+
+impl Learning {
+    /// An absolute change `before → after` sent as the increment it is
+    /// (eq. 12 with A = 0, η = 1, t = after − before), so the stored
+    /// weight moves by what the learner computed, whatever another robot
+    /// wrote meanwhile.
+    #[must_use]
+    pub fn increment(triple: Triple, before: f64, after: f64) -> Self {
+        Self {
+            triple,
+            target: after - before,
+            activation: 0.0,
+            eta: 1.0,
+        }
+    }
+}
+
+/// The update of `changes`, stamped with `time` and `episode`.
+///
+/// # Errors
+/// A blank node in a triple (a server cannot be told which one).
+pub(super) fn update(
+    changes: &[Learning],
+    time: &str,
+    episode: &NamedNode,
+) -> Result<Update, StoreError> {
+    let mut parsed = spargebra::SparqlParser::new()
+        .parse_update(TEMPLATE)
+        .map_err(|syntax| StoreError::Syntax { syntax, hint: None })?;
+    let variables = ["s", "p", "o", "t", "a", "eta", "time", "episode"]
+        .map(Variable::new_unchecked)
+        .to_vec();
+    let time = GroundTerm::Literal(Literal::new_typed_literal(time, xsd::DATE_TIME));
+    let mut rows = Vec::with_capacity(changes.len());
+    for c in changes {
+        let term = |t: &oxigraph::model::Term| super::remote::ground(t).map(Some);
+        rows.push(vec![
+            term(&c.triple.subject.clone().into())?,
+            Some(GroundTerm::NamedNode(c.triple.predicate.clone())),
+            term(&c.triple.object)?,
+            Some(GroundTerm::Literal(Literal::from(c.target))),
+            Some(GroundTerm::Literal(Literal::from(c.activation))),
+            Some(GroundTerm::Literal(Literal::from(c.eta))),
+            Some(time.clone()),
+            Some(GroundTerm::NamedNode(episode.clone())),
+        ]);
+    }
+    for op in &mut parsed.operations {
+        if let GraphUpdateOperation::DeleteInsert { pattern, .. } = op {
+            let inner = std::mem::replace(pattern.as_mut(), spargebra::algebra::GraphPattern::Bgp {
+                patterns: Vec::new(),
+            });
+            **pattern = super::remote::with_values(inner, variables.clone(), rows.clone());
+        }
+    }
+    Ok(parsed)
+}
+
+impl Store {
+    /// Applies eq. (12) to every reifier of each triple of `changes`, from
+    /// the weight stored when the update runs, in one update (one
+    /// transaction, one round trip on a remote store). A triple without a
+    /// weighted reifier is left alone.
+    ///
+    /// # Errors
+    /// A blank node in a triple; storage or endpoint failures (nothing is
+    /// written then; a remote write that got no answer is spooled, see
+    /// [`Store::connect`]).
+    pub fn learn(
+        &self,
+        changes: &[Learning],
+        time: &str,
+        episode: &NamedNode,
+    ) -> Result<(), StoreError> {
+        if changes.is_empty() {
+            return Ok(());
+        }
+        let update = update(changes, time, episode)?;
+        if let Some(remote) = self.remote() {
+            return remote.write(update);
+        }
+        let mut transaction = self.inner.start_transaction()?;
+        oxigraph::sparql::SparqlEvaluator::new()
+            .for_update(update)
+            .on_transaction(&mut transaction)
+            .execute()?;
+        super::check_all_in(&transaction)?;
+        transaction.commit()?;
+        Ok(())
+    }
+}

@@ -1,0 +1,301 @@
+//! A SPARQL 1.1 Protocol endpoint as the store's backend (#14): the same
+//! named queries as the embedded store, sent as serialized algebra, their
+//! answers read by oxigraph's own parsers (sparesults for results, oxrdfio
+//! for RDF). A fleet of robots shares one knowledge base this way on a
+//! server people already run (Oxigraph server is the reference).
+//!
+//! Layout on the server: the knowledge base is the named graph
+//! [`KB_GRAPH`] (a server's default graph cannot be named beside the
+//! ontology graph in a query's dataset), the ontology is
+//! [`ONTOLOGY_GRAPH`](super::ONTOLOGY_GRAPH), each episode its own graph.
+//!
+//! Architecture invariants:
+//! - A read is retried with backoff; a write is sent once, and one that
+//!   got no answer is kept in the spool and re-sent, in order, before any
+//!   later write and at the next connect.
+//! - A weight change is sent as an increment the server applies to the
+//!   weight it holds (`queries/learn.ru`), never as an absolute value, so
+//!   concurrent learners do not overwrite each other.
+//! - Every request is counted ([`Store::round_trips`](super::Store::round_trips)).
+
+mod algebra;
+mod error;
+mod spool;
+mod transport;
+mod user;
+mod write;
+
+pub use error::RemoteError;
+pub use transport::Http;
+
+pub(in crate::store) use algebra::{ground, with_values};
+pub(in crate::store) use write::Pattern;
+
+use super::StoreError;
+use oxigraph::io::{RdfFormat, RdfParser};
+use oxigraph::model::{NamedNodeRef, NamedOrBlankNode, Triple};
+use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsParser};
+use oxigraph::sparql::{QueryResults, QuerySolution, QueryTripleIter};
+use std::collections::HashMap;
+use std::path::PathBuf;
+use std::sync::Mutex;
+use std::sync::atomic::{AtomicU64, Ordering};
+use std::time::Duration;
+use transport::Kind;
+
+/// The named graph that holds the knowledge base on a remote store.
+pub const KB_GRAPH: NamedNodeRef<'static> = NamedNodeRef::new_unchecked("https://w3id.org/wasn/kb");
+
+/// A SPARQL 1.1 Protocol endpoint: where queries and updates go.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct Endpoint {
+    /// The query operation's URL.
+    pub query: String,
+    /// The update operation's URL.
+    pub update: String,
+}
+
+impl Endpoint {
+    /// A server's endpoints under `base` (`http://host:port/`): `base/query`
+    /// and `base/update`, as Oxigraph server has them.
+    #[must_use]
+    pub fn server(base: &str) -> Self {
+        let base = base.trim_end_matches('/');
+        Self {
+            query: [base, "/query"].concat(),
+            update: [base, "/update"].concat(),
+        }
+    }
+}
+
+/// How a remote store behaves when the server is slow or down.
+#[derive(Debug, Clone)]
+pub struct RemoteOptions {
+    /// Where writes that got no answer are kept (none: such a write fails).
+    pub spool: Option<PathBuf>,
+    /// The longest one request may take.
+    pub timeout: Duration,
+    /// Attempts for a read.
+    pub read_attempts: u32,
+    /// The wait before the first retry of a read; doubled after each.
+    pub backoff: Duration,
+}
+
+impl Default for RemoteOptions {
+    fn default() -> Self {
+        Self {
+            spool: None,
+            timeout: Duration::from_secs(30),
+            read_attempts: 4,
+            backoff: Duration::from_millis(200),
+        }
+    }
+}
+
+/// What the engine was told, remembered so that its writes can be sent as
+/// increments and its reifier lookups need no request.
+#[derive(Debug, Default)]
+struct Seen {
+    /// The weight served for each triple (none: stated without one).
+    weights: HashMap<Triple, Option<f64>>,
+    /// The stand-in reifier handed out for a triple: a server's blank
+    /// reifiers cannot be addressed, so the write names the triple instead.
+    stand_ins: HashMap<NamedOrBlankNode, Triple>,
+}
+
+/// The remote backend.
+pub(super) struct Remote {
+    endpoint: Endpoint,
+    http: Http,
+    spool: Option<spool::Spool>,
+    round_trips: AtomicU64,
+    spooled: AtomicU64,
+    seen: Mutex<Seen>,
+}
+
+impl Remote {
+    pub(super) fn new(endpoint: Endpoint, options: &RemoteOptions) -> Self {
+        Self {
+            endpoint,
+            http: Http::new(options.timeout, options.read_attempts, options.backoff),
+            spool: options.spool.clone().map(spool::Spool::new),
+            round_trips: AtomicU64::new(0),
+            spooled: AtomicU64::new(0),
+            seen: Mutex::new(Seen::default()),
+        }
+    }
+
+    pub(super) fn round_trips(&self) -> u64 {
+        self.round_trips.load(Ordering::Relaxed)
+    }
+
+    pub(super) fn spooled(&self) -> u64 {
+        self.spooled.load(Ordering::Relaxed)
+    }
+
+    fn seen(&self) -> std::sync::MutexGuard<'_, Seen> {
+        self.seen
+            .lock()
+            .unwrap_or_else(std::sync::PoisonError::into_inner)
+    }
+
+    /// Remembers the weight served for `triple`.
+    pub(super) fn saw(&self, triple: Triple, weight: Option<f64>) {
+        self.seen().weights.insert(triple, weight);
+    }
+
+    /// The weight served for `triple`, if it was.
+    pub(super) fn served(&self, triple: &Triple) -> Option<Option<f64>> {
+        self.seen().weights.get(triple).copied()
+    }
+
+    /// A stand-in reifier for `triple`, remembered.
+    pub(super) fn stand_in(&self, triple: &Triple) -> NamedOrBlankNode {
+        let r: NamedOrBlankNode = oxigraph::model::BlankNode::default().into();
+        self.seen().stand_ins.insert(r.clone(), triple.clone());
+        r
+    }
+
+    /// The triple a stand-in reifier was handed out for.
+    pub(super) fn stood_in(&self, reifier: &NamedOrBlankNode) -> Option<Triple> {
+        self.seen().stand_ins.get(reifier).cloned()
+    }
+
+    /// Sends a query and reads its answer.
+    ///
+    /// # Errors
+    /// The endpoint's failures, after the read's retries.
+    pub(super) fn query(&self, query: &spargebra::Query) -> Result<QueryResults<'static>, StoreError> {
+        let graph = matches!(
+            query,
+            spargebra::Query::Construct { .. } | spargebra::Query::Describe { .. }
+        );
+        let accept = if graph {
+            "application/n-triples"
+        } else {
+            "application/sparql-results+json"
+        };
+        let text = query.to_string();
+        self.round_trips.fetch_add(1, Ordering::Relaxed);
+        let body = self.http.post(
+            Kind::Read,
+            &self.endpoint.query,
+            "application/sparql-query",
+            accept,
+            text.as_bytes(),
+        )?;
+        let bad = |source: Box<dyn std::error::Error + Send + Sync>| RemoteError::Results {
+            url: self.endpoint.query.clone(),
+            source,
+        };
+        if graph {
+            let triples = RdfParser::from_format(RdfFormat::NTriples)
+                .for_slice(&body)
+                .map(|q| q.map(Triple::from))
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| bad(Box::new(e)))?;
+            return Ok(QueryResults::Graph(QueryTripleIter::new(
+                triples.into_iter().map(Ok),
+            )));
+        }
+        let parsed = QueryResultsParser::from_format(QueryResultsFormat::Json)
+            .for_reader(std::io::Cursor::new(body))
+            .map_err(|e| bad(Box::new(e)))?;
+        Ok(parsed.into())
+    }
+
+    /// The rows of a SELECT, all read (a parse error is the endpoint's).
+    ///
+    /// # Errors
+    /// As [`Remote::query`]; a non-SELECT answer.
+    pub(super) fn rows(&self, query: &spargebra::Query) -> Result<Vec<QuerySolution>, StoreError> {
+        match self.query(query)? {
+            QueryResults::Solutions(s) => s.collect::<Result<Vec<_>, _>>().map_err(|e| {
+                RemoteError::Results {
+                    url: self.endpoint.query.clone(),
+                    source: Box::new(e),
+                }
+                .into()
+            }),
+            _ => Err(RemoteError::Unsupported("an answer that is no table").into()),
+        }
+    }
+
+    /// Sends one update once.
+    fn send(&self, text: &str) -> Result<(), RemoteError> {
+        self.round_trips.fetch_add(1, Ordering::Relaxed);
+        self.http
+            .post(
+                Kind::Write,
+                &self.endpoint.update,
+                "application/sparql-update",
+                "*/*",
+                text.as_bytes(),
+            )
+            .map(drop)
+    }
+
+    /// Whether a failed write may have failed for want of a server (and so
+    /// is spooled) rather than because the server refused it.
+    fn retriable(e: &RemoteError) -> bool {
+        match e {
+            RemoteError::Unreachable { .. } => true,
+            RemoteError::Status { status, .. } => *status >= 500,
+            _ => false,
+        }
+    }
+
+    /// Re-sends the spooled writes, oldest first; stops at the first one
+    /// that fails (it stays, with every later one).
+    ///
+    /// # Errors
+    /// The first failure.
+    pub(super) fn flush(&self) -> Result<usize, RemoteError> {
+        let Some(spool) = &self.spool else {
+            return Ok(0);
+        };
+        let mut sent = 0;
+        for path in spool.pending()? {
+            let text = std::fs::read_to_string(&path).map_err(|e| RemoteError::Results {
+                url: path.display().to_string(),
+                source: Box::new(e),
+            })?;
+            self.send(&text)?;
+            // Sent: removing it cannot lose anything, failing to would resend.
+            std::fs::remove_file(&path).map_err(|e| RemoteError::Results {
+                url: path.display().to_string(),
+                source: Box::new(e),
+            })?;
+            sent += 1;
+        }
+        Ok(sent)
+    }
+
+    /// Writes `update`: after the spooled writes, and spooled itself when
+    /// the server does not answer (then this returns `Ok`: the write is
+    /// durable on local disk and goes out at the next chance).
+    ///
+    /// # Errors
+    /// A write the server refused; without a spool, any failure.
+    pub(super) fn write(&self, update: spargebra::Update) -> Result<(), StoreError> {
+        let text = update.to_string();
+        let result = match self.flush() {
+            Ok(_) => self.send(&text),
+            Err(e) => Err(e),
+        };
+        match (result, &self.spool) {
+            (Ok(()), _) => Ok(()),
+            (Err(e), Some(spool)) if Self::retriable(&e) => {
+                spool.push(&text)?;
+                self.spooled.fetch_add(1, Ordering::Relaxed);
+                Ok(())
+            }
+            (Err(e), _) => Err(e.into()),
+        }
+    }
+
+    /// The spool directory, if any.
+    pub(super) fn spool_dir(&self) -> Option<&std::path::Path> {
+        self.spool.as_ref().map(spool::Spool::dir)
+    }
+}
