@@ -263,5 +263,9 @@ pub mod wasn {
         // A fleet sharing one wASN (#14).
         /// The robot that inferred a relation.
         OBSERVED_BY = "observedBy";
+        /// A lock of a remote store → who holds it.
+        HELD_BY = "heldBy";
+        /// When a lock holder's lease ends (ms since the epoch).
+        EXPIRES = "expires";
     }
 }

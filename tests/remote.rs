@@ -1,1 +1,394 @@
-//! placeholder
+//! A fleet sharing one wASN (#14): the remote store against the reference
+//! server, Oxigraph server (`oxigraph serve`, installed by
+//! `scripts/setup.sh`), started on an ephemeral 127.0.0.1 port with a
+//! temporary directory and stopped by a guard. Without the binary these
+//! tests fail: the set-up installs it.
+
+use assert_cmd::Command;
+use oxigraph::model::{NamedNode, Term, Triple};
+use std::io::{BufRead, BufReader, Write};
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+use wasn::store::{Endpoint, Learning, RemoteOptions, Store};
+
+type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
+
+/// The `oxigraph` binary: `$OXIGRAPH_BIN`, else the one `cargo install`
+/// put in ~/.cargo/bin, else the PATH's.
+fn oxigraph_bin() -> PathBuf {
+    if let Some(bin) = std::env::var_os("OXIGRAPH_BIN") {
+        return bin.into();
+    }
+    let installed = std::env::var_os("HOME")
+        .map(|h| Path::new(&h).join(".cargo/bin/oxigraph"))
+        .filter(|p| p.exists());
+    installed.unwrap_or_else(|| "oxigraph".into())
+}
+
+/// A running `oxigraph serve`, killed on drop.
+struct Server {
+    child: Option<Child>,
+    location: PathBuf,
+    port: u16,
+    _dir: tempfile::TempDir,
+}
+
+impl Server {
+    fn start() -> Result<Self> {
+        let dir = tempfile::tempdir()?;
+        let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+        let mut server = Self {
+            child: None,
+            location: dir.path().join("db"),
+            port,
+            _dir: dir,
+        };
+        server.spawn()?;
+        Ok(server)
+    }
+
+    fn spawn(&mut self) -> Result {
+        let child = std::process::Command::new(oxigraph_bin())
+            .arg("serve")
+            .arg("--location")
+            .arg(&self.location)
+            .arg("--bind")
+            .arg(format!("127.0.0.1:{}", self.port))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .map_err(|e| {
+                format!(
+                    "cannot start `oxigraph serve` ({e}): run scripts/setup.sh, which installs oxigraph-cli"
+                )
+            })?;
+        self.child = Some(child);
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while TcpStream::connect(("127.0.0.1", self.port)).is_err() {
+            if Instant::now() > deadline {
+                return Err("oxigraph serve did not listen within 30 s".into());
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Ok(())
+    }
+
+    /// SIGKILL, as a crashed or unplugged server.
+    fn kill(&mut self) {
+        if let Some(mut child) = self.child.take() {
+            let _ = child.kill();
+            let _ = child.wait();
+        }
+    }
+
+    fn url(&self) -> String {
+        format!("http://127.0.0.1:{}/", self.port)
+    }
+
+    fn connect(&self) -> Result<Store> {
+        Ok(Store::connect(Endpoint::server(&self.url()), &fast())?)
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        self.kill();
+    }
+}
+
+/// Retries short enough for a test of a dead server.
+fn fast() -> RemoteOptions {
+    RemoteOptions {
+        read_attempts: 2,
+        backoff: Duration::from_millis(50),
+        timeout: Duration::from_secs(10),
+        ..RemoteOptions::default()
+    }
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn milk() -> PathBuf {
+    root().join("examples/milk/kb.ttl")
+}
+
+/// `wasn` on the remote store of `server`, with its own spool.
+fn wasn(server: &Server, spool: &Path) -> Command {
+    let mut c = Command::cargo_bin("wasn").expect("binary built");
+    c.arg("--store")
+        .arg(server.url())
+        .arg("--spool")
+        .arg(spool)
+        .arg("--remote-timeout")
+        .arg("5")
+        .env_remove("WASN_STORE")
+        .env_remove("WASN_ROBOT");
+    c
+}
+
+fn embedded(store: &Path) -> Command {
+    let mut c = Command::cargo_bin("wasn").expect("binary built");
+    c.arg("--store").arg(store).env_remove("WASN_STORE");
+    c
+}
+
+fn stdout(c: &mut Command) -> Result<String> {
+    let out = c.output()?;
+    assert!(
+        out.status.success(),
+        "{c:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok(String::from_utf8(out.stdout)?)
+}
+
+/// The weight lines of an N-Quads export, blank labels dropped and the
+/// episode stamps (time, episode IRI) left out: what learning changed.
+fn weights(nquads: &str) -> Vec<String> {
+    let mut lines: Vec<String> = nquads
+        .lines()
+        .filter(|l| l.contains("https://w3id.org/wasn#weight") && !l.contains("urn:wasn:episode"))
+        .map(|l| {
+            l.split_whitespace()
+                .filter(|t| !t.starts_with("_:"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect();
+    lines.sort();
+    lines
+}
+
+/// A transcript with its episode ids (time, clock, process) dropped.
+fn without_ids(transcript: &str) -> String {
+    transcript
+        .split_whitespace()
+        .filter(|t| !t.contains("/dummy/"))
+        .collect::<Vec<_>>()
+        .join(" ")
+}
+
+#[test]
+fn the_papers_scenario_runs_on_oxigraph_server_as_on_the_embedded_store() -> Result {
+    let server = Server::start()?;
+    let dir = tempfile::tempdir()?;
+    let spool = dir.path().join("spool");
+    let local = dir.path().join("local");
+    let scenario = root().join("examples/milk/scenario.jsonl");
+    stdout(wasn(&server, &spool).arg("load").arg(milk()))?;
+    stdout(embedded(&local).arg("load").arg(milk()))?;
+    let remote = stdout(
+        wasn(&server, &spool)
+            .args(["replay", "--policy", "paper"])
+            .arg(&scenario),
+    )?;
+    let here = stdout(embedded(&local).args(["replay", "--policy", "paper"]).arg(&scenario))?;
+    assert!(remote.contains("goal_reached"), "{remote}");
+    assert!(remote.contains("omrkf:lookAround(Cocoball_1)"), "{remote}");
+    assert_eq!(without_ids(&remote), without_ids(&here));
+    let export = |c: &mut Command| stdout(c.args(["export", "--format", "nquads"]));
+    let remote_weights = weights(&export(&mut wasn(&server, &spool))?);
+    assert!(!remote_weights.is_empty());
+    assert_eq!(remote_weights, weights(&export(&mut embedded(&local))?));
+    Ok(())
+}
+
+const GOOD_UPDATE: &str = "PREFIX ex: <http://example.org/home#>
+    PREFIX omrkf: <https://w3id.org/wasn/omrkf#> PREFIX wasn: <https://w3id.org/wasn#>
+    INSERT DATA { ex:Spoon_9 a omrkf:PhysicalObject ; omrkf:on ex:Table_1 {| wasn:weight 0.4 |} }";
+const BAD_UPDATE: &str = "PREFIX ex: <http://example.org/home#>
+    PREFIX omrkf: <https://w3id.org/wasn/omrkf#> PREFIX wasn: <https://w3id.org/wasn#>
+    INSERT DATA { ex:Fork_9 omrkf:on ex:Table_1 {| wasn:weight 1.5 |} }";
+const COUNT_SPOONS: &str = "PREFIX ex: <http://example.org/home#>
+    SELECT ?w WHERE { ex:Spoon_9 omrkf:on ex:Table_1 {| wasn:weight ?w |} }";
+
+#[test]
+fn every_command_runs_against_the_remote_store() -> Result {
+    let server = Server::start()?;
+    let dir = tempfile::tempdir()?;
+    let spool = dir.path().join("spool");
+    let w = || wasn(&server, &spool);
+    stdout(w().arg("load").arg(milk()))?;
+    stdout(w().args(["update", GOOD_UPDATE]))?;
+    let rows = stdout(w().args(["query", "--format", "tsv", COUNT_SPOONS]))?;
+    assert!(rows.contains("0.4"), "{rows}");
+    // A weight the rules refuse is refused before the server sees it.
+    let before = stdout(w().args(["export", "--format", "nquads"]))?;
+    let refused = w().args(["update", BAD_UPDATE]).output()?;
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("invalid weight"));
+    assert_eq!(stdout(w().args(["export", "--format", "nquads"]))?, before);
+    let turtle = stdout(w().args(["export", "--format", "turtle"]))?;
+    assert!(turtle.contains("Spoon_9"), "{turtle}");
+    assert!(!turtle.contains("OMRKF"), "the ontology graph stays out");
+    let stats = stdout(w().args(["stats", "--json"]))?;
+    assert!(stats.contains("omrkf:on") || stats.contains("omrkf#on"), "{stats}");
+    stdout(w().arg("validate"))?;
+    let recommend = stdout(w().args([
+        "recommend",
+        "--goal",
+        "http://example.org/home#Milk_1",
+        "--at",
+        "http://example.org/home#Node_1",
+    ]))?;
+    assert!(recommend.contains("omrkf:"), "{recommend}");
+    // A persistent session of robot r1: its episode graph is named after it.
+    let script = std::fs::read_to_string(root().join("examples/milk/scenario.jsonl"))?;
+    let requests: String = script
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(|l| [l, "\n"].concat())
+        .collect();
+    let session = stdout(
+        w().args(["--robot", "r1", "session", "--policy", "paper"])
+            .write_stdin(requests),
+    )?;
+    assert!(session.contains("goal_reached"), "{session}");
+    let episodes = stdout(w().args(["episodes", "list", "--json"]))?;
+    assert!(episodes.contains("urn:wasn:episode:r1:"), "{episodes}");
+    let observed = stdout(w().args([
+        "query",
+        "--format",
+        "tsv",
+        "SELECT ?r WHERE { GRAPH ?episode { ?r wasn:observedBy <urn:wasn:robot:r1> } }",
+    ]))?;
+    // The relations the episode inferred (its dummies' links) name r1.
+    assert!(observed.lines().count() > 1, "{observed}");
+    Ok(())
+}
+
+fn iri(local: &str) -> NamedNode {
+    NamedNode::new_unchecked(["http://example.org/home#", local].concat())
+}
+
+/// The weight of `triple` on `store` (its strongest reifier).
+fn weight_of(store: &Store, triple: &Triple) -> Result<f64> {
+    let reifiers = store.reifiers(triple)?;
+    let weights: Vec<f64> = reifiers
+        .iter()
+        .filter_map(|(_, w)| match w {
+            Some(Term::Literal(l)) => l.value().parse().ok(),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(weights.len(), 1, "{reifiers:?}");
+    Ok(weights[0])
+}
+
+#[test]
+fn two_concurrent_learners_both_count() -> Result {
+    const PER_LEARNER: usize = 60;
+    let server = Server::start()?;
+    let milk_kb = std::fs::read_to_string(milk())?;
+    server.connect()?.load_turtle("kb.ttl", &milk_kb)?;
+    let edge = Triple::new(
+        iri("Milk_1"),
+        NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#right"),
+        iri("Cocoball_1"),
+    );
+    // eq. (12) with the same t, A, eta each time: the order of the 2N
+    // updates does not matter, only that none is lost.
+    let change = Learning {
+        triple: edge.clone(),
+        target: 1.0,
+        activation: 1.0,
+        eta: 0.01,
+        expected: None,
+    };
+    let episode = NamedNode::new_unchecked("urn:wasn:episode:test:1");
+    let learner = |changes: Vec<Learning>| {
+        let store = server.connect().map_err(|e| e.to_string());
+        let episode = episode.clone();
+        move || -> std::result::Result<(), String> {
+            let store = store?;
+            for c in changes {
+                store
+                    .learn(&[c], "2026-01-01T00:00:00Z", &episode)
+                    .map_err(|e| e.to_string())?;
+            }
+            Ok(())
+        }
+    };
+    let a = std::thread::spawn(learner(vec![change.clone(); PER_LEARNER]));
+    let b = std::thread::spawn(learner(vec![change.clone(); PER_LEARNER]));
+    a.join().map_err(|_| "learner a panicked")??;
+    b.join().map_err(|_| "learner b panicked")??;
+    // The serial replay: the same 2N updates on an embedded store.
+    let serial = Store::in_memory()?;
+    serial.load_turtle("kb.ttl", &milk_kb)?;
+    for _ in 0..2 * PER_LEARNER {
+        serial.learn(std::slice::from_ref(&change), "2026-01-01T00:00:00Z", &episode)?;
+    }
+    let remote = weight_of(&server.connect()?, &edge)?;
+    let replayed = weight_of(&serial, &edge)?;
+    assert_eq!(remote.to_bits(), replayed.to_bits(), "{remote} vs {replayed}");
+    // Had one learner overwritten the other, the weight would be N steps.
+    let half = Store::in_memory()?;
+    half.load_turtle("kb.ttl", &milk_kb)?;
+    for _ in 0..PER_LEARNER {
+        half.learn(std::slice::from_ref(&change), "2026-01-01T00:00:00Z", &episode)?;
+    }
+    assert_ne!(weight_of(&half, &edge)?, remote);
+    Ok(())
+}
+
+#[test]
+fn an_outcome_written_while_the_server_is_down_is_resent_when_it_is_back() -> Result {
+    let mut server = Server::start()?;
+    let dir = tempfile::tempdir()?;
+    let spool = dir.path().join("spool");
+    let local = dir.path().join("local");
+    stdout(wasn(&server, &spool).arg("load").arg(milk()))?;
+    stdout(embedded(&local).arg("load").arg(milk()))?;
+    let script = std::fs::read_to_string(root().join("examples/milk/scenario.jsonl"))?;
+    let requests: Vec<&str> = script.lines().filter(|l| l.starts_with('{')).collect();
+    let (outcome, steps) = requests.split_last().ok_or("empty scenario")?;
+    // The embedded store's run of the same scenario is the reference.
+    let all: String = requests.iter().map(|l| [*l, "\n"].concat()).collect();
+    stdout(
+        embedded(&local)
+            .args(["session", "--policy", "paper"])
+            .write_stdin(all),
+    )?;
+    let mut session = std::process::Command::new(assert_cmd::cargo::cargo_bin("wasn"))
+        .arg("--store")
+        .arg(server.url())
+        .arg("--spool")
+        .arg(&spool)
+        .args(["--remote-timeout", "2", "--robot", "r1", "session", "--policy", "paper"])
+        .stdin(Stdio::piped())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()?;
+    let mut input = session.stdin.take().ok_or("no stdin")?;
+    let mut output = BufReader::new(session.stdout.take().ok_or("no stdout")?);
+    let mut line = String::new();
+    for step in steps {
+        writeln!(input, "{step}")?;
+        line.clear();
+        output.read_line(&mut line)?;
+        assert!(line.contains("\"ok\":true") || !line.contains("error"), "{line}");
+    }
+    // Mid-episode: the server goes away before the outcome.
+    server.kill();
+    writeln!(input, "{outcome}")?;
+    line.clear();
+    output.read_line(&mut line)?;
+    drop(input);
+    let finished = session.wait_with_output()?;
+    let stderr = String::from_utf8_lossy(&finished.stderr);
+    assert!(line.contains("goal_reached") || line.contains("success"), "{line} {stderr}");
+    assert!(stderr.contains("re-sent at the next start"), "{stderr}");
+    assert!(std::fs::read_dir(&spool)?.count() > 0, "the outcome is spooled");
+    // Back: the next start re-sends it, and nothing is lost.
+    server.spawn()?;
+    let export = stdout(wasn(&server, &spool).args(["export", "--format", "nquads"]))?;
+    assert_eq!(std::fs::read_dir(&spool)?.count(), 0, "the spool is empty");
+    let reference = stdout(embedded(&local).args(["export", "--format", "nquads"]))?;
+    assert_eq!(weights(&export), weights(&reference));
+    Ok(())
+}

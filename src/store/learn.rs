@@ -29,6 +29,10 @@ pub struct Learning {
     pub activation: f64,
     /// η, the learning rate.
     pub eta: f64,
+    /// The learner's own `(before, after)`: when the stored weight is
+    /// still `before` it becomes `after` exactly, so an uncontended write
+    /// is bit-for-bit the embedded store's.
+    pub expected: Option<(f64, f64)>,
 }
 
 impl Learning {
@@ -43,6 +47,7 @@ impl Learning {
             target: after - before,
             activation: 0.0,
             eta: 1.0,
+            expected: Some((before, after)),
         }
     }
 }
@@ -59,7 +64,7 @@ pub(super) fn update(
     let mut parsed = spargebra::SparqlParser::new()
         .parse_update(TEMPLATE)
         .map_err(|syntax| StoreError::Syntax { syntax, hint: None })?;
-    let variables = ["s", "p", "o", "t", "a", "eta", "time", "episode"]
+    let variables = ["s", "p", "o", "t", "a", "eta", "before", "after", "time", "episode"]
         .map(Variable::new_unchecked)
         .to_vec();
     let time = GroundTerm::Literal(Literal::new_typed_literal(time, xsd::DATE_TIME));
@@ -73,6 +78,8 @@ pub(super) fn update(
             Some(GroundTerm::Literal(Literal::from(c.target))),
             Some(GroundTerm::Literal(Literal::from(c.activation))),
             Some(GroundTerm::Literal(Literal::from(c.eta))),
+            c.expected.map(|(b, _)| GroundTerm::Literal(Literal::from(b))),
+            c.expected.map(|(_, a)| GroundTerm::Literal(Literal::from(a))),
             Some(time.clone()),
             Some(GroundTerm::NamedNode(episode.clone())),
         ]);
@@ -109,7 +116,15 @@ impl Store {
         }
         let update = update(changes, time, episode)?;
         if let Some(remote) = self.remote() {
-            return remote.write(update);
+            let operations = update
+                .operations
+                .into_iter()
+                .map(super::remote::to_server_layout)
+                .collect();
+            return remote.write(Update {
+                base_iri: None,
+                operations,
+            });
         }
         let mut transaction = self.inner.start_transaction()?;
         oxigraph::sparql::SparqlEvaluator::new()

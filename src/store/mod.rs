@@ -136,10 +136,12 @@ impl Store {
     /// When the server does not answer (after the read retries) or
     /// refuses the ontology graph.
     pub fn connect(endpoint: Endpoint, options: &RemoteOptions) -> Result<Self, StoreError> {
+        let queries = queries::Parsed::new()?;
+        let lock = queries.algebra(Query::LockHolders);
         let store = Self {
             inner: OxStore::new()?,
-            queries: queries::Parsed::new()?,
-            remote: Some(Box::new(remote::Remote::new(endpoint, options))),
+            queries,
+            remote: Some(Box::new(remote::Remote::new(endpoint, options, lock))),
             robot: None,
         };
         if let Some(remote) = store.remote() {

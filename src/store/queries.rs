@@ -94,6 +94,29 @@ named_queries! {
     Quads => "quads.rq",
     /// How many quads the named graphs hold (a remote store's length).
     CountQuads => "count_quads.rq",
+    /// The named graphs (a user's query on a remote store).
+    Graphs => "graphs.rq",
+    /// Who holds a remote store's learning lock.
+    LockHolders => "lock_holders.rq",
+}
+
+impl Query {
+    /// Whether the query reads only graphs it names (`GRAPH ?episode`):
+    /// on a remote store it gets no `FROM`, which would hide them.
+    #[must_use]
+    pub const fn names_its_graphs(self) -> bool {
+        matches!(
+            self,
+            Self::ActiveEpisode
+                | Self::EpisodeEvents
+                | Self::EpisodeRecommendations
+                | Self::Episodes
+                | Self::Quads
+                | Self::CountQuads
+                | Self::Graphs
+                | Self::LockHolders
+        )
+    }
 }
 
 impl fmt::Display for Query {

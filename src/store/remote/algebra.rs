@@ -144,8 +144,9 @@ pub(in crate::store) fn map_pattern(
 
 /// The graphs a query on the server sees as its default graph, named:
 /// the knowledge base lives in [`KB_GRAPH`] there (a server's own default
-/// graph cannot be named beside another graph). Named graphs stay
-/// available (`FROM NAMED` is left out), as Oxigraph server does.
+/// graph cannot be named beside another graph). `FROM` hides the named
+/// graphs, so a query that reads them gets none
+/// ([`Query::names_its_graphs`](crate::store::Query::names_its_graphs)).
 pub(in crate::store) fn dataset(with_ontology: bool) -> QueryDataset {
     let mut default = vec![KB_GRAPH.into_owned()];
     if with_ontology {

@@ -20,15 +20,18 @@
 
 mod algebra;
 mod error;
+mod faithful;
+mod lock;
 mod spool;
 mod transport;
 mod user;
 mod write;
 
 pub use error::RemoteError;
+pub use lock::LOCKS_GRAPH;
 pub use transport::Http;
 
-pub(in crate::store) use algebra::{ground, with_values};
+pub(in crate::store) use algebra::{ground, to_server_layout, with_values};
 pub(in crate::store) use write::Pattern;
 
 use super::StoreError;
@@ -41,6 +44,7 @@ use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
+use spargebra::Update;
 use transport::Kind;
 
 /// The named graph that holds the knowledge base on a remote store.
@@ -111,11 +115,18 @@ pub(super) struct Remote {
     round_trips: AtomicU64,
     spooled: AtomicU64,
     seen: Mutex<Seen>,
+    /// `queries/lock_holders.rq`, parsed.
+    lock_query: spargebra::Query,
 }
 
 impl Remote {
-    pub(super) fn new(endpoint: Endpoint, options: &RemoteOptions) -> Self {
+    pub(super) fn new(
+        endpoint: Endpoint,
+        options: &RemoteOptions,
+        lock_query: spargebra::Query,
+    ) -> Self {
         Self {
+            lock_query,
             endpoint,
             http: Http::new(options.timeout, options.read_attempts, options.backoff),
             spool: options.spool.clone().map(spool::Spool::new),
@@ -175,7 +186,7 @@ impl Remote {
         } else {
             "application/sparql-results+json"
         };
-        let text = query.to_string();
+        let text = faithful::query_text(query);
         self.round_trips.fetch_add(1, Ordering::Relaxed);
         let body = self.http.post(
             Kind::Read,
@@ -250,25 +261,38 @@ impl Remote {
     ///
     /// # Errors
     /// The first failure.
-    pub(super) fn flush(&self) -> Result<usize, RemoteError> {
+    pub(super) fn flush(&self) -> Result<usize, StoreError> {
         let Some(spool) = &self.spool else {
             return Ok(0);
         };
         let mut sent = 0;
         for path in spool.pending()? {
-            let text = std::fs::read_to_string(&path).map_err(|e| RemoteError::Results {
+            let unreadable = |source: Box<dyn std::error::Error + Send + Sync>| RemoteError::Results {
                 url: path.display().to_string(),
-                source: Box::new(e),
-            })?;
-            self.send(&text)?;
+                source,
+            };
+            let text = std::fs::read_to_string(&path).map_err(|e| unreadable(Box::new(e)))?;
+            // Our own serialization, parsed back so that a learning write
+            // takes the lock again.
+            let update = spargebra::SparqlParser::new()
+                .parse_update(&text)
+                .map_err(|e| unreadable(Box::new(e)))?;
+            self.send_update(&update)?;
             // Sent: removing it cannot lose anything, failing to would resend.
-            std::fs::remove_file(&path).map_err(|e| RemoteError::Results {
-                url: path.display().to_string(),
-                source: Box::new(e),
-            })?;
+            std::fs::remove_file(&path).map_err(|e| unreadable(Box::new(e)))?;
             sent += 1;
         }
         Ok(sent)
+    }
+
+    /// Sends `update` once, under the learning lock when it reads and
+    /// writes.
+    fn send_update(&self, update: &Update) -> Result<(), StoreError> {
+        if lock::reads_and_writes(update) {
+            self.send_locked(update)
+        } else {
+            Ok(self.send(&faithful::update_text(update))?)
+        }
     }
 
     /// Writes `update`: after the spooled writes, and spooled itself when
@@ -277,20 +301,16 @@ impl Remote {
     ///
     /// # Errors
     /// A write the server refused; without a spool, any failure.
-    pub(super) fn write(&self, update: spargebra::Update) -> Result<(), StoreError> {
-        let text = update.to_string();
-        let result = match self.flush() {
-            Ok(_) => self.send(&text),
-            Err(e) => Err(e),
-        };
+    pub(super) fn write(&self, update: Update) -> Result<(), StoreError> {
+        let result = self.flush().and_then(|_| self.send_update(&update));
         match (result, &self.spool) {
             (Ok(()), _) => Ok(()),
-            (Err(e), Some(spool)) if Self::retriable(&e) => {
-                spool.push(&text)?;
+            (Err(StoreError::Remote(e)), Some(spool)) if Self::retriable(&e) => {
+                spool.push(&faithful::update_text(&update))?;
                 self.spooled.fetch_add(1, Ordering::Relaxed);
                 Ok(())
             }
-            (Err(e), _) => Err(e.into()),
+            (Err(e), _) => Err(e),
         }
     }
 

@@ -40,7 +40,21 @@ impl Store {
         if union {
             return Err(RemoteError::Unsupported("--union (name the graphs with FROM instead)").into());
         }
-        algebra::set_dataset(&mut query, algebra::dataset(true));
+        // FROM hides the named graphs unless FROM NAMED lists them (SPARQL
+        // 1.1 §13.2): every graph the server has, so `GRAPH ?g` still
+        // sees the episodes.
+        let mut with = algebra::dataset(true);
+        let graphs = remote.rows(&self.queries.algebra(crate::store::Query::Graphs))?;
+        with.named = Some(
+            graphs
+                .iter()
+                .filter_map(|r| match r.get("g") {
+                    Some(Term::NamedNode(g)) => Some(g.clone()),
+                    _ => None,
+                })
+                .collect(),
+        );
+        algebra::set_dataset(&mut query, with);
         remote.query(&query)
     }
 

@@ -287,7 +287,9 @@ impl Store {
         bindings: &[(&str, Term)],
     ) -> Result<spargebra::Query, StoreError> {
         let mut query = algebra::bind(self.queries.algebra(q), bindings)?;
-        algebra::set_dataset(&mut query, algebra::dataset(graphs == Graphs::WithOntology));
+        if !q.names_its_graphs() {
+            algebra::set_dataset(&mut query, algebra::dataset(graphs == Graphs::WithOntology));
+        }
         Ok(query)
     }
 
@@ -381,7 +383,6 @@ impl Remote {
     /// The endpoint's failure, or a spooled write that still fails.
     pub(in crate::store) fn write_now(&self, update: &Update) -> Result<(), StoreError> {
         self.flush()?;
-        self.send(&update.to_string())?;
-        Ok(())
+        self.send_update(update)
     }
 }

@@ -1,0 +1,136 @@
+//! Learners take turns on a server whose updates are not serializable.
+//!
+//! Oxigraph server 0.5 runs an update on a snapshot and commits a write
+//! batch without a conflict check ("repeatable read", `Store` docs;
+//! `storage/rocksdb_wrapper.rs`, `start_transaction`), so two concurrent
+//! `DELETE/INSERT … WHERE` that read the same weight both commit and one
+//! increment is lost (`tests/remote.rs` measured 13 of 120 without this).
+//! A read-modify-write of weights therefore runs under a lease lock kept
+//! on the server itself:
+//!
+//! 1. insert `locks:learning wasn:heldBy <token>` (with its lease);
+//! 2. read every holder: if another live holder is there, withdraw the
+//!    token, back off, retry; a holder past its lease is taken for dead;
+//! 3. else send, as ONE update, the dead holders' removal, the learning,
+//!    and the token's removal.
+//!
+//! Safe because each step's read sees every committed write: of two
+//! learners, the one whose read comes second sees the other's token. Three
+//! round trips per learning write; on Jena/Fuseki, whose updates are
+//! serializable, the lock costs those two round trips and changes nothing.
+
+use super::{Remote, RemoteError, algebra, faithful};
+use crate::store::StoreError;
+use crate::vocab::wasn;
+use oxigraph::model::vocab::xsd;
+use oxigraph::model::{GraphName, Literal, NamedNode, NamedNodeRef, Quad, Term};
+use spargebra::{GraphUpdateOperation, Update};
+use std::time::{Duration, SystemTime, UNIX_EPOCH};
+
+/// The graph of a remote store's locks.
+pub const LOCKS_GRAPH: NamedNodeRef<'static> =
+    NamedNodeRef::new_unchecked("https://w3id.org/wasn/locks");
+const LEARNING: NamedNodeRef<'static> =
+    NamedNodeRef::new_unchecked("https://w3id.org/wasn/locks#learning");
+/// A holder past this is taken for dead (a learning write takes ms).
+const LEASE: Duration = Duration::from_secs(30);
+/// Turns waited for before giving up.
+const ATTEMPTS: u32 = 400;
+
+fn now_ms() -> u128 {
+    SystemTime::now()
+        .duration_since(UNIX_EPOCH)
+        .map_or(0, |d| d.as_millis())
+}
+
+/// Whether `update` reads and writes the store (a `DELETE/INSERT … WHERE`),
+/// and so must hold the lock.
+pub(super) fn reads_and_writes(update: &Update) -> bool {
+    update
+        .operations
+        .iter()
+        .any(|op| matches!(op, GraphUpdateOperation::DeleteInsert { .. }))
+}
+
+fn token() -> NamedNode {
+    use std::hash::{BuildHasher, Hasher};
+    // A random 64-bit id from the std's per-process random hasher keys,
+    // mixed with the clock and the process.
+    let mut h = std::collections::hash_map::RandomState::new().build_hasher();
+    h.write_u128(now_ms());
+    h.write_u32(std::process::id());
+    NamedNode::new_unchecked(format!("urn:wasn:lock-holder:{:016x}", h.finish()))
+}
+
+impl Remote {
+    /// Sends `update` while holding the learning lock.
+    ///
+    /// # Errors
+    /// The endpoint's failures; the lock held by others for
+    /// [`ATTEMPTS`] turns.
+    pub(super) fn send_locked(&self, update: &Update) -> Result<(), StoreError> {
+        let token = token();
+        let graph = GraphName::NamedNode(LOCKS_GRAPH.into_owned());
+        let mut wait = Duration::from_millis(5);
+        for _ in 0..ATTEMPTS {
+            let until = Literal::new_typed_literal(
+                (now_ms() + LEASE.as_millis()).to_string(),
+                xsd::INTEGER,
+            );
+            let mine = [
+                Quad::new(LEARNING, wasn::HELD_BY, token.clone(), graph.clone()),
+                Quad::new(token.clone(), wasn::EXPIRES, until, graph.clone()),
+            ];
+            self.send(&faithful::update_text(&Update {
+                base_iri: None,
+                operations: vec![algebra::insert_data(&mine)],
+            }))?;
+            let now = now_ms();
+            let mut dead = Vec::new();
+            let mut others = false;
+            for row in self.rows(&self.lock_query)? {
+                let Some(Term::NamedNode(holder)) = row.get("holder") else {
+                    continue;
+                };
+                if *holder == token {
+                    continue;
+                }
+                let expires = row.get("expires");
+                let until = match expires {
+                    Some(Term::Literal(l)) => l.value().parse::<u128>().unwrap_or(0),
+                    _ => 0,
+                };
+                if until < now {
+                    dead.push(Quad::new(LEARNING, wasn::HELD_BY, holder.clone(), graph.clone()));
+                    if let Some(e) = expires {
+                        dead.push(Quad::new(holder.clone(), wasn::EXPIRES, e.clone(), graph.clone()));
+                    }
+                } else {
+                    others = true;
+                }
+            }
+            if !others {
+                let mut operations = Vec::new();
+                if !dead.is_empty() {
+                    operations.push(algebra::delete_data(&dead)?);
+                }
+                operations.extend(update.operations.iter().cloned());
+                operations.push(algebra::delete_data(&mine)?);
+                self.send(&faithful::update_text(&Update {
+                    base_iri: update.base_iri.clone(),
+                    operations,
+                }))?;
+                return Ok(());
+            }
+            self.send(&faithful::update_text(&Update {
+                base_iri: None,
+                operations: vec![algebra::delete_data(&mine)?],
+            }))?;
+            // Jitter from the clock's low bits, so two learners part ways.
+            let jitter = Duration::from_micros(u64::try_from(now % 5000).unwrap_or(0));
+            std::thread::sleep(wait + jitter);
+            wait = (wait * 2).min(Duration::from_millis(200));
+        }
+        Err(RemoteError::Unsupported("a learning lock held by others for too long").into())
+    }
+}
