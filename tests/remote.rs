@@ -186,7 +186,11 @@ fn the_papers_scenario_runs_on_oxigraph_server_as_on_the_embedded_store() -> Res
             .args(["replay", "--policy", "paper"])
             .arg(&scenario),
     )?;
-    let here = stdout(embedded(&local).args(["replay", "--policy", "paper"]).arg(&scenario))?;
+    let here = stdout(
+        embedded(&local)
+            .args(["replay", "--policy", "paper"])
+            .arg(&scenario),
+    )?;
     assert!(remote.contains("goal_reached"), "{remote}");
     assert!(remote.contains("omrkf:lookAround(Cocoball_1)"), "{remote}");
     assert_eq!(without_ids(&remote), without_ids(&here));
@@ -226,7 +230,10 @@ fn every_command_runs_against_the_remote_store() -> Result {
     assert!(turtle.contains("Spoon_9"), "{turtle}");
     assert!(!turtle.contains("OMRKF"), "the ontology graph stays out");
     let stats = stdout(w().args(["stats", "--json"]))?;
-    assert!(stats.contains("omrkf:on") || stats.contains("omrkf#on"), "{stats}");
+    assert!(
+        stats.contains("omrkf:on") || stats.contains("omrkf#on"),
+        "{stats}"
+    );
     stdout(w().arg("validate"))?;
     let recommend = stdout(w().args([
         "recommend",
@@ -321,16 +328,28 @@ fn two_concurrent_learners_both_count() -> Result {
     let serial = Store::in_memory()?;
     serial.load_turtle("kb.ttl", &milk_kb)?;
     for _ in 0..2 * PER_LEARNER {
-        serial.learn(std::slice::from_ref(&change), "2026-01-01T00:00:00Z", &episode)?;
+        serial.learn(
+            std::slice::from_ref(&change),
+            "2026-01-01T00:00:00Z",
+            &episode,
+        )?;
     }
     let remote = weight_of(&server.connect()?, &edge)?;
     let replayed = weight_of(&serial, &edge)?;
-    assert_eq!(remote.to_bits(), replayed.to_bits(), "{remote} vs {replayed}");
+    assert_eq!(
+        remote.to_bits(),
+        replayed.to_bits(),
+        "{remote} vs {replayed}"
+    );
     // Had one learner overwritten the other, the weight would be N steps.
     let half = Store::in_memory()?;
     half.load_turtle("kb.ttl", &milk_kb)?;
     for _ in 0..PER_LEARNER {
-        half.learn(std::slice::from_ref(&change), "2026-01-01T00:00:00Z", &episode)?;
+        half.learn(
+            std::slice::from_ref(&change),
+            "2026-01-01T00:00:00Z",
+            &episode,
+        )?;
     }
     assert_ne!(weight_of(&half, &edge)?, remote);
     Ok(())
@@ -359,7 +378,15 @@ fn an_outcome_written_while_the_server_is_down_is_resent_when_it_is_back() -> Re
         .arg(server.url())
         .arg("--spool")
         .arg(&spool)
-        .args(["--remote-timeout", "2", "--robot", "r1", "session", "--policy", "paper"])
+        .args([
+            "--remote-timeout",
+            "2",
+            "--robot",
+            "r1",
+            "session",
+            "--policy",
+            "paper",
+        ])
         .stdin(Stdio::piped())
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
@@ -371,7 +398,10 @@ fn an_outcome_written_while_the_server_is_down_is_resent_when_it_is_back() -> Re
         writeln!(input, "{step}")?;
         line.clear();
         output.read_line(&mut line)?;
-        assert!(line.contains("\"ok\":true") || !line.contains("error"), "{line}");
+        assert!(
+            line.contains("\"ok\":true") || !line.contains("error"),
+            "{line}"
+        );
     }
     // Mid-episode: the server goes away before the outcome.
     server.kill();
@@ -381,9 +411,15 @@ fn an_outcome_written_while_the_server_is_down_is_resent_when_it_is_back() -> Re
     drop(input);
     let finished = session.wait_with_output()?;
     let stderr = String::from_utf8_lossy(&finished.stderr);
-    assert!(line.contains("goal_reached") || line.contains("success"), "{line} {stderr}");
+    assert!(
+        line.contains("goal_reached") || line.contains("success"),
+        "{line} {stderr}"
+    );
     assert!(stderr.contains("re-sent at the next start"), "{stderr}");
-    assert!(std::fs::read_dir(&spool)?.count() > 0, "the outcome is spooled");
+    assert!(
+        std::fs::read_dir(&spool)?.count() > 0,
+        "the outcome is spooled"
+    );
     // Back: the next start re-sends it, and nothing is lost.
     server.spawn()?;
     let export = stdout(wasn(&server, &spool).args(["export", "--format", "nquads"]))?;

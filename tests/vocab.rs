@@ -80,6 +80,14 @@ fn every_query_file_parses_and_is_embedded() {
             text.contains("Inputs:") && text.contains("Output"),
             "{name}: the header says its inputs and outputs"
         );
+        // An update template (`.ru`, #14) is parsed as an update; it is
+        // embedded by the module that fills it (`src/store/learn.rs`).
+        if name.ends_with(".ru") {
+            let _ = oxigraph::sparql::SparqlEvaluator::new()
+                .parse_update(&text)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+            continue;
+        }
         let _ = oxigraph::sparql::SparqlEvaluator::new()
             .parse_query(&text)
             .unwrap_or_else(|e| panic!("{name}: {e}"));

@@ -27,7 +27,13 @@ pub struct Cli {
     #[arg(long, global = true, env = "WASN_SPARQL_QUERY", value_name = "URL", requires = "sparql_update", conflicts_with_all = ["store", "memory"])]
     pub sparql_query: Option<String>,
     /// The SPARQL 1.1 update endpoint that goes with --sparql-query.
-    #[arg(long, global = true, env = "WASN_SPARQL_UPDATE", value_name = "URL", requires = "sparql_query")]
+    #[arg(
+        long,
+        global = true,
+        env = "WASN_SPARQL_UPDATE",
+        value_name = "URL",
+        requires = "sparql_query"
+    )]
     pub sparql_update: Option<String>,
     /// This robot's id: its episodes are named after it and the relations
     /// it infers carry wasn:observedBy (letters, digits, '.', '_', '-').
@@ -38,7 +44,13 @@ pub struct Cli {
     #[arg(long, global = true, env = "WASN_SPOOL", value_name = "DIR")]
     pub spool: Option<PathBuf>,
     /// The longest one request to a remote store may take, in seconds.
-    #[arg(long, global = true, env = "WASN_REMOTE_TIMEOUT", default_value_t = 30.0, value_name = "SECONDS")]
+    #[arg(
+        long,
+        global = true,
+        env = "WASN_REMOTE_TIMEOUT",
+        default_value_t = 30.0,
+        value_name = "SECONDS"
+    )]
     pub remote_timeout: f64,
     // --- end #14 ---
     /// What to do.

@@ -10,8 +10,8 @@
 //! no weight is computed here.
 
 use super::{Store, StoreError};
-use oxigraph::model::{Literal, NamedNode, Triple, Variable};
 use oxigraph::model::vocab::xsd;
+use oxigraph::model::{Literal, NamedNode, Triple, Variable};
 use spargebra::term::GroundTerm;
 use spargebra::{GraphUpdateOperation, Update};
 
@@ -64,9 +64,11 @@ pub(super) fn update(
     let mut parsed = spargebra::SparqlParser::new()
         .parse_update(TEMPLATE)
         .map_err(|syntax| StoreError::Syntax { syntax, hint: None })?;
-    let variables = ["s", "p", "o", "t", "a", "eta", "before", "after", "time", "episode"]
-        .map(Variable::new_unchecked)
-        .to_vec();
+    let variables = [
+        "s", "p", "o", "t", "a", "eta", "before", "after", "time", "episode",
+    ]
+    .map(Variable::new_unchecked)
+    .to_vec();
     let time = GroundTerm::Literal(Literal::new_typed_literal(time, xsd::DATE_TIME));
     let mut rows = Vec::with_capacity(changes.len());
     for c in changes {
@@ -78,17 +80,22 @@ pub(super) fn update(
             Some(GroundTerm::Literal(Literal::from(c.target))),
             Some(GroundTerm::Literal(Literal::from(c.activation))),
             Some(GroundTerm::Literal(Literal::from(c.eta))),
-            c.expected.map(|(b, _)| GroundTerm::Literal(Literal::from(b))),
-            c.expected.map(|(_, a)| GroundTerm::Literal(Literal::from(a))),
+            c.expected
+                .map(|(b, _)| GroundTerm::Literal(Literal::from(b))),
+            c.expected
+                .map(|(_, a)| GroundTerm::Literal(Literal::from(a))),
             Some(time.clone()),
             Some(GroundTerm::NamedNode(episode.clone())),
         ]);
     }
     for op in &mut parsed.operations {
         if let GraphUpdateOperation::DeleteInsert { pattern, .. } = op {
-            let inner = std::mem::replace(pattern.as_mut(), spargebra::algebra::GraphPattern::Bgp {
-                patterns: Vec::new(),
-            });
+            let inner = std::mem::replace(
+                pattern.as_mut(),
+                spargebra::algebra::GraphPattern::Bgp {
+                    patterns: Vec::new(),
+                },
+            );
             **pattern = super::remote::with_values(inner, variables.clone(), rows.clone());
         }
     }

@@ -146,7 +146,10 @@ impl Store {
                 Some(Term::NamedNode(n)) => Some(n.clone()),
                 _ => None,
             })
-            .filter(|n| own.as_ref().is_none_or(|p| n.as_str().starts_with(p.as_str())))
+            .filter(|n| {
+                own.as_ref()
+                    .is_none_or(|p| n.as_str().starts_with(p.as_str()))
+            })
             .collect())
     }
 

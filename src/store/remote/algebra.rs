@@ -96,7 +96,10 @@ fn with_values_inner(
 ///
 /// # Errors
 /// A blank node in `bindings`; a query form other than SELECT or ASK.
-pub(in crate::store) fn bind(query: Query, bindings: &[(&str, Term)]) -> Result<Query, RemoteError> {
+pub(in crate::store) fn bind(
+    query: Query,
+    bindings: &[(&str, Term)],
+) -> Result<Query, RemoteError> {
     if bindings.is_empty() {
         return Ok(query);
     }

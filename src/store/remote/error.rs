@@ -7,7 +7,9 @@ pub enum RemoteError {
     /// No answer: refused connection, timeout, broken transfer. A read was
     /// retried `attempts` times first; a write is never retried (it could
     /// have been applied before the answer was lost).
-    #[error("the SPARQL endpoint {url} does not answer ({attempts} attempt(s)); is the server running?")]
+    #[error(
+        "the SPARQL endpoint {url} does not answer ({attempts} attempt(s)); is the server running?"
+    )]
     Unreachable {
         /// The endpoint.
         url: String,

@@ -258,7 +258,8 @@ mod tests {
     /// it is the same algebra (modulo the identity COALESCE).
     #[test]
     fn arithmetic_keeps_its_grouping() -> Result<(), spargebra::SparqlSyntaxError> {
-        let text = "SELECT ?x WHERE { BIND((1 - 2) * 3 AS ?x) BIND(-(4 - 5) AS ?y) FILTER(!(?x + 1)) }";
+        let text =
+            "SELECT ?x WHERE { BIND((1 - 2) * 3 AS ?x) BIND(-(4 - 5) AS ?y) FILTER(!(?x + 1)) }";
         let parsed = spargebra::SparqlParser::new().parse_query(text)?;
         let naive = spargebra::SparqlParser::new().parse_query(&parsed.to_string())?;
         assert_ne!(naive, parsed, "spargebra's own Display loses the grouping");
@@ -266,7 +267,13 @@ mod tests {
         let evaluated = oxigraph::sparql::SparqlEvaluator::new();
         let run = |q: &str| -> Vec<String> {
             let store = oxigraph::store::Store::new().expect("memory store");
-            match evaluated.clone().parse_query(q).expect("parses").on_store(&store).execute() {
+            match evaluated
+                .clone()
+                .parse_query(q)
+                .expect("parses")
+                .on_store(&store)
+                .execute()
+            {
                 Ok(oxigraph::sparql::QueryResults::Solutions(s)) => s
                     .map(|r| format!("{:?}", r.expect("row").get("x")))
                     .collect(),

@@ -101,9 +101,19 @@ impl Remote {
                     _ => 0,
                 };
                 if until < now {
-                    dead.push(Quad::new(LEARNING, wasn::HELD_BY, holder.clone(), graph.clone()));
+                    dead.push(Quad::new(
+                        LEARNING,
+                        wasn::HELD_BY,
+                        holder.clone(),
+                        graph.clone(),
+                    ));
                     if let Some(e) = expires {
-                        dead.push(Quad::new(holder.clone(), wasn::EXPIRES, e.clone(), graph.clone()));
+                        dead.push(Quad::new(
+                            holder.clone(),
+                            wasn::EXPIRES,
+                            e.clone(),
+                            graph.clone(),
+                        ));
                     }
                 } else {
                     others = true;

@@ -39,12 +39,12 @@ use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{NamedNodeRef, NamedOrBlankNode, Triple};
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsParser};
 use oxigraph::sparql::{QueryResults, QuerySolution, QueryTripleIter};
+use spargebra::Update;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Mutex;
 use std::sync::atomic::{AtomicU64, Ordering};
 use std::time::Duration;
-use spargebra::Update;
 use transport::Kind;
 
 /// The named graph that holds the knowledge base on a remote store.
@@ -176,7 +176,10 @@ impl Remote {
     ///
     /// # Errors
     /// The endpoint's failures, after the read's retries.
-    pub(super) fn query(&self, query: &spargebra::Query) -> Result<QueryResults<'static>, StoreError> {
+    pub(super) fn query(
+        &self,
+        query: &spargebra::Query,
+    ) -> Result<QueryResults<'static>, StoreError> {
         let graph = matches!(
             query,
             spargebra::Query::Construct { .. } | spargebra::Query::Describe { .. }
@@ -267,10 +270,11 @@ impl Remote {
         };
         let mut sent = 0;
         for path in spool.pending()? {
-            let unreadable = |source: Box<dyn std::error::Error + Send + Sync>| RemoteError::Results {
-                url: path.display().to_string(),
-                source,
-            };
+            let unreadable =
+                |source: Box<dyn std::error::Error + Send + Sync>| RemoteError::Results {
+                    url: path.display().to_string(),
+                    source,
+                };
             let text = std::fs::read_to_string(&path).map_err(|e| unreadable(Box::new(e)))?;
             // Our own serialization, parsed back so that a learning write
             // takes the lock again.

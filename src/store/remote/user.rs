@@ -18,7 +18,9 @@ use std::io::Write;
 fn parser() -> SparqlParser {
     let mut p = SparqlParser::new();
     for (prefix, iri) in PREFIXES {
-        p = p.with_prefix(*prefix, *iri).expect("static prefixes are valid");
+        p = p
+            .with_prefix(*prefix, *iri)
+            .expect("static prefixes are valid");
     }
     p
 }
@@ -33,12 +35,13 @@ impl Store {
         text: &str,
         union: bool,
     ) -> Result<QueryResults<'static>, StoreError> {
-        let mut query = parser().parse_query(text).map_err(|syntax| StoreError::Syntax {
-            syntax,
-            hint: None,
-        })?;
+        let mut query = parser()
+            .parse_query(text)
+            .map_err(|syntax| StoreError::Syntax { syntax, hint: None })?;
         if union {
-            return Err(RemoteError::Unsupported("--union (name the graphs with FROM instead)").into());
+            return Err(
+                RemoteError::Unsupported("--union (name the graphs with FROM instead)").into(),
+            );
         }
         // FROM hides the named graphs unless FROM NAMED lists them (SPARQL
         // 1.1 §13.2): every graph the server has, so `GRAPH ?g` still
@@ -67,10 +70,9 @@ impl Store {
         remote: &Remote,
         text: &str,
     ) -> Result<(), StoreError> {
-        let update = parser().parse_update(text).map_err(|syntax| StoreError::Syntax {
-            syntax,
-            hint: None,
-        })?;
+        let update = parser()
+            .parse_update(text)
+            .map_err(|syntax| StoreError::Syntax { syntax, hint: None })?;
         for op in &update.operations {
             if let GraphUpdateOperation::InsertData { data } = op {
                 self.check_inserted(data)?;
@@ -104,7 +106,10 @@ impl Store {
                 )
             })
             .collect();
-        let weights: Vec<&Quad> = quads.iter().filter(|q| q.predicate == wasn::WEIGHT).collect();
+        let weights: Vec<&Quad> = quads
+            .iter()
+            .filter(|q| q.predicate == wasn::WEIGHT)
+            .collect();
         let lookup = |r: &NamedOrBlankNode, g: &GraphName| -> Option<Triple> {
             quads
                 .iter()

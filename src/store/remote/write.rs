@@ -167,7 +167,9 @@ impl Store {
                     learning.push(Learning::increment(triple.clone(), before, after));
                     served.push((triple, after));
                 }
-                (p, Term::Literal(l)) if *p == wasn::UPDATED_AT => time = Some(l.value().to_owned()),
+                (p, Term::Literal(l)) if *p == wasn::UPDATED_AT => {
+                    time = Some(l.value().to_owned())
+                }
                 (p, Term::NamedNode(n)) if *p == wasn::EPISODE => episode = Some(n.clone()),
                 _ => plain_insert.push(q.clone()),
             }
@@ -180,7 +182,10 @@ impl Store {
         let mut operations = Vec::new();
         if !learning.is_empty() {
             let (Some(time), Some(episode)) = (time, episode) else {
-                return Err(RemoteError::Unsupported("a weight change without its time and episode").into());
+                return Err(RemoteError::Unsupported(
+                    "a weight change without its time and episode",
+                )
+                .into());
             };
             let update = learn::update(&learning, &time, &episode)?;
             operations.extend(update.operations.into_iter().map(algebra::to_server_layout));
@@ -215,7 +220,10 @@ impl Store {
         Ok(self
             .remote_reifiers(remote, triple)?
             .iter()
-            .filter_map(|(_, w)| w.as_ref().and_then(|w| crate::model::Weight::from_term(w).ok()))
+            .filter_map(|(_, w)| {
+                w.as_ref()
+                    .and_then(|w| crate::model::Weight::from_term(w).ok())
+            })
             .map(crate::model::Weight::get)
             .fold(crate::model::DEFAULT_WEIGHT, f64::max))
     }
@@ -262,7 +270,10 @@ impl Store {
                 let stored = self.remote_reifiers(remote, triple)?;
                 let w = stored
                     .iter()
-                    .filter_map(|(_, w)| w.as_ref().and_then(|w| crate::model::Weight::from_term(w).ok()))
+                    .filter_map(|(_, w)| {
+                        w.as_ref()
+                            .and_then(|w| crate::model::Weight::from_term(w).ok())
+                    })
                     .map(crate::model::Weight::get)
                     .reduce(f64::max);
                 if stored.is_empty() {
@@ -337,7 +348,10 @@ impl Store {
             )?);
         }
         let active = Term::from(wasn::ACTIVE);
-        if !old.iter().any(|q| q.predicate == wasn::STATUS && q.object == active) {
+        if !old
+            .iter()
+            .any(|q| q.predicate == wasn::STATUS && q.object == active)
+        {
             let found = self.episode(episode)?;
             return Err(StoreError::EpisodeNotActive {
                 episode: found.iri,
