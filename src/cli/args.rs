@@ -358,6 +358,47 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 7700)]
         rooms: usize,
     },
+    // --- A fleet sharing one wASN (#14) ---
+    /// Robots as separate processes sharing one wASN on a SPARQL server,
+    /// against one robot on the embedded store (docs/performance.md).
+    Fleet {
+        /// Fleet sizes to run, one after the other.
+        #[arg(long, value_delimiter = ',', default_value = "1,2,4")]
+        robots: Vec<usize>,
+        /// The server (`http://HOST:PORT/`); without it `oxigraph serve`
+        /// is started on a free 127.0.0.1 port with a temporary directory.
+        #[arg(long, value_name = "URL")]
+        server: Option<String>,
+        /// How long each robot runs, seconds.
+        #[arg(long, default_value_t = 20.0)]
+        seconds: f64,
+        /// World size in rooms.
+        #[arg(long, default_value_t = 8)]
+        rooms: usize,
+        /// Seed of the world and the episodes.
+        #[arg(long, default_value_t = 1)]
+        seed: u64,
+    },
+    /// One robot of `bench fleet` (started by it).
+    #[command(hide = true)]
+    FleetRobot {
+        /// The server.
+        #[arg(long)]
+        server: String,
+        /// The robot's number.
+        #[arg(long)]
+        index: u64,
+        /// The run's settings, as JSON.
+        #[arg(long)]
+        params: String,
+        /// Where its spool is.
+        #[arg(long)]
+        spool: PathBuf,
+        /// Where its run is written, as JSON.
+        #[arg(long)]
+        out: PathBuf,
+    },
+    // --- end #14 ---
 }
 
 /// Engine settings shared by session, recommend and replay.

@@ -82,6 +82,29 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
                 out,
             )?;
         }
+        // A fleet sharing one wASN (#14).
+        BenchCommand::Fleet {
+            robots,
+            server,
+            seconds,
+            rooms,
+            seed,
+        } => {
+            let params = wasn::workload::fleet::FleetParams {
+                rooms: *rooms,
+                seed: *seed,
+                seconds: *seconds,
+                max_episodes: 10_000,
+            };
+            return super::fleet::run(robots, server.as_deref(), params, out);
+        }
+        BenchCommand::FleetRobot {
+            server,
+            index,
+            params,
+            spool,
+            out: path,
+        } => return super::fleet::robot(server, *index, params, spool, path),
         BenchCommand::Load { rooms } => {
             let dir = tempfile_dir()?;
             let row = bench::load_row(&dir, *rooms)?;
@@ -227,7 +250,7 @@ fn run_tasks(
     Ok(rows)
 }
 
-fn tempfile_dir() -> Result<PathBuf> {
+pub(super) fn tempfile_dir() -> Result<PathBuf> {
     let dir = std::env::temp_dir().join(format!(
         "wasn-bench-{}-{}",
         std::process::id(),

@@ -6,6 +6,7 @@ mod args;
 mod bench;
 mod episodes;
 mod explain;
+mod fleet;
 mod kb;
 mod robot;
 mod table;

@@ -178,6 +178,14 @@ impl Store {
         Some((remote.spooled(), dir))
     }
 
+    /// The weight increments this store sent to its server, in order (none
+    /// for an embedded store): a serial replay of them must give the
+    /// server's weights (`wasn bench fleet`).
+    #[must_use]
+    pub fn sent_increments(&self) -> Vec<(Triple, f64)> {
+        self.remote().map(remote::Remote::sent).unwrap_or_default()
+    }
+
     /// Names the robot writing through this store: its episodes are named
     /// after it and the relations it infers carry `wasn:observedBy` (#14).
     ///

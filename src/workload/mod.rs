@@ -13,6 +13,7 @@ pub mod engine_agent;
 pub mod env;
 pub mod executor;
 pub mod export;
+pub mod fleet;
 pub mod household;
 pub mod plot;
 pub mod report;

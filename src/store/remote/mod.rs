@@ -105,6 +105,9 @@ struct Seen {
     /// The stand-in reifier handed out for a triple: a server's blank
     /// reifiers cannot be addressed, so the write names the triple instead.
     stand_ins: HashMap<NamedOrBlankNode, Triple>,
+    /// Every increment written (or spooled), in order: what a serial
+    /// replay of this learner applies (`wasn bench fleet`).
+    sent: Vec<(Triple, f64)>,
 }
 
 /// The remote backend.
@@ -158,6 +161,16 @@ impl Remote {
     /// The weight served for `triple`, if it was.
     pub(super) fn served(&self, triple: &Triple) -> Option<Option<f64>> {
         self.seen().weights.get(triple).copied()
+    }
+
+    /// Journals the increments of a write that went out (or was spooled).
+    pub(super) fn journal(&self, increments: impl IntoIterator<Item = (Triple, f64)>) {
+        self.seen().sent.extend(increments);
+    }
+
+    /// The increments journalled so far.
+    pub(super) fn sent(&self) -> Vec<(Triple, f64)> {
+        self.seen().sent.clone()
     }
 
     /// A stand-in reifier for `triple`, remembered.

@@ -199,10 +199,15 @@ impl Store {
         if operations.is_empty() {
             return Ok(());
         }
+        let increments: Vec<(Triple, f64)> = learning
+            .iter()
+            .map(|l| (l.triple.clone(), l.target))
+            .collect();
         remote.write(Update {
             base_iri: None,
             operations,
         })?;
+        remote.journal(increments);
         // The learner's view is what it wrote; the next read brings the
         // others' changes.
         for (triple, after) in served {

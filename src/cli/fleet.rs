@@ -1,0 +1,233 @@
+//! `wasn bench fleet` (#14): the server, the robot processes and the
+//! table; each robot's run is `wasn::workload::fleet`.
+
+use super::table::table;
+use anyhow::{Context, Result, bail};
+use std::io::Write;
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::time::{Duration, Instant};
+use wasn::store::{Endpoint, RemoteOptions, Store};
+use wasn::workload::fleet::{self, FleetParams, FleetRow, RobotRun};
+
+/// A temporary directory, removed on drop.
+struct TempDir(PathBuf);
+
+impl TempDir {
+    fn new() -> Result<Self> {
+        Ok(Self(super::bench::tempfile_dir()?))
+    }
+
+    fn path(&self) -> &Path {
+        &self.0
+    }
+}
+
+impl Drop for TempDir {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
+}
+
+/// An `oxigraph serve` of the benchmark's own, killed on drop.
+struct Server {
+    child: Child,
+    url: String,
+    _dir: TempDir,
+}
+
+impl Server {
+    /// Starts `oxigraph serve` (`$OXIGRAPH_BIN`, ~/.cargo/bin/oxigraph or
+    /// the PATH's) on a free 127.0.0.1 port with a temporary directory.
+    fn start() -> Result<Self> {
+        let bin = std::env::var_os("OXIGRAPH_BIN").map_or_else(
+            || {
+                dirs::home_dir()
+                    .map(|h| h.join(".cargo/bin/oxigraph"))
+                    .filter(|p| p.exists())
+                    .unwrap_or_else(|| PathBuf::from("oxigraph"))
+            },
+            PathBuf::from,
+        );
+        let dir = TempDir::new()?;
+        let port = std::net::TcpListener::bind("127.0.0.1:0")?
+            .local_addr()?
+            .port();
+        let bind = format!("127.0.0.1:{port}");
+        let child = Command::new(&bin)
+            .arg("serve")
+            .arg("--location")
+            .arg(dir.path().join("db"))
+            .arg("--bind")
+            .arg(&bind)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .with_context(|| {
+                format!(
+                    "cannot start {} serve (scripts/setup.sh installs it)",
+                    bin.display()
+                )
+            })?;
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while std::net::TcpStream::connect(&bind).is_err() {
+            if Instant::now() > deadline {
+                bail!("oxigraph serve did not listen on {bind} within 30 s");
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Ok(Self {
+            child,
+            url: format!("http://{bind}/"),
+            _dir: dir,
+        })
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+/// Runs the fleets of `sizes` and prints the table.
+///
+/// # Errors
+/// A server that does not start, a robot that fails.
+pub fn run(
+    sizes: &[usize],
+    server: Option<&str>,
+    params: FleetParams,
+    out: &mut dyn Write,
+) -> Result<bool> {
+    let own = match server {
+        Some(_) => None,
+        None => Some(Server::start()?),
+    };
+    let url = server.map_or_else(
+        || own.as_ref().map(|s| s.url.clone()),
+        |u| Some(u.to_owned()),
+    );
+    let url = url.context("no server")?;
+    let ttl = fleet::world(&params).to_turtle();
+    let mut rows = Vec::new();
+    // The baseline, in the same run: one robot on the embedded store.
+    let local = Store::in_memory()?;
+    local.load_turtle("world.ttl", &ttl)?;
+    let start = Instant::now();
+    let run = fleet::run_robot(&local, &params, 0)?;
+    rows.push(fleet::row(
+        "embedded",
+        &[run],
+        start.elapsed().as_secs_f64(),
+        (0, 0.0),
+    ));
+    eprintln!("embedded: done");
+    let mut ok = true;
+    for &n in sizes {
+        let row = fleet_of(n, &url, &ttl, &params)?;
+        // Beyond float rounding, a difference is a lost or doubled update.
+        ok &= row.replay.1 < 1e-9;
+        rows.push(row);
+        eprintln!("{n} robot(s): done");
+    }
+    print_rows(&rows, out)?;
+    if !ok {
+        writeln!(
+            out,
+            "LOST UPDATES: the server's weights differ from the serial replay"
+        )?;
+    }
+    Ok(ok)
+}
+
+/// One fleet of `n` robot processes on a fresh knowledge base.
+fn fleet_of(n: usize, url: &str, ttl: &str, params: &FleetParams) -> Result<FleetRow> {
+    let options = RemoteOptions::default();
+    let store = Store::connect(Endpoint::server(url), &options)?;
+    store.update("DROP SILENT ALL")?;
+    let store = Store::connect(Endpoint::server(url), &options)?;
+    store.load_turtle("world.ttl", ttl)?;
+    let dir = TempDir::new()?;
+    let exe = std::env::current_exe()?;
+    let json = serde_json::to_string(params)?;
+    let start = Instant::now();
+    let mut children = Vec::new();
+    for k in 0..n {
+        let out = dir.path().join(format!("robot-{k}.json"));
+        let child = Command::new(&exe)
+            .args(["bench", "fleet-robot", "--server", url, "--params", &json])
+            .arg("--index")
+            .arg(k.to_string())
+            .arg("--spool")
+            .arg(dir.path().join(format!("spool-{k}")))
+            .arg("--out")
+            .arg(&out)
+            .stdout(Stdio::null())
+            .spawn()?;
+        children.push((child, out));
+    }
+    let mut runs: Vec<RobotRun> = Vec::new();
+    for (mut child, out) in children {
+        if !child.wait()?.success() {
+            bail!("a robot of the fleet failed (its error is above)");
+        }
+        runs.push(serde_json::from_slice(&std::fs::read(&out)?)?);
+    }
+    let wall = start.elapsed().as_secs_f64();
+    let replay = fleet::replay_difference(&store, params, &runs)?;
+    Ok(fleet::row("server", &runs, wall, replay))
+}
+
+fn print_rows(rows: &[FleetRow], out: &mut dyn Write) -> Result<()> {
+    let mut t = table(&[
+        "store",
+        "robots",
+        "episodes",
+        "success",
+        "steps/episode",
+        "cycles",
+        "cycles/s",
+        "p50 ms",
+        "p99 ms",
+        "round trips/cycle",
+        "learning updates/s",
+        "replay: edges, max |Δw|",
+    ]);
+    for r in rows {
+        t.add_row([
+            r.store.to_owned(),
+            r.robots.to_string(),
+            r.episodes.to_string(),
+            format!("{:.2}", r.success),
+            format!("{:.1}", r.steps_per_episode),
+            r.cycles.to_string(),
+            format!("{:.1}", r.cycles_per_s),
+            format!("{:.2}", r.p50_ms),
+            format!("{:.2}", r.p99_ms),
+            format!("{:.2}", r.round_trips_per_cycle),
+            format!("{:.2}", r.learning_updates_per_s),
+            format!("{}, {:.1e}", r.replay.0, r.replay.1),
+        ]);
+    }
+    writeln!(out, "{t}")?;
+    Ok(())
+}
+
+/// One robot: its run on the server, written as JSON to `out`.
+///
+/// # Errors
+/// The server or the run failing.
+pub fn robot(server: &str, index: u64, params: &str, spool: &Path, out: &Path) -> Result<bool> {
+    let params: FleetParams = serde_json::from_str(params)?;
+    let options = RemoteOptions {
+        spool: Some(spool.to_path_buf()),
+        ..RemoteOptions::default()
+    };
+    let store =
+        Store::connect(Endpoint::server(server), &options)?.with_robot(&format!("r{index}"))?;
+    let run = fleet::run_robot(&store, &params, index)?;
+    std::fs::write(out, serde_json::to_vec(&run)?)?;
+    Ok(true)
+}
