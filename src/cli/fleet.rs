@@ -127,8 +127,9 @@ pub fn run(
     let mut ok = true;
     for &n in sizes {
         let row = fleet_of(n, &url, &ttl, &params)?;
-        // Beyond float rounding, a difference is a lost or doubled update.
-        ok &= row.replay.1 < 1e-9;
+        // The replay runs the server's own update in the server's order:
+        // any difference is a lost or doubled update.
+        ok &= row.replay.1 == 0.0;
         rows.push(row);
         eprintln!("{n} robot(s): done");
     }

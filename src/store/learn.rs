@@ -128,10 +128,12 @@ impl Store {
                 .into_iter()
                 .map(super::remote::to_server_layout)
                 .collect();
-            return remote.write(Update {
-                base_iri: None,
-                operations,
-            });
+            return remote
+                .write(Update {
+                    base_iri: None,
+                    operations,
+                })
+                .map(drop);
         }
         let mut transaction = self.inner.start_transaction()?;
         oxigraph::sparql::SparqlEvaluator::new()

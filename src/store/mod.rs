@@ -178,11 +178,13 @@ impl Store {
         Some((remote.spooled(), dir))
     }
 
-    /// The weight increments this store sent to its server, in order (none
-    /// for an embedded store): a serial replay of them must give the
-    /// server's weights (`wasn bench fleet`).
+    /// The learning writes this store sent to its server, each with its
+    /// place in the server's order of every robot's learning writes (none
+    /// when spooled), as [`Store::learn`] would apply them: replayed in
+    /// that order on an embedded store they must give the server's weights
+    /// (`wasn bench fleet`). Empty for an embedded store.
     #[must_use]
-    pub fn sent_increments(&self) -> Vec<(Triple, f64)> {
+    pub fn sent_learning(&self) -> Vec<(Option<u64>, Vec<Learning>)> {
         self.remote().map(remote::Remote::sent).unwrap_or_default()
     }
 

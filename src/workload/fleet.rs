@@ -35,13 +35,25 @@ pub struct FleetParams {
     pub max_episodes: usize,
 }
 
-/// One weight increment a robot sent: the triple's IRIs and Δ.
+/// One edge's change of a learning write (a [`Learning`] as JSON).
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
-pub struct Increment {
-    /// Subject, predicate, object.
+pub struct Change {
+    /// Subject, predicate, object IRIs.
     pub triple: [String; 3],
-    /// Δ, the change its learner computed (eq. 12).
-    pub delta: f64,
+    /// t, A and η of eq. (12).
+    pub rule: [f64; 3],
+    /// The learner's own `(before, after)`.
+    pub expected: Option<(f64, f64)>,
+}
+
+/// One learning write a robot sent: its place in the server's order of
+/// every robot's learning writes (none: spooled), and its changes.
+#[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
+pub struct LearningWrite {
+    /// The place (1, 2, …) in the server's order.
+    pub order: Option<u64>,
+    /// The changes.
+    pub changes: Vec<Change>,
 }
 
 /// One robot's run.
@@ -59,8 +71,8 @@ pub struct RobotRun {
     pub round_trips: u64,
     /// Wall time of the episodes, seconds.
     pub seconds: f64,
-    /// Every increment written, in order.
-    pub increments: Vec<Increment>,
+    /// Every learning write, in this robot's order.
+    pub writes: Vec<LearningWrite>,
 }
 
 /// The world every robot of a fleet shares.
@@ -99,7 +111,7 @@ pub fn run_robot(
         latencies_ms: Vec::new(),
         round_trips: 0,
         seconds: 0.0,
-        increments: Vec::new(),
+        writes: Vec::new(),
     };
     for spec in &specs {
         if start.elapsed().as_secs_f64() >= params.seconds {
@@ -114,17 +126,24 @@ pub fn run_robot(
     }
     run.seconds = start.elapsed().as_secs_f64();
     run.round_trips = store.round_trips() - before;
-    run.increments = store
-        .sent_increments()
+    let iri = |t: &Term| t.to_string().trim_matches(['<', '>']).to_owned();
+    run.writes = store
+        .sent_learning()
         .into_iter()
-        .map(|(t, delta)| Increment {
-            triple: [
-                t.subject.to_string(),
-                t.predicate.to_string(),
-                t.object.to_string(),
-            ]
-            .map(|s| s.trim_start_matches('<').trim_end_matches('>').to_owned()),
-            delta,
+        .map(|(order, changes)| LearningWrite {
+            order,
+            changes: changes
+                .into_iter()
+                .map(|l| Change {
+                    triple: [
+                        iri(&l.triple.subject.clone().into()),
+                        iri(&l.triple.predicate.clone().into()),
+                        iri(&l.triple.object),
+                    ],
+                    rule: [l.target, l.activation, l.eta],
+                    expected: l.expected,
+                })
+                .collect(),
         })
         .collect();
     Ok(run)
@@ -146,13 +165,14 @@ fn edge_weights(store: &Store) -> Result<HashMap<Triple, f64>, WorkloadError> {
         .collect())
 }
 
-/// How far the server's weights are from a serial replay of every robot's
-/// increments on an embedded store of the same world: `(edges compared,
-/// largest difference)`. Any difference beyond float rounding is a lost
-/// (or doubled) update.
+/// How far the server's weights are from a serial replay, on an embedded
+/// store of the same world, of every robot's learning writes in the order
+/// the server applied them: `(edges compared, largest difference)`. The
+/// replay runs the same update (`queries/learn.ru`), so any difference is
+/// a lost or doubled update.
 ///
 /// # Errors
-/// Store failures; an increment naming no IRI.
+/// Store failures; a change naming no IRI.
 pub fn replay_difference(
     server: &Store,
     params: &FleetParams,
@@ -161,25 +181,34 @@ pub fn replay_difference(
     let serial = Store::in_memory()?;
     serial.load_turtle("world.ttl", &world(params).to_turtle())?;
     let episode = NamedNode::new_unchecked("urn:wasn:episode:replay");
-    let iri = |s: &str| {
-        NamedNode::new(s).map_err(|_| WorkloadError::Protocol("an increment names no IRI"))
-    };
-    for inc in runs.iter().flat_map(|r| &r.increments) {
-        let [s, p, o] = &inc.triple;
-        let triple = Triple::new(iri(s)?, iri(p)?, Term::from(iri(o)?));
-        let change = Learning::increment(triple, 0.0, inc.delta);
-        // A pure increment: no learner's view to match on replay.
-        let change = Learning {
-            expected: None,
-            ..change
-        };
-        serial.learn(&[change], "1970-01-01T00:00:00Z", &episode)?;
+    let iri =
+        |s: &str| NamedNode::new(s).map_err(|_| WorkloadError::Protocol("a change names no IRI"));
+    let mut writes: Vec<&LearningWrite> = runs.iter().flat_map(|r| &r.writes).collect();
+    // Spooled writes (no place yet) went out after every placed one.
+    writes.sort_by_key(|w| w.order.unwrap_or(u64::MAX));
+    for w in writes {
+        let mut changes = Vec::with_capacity(w.changes.len());
+        for c in &w.changes {
+            let [s, p, o] = &c.triple;
+            let [target, activation, eta] = c.rule;
+            changes.push(Learning {
+                triple: Triple::new(iri(s)?, iri(p)?, Term::from(iri(o)?)),
+                target,
+                activation,
+                eta,
+                expected: c.expected,
+            });
+        }
+        serial.learn(&changes, "1970-01-01T00:00:00Z", &episode)?;
     }
     let replayed = edge_weights(&serial)?;
     let shared = edge_weights(server)?;
     let mut worst: f64 = 0.0;
     for (t, w) in &replayed {
         if let Some(v) = shared.get(t) {
+            if v != w && std::env::var_os("WASN_FLEET_DEBUG").is_some() {
+                eprintln!("{t}: server {v:e} replay {w:e}");
+            }
             worst = worst.max((v - w).abs());
         }
     }

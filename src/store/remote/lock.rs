@@ -12,7 +12,10 @@
 //! 2. read every holder: if another live holder is there, withdraw the
 //!    token, back off, retry; a holder past its lease is taken for dead;
 //! 3. else send, as ONE update, the dead holders' removal, the learning,
-//!    and the token's removal.
+//!    the lock's count of learning writes plus one, and the token's removal.
+//!
+//! The count is the order in which the server applied the learning writes
+//! of every robot: what a serial replay follows (`wasn bench fleet`).
 //!
 //! Safe because each step's read sees every committed write: of two
 //! learners, the one whose read comes second sees the other's token. Three
@@ -63,12 +66,13 @@ fn token() -> NamedNode {
 }
 
 impl Remote {
-    /// Sends `update` while holding the learning lock.
+    /// Sends `update` while holding the learning lock, and returns its
+    /// place in the server's order of learning writes (1, 2, …).
     ///
     /// # Errors
     /// The endpoint's failures; the lock held by others for
     /// [`ATTEMPTS`] turns.
-    pub(super) fn send_locked(&self, update: &Update) -> Result<(), StoreError> {
+    pub(super) fn send_locked(&self, update: &Update) -> Result<u64, StoreError> {
         let token = token();
         let graph = GraphName::NamedNode(LOCKS_GRAPH.into_owned());
         let mut wait = Duration::from_millis(5);
@@ -88,7 +92,11 @@ impl Remote {
             let now = now_ms();
             let mut dead = Vec::new();
             let mut others = false;
+            let mut count = None;
             for row in self.rows(&self.lock_query)? {
+                if let Some(Term::Literal(n)) = row.get("seq") {
+                    count = Some((n.value().parse::<u64>().unwrap_or(0), n.clone()));
+                }
                 let Some(Term::NamedNode(holder)) = row.get("holder") else {
                     continue;
                 };
@@ -125,12 +133,24 @@ impl Remote {
                     operations.push(algebra::delete_data(&dead)?);
                 }
                 operations.extend(update.operations.iter().cloned());
+                let next = count.as_ref().map_or(1, |(n, _)| n + 1);
+                if let Some((_, old)) = count {
+                    let old = Quad::new(LEARNING, wasn::SEQUENCE, old, graph.clone());
+                    operations.push(algebra::delete_data(&[old])?);
+                }
+                let new = Literal::new_typed_literal(next.to_string(), xsd::INTEGER);
+                operations.push(algebra::insert_data(&[Quad::new(
+                    LEARNING,
+                    wasn::SEQUENCE,
+                    new,
+                    graph.clone(),
+                )]));
                 operations.push(algebra::delete_data(&mine)?);
                 self.send(&faithful::update_text(&Update {
                     base_iri: update.base_iri.clone(),
                     operations,
                 }))?;
-                return Ok(());
+                return Ok(next);
             }
             self.send(&faithful::update_text(&Update {
                 base_iri: None,

@@ -35,6 +35,7 @@ pub(in crate::store) use algebra::{ground, to_server_layout, with_values};
 pub(in crate::store) use write::Pattern;
 
 use super::StoreError;
+use super::learn::Learning;
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{NamedNodeRef, NamedOrBlankNode, Triple};
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsParser};
@@ -105,9 +106,9 @@ struct Seen {
     /// The stand-in reifier handed out for a triple: a server's blank
     /// reifiers cannot be addressed, so the write names the triple instead.
     stand_ins: HashMap<NamedOrBlankNode, Triple>,
-    /// Every increment written (or spooled), in order: what a serial
-    /// replay of this learner applies (`wasn bench fleet`).
-    sent: Vec<(Triple, f64)>,
+    /// Every learning write sent (with its place in the server's order)
+    /// or spooled (none): what a serial replay applies (`wasn bench fleet`).
+    sent: Vec<(Option<u64>, Vec<Learning>)>,
 }
 
 /// The remote backend.
@@ -163,13 +164,14 @@ impl Remote {
         self.seen().weights.get(triple).copied()
     }
 
-    /// Journals the increments of a write that went out (or was spooled).
-    pub(super) fn journal(&self, increments: impl IntoIterator<Item = (Triple, f64)>) {
-        self.seen().sent.extend(increments);
+    /// Journals the learning of a write that went out as the server's
+    /// `order`-th learning write (none: spooled).
+    pub(super) fn journal(&self, order: Option<u64>, learning: Vec<Learning>) {
+        self.seen().sent.push((order, learning));
     }
 
-    /// The increments journalled so far.
-    pub(super) fn sent(&self) -> Vec<(Triple, f64)> {
+    /// The learning journalled so far.
+    pub(super) fn sent(&self) -> Vec<(Option<u64>, Vec<Learning>)> {
         self.seen().sent.clone()
     }
 
@@ -303,12 +305,13 @@ impl Remote {
     }
 
     /// Sends `update` once, under the learning lock when it reads and
-    /// writes.
-    fn send_update(&self, update: &Update) -> Result<(), StoreError> {
+    /// writes (then with its place in the server's order).
+    fn send_update(&self, update: &Update) -> Result<Option<u64>, StoreError> {
         if lock::reads_and_writes(update) {
-            self.send_locked(update)
+            self.send_locked(update).map(Some)
         } else {
-            Ok(self.send(&faithful::update_text(update))?)
+            self.send(&faithful::update_text(update))?;
+            Ok(None)
         }
     }
 
@@ -316,16 +319,19 @@ impl Remote {
     /// the server does not answer (then this returns `Ok`: the write is
     /// durable on local disk and goes out at the next chance).
     ///
+    /// Returns the write's place in the server's order of learning writes
+    /// when it was one and went out.
+    ///
     /// # Errors
     /// A write the server refused; without a spool, any failure.
-    pub(super) fn write(&self, update: Update) -> Result<(), StoreError> {
+    pub(super) fn write(&self, update: Update) -> Result<Option<u64>, StoreError> {
         let result = self.flush().and_then(|_| self.send_update(&update));
         match (result, &self.spool) {
-            (Ok(()), _) => Ok(()),
+            (Ok(order), _) => Ok(order),
             (Err(StoreError::Remote(e)), Some(spool)) if Self::retriable(&e) => {
                 spool.push(&faithful::update_text(&update))?;
                 self.spooled.fetch_add(1, Ordering::Relaxed);
-                Ok(())
+                Ok(None)
             }
             (Err(e), _) => Err(e),
         }

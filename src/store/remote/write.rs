@@ -199,15 +199,13 @@ impl Store {
         if operations.is_empty() {
             return Ok(());
         }
-        let increments: Vec<(Triple, f64)> = learning
-            .iter()
-            .map(|l| (l.triple.clone(), l.target))
-            .collect();
-        remote.write(Update {
+        let order = remote.write(Update {
             base_iri: None,
             operations,
         })?;
-        remote.journal(increments);
+        if !learning.is_empty() {
+            remote.journal(order, learning);
+        }
         // The learner's view is what it wrote; the next read brings the
         // others' changes.
         for (triple, after) in served {
@@ -402,6 +400,6 @@ impl Remote {
     /// The endpoint's failure, or a spooled write that still fails.
     pub(in crate::store) fn write_now(&self, update: &Update) -> Result<(), StoreError> {
         self.flush()?;
-        self.send_update(update)
+        self.send_update(update).map(drop)
     }
 }
