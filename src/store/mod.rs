@@ -188,6 +188,16 @@ impl Store {
         self.remote().map(remote::Remote::sent).unwrap_or_default()
     }
 
+    /// The knowledge-base triples this store's writes gave a new reifier
+    /// on its server (inferred relations, first weights): their weights
+    /// also depend on writes outside the learning order.
+    #[must_use]
+    pub fn sent_reifications(&self) -> Vec<Triple> {
+        self.remote()
+            .map(remote::Remote::reified)
+            .unwrap_or_default()
+    }
+
     /// Names the robot writing through this store: its episodes are named
     /// after it and the relations it infers carry `wasn:observedBy` (#14).
     ///

@@ -73,6 +73,8 @@ pub struct RobotRun {
     pub seconds: f64,
     /// Every learning write, in this robot's order.
     pub writes: Vec<LearningWrite>,
+    /// The triples its writes gave a new reifier (inferred relations).
+    pub reified: Vec<[String; 3]>,
 }
 
 /// The world every robot of a fleet shares.
@@ -112,6 +114,7 @@ pub fn run_robot(
         round_trips: 0,
         seconds: 0.0,
         writes: Vec::new(),
+        reified: Vec::new(),
     };
     for spec in &specs {
         if start.elapsed().as_secs_f64() >= params.seconds {
@@ -127,6 +130,17 @@ pub fn run_robot(
     run.seconds = start.elapsed().as_secs_f64();
     run.round_trips = store.round_trips() - before;
     let iri = |t: &Term| t.to_string().trim_matches(['<', '>']).to_owned();
+    run.reified = store
+        .sent_reifications()
+        .into_iter()
+        .map(|t| {
+            [
+                iri(&t.subject.clone().into()),
+                iri(&t.predicate.clone().into()),
+                iri(&t.object),
+            ]
+        })
+        .collect();
     run.writes = store
         .sent_learning()
         .into_iter()
@@ -169,7 +183,9 @@ fn edge_weights(store: &Store) -> Result<HashMap<Triple, f64>, WorkloadError> {
 /// store of the same world, of every robot's learning writes in the order
 /// the server applied them: `(edges compared, largest difference)`. The
 /// replay runs the same update (`queries/learn.ru`), so any difference is
-/// a lost or doubled update.
+/// a lost or doubled update. Edges a robot also gave a new reifier (an
+/// inferred relation stated again) are left out: that insert is outside
+/// the learning order, and the next learning moves both reifiers.
 ///
 /// # Errors
 /// Store failures; a change naming no IRI.
@@ -201,7 +217,13 @@ pub fn replay_difference(
         }
         serial.learn(&changes, "1970-01-01T00:00:00Z", &episode)?;
     }
-    let replayed = edge_weights(&serial)?;
+    let mut replayed = edge_weights(&serial)?;
+    for [s, p, o] in runs.iter().flat_map(|r| &r.reified) {
+        // A triple with a literal object is no edge: nothing to leave out.
+        if let (Ok(s), Ok(p), Ok(o)) = (iri(s), iri(p), iri(o)) {
+            replayed.remove(&Triple::new(s, p, Term::from(o)));
+        }
+    }
     let shared = edge_weights(server)?;
     let mut worst: f64 = 0.0;
     for (t, w) in &replayed {

@@ -109,6 +109,9 @@ struct Seen {
     /// Every learning write sent (with its place in the server's order)
     /// or spooled (none): what a serial replay applies (`wasn bench fleet`).
     sent: Vec<(Option<u64>, Vec<Learning>)>,
+    /// The knowledge-base triples a write gave a new reifier (an inferred
+    /// relation, a first weight), outside the learning order.
+    reified: Vec<Triple>,
 }
 
 /// The remote backend.
@@ -168,6 +171,16 @@ impl Remote {
     /// `order`-th learning write (none: spooled).
     pub(super) fn journal(&self, order: Option<u64>, learning: Vec<Learning>) {
         self.seen().sent.push((order, learning));
+    }
+
+    /// Journals the triples a write gave a new reifier.
+    pub(super) fn journal_reified(&self, triples: impl IntoIterator<Item = Triple>) {
+        self.seen().reified.extend(triples);
+    }
+
+    /// The triples journalled as given a new reifier.
+    pub(super) fn reified(&self) -> Vec<Triple> {
+        self.seen().reified.clone()
     }
 
     /// The learning journalled so far.

@@ -206,6 +206,15 @@ impl Store {
         if !learning.is_empty() {
             remote.journal(order, learning);
         }
+        remote.journal_reified(plain_insert.iter().filter_map(|q| match &q.object {
+            Term::Triple(t)
+                if q.predicate == oxigraph::model::vocab::rdf::REIFIES
+                    && q.graph_name.is_default_graph() =>
+            {
+                Some((**t).clone())
+            }
+            _ => None,
+        }));
         // The learner's view is what it wrote; the next read brings the
         // others' changes.
         for (triple, after) in served {
