@@ -428,3 +428,27 @@ fn an_outcome_written_while_the_server_is_down_is_resent_when_it_is_back() -> Re
     assert_eq!(weights(&export), weights(&reference));
     Ok(())
 }
+
+#[test]
+fn a_growth_ring_costs_one_round_trip() -> Result {
+    let server = Server::start()?;
+    let store = server.connect()?;
+    store.load_turtle("kb.ttl", &std::fs::read_to_string(milk())?)?;
+    let schema = store.relation_schema()?;
+    let ring = [iri("Milk_1"), iri("Table_1"), iri("Node_1")];
+    let before = store.round_trips();
+    let neighbours = store.neighbours_batch(&ring, &schema)?;
+    assert_eq!(store.round_trips() - before, 1, "one request for the ring");
+    assert!(
+        ring.iter().all(|n| !neighbours[n].is_empty()),
+        "{neighbours:?}"
+    );
+    // The same as the embedded store answers.
+    let local = Store::in_memory()?;
+    local.load_turtle("kb.ttl", &std::fs::read_to_string(milk())?)?;
+    let here = local.neighbours_batch(&ring, &local.relation_schema()?)?;
+    for n in &ring {
+        assert_eq!(neighbours[n], here[n], "{n}");
+    }
+    Ok(())
+}
