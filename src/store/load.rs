@@ -89,6 +89,14 @@ impl Store {
         transform: impl Fn(Vec<Quad>) -> Vec<Quad>,
         merge: super::Merge,
     ) -> Result<LoadReport, StoreError> {
+        if self.remote().is_some() && merge != super::Merge::Add {
+            // A merge reads the stored weights and writes absolute ones: on
+            // a shared server that would overwrite another robot's learning.
+            return Err(super::RemoteError::Unsupported(
+                "load --merge (it would overwrite the weights other robots learn)",
+            )
+            .into());
+        }
         let mut report = LoadReport {
             before: self.len()?,
             ..LoadReport::default()
