@@ -21,38 +21,9 @@ pub struct Cli {
     /// Use a throw-away in-memory store instead of a directory.
     #[arg(long, global = true, conflicts_with = "store")]
     pub memory: bool,
-    // --- A fleet sharing one wASN (#14) ---
-    /// A SPARQL 1.1 query endpoint holding the knowledge base (with
-    /// --sparql-update), instead of --store.
-    #[arg(long, global = true, env = "WASN_SPARQL_QUERY", value_name = "URL", requires = "sparql_update", conflicts_with_all = ["store", "memory"])]
-    pub sparql_query: Option<String>,
-    /// The SPARQL 1.1 update endpoint that goes with --sparql-query.
-    #[arg(
-        long,
-        global = true,
-        env = "WASN_SPARQL_UPDATE",
-        value_name = "URL",
-        requires = "sparql_query"
-    )]
-    pub sparql_update: Option<String>,
-    /// This robot's id: its episodes are named after it and the relations
-    /// it infers carry wasn:observedBy (letters, digits, '.', '_', '-').
-    #[arg(long, global = true, env = "WASN_ROBOT", value_name = "ID")]
-    pub robot: Option<String>,
-    /// Where writes a remote store could not send are kept and re-sent from
-    /// at the next start. Defaults to $XDG_DATA_HOME/wasn/spool/ROBOT.
-    #[arg(long, global = true, env = "WASN_SPOOL", value_name = "DIR")]
-    pub spool: Option<PathBuf>,
-    /// The longest one request to a remote store may take, in seconds.
-    #[arg(
-        long,
-        global = true,
-        env = "WASN_REMOTE_TIMEOUT",
-        default_value_t = 30.0,
-        value_name = "SECONDS"
-    )]
-    pub remote_timeout: f64,
-    // --- end #14 ---
+    /// A fleet sharing one wASN (#14): the remote store's flags.
+    #[command(flatten)]
+    pub remote: super::fleet_args::RemoteArgs,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -358,47 +329,12 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 7700)]
         rooms: usize,
     },
-    // --- A fleet sharing one wASN (#14) ---
     /// Robots as separate processes sharing one wASN on a SPARQL server,
     /// against one robot on the embedded store (docs/performance.md).
-    Fleet {
-        /// Fleet sizes to run, one after the other.
-        #[arg(long, value_delimiter = ',', default_value = "1,2,4")]
-        robots: Vec<usize>,
-        /// The server (`http://HOST:PORT/`); without it `oxigraph serve`
-        /// is started on a free 127.0.0.1 port with a temporary directory.
-        #[arg(long, value_name = "URL")]
-        server: Option<String>,
-        /// How long each robot runs, seconds.
-        #[arg(long, default_value_t = 20.0)]
-        seconds: f64,
-        /// World size in rooms.
-        #[arg(long, default_value_t = 8)]
-        rooms: usize,
-        /// Seed of the world and the episodes.
-        #[arg(long, default_value_t = 1)]
-        seed: u64,
-    },
+    Fleet(super::fleet_args::FleetArgs),
     /// One robot of `bench fleet` (started by it).
     #[command(hide = true)]
-    FleetRobot {
-        /// The server.
-        #[arg(long)]
-        server: String,
-        /// The robot's number.
-        #[arg(long)]
-        index: u64,
-        /// The run's settings, as JSON.
-        #[arg(long)]
-        params: String,
-        /// Where its spool is.
-        #[arg(long)]
-        spool: PathBuf,
-        /// Where its run is written, as JSON.
-        #[arg(long)]
-        out: PathBuf,
-    },
-    // --- end #14 ---
+    FleetRobot(super::fleet_args::FleetRobotArgs),
 }
 
 /// Engine settings shared by session, recommend and replay.

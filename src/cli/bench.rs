@@ -83,28 +83,24 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             )?;
         }
         // A fleet sharing one wASN (#14).
-        BenchCommand::Fleet {
-            robots,
-            server,
-            seconds,
-            rooms,
-            seed,
-        } => {
+        BenchCommand::Fleet(args) => {
             let params = wasn::workload::fleet::FleetParams {
-                rooms: *rooms,
-                seed: *seed,
-                seconds: *seconds,
+                rooms: args.rooms,
+                seed: args.seed,
+                seconds: args.seconds,
                 max_episodes: 10_000,
             };
-            return super::fleet::run(robots, server.as_deref(), params, out);
+            return super::fleet::run(&args.robots, args.server.as_deref(), params, out);
         }
-        BenchCommand::FleetRobot {
-            server,
-            index,
-            params,
-            spool,
-            out: path,
-        } => return super::fleet::robot(server, *index, params, spool, path),
+        BenchCommand::FleetRobot(args) => {
+            return super::fleet::robot(
+                &args.server,
+                args.index,
+                &args.params,
+                &args.spool,
+                &args.out,
+            );
+        }
         BenchCommand::Load { rooms } => {
             let dir = tempfile_dir()?;
             let row = bench::load_row(&dir, *rooms)?;

@@ -7,6 +7,7 @@ mod bench;
 mod episodes;
 mod explain;
 mod fleet;
+mod fleet_args;
 mod kb;
 mod robot;
 mod table;
@@ -43,7 +44,7 @@ pub fn open_store(cli: &Cli) -> Result<Store> {
         let dir = cli.store.clone().unwrap_or_else(default_store_dir);
         Store::open(&dir)?
     };
-    Ok(match &cli.robot {
+    Ok(match &cli.remote.robot {
         Some(id) => store.with_robot(id)?,
         None => store,
     })
@@ -54,7 +55,7 @@ pub fn open_store(cli: &Cli) -> Result<Store> {
 /// The SPARQL endpoint the flags name, if any: `--store http://…` or
 /// `--sparql-query` with `--sparql-update`.
 fn remote_endpoint(cli: &Cli) -> Option<wasn::store::Endpoint> {
-    if let (Some(query), Some(update)) = (&cli.sparql_query, &cli.sparql_update) {
+    if let (Some(query), Some(update)) = (&cli.remote.sparql_query, &cli.remote.sparql_update) {
         return Some(wasn::store::Endpoint {
             query: query.clone(),
             update: update.clone(),
@@ -67,16 +68,16 @@ fn remote_endpoint(cli: &Cli) -> Option<wasn::store::Endpoint> {
 
 /// Connects to a remote store, with the spool of this robot.
 fn connect(cli: &Cli, endpoint: wasn::store::Endpoint) -> Result<Store> {
-    let spool = cli.spool.clone().unwrap_or_else(|| {
+    let spool = cli.remote.spool.clone().unwrap_or_else(|| {
         dirs::data_dir()
             .unwrap_or_else(|| PathBuf::from("."))
             .join("wasn")
             .join("spool")
-            .join(cli.robot.as_deref().unwrap_or("default"))
+            .join(cli.remote.robot.as_deref().unwrap_or("default"))
     });
     let options = wasn::store::RemoteOptions {
         spool: Some(spool),
-        timeout: std::time::Duration::from_secs_f64(cli.remote_timeout.max(0.1)),
+        timeout: std::time::Duration::from_secs_f64(cli.remote.remote_timeout.max(0.1)),
         ..wasn::store::RemoteOptions::default()
     };
     let url = endpoint.query.clone();

@@ -25,6 +25,7 @@ pub mod depth;
 mod episodes;
 mod error;
 mod export;
+mod fleet;
 mod hint;
 mod inspect;
 mod learn;
@@ -127,101 +128,6 @@ impl Store {
         Ok(store)
     }
 
-    /// A store backed by a SPARQL 1.1 Protocol endpoint that speaks RDF
-    /// 1.2 (#14): the knowledge base is the graph [`remote::KB_GRAPH`]
-    /// there, shared by every robot that connects. Writes kept in the
-    /// spool by an earlier run are re-sent first.
-    ///
-    /// # Errors
-    /// When the server does not answer (after the read retries) or
-    /// refuses the ontology graph.
-    pub fn connect(endpoint: Endpoint, options: &RemoteOptions) -> Result<Self, StoreError> {
-        let queries = queries::Parsed::new()?;
-        let lock = queries.algebra(Query::LockHolders);
-        let store = Self {
-            inner: OxStore::new()?,
-            queries,
-            remote: Some(Box::new(remote::Remote::new(endpoint, options, lock))),
-            robot: None,
-        };
-        if let Some(remote) = store.remote() {
-            remote.flush()?;
-        }
-        store.ensure_ontology()?;
-        Ok(store)
-    }
-
-    /// The remote backend, if this store has one.
-    fn remote(&self) -> Option<&remote::Remote> {
-        self.remote.as_deref()
-    }
-
-    /// Whether the knowledge base is on a SPARQL server.
-    #[must_use]
-    pub fn is_remote(&self) -> bool {
-        self.remote.is_some()
-    }
-
-    /// Requests sent to the server so far (0 for an embedded store): the
-    /// round trips a caller measures per cycle.
-    #[must_use]
-    pub fn round_trips(&self) -> u64 {
-        self.remote().map_or(0, remote::Remote::round_trips)
-    }
-
-    /// Writes kept in the spool because the server did not answer, in
-    /// this run, and where.
-    #[must_use]
-    pub fn spooled(&self) -> Option<(u64, std::path::PathBuf)> {
-        let remote = self.remote()?;
-        let dir = remote.spool_dir()?.to_path_buf();
-        Some((remote.spooled(), dir))
-    }
-
-    /// The learning writes this store sent to its server, each with its
-    /// place in the server's order of every robot's learning writes (none
-    /// when spooled), as [`Store::learn`] would apply them: replayed in
-    /// that order on an embedded store they must give the server's weights
-    /// (`wasn bench fleet`). Empty for an embedded store.
-    #[must_use]
-    pub fn sent_learning(&self) -> Vec<(Option<u64>, Vec<Learning>)> {
-        self.remote().map(remote::Remote::sent).unwrap_or_default()
-    }
-
-    /// The knowledge-base triples this store's writes gave a new reifier
-    /// on its server (inferred relations, first weights): their weights
-    /// also depend on writes outside the learning order.
-    #[must_use]
-    pub fn sent_reifications(&self) -> Vec<Triple> {
-        self.remote()
-            .map(remote::Remote::reified)
-            .unwrap_or_default()
-    }
-
-    /// Names the robot writing through this store: its episodes are named
-    /// after it and the relations it infers carry `wasn:observedBy` (#14).
-    ///
-    /// # Errors
-    /// [`StoreError::RobotId`] unless `id` is letters, digits, `.`, `_`
-    /// and `-` (it goes into IRIs).
-    pub fn with_robot(mut self, id: &str) -> Result<Self, StoreError> {
-        let ok = !id.is_empty()
-            && id
-                .chars()
-                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
-        if !ok {
-            return Err(StoreError::RobotId(id.to_owned()));
-        }
-        self.robot = Some(NamedNode::new_unchecked(["urn:wasn:robot:", id].concat()));
-        Ok(self)
-    }
-
-    /// The robot writing through this store, as `urn:wasn:robot:ID`.
-    #[must_use]
-    pub fn robot(&self) -> Option<&NamedNode> {
-        self.robot.as_ref()
-    }
-
     /// Loads the embedded ontology into [`ONTOLOGY_GRAPH`] when it is missing
     /// or of another version, in one transaction.
     fn ensure_ontology(&self) -> Result<(), StoreError> {
@@ -321,26 +227,6 @@ impl Store {
         check_in(&transaction, &touched)?;
         transaction.commit()?;
         Ok(())
-    }
-
-    /// `r wasn:observedBy robot` for each inferred relation's reifier
-    /// `r` among `insert`, when the store names its robot (#14).
-    fn observed_by(&self, insert: &[Quad]) -> Vec<Quad> {
-        let Some(robot) = &self.robot else {
-            return Vec::new();
-        };
-        insert
-            .iter()
-            .filter(|q| q.predicate == wasn::INFERRED)
-            .map(|q| {
-                Quad::new(
-                    q.subject.clone(),
-                    wasn::OBSERVED_BY,
-                    robot.clone(),
-                    q.graph_name.clone(),
-                )
-            })
-            .collect()
     }
 
     /// What `reifier` reifies in `graph`, as stored.

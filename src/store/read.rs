@@ -153,47 +153,6 @@ impl Store {
             .collect())
     }
 
-    /// What the IRIs of this robot's episodes start with, when the store
-    /// names its robot: `urn:wasn:episode:ID:` (see
-    /// `session::clock::episode_iri`).
-    #[must_use]
-    pub fn robot_episode_prefix(&self) -> Option<String> {
-        let id = self.robot()?.as_str().strip_prefix("urn:wasn:robot:")?;
-        Some(["urn:wasn:episode:", id, ":"].concat())
-    }
-
-    /// On a remote store, remembers the strongest weight each row of
-    /// `neighbours.rq` served, so the engine's learning can be sent as an
-    /// increment over it (see `remote::write`).
-    fn remember_weights(&self, rows: &[QuerySolution], schema: &RelationSchema) {
-        let Some(remote) = self.remote() else {
-            return;
-        };
-        let mut by_edge: HashMap<Triple, Option<Weight>> = HashMap::new();
-        for row in rows {
-            let (Some(Term::NamedNode(n)), Some(Term::NamedNode(p)), Some(Term::NamedNode(o))) =
-                (row.get("node"), row.get("p"), row.get("other"))
-            else {
-                continue;
-            };
-            if !schema.is_edge(p) {
-                continue;
-            }
-            let outgoing = matches!(row.get("out"), Some(Term::Literal(l)) if l.value() == "true");
-            let triple = if outgoing {
-                Triple::new(n.clone(), p.clone(), o.clone())
-            } else {
-                Triple::new(o.clone(), p.clone(), n.clone())
-            };
-            let w = row.get("w").and_then(|w| Weight::from_term(w).ok());
-            let slot = by_edge.entry(triple).or_insert(None);
-            *slot = model::strongest(*slot, w);
-        }
-        for (triple, w) in by_edge {
-            remote.saw(triple, w.map(Weight::get));
-        }
-    }
-
     /// The recorded requests of an episode: (JSON, time) in order.
     ///
     /// # Errors

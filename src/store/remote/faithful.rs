@@ -132,6 +132,14 @@ fn pattern_of(p: GraphPattern) -> GraphPattern {
             left: boxed(*left),
             right: boxed(*right),
         },
+        other => modifier_of(other),
+    }
+}
+
+/// The solution modifiers, groups and services of [`pattern_of`].
+fn modifier_of(p: GraphPattern) -> GraphPattern {
+    use GraphPattern as P;
+    match p {
         P::OrderBy { inner, expression } => P::OrderBy {
             inner: boxed(*inner),
             expression: expression
@@ -196,7 +204,7 @@ fn pattern_of(p: GraphPattern) -> GraphPattern {
             inner: boxed(*inner),
             silent,
         },
-        other @ (P::Bgp { .. } | P::Path { .. } | P::Values { .. }) => other,
+        other => other,
     }
 }
 

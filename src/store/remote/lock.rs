@@ -65,7 +65,54 @@ fn token() -> NamedNode {
     NamedNode::new_unchecked(format!("urn:wasn:lock-holder:{:016x}", h.finish()))
 }
 
+/// What the holders' read found.
+struct Survey {
+    /// The holders past their lease, as the quads to remove.
+    dead: Vec<Quad>,
+    /// Whether another live holder is there.
+    others: bool,
+    /// The learning writes so far, and the literal that says so.
+    count: Option<(u64, Literal)>,
+}
+
 impl Remote {
+    /// Reads the lock's holders and count (step 2).
+    fn survey(&self, token: &NamedNode, graph: &GraphName) -> Result<Survey, StoreError> {
+        let now = now_ms();
+        let mut survey = Survey {
+            dead: Vec::new(),
+            others: false,
+            count: None,
+        };
+        for row in self.rows(&self.lock_query)? {
+            if let Some(Term::Literal(n)) = row.get("seq") {
+                survey.count = Some((n.value().parse::<u64>().unwrap_or(0), n.clone()));
+            }
+            let Some(Term::NamedNode(holder)) = row.get("holder") else {
+                continue;
+            };
+            if holder == token {
+                continue;
+            }
+            let expires = row.get("expires");
+            let until = match expires {
+                Some(Term::Literal(l)) => l.value().parse::<u128>().unwrap_or(0),
+                _ => 0,
+            };
+            if until < now {
+                let held = Quad::new(LEARNING, wasn::HELD_BY, holder.clone(), graph.clone());
+                survey.dead.push(held);
+                if let Some(e) = expires {
+                    let lease = Quad::new(holder.clone(), wasn::EXPIRES, e.clone(), graph.clone());
+                    survey.dead.push(lease);
+                }
+            } else {
+                survey.others = true;
+            }
+        }
+        Ok(survey)
+    }
+
     /// Sends `update` while holding the learning lock, and returns its
     /// place in the server's order of learning writes (1, 2, …).
     ///
@@ -89,44 +136,11 @@ impl Remote {
                 base_iri: None,
                 operations: vec![algebra::insert_data(&mine)],
             }))?;
-            let now = now_ms();
-            let mut dead = Vec::new();
-            let mut others = false;
-            let mut count = None;
-            for row in self.rows(&self.lock_query)? {
-                if let Some(Term::Literal(n)) = row.get("seq") {
-                    count = Some((n.value().parse::<u64>().unwrap_or(0), n.clone()));
-                }
-                let Some(Term::NamedNode(holder)) = row.get("holder") else {
-                    continue;
-                };
-                if *holder == token {
-                    continue;
-                }
-                let expires = row.get("expires");
-                let until = match expires {
-                    Some(Term::Literal(l)) => l.value().parse::<u128>().unwrap_or(0),
-                    _ => 0,
-                };
-                if until < now {
-                    dead.push(Quad::new(
-                        LEARNING,
-                        wasn::HELD_BY,
-                        holder.clone(),
-                        graph.clone(),
-                    ));
-                    if let Some(e) = expires {
-                        dead.push(Quad::new(
-                            holder.clone(),
-                            wasn::EXPIRES,
-                            e.clone(),
-                            graph.clone(),
-                        ));
-                    }
-                } else {
-                    others = true;
-                }
-            }
+            let Survey {
+                dead,
+                others,
+                count,
+            } = self.survey(&token, &graph)?;
             if !others {
                 let mut operations = Vec::new();
                 if !dead.is_empty() {
@@ -157,7 +171,7 @@ impl Remote {
                 operations: vec![algebra::delete_data(&mine)?],
             }))?;
             // Jitter from the clock's low bits, so two learners part ways.
-            let jitter = Duration::from_micros(u64::try_from(now % 5000).unwrap_or(0));
+            let jitter = Duration::from_micros(u64::try_from(now_ms() % 5).unwrap_or(0) * 1000);
             std::thread::sleep(wait + jitter);
             wait = (wait * 2).min(Duration::from_millis(200));
         }

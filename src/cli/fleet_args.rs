@@ -1,0 +1,80 @@
+//! The flags of a fleet sharing one wASN (#14): the remote store's
+//! (global), and `wasn bench fleet`'s.
+
+use std::path::PathBuf;
+
+/// Where the remote store is and how it behaves (with `--store URL`).
+#[derive(Debug, clap::Args)]
+pub struct RemoteArgs {
+    /// A SPARQL 1.1 query endpoint holding the knowledge base (with
+    /// --sparql-update), instead of --store.
+    #[arg(long, global = true, env = "WASN_SPARQL_QUERY", value_name = "URL", requires = "sparql_update", conflicts_with_all = ["store", "memory"])]
+    pub sparql_query: Option<String>,
+    /// The SPARQL 1.1 update endpoint that goes with --sparql-query.
+    #[arg(
+        long,
+        global = true,
+        env = "WASN_SPARQL_UPDATE",
+        value_name = "URL",
+        requires = "sparql_query"
+    )]
+    pub sparql_update: Option<String>,
+    /// This robot's id: its episodes are named after it and the relations
+    /// it infers carry wasn:observedBy (letters, digits, '.', '_', '-').
+    #[arg(long, global = true, env = "WASN_ROBOT", value_name = "ID")]
+    pub robot: Option<String>,
+    /// Where writes a remote store could not send are kept and re-sent from
+    /// at the next start. Defaults to $XDG_DATA_HOME/wasn/spool/ROBOT.
+    #[arg(long, global = true, env = "WASN_SPOOL", value_name = "DIR")]
+    pub spool: Option<PathBuf>,
+    /// The longest one request to a remote store may take, in seconds.
+    #[arg(
+        long,
+        global = true,
+        env = "WASN_REMOTE_TIMEOUT",
+        default_value_t = 30.0,
+        value_name = "SECONDS"
+    )]
+    pub remote_timeout: f64,
+}
+
+/// `wasn bench fleet`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FleetArgs {
+    /// Fleet sizes to run, one after the other.
+    #[arg(long, value_delimiter = ',', default_value = "1,2,4")]
+    pub robots: Vec<usize>,
+    /// The server (`http://HOST:PORT/`); without it `oxigraph serve`
+    /// is started on a free 127.0.0.1 port with a temporary directory.
+    #[arg(long, value_name = "URL")]
+    pub server: Option<String>,
+    /// How long each robot runs, seconds.
+    #[arg(long, default_value_t = 20.0)]
+    pub seconds: f64,
+    /// World size in rooms.
+    #[arg(long, default_value_t = 8)]
+    pub rooms: usize,
+    /// Seed of the world and the episodes.
+    #[arg(long, default_value_t = 1)]
+    pub seed: u64,
+}
+
+/// One robot of `wasn bench fleet`.
+#[derive(Debug, Clone, clap::Args)]
+pub struct FleetRobotArgs {
+    /// The server.
+    #[arg(long)]
+    pub server: String,
+    /// The robot's number.
+    #[arg(long)]
+    pub index: u64,
+    /// The run's settings, as JSON.
+    #[arg(long)]
+    pub params: String,
+    /// Where its spool is.
+    #[arg(long)]
+    pub spool: PathBuf,
+    /// Where its run is written, as JSON.
+    #[arg(long)]
+    pub out: PathBuf,
+}

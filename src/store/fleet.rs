@@ -1,0 +1,172 @@
+//! What a fleet sharing one wASN needs of the store (#14): connecting to a
+//! SPARQL server, the robot a store writes for (episode names,
+//! `wasn:observedBy`), the request count, and the journals the fleet
+//! benchmark replays. The remote backend itself is `remote/`.
+
+use super::remote::{self, Endpoint, RemoteOptions};
+use super::{Learning, Query, Store, StoreError, queries};
+use crate::model::RelationSchema;
+use crate::model::{self, Weight};
+use crate::vocab::wasn;
+use oxigraph::model::{NamedNode, Quad, Term, Triple};
+use oxigraph::sparql::QuerySolution;
+use oxigraph::store::Store as OxStore;
+use std::collections::HashMap;
+
+impl Store {
+    /// A store backed by a SPARQL 1.1 Protocol endpoint that speaks RDF
+    /// 1.2 (#14): the knowledge base is the graph [`remote::KB_GRAPH`]
+    /// there, shared by every robot that connects. Writes kept in the
+    /// spool by an earlier run are re-sent first.
+    ///
+    /// # Errors
+    /// When the server does not answer (after the read retries) or
+    /// refuses the ontology graph.
+    pub fn connect(endpoint: Endpoint, options: &RemoteOptions) -> Result<Self, StoreError> {
+        let queries = queries::Parsed::new()?;
+        let lock = queries.algebra(Query::LockHolders);
+        let store = Self {
+            inner: OxStore::new()?,
+            queries,
+            remote: Some(Box::new(remote::Remote::new(endpoint, options, lock))),
+            robot: None,
+        };
+        if let Some(remote) = store.remote() {
+            remote.flush()?;
+        }
+        store.ensure_ontology()?;
+        Ok(store)
+    }
+
+    /// The remote backend, if this store has one.
+    pub(super) fn remote(&self) -> Option<&remote::Remote> {
+        self.remote.as_deref()
+    }
+
+    /// Whether the knowledge base is on a SPARQL server.
+    #[must_use]
+    pub fn is_remote(&self) -> bool {
+        self.remote.is_some()
+    }
+
+    /// Requests sent to the server so far (0 for an embedded store): the
+    /// round trips a caller measures per cycle.
+    #[must_use]
+    pub fn round_trips(&self) -> u64 {
+        self.remote().map_or(0, remote::Remote::round_trips)
+    }
+
+    /// Writes kept in the spool because the server did not answer, in
+    /// this run, and where.
+    #[must_use]
+    pub fn spooled(&self) -> Option<(u64, std::path::PathBuf)> {
+        let remote = self.remote()?;
+        let dir = remote.spool_dir()?.to_path_buf();
+        Some((remote.spooled(), dir))
+    }
+
+    /// The learning writes this store sent to its server, each with its
+    /// place in the server's order of every robot's learning writes (none
+    /// when spooled), as [`Store::learn`] would apply them: replayed in
+    /// that order on an embedded store they must give the server's weights
+    /// (`wasn bench fleet`). Empty for an embedded store.
+    #[must_use]
+    pub fn sent_learning(&self) -> Vec<(Option<u64>, Vec<Learning>)> {
+        self.remote().map(remote::Remote::sent).unwrap_or_default()
+    }
+
+    /// The knowledge-base triples this store's writes gave a new reifier
+    /// on its server (inferred relations, first weights): their weights
+    /// also depend on writes outside the learning order.
+    #[must_use]
+    pub fn sent_reifications(&self) -> Vec<Triple> {
+        self.remote()
+            .map(remote::Remote::reified)
+            .unwrap_or_default()
+    }
+
+    /// Names the robot writing through this store: its episodes are named
+    /// after it and the relations it infers carry `wasn:observedBy` (#14).
+    ///
+    /// # Errors
+    /// [`StoreError::RobotId`] unless `id` is letters, digits, `.`, `_`
+    /// and `-` (it goes into IRIs).
+    pub fn with_robot(mut self, id: &str) -> Result<Self, StoreError> {
+        let ok = !id.is_empty()
+            && id
+                .chars()
+                .all(|c| c.is_ascii_alphanumeric() || matches!(c, '.' | '_' | '-'));
+        if !ok {
+            return Err(StoreError::RobotId(id.to_owned()));
+        }
+        self.robot = Some(NamedNode::new_unchecked(["urn:wasn:robot:", id].concat()));
+        Ok(self)
+    }
+
+    /// The robot writing through this store, as `urn:wasn:robot:ID`.
+    #[must_use]
+    pub fn robot(&self) -> Option<&NamedNode> {
+        self.robot.as_ref()
+    }
+
+    /// `r wasn:observedBy robot` for each inferred relation's reifier
+    /// `r` among `insert`, when the store names its robot (#14).
+    pub(super) fn observed_by(&self, insert: &[Quad]) -> Vec<Quad> {
+        let Some(robot) = &self.robot else {
+            return Vec::new();
+        };
+        insert
+            .iter()
+            .filter(|q| q.predicate == wasn::INFERRED)
+            .map(|q| {
+                Quad::new(
+                    q.subject.clone(),
+                    wasn::OBSERVED_BY,
+                    robot.clone(),
+                    q.graph_name.clone(),
+                )
+            })
+            .collect()
+    }
+
+    /// What the IRIs of this robot's episodes start with, when the store
+    /// names its robot: `urn:wasn:episode:ID:` (see
+    /// `session::clock::episode_iri`).
+    #[must_use]
+    pub fn robot_episode_prefix(&self) -> Option<String> {
+        let id = self.robot()?.as_str().strip_prefix("urn:wasn:robot:")?;
+        Some(["urn:wasn:episode:", id, ":"].concat())
+    }
+
+    /// On a remote store, remembers the strongest weight each row of
+    /// `neighbours.rq` served, so the engine's learning can be sent as an
+    /// increment over it (see `remote::write`).
+    pub(super) fn remember_weights(&self, rows: &[QuerySolution], schema: &RelationSchema) {
+        let Some(remote) = self.remote() else {
+            return;
+        };
+        let mut by_edge: HashMap<Triple, Option<Weight>> = HashMap::new();
+        for row in rows {
+            let (Some(Term::NamedNode(n)), Some(Term::NamedNode(p)), Some(Term::NamedNode(o))) =
+                (row.get("node"), row.get("p"), row.get("other"))
+            else {
+                continue;
+            };
+            if !schema.is_edge(p) {
+                continue;
+            }
+            let outgoing = matches!(row.get("out"), Some(Term::Literal(l)) if l.value() == "true");
+            let triple = if outgoing {
+                Triple::new(n.clone(), p.clone(), o.clone())
+            } else {
+                Triple::new(o.clone(), p.clone(), n.clone())
+            };
+            let w = row.get("w").and_then(|w| Weight::from_term(w).ok());
+            let slot = by_edge.entry(triple).or_insert(None);
+            *slot = model::strongest(*slot, w);
+        }
+        for (triple, w) in by_edge {
+            remote.saw(triple, w.map(Weight::get));
+        }
+    }
+}
