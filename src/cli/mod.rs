@@ -84,13 +84,17 @@ fn connect(cli: &Cli, endpoint: wasn::store::Endpoint) -> Result<Store> {
     Store::connect(endpoint, &options).with_context(|| format!("cannot use the remote store {url}"))
 }
 
-/// Says on stderr what a remote store kept in its spool in this run.
-fn report_spooled(store: &Store) {
-    if let Some((n, dir)) = store.spooled().filter(|(n, _)| *n > 0) {
-        eprintln!(
-            "warning: the server did not answer; {n} write(s) kept in {} are re-sent at the next start",
-            dir.display()
-        );
+/// Says on stderr, when dropped, what a remote store kept in its spool.
+struct SpoolNotice<'s>(&'s Store);
+
+impl Drop for SpoolNotice<'_> {
+    fn drop(&mut self) {
+        if let Some((n, dir)) = self.0.spooled().filter(|(n, _)| *n > 0) {
+            eprintln!(
+                "warning: the server did not answer; {n} write(s) kept in {} are re-sent at the next start",
+                dir.display()
+            );
+        }
     }
 }
 
@@ -152,28 +156,23 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         return done;
     }
     let store = open_store(&cli)?;
-    let done = run_on(&store, cli, out);
-    report_spooled(&store);
-    done
-}
-
-/// Runs one command on `store`.
-fn run_on(store: &Store, cli: Cli, out: &mut dyn Write) -> Result<bool> {
+    // #14: says on stderr, when the command ends, what was spooled.
+    let _notice = SpoolNotice(&store);
     match cli.command {
         Command::Load {
             files,
             format,
             profile,
             merge,
-        } => kb::load_merging(store, &files, format, profile.into(), merge.into(), out),
+        } => kb::load_merging(&store, &files, format, profile.into(), merge.into(), out),
         Command::Query {
             query,
             format,
             union,
             timeout,
-        } => kb::query(store, &text_or_file(&query)?, union, timeout, format, out),
+        } => kb::query(&store, &text_or_file(&query)?, union, timeout, format, out),
         Command::Update { update, timeout } => {
-            kb::update(store, &text_or_file(&update)?, timeout, out)
+            kb::update(&store, &text_or_file(&update)?, timeout, out)
         }
         Command::Export {
             format,
@@ -181,30 +180,30 @@ fn run_on(store: &Store, cli: Cli, out: &mut dyn Write) -> Result<bool> {
             profile,
             pretty,
         } => kb::export(
-            store,
+            &store,
             format.into(),
             profile.into(),
             pretty,
             output.as_deref(),
             out,
         ),
-        Command::Stats { json } => kb::stats(store, json, out),
-        Command::Validate => kb::validate(store, out),
+        Command::Stats { json } => kb::stats(&store, json, out),
+        Command::Validate => kb::validate(&store, out),
         Command::ImportMap {
             file,
             mapping,
             allow_partial,
             ..
         } => kb::import_map(
-            Some(store),
+            Some(&store),
             &file,
             mapping.as_deref(),
             None,
             allow_partial,
             out,
         ),
-        Command::Episodes { what } => episodes::run(store, &what, out),
-        Command::Session { engine } => robot::session(store, &engine, out),
+        Command::Episodes { what } => episodes::run(&store, &what, out),
+        Command::Session { engine } => robot::session(&store, &engine, out),
         Command::Recommend {
             goal,
             action,
@@ -219,7 +218,7 @@ fn run_on(store: &Store, cli: Cli, out: &mut dyn Write) -> Result<bool> {
                 objects: observe,
                 features: Vec::new(),
             };
-            robot::recommend(store, &request, &engine, out)
+            robot::recommend(&store, &request, &engine, out)
         }
         Command::Replay {
             file,
@@ -228,9 +227,9 @@ fn run_on(store: &Store, cli: Cli, out: &mut dyn Write) -> Result<bool> {
             engine,
         } => {
             if !load.is_empty() {
-                kb::load(store, &load, None, Profile::Rdf12, out)?;
+                kb::load(&store, &load, None, Profile::Rdf12, out)?;
             }
-            robot::replay(store, &file, json, &engine, out)
+            robot::replay(&store, &file, json, &engine, out)
         }
         Command::Explain {
             episode,
@@ -240,7 +239,7 @@ fn run_on(store: &Store, cli: Cli, out: &mut dyn Write) -> Result<bool> {
             engine,
             ..
         } => explain::run(
-            store,
+            &store,
             episode.as_deref(),
             replay.as_deref(),
             &dir,
