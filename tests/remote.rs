@@ -420,6 +420,15 @@ fn an_outcome_written_while_the_server_is_down_is_resent_when_it_is_back() -> Re
         std::fs::read_dir(&spool)?.count() > 0,
         "the outcome is spooled"
     );
+    // While it is down, a read says so after its retries, and exits non-zero.
+    let down = wasn(&server, &spool).arg("stats").output()?;
+    assert!(!down.status.success());
+    let said = String::from_utf8_lossy(&down.stderr);
+    assert!(
+        said.contains("does not answer") && said.contains(&server.url()),
+        "{said}"
+    );
+    assert!(std::fs::read_dir(&spool)?.count() > 0, "the spool is kept");
     // Back: the next start re-sends it, and nothing is lost.
     server.spawn()?;
     let export = stdout(wasn(&server, &spool).args(["export", "--format", "nquads"]))?;
