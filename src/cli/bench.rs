@@ -88,18 +88,14 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
                 rooms: args.rooms,
                 seed: args.seed,
                 seconds: args.seconds,
-                max_episodes: 10_000,
+                max_episodes: 2_000,
+                skip: 0,
+                robots: 1,
             };
-            return super::fleet::run(&args.robots, args.server.as_deref(), params, out);
+            return super::fleet::run(args, params, out);
         }
         BenchCommand::FleetRobot(args) => {
-            return super::fleet::robot(
-                &args.server,
-                args.index,
-                &args.params,
-                &args.spool,
-                &args.out,
-            );
+            return super::fleet::robot(args);
         }
         BenchCommand::Load { rooms } => {
             let dir = tempfile_dir()?;

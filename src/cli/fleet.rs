@@ -1,6 +1,7 @@
 //! `wasn bench fleet` (#14): the server, the robot processes and the
 //! table; each robot's run is `wasn::workload::fleet`.
 
+use super::fleet_args::{FleetArgs, FleetRobotArgs};
 use super::table::table;
 use anyhow::{Context, Result, bail};
 use std::io::Write;
@@ -91,16 +92,12 @@ impl Drop for Server {
     }
 }
 
-/// Runs the fleets of `sizes` and prints the table.
+/// Runs the fleets of `args.robots` and prints the tables.
 ///
 /// # Errors
 /// A server that does not start, a robot that fails.
-pub fn run(
-    sizes: &[usize],
-    server: Option<&str>,
-    params: FleetParams,
-    out: &mut dyn Write,
-) -> Result<bool> {
+pub fn run(args: &FleetArgs, params: FleetParams, out: &mut dyn Write) -> Result<bool> {
+    let (sizes, server) = (&args.robots, args.server.as_deref());
     let own = match server {
         Some(_) => None,
         None => Some(Server::start()?),
@@ -126,6 +123,10 @@ pub fn run(
     eprintln!("embedded: done");
     let mut ok = true;
     for &n in sizes {
+        let params = FleetParams {
+            robots: n,
+            ..params
+        };
         let row = fleet_of(n, &url, &ttl, &params)?;
         // The replay runs the server's own update in the server's order.
         // A lost or doubled update moves a weight by η(t − w·A), 1e-3 and
@@ -142,42 +143,122 @@ pub fn run(
             "LOST UPDATES: the server's weights differ from the serial replay"
         )?;
     }
+    if args.rounds > 0 {
+        let n = sizes.iter().copied().max().unwrap_or(1);
+        sharing(n, &url, &ttl, &params, args, out)?;
+    }
     Ok(ok)
 }
 
-/// One fleet of `n` robot processes on a fresh knowledge base.
-fn fleet_of(n: usize, url: &str, ttl: &str, params: &FleetParams) -> Result<FleetRow> {
+/// The fleet's reason to exist: the same episodes of one household, dealt
+/// to `n` robots in rounds of processes, once sharing the server's wASN
+/// and once each learning alone on an embedded store of its own.
+fn sharing(
+    n: usize,
+    url: &str,
+    ttl: &str,
+    params: &FleetParams,
+    args: &FleetArgs,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let dir = TempDir::new()?;
+    reset(url, ttl)?;
+    let mut table = table(&[
+        "robots learn",
+        "robots",
+        "episodes",
+        "success",
+        "steps/episode",
+        "cost/episode",
+    ]);
+    for alone in [false, true] {
+        let mut runs: Vec<RobotRun> = Vec::new();
+        for round in 0..args.rounds {
+            let params = FleetParams {
+                robots: n,
+                skip: round * args.round_episodes,
+                max_episodes: args.round_episodes,
+                // Bounded by the episode count (JSON has no infinity).
+                seconds: 1e9,
+                ..*params
+            };
+            let stores: Vec<Option<PathBuf>> = (0..n)
+                .map(|k| alone.then(|| dir.path().join(format!("alone-{k}"))))
+                .collect();
+            runs.extend(robots(n, url, &params, dir.path(), &stores)?);
+        }
+        let sum = |f: &dyn Fn(&RobotRun) -> f64| runs.iter().map(f).sum::<f64>();
+        let episodes = sum(&|r| r.episodes as f64).max(1.0);
+        table.add_row([
+            if alone { "alone" } else { "shared" }.to_owned(),
+            n.to_string(),
+            format!("{episodes:.0}"),
+            format!("{:.2}", sum(&|r| r.successes as f64) / episodes),
+            format!("{:.2}", sum(&|r| r.steps as f64) / episodes),
+            format!("{:.1}", sum(&|r| r.cost) / episodes),
+        ]);
+        eprintln!("sharing: {} done", if alone { "alone" } else { "shared" });
+    }
+    writeln!(out, "{table}")?;
+    Ok(())
+}
+
+/// A fresh knowledge base on the server: every graph dropped, the world
+/// loaded.
+fn reset(url: &str, ttl: &str) -> Result<Store> {
     let options = RemoteOptions::default();
     let store = Store::connect(Endpoint::server(url), &options)?;
     store.update("DROP SILENT ALL")?;
     let store = Store::connect(Endpoint::server(url), &options)?;
     store.load_turtle("world.ttl", ttl)?;
-    let dir = TempDir::new()?;
+    Ok(store)
+}
+
+/// Runs `n` robot processes side by side (robot k on `stores[k]` when it
+/// learns alone) and reads their runs.
+fn robots(
+    n: usize,
+    url: &str,
+    params: &FleetParams,
+    dir: &Path,
+    stores: &[Option<PathBuf>],
+) -> Result<Vec<RobotRun>> {
     let exe = std::env::current_exe()?;
     let json = serde_json::to_string(params)?;
-    let start = Instant::now();
     let mut children = Vec::new();
     for k in 0..n {
-        let out = dir.path().join(format!("robot-{k}.json"));
-        let child = Command::new(&exe)
+        let out = dir.join(format!("robot-{k}.json"));
+        let mut command = Command::new(&exe);
+        command
             .args(["bench", "fleet-robot", "--server", url, "--params", &json])
             .arg("--index")
             .arg(k.to_string())
             .arg("--spool")
-            .arg(dir.path().join(format!("spool-{k}")))
+            .arg(dir.join(format!("spool-{k}")))
             .arg("--out")
             .arg(&out)
-            .stdout(Stdio::null())
-            .spawn()?;
-        children.push((child, out));
+            .stdout(Stdio::null());
+        if let Some(Some(store)) = stores.get(k) {
+            command.arg("--alone").arg(store);
+        }
+        children.push((command.spawn()?, out));
     }
-    let mut runs: Vec<RobotRun> = Vec::new();
+    let mut runs = Vec::new();
     for (mut child, out) in children {
         if !child.wait()?.success() {
             bail!("a robot of the fleet failed (its error is above)");
         }
         runs.push(serde_json::from_slice(&std::fs::read(&out)?)?);
     }
+    Ok(runs)
+}
+
+/// One fleet of `n` robot processes on a fresh knowledge base.
+fn fleet_of(n: usize, url: &str, ttl: &str, params: &FleetParams) -> Result<FleetRow> {
+    let store = reset(url, ttl)?;
+    let dir = TempDir::new()?;
+    let start = Instant::now();
+    let runs = robots(n, url, params, dir.path(), &[])?;
     let wall = start.elapsed().as_secs_f64();
     let replay = fleet::replay_difference(&store, params, &runs)?;
     Ok(fleet::row("server", &runs, wall, replay))
@@ -218,19 +299,32 @@ fn print_rows(rows: &[FleetRow], out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
-/// One robot: its run on the server, written as JSON to `out`.
+/// One robot: its run on the server (or alone on its own embedded
+/// store), written as JSON.
 ///
 /// # Errors
 /// The server or the run failing.
-pub fn robot(server: &str, index: u64, params: &str, spool: &Path, out: &Path) -> Result<bool> {
-    let params: FleetParams = serde_json::from_str(params)?;
-    let options = RemoteOptions {
-        spool: Some(spool.to_path_buf()),
-        ..RemoteOptions::default()
-    };
-    let store =
-        Store::connect(Endpoint::server(server), &options)?.with_robot(&format!("r{index}"))?;
-    let run = fleet::run_robot(&store, &params, index)?;
-    std::fs::write(out, serde_json::to_vec(&run)?)?;
+pub fn robot(args: &FleetRobotArgs) -> Result<bool> {
+    let params: FleetParams = serde_json::from_str(&args.params)?;
+    let robot = format!("r{}", args.index);
+    let store = match &args.alone {
+        Some(dir) => {
+            let store = Store::open(dir)?;
+            if store.is_empty()? {
+                store.load_turtle("world.ttl", &fleet::world(&params).to_turtle())?;
+            }
+            store
+        }
+        None => {
+            let options = RemoteOptions {
+                spool: Some(args.spool.clone()),
+                ..RemoteOptions::default()
+            };
+            Store::connect(Endpoint::server(&args.server), &options)?
+        }
+    }
+    .with_robot(&robot)?;
+    let run = fleet::run_robot(&store, &params, args.index)?;
+    std::fs::write(&args.out, serde_json::to_vec(&run)?)?;
     Ok(true)
 }

@@ -57,6 +57,13 @@ pub struct FleetArgs {
     /// Seed of the world and the episodes.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// For the benefit of sharing: rounds of robot processes (a robot
+    /// sees the others' learning from its next process on); 0 skips it.
+    #[arg(long, default_value_t = 4)]
+    pub rounds: usize,
+    /// Episodes per robot and round.
+    #[arg(long, default_value_t = 10)]
+    pub round_episodes: usize,
 }
 
 /// One robot of `wasn bench fleet`.
@@ -74,6 +81,9 @@ pub struct FleetRobotArgs {
     /// Where its spool is.
     #[arg(long)]
     pub spool: PathBuf,
+    /// Learn alone: on an embedded store in this directory, not the server.
+    #[arg(long)]
+    pub alone: Option<PathBuf>,
     /// Where its run is written, as JSON.
     #[arg(long)]
     pub out: PathBuf,

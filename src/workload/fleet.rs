@@ -26,13 +26,19 @@ use std::time::Instant;
 pub struct FleetParams {
     /// The world's size in rooms.
     pub rooms: usize,
-    /// The world's seed (every robot shares the world; robot k draws its
-    /// episodes with `seed + 1 + k`).
+    /// The world's seed. The robots share one household: its timeline of
+    /// episodes (habits and moves drawn with `seed + 1`) is dealt out in
+    /// turn, robot k running episodes k, k + robots, k + 2·robots, …
     pub seed: u64,
+    /// How many robots the timeline is dealt to.
+    pub robots: usize,
     /// How long each robot runs, in seconds (an episode under way ends).
     pub seconds: f64,
     /// At most this many episodes per robot.
     pub max_episodes: usize,
+    /// Episodes of the robot's sequence run before (by earlier processes
+    /// of the same robot): this run starts after them.
+    pub skip: usize,
 }
 
 /// One edge's change of a learning write (a [`Learning`] as JSON).
@@ -65,6 +71,8 @@ pub struct RobotRun {
     pub successes: usize,
     /// Actions (steps) the robot took over all its episodes.
     pub steps: usize,
+    /// The simulator's cost of those actions (travel and looking).
+    pub cost: f64,
     /// One per request (a cycle: the goal, each observation, the outcome).
     pub latencies_ms: Vec<f64>,
     /// Requests to the server.
@@ -96,12 +104,20 @@ pub fn run_robot(
     let world = world(params);
     let directory = Directory::new(&world);
     let dynamics = Dynamics::default();
-    let specs = household::sequence(
+    let robots = params.robots.max(1);
+    let k = usize::try_from(index).unwrap_or(0) % robots;
+    let timeline = household::sequence(
         &world,
         dynamics,
-        params.max_episodes,
-        params.seed.wrapping_add(1 + index),
+        (params.skip + params.max_episodes) * robots,
+        params.seed.wrapping_add(1),
     );
+    let specs: Vec<_> = timeline
+        .into_iter()
+        .skip(k)
+        .step_by(robots)
+        .skip(params.skip)
+        .collect();
     let engine = Engine::new(store, AgentKind::Learning.config())?;
     let mut session = Session::new(engine, true)?;
     let before = store.round_trips();
@@ -110,6 +126,7 @@ pub fn run_robot(
         episodes: 0,
         successes: 0,
         steps: 0,
+        cost: 0.0,
         latencies_ms: Vec::new(),
         round_trips: 0,
         seconds: 0.0,
@@ -125,6 +142,7 @@ pub fn run_robot(
         run.episodes += 1;
         run.successes += usize::from(result.end == End::Success);
         run.steps += result.steps;
+        run.cost += result.cost;
         run.latencies_ms.extend(result.latencies_ms);
     }
     run.seconds = start.elapsed().as_secs_f64();
