@@ -237,7 +237,10 @@ impl Store {
                     .and_then(|w| crate::model::Weight::from_term(w).ok())
             })
             .map(crate::model::Weight::get)
-            .fold(crate::model::DEFAULT_WEIGHT, f64::max))
+            // The strongest reifier weighs the triple (`model::strongest`);
+            // an unweighted one, the default.
+            .reduce(f64::max)
+            .unwrap_or(crate::model::DEFAULT_WEIGHT))
     }
 
     /// The reifiers of `triple` as the server holds them (their labels are
