@@ -128,11 +128,9 @@ pub fn run(args: &FleetArgs, params: FleetParams, out: &mut dyn Write) -> Result
             ..params
         };
         let row = fleet_of(n, &url, &ttl, &params)?;
-        // The replay runs the server's own update in the server's order.
-        // A lost or doubled update moves a weight by η(t − w·A), 1e-3 and
-        // more; differences of one unit in the last place (≤ 2.2e-16) are
-        // seen on a few edges and not explained yet (see the report).
-        ok &= row.replay.1 < 1e-12;
+        // The replay runs the server's own update in the server's order:
+        // any difference is a lost or doubled update.
+        ok &= row.replay.1 == 0.0;
         rows.push(row);
         eprintln!("{n} robot(s): done");
     }

@@ -41,15 +41,18 @@ pub struct FleetParams {
     pub skip: usize,
 }
 
-/// One edge's change of a learning write (a [`Learning`] as JSON).
+/// One edge's change of a learning write (a [`Learning`] as JSON). The
+/// numbers travel as their bit patterns: serde_json's default float parser
+/// can be one unit in the last place off (exact only with its
+/// `float_roundtrip` feature), and the replay must be bit for bit.
 #[derive(Debug, Clone, serde::Serialize, serde::Deserialize)]
 pub struct Change {
     /// Subject, predicate, object IRIs.
     pub triple: [String; 3],
-    /// t, A and η of eq. (12).
-    pub rule: [f64; 3],
-    /// The learner's own `(before, after)`.
-    pub expected: Option<(f64, f64)>,
+    /// t, A and η of eq. (12), as `f64::to_bits`.
+    pub rule: [u64; 3],
+    /// The learner's own `(before, after)`, as `f64::to_bits`.
+    pub expected: Option<[u64; 2]>,
 }
 
 /// One learning write a robot sent: its place in the server's order of
@@ -172,8 +175,8 @@ pub fn run_robot(
                         iri(&l.triple.predicate.clone().into()),
                         iri(&l.triple.object),
                     ],
-                    rule: [l.target, l.activation, l.eta],
-                    expected: l.expected,
+                    rule: [l.target, l.activation, l.eta].map(f64::to_bits),
+                    expected: l.expected.map(|(b, a)| [b.to_bits(), a.to_bits()]),
                 })
                 .collect(),
         })
@@ -224,13 +227,15 @@ pub fn replay_difference(
         let mut changes = Vec::with_capacity(w.changes.len());
         for c in &w.changes {
             let [s, p, o] = &c.triple;
-            let [target, activation, eta] = c.rule;
+            let [target, activation, eta] = c.rule.map(f64::from_bits);
             changes.push(Learning {
                 triple: Triple::new(iri(s)?, iri(p)?, Term::from(iri(o)?)),
                 target,
                 activation,
                 eta,
-                expected: c.expected,
+                expected: c
+                    .expected
+                    .map(|[b, a]| (f64::from_bits(b), f64::from_bits(a))),
             });
         }
         serial.learn(&changes, "1970-01-01T00:00:00Z", &episode)?;
