@@ -235,6 +235,23 @@ fn every_command_runs_against_the_remote_store() -> Result {
         "{stats}"
     );
     stdout(w().arg("validate"))?;
+    // The two endpoints named apart reach the same store.
+    let apart = stdout(
+        Command::cargo_bin("wasn")?
+            .env_remove("WASN_STORE")
+            .arg("--sparql-query")
+            .arg([server.url().as_str(), "query"].concat())
+            .arg("--sparql-update")
+            .arg([server.url().as_str(), "update"].concat())
+            .arg("--spool")
+            .arg(&spool)
+            .args(["stats", "--json"]),
+    )?;
+    assert_eq!(apart, stats);
+    // A robot id that cannot name episodes is refused before anything runs.
+    let bad = w().args(["--robot", "r 1", "stats"]).output()?;
+    assert!(!bad.status.success());
+    assert!(String::from_utf8_lossy(&bad.stderr).contains("invalid robot id"));
     let recommend = stdout(w().args([
         "recommend",
         "--goal",
