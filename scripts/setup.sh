@@ -40,8 +40,10 @@ if ! command -v chromium >/dev/null 2>&1 && ! command -v chromium-browser >/dev/
 fi
 # --- fleet (#14): the reference SPARQL server for tests/remote.rs and
 # `wasn bench fleet`: `oxigraph serve` from the oxigraph-cli crate. Its first
-# build takes 20-30 minutes, so it is built into a target dir cached outside
-# the clone and skipped when the installed binary already has this version ---
+# build compiles RocksDB again (69 min measured at nice 10 on the 2 shared,
+# loaded cores; 20-30 min expected alone), so it is built into a target dir
+# cached outside the clone and skipped when the installed binary already
+# has this version ---
 OXIGRAPH_CLI_VERSION=0.5.13
 if ! "$HOME/.cargo/bin/oxigraph" --version 2>/dev/null | grep -q " $OXIGRAPH_CLI_VERSION\$"; then
   echo "setup: installing oxigraph-cli $OXIGRAPH_CLI_VERSION (first build: 20-30 min)" >&2
