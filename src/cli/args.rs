@@ -13,12 +13,17 @@ use wasn::store::{ExportFormat, Store};
 #[derive(Debug, Parser)]
 #[command(name = "wasn", version, about, propagate_version = true)]
 pub struct Cli {
-    /// The store directory (RocksDB). Defaults to $XDG_DATA_HOME/wasn/default.
-    #[arg(long, global = true, env = "WASN_STORE", value_name = "DIR")]
+    /// The store directory (RocksDB), or a SPARQL server's URL
+    /// (`http://HOST:PORT/`, its `query` and `update` endpoints). Defaults to
+    /// $XDG_DATA_HOME/wasn/default.
+    #[arg(long, global = true, env = "WASN_STORE", value_name = "DIR|URL")]
     pub store: Option<PathBuf>,
     /// Use a throw-away in-memory store instead of a directory.
     #[arg(long, global = true, conflicts_with = "store")]
     pub memory: bool,
+    /// A fleet sharing one wASN (#14): the remote store's flags.
+    #[command(flatten)]
+    pub remote: super::fleet_args::RemoteArgs,
     /// What to do.
     #[command(subcommand)]
     pub command: Command,
@@ -351,6 +356,12 @@ pub enum BenchCommand {
         #[arg(long, default_value_t = 8)]
         steps: usize,
     },
+    /// Robots as separate processes sharing one wASN on a SPARQL server,
+    /// against one robot on the embedded store (docs/performance.md).
+    Fleet(super::fleet_args::FleetArgs),
+    /// One robot of `bench fleet` (started by it).
+    #[command(hide = true)]
+    FleetRobot(super::fleet_args::FleetRobotArgs),
 }
 
 /// Engine settings shared by session, recommend and replay.

@@ -88,6 +88,21 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             rooms,
             steps,
         } => super::bench_serve::run(clients, *seconds, *rooms, *steps, out)?,
+        // A fleet sharing one wASN (#14).
+        BenchCommand::Fleet(args) => {
+            let params = wasn::workload::fleet::FleetParams {
+                rooms: args.rooms,
+                seed: args.seed,
+                seconds: args.seconds,
+                max_episodes: 2_000,
+                skip: 0,
+                robots: 1,
+            };
+            return super::fleet::run(args, params, out);
+        }
+        BenchCommand::FleetRobot(args) => {
+            return super::fleet::robot(args);
+        }
         BenchCommand::Load { rooms } => {
             let dir = tempfile_dir()?;
             let row = bench::load_row(&dir, *rooms)?;
@@ -233,7 +248,7 @@ fn run_tasks(
     Ok(rows)
 }
 
-fn tempfile_dir() -> Result<PathBuf> {
+pub(super) fn tempfile_dir() -> Result<PathBuf> {
     let dir = std::env::temp_dir().join(format!(
         "wasn-bench-{}-{}",
         std::process::id(),

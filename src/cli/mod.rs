@@ -7,6 +7,8 @@ mod bench;
 mod bench_serve;
 mod episodes;
 mod explain;
+mod fleet;
+mod fleet_args;
 mod kb;
 mod remote;
 mod robot;
@@ -37,12 +39,69 @@ pub fn default_store_dir() -> PathBuf {
 /// # Errors
 /// When the store cannot be opened (held by another process, say).
 pub fn open_store(cli: &Cli) -> Result<Store> {
-    if cli.memory {
-        return Ok(Store::in_memory()?);
-    }
-    let dir = cli.store.clone().unwrap_or_else(default_store_dir);
-    Ok(Store::open(&dir)?)
+    let store = if let Some(endpoint) = remote_endpoint(cli) {
+        connect(cli, endpoint)?
+    } else if cli.memory {
+        Store::in_memory()?
+    } else {
+        let dir = cli.store.clone().unwrap_or_else(default_store_dir);
+        Store::open(&dir)?
+    };
+    Ok(match &cli.remote.robot {
+        Some(id) => store.with_robot(id)?,
+        None => store,
+    })
 }
+
+// --- A fleet sharing one wASN (#14) ---
+
+/// The SPARQL endpoint the flags name, if any: `--store http://…` or
+/// `--sparql-query` with `--sparql-update`.
+fn remote_endpoint(cli: &Cli) -> Option<wasn::store::Endpoint> {
+    if let (Some(query), Some(update)) = (&cli.remote.sparql_query, &cli.remote.sparql_update) {
+        return Some(wasn::store::Endpoint {
+            query: query.clone(),
+            update: update.clone(),
+        });
+    }
+    let url = cli.store.as_ref()?.to_str()?;
+    (url.starts_with("http://") || url.starts_with("https://"))
+        .then(|| wasn::store::Endpoint::server(url))
+}
+
+/// Connects to a remote store, with the spool of this robot.
+fn connect(cli: &Cli, endpoint: wasn::store::Endpoint) -> Result<Store> {
+    let spool = cli.remote.spool.clone().unwrap_or_else(|| {
+        dirs::data_dir()
+            .unwrap_or_else(|| PathBuf::from("."))
+            .join("wasn")
+            .join("spool")
+            .join(cli.remote.robot.as_deref().unwrap_or("default"))
+    });
+    let options = wasn::store::RemoteOptions {
+        spool: Some(spool),
+        timeout: std::time::Duration::from_secs_f64(cli.remote.remote_timeout.max(0.1)),
+        ..wasn::store::RemoteOptions::default()
+    };
+    let url = endpoint.query.clone();
+    Store::connect(endpoint, &options).with_context(|| format!("cannot use the remote store {url}"))
+}
+
+/// Says on stderr, when dropped, what a remote store kept in its spool.
+struct SpoolNotice<'s>(&'s Store);
+
+impl Drop for SpoolNotice<'_> {
+    fn drop(&mut self) {
+        if let Some((n, dir)) = self.0.spooled().filter(|(n, _)| *n > 0) {
+            eprintln!(
+                "warning: the server did not answer; {n} write(s) kept in {} are re-sent at the next start",
+                dir.display()
+            );
+        }
+    }
+}
+
+// --- end #14 ---
 
 /// Reads `text`, or the file it names after `@`.
 ///
@@ -113,6 +172,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         return done;
     }
     let store = open_store(&cli)?;
+    // #14: says on stderr, when the command ends, what was spooled.
+    let _notice = SpoolNotice(&store);
     match cli.command {
         Command::Load {
             files,

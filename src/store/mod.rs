@@ -25,13 +25,16 @@ pub mod depth;
 mod episodes;
 mod error;
 mod export;
+mod fleet;
 mod hint;
 mod inspect;
+mod learn;
 mod limit;
 mod load;
 mod merge;
 mod queries;
 mod read;
+pub mod remote;
 mod rules;
 mod select;
 
@@ -39,11 +42,13 @@ pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary};
 pub use error::{LoadError, StoreError};
 pub use export::{ExportFormat, UnknownExportFormat};
 pub use inspect::{Problem, Severity, Stats};
+pub use learn::Learning;
 pub use limit::Deadline;
 pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, parse_slice};
 pub use merge::Merge;
 pub use queries::Query;
 pub use read::NodeFacts;
+pub use remote::{Endpoint, RemoteError, RemoteOptions};
 pub use select::{Selection, parse_select, select_over};
 
 use crate::vocab;
@@ -65,6 +70,11 @@ pub const ONTOLOGY_GRAPH: NamedNodeRef<'static> =
 pub struct Store {
     inner: OxStore,
     queries: queries::Parsed,
+    /// A SPARQL endpoint that holds the knowledge base instead of `inner`
+    /// (which then stays empty): see [`Store::connect`].
+    remote: Option<Box<remote::Remote>>,
+    /// The robot that writes through this store (`wasn:observedBy`).
+    robot: Option<NamedNode>,
 }
 
 fn is_lock_error(e: &StorageError) -> bool {
@@ -111,6 +121,8 @@ impl Store {
         let store = Self {
             inner,
             queries: queries::Parsed::new()?,
+            remote: None,
+            robot: None,
         };
         store.ensure_ontology()?;
         Ok(store)
@@ -126,7 +138,7 @@ impl Store {
             version,
             ONTOLOGY_GRAPH,
         );
-        if self.inner.contains(&marker)? {
+        if self.remote.is_none() && self.inner.contains(&marker)? {
             return Ok(());
         }
         let mut quads = Vec::new();
@@ -142,6 +154,9 @@ impl Store {
                     .push(quad.map_err(|e| LoadError::from_parse(name, RdfParseError::Syntax(e)))?);
             }
         }
+        if let Some(remote) = self.remote() {
+            return self.remote_ensure_ontology(remote, &marker, &quads);
+        }
         let mut transaction = self.inner.start_transaction()?;
         transaction.clear_graph(ONTOLOGY_GRAPH)?;
         transaction.extend(quads.iter());
@@ -154,6 +169,9 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn len(&self) -> Result<usize, StoreError> {
+        if let Some(remote) = self.remote() {
+            return self.remote_len(remote);
+        }
         Ok(self.inner.len()?)
     }
 
@@ -162,6 +180,15 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn is_empty(&self) -> Result<bool, StoreError> {
+        if let Some(remote) = self.remote() {
+            let kb = GraphName::DefaultGraph;
+            let pattern = remote::Pattern {
+                graph: Some(&kb),
+                limit: Some(1),
+                ..remote::Pattern::default()
+            };
+            return Ok(self.remote_quads(remote, &pattern)?.is_empty());
+        }
         Ok(self
             .inner
             .quads_for_pattern(None, None, None, Some(GraphNameRef::DefaultGraph))
@@ -174,6 +201,15 @@ impl Store {
     /// # Errors
     /// On storage failures; nothing is written then.
     pub fn apply(&self, insert: &[Quad], remove: &[Quad]) -> Result<(), StoreError> {
+        let observed = self.observed_by(insert);
+        let insert: &[Quad] = if observed.is_empty() {
+            insert
+        } else {
+            &[insert, &observed].concat()
+        };
+        if let Some(remote) = self.remote() {
+            return self.remote_apply(remote, insert, remove);
+        }
         let mut transaction = self.inner.start_transaction()?;
         for q in remove {
             transaction.remove(q);
@@ -199,6 +235,16 @@ impl Store {
         reifier: &NamedOrBlankNode,
         graph: &GraphName,
     ) -> Option<Triple> {
+        if let Some(remote) = self.remote() {
+            let pattern = remote::Pattern {
+                subject: Some(reifier),
+                predicate: Some(&rdf::REIFIES.into_owned()),
+                graph: Some(graph),
+                ..remote::Pattern::default()
+            };
+            let quads = self.remote_quads(remote, &pattern).ok()?;
+            return reified_in(quads.into_iter().map(Ok));
+        }
         reified_in(self.inner.quads_for_pattern(
             Some(reifier.as_ref()),
             Some(rdf::REIFIES),
@@ -213,6 +259,15 @@ impl Store {
         reifier: &NamedOrBlankNode,
         graph: &GraphName,
     ) -> Vec<Quad> {
+        if let Some(remote) = self.remote() {
+            let pattern = remote::Pattern {
+                subject: Some(reifier),
+                predicate: Some(&wasn::WEIGHT.into_owned()),
+                graph: Some(graph),
+                ..remote::Pattern::default()
+            };
+            return self.remote_quads(remote, &pattern).unwrap_or_default();
+        }
         self.inner
             .quads_for_pattern(
                 Some(reifier.as_ref()),
@@ -229,6 +284,14 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn graph_quads(&self, graph: &NamedNode) -> Result<Vec<Quad>, StoreError> {
+        if let Some(remote) = self.remote() {
+            let g = GraphName::NamedNode(graph.clone());
+            let pattern = remote::Pattern {
+                graph: Some(&g),
+                ..remote::Pattern::default()
+            };
+            return self.remote_quads(remote, &pattern);
+        }
         Ok(self
             .inner
             .quads_for_pattern(None, None, None, Some(graph.as_ref().into()))
@@ -245,6 +308,22 @@ impl Store {
         predicate: Option<&NamedNode>,
         object: Option<&Term>,
     ) -> Result<Vec<Quad>, StoreError> {
+        if let Some(remote) = self.remote() {
+            if subject.is_some_and(|s| remote.stood_in(s).is_some()) {
+                // A stand-in reifier's old values are the server's to
+                // replace (`queries/learn.ru`).
+                return Ok(Vec::new());
+            }
+            let kb = GraphName::DefaultGraph;
+            let pattern = remote::Pattern {
+                subject,
+                predicate,
+                object,
+                graph: Some(&kb),
+                limit: None,
+            };
+            return self.remote_quads(remote, &pattern);
+        }
         Ok(self
             .inner
             .quads_for_pattern(

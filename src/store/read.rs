@@ -102,6 +102,7 @@ impl Store {
             Graphs::WithOntology,
             &[("node", node.clone().into())],
         )?;
+        self.remember_weights(&rows, schema);
         Ok(neighbour_rows(rows, schema)?
             .remove(node)
             .unwrap_or_default())
@@ -123,23 +124,31 @@ impl Store {
             return Ok(HashMap::new());
         }
         let rows = self.select_batch(Query::Neighbours, "node", nodes)?;
+        self.remember_weights(&rows, schema);
         let mut out: HashMap<NamedNode, Vec<Neighbour>> =
             nodes.iter().map(|n| (n.clone(), Vec::new())).collect();
         out.extend(neighbour_rows(rows, schema)?);
         Ok(out)
     }
 
-    /// Episodes still searching, newest first.
+    /// Episodes still searching, newest first; with a robot named
+    /// ([`Store::with_robot`]), that robot's only: a robot resumes its own
+    /// episode, never another's on a shared store.
     ///
     /// # Errors
     /// On storage failures.
     pub fn active_episodes(&self) -> Result<Vec<NamedNode>, StoreError> {
+        let own = self.robot_episode_prefix();
         Ok(self
             .select(Query::ActiveEpisode, Graphs::KnowledgeBase, &[])?
             .into_iter()
             .filter_map(|s| match s.get("episode") {
                 Some(Term::NamedNode(n)) => Some(n.clone()),
                 _ => None,
+            })
+            .filter(|n| {
+                own.as_ref()
+                    .is_none_or(|p| n.as_str().starts_with(p.as_str()))
             })
             .collect())
     }
@@ -280,6 +289,12 @@ impl Store {
                 explicit: w.is_some(),
             })
             .collect();
+        if let Some(remote) = self.remote() {
+            for e in &edges {
+                let triple = Triple::new(e.subject.clone(), e.predicate.clone(), e.object.clone());
+                remote.saw(triple, e.explicit.then(|| e.weight.get()));
+            }
+        }
         edges.sort_by(|a, b| {
             (a.subject.as_str(), a.predicate.as_str(), a.object.as_str()).cmp(&(
                 b.subject.as_str(),
@@ -298,6 +313,11 @@ impl Store {
         &self,
         triple: &Triple,
     ) -> Result<Vec<(NamedOrBlankNode, Option<Term>)>, StoreError> {
+        if let Some(remote) = self.remote() {
+            // A server's blank reifiers cannot be addressed: the engine
+            // gets a stand-in that its write names by the triple.
+            return self.remote_stand_ins(remote, triple);
+        }
         let rows = self.select(
             Query::EdgeReifiers,
             Graphs::WithOntology,
