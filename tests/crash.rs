@@ -7,6 +7,13 @@
 //!
 //! Bounded: 10 kills of each, around the time an uninterrupted run takes. The assertions are on states, never on time: where a kill lands
 //! only decides which of the two allowed states the store is in.
+//!
+//! Those kills land where the clock says, mostly outside the commit. So the
+//! same runs are also killed at every kill point of the store's write path
+//! (`src/store/kill.rs`: `WASN_TEST_KILL_AT=<point>:<n>`, the process
+//! SIGKILLs itself after a write is staged and before it is committed, and
+//! just after the commit): an uninterrupted run with
+//! `WASN_TEST_KILL_AT=list` names the points it passes, and each is a kill.
 
 use std::collections::BTreeSet;
 use std::path::{Path, PathBuf};
@@ -237,4 +244,122 @@ fn a_killed_outcome_leaves_every_weight_old_or_every_weight_learned() -> Result 
         weights,
         0x5eed_0002,
     )
+}
+
+/// The kill points an uninterrupted run of `command` passes, in order
+/// (`WASN_TEST_KILL_AT=list` prints them).
+fn kill_points(template: &Path, at: PathBuf, command: &impl Fn(&Path) -> Command, stdin: &[u8]) -> Result<Vec<String>> {
+    use std::io::Write;
+    copy_dir(template, &at)?;
+    let mut c = command(&at);
+    let mut child = c
+        .env("WASN_TEST_KILL_AT", "list")
+        .stdin(Stdio::piped())
+        .stdout(Stdio::null())
+        .stderr(Stdio::piped())
+        .spawn()?;
+    if let Some(mut pipe) = child.stdin.take() {
+        pipe.write_all(stdin)?;
+    }
+    let out = child.wait_with_output()?;
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    Ok(String::from_utf8(out.stderr)?
+        .lines()
+        .filter_map(|l| l.strip_prefix("wasn-kill-point "))
+        .map(|l| l.replacen(' ', ":", 1))
+        .collect())
+}
+
+/// Kills `command` at each kill point it passes, on copies of `template`:
+/// each kill must land (the process dies by SIGKILL), and leave the store
+/// all old or all new, with no file an uninterrupted run does not leave.
+/// Both states must occur: kills before a commit and after it.
+fn kill_at_points(
+    dir: &Path,
+    template: &Path,
+    command: impl Fn(&Path) -> Command,
+    stdin: &[u8],
+    state: impl Fn(&Path) -> Result<Vec<String>>,
+) -> Result {
+    use std::io::Write;
+    use std::os::unix::process::ExitStatusExt;
+    let old = state(template)?;
+    let points = kill_points(template, dir.join("listed"), &command, stdin)?;
+    let new = state(&dir.join("listed"))?;
+    assert_ne!(old, new, "the run changes the store");
+    let allowed = file_kinds(&dir.join("listed"))?;
+    assert!(points.iter().any(|p| p.ends_with("-staged:1")), "{points:?}");
+    let (mut olds, mut news, mut failures) = (0, 0, Vec::new());
+    for (n, point) in points.iter().enumerate() {
+        let store = dir.join(format!("point-{n}"));
+        copy_dir(template, &store)?;
+        let mut c = command(&store);
+        let mut child = c
+            .env("WASN_TEST_KILL_AT", point)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()?;
+        if let Some(mut pipe) = child.stdin.take() {
+            let _ = pipe.write_all(stdin);
+        }
+        let status = child.wait()?;
+        if status.signal() != Some(9) {
+            failures.push(format!("{point}: not killed there ({status:?})"));
+        }
+        let now = state(&store)?;
+        match (now == old, now == new) {
+            (true, _) => olds += 1,
+            (_, true) => news += 1,
+            _ => failures.push(format!("{point}: a partial state")),
+        }
+        let stray: Vec<String> = file_kinds(&store)?.difference(&allowed).cloned().collect();
+        if !stray.is_empty() {
+            failures.push(format!("{point}: files {stray:?} left"));
+        }
+        std::fs::remove_dir_all(&store)?;
+    }
+    eprintln!("{} kill points: {olds} old, {news} new", points.len());
+    assert!(failures.is_empty(), "{}", failures.join("\n"));
+    assert!(olds > 0 && news > 0, "kills before and after a commit: {olds} old, {news} new");
+    Ok(())
+}
+
+#[test]
+fn a_load_killed_between_staging_and_commit_is_all_old_and_leaves_no_staged_file() -> Result {
+    let dir = tempfile::tempdir()?;
+    let kb = dir.path().join("f.ttl");
+    let mut generate = Command::new(env!("CARGO_BIN_EXE_wasn"));
+    generate.args(["generate", "--rooms", "300", "-o"]).arg(&kb);
+    run(generate)?;
+    let template = dir.path().join("template");
+    quad_count(&template)?;
+    let load = |store: &Path| {
+        let mut c = wasn(store);
+        c.arg("load").arg(&kb);
+        c
+    };
+    kill_at_points(dir.path(), &template, load, b"", quad_count)
+}
+
+#[test]
+fn a_session_killed_inside_any_commit_leaves_every_weight_old_or_every_weight_learned() -> Result {
+    let dir = tempfile::tempdir()?;
+    let root = Path::new(env!("CARGO_MANIFEST_DIR"));
+    let template = dir.path().join("template");
+    let mut load = wasn(&template);
+    load.arg("load").arg(root.join("examples/milk/kb.ttl"));
+    run(load)?;
+    let scenario = std::fs::read_to_string(root.join("examples/milk/scenario.jsonl"))?;
+    let requests: String = scenario
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(|l| format!("{l}\n"))
+        .collect();
+    let session = |store: &Path| {
+        let mut c = wasn(store);
+        c.arg("session");
+        c
+    };
+    kill_at_points(dir.path(), &template, session, requests.as_bytes(), weights)
 }

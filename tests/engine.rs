@@ -466,6 +466,7 @@ fn bad_requests_are_errors_and_write_nothing() -> Result {
 }
 
 #[test]
+#[cfg(feature = "rocksdb")]
 fn a_session_survives_a_restart() -> Result {
     let dir = tempfile::tempdir()?;
     let path = dir.path().join("store");

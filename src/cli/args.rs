@@ -348,6 +348,10 @@ pub struct EngineArgs {
     /// A prefix requests may use, as NAME=IRI (repeatable).
     #[arg(long = "prefix", value_name = "NAME=IRI")]
     pub prefixes: Vec<String>,
+    /// Seconds each of the engine's own queries may take before the request
+    /// fails with "query cancelled" (#12: no request hangs the robot).
+    #[arg(long, value_name = "SECONDS", default_value_t = 30)]
+    pub query_timeout: u64,
 }
 
 impl EngineArgs {
@@ -388,6 +392,7 @@ impl EngineArgs {
         store: &'s Store,
         persist: bool,
     ) -> Result<wasn::session::Session<'s>> {
+        store.set_query_limit(Some(std::time::Duration::from_secs(self.query_timeout)));
         let engine = wasn::engine::Engine::new(store, self.config()?)?;
         let mut session = wasn::session::Session::new(engine, persist)?;
         for p in &self.prefixes {

@@ -198,7 +198,9 @@ impl Store {
             wasn::UPDATED_AT,
             Literal::new_typed_literal(time, xsd::DATE_TIME).into(),
         ));
+        super::kill::point(super::kill::Point::WriteStaged);
         t.commit()?;
+        super::kill::point(super::kill::Point::WriteCommitted);
         Ok(())
     }
 }

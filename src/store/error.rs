@@ -44,6 +44,12 @@ pub enum StoreError {
         /// The likely fix ("this is an update; use `wasn update`").
         hint: Option<String>,
     },
+    /// An on-disk store asked of a build without the `rocksdb` feature.
+    #[error("{path}: this build has no on-disk store (the rocksdb feature is off)", path = path.display())]
+    NoDiskStore {
+        /// The store asked for.
+        path: std::path::PathBuf,
+    },
     /// A query stopped by its [`Deadline`](super::Deadline).
     #[error("query cancelled after {seconds} s")]
     QueryCancelled {

@@ -10,7 +10,8 @@
 use super::depth::{self, Language};
 use super::hint::{Expected, hint};
 use super::limit::Deadline;
-use super::queries::{PREFIXES, evaluator};
+use super::guard;
+use super::queries::{PREFIXES, evaluator, parser};
 use super::{ONTOLOGY_GRAPH, Store, StoreError};
 use oxigraph::io::{RdfFormat, RdfSerializer};
 use oxigraph::model::{GraphName, GraphNameRef};
@@ -115,13 +116,13 @@ impl Store {
         deadline: Option<&Deadline>,
     ) -> Result<QueryResults<'static>, StoreError> {
         depth::check(text.as_bytes(), Language::Sparql)?;
-        let mut evaluator = evaluator();
-        if let Some(deadline) = deadline {
-            evaluator = evaluator.with_cancellation_token(deadline.token());
-        }
-        let mut prepared = evaluator
+        let parsed = parser()
             .parse_query(text)
             .map_err(|e| syntax(e, text, Expected::Query))?;
+        let mut prepared = match deadline {
+            Some(d) => guard::evaluator(evaluator(), d).for_query(guard::query(parsed)),
+            None => evaluator().for_query(parsed),
+        };
         let own_dataset = !prepared.dataset().is_default_dataset();
         match (own_dataset, union) {
             (true, true) => return Err(StoreError::UnionWithFrom),
@@ -133,10 +134,12 @@ impl Store {
                 ONTOLOGY_GRAPH.into_owned().into(),
             ]),
         }
-        prepared
-            .on_store(&self.inner)
-            .execute()
-            .map_err(|e| cancelled_or(deadline, e.into()))
+        let bound = prepared.on_store(&self.inner);
+        let results = match deadline {
+            Some(_) => guard::stopped(|| bound.execute()).map(guard::results),
+            None => bound.execute(),
+        };
+        results.map_err(|e| cancelled_or(deadline, e.into()))
     }
 
     /// Runs a SPARQL update without a time limit; see
@@ -161,29 +164,38 @@ impl Store {
     /// The update, then O(weights) lookups to check every weight.
     pub fn update_within(&self, text: &str, deadline: Option<&Deadline>) -> Result<(), StoreError> {
         depth::check(text.as_bytes(), Language::Sparql)?;
-        let mut evaluator = evaluator();
-        if let Some(deadline) = deadline {
-            evaluator = evaluator.with_cancellation_token(deadline.token());
-        }
-        let update = evaluator
+        let parsed = parser()
             .parse_update(text)
             .map_err(|e| syntax(e, text, Expected::Update))?;
+        let update = match deadline {
+            Some(d) => guard::evaluator(evaluator(), d).for_update(guard::update(parsed)),
+            None => evaluator().for_update(parsed),
+        };
         // In a transaction, so that an update leaving a weight that breaks
         // a rule (1.7, "abc", a second weight on a reifier) is undone.
         let mut transaction = self.inner.start_transaction()?;
-        update
-            .on_transaction(&mut transaction)
-            .execute()
-            .map_err(|e| match deadline {
-                Some(d) if d.expired() => d.cancelled_update(),
-                _ => e.into(),
-            })?;
+        let cancelled = |d: &Deadline| d.cancelled_update();
+        let applied = guard::stopped(|| {
+            Ok(update
+                .on_transaction(&mut transaction)
+                .execute()
+                .map_err(StoreError::from))
+        });
+        match (applied, deadline) {
+            // Dropping the transaction rolls it back.
+            (Err(_), Some(d)) => return Err(cancelled(d)),
+            (Ok(Err(_)), Some(d)) if d.expired() => return Err(cancelled(d)),
+            (Ok(result), _) => result?,
+            (Err(e), None) => return Err(e.into()),
+        }
         super::check_all_in(&transaction)?;
         if let Some(deadline) = deadline.filter(|d| d.expired()) {
             // Dropping the transaction rolls it back.
             return Err(deadline.cancelled_update());
         }
+        super::kill::point(super::kill::Point::WriteStaged);
         transaction.commit()?;
+        super::kill::point(super::kill::Point::WriteCommitted);
         Ok(())
     }
 
@@ -321,6 +333,95 @@ mod tests {
             _ => false,
         };
         assert!(cancelled);
+        Ok(())
+    }
+
+    /// Products of ten `VALUES` of ten (1e10 rows), joined in memory.
+    const PRODUCTS: [&str; 3] = [
+        include_str!("../../tests/fixtures/timeout/count_product.rq"),
+        include_str!("../../tests/fixtures/timeout/rejected_product.rq"),
+        include_str!("../../tests/fixtures/timeout/ask_product.rq"),
+    ];
+
+    fn first_row_or_answer(results: QueryResults<'static>) -> Result<(), StoreError> {
+        match results {
+            QueryResults::Solutions(mut rows) => rows.next().transpose().map(drop)?,
+            QueryResults::Graph(mut triples) => triples.next().transpose().map(drop)?,
+            QueryResults::Boolean(_) => {}
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn a_deadline_stops_queries_that_compute_without_reading() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        for query in PRODUCTS {
+            let deadline = Deadline::start(std::time::Duration::from_millis(200))?;
+            let e = store
+                .query_within(query, false, Some(&deadline))
+                .and_then(first_row_or_answer);
+            // Cancelled at execute, or at the first row (the rows are lazy).
+            let cancelled = matches!(
+                e,
+                Err(StoreError::QueryCancelled { .. }
+                    | StoreError::Query(oxigraph::sparql::QueryEvaluationError::Cancelled))
+            );
+            assert!(cancelled, "{query}: {e:?}");
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn a_deadline_stops_an_update_that_computes_and_rolls_it_back() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let before = store.canonical_dump()?;
+        let update = include_str!("../../tests/fixtures/timeout/update_product.ru");
+        let deadline = Deadline::start(std::time::Duration::from_millis(200))?;
+        let e = store.update_within(update, Some(&deadline));
+        assert!(
+            matches!(e, Err(StoreError::UpdateCancelled { .. })),
+            "{e:?}"
+        );
+        assert_eq!(store.canonical_dump()?, before);
+        Ok(())
+    }
+
+    #[test]
+    fn a_query_limit_stops_the_products_own_queries() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        store.set_query_limit(Some(std::time::Duration::ZERO));
+        let e = store.stats();
+        assert!(
+            matches!(e, Err(StoreError::QueryCancelled { .. })),
+            "{:?}",
+            e.err()
+        );
+        store.set_query_limit(Some(std::time::Duration::from_secs(3600)));
+        assert!(store.stats().is_ok(), "a limit not reached changes nothing");
+        Ok(())
+    }
+
+    #[test]
+    fn a_limited_query_gives_the_unlimited_answer() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        store.update(
+            "INSERT DATA { <http://e/a> <http://e/p> 1, 2 . <http://e/b> <http://e/p> 3 . \
+             <http://e/a> <http://e/q> 4 }",
+        )?;
+        let query = "SELECT ?s ?o ?x WHERE { ?s <http://e/p> ?o OPTIONAL { ?s <http://e/q> ?x } \
+                     MINUS { ?s <http://e/p> 3 } FILTER(?o > 0) } ORDER BY ?s ?o";
+        let rows = |deadline: Option<&Deadline>| -> Result<Vec<String>, StoreError> {
+            match store.query_within(query, false, deadline)? {
+                QueryResults::Solutions(rows) => Ok(rows
+                    .map(|r| r.map(|r| format!("{:?}", r.values())))
+                    .collect::<Result<_, _>>()?),
+                _ => Ok(Vec::new()),
+            }
+        };
+        let deadline = Deadline::start(std::time::Duration::from_secs(3600))?;
+        let limited = rows(Some(&deadline))?;
+        assert_eq!(limited, rows(None)?);
+        assert_eq!(limited.len(), 2, "{limited:?}");
         Ok(())
     }
 

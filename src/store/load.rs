@@ -107,7 +107,9 @@ impl Store {
             // The bulk loader is atomic: its files are ingested at commit only.
             let mut loader = self.inner.bulk_loader();
             loader.load_quads(quads)?;
+            super::kill::point(super::kill::Point::LoadStaged);
             loader.commit()?;
+            super::kill::point(super::kill::Point::LoadCommitted);
         } else {
             let (insert, remove) = self.merged(quads, merge)?;
             self.apply(&insert, &remove)?;

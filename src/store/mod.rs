@@ -25,8 +25,10 @@ pub mod depth;
 mod episodes;
 mod error;
 mod export;
+mod guard;
 mod hint;
 mod inspect;
+mod kill;
 mod limit;
 mod load;
 mod merge;
@@ -65,8 +67,12 @@ pub const ONTOLOGY_GRAPH: NamedNodeRef<'static> =
 pub struct Store {
     inner: OxStore,
     queries: queries::Parsed,
+    /// The limit of the product's own queries ([`Store::set_query_limit`]).
+    /// In milliseconds, `u64::MAX` for none.
+    query_limit: std::sync::atomic::AtomicU64,
 }
 
+#[cfg(feature = "rocksdb")]
 fn is_lock_error(e: &StorageError) -> bool {
     let text = e.to_string().to_lowercase();
     text.contains("lock") || text.contains("resource temporarily unavailable")
@@ -77,6 +83,7 @@ impl Store {
     ///
     /// # Errors
     /// [`StoreError::Locked`] when another process holds it.
+    #[cfg(feature = "rocksdb")]
     pub fn open(path: impl AsRef<Path>) -> Result<Self, StoreError> {
         let path = path.as_ref().to_path_buf();
         if let Some(parent) = path.parent() {
@@ -99,6 +106,17 @@ impl Store {
         Self::init(inner)
     }
 
+    /// Without the `rocksdb` feature there is no on-disk store.
+    ///
+    /// # Errors
+    /// Always [`StoreError::NoDiskStore`].
+    #[cfg(not(feature = "rocksdb"))]
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, StoreError> {
+        Err(StoreError::NoDiskStore {
+            path: path.as_ref().to_path_buf(),
+        })
+    }
+
     /// A fresh in-memory store (tests, benchmarks, one-shot runs).
     ///
     /// # Errors
@@ -111,6 +129,7 @@ impl Store {
         let store = Self {
             inner,
             queries: queries::Parsed::new()?,
+            query_limit: std::sync::atomic::AtomicU64::new(u64::MAX),
         };
         store.ensure_ontology()?;
         Ok(store)
@@ -189,7 +208,9 @@ impl Store {
             .map(|q| (q.subject.clone(), q.graph_name.clone()))
             .collect();
         check_in(&transaction, &touched)?;
+        kill::point(kill::Point::WriteStaged);
         transaction.commit()?;
+        kill::point(kill::Point::WriteCommitted);
         Ok(())
     }
 
@@ -329,6 +350,7 @@ pub(crate) fn check_all_in(t: &Transaction<'_>) -> Result<(), StoreError> {
 /// open). RocksDB writes options files only while opening and creating
 /// column families, which oxigraph does only at open, so once the open has
 /// returned none is in flight.
+#[cfg(feature = "rocksdb")]
 fn remove_files_a_kill_left(path: &Path) -> Result<(), StoreError> {
     let io = |source: std::io::Error| StoreError::Io {
         path: path.display().to_string(),
@@ -352,6 +374,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[cfg(feature = "rocksdb")]
     fn open_removes_the_files_a_killed_bulk_load_staged() -> Result<(), StoreError> {
         let dir = tempfile::tempdir().map_err(|source| StoreError::Io {
             path: "tempdir".into(),

@@ -6,10 +6,12 @@
 //! Terms are bound with `substitute_variable`, and the batched form is built
 //! in the algebra (`VALUES` from parsed terms), never from text.
 
+use super::guard;
+use super::limit::Deadline;
 use super::{ONTOLOGY_GRAPH, Store, StoreError};
 use oxigraph::model::{GraphName, NamedNode, Term, Variable};
 use oxigraph::sparql::{
-    PreparedSparqlQuery, QueryResults, QuerySolution, QuerySolutionIter, SparqlEvaluator,
+    PreparedSparqlQuery, QueryEvaluationError, QueryResults, QuerySolution, QuerySolutionIter, SparqlEvaluator,
     SparqlSyntaxError,
 };
 use std::fmt;
@@ -109,11 +111,24 @@ pub(super) fn evaluator() -> SparqlEvaluator {
     e
 }
 
+/// A parser that knows [`PREFIXES`], for the user's queries (parsed to
+/// algebra, which [`super::guard`] can put checks in).
+pub(super) fn parser() -> spargebra::SparqlParser {
+    let mut p = spargebra::SparqlParser::new();
+    for (prefix, iri) in PREFIXES {
+        p = p.with_prefix(*prefix, *iri).expect("static prefixes are valid");
+    }
+    p
+}
+
 /// Every [`Query`] parsed once: prepared for evaluation, and as algebra for
 /// the batched forms. Indexed by `query as usize`.
 pub(super) struct Parsed {
     prepared: Vec<PreparedSparqlQuery>,
     algebra: Vec<spargebra::Query>,
+    /// Optimised with the deadline's checks, for a store with a query
+    /// limit ([`Store::set_query_limit`]).
+    guarded: Vec<spargebra::Query>,
 }
 
 impl Parsed {
@@ -128,11 +143,25 @@ impl Parsed {
             prepared.push(SparqlEvaluator::new().parse_query(q.text())?);
             algebra.push(spargebra::SparqlParser::new().parse_query(q.text())?);
         }
-        Ok(Self { prepared, algebra })
+        let guarded = algebra.iter().cloned().map(guard::query).collect();
+        Ok(Self {
+            prepared,
+            algebra,
+            guarded,
+        })
     }
 
     fn prepared(&self, q: Query) -> PreparedSparqlQuery {
         self.prepared[q as usize].clone()
+    }
+
+    /// The query ready for `deadline`, or as prepared at open without one.
+    fn prepared_within(&self, q: Query, deadline: Option<Deadline>) -> PreparedSparqlQuery {
+        match deadline {
+            Some(d) => guard::evaluator_owning(SparqlEvaluator::new(), d)
+                .for_query(self.guarded[q as usize].clone()),
+            None => self.prepared(q),
+        }
     }
 
     fn algebra(&self, q: Query) -> spargebra::Query {
@@ -167,13 +196,15 @@ impl Store {
         graphs: Graphs,
         bindings: &[(&str, Term)],
     ) -> Result<QueryResults<'static>, StoreError> {
-        let mut prepared = self.queries.prepared(q);
+        let deadline = self.internal_deadline()?;
+        let limited = deadline.is_some();
+        let mut prepared = self.queries.prepared_within(q, deadline);
         set_graphs(&mut prepared, graphs);
         let mut bound = prepared.on_store(&self.inner);
         for (var, term) in bindings {
             bound = bound.substitute_variable(Variable::new_unchecked(*var), term.clone());
         }
-        Ok(bound.execute()?)
+        self.limited(limited, || bound.execute())
     }
 
     /// The solutions of a named SELECT query, one at a time (for the full
@@ -197,9 +228,9 @@ impl Store {
         graphs: Graphs,
         bindings: &[(&str, Term)],
     ) -> Result<Vec<QuerySolution>, StoreError> {
-        Ok(self
-            .stream(q, graphs, bindings)?
-            .collect::<Result<Vec<_>, _>>()?)
+        self.stream(q, graphs, bindings)?
+            .collect::<Result<Vec<_>, _>>()
+            .map_err(|e| self.internal_cancelled(e))
     }
 
     /// The answer of a named ASK query.
@@ -251,11 +282,45 @@ impl Store {
             pattern,
             base_iri,
         };
-        let mut prepared = SparqlEvaluator::new().for_query(query);
+        let deadline = self.internal_deadline()?;
+        let limited = deadline.is_some();
+        let mut prepared = match deadline {
+            Some(d) => guard::evaluator_owning(SparqlEvaluator::new(), d)
+                .for_query(guard::query(query)),
+            None => SparqlEvaluator::new().for_query(query),
+        };
         set_graphs(&mut prepared, Graphs::WithOntology);
-        match prepared.on_store(&self.inner).execute()? {
-            QueryResults::Solutions(s) => Ok(s.collect::<Result<Vec<_>, _>>()?),
+        let bound = prepared.on_store(&self.inner);
+        match self.limited(limited, || bound.execute())? {
+            QueryResults::Solutions(s) => Ok(s
+                .collect::<Result<Vec<_>, _>>()
+                .map_err(|e| self.internal_cancelled(e))?),
             _ => Err(StoreError::Shape(q)),
+        }
+    }
+
+    /// Runs a named query's evaluation, stopped by the store's query limit
+    /// when `limited`.
+    fn limited(
+        &self,
+        limited: bool,
+        execute: impl FnOnce() -> Result<QueryResults<'static>, QueryEvaluationError>,
+    ) -> Result<QueryResults<'static>, StoreError> {
+        if !limited {
+            return Ok(execute()?);
+        }
+        guard::stopped(execute)
+            .map(guard::results)
+            .map_err(|e| self.internal_cancelled(e))
+    }
+
+    /// A named query's error: the limit's when oxigraph says cancelled.
+    pub(super) fn internal_cancelled(&self, e: QueryEvaluationError) -> StoreError {
+        match (e, self.query_limit()) {
+            (QueryEvaluationError::Cancelled, Some(limit)) => StoreError::QueryCancelled {
+                seconds: limit.as_secs_f64(),
+            },
+            (e, _) => e.into(),
         }
     }
 }
