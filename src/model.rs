@@ -79,6 +79,13 @@ impl Weight {
         if !numeric.contains(&literal.datatype()) {
             return Err(err());
         }
+        // Decimals are exact: parsed as f64, 1.00000000000000000001 would
+        // round to 1 and pass (#12).
+        let exact = literal.datatype() == xsd::DECIMAL || literal.datatype() == xsd::INTEGER;
+        let integer = literal.datatype() == xsd::INTEGER;
+        if exact && !exact_in_unit_interval(literal.value(), integer) {
+            return Err(err());
+        }
         let value: f64 = literal.value().trim().parse().map_err(|_| err())?;
         Self::new(value).map_err(|_| err())
     }
@@ -101,6 +108,32 @@ impl Weight {
     pub fn to_literal(self) -> Literal {
         Literal::from(self.0)
     }
+}
+
+/// Whether an `xsd:decimal` (or, with `integer`, `xsd:integer`) lexical
+/// form is well formed and its exact value in \[0,1\].
+fn exact_in_unit_interval(lexical: &str, integer: bool) -> bool {
+    let s = lexical.trim();
+    let (negative, body) = match s.as_bytes().first() {
+        Some(b'-') => (true, &s[1..]),
+        Some(b'+') => (false, &s[1..]),
+        _ => (false, s),
+    };
+    let (whole, fraction) = match body.split_once('.') {
+        Some(_) if integer => return false,
+        Some(parts) => parts,
+        None => (body, ""),
+    };
+    let digits = |t: &str| t.bytes().all(|b| b.is_ascii_digit());
+    if (whole.is_empty() && fraction.is_empty()) || !digits(whole) || !digits(fraction) {
+        return false;
+    }
+    let whole = whole.trim_start_matches('0');
+    let no_fraction = fraction.bytes().all(|b| b == b'0');
+    if negative {
+        return whole.is_empty() && no_fraction;
+    }
+    whole.is_empty() || (whole == "1" && no_fraction)
 }
 
 impl Default for Weight {
@@ -398,6 +431,20 @@ mod tests {
         assert!(Weight::new(f64::NAN).is_err());
         assert_eq!(Weight::saturating(f64::NAN).get(), 0.0);
         assert_eq!(Weight::saturating(2.0).get(), 1.0);
+    }
+
+    #[test]
+    fn decimal_weights_are_compared_exactly() {
+        let decimal = |v: &str| Weight::from_literal(&Literal::new_typed_literal(v, xsd::DECIMAL));
+        let integer = |v: &str| Weight::from_literal(&Literal::new_typed_literal(v, xsd::INTEGER));
+        for ok in ["0", "1", "1.000", "0.5", ".5", "+0.25", "-0.0", "001"] {
+            assert!(decimal(ok).is_ok(), "{ok}");
+        }
+        for bad in ["1.00000000000000000001", "-0.00000000000000000001", "1e0", "2", "0.5.5", ".", "-"] {
+            assert!(decimal(bad).is_err(), "{bad}");
+        }
+        assert!(integer("1").is_ok() && integer("0").is_ok());
+        assert!(integer("1.0").is_err() && integer("2").is_err());
     }
 
     #[test]

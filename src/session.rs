@@ -578,6 +578,9 @@ impl<'s> Session<'s> {
 /// response can carry it.
 fn parse_line(line: &str) -> Result<(Option<String>, Request), (Option<String>, SessionError)> {
     let mut value: serde_json::Value = serde_json::from_str(line).map_err(|e| (None, e.into()))?;
+    if value.is_object() {
+        line::strict_keys(line).map_err(|e| (None, e.into()))?;
+    }
     let id = match value.as_object_mut().and_then(|o| o.remove("request_id")) {
         None => None,
         Some(serde_json::Value::String(id)) => Some(id),

@@ -82,9 +82,70 @@ pub fn read_line(
     })))
 }
 
+/// Refuses what the derived parse lets through in a request object: a key
+/// given twice (the last would win, silently) and a field on `status`,
+/// which has none (serde ignores the fields of a unit variant).
+///
+/// # Errors
+/// The first such key, as a malformed request.
+pub(super) fn strict_keys(line: &str) -> Result<(), serde_json::Error> {
+    serde_json::from_str::<Keys>(line).map(drop)
+}
+
+struct Keys;
+
+impl<'de> serde::Deserialize<'de> for Keys {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        d.deserialize_map(KeysVisitor)
+    }
+}
+
+struct KeysVisitor;
+
+impl<'de> serde::de::Visitor<'de> for KeysVisitor {
+    type Value = Keys;
+
+    fn expecting(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("a request object")
+    }
+
+    fn visit_map<A: serde::de::MapAccess<'de>>(self, mut map: A) -> Result<Keys, A::Error> {
+        use serde::de::Error;
+        let mut seen: Vec<String> = Vec::new();
+        let mut status = false;
+        while let Some(key) = map.next_key::<String>()? {
+            let value: serde_json::Value = map.next_value()?;
+            if seen.contains(&key) {
+                return Err(A::Error::custom(format!("duplicate field `{key}`")));
+            }
+            status |= key == "op" && value == "status";
+            seen.push(key);
+        }
+        match seen.iter().find(|k| *k != "op" && *k != "request_id") {
+            Some(key) if status => Err(A::Error::custom(format!(
+                "unknown field `{key}`: status has no fields"
+            ))),
+            _ => Ok(Keys),
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn a_key_twice_and_a_field_on_status_are_refused() {
+        for (line, said) in [
+            (r#"{"op":"goal","op":"status"}"#, "duplicate field `op`"),
+            (r#"{"op":"status","verbose":true}"#, "unknown field `verbose`"),
+        ] {
+            let e = strict_keys(line).err().map(|e| e.to_string());
+            assert!(e.as_deref().is_some_and(|e| e.contains(said)), "{line}: {e:?}");
+        }
+        assert!(strict_keys(r#"{"op":"status","request_id":"a"}"#).is_ok());
+        assert!(strict_keys(r#"{"op":"outcome","success":true}"#).is_ok());
+    }
 
     fn lines(input: &[u8], limit: usize) -> Vec<Result<String, String>> {
         let mut reader = io::BufReader::with_capacity(4, input);

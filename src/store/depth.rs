@@ -70,6 +70,9 @@ pub struct Scanner {
     line: u64,
     column: u64,
     greater: bool,
+    /// `!`s in a row (SPARQL): the parser recurses once per `!` of
+    /// `!!!…x`, so a run is as deep as that many brackets.
+    bangs: usize,
 }
 
 impl Scanner {
@@ -83,6 +86,7 @@ impl Scanner {
             line: 1,
             column: 0,
             greater: false,
+            bangs: 0,
         }
     }
 
@@ -195,6 +199,21 @@ impl Scanner {
 
     fn normal(&mut self, b: u8) -> Result<(), TooDeep> {
         let greater = std::mem::take(&mut self.greater);
+        if self.language == Language::Sparql {
+            match b {
+                b'!' => {
+                    self.bangs += 1;
+                    if self.depth + self.bangs > MAX_DEPTH {
+                        return Err(TooDeep {
+                            line: self.line,
+                            column: self.column,
+                        });
+                    }
+                }
+                b' ' | b'\t' | b'\r' | b'\n' => {}
+                _ => self.bangs = 0,
+            }
+        }
         match b {
             b'(' | b'[' | b'{' => self.open()?,
             b')' | b']' | b'}' => self.close(),

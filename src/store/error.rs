@@ -91,6 +91,27 @@ pub enum StoreError {
     /// terms): refused before the parser could overflow its stack.
     #[error("invalid SPARQL: {0}")]
     TooDeep(#[from] super::depth::TooDeep),
+    /// A query or update whose plan is deeper than
+    /// [`MAX_PLAN_DEPTH`](super::plan::MAX_PLAN_DEPTH): a long chain of
+    /// operators, path steps, unions or patterns.
+    #[error(
+        "invalid SPARQL: the query is {depth} levels deep once parsed (a chain of that many operators, path steps, unions or patterns); the limit is {limit}: split it, or write long alternatives with IN or VALUES"
+    )]
+    PlanTooDeep {
+        /// The plan's depth.
+        depth: usize,
+        /// The limit.
+        limit: usize,
+    },
+    /// A SPARQL text longer than
+    /// [`MAX_SPARQL_BYTES`](super::plan::MAX_SPARQL_BYTES).
+    #[error("invalid SPARQL: the text is {length} bytes, the limit is {limit} (load bulk data with `wasn load`)")]
+    SparqlTooLong {
+        /// The text's length.
+        length: usize,
+        /// The limit.
+        limit: usize,
+    },
     /// A write that would break a weight rule; the store is unchanged.
     #[error("refused, the store is unchanged: {0}")]
     Rule(#[from] super::rules::WeightRule),

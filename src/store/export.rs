@@ -8,10 +8,10 @@
 //! [`ExportFormat`].
 
 use super::depth::{self, Language};
-use super::hint::{Expected, hint};
 use super::limit::Deadline;
 use super::guard;
-use super::queries::{PREFIXES, evaluator, parser};
+use super::plan;
+use super::queries::{PREFIXES, evaluator};
 use super::{ONTOLOGY_GRAPH, Store, StoreError};
 use oxigraph::io::{RdfFormat, RdfSerializer};
 use oxigraph::model::{GraphName, GraphNameRef};
@@ -116,11 +116,9 @@ impl Store {
         deadline: Option<&Deadline>,
     ) -> Result<QueryResults<'static>, StoreError> {
         depth::check(text.as_bytes(), Language::Sparql)?;
-        let parsed = parser()
-            .parse_query(text)
-            .map_err(|e| syntax(e, text, Expected::Query))?;
+        let parsed = plan::query(text, deadline.is_some())?;
         let mut prepared = match deadline {
-            Some(d) => guard::evaluator(evaluator(), d).for_query(guard::query(parsed)),
+            Some(d) => guard::evaluator(evaluator(), d).for_query(parsed),
             None => evaluator().for_query(parsed),
         };
         let own_dataset = !prepared.dataset().is_default_dataset();
@@ -164,11 +162,9 @@ impl Store {
     /// The update, then O(weights) lookups to check every weight.
     pub fn update_within(&self, text: &str, deadline: Option<&Deadline>) -> Result<(), StoreError> {
         depth::check(text.as_bytes(), Language::Sparql)?;
-        let parsed = parser()
-            .parse_update(text)
-            .map_err(|e| syntax(e, text, Expected::Update))?;
+        let parsed = plan::update(text, deadline.is_some())?;
         let update = match deadline {
-            Some(d) => guard::evaluator(evaluator(), d).for_update(guard::update(parsed)),
+            Some(d) => guard::evaluator(evaluator(), d).for_update(parsed),
             None => evaluator().for_update(parsed),
         };
         // In a transaction, so that an update leaving a weight that breaks
@@ -246,14 +242,6 @@ impl Store {
             .collect::<Result<Vec<_>, _>>()?;
         lines.sort();
         Ok(lines.join(" .\n"))
-    }
-}
-
-/// A syntax error with the likely fix.
-fn syntax(e: oxigraph::sparql::SparqlSyntaxError, text: &str, expected: Expected) -> StoreError {
-    StoreError::Syntax {
-        syntax: e,
-        hint: hint(text, expected),
     }
 }
 

@@ -24,6 +24,9 @@ const UPDATE_FORMS: [&str; 10] = [
 
 /// The likely fix for `text`, which the parser refused as `expected`.
 pub(crate) fn hint(text: &str, expected: Expected) -> Option<String> {
+    if skip_blank(text).is_empty() {
+        return Some("the text is empty (or only comments)".to_owned());
+    }
     let (declared, first) = prologue(text);
     let first_upper = first.map(str::to_ascii_uppercase);
     if let Some(word) = first_upper.as_deref() {
@@ -132,7 +135,11 @@ fn undeclared_prefix<'a>(text: &'a str, declared: &[&str]) -> Option<&'a str> {
             c if c.is_ascii_alphabetic() => {
                 let word = leading_word(&text[i..]);
                 let end = i + word.len();
+                // `http://`: an IRI's scheme (a `<…>` with a space, read
+                // as an operator above), never a prefixed name.
+                let scheme = text[end..].starts_with("://");
                 if bytes.get(end) == Some(&b':')
+                    && !scheme
                     && !declared.contains(&word)
                     && !PREFIXES.iter().any(|(p, _)| *p == word)
                 {
@@ -170,6 +177,12 @@ mod tests {
 
     fn check(text: &str, expected: Expected, hint_: Option<&str>) {
         assert_eq!(hint(text, expected).as_deref(), hint_, "{text}");
+    }
+
+    #[test]
+    fn an_empty_text_and_a_broken_iri_get_no_prefix_hint() {
+        check("  # nothing\n", Expected::Query, Some("the text is empty (or only comments)"));
+        check("SELECT * WHERE { <http://e/a b> ?p ?o }", Expected::Query, None);
     }
 
     #[test]

@@ -13,7 +13,7 @@ use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::vocab::rdf;
 use oxigraph::model::{GraphName, NamedOrBlankNode, Quad, Term, Triple};
 use std::collections::{BTreeMap, HashMap};
-use std::io::Read;
+use std::io::{BufRead, Read};
 use std::path::Path;
 
 /// One input of a load: a name for messages, the bytes, the format.
@@ -141,7 +141,13 @@ fn parse_source(source: LoadSource<'_>) -> Result<Vec<Quad>, LoadError> {
     // Turtle-family text is scanned for nesting as it streams (RDF/XML
     // and JSON-LD nest elements and objects, not terms).
     let reader: Box<dyn Read + '_> = if is_turtle_family(source.format) {
-        Box::new(Guarded::new(source.reader))
+        // A UTF-8 byte order mark (Windows editors write one) is no Turtle:
+        // oxttl reads it as a subject. Skipped.
+        let mut reader = std::io::BufReader::new(source.reader);
+        if reader.fill_buf().is_ok_and(|head| head.starts_with(b"\xEF\xBB\xBF")) {
+            reader.consume(3);
+        }
+        Box::new(Guarded::new(reader))
     } else {
         source.reader
     };
@@ -290,6 +296,18 @@ mod tests {
             reader: Box::new(PREFIXES.as_bytes().chain(body.as_bytes())),
             format: RdfFormat::Turtle,
         }
+    }
+
+    #[test]
+    fn a_byte_order_mark_is_skipped() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let with_mark = LoadSource {
+            name: "bom.ttl".to_owned(),
+            reader: Box::new(b"\xEF\xBB\xBF".chain(PREFIXES.as_bytes()).chain(&b"t:a t:p t:b .\n"[..])),
+            format: RdfFormat::Turtle,
+        };
+        assert_eq!(store.load(vec![with_mark])?.quads, 1);
+        Ok(())
     }
 
     #[test]
