@@ -38,3 +38,11 @@ if ! command -v chromium >/dev/null 2>&1 && ! command -v chromium-browser >/dev/
   $sudo_cmd apt-get update -qq
   $sudo_cmd apt-get install -y -qq chromium >/dev/null
 fi
+# --- Fuzzing (#12), optional and not run by CI: `bash scripts/setup.sh
+# --fuzz` installs cargo-fuzz (crates.io) for `cargo +nightly fuzz run
+# <session|load|query>` (README, "Fuzzing"); nightly comes from rustup ---
+if [ "${1:-}" = "--fuzz" ]; then
+  export PATH="$HOME/.cargo/bin:$PATH"
+  rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
+  command -v cargo-fuzz >/dev/null 2>&1 || cargo install cargo-fuzz --locked
+fi

@@ -156,7 +156,7 @@ fn run(case: &Case, store: &Path, scratch: &Path) -> Result<Vec<String>> {
 #[test]
 fn every_bad_input_is_refused_with_its_message_and_changes_nothing() -> Result {
     let cases = cases()?;
-    assert!(cases.len() >= 30, "the corpus has {} cases", cases.len());
+    assert!(cases.len() >= 100, "the corpus has {} cases", cases.len());
     let dir = tempfile::tempdir()?;
     let template = dir.path().join("template");
     let milk = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl");
