@@ -248,7 +248,12 @@ fn a_killed_outcome_leaves_every_weight_old_or_every_weight_learned() -> Result 
 
 /// The kill points an uninterrupted run of `command` passes, in order
 /// (`WASN_TEST_KILL_AT=list` prints them).
-fn kill_points(template: &Path, at: PathBuf, command: &impl Fn(&Path) -> Command, stdin: &[u8]) -> Result<Vec<String>> {
+fn kill_points(
+    template: &Path,
+    at: PathBuf,
+    command: &impl Fn(&Path) -> Command,
+    stdin: &[u8],
+) -> Result<Vec<String>> {
     use std::io::Write;
     copy_dir(template, &at)?;
     let mut c = command(&at);
@@ -262,7 +267,11 @@ fn kill_points(template: &Path, at: PathBuf, command: &impl Fn(&Path) -> Command
         pipe.write_all(stdin)?;
     }
     let out = child.wait_with_output()?;
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     Ok(String::from_utf8(out.stderr)?
         .lines()
         .filter_map(|l| l.strip_prefix("wasn-kill-point "))
@@ -288,7 +297,10 @@ fn kill_at_points(
     let new = state(&dir.join("listed"))?;
     assert_ne!(old, new, "the run changes the store");
     let allowed = file_kinds(&dir.join("listed"))?;
-    assert!(points.iter().any(|p| p.ends_with("-staged:1")), "{points:?}");
+    assert!(
+        points.iter().any(|p| p.ends_with("-staged:1")),
+        "{points:?}"
+    );
     let (mut olds, mut news, mut failures) = (0, 0, Vec::new());
     for (n, point) in points.iter().enumerate() {
         let store = dir.join(format!("point-{n}"));
@@ -321,7 +333,10 @@ fn kill_at_points(
     }
     eprintln!("{} kill points: {olds} old, {news} new", points.len());
     assert!(failures.is_empty(), "{}", failures.join("\n"));
-    assert!(olds > 0 && news > 0, "kills before and after a commit: {olds} old, {news} new");
+    assert!(
+        olds > 0 && news > 0,
+        "kills before and after a commit: {olds} old, {news} new"
+    );
     Ok(())
 }
 

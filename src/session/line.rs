@@ -138,10 +138,16 @@ mod tests {
     fn a_key_twice_and_a_field_on_status_are_refused() {
         for (line, said) in [
             (r#"{"op":"goal","op":"status"}"#, "duplicate field `op`"),
-            (r#"{"op":"status","verbose":true}"#, "unknown field `verbose`"),
+            (
+                r#"{"op":"status","verbose":true}"#,
+                "unknown field `verbose`",
+            ),
         ] {
             let e = strict_keys(line).err().map(|e| e.to_string());
-            assert!(e.as_deref().is_some_and(|e| e.contains(said)), "{line}: {e:?}");
+            assert!(
+                e.as_deref().is_some_and(|e| e.contains(said)),
+                "{line}: {e:?}"
+            );
         }
         assert!(strict_keys(r#"{"op":"status","request_id":"a"}"#).is_ok());
         assert!(strict_keys(r#"{"op":"outcome","success":true}"#).is_ok());

@@ -105,7 +105,9 @@ pub enum StoreError {
     },
     /// A SPARQL text longer than
     /// [`MAX_SPARQL_BYTES`](super::plan::MAX_SPARQL_BYTES).
-    #[error("invalid SPARQL: the text is {length} bytes, the limit is {limit} (load bulk data with `wasn load`)")]
+    #[error(
+        "invalid SPARQL: the text is {length} bytes, the limit is {limit} (load bulk data with `wasn load`)"
+    )]
     SparqlTooLong {
         /// The text's length.
         length: usize,

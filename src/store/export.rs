@@ -8,8 +8,8 @@
 //! [`ExportFormat`].
 
 use super::depth::{self, Language};
-use super::limit::Deadline;
 use super::guard;
+use super::limit::Deadline;
 use super::plan;
 use super::queries::{PREFIXES, evaluator};
 use super::{ONTOLOGY_GRAPH, Store, StoreError};

@@ -21,7 +21,8 @@
 use super::limit::Deadline;
 use oxigraph::model::{Literal, NamedNode, Term, Variable};
 use oxigraph::sparql::{
-    CancellationToken, QueryEvaluationError, QueryResults, QuerySolutionIter, QueryTripleIter, SparqlEvaluator,
+    CancellationToken, QueryEvaluationError, QueryResults, QuerySolutionIter, QueryTripleIter,
+    SparqlEvaluator,
 };
 use sparopt::Optimizer;
 use sparopt::algebra::{Expression, Function, GraphPattern};

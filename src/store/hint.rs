@@ -181,8 +181,16 @@ mod tests {
 
     #[test]
     fn an_empty_text_and_a_broken_iri_get_no_prefix_hint() {
-        check("  # nothing\n", Expected::Query, Some("the text is empty (or only comments)"));
-        check("SELECT * WHERE { <http://e/a b> ?p ?o }", Expected::Query, None);
+        check(
+            "  # nothing\n",
+            Expected::Query,
+            Some("the text is empty (or only comments)"),
+        );
+        check(
+            "SELECT * WHERE { <http://e/a b> ?p ?o }",
+            Expected::Query,
+            None,
+        );
     }
 
     #[test]
@@ -219,7 +227,7 @@ mod tests {
             Some("did you mean INSERT?"),
         );
         check("FOO BAR", Query, None);
-        check("", Query, None);
+        check("", Query, Some("the text is empty (or only comments)"));
         check("PREFIX", Query, None);
         check("PREFIX ex: <unclosed", Query, None);
     }

@@ -219,7 +219,10 @@ impl Watchdog {
                         .unwrap_or_else(PoisonError::into_inner)
                         .0
                 }
-                None => self.wake.wait(state).unwrap_or_else(PoisonError::into_inner),
+                None => self
+                    .wake
+                    .wait(state)
+                    .unwrap_or_else(PoisonError::into_inner),
             };
         }
     }

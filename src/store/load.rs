@@ -144,7 +144,10 @@ fn parse_source(source: LoadSource<'_>) -> Result<Vec<Quad>, LoadError> {
         // A UTF-8 byte order mark (Windows editors write one) is no Turtle:
         // oxttl reads it as a subject. Skipped.
         let mut reader = std::io::BufReader::new(source.reader);
-        if reader.fill_buf().is_ok_and(|head| head.starts_with(b"\xEF\xBB\xBF")) {
+        if reader
+            .fill_buf()
+            .is_ok_and(|head| head.starts_with(b"\xEF\xBB\xBF"))
+        {
             reader.consume(3);
         }
         Box::new(Guarded::new(reader))
@@ -303,7 +306,11 @@ mod tests {
         let store = Store::in_memory()?;
         let with_mark = LoadSource {
             name: "bom.ttl".to_owned(),
-            reader: Box::new(b"\xEF\xBB\xBF".chain(PREFIXES.as_bytes()).chain(&b"t:a t:p t:b .\n"[..])),
+            reader: Box::new(
+                b"\xEF\xBB\xBF"
+                    .chain(PREFIXES.as_bytes())
+                    .chain(&b"t:a t:p t:b .\n"[..]),
+            ),
             format: RdfFormat::Turtle,
         };
         assert_eq!(store.load(vec![with_mark])?.quads, 1);

@@ -15,10 +15,10 @@
 //! parenthesis per level), with the triple patterns of a basic graph
 //! pattern counted as the levels their joins become.
 
+use super::StoreError;
 use super::guard;
 use super::hint::{Expected, hint};
 use super::queries::parser;
-use super::StoreError;
 
 /// The deepest plan a user's query or update may have: real queries have a
 /// few tens of levels; a chain of a thousand `||` is better written `IN`.
@@ -39,7 +39,11 @@ pub(super) fn query(text: &str, guarded: bool) -> Result<spargebra::Query, Store
             .parse_query(text)
             .map_err(|e| syntax(e, text, Expected::Query))?;
         bounded(parsed.to_sse())?;
-        Ok(if guarded { guard::query(parsed) } else { parsed })
+        Ok(if guarded {
+            guard::query(parsed)
+        } else {
+            parsed
+        })
     })
 }
 
@@ -50,7 +54,11 @@ pub(super) fn update(text: &str, guarded: bool) -> Result<spargebra::Update, Sto
             .parse_update(text)
             .map_err(|e| syntax(e, text, Expected::Update))?;
         bounded(parsed.to_sse())?;
-        Ok(if guarded { guard::update(parsed) } else { parsed })
+        Ok(if guarded {
+            guard::update(parsed)
+        } else {
+            parsed
+        })
     })
 }
 
@@ -131,7 +139,7 @@ fn sse_depth(sse: &str) -> usize {
                     }
                 }
                 open.push((rest.starts_with("(bgp"), 0));
-                max = max.max(open.len() + triples);
+                max = max.max(open.len() + triples.saturating_sub(1));
             }
             b')' => {
                 open.pop();
@@ -151,8 +159,14 @@ mod tests {
     fn the_depth_counts_levels_and_a_groups_triples_but_not_strings_or_iris() {
         assert_eq!(sse_depth("(a (b (c)) (d))"), 3);
         assert_eq!(sse_depth("(a \"((((\" <http://e/((>)"), 1);
-        assert_eq!(sse_depth("(bgp (triple ?s ?p ?o) (triple ?s ?p ?o) (triple ?s ?p ?o))"), 4);
-        assert_eq!(sse_depth("(insertData (triple ?s ?p ?o) (triple ?s ?p ?o))"), 2);
+        assert_eq!(
+            sse_depth("(bgp (triple ?s ?p ?o) (triple ?s ?p ?o) (triple ?s ?p ?o))"),
+            4
+        );
+        assert_eq!(
+            sse_depth("(insertData (triple ?s ?p ?o) (triple ?s ?p ?o))"),
+            2
+        );
         assert_eq!(sse_depth("(filter (< ?a ?b) (bgp))"), 2);
     }
 
@@ -160,7 +174,10 @@ mod tests {
     fn a_long_chain_is_refused_and_a_long_list_is_not() {
         let chain = include_str!("../../tests/fixtures/bad/query_chain_or.rq");
         let e = query(chain, false).err().map(|e| e.to_string());
-        assert!(e.as_deref().is_some_and(|e| e.contains("levels deep")), "{e:?}");
+        assert!(
+            e.as_deref().is_some_and(|e| e.contains("levels deep")),
+            "{e:?}"
+        );
         let list = include_str!("../../tests/fixtures/depth/long_values.rq");
         assert!(query(list, true).is_ok());
     }

@@ -11,8 +11,8 @@ use super::limit::Deadline;
 use super::{ONTOLOGY_GRAPH, Store, StoreError};
 use oxigraph::model::{GraphName, NamedNode, Term, Variable};
 use oxigraph::sparql::{
-    PreparedSparqlQuery, QueryEvaluationError, QueryResults, QuerySolution, QuerySolutionIter, SparqlEvaluator,
-    SparqlSyntaxError,
+    PreparedSparqlQuery, QueryEvaluationError, QueryResults, QuerySolution, QuerySolutionIter,
+    SparqlEvaluator, SparqlSyntaxError,
 };
 use std::fmt;
 
@@ -116,7 +116,9 @@ pub(super) fn evaluator() -> SparqlEvaluator {
 pub(super) fn parser() -> spargebra::SparqlParser {
     let mut p = spargebra::SparqlParser::new();
     for (prefix, iri) in PREFIXES {
-        p = p.with_prefix(*prefix, *iri).expect("static prefixes are valid");
+        p = p
+            .with_prefix(*prefix, *iri)
+            .expect("static prefixes are valid");
     }
     p
 }
@@ -285,8 +287,9 @@ impl Store {
         let deadline = self.internal_deadline()?;
         let limited = deadline.is_some();
         let mut prepared = match deadline {
-            Some(d) => guard::evaluator_owning(SparqlEvaluator::new(), d)
-                .for_query(guard::query(query)),
+            Some(d) => {
+                guard::evaluator_owning(SparqlEvaluator::new(), d).for_query(guard::query(query))
+            }
             None => SparqlEvaluator::new().for_query(query),
         };
         set_graphs(&mut prepared, Graphs::WithOntology);
