@@ -46,6 +46,9 @@ impl Deadline {
     /// When the watchdog thread cannot be started (the first time only).
     pub fn start(after: Duration) -> Result<Self, StoreError> {
         let token = CancellationToken::new();
+        if after.is_zero() {
+            token.cancel();
+        }
         let at = Instant::now() + after;
         let id = watchdog()?.watch(at, token.clone());
         Ok(Self {
