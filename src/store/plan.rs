@@ -34,16 +34,26 @@ pub const MAX_SPARQL_BYTES: usize = 4 << 20;
 /// `text` parsed as a query, optimised with the deadline's checks when
 /// `guarded` ([`guard::query`]).
 pub(super) fn query(text: &str, guarded: bool) -> Result<spargebra::Query, StoreError> {
+    query_with(text, guarded, parser)
+}
+
+/// `text` parsed as a query without the predeclared prefixes (a mapping
+/// file's pose query, which declares its own).
+pub(super) fn bare_query(text: &str) -> Result<spargebra::Query, StoreError> {
+    query_with(text, false, spargebra::SparqlParser::new)
+}
+
+fn query_with(
+    text: &str,
+    guarded: bool,
+    parser: fn() -> spargebra::SparqlParser,
+) -> Result<spargebra::Query, StoreError> {
     on_parse_stack(text, || {
         let parsed = parser()
             .parse_query(text)
             .map_err(|e| syntax(e, text, Expected::Query))?;
         bounded(parsed.to_sse())?;
-        Ok(if guarded {
-            guard::query(parsed)
-        } else {
-            parsed
-        })
+        Ok(if guarded { guard::query(parsed) } else { parsed })
     })
 }
 

@@ -5,7 +5,6 @@
 
 use super::StoreError;
 use super::depth::{self, Language};
-use super::hint::{Expected, hint};
 use oxigraph::model::{Quad, Variable};
 use oxigraph::sparql::{QueryResults, QuerySolution, SparqlEvaluator};
 use oxigraph::store::Store as OxStore;
@@ -24,16 +23,13 @@ pub struct Selection {
 /// inside the text and shortened as for the user's queries.
 ///
 /// # Errors
-/// [`StoreError::TooDeep`], [`StoreError::Syntax`], or
+/// [`StoreError::TooDeep`], [`StoreError::PlanTooDeep`],
+/// [`StoreError::Syntax`], or
 /// [`StoreError::NotASelect`] for another query form.
 pub fn parse_select(text: &str) -> Result<spargebra::Query, StoreError> {
     depth::check(text.as_bytes(), Language::Sparql)?;
-    let query = spargebra::SparqlParser::new()
-        .parse_query(text)
-        .map_err(|syntax| StoreError::Syntax {
-            syntax,
-            hint: hint(text, Expected::Query),
-        })?;
+    // On a large stack, its plan's depth bounded, as the user's queries.
+    let query = super::plan::bare_query(text)?;
     match query {
         spargebra::Query::Select { .. } => Ok(query),
         _ => Err(StoreError::NotASelect),
