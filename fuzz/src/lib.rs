@@ -33,12 +33,14 @@ fn store_with_kb() -> Store {
     store
 }
 
-/// No weight the store holds breaks a rule.
+/// No weight the store holds breaks a rule. (Other errors of `validate`,
+/// such as an individual without a class, are the user's to fix: a load
+/// admits them by design.)
 fn assert_valid(store: &Store, after: &str) {
     let problems = store.validate().expect("validate runs");
     let errors: Vec<_> = problems
         .iter()
-        .filter(|p| p.severity == Severity::Error)
+        .filter(|p| p.severity == Severity::Error && p.shape == "wasn:WeightShape")
         .map(|p| format!("{}: {}", p.message, p.triple))
         .collect();
     assert!(errors.is_empty(), "{after} left {errors:?}");

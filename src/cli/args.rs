@@ -349,7 +349,8 @@ pub struct EngineArgs {
     #[arg(long = "prefix", value_name = "NAME=IRI")]
     pub prefixes: Vec<String>,
     /// Seconds each of the engine's own queries may take before the request
-    /// fails with "query cancelled" (#12: no request hangs the robot).
+    /// fails with "query cancelled" (#12: no request hangs the robot); 0
+    /// sets no limit.
     #[arg(long, value_name = "SECONDS", default_value_t = 30)]
     pub query_timeout: u64,
 }
@@ -392,7 +393,9 @@ impl EngineArgs {
         store: &'s Store,
         persist: bool,
     ) -> Result<wasn::session::Session<'s>> {
-        store.set_query_limit(Some(std::time::Duration::from_secs(self.query_timeout)));
+        let limit =
+            (self.query_timeout > 0).then(|| std::time::Duration::from_secs(self.query_timeout));
+        store.set_query_limit(limit);
         let engine = wasn::engine::Engine::new(store, self.config()?)?;
         let mut session = wasn::session::Session::new(engine, persist)?;
         for p in &self.prefixes {

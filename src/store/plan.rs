@@ -53,7 +53,11 @@ fn query_with(
             .parse_query(text)
             .map_err(|e| syntax(e, text, Expected::Query))?;
         bounded(parsed.to_sse())?;
-        Ok(if guarded { guard::query(parsed) } else { parsed })
+        Ok(if guarded {
+            guard::query(parsed)
+        } else {
+            parsed
+        })
     })
 }
 
