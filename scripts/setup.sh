@@ -57,3 +57,11 @@ if ! "$HOME/.cargo/bin/oxigraph" --version 2>/dev/null | grep -q " $OXIGRAPH_CLI
   PATH="$HOME/.cargo/bin:$PATH" CARGO_TARGET_DIR="$HOME/.cache/wasn/target-oxigraph-cli" \
     cargo install oxigraph-cli --locked --version "$OXIGRAPH_CLI_VERSION"
 fi
+# --- Fuzzing (#12), optional and not run by CI: `bash scripts/setup.sh
+# --fuzz` installs cargo-fuzz (crates.io) for `cargo +nightly fuzz run
+# <session|load|query>` (README, "Fuzzing"); nightly comes from rustup ---
+if [ "${1:-}" = "--fuzz" ]; then
+  export PATH="$HOME/.cargo/bin:$PATH"
+  rustup toolchain list | grep -q '^nightly' || rustup toolchain install nightly --profile minimal
+  command -v cargo-fuzz >/dev/null 2>&1 || cargo install cargo-fuzz --locked
+fi

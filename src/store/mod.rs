@@ -26,12 +26,15 @@ mod episodes;
 mod error;
 mod export;
 mod fleet;
+mod guard;
 mod hint;
 mod inspect;
+mod kill;
 mod learn;
 mod limit;
 mod load;
 mod merge;
+mod plan;
 mod queries;
 mod read;
 pub mod remote;
@@ -46,6 +49,7 @@ pub use learn::Learning;
 pub use limit::Deadline;
 pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, parse_slice};
 pub use merge::Merge;
+pub use plan::{MAX_PLAN_DEPTH, MAX_SPARQL_BYTES};
 pub use queries::Query;
 pub use read::NodeFacts;
 pub use remote::{Endpoint, RemoteError, RemoteOptions};
@@ -75,8 +79,12 @@ pub struct Store {
     remote: Option<Box<remote::Remote>>,
     /// The robot that writes through this store (`wasn:observedBy`).
     robot: Option<NamedNode>,
+    /// The limit of the product's own queries ([`Store::set_query_limit`]).
+    /// In milliseconds, `u64::MAX` for none.
+    query_limit: std::sync::atomic::AtomicU64,
 }
 
+#[cfg(feature = "rocksdb")]
 fn is_lock_error(e: &StorageError) -> bool {
     let text = e.to_string().to_lowercase();
     text.contains("lock") || text.contains("resource temporarily unavailable")
@@ -87,6 +95,7 @@ impl Store {
     ///
     /// # Errors
     /// [`StoreError::Locked`] when another process holds it.
+    #[cfg(feature = "rocksdb")]
     pub fn open(path: impl AsRef<Path>) -> Result<Self, StoreError> {
         let path = path.as_ref().to_path_buf();
         if let Some(parent) = path.parent() {
@@ -109,6 +118,17 @@ impl Store {
         Self::init(inner)
     }
 
+    /// Without the `rocksdb` feature there is no on-disk store.
+    ///
+    /// # Errors
+    /// Always [`StoreError::NoDiskStore`].
+    #[cfg(not(feature = "rocksdb"))]
+    pub fn open(path: impl AsRef<Path>) -> Result<Self, StoreError> {
+        Err(StoreError::NoDiskStore {
+            path: path.as_ref().to_path_buf(),
+        })
+    }
+
     /// A fresh in-memory store (tests, benchmarks, one-shot runs).
     ///
     /// # Errors
@@ -123,6 +143,7 @@ impl Store {
             queries: queries::Parsed::new()?,
             remote: None,
             robot: None,
+            query_limit: std::sync::atomic::AtomicU64::new(u64::MAX),
         };
         store.ensure_ontology()?;
         Ok(store)
@@ -225,7 +246,9 @@ impl Store {
             .map(|q| (q.subject.clone(), q.graph_name.clone()))
             .collect();
         check_in(&transaction, &touched)?;
+        kill::point(kill::Point::WriteStaged);
         transaction.commit()?;
+        kill::point(kill::Point::WriteCommitted);
         Ok(())
     }
 
@@ -408,6 +431,7 @@ pub(crate) fn check_all_in(t: &Transaction<'_>) -> Result<(), StoreError> {
 /// open). RocksDB writes options files only while opening and creating
 /// column families, which oxigraph does only at open, so once the open has
 /// returned none is in flight.
+#[cfg(feature = "rocksdb")]
 fn remove_files_a_kill_left(path: &Path) -> Result<(), StoreError> {
     let io = |source: std::io::Error| StoreError::Io {
         path: path.display().to_string(),
@@ -431,6 +455,7 @@ mod tests {
     use super::*;
 
     #[test]
+    #[cfg(feature = "rocksdb")]
     fn open_removes_the_files_a_killed_bulk_load_staged() -> Result<(), StoreError> {
         let dir = tempfile::tempdir().map_err(|source| StoreError::Io {
             path: "tempdir".into(),
