@@ -172,6 +172,10 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         return done;
     }
     let store = open_store(&cli)?;
+    // The server owns the store for as long as it runs.
+    if let Command::Serve(args) = &cli.command {
+        return serve::run(store, args, out);
+    }
     // #14: says on stderr, when the command ends, what was spooled.
     let _notice = SpoolNotice(&store);
     match cli.command {
@@ -265,8 +269,10 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             &engine,
             out,
         ),
-        Command::Serve(args) => serve::run(store, &args, out),
-        Command::Generate { .. } | Command::Bench { .. } | Command::Diff { .. } => {
+        Command::Serve(_)
+        | Command::Generate { .. }
+        | Command::Bench { .. }
+        | Command::Diff { .. } => {
             unreachable!("handled before opening a store")
         }
     }

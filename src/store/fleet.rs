@@ -30,6 +30,7 @@ impl Store {
             queries,
             remote: Some(Box::new(remote::Remote::new(endpoint, options, lock))),
             robot: None,
+            query_limit: std::sync::atomic::AtomicU64::new(u64::MAX),
         };
         if let Some(remote) = store.remote() {
             remote.flush()?;
