@@ -374,15 +374,28 @@ impl<'s> Engine<'s> {
             let reason = format!("the iteration threshold ({limit}) is reached");
             return Ok(ended(ep, Status::GaveUp, grounding, reason));
         }
-        // A dummy made in this cycle wins (both policies): acting on a
-        // percept that may be false is what dummy nodes exist to prevent.
         if robot {
             self.know_the_goals_places(ep)?;
         }
+        // A dummy made in this cycle is checked first (the robot policy
+        // lets another input's check wait for a look in view, choice.rs):
+        // acting on a percept that may be false is what dummy nodes exist
+        // to prevent.
         let check = new_dummies.last().copied().or(recheck);
+        self.select_or_grow(ep, check, grounding)
+    }
+
+    /// Selection; under the robot policy, with nothing left to try, the
+    /// search goes outward (a growth ring around the places of the BoP)
+    /// before it gives up.
+    fn select_or_grow(
+        &mut self,
+        ep: &mut Episode,
+        check: Option<NodeId>,
+        grounding: Vec<Grounding>,
+    ) -> Result<Step, EngineError> {
+        let robot = self.config.policy == Policy::Robot;
         let mut step = self.select(ep, check, grounding.clone())?;
-        // Robot policy: with nothing left to try, the search goes outward
-        // (a growth ring around the places of the BoP) before it gives up.
         let mut rings = 0;
         while robot && step.status == Status::GaveUp && rings < self.config.growth_limit {
             if !self.grow_outward(ep)? {

@@ -322,7 +322,8 @@ pub(crate) async fn abandon(
     };
     blocking(move || {
         let mut session = held.lock().map_err(poisoned)?;
-        let reason = format!("abandoned over HTTP (DELETE /sessions/{id})");
+        // A literal of the episode graph, bound as a term by the store.
+        let reason = ["abandoned over HTTP by session ", id.as_str()].concat();
         let episode = session
             .abandon(&reason)
             .map_err(|e| ApiError::new(StatusCode::INTERNAL_SERVER_ERROR, super::chain(&e)))?

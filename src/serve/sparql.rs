@@ -10,6 +10,7 @@
 
 use super::auth::{self, Write};
 use super::negotiate::{Offer, negotiate};
+use super::table::poisoned;
 use super::{ApiError, Shared, blocking};
 use crate::store::{Deadline, ExportFormat, LoadSource, Store, StoreError};
 use axum::Router;
@@ -293,12 +294,7 @@ pub(crate) async fn update(
     };
     let timeout = state.options.query_timeout;
     blocking(move || {
-        let _order = state.learning.lock().map_err(|_| {
-            ApiError::new(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                "the learning lock is poisoned",
-            )
-        })?;
+        let _order = state.learning.lock().map_err(poisoned)?;
         let deadline = Deadline::start(timeout)?;
         state.store.update_within(&text, Some(&deadline))?;
         // Engines cached what the update may have changed.
@@ -356,12 +352,7 @@ pub(crate) async fn load(
     let kind = content_type(&headers)?;
     let format = RdfFormat::from_media_type(&kind).ok_or_else(|| unsupported(&kind))?;
     blocking(move || {
-        let _order = state.learning.lock().map_err(|_| {
-            ApiError::new(
-                StatusCode::INTERNAL_SERVER_ERROR,
-                "the learning lock is poisoned",
-            )
-        })?;
+        let _order = state.learning.lock().map_err(poisoned)?;
         load_body(state.store, &body, format)?;
         state.sessions.wrote();
         Ok(StatusCode::NO_CONTENT)
