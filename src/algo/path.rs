@@ -65,30 +65,24 @@ fn search_graph(graph: &Csr, blocked: &[bool], starts: &[u32]) -> PetCsr<(), f32
     PetCsr::from_sorted_edges(&edges).expect("rows in order, targets sorted and distinct")
 }
 
-/// The most reliable chain from any of `from` to `to`, both ends included,
-/// not through `avoid` (`to` itself excepted); `[to]` alone when `to` is
-/// unreachable or is one of `from`. A hop costs `0.1 − ln w`.
-///
-/// `graph` must be symmetric: the chain is read back from the costs along
-/// edges in the reverse direction. Among equally good predecessors the one
-/// with the smaller cost, then the smaller id, is taken.
+/// The costs of the most reliable ways from any of `from`, as far as the
+/// search went before it settled `to`: what [`Reliability::chain`] reads the
+/// chain from, and what a caller on part of a graph checks its part against.
+#[derive(Debug, Clone)]
+pub struct Reliability {
+    costs: std::collections::HashMap<u32, f64>,
+    blocked: Vec<bool>,
+    from: Vec<u32>,
+    to: u32,
+}
+
+/// Dijkstra from any of `from` towards `to`, not through `avoid` (`to`
+/// itself excepted). A hop costs `0.1 − ln w`.
 ///
 /// # Complexity
-/// **O((|V| + |E|) log |V|)** (Dijkstra, stopped at `to`).
-///
-/// # Example
-/// ```
-/// use wasn::algo::activation::Csr;
-/// use wasn::algo::path::most_reliable_chain;
-/// // 0 — 1 — 3 strong, 0 — 2 — 3 weak.
-/// let e = [(0, 1, 0.9), (1, 3, 0.9), (0, 2, 0.2), (2, 3, 0.2)];
-/// let both: Vec<_> = e.iter().flat_map(|&(a, b, w)| [(a, b, w), (b, a, w)]).collect();
-/// let g = Csr::from_edges(4, &both);
-/// assert_eq!(most_reliable_chain(&g, &[0], 3, &[]), vec![0, 1, 3]);
-/// assert_eq!(most_reliable_chain(&g, &[0], 3, &[1]), vec![0, 2, 3]);
-/// ```
+/// **O((|V| + |E|) log |V|)** (stopped at `to`).
 #[must_use]
-pub fn most_reliable_chain(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Vec<u32> {
+pub fn reliability(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Reliability {
     let mut blocked = vec![false; graph.node_count()];
     for &a in avoid {
         if a != to {
@@ -105,32 +99,91 @@ pub fn most_reliable_chain(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) ->
         },
         node: e.target(),
     });
-    if !scores.contains_key(&to) || from.contains(&to) {
-        return vec![to];
+    let costs = scores
+        .into_iter()
+        .filter(|&(n, _)| n != source)
+        .map(|(n, c)| (n, c.value))
+        .collect();
+    Reliability {
+        costs,
+        blocked,
+        from: from.to_vec(),
+        to,
     }
-    let cost = |n: u32| scores.get(&n).map(|c| c.value);
-    let mut path = vec![to];
-    let mut v = to;
-    while !from.contains(&v) {
-        let here = cost(v).expect("on the settled chain");
-        // The predecessor: a neighbour whose cost plus the hop is exactly
-        // this node's cost (the hop that settled it).
-        let parent = graph
-            .incoming(v)
-            .filter(|&(u, _)| !blocked[u as usize] || from.contains(&u))
-            .filter_map(|(u, w)| {
-                let c = cost(u)?;
-                (c + hop_cost(w) == here).then_some((c, u))
-            })
-            .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-        let Some((_, u)) = parent else {
-            unreachable!("a settled node has a settling neighbour")
-        };
-        path.push(u);
-        v = u;
+}
+
+impl Reliability {
+    /// The nodes the chain to `to` can depend on: those settled at a
+    /// smaller cost than `to` (every node reached when `to` was not). A
+    /// search on part of a graph is exact when all of them are whole there.
+    #[must_use]
+    pub fn settled_before_goal(&self) -> Vec<u32> {
+        let bound = self.costs.get(&self.to).copied().unwrap_or(f64::INFINITY);
+        let mut out: Vec<u32> = self
+            .costs
+            .iter()
+            .filter(|&(_, &c)| c < bound)
+            .map(|(&n, _)| n)
+            .collect();
+        out.sort_unstable();
+        out
     }
-    path.reverse();
-    path
+
+    /// The most reliable chain, both ends included; `[to]` alone when `to`
+    /// is unreachable or is one of `from`. Among equally good predecessors
+    /// the one with the smaller cost, then the smaller id, is taken.
+    /// `graph` must be the one searched, and symmetric: the chain is read
+    /// back from the costs along edges in the reverse direction.
+    #[must_use]
+    pub fn chain(&self, graph: &Csr) -> Vec<u32> {
+        let (from, to) = (&self.from, self.to);
+        if !self.costs.contains_key(&to) || from.contains(&to) {
+            return vec![to];
+        }
+        let cost = |n: u32| self.costs.get(&n).copied();
+        let mut path = vec![to];
+        let mut v = to;
+        while !from.contains(&v) {
+            let here = cost(v).expect("on the settled chain");
+            // The predecessor: a neighbour whose cost plus the hop is exactly
+            // this node's cost (the hop that settled it).
+            let parent = graph
+                .incoming(v)
+                .filter(|&(u, _)| !self.blocked[u as usize] || from.contains(&u))
+                .filter_map(|(u, w)| {
+                    let c = cost(u)?;
+                    (c + hop_cost(w) == here).then_some((c, u))
+                })
+                .min_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+            let Some((_, u)) = parent else {
+                unreachable!("a settled node has a settling neighbour")
+            };
+            path.push(u);
+            v = u;
+        }
+        path.reverse();
+        path
+    }
+}
+
+/// The most reliable chain from any of `from` to `to`, both ends included,
+/// not through `avoid` (`to` itself excepted): [`reliability`] then
+/// [`Reliability::chain`].
+///
+/// # Example
+/// ```
+/// use wasn::algo::activation::Csr;
+/// use wasn::algo::path::most_reliable_chain;
+/// // 0 — 1 — 3 strong, 0 — 2 — 3 weak.
+/// let e = [(0, 1, 0.9), (1, 3, 0.9), (0, 2, 0.2), (2, 3, 0.2)];
+/// let both: Vec<_> = e.iter().flat_map(|&(a, b, w)| [(a, b, w), (b, a, w)]).collect();
+/// let g = Csr::from_edges(4, &both);
+/// assert_eq!(most_reliable_chain(&g, &[0], 3, &[]), vec![0, 1, 3]);
+/// assert_eq!(most_reliable_chain(&g, &[0], 3, &[1]), vec![0, 2, 3]);
+/// ```
+#[must_use]
+pub fn most_reliable_chain(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Vec<u32> {
+    reliability(graph, from, to, avoid).chain(graph)
 }
 
 #[cfg(test)]

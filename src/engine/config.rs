@@ -35,6 +35,20 @@ pub enum Travel {
     Subgoal,
 }
 
+/// What the initial deliberation spreads over (Section IV.A).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Scope {
+    /// The region around the goal and the inputs that the spreads and the
+    /// chain depend on, read ring by ring: the same subgoals as `whole`,
+    /// without a scan of the store (`docs/algorithm.md`, "Bounded
+    /// deliberation").
+    #[default]
+    Bounded,
+    /// A snapshot of the whole wASN, built once per engine.
+    Whole,
+}
+
 /// Engine settings.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 #[serde(default, deny_unknown_fields)]
@@ -48,6 +62,8 @@ pub struct Config {
     pub activation: Params,
     /// Waves and decay over the whole wASN in the initial deliberation.
     pub deliberation: Params,
+    /// Whether the deliberation reads a bounded region or the whole wASN.
+    pub deliberation_scope: Scope,
     /// Whether the initial deliberation looks for subgoals (0 turns it
     /// off; any other value keeps the chain through the best meeting node).
     pub subgoals: usize,
@@ -75,6 +91,7 @@ impl Default for Config {
                 waves: 6,
                 decay: 0.7,
             },
+            deliberation_scope: Scope::default(),
             subgoals: 1,
             growth_limit: 3,
             iteration_limit: 30,

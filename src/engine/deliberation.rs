@@ -3,12 +3,15 @@
 //! them become subgoals, and the BoP is seeded with the goal, the inputs,
 //! the subgoals and their neighbours.
 
+use super::config::Scope;
 use super::episode::Episode;
+use super::snapshot::Snapshot;
 use super::{Engine, EngineError};
 use crate::algo::activation::{self, Source};
 use crate::algo::path;
 use crate::vocab::omrkf;
 use oxigraph::model::NamedNode;
+use std::collections::BTreeSet;
 
 impl Engine<'_> {
     /// Fills the BoP of a new episode: the goal, the inputs and the
@@ -40,73 +43,50 @@ impl Engine<'_> {
     }
 
     /// The deliberation subgoals (IV.A): the nodes linking the inputs to the
-    /// goal. Activation spreads over the whole wASN from the goal and from
-    /// the inputs until the two wavefronts meet (the waves double up to 48);
-    /// the subgoals are then the most reliable chain from the inputs to the
-    /// goal (through the best meeting node when no chain avoids the robot's
-    /// containers).
+    /// goal. Activation spreads from the goal and from the inputs until the
+    /// two wavefronts meet (the waves double up to 48); the subgoals are
+    /// then the most reliable chain from the inputs to the goal (through
+    /// the best meeting node when no chain avoids the robot's containers).
+    ///
+    /// By default over the bounded region this needs, read ring by ring
+    /// from the store ([`Scope::Bounded`]); the same subgoals as over the
+    /// whole wASN, whose snapshot is the fallback past [`REGION_BUDGET`].
     fn deliberate(
         &mut self,
         goal: &NamedNode,
         inputs: &[NamedNode],
     ) -> Result<Vec<NamedNode>, EngineError> {
-        let mut container_iris = Vec::new();
+        if self.config.subgoals == 0 || inputs.is_empty() {
+            return Ok(Vec::new());
+        }
+        let mut containers = Vec::new();
         for i in inputs {
             for n in self.kb.neighbours_of(i)? {
                 if n.outgoing && n.predicate == omrkf::IN {
-                    container_iris.push(n.other.clone());
+                    containers.push(n.other.clone());
                 }
             }
         }
+        let ends = Ends {
+            goal,
+            inputs,
+            containers: &containers,
+        };
         let params = self.config.deliberation;
-        let want = self.config.subgoals;
-        let snapshot = self.kb.snapshot()?;
-        let Some(&g) = snapshot.ids.get(goal) else {
-            return Ok(Vec::new());
+        let picked = match self.config.deliberation_scope {
+            Scope::Whole => None,
+            Scope::Bounded => self.bounded(&ends, params)?,
         };
-        let input_ids: Vec<u32> = inputs
-            .iter()
-            .filter_map(|i| snapshot.ids.get(i).copied())
-            .collect();
-        if input_ids.is_empty() || want == 0 {
-            return Ok(Vec::new());
-        }
-        let containers: Vec<u32> = container_iris
-            .iter()
-            .filter_map(|c| snapshot.ids.get(c).copied())
-            .collect();
-        let Some(m) = meeting(
-            snapshot,
-            g,
-            &input_ids,
-            &containers,
-            params,
-            &mut self.scratch,
-        ) else {
-            return Ok(Vec::new());
+        let picked = match picked {
+            Some(p) => p,
+            None => {
+                let snapshot = self.kb.snapshot()?;
+                match plan(snapshot, &ends, params, &mut self.scratch) {
+                    Plan::Chain(p) => p,
+                    Plan::Need(_) => unreachable!("the whole wASN is complete"),
+                }
+            }
         };
-        // The most reliable chain from the inputs to the goal, not through
-        // what contains an input: passing "through the room the robot is
-        // in" links everything in it and leads nowhere. Through the meeting
-        // node only when there is no direct one.
-        let csr = &snapshot.csr;
-        let direct = path::most_reliable_chain(csr, &input_ids, g, &containers);
-        let chain = if direct.len() > 1 {
-            direct
-        } else {
-            let mut via = path::most_reliable_chain(csr, &input_ids, m, &containers);
-            via.extend(
-                path::most_reliable_chain(csr, &[m], g, &containers)
-                    .into_iter()
-                    .skip(1),
-            );
-            via
-        };
-        let picked: Vec<NamedNode> = chain
-            .into_iter()
-            .filter(|&i| i != g && !input_ids.contains(&i))
-            .map(|i| snapshot.iris[i as usize].clone())
-            .collect();
         let mut out = Vec::new();
         for iri in picked {
             if self.kb.info(&iri)?.class.is_cos() && !out.contains(&iri) {
@@ -115,32 +95,183 @@ impl Engine<'_> {
         }
         Ok(out)
     }
+
+    /// [`plan`] over a region that grows, one batched read per step, by
+    /// the nodes the plan says it depends on; `None` past the budget.
+    fn bounded(
+        &mut self,
+        ends: &Ends<'_>,
+        params: activation::Params,
+    ) -> Result<Option<Vec<NamedNode>>, EngineError> {
+        let mut members: BTreeSet<NamedNode> = ends.inputs.iter().cloned().collect();
+        members.insert(ends.goal.clone());
+        loop {
+            let list: Vec<NamedNode> = members.iter().cloned().collect();
+            self.kb.prefetch_neighbours(&list)?;
+            let mut edges = Vec::new();
+            for m in &members {
+                for n in self.kb.fetched(m) {
+                    let (s, o) = if n.outgoing {
+                        (m.clone(), n.other.clone())
+                    } else {
+                        (n.other.clone(), m.clone())
+                    };
+                    edges.push((s, n.predicate.clone(), o, n.weight.get() as f32));
+                }
+            }
+            // A relation between two members is listed at both ends.
+            edges.sort_unstable_by(|a, b| {
+                (a.0.as_str(), a.1.as_str(), a.2.as_str()).cmp(&(
+                    b.0.as_str(),
+                    b.1.as_str(),
+                    b.2.as_str(),
+                ))
+            });
+            edges.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1 && a.2 == b.2);
+            let region = Snapshot::build(&edges, Some(&members));
+            match plan(&region, ends, params, &mut self.scratch) {
+                Plan::Chain(p) => return Ok(Some(p)),
+                Plan::Need(more) => {
+                    if members.len() + more.len() > REGION_BUDGET {
+                        return Ok(None);
+                    }
+                    members.extend(more);
+                }
+            }
+        }
+    }
+}
+
+/// Nodes a bounded deliberation may read before it falls back to the
+/// whole wASN's snapshot (which gives the same subgoals).
+pub(super) const REGION_BUDGET: usize = 4096;
+
+/// What the deliberation links: the goal, the inputs, and what contains an
+/// input (not a way through).
+struct Ends<'a> {
+    goal: &'a NamedNode,
+    inputs: &'a [NamedNode],
+    containers: &'a [NamedNode],
+}
+
+/// A plan's outcome on a graph: the chain's nodes (without the goal and
+/// the inputs), or the nodes whose relations it still needs.
+enum Plan {
+    Chain(Vec<NamedNode>),
+    Need(Vec<NamedNode>),
+}
+
+/// The chain of [`Engine::deliberate`] on `graph`, or what `graph` lacks
+/// for it to be the chain on the whole wASN: the spreads need every node
+/// within `waves − 1` hops of either end, Dijkstra every node it settles
+/// before the goal (`Reliability::settled_before_goal`).
+fn plan(
+    graph: &Snapshot,
+    ends: &Ends<'_>,
+    params: activation::Params,
+    scratch: &mut activation::Scratch,
+) -> Plan {
+    let need = |ids: Vec<u32>| {
+        Plan::Need(
+            ids.into_iter()
+                .map(|i| graph.iris[i as usize].clone())
+                .collect(),
+        )
+    };
+    let Some(&g) = graph.ids.get(ends.goal) else {
+        return Plan::Chain(Vec::new());
+    };
+    let input_ids: Vec<u32> = ends
+        .inputs
+        .iter()
+        .filter_map(|i| graph.ids.get(i).copied())
+        .collect();
+    if input_ids.is_empty() {
+        return Plan::Chain(Vec::new());
+    }
+    let containers: Vec<u32> = ends
+        .containers
+        .iter()
+        .filter_map(|c| graph.ids.get(c).copied())
+        .collect();
+    let m = match meeting(graph, g, &input_ids, &containers, params, scratch) {
+        Ok(Some(m)) => m,
+        Ok(None) => return Plan::Chain(Vec::new()),
+        Err(more) => return need(more),
+    };
+    // The most reliable chain from the inputs to the goal, not through
+    // what contains an input: passing "through the room the robot is
+    // in" links everything in it and leads nowhere. Through the meeting
+    // node only when there is no direct one.
+    let csr = &graph.csr;
+    let chain = |from: &[u32], to: u32| {
+        let r = path::reliability(csr, from, to, &containers);
+        let lacking: Vec<u32> = r
+            .settled_before_goal()
+            .into_iter()
+            .filter(|&i| !graph.complete[i as usize])
+            .collect();
+        if lacking.is_empty() {
+            Ok(r.chain(csr))
+        } else {
+            Err(lacking)
+        }
+    };
+    let direct = match chain(&input_ids, g) {
+        Ok(c) => c,
+        Err(more) => return need(more),
+    };
+    let chain = if direct.len() > 1 {
+        direct
+    } else {
+        let (mut via, rest) = match (chain(&input_ids, m), chain(&[m], g)) {
+            (Ok(a), Ok(b)) => (a, b),
+            (Err(more), _) | (_, Err(more)) => return need(more),
+        };
+        via.extend(rest.into_iter().skip(1));
+        via
+    };
+    Plan::Chain(
+        chain
+            .into_iter()
+            .filter(|&i| i != g && !input_ids.contains(&i))
+            .map(|i| graph.iris[i as usize].clone())
+            .collect(),
+    )
 }
 
 /// Where the goal's and the inputs' wavefronts meet most strongly: the node
 /// (not the goal, an input or a container) with the highest product of the
 /// two activations, ties to the smaller IRI. The waves double, up to 48,
-/// until the fronts meet.
+/// until the fronts meet. `Err` lists the nodes within `waves − 1` hops of
+/// either end whose relations `graph` lacks: eq. (9) there reads them.
 fn meeting(
-    snapshot: &super::kb_view::Snapshot,
+    graph: &Snapshot,
     g: u32,
     input_ids: &[u32],
     containers: &[u32],
     mut params: activation::Params,
     scratch: &mut activation::Scratch,
-) -> Option<u32> {
-    let iris = &snapshot.iris;
+) -> Result<Option<u32>, Vec<u32>> {
+    let iris = &graph.iris;
     loop {
+        let mut lacking = graph.incomplete_within(&[g], params.waves - 1);
+        lacking.extend(graph.incomplete_within(input_ids, params.waves - 1));
+        if !lacking.is_empty() {
+            lacking.sort_unstable();
+            lacking.dedup();
+            return Err(lacking);
+        }
         let goal = [Source {
             node: g,
             output: 1.0,
         }];
-        let from_goal = activation::spread(&snapshot.csr, &goal, params, scratch).to_vec();
+        let from_goal = activation::spread(&graph.csr, &goal, params, scratch).to_vec();
         let sources: Vec<Source> = input_ids
             .iter()
             .map(|&node| Source { node, output: 1.0 })
             .collect();
-        let from_inputs = activation::spread(&snapshot.csr, &sources, params, scratch);
+        let from_inputs = activation::spread(&graph.csr, &sources, params, scratch);
         let best = from_goal
             .iter()
             .zip(from_inputs)
@@ -156,9 +287,9 @@ fn meeting(
                     .then_with(|| iris[b.1 as usize].as_str().cmp(iris[a.1 as usize].as_str()))
             });
         match best {
-            Some((_, m)) => return Some(m),
+            Some((_, m)) => return Ok(Some(m)),
             None if params.waves < 48 => params.waves = (params.waves * 2).min(48),
-            None => return None,
+            None => return Ok(None),
         }
     }
 }

@@ -7,25 +7,14 @@
 //! date (the snapshot patched in place, changed neighbour lists dropped).
 
 use super::EngineError;
-use crate::algo::activation::Csr;
+use super::snapshot::{Edge, Snapshot};
 use crate::model::{
     ActionRules, ClassIndex, CoupledAction, Couplings, Neighbour, NodeClass, RelationSchema,
-    Weight, WeightUpdate,
+    WeightUpdate,
 };
 use crate::store::{NodeFacts, Store};
-use crate::vocab::omrkf;
 use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
 use std::collections::HashMap;
-
-/// The whole wASN as arrays, for the initial deliberation (Section IV.A).
-#[derive(Debug, Clone)]
-pub(super) struct Snapshot {
-    pub(super) ids: HashMap<NamedNode, u32>,
-    pub(super) iris: Vec<NamedNode>,
-    pub(super) csr: Csr,
-    /// The pairs joined by more than one relation, with each one's weight.
-    parallel: HashMap<(u32, u32), Vec<(NamedNode, f32)>>,
-}
 
 /// What the engine knows of one node: its class, coupled actions and
 /// model feature sets.
@@ -47,11 +36,6 @@ pub(super) struct KbView<'s> {
     snapshot: Option<Snapshot>,
     neighbours: HashMap<NamedNode, Vec<Neighbour>>,
     info: HashMap<NamedNode, NodeInfo>,
-}
-
-/// The strongest of several parallel relations: one association per pair.
-fn strongest_relation(ws: &[(NamedNode, f32)]) -> f32 {
-    ws.iter().map(|x| x.1).fold(0.0, f32::max)
 }
 
 impl<'s> KbView<'s> {
@@ -168,6 +152,19 @@ impl<'s> KbView<'s> {
         Ok(())
     }
 
+    /// Fetches in one query the neighbours of the nodes not cached yet.
+    pub(super) fn prefetch_neighbours(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
+        let missing: Vec<NamedNode> = iris
+            .iter()
+            .filter(|i| !self.neighbours.contains_key(*i))
+            .cloned()
+            .collect();
+        for (n, list) in self.store.neighbours_batch(&missing, &self.schema)? {
+            self.neighbours.insert(n, list);
+        }
+        Ok(())
+    }
+
     /// The weighted wASN neighbours of `iri`.
     pub(super) fn neighbours_of(&mut self, iri: &NamedNode) -> Result<&[Neighbour], EngineError> {
         if !self.neighbours.contains_key(iri) {
@@ -198,6 +195,14 @@ impl<'s> KbView<'s> {
         }
     }
 
+    /// The caches' sizes.
+    pub(super) fn reads(&self) -> super::Reads {
+        super::Reads {
+            neighbour_lists: self.neighbours.len(),
+            snapshot_nodes: self.snapshot.as_ref().map(|s| s.iris.len()),
+        }
+    }
+
     /// The snapshot of the whole wASN, built on first use.
     pub(super) fn snapshot(&mut self) -> Result<&Snapshot, EngineError> {
         if self.snapshot.is_none() {
@@ -207,49 +212,13 @@ impl<'s> KbView<'s> {
     }
 
     fn build_snapshot(&self) -> Result<Snapshot, EngineError> {
-        let edges = self.store.all_edges(&self.schema)?;
-        let mut ids: HashMap<NamedNode, u32> = HashMap::new();
-        let mut iris = Vec::new();
-        // One association per pair of nodes: parallel relations (a left
-        // b, a behind b) count once, with the strongest weight.
-        let mut pairs: HashMap<(u32, u32), Vec<(NamedNode, f32)>> = HashMap::new();
-        let skip = [omrkf::HAS_ACTION, omrkf::HAS_FEATURE];
-        for e in &edges {
-            // Actions and features are not paths between places.
-            if skip.contains(&e.predicate.as_ref()) {
-                continue;
-            }
-            let mut id = |n: &NamedNode| {
-                *ids.entry(n.clone()).or_insert_with(|| {
-                    iris.push(n.clone());
-                    (iris.len() - 1) as u32
-                })
-            };
-            let (a, b) = (id(&e.subject), id(&e.object));
-            pairs
-                .entry((a.min(b), a.max(b)))
-                .or_default()
-                .push((e.predicate.clone(), e.weight.get() as f32));
-        }
-        // In id order: the pass sums in the same order every run.
-        let mut keys: Vec<(u32, u32)> = pairs.keys().copied().collect();
-        keys.sort_unstable();
-        let mut list = Vec::with_capacity(pairs.len() * 2);
-        for (a, b) in keys {
-            let w = strongest_relation(&pairs[&(a, b)]);
-            list.push((a, b, w));
-            if a != b {
-                list.push((b, a, w));
-            }
-        }
-        pairs.retain(|_, ws| ws.len() > 1);
-        let csr = Csr::from_edges(iris.len(), &list);
-        Ok(Snapshot {
-            ids,
-            iris,
-            csr,
-            parallel: pairs,
-        })
+        let edges: Vec<Edge> = self
+            .store
+            .all_edges(&self.schema)?
+            .into_iter()
+            .map(|e| (e.subject, e.predicate, e.object, e.weight.get() as f32))
+            .collect();
+        Ok(Snapshot::build(&edges, None))
     }
 
     /// Brings the caches up to date with an applied acquisition: the
@@ -284,23 +253,5 @@ impl<'s> KbView<'s> {
         if !ok {
             self.snapshot = None;
         }
-    }
-}
-
-impl Snapshot {
-    /// Sets the weight of `s p o` in both directions; false when the pair
-    /// is not in the snapshot (it must be rebuilt then).
-    fn patch(&mut self, s: &NamedNode, p: &NamedNode, o: &NamedNode, weight: Weight) -> bool {
-        let (Some(&a), Some(&b)) = (self.ids.get(s), self.ids.get(o)) else {
-            return false;
-        };
-        let mut w = weight.get() as f32;
-        if let Some(ws) = self.parallel.get_mut(&(a.min(b), a.max(b))) {
-            for x in ws.iter_mut().filter(|x| x.0 == *p) {
-                x.1 = w;
-            }
-            w = strongest_relation(ws);
-        }
-        self.csr.set_weight(a, b, w) && (a == b || self.csr.set_weight(b, a, w))
     }
 }

@@ -28,9 +28,10 @@ mod growth;
 mod kb_view;
 mod record;
 mod selection;
+mod snapshot;
 mod travel;
 
-pub use config::{Config, ConfigError, Policy, Travel};
+pub use config::{Config, ConfigError, Policy, Scope, Travel};
 pub use episode::{
     Dummy, DummyInput, DummyStatus, Episode, Event, FeatureSet, Goal, Inferred, Observation, Status,
 };
@@ -78,6 +79,15 @@ pub enum EngineError {
     Config(#[from] ConfigError),
 }
 
+/// How much of the store an engine has read (its caches' sizes).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
+pub struct Reads {
+    /// Nodes whose wASN neighbours were read.
+    pub neighbour_lists: usize,
+    /// Nodes in the whole-wASN snapshot, when one was built.
+    pub snapshot_nodes: Option<usize>,
+}
+
 /// The engine: a store, what it has read of it, and the settings.
 pub struct Engine<'s> {
     config: Config,
@@ -102,6 +112,12 @@ impl<'s> Engine<'s> {
     #[must_use]
     pub fn config(&self) -> &Config {
         &self.config
+    }
+
+    /// What the engine has read of the store so far.
+    #[must_use]
+    pub fn reads(&self) -> Reads {
+        self.kb.reads()
     }
 
     /// The store.
