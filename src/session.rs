@@ -377,6 +377,20 @@ impl<'s> Session<'s> {
         }
     }
 
+    /// Uses the time between requests, while the robot carries out the
+    /// last recommendation, to read what the next cycle will probably need
+    /// ([`Engine::read_ahead`]); returns the nodes read. Answers nothing
+    /// and changes no state a response depends on. A storage failure here
+    /// is left for the next request, which meets it and reports it.
+    pub fn read_ahead(&mut self) -> usize {
+        match &self.episode {
+            Some(ep) if ep.status == crate::engine::Status::Searching => {
+                self.engine.read_ahead(ep).unwrap_or(0)
+            }
+            _ => 0,
+        }
+    }
+
     /// Handles one request under `request_id`: a request already answered
     /// under that id gets its first response again and is not applied twice.
     pub fn handle_with_id(&mut self, request_id: Option<&str>, request: &Request) -> Response {

@@ -56,7 +56,11 @@ fn starts(
             "2026-01-01T00:00:00Z",
             None,
         )?;
-        let subgoals: Vec<String> = episode.subgoals().iter().map(|s| s.as_str().to_owned()).collect();
+        let subgoals: Vec<String> = episode
+            .subgoals()
+            .iter()
+            .map(|s| s.as_str().to_owned())
+            .collect();
         out.push(serde_json::to_string(&(subgoals, &step))?);
     }
     Ok(out)

@@ -287,6 +287,11 @@ pub enum BenchCommand {
         /// Episodes per size.
         #[arg(long, default_value_t = 30)]
         episodes: usize,
+        /// Also run the baselines (the first goal over a snapshot of the
+        /// whole wASN, the cycles without reading ahead) on a second store,
+        /// for stores of at most this many quads.
+        #[arg(long, default_value_t = 2_000_000)]
+        baselines_up_to: usize,
     },
     /// Task success of seven agents in the household simulator: independent
     /// episodes and a persistent household (docs/benchmarks.md).

@@ -23,37 +23,11 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             runs,
             edge_lists,
         } => activation(edges, *runs, edge_lists.as_deref(), out)?,
-        BenchCommand::Cycle { rooms, episodes } => {
-            let mut t = table(&[
-                "quads",
-                "cycles",
-                "p50 ms",
-                "p99 ms",
-                "p50 / p50(smallest)",
-                "goal p50 ms",
-                "first goal (snapshot) ms",
-                "peak RSS MiB",
-            ]);
-            let mut base = None;
-            for &r in rooms {
-                let dir = tempfile_dir()?;
-                let row = bench::cycle_row(&dir, r, *episodes, 5)?;
-                let _ = std::fs::remove_dir_all(&dir);
-                let b = *base.get_or_insert(row.p50_ms);
-                t.add_row([
-                    row.quads.to_string(),
-                    row.cycles.to_string(),
-                    format!("{:.3}", row.p50_ms),
-                    format!("{:.3}", row.p99_ms),
-                    format!("{:.2}", row.p50_ms / b),
-                    format!("{:.2}", row.goal_p50_ms),
-                    format!("{:.0}", row.snapshot_ms),
-                    peak_rss(),
-                ]);
-                eprintln!("{r} rooms: done");
-            }
-            writeln!(out, "{t}")?;
-        }
+        BenchCommand::Cycle {
+            rooms,
+            episodes,
+            baselines_up_to,
+        } => cycle(rooms, *episodes, *baselines_up_to, out)?,
         BenchCommand::Tasks {
             quick,
             seed,
@@ -324,6 +298,55 @@ fn chain(edges: &[usize], runs: usize, out: &mut dyn Write) -> Result<()> {
             format!("{:.2}", r.copy_query_ms),
             format!("{:.2}", r.chain_ms / (r.copy_build_ms + r.copy_query_ms)),
         ]);
+    }
+    writeln!(out, "{t}")?;
+    Ok(())
+}
+
+/// `wasn bench cycle`: one row per world size, each on a fresh store.
+fn cycle(
+    rooms: &[usize],
+    episodes: usize,
+    baselines_up_to: usize,
+    out: &mut dyn Write,
+) -> Result<()> {
+    let mut t = table(&[
+        "quads",
+        "cycles",
+        "p50 ms",
+        "p99 ms",
+        "p50 / p50(smallest)",
+        "p99 of cycles reading nothing ms",
+        "cycles reading",
+        "nodes read, slowest 5 % / all",
+        "goal p50 ms",
+        "first goal ms (nodes read)",
+        "first goal, whole snapshot ms",
+        "without read-ahead p50 / p99 ms",
+        "peak RSS MiB",
+    ]);
+    let mut base = None;
+    for &r in rooms {
+        let dir = tempfile_dir()?;
+        let row = wasn::workload::bench_cycle::cycle_row(&dir, r, episodes, 5, baselines_up_to)?;
+        let _ = std::fs::remove_dir_all(&dir);
+        let b = *base.get_or_insert(row.p50_ms);
+        t.add_row([
+            row.quads.to_string(),
+            row.cycles.to_string(),
+            format!("{:.3}", row.p50_ms),
+            format!("{:.3}", row.p99_ms),
+            format!("{:.2}", row.p50_ms / b),
+            format!("{:.3}", row.p99_cached_ms),
+            format!("{:.0} %", row.reading_share * 100.0),
+            format!("{:.1} / {:.1}", row.slow_reads, row.mean_reads),
+            format!("{:.2}", row.goal_p50_ms),
+            format!("{:.1} ({})", row.first_goal_ms, row.first_goal_reads),
+            row.whole_first_goal_ms
+                .map_or("-".into(), |w| format!("{w:.0}")),
+            peak_rss(),
+        ]);
+        eprintln!("{r} rooms: done");
     }
     writeln!(out, "{t}")?;
     Ok(())

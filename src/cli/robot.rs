@@ -28,6 +28,9 @@ pub fn session(store: &Store, engine: &EngineArgs, out: &mut dyn Write) -> Resul
         serde_json::to_writer(&mut *out, &response)?;
         writeln!(out)?;
         out.flush()?;
+        // The robot is carrying the recommendation out now: read what the
+        // next cycle will need (bounded; changes no answer).
+        session.read_ahead();
     }
     Ok(true)
 }

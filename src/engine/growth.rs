@@ -131,6 +131,48 @@ impl Engine<'_> {
 
 /// The anchors of perception: the robot's place when known (what it sees
 /// is near it), else every COS node of the BoP.
+/// Nodes [`Engine::read_ahead`] reads at most: bounded idle work.
+const READ_AHEAD_LIMIT: usize = 512;
+
+impl Engine<'_> {
+    /// Reads ahead, while the robot carries out the last recommendation,
+    /// what the next cycle's growth step will read (IV.B): the rings of up
+    /// to `growth_limit` hops around the node it was sent to (the place of
+    /// a `goto`, the thing of a look), batched per ring as growth reads
+    /// them, at most [`READ_AHEAD_LIMIT`] nodes. Returns how many nodes it
+    /// read. It changes no recommendation: the caches are the store's
+    /// contents, read earlier.
+    ///
+    /// # Errors
+    /// Storage failures.
+    pub fn read_ahead(&mut self, ep: &Episode) -> Result<usize, EngineError> {
+        let Some((target, _)) = &ep.last else {
+            return Ok(0);
+        };
+        let before = self.kb.reads().neighbour_lists;
+        let mut visited: HashSet<NamedNode> = HashSet::new();
+        let mut frontier = vec![ep.bop.node(*target).iri.clone()];
+        for _ in 0..=self.config.growth_limit {
+            frontier.retain(|n| visited.insert(n.clone()));
+            let room = READ_AHEAD_LIMIT.saturating_sub(self.kb.reads().neighbour_lists - before);
+            frontier.truncate(room);
+            if frontier.is_empty() {
+                break;
+            }
+            self.kb.prefetch(&frontier)?;
+            let mut next: Vec<NamedNode> = frontier
+                .iter()
+                .flat_map(|f| self.kb.fetched(f).iter().map(|n| n.other.clone()))
+                .filter(|o| !visited.contains(o))
+                .collect();
+            next.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+            next.dedup();
+            frontier = next;
+        }
+        Ok(self.kb.reads().neighbour_lists - before)
+    }
+}
+
 fn anchors(ep: &Episode) -> Vec<NodeId> {
     match ep.location {
         Some(l) => vec![l],

@@ -41,6 +41,10 @@ pub struct EpisodeResult {
     /// Decision latencies, milliseconds, one per request (engine agents):
     /// the goal first, then each observation, the outcome last.
     pub latencies_ms: Vec<f64>,
+    /// Nodes whose neighbours each request read from the store (engine
+    /// agents; what makes a cycle slow, `wasn bench cycle`).
+    #[serde(skip)]
+    pub reads: Vec<usize>,
 }
 
 /// The result of an episode that ended with `end`.
@@ -56,6 +60,7 @@ pub fn finish(env: &Env<'_>, end: End, latencies_ms: Vec<f64>) -> EpisodeResult 
         moved: env.moved,
         acted_on_spurious: env.acted_on_spurious,
         latencies_ms,
+        reads: Vec::new(),
     }
 }
 

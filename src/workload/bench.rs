@@ -1,18 +1,12 @@
 //! Measurements behind `wasn bench` and `benches/`: activation passes
-//! against their baselines, improvisation cycles on growing stores, and
-//! loads against oxigraph's own bulk loader. Every figure is reported as a
+//! against their baselines and loads against oxigraph's own bulk loader
+//! (cycles: `bench_cycle.rs`). Every figure is reported as a
 //! ratio to a baseline measured in the same run, because this machine is
 //! noisy.
 
 use super::WorkloadError;
-use super::engine_agent::run_engine;
-use super::env::{Dynamics, Env, EpisodeSpec};
-use super::executor::Directory;
-use super::stats::percentile;
 use super::world::{World, WorldParams};
 use crate::algo::activation::{self, Csr, Params, Scratch, Source};
-use crate::engine::{Config, Engine};
-use crate::session::Session;
 use crate::store::{LoadSource, Store};
 use oxigraph::io::RdfFormat;
 use petgraph::graph::{Graph, NodeIndex};
@@ -240,96 +234,6 @@ pub fn peak_rss_mib() -> Option<f64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
-}
-
-/// One row of the cycle table.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct CycleRow {
-    /// Quads in the store.
-    pub quads: usize,
-    /// Cycles measured.
-    pub cycles: usize,
-    /// Median cycle, milliseconds.
-    pub p50_ms: f64,
-    /// 99th percentile, milliseconds.
-    pub p99_ms: f64,
-    /// Median goal request (initial deliberation), milliseconds, once the
-    /// snapshot is cached.
-    pub goal_p50_ms: f64,
-    /// Building the whole-wASN snapshot once, milliseconds.
-    pub snapshot_ms: f64,
-}
-
-/// Runs episodes on a world of `rooms` rooms in an on-disk store, through
-/// the same driver as the task benchmark on a world that does not drift
-/// and a perception that does not fail, and times each observation cycle
-/// (grounding, growth, activation, WTA and the write-back of the episode
-/// graph).
-///
-/// # Errors
-/// Store failures.
-pub fn cycle_row(
-    dir: &std::path::Path,
-    rooms: usize,
-    episodes: usize,
-    seed: u64,
-) -> Result<CycleRow, WorkloadError> {
-    cycle_row_with(dir, rooms, episodes, seed, true)
-}
-
-/// [`cycle_row`], with or without writing the episode graph back.
-///
-/// # Errors
-/// Store failures.
-pub fn cycle_row_with(
-    dir: &std::path::Path,
-    rooms: usize,
-    episodes: usize,
-    seed: u64,
-    write_back: bool,
-) -> Result<CycleRow, WorkloadError> {
-    let world = World::generate(WorldParams::rooms(rooms, seed));
-    let store = Store::open(dir)?;
-    store.load(vec![LoadSource {
-        name: "world.ttl".into(),
-        reader: Box::new(std::io::Cursor::new(world.to_turtle().into_bytes())),
-        format: RdfFormat::Turtle,
-    }])?;
-    let quads = store.len()?;
-    let engine = Engine::new(&store, Config::default())?;
-    let mut session = Session::new(engine, write_back)?;
-    let directory = Directory::new(&world);
-    let truthful = Dynamics {
-        p_move: 0.0,
-        p_fp: 0.0,
-        p_confuse: 0.0,
-        miss: 0.0,
-        budget: 10,
-        ..Dynamics::default()
-    };
-    let (mut cycles, mut goals) = (Vec::new(), Vec::new());
-    let mut snapshot_ms = 0.0;
-    for e in 0..episodes.max(1) {
-        let spec = EpisodeSpec::independent(&world, truthful, seed ^ 0x5eed ^ e as u64);
-        let mut env = Env::new(&world, &spec, truthful);
-        let r = run_engine(&mut session, &directory, &mut env)?;
-        // [goal, observations…, outcome]
-        let (goal, rest) = r.latencies_ms.split_first().unwrap_or((&0.0, &[]));
-        if e == 0 {
-            snapshot_ms = *goal;
-        } else {
-            goals.push(*goal);
-        }
-        cycles.extend_from_slice(&rest[..rest.len().saturating_sub(1)]);
-    }
-    Ok(CycleRow {
-        quads,
-        cycles: cycles.len(),
-        p50_ms: percentile(&mut cycles, 0.5),
-        p99_ms: percentile(&mut cycles, 0.99),
-        goal_p50_ms: percentile(&mut goals, 0.5),
-        snapshot_ms,
-    })
 }
 
 /// One row of the load table.

@@ -43,13 +43,23 @@ fn percept_request(env: &Env<'_>, p: &Percept, goal: bool) -> Request {
 struct Timed<'a, 's> {
     session: &'a mut Session<'s>,
     latencies: Vec<f64>,
+    reads: Vec<usize>,
+    /// Whether the session reads ahead between requests (untimed: the
+    /// robot is moving then).
+    read_ahead: bool,
 }
 
 impl Timed<'_, '_> {
     fn handle(&mut self, r: &Request) -> Result<Response, WorkloadError> {
+        let before = self.session.engine().reads().neighbour_lists;
         let t = Instant::now();
         let resp = self.session.handle(r)?;
         self.latencies.push(t.elapsed().as_secs_f64() * 1e3);
+        let after = self.session.engine().reads().neighbour_lists;
+        self.reads.push(after.saturating_sub(before));
+        if self.read_ahead {
+            self.session.read_ahead();
+        }
         Ok(resp)
     }
 }
@@ -100,9 +110,26 @@ pub fn run_engine(
     directory: &Directory,
     env: &mut Env<'_>,
 ) -> Result<EpisodeResult, WorkloadError> {
+    run_engine_with(session, directory, env, false)
+}
+
+/// [`run_engine`], the session reading ahead between requests when
+/// `read_ahead` ([`Session::read_ahead`]), as a robot's driver does while
+/// the robot moves.
+///
+/// # Errors
+/// As [`run_engine`].
+pub fn run_engine_with(
+    session: &mut Session<'_>,
+    directory: &Directory,
+    env: &mut Env<'_>,
+    read_ahead: bool,
+) -> Result<EpisodeResult, WorkloadError> {
     let mut timed = Timed {
         session,
         latencies: Vec::new(),
+        reads: Vec::new(),
+        read_ahead,
     };
     if tracing() {
         eprintln!(
@@ -137,6 +164,7 @@ pub fn run_engine(
     timed.handle(&Request::Outcome { success })?;
     Ok(EpisodeResult {
         latencies_ms: timed.latencies,
+        reads: timed.reads,
         ..result
     })
 }
