@@ -1,7 +1,7 @@
 //! `wasn bench fleet` (#14): the server, the robot processes and the
 //! table; each robot's run is `wasn::workload::fleet`.
 
-use super::fleet_args::{FleetArgs, FleetRobotArgs};
+use super::fleet_args::{FleetArgs, FleetRobotArgs, StoreProfileArg as Profile};
 use super::table::table;
 use anyhow::{Context, Result, bail};
 use std::io::Write;
@@ -122,17 +122,19 @@ pub fn run(args: &FleetArgs, params: FleetParams, out: &mut dyn Write) -> Result
     ));
     eprintln!("embedded: done");
     let mut ok = true;
-    for &n in sizes {
-        let params = FleetParams {
-            robots: n,
-            ..params
-        };
-        let row = fleet_of(n, &url, &ttl, &params)?;
-        // The replay runs the server's own update in the server's order:
-        // any difference is a lost or doubled update.
-        ok &= row.replay.1 == 0.0;
-        rows.push(row);
-        eprintln!("{n} robot(s): done");
+    for &profile in &args.store_profile {
+        for &n in sizes {
+            let params = FleetParams {
+                robots: n,
+                ..params
+            };
+            let row = fleet_of(n, &url, &ttl, &params, profile)?;
+            // The replay runs the server's own update in the server's
+            // order: any difference is a lost or doubled update.
+            ok &= row.replay.1 == 0.0;
+            rows.push(row);
+            eprintln!("{} {n} robot(s): done", profile.name());
+        }
     }
     print_rows(&rows, out)?;
     if !ok {
@@ -143,7 +145,8 @@ pub fn run(args: &FleetArgs, params: FleetParams, out: &mut dyn Write) -> Result
     }
     if args.rounds > 0 {
         let n = sizes.iter().copied().max().unwrap_or(1);
-        sharing(n, &url, &ttl, &params, args, out)?;
+        let profile = args.store_profile.first().copied().unwrap_or(Profile::Rdf12);
+        sharing(n, &url, &ttl, &params, args, profile, out)?;
     }
     Ok(ok)
 }
@@ -157,10 +160,11 @@ fn sharing(
     ttl: &str,
     params: &FleetParams,
     args: &FleetArgs,
+    profile: Profile,
     out: &mut dyn Write,
 ) -> Result<()> {
     let dir = TempDir::new()?;
-    reset(url, ttl)?;
+    reset(url, ttl, profile)?;
     let mut table = table(&[
         "robots learn",
         "robots",
@@ -183,7 +187,7 @@ fn sharing(
             let stores: Vec<Option<PathBuf>> = (0..n)
                 .map(|k| alone.then(|| dir.path().join(format!("alone-{k}"))))
                 .collect();
-            runs.extend(robots(n, url, &params, dir.path(), &stores)?);
+            runs.extend(robots(n, url, &params, dir.path(), &stores, profile)?);
         }
         let sum = |f: &dyn Fn(&RobotRun) -> f64| runs.iter().map(f).sum::<f64>();
         let episodes = sum(&|r| r.episodes as f64).max(1.0);
@@ -203,8 +207,11 @@ fn sharing(
 
 /// A fresh knowledge base on the server: every graph dropped, the world
 /// loaded.
-fn reset(url: &str, ttl: &str) -> Result<Store> {
-    let options = RemoteOptions::default();
+fn reset(url: &str, ttl: &str, profile: Profile) -> Result<Store> {
+    let options = RemoteOptions {
+        profile: profile.into(),
+        ..RemoteOptions::default()
+    };
     let store = Store::connect(Endpoint::server(url), &options)?;
     store.update("DROP SILENT ALL")?;
     let store = Store::connect(Endpoint::server(url), &options)?;
@@ -220,6 +227,7 @@ fn robots(
     params: &FleetParams,
     dir: &Path,
     stores: &[Option<PathBuf>],
+    profile: Profile,
 ) -> Result<Vec<RobotRun>> {
     let exe = std::env::current_exe()?;
     let json = serde_json::to_string(params)?;
@@ -235,6 +243,7 @@ fn robots(
             .arg(dir.join(format!("spool-{k}")))
             .arg("--out")
             .arg(&out)
+            .args(["--store-profile", profile.name()])
             .stdout(Stdio::null());
         if let Some(Some(store)) = stores.get(k) {
             command.arg("--alone").arg(store);
@@ -252,14 +261,24 @@ fn robots(
 }
 
 /// One fleet of `n` robot processes on a fresh knowledge base.
-fn fleet_of(n: usize, url: &str, ttl: &str, params: &FleetParams) -> Result<FleetRow> {
-    let store = reset(url, ttl)?;
+fn fleet_of(
+    n: usize,
+    url: &str,
+    ttl: &str,
+    params: &FleetParams,
+    profile: Profile,
+) -> Result<FleetRow> {
+    let store = reset(url, ttl, profile)?;
     let dir = TempDir::new()?;
     let start = Instant::now();
-    let runs = robots(n, url, params, dir.path(), &[])?;
+    let runs = robots(n, url, params, dir.path(), &[], profile)?;
     let wall = start.elapsed().as_secs_f64();
     let replay = fleet::replay_difference(&store, params, &runs)?;
-    Ok(fleet::row("server", &runs, wall, replay))
+    let name = match profile {
+        Profile::Rdf12 => "server rdf12",
+        Profile::Reification => "server reification",
+    };
+    Ok(fleet::row(name, &runs, wall, replay))
 }
 
 fn print_rows(rows: &[FleetRow], out: &mut dyn Write) -> Result<()> {
@@ -316,6 +335,12 @@ pub fn robot(args: &FleetRobotArgs) -> Result<bool> {
         None => {
             let options = RemoteOptions {
                 spool: Some(args.spool.clone()),
+                profile: args
+                    .store_profile
+                    .first()
+                    .copied()
+                    .unwrap_or(Profile::Rdf12)
+                    .into(),
                 ..RemoteOptions::default()
             };
             Store::connect(Endpoint::server(&args.server), &options)?

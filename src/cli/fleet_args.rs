@@ -2,6 +2,7 @@
 //! (global), and `wasn bench fleet`'s.
 
 use std::path::PathBuf;
+use wasn::store::StoreProfile;
 
 /// Where the remote store is and how it behaves (with `--store URL`).
 #[derive(Debug, clap::Args)]
@@ -36,6 +37,54 @@ pub struct RemoteArgs {
         value_name = "SECONDS"
     )]
     pub remote_timeout: f64,
+    /// How the server holds the weights: rdf12 (RDF 1.2 reifiers, the
+    /// default) or reification (rdf:Statement with rdf:subject/predicate/
+    /// object, plain SPARQL 1.1, for servers without triple terms). One
+    /// server, one profile.
+    #[arg(long, global = true, env = "WASN_STORE_PROFILE", value_enum, value_delimiter = ',', default_value = "rdf12", value_name = "PROFILE")]
+    pub store_profile: Vec<StoreProfileArg>,
+}
+
+/// The flag's face of [`StoreProfile`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+pub enum StoreProfileArg {
+    /// RDF 1.2 reifiers and triple terms.
+    Rdf12,
+    /// RDF 1.1 reification, plain SPARQL 1.1.
+    Reification,
+}
+
+impl From<StoreProfileArg> for StoreProfile {
+    fn from(p: StoreProfileArg) -> Self {
+        match p {
+            StoreProfileArg::Rdf12 => Self::Rdf12,
+            StoreProfileArg::Reification => Self::Reification,
+        }
+    }
+}
+
+impl StoreProfileArg {
+    /// The flag's name for it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Rdf12 => "rdf12",
+            Self::Reification => "reification",
+        }
+    }
+}
+
+impl RemoteArgs {
+    /// The one store profile of a command (bench fleet runs each of a list).
+    ///
+    /// # Errors
+    /// More than one given.
+    pub fn profile(&self) -> anyhow::Result<StoreProfile> {
+        match self.store_profile.as_slice() {
+            [] => Ok(StoreProfile::Rdf12),
+            [one] => Ok((*one).into()),
+            _ => anyhow::bail!("--store-profile takes one profile here (bench fleet takes a list)"),
+        }
+    }
 }
 
 /// `wasn bench fleet`.
@@ -64,6 +113,9 @@ pub struct FleetArgs {
     /// Episodes per robot and round.
     #[arg(long, default_value_t = 10)]
     pub round_episodes: usize,
+    /// The store profiles to run side by side (the global flag's list).
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "rdf12", value_name = "PROFILE")]
+    pub store_profile: Vec<StoreProfileArg>,
 }
 
 /// One robot of `wasn bench fleet`.
@@ -87,4 +139,7 @@ pub struct FleetRobotArgs {
     /// Where its run is written, as JSON.
     #[arg(long)]
     pub out: PathBuf,
+    /// How the server holds the weights.
+    #[arg(long, value_enum, value_delimiter = ',', default_value = "rdf12")]
+    pub store_profile: Vec<StoreProfileArg>,
 }

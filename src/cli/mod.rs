@@ -41,6 +41,8 @@ pub fn default_store_dir() -> PathBuf {
 pub fn open_store(cli: &Cli) -> Result<Store> {
     let store = if let Some(endpoint) = remote_endpoint(cli) {
         connect(cli, endpoint)?
+    } else if cli.remote.profile()? != wasn::store::StoreProfile::Rdf12 {
+        anyhow::bail!("--store-profile is for a SPARQL server (--store http://…); an embedded store holds RDF 1.2")
     } else if cli.memory {
         Store::in_memory()?
     } else {
@@ -81,6 +83,7 @@ fn connect(cli: &Cli, endpoint: wasn::store::Endpoint) -> Result<Store> {
     let options = wasn::store::RemoteOptions {
         spool: Some(spool),
         timeout: std::time::Duration::from_secs_f64(cli.remote.remote_timeout.max(0.1)),
+        profile: cli.remote.profile()?,
         ..wasn::store::RemoteOptions::default()
     };
     let url = endpoint.query.clone();

@@ -12,13 +12,14 @@
 //! Architecture invariant: export → import through any profile gives back
 //! the same weighted graph (`tests/interop.rs`); no IO here beyond writers.
 
+use crate::store::statement::Form;
 use crate::vocab::wasn;
 use oxigraph::io::{JsonLdProfileSet, RdfFormat, RdfSerializer};
 use oxigraph::model::vocab::rdf;
 use oxigraph::model::{
     BlankNode, GraphName, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple,
 };
-use std::collections::{BTreeMap, HashMap, HashSet};
+use std::collections::{BTreeMap, HashSet};
 use std::io::Write;
 
 const OWL: &str = "http://www.w3.org/2002/07/owl#";
@@ -86,22 +87,19 @@ fn split(quads: &[Quad]) -> (Vec<Triple>, Vec<Annotated>) {
     (plain, reified.into_values().collect())
 }
 
-/// (class, source, property, target) of the `owl` or `reification` form.
-fn form_terms(owl_form: bool) -> (NamedNode, NamedNode, NamedNode, NamedNode) {
+/// The statement form of the `owl` or `reification` profile: the store's
+/// own mapping (`store::statement`), so that an export and a server of
+/// `--store-profile reification` agree.
+fn form(owl_form: bool) -> Form {
     if owl_form {
-        (
-            owl("Axiom"),
-            owl("annotatedSource"),
-            owl("annotatedProperty"),
-            owl("annotatedTarget"),
-        )
+        Form {
+            class: owl("Axiom"),
+            subject: owl("annotatedSource"),
+            predicate: owl("annotatedProperty"),
+            object: owl("annotatedTarget"),
+        }
     } else {
-        (
-            rdf::STATEMENT.into_owned(),
-            rdf::SUBJECT.into_owned(),
-            rdf::PREDICATE.into_owned(),
-            rdf::OBJECT.into_owned(),
-        )
+        Form::reification()
     }
 }
 
@@ -114,11 +112,7 @@ fn statement_form(plain: &[Triple], reified: &[Annotated], owl_form: bool) -> Ve
             NamedOrBlankNode::NamedNode(n) => n.clone().into(),
             NamedOrBlankNode::BlankNode(_) => BlankNode::default().into(),
         };
-        let (class, s, p, o) = form_terms(owl_form);
-        out.push(Triple::new(node.clone(), rdf::TYPE, class));
-        out.push(Triple::new(node.clone(), s, a.triple.subject.clone()));
-        out.push(Triple::new(node.clone(), p, a.triple.predicate.clone()));
-        out.push(Triple::new(node.clone(), o, a.triple.object.clone()));
+        out.extend(form(owl_form).describe(&node, &a.triple));
         for (ap, av) in &a.annotations {
             out.push(Triple::new(node.clone(), ap.clone(), av.clone()));
             if owl_form && declared.insert(ap.clone()) {
@@ -258,54 +252,9 @@ pub fn import(quads: Vec<Quad>, profile: Profile) -> Vec<Quad> {
         Profile::Owl | Profile::JsonldOwl => true,
         Profile::Reification | Profile::Jsonld => false,
     };
-    let (class, s, p, o) = form_terms(owl_form);
-    let mut parts: HashMap<NamedOrBlankNode, [Option<Term>; 3]> = HashMap::new();
-    for q in &quads {
-        let slot = if q.predicate == s {
-            0
-        } else if q.predicate == p {
-            1
-        } else if q.predicate == o {
-            2
-        } else {
-            continue;
-        };
-        parts.entry(q.subject.clone()).or_default()[slot] = Some(q.object.clone());
-    }
-    let mut triples: HashMap<NamedOrBlankNode, Triple> = HashMap::new();
-    for (node, [s, p, o]) in parts {
-        let (Some(s), Some(Term::NamedNode(p)), Some(o)) = (s, p, o) else {
-            continue;
-        };
-        let subject = match s {
-            Term::NamedNode(n) => NamedOrBlankNode::from(n),
-            Term::BlankNode(b) => NamedOrBlankNode::from(b),
-            _ => continue,
-        };
-        triples.insert(node, Triple::new(subject, p, o));
-    }
     let annotation_property = owl("AnnotationProperty");
     let mut out = Vec::with_capacity(quads.len());
-    let mut reified = HashSet::new();
-    for q in quads {
-        if let Some(t) = triples.get(&q.subject) {
-            let structural = q.predicate == s
-                || q.predicate == p
-                || q.predicate == o
-                || (q.predicate == rdf::TYPE && q.object == Term::from(class.clone()));
-            if reified.insert(q.subject.clone()) {
-                out.push(Quad::new(
-                    q.subject.clone(),
-                    rdf::REIFIES,
-                    Term::Triple(Box::new(t.clone())),
-                    q.graph_name.clone(),
-                ));
-            }
-            if !structural {
-                out.push(q);
-            }
-            continue;
-        }
+    for q in crate::store::statement::to_reifiers(quads, &form(owl_form)) {
         // Declarations of the project's own vocabulary: the store's
         // ontology graph holds them already.
         let declaration = [

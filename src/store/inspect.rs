@@ -158,8 +158,18 @@ fn weight_conflict(row: &QuerySolution) -> Problem {
             "{n} reifiers weigh one triple differently ({}); the engine uses the strongest",
             weights.join(", ")
         ),
-        triple: show(row, "t"),
+        triple: reified_of(row).unwrap_or_default(),
     }
+}
+
+/// The triple a weight row names: `?t`, or on a server of RDF 1.1
+/// reification (`queries/reification/`) `?ts ?tp ?to`.
+fn reified_of(row: &QuerySolution) -> Option<String> {
+    if let Some(t) = row.get("t") {
+        return Some(t.to_string());
+    }
+    let [s, p, o] = ["ts", "tp", "to"].map(|c| row.get(c));
+    Some([s?, p?, o?].map(ToString::to_string).join(" "))
 }
 
 /// A column of a row as N-Triples-like text, empty when unbound.
@@ -171,7 +181,7 @@ fn show(row: &QuerySolution, column: &str) -> String {
 /// \[0,1\], a weight on a node that reifies nothing.
 fn weight_problems(row: &QuerySolution, problems: &mut Vec<Problem>) {
     let (r, w) = (show(row, "r"), show(row, "w"));
-    let weighed = row.get("t").map(ToString::to_string);
+    let weighed = reified_of(row);
     if let Some(Err(e)) = row.get("w").map(Weight::from_term) {
         problems.push(Problem {
             severity: Severity::Error,

@@ -9,14 +9,22 @@
 //! Architecture invariant: the update rule's arithmetic is the template's;
 //! no weight is computed here.
 
+use super::queries::StoreProfile;
 use super::{Store, StoreError};
 use oxigraph::model::vocab::xsd;
 use oxigraph::model::{Literal, NamedNode, Triple, Variable};
 use spargebra::term::GroundTerm;
 use spargebra::{GraphUpdateOperation, Update};
 
-/// The update template (eq. 12 on the stored weight).
-pub(super) const TEMPLATE: &str = include_str!("../../queries/learn.ru");
+/// The update template (eq. 12 on the stored weight) for a store of
+/// `profile`: over reifiers, or over RDF 1.1 statements
+/// (`queries/reification/learn.ru`).
+pub(super) const fn template(profile: StoreProfile) -> &'static str {
+    match profile {
+        StoreProfile::Rdf12 => include_str!("../../queries/learn.ru"),
+        StoreProfile::Reification => include_str!("../../queries/reification/learn.ru"),
+    }
+}
 
 /// One edge's change under eq. (12): `w ← clamp(w + η (t − w·A))`.
 #[derive(Debug, Clone, PartialEq)]
@@ -52,7 +60,8 @@ impl Learning {
     }
 }
 
-/// The update of `changes`, stamped with `time` and `episode`.
+/// The update of `changes`, stamped with `time` and `episode`, for a
+/// store of `profile`.
 ///
 /// # Errors
 /// A blank node in a triple (a server cannot be told which one).
@@ -60,9 +69,10 @@ pub(super) fn update(
     changes: &[Learning],
     time: &str,
     episode: &NamedNode,
+    profile: StoreProfile,
 ) -> Result<Update, StoreError> {
     let mut parsed = spargebra::SparqlParser::new()
-        .parse_update(TEMPLATE)
+        .parse_update(template(profile))
         .map_err(|syntax| StoreError::Syntax { syntax, hint: None })?;
     let variables = [
         "s", "p", "o", "t", "a", "eta", "before", "after", "time", "episode",
@@ -96,7 +106,20 @@ pub(super) fn update(
                     patterns: Vec::new(),
                 },
             );
-            **pattern = super::remote::with_values(inner, variables.clone(), rows.clone());
+            let (variables, rows) = (variables.clone(), rows.clone());
+            **pattern = match profile {
+                StoreProfile::Rdf12 => super::remote::with_values(
+                    inner,
+                    variables,
+                    rows,
+                    super::remote::Meet::Lateral,
+                ),
+                // Plain SPARQL 1.1: the block first in the group, so that
+                // the template's BINDs see it.
+                StoreProfile::Reification => {
+                    super::remote::with_values_first(inner, variables, rows)
+                }
+            };
         }
     }
     Ok(parsed)
@@ -121,7 +144,8 @@ impl Store {
         if changes.is_empty() {
             return Ok(());
         }
-        let update = update(changes, time, episode)?;
+        let profile = self.remote().map_or(StoreProfile::Rdf12, |r| r.profile());
+        let update = update(changes, time, episode, profile)?;
         if let Some(remote) = self.remote() {
             let operations = update
                 .operations

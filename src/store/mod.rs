@@ -40,6 +40,7 @@ mod read;
 pub mod remote;
 mod rules;
 mod select;
+pub mod statement;
 
 pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary};
 pub use error::{LoadError, StoreError};
@@ -50,7 +51,7 @@ pub use limit::Deadline;
 pub use load::{LoadReport, LoadSource, ParseMode, format_from_path, parse_file, parse_slice};
 pub use merge::Merge;
 pub use plan::{MAX_PLAN_DEPTH, MAX_SPARQL_BYTES};
-pub use queries::Query;
+pub use queries::{Query, StoreProfile};
 pub use read::NodeFacts;
 pub use remote::{Endpoint, RemoteError, RemoteOptions};
 pub use select::{Selection, parse_select, select_over};

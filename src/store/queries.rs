@@ -100,6 +100,29 @@ named_queries! {
     Graphs => "graphs.rq",
     /// Who holds a remote store's learning lock.
     LockHolders => "lock_holders.rq",
+    // The counterparts, for a server of RDF 1.1 reification
+    // (`--store-profile reification`, #14), of every query above that
+    // reads reifiers: see [`Query::in_profile`].
+    /// `neighbours.rq` over `rdf:Statement`s.
+    ReificationNeighbours => "reification/neighbours.rq",
+    /// `node_info.rq` over `rdf:Statement`s.
+    ReificationNodeInfo => "reification/node_info.rq",
+    /// `all_edges.rq` over `rdf:Statement`s.
+    ReificationAllEdges => "reification/all_edges.rq",
+    /// `edge_reifiers.rq` over `rdf:Statement`s.
+    ReificationEdgeReifiers => "reification/edge_reifiers.rq",
+    /// `predicate_mean_weight.rq` over `rdf:Statement`s.
+    ReificationPredicateMeanWeight => "reification/predicate_mean_weight.rq",
+    /// `stats_classes.rq` without the statements' class.
+    ReificationStatsClasses => "reification/stats_classes.rq",
+    /// `stats_predicates.rq` over `rdf:Statement`s.
+    ReificationStatsPredicates => "reification/stats_predicates.rq",
+    /// `weights.rq` over `rdf:Statement`s (the triple as `?ts ?tp ?to`).
+    ReificationWeights => "reification/weights.rq",
+    /// `validate_weight_conflicts.rq` over `rdf:Statement`s.
+    ReificationValidateWeightConflicts => "reification/validate_weight_conflicts.rq",
+    /// `class_couplings.rq` over `rdf:Statement`s.
+    ReificationClassCouplings => "reification/class_couplings.rq",
 }
 
 impl Query {
@@ -118,6 +141,44 @@ impl Query {
                 | Self::Graphs
                 | Self::LockHolders
         )
+    }
+}
+
+/// How a store holds the wASN's weights: which of the named queries it
+/// is asked.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Hash)]
+pub enum StoreProfile {
+    /// RDF 1.2 reifiers and triple terms (`r rdf:reifies <<( s p o )>>`).
+    #[default]
+    Rdf12,
+    /// RDF 1.1 reification (`r a rdf:Statement ; rdf:subject s ;
+    /// rdf:predicate p ; rdf:object o`), plain SPARQL 1.1: for servers
+    /// without triple terms (`store::statement`).
+    Reification,
+}
+
+impl Query {
+    /// This query's counterpart for a store of `profile`: itself for
+    /// [`StoreProfile::Rdf12`], and for [`StoreProfile::Reification`] the
+    /// file of `queries/reification/` when it reads reifiers.
+    #[must_use]
+    pub const fn in_profile(self, profile: StoreProfile) -> Self {
+        if matches!(profile, StoreProfile::Rdf12) {
+            return self;
+        }
+        match self {
+            Self::Neighbours => Self::ReificationNeighbours,
+            Self::NodeInfo => Self::ReificationNodeInfo,
+            Self::AllEdges => Self::ReificationAllEdges,
+            Self::EdgeReifiers => Self::ReificationEdgeReifiers,
+            Self::PredicateMeanWeight => Self::ReificationPredicateMeanWeight,
+            Self::StatsClasses => Self::ReificationStatsClasses,
+            Self::StatsPredicates => Self::ReificationStatsPredicates,
+            Self::Weights => Self::ReificationWeights,
+            Self::ValidateWeightConflicts => Self::ReificationValidateWeightConflicts,
+            Self::ClassCouplings => Self::ReificationClassCouplings,
+            other => other,
+        }
     }
 }
 
@@ -382,6 +443,30 @@ mod tests {
             assert!(files.insert(q.file()), "{q} is listed twice");
             assert!(q.text().starts_with('#'), "{q} has a header comment");
         }
+    }
+
+    #[test]
+    fn the_reification_profile_asks_plain_sparql_1_1_of_rdf_1_1_data() {
+        let learn = include_str!("../../queries/reification/learn.ru");
+        let mut counterparts = 0;
+        for q in Query::ALL {
+            let other = q.in_profile(StoreProfile::Reification);
+            assert_eq!(q.in_profile(StoreProfile::Rdf12), *q);
+            if other == *q {
+                assert!(!q.text().contains("{|"), "{q} reads reifiers");
+                continue;
+            }
+            counterparts += 1;
+            assert!(other.file().starts_with("reification/"), "{other}");
+            assert_eq!(other.in_profile(StoreProfile::Reification), other);
+            for text in [other.text(), learn] {
+                let body: String = text.lines().filter(|l| !l.starts_with('#')).collect();
+                for not_1_1 in ["<<", "{|", "LATERAL", "reifies", "isTRIPLE"] {
+                    assert!(!body.contains(not_1_1), "{other} uses {not_1_1}");
+                }
+            }
+        }
+        assert_eq!(counterparts, 10);
     }
 
     #[test]

@@ -9,6 +9,7 @@
 
 use super::{KB_GRAPH, RemoteError};
 use crate::store::ONTOLOGY_GRAPH;
+use crate::store::queries::StoreProfile;
 use oxigraph::model::{GraphName, NamedNode, Quad, Term, Variable};
 use spargebra::algebra::{GraphPattern, QueryDataset};
 use spargebra::term::{
@@ -46,6 +47,28 @@ fn blank() -> RemoteError {
     RemoteError::Unsupported("a blank node, which a server labels anew in every answer")
 }
 
+/// How a `VALUES` block meets the pattern it binds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(in crate::store) enum Meet {
+    /// `VALUES … LATERAL { pattern }`: the pattern evaluated per row, as
+    /// `substitute_variable` does (SPARQL 1.2 draft; Oxigraph, Jena).
+    Lateral,
+    /// `VALUES …` joined with the pattern (plain SPARQL 1.1): the same
+    /// answer for the named queries of `queries/reification/`, where every
+    /// bound variable is bound by a triple pattern of each branch.
+    Join,
+}
+
+impl Meet {
+    /// The meeting a server of `profile` is sent.
+    pub(in crate::store) const fn of(profile: StoreProfile) -> Self {
+        match profile {
+            StoreProfile::Rdf12 => Self::Lateral,
+            StoreProfile::Reification => Self::Join,
+        }
+    }
+}
+
 /// `pattern` evaluated once per row of `VALUES (variables) { rows }`, as
 /// `substitute_variable` does on the embedded store; a projection stays
 /// outermost so the query's columns do not change.
@@ -53,14 +76,21 @@ pub(in crate::store) fn with_values(
     pattern: GraphPattern,
     variables: Vec<Variable>,
     bindings: Vec<Vec<Option<GroundTerm>>>,
+    meet: Meet,
 ) -> GraphPattern {
     let values = GraphPattern::Values {
         variables,
         bindings,
     };
-    let lateral = |inner: GraphPattern| GraphPattern::Lateral {
-        left: Box::new(values),
-        right: Box::new(inner),
+    let lateral = |inner: GraphPattern| match meet {
+        Meet::Lateral => GraphPattern::Lateral {
+            left: Box::new(values),
+            right: Box::new(inner),
+        },
+        Meet::Join => GraphPattern::Join {
+            left: Box::new(values),
+            right: Box::new(inner),
+        },
     };
     match pattern {
         GraphPattern::Project { inner, variables } => GraphPattern::Project {
@@ -74,6 +104,53 @@ pub(in crate::store) fn with_values(
             inner: Box::new(with_values_inner(*inner, lateral)),
         },
         other => lateral(other),
+    }
+}
+
+/// `VALUES (variables) { rows }` joined first in `pattern`'s group: below
+/// its filters, binds and optionals, so that they see the block's columns
+/// (an update template's `WHERE` in plain SPARQL 1.1, where a `BIND`
+/// sees only what comes before it in its group).
+pub(in crate::store) fn with_values_first(
+    pattern: GraphPattern,
+    variables: Vec<Variable>,
+    bindings: Vec<Vec<Option<GroundTerm>>>,
+) -> GraphPattern {
+    let down = |p: GraphPattern, v, b| Box::new(with_values_first(p, v, b));
+    match pattern {
+        GraphPattern::Filter { expr, inner } => GraphPattern::Filter {
+            expr,
+            inner: down(*inner, variables, bindings),
+        },
+        GraphPattern::Extend {
+            inner,
+            variable,
+            expression,
+        } => GraphPattern::Extend {
+            inner: down(*inner, variables, bindings),
+            variable,
+            expression,
+        },
+        GraphPattern::LeftJoin {
+            left,
+            right,
+            expression,
+        } => GraphPattern::LeftJoin {
+            left: down(*left, variables, bindings),
+            right,
+            expression,
+        },
+        GraphPattern::Join { left, right } => GraphPattern::Join {
+            left: down(*left, variables, bindings),
+            right,
+        },
+        other => GraphPattern::Join {
+            left: Box::new(GraphPattern::Values {
+                variables,
+                bindings,
+            }),
+            right: Box::new(other),
+        },
     }
 }
 
@@ -99,6 +176,7 @@ fn with_values_inner(
 pub(in crate::store) fn bind(
     query: Query,
     bindings: &[(&str, Term)],
+    meet: Meet,
 ) -> Result<Query, RemoteError> {
     if bindings.is_empty() {
         return Ok(query);
@@ -111,7 +189,7 @@ pub(in crate::store) fn bind(
         .iter()
         .map(|(_, t)| ground(t).map(Some))
         .collect::<Result<Vec<_>, _>>()?;
-    map_pattern(query, |p| with_values(p, variables, vec![row]))
+    map_pattern(query, |p| with_values(p, variables, vec![row], meet))
 }
 
 /// `query` with its pattern rewritten by `f`.

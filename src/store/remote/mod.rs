@@ -22,6 +22,7 @@ mod algebra;
 mod error;
 mod faithful;
 mod lock;
+mod reification;
 mod spool;
 mod transport;
 mod user;
@@ -31,10 +32,11 @@ pub use error::RemoteError;
 pub use lock::LOCKS_GRAPH;
 pub use transport::Http;
 
-pub(in crate::store) use algebra::{ground, to_server_layout, with_values};
+pub(in crate::store) use algebra::{Meet, ground, to_server_layout, with_values, with_values_first};
 pub(in crate::store) use write::Pattern;
 
 use super::StoreError;
+use super::queries::StoreProfile;
 use super::learn::Learning;
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{NamedNodeRef, NamedOrBlankNode, Triple};
@@ -84,6 +86,9 @@ pub struct RemoteOptions {
     pub read_attempts: u32,
     /// The wait before the first retry of a read; doubled after each.
     pub backoff: Duration,
+    /// How the server holds the weights: RDF 1.2 reifiers (the default)
+    /// or RDF 1.1 reification, for servers without triple terms.
+    pub profile: StoreProfile,
 }
 
 impl Default for RemoteOptions {
@@ -93,6 +98,7 @@ impl Default for RemoteOptions {
             timeout: Duration::from_secs(30),
             read_attempts: 4,
             backoff: Duration::from_millis(200),
+            profile: StoreProfile::Rdf12,
         }
     }
 }
@@ -124,6 +130,8 @@ pub(super) struct Remote {
     seen: Mutex<Seen>,
     /// `queries/lock_holders.rq`, parsed.
     lock_query: spargebra::Query,
+    /// How the server holds the weights.
+    profile: StoreProfile,
 }
 
 impl Remote {
@@ -134,6 +142,7 @@ impl Remote {
     ) -> Self {
         Self {
             lock_query,
+            profile: options.profile,
             endpoint,
             http: Http::new(options.timeout, options.read_attempts, options.backoff),
             spool: options.spool.clone().map(spool::Spool::new),
@@ -141,6 +150,11 @@ impl Remote {
             spooled: AtomicU64::new(0),
             seen: Mutex::new(Seen::default()),
         }
+    }
+
+    /// How the server holds the weights.
+    pub(in crate::store) fn profile(&self) -> StoreProfile {
+        self.profile
     }
 
     pub(super) fn round_trips(&self) -> u64 {

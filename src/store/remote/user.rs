@@ -81,8 +81,8 @@ impl Store {
         let operations = update
             .operations
             .into_iter()
-            .map(algebra::to_server_layout)
-            .collect();
+            .map(|op| remote.outgoing_operation(op).map(algebra::to_server_layout))
+            .collect::<Result<_, _>>()?;
         remote.write_now(&Update {
             base_iri: update.base_iri,
             operations,

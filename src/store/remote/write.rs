@@ -4,12 +4,13 @@
 
 use super::{KB_GRAPH, Remote, RemoteError, algebra};
 use crate::store::learn::{self, Learning};
-use crate::store::queries::{Graphs, Query};
+use crate::store::queries::{Graphs, Query, StoreProfile};
 use crate::store::{ONTOLOGY_GRAPH, Store, StoreError};
 use crate::vocab::wasn;
 use oxigraph::model::{
     GraphName, Literal, NamedNode, NamedOrBlankNode, Quad, Term, Triple, Variable,
 };
+use oxigraph::model::vocab::rdf;
 use oxigraph::sparql::QuerySolution;
 use spargebra::algebra::GraphPattern;
 use spargebra::{GraphUpdateOperation, Update};
@@ -60,14 +61,18 @@ impl Store {
             // A blank node of ours is none of the server's.
             return Ok(Vec::new());
         }
+        // A server of RDF 1.1 reification holds no `rdf:reifies`: its
+        // statements are read whole and turned back into reifiers.
+        let statements = remote.profile() == StoreProfile::Reification
+            && pattern.predicate.is_some_and(|p| *p == rdf::REIFIES);
         let mut bindings: Vec<(&str, Term)> = Vec::new();
         if let Some(s) = pattern.subject {
             bindings.push(("s", s.clone().into()));
         }
-        if let Some(p) = pattern.predicate {
+        if let (Some(p), false) = (pattern.predicate, statements) {
             bindings.push(("p", p.clone().into()));
         }
-        if let Some(o) = pattern.object {
+        if let (Some(o), false) = (pattern.object, statements) {
             bindings.push(("o", o.clone()));
         }
         if let Some(g) = pattern.graph {
@@ -77,16 +82,25 @@ impl Store {
             };
             bindings.push(("g", name.into()));
         }
-        let query = algebra::bind(self.queries.algebra(Query::Quads), &bindings)?;
-        let query = match pattern.limit {
-            Some(length) => algebra::map_pattern(query, |inner| GraphPattern::Slice {
+        let meet = algebra::Meet::of(remote.profile());
+        let query = algebra::bind(self.queries.algebra(Query::Quads), &bindings, meet)?;
+        let query = match (pattern.limit, statements) {
+            (Some(length), false) => algebra::map_pattern(query, |inner| GraphPattern::Slice {
                 inner: Box::new(inner),
                 start: 0,
                 length: Some(length),
             })?,
-            None => query,
+            _ => query,
         };
-        Ok(remote.rows(&query)?.iter().filter_map(quad_of).collect())
+        let quads = remote.rows(&query)?.iter().filter_map(quad_of).collect();
+        let mut quads = remote.incoming(quads);
+        if statements {
+            quads.retain(|q| {
+                q.predicate == rdf::REIFIES && pattern.object.is_none_or(|o| *o == q.object)
+            });
+            quads.truncate(pattern.limit.unwrap_or(usize::MAX));
+        }
+        Ok(quads)
     }
 
     /// How many quads the server's named graphs hold.
@@ -129,7 +143,7 @@ impl Store {
                     silent: true,
                     graph: spargebra::algebra::GraphTarget::NamedNode(ONTOLOGY_GRAPH.into_owned()),
                 },
-                algebra::insert_data(quads),
+                algebra::insert_data(&remote.outgoing(quads)),
             ],
         };
         remote.write_now(&update)
@@ -187,14 +201,14 @@ impl Store {
                 )
                 .into());
             };
-            let update = learn::update(&learning, &time, &episode)?;
+            let update = learn::update(&learning, &time, &episode, remote.profile())?;
             operations.extend(update.operations.into_iter().map(algebra::to_server_layout));
         }
         if !plain_remove.is_empty() {
-            operations.push(algebra::delete_data(&plain_remove)?);
+            operations.push(algebra::delete_data(&remote.outgoing(&plain_remove))?);
         }
         if !plain_insert.is_empty() {
-            operations.push(algebra::insert_data(&plain_insert));
+            operations.push(algebra::insert_data(&remote.outgoing(&plain_insert)));
         }
         if operations.is_empty() {
             return Ok(());
@@ -312,7 +326,9 @@ impl Store {
         graphs: Graphs,
         bindings: &[(&str, Term)],
     ) -> Result<spargebra::Query, StoreError> {
-        let mut query = algebra::bind(self.queries.algebra(q), bindings)?;
+        let profile = self.remote().map_or(StoreProfile::Rdf12, Remote::profile);
+        let q = q.in_profile(profile);
+        let mut query = algebra::bind(self.queries.algebra(q), bindings, algebra::Meet::of(profile))?;
         if !q.names_its_graphs() {
             algebra::set_dataset(&mut query, algebra::dataset(graphs == Graphs::WithOntology));
         }
@@ -332,8 +348,10 @@ impl Store {
             .map(|v| vec![Some(spargebra::term::GroundTerm::NamedNode(v.clone()))])
             .collect();
         let variables = vec![Variable::new_unchecked(variable)];
+        let meet = algebra::Meet::of(remote.profile());
+        let q = q.in_profile(remote.profile());
         let mut query = algebra::map_pattern(self.queries.algebra(q), |p| {
-            algebra::with_values(p, variables, rows)
+            algebra::with_values(p, variables, rows, meet)
         })?;
         algebra::set_dataset(&mut query, algebra::dataset(true));
         remote.rows(&query)
@@ -399,7 +417,7 @@ impl Store {
     ) -> Result<(), StoreError> {
         remote.write_now(&Update {
             base_iri: None,
-            operations: vec![algebra::insert_data(quads)],
+            operations: vec![algebra::insert_data(&remote.outgoing(quads))],
         })
     }
 }
