@@ -68,9 +68,24 @@ fn every_query_file_parses_and_is_embedded() {
     let dir = std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("queries");
     let embedded: BTreeSet<&str> = wasn::store::Query::ALL.iter().map(|q| q.file()).collect();
     let mut on_disk = BTreeSet::new();
-    for entry in std::fs::read_dir(dir).unwrap() {
+    // A store profile's counterparts live in a folder of their own
+    // (`queries/reification/`, #14), named by their path below `queries/`.
+    let mut paths: Vec<std::path::PathBuf> = Vec::new();
+    for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
-        let name = path.file_name().unwrap().to_str().unwrap().to_owned();
+        if path.is_dir() {
+            paths.extend(std::fs::read_dir(&path).unwrap().map(|e| e.unwrap().path()));
+        } else {
+            paths.push(path);
+        }
+    }
+    for path in paths {
+        let name = path
+            .strip_prefix(&dir)
+            .unwrap()
+            .to_str()
+            .unwrap()
+            .to_owned();
         let text = std::fs::read_to_string(&path).unwrap();
         assert!(
             text.starts_with('#'),

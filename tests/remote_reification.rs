@@ -1,0 +1,400 @@
+//! A fleet sharing one wASN on a server without triple terms (#14, part
+//! 2): `--store-profile reification`, the weights as RDF 1.1
+//! `rdf:Statement`s, every request plain SPARQL 1.1. Run against the
+//! reference server, Oxigraph server, which then holds RDF 1.1 data only,
+//! so it proves the path the SPARQL 1.1 stores (Neptune, GraphDB,
+//! Virtuoso, Stardog) take. As `tests/remote.rs`: `oxigraph serve` on an
+//! ephemeral 127.0.0.1 port with a temporary directory, stopped by a guard.
+
+use assert_cmd::Command;
+use oxigraph::model::{NamedNode, Term, Triple};
+use std::net::{TcpListener, TcpStream};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Stdio};
+use std::time::{Duration, Instant};
+use wasn::store::{Endpoint, Learning, RemoteOptions, Store, StoreProfile};
+
+type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
+
+/// The `oxigraph` binary: `$OXIGRAPH_BIN`, else ~/.cargo/bin's, else the PATH's.
+fn oxigraph_bin() -> PathBuf {
+    if let Some(bin) = std::env::var_os("OXIGRAPH_BIN") {
+        return bin.into();
+    }
+    let installed = std::env::var_os("HOME")
+        .map(|h| Path::new(&h).join(".cargo/bin/oxigraph"))
+        .filter(|p| p.exists());
+    installed.unwrap_or_else(|| "oxigraph".into())
+}
+
+/// A running `oxigraph serve`, killed on drop.
+struct Server {
+    child: Child,
+    port: u16,
+    _dir: tempfile::TempDir,
+}
+
+impl Server {
+    fn start() -> Result<Self> {
+        let dir = tempfile::tempdir()?;
+        let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+        let child = std::process::Command::new(oxigraph_bin())
+            .arg("serve")
+            .arg("--location")
+            .arg(dir.path().join("db"))
+            .arg("--bind")
+            .arg(format!("127.0.0.1:{port}"))
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .map_err(|e| format!("cannot start `oxigraph serve` ({e}): run scripts/setup.sh"))?;
+        let server = Self {
+            child,
+            port,
+            _dir: dir,
+        };
+        let deadline = Instant::now() + Duration::from_secs(30);
+        while TcpStream::connect(("127.0.0.1", port)).is_err() {
+            if Instant::now() > deadline {
+                return Err("oxigraph serve did not listen within 30 s".into());
+            }
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        Ok(server)
+    }
+
+    fn url(&self) -> String {
+        format!("http://127.0.0.1:{}/", self.port)
+    }
+
+    fn connect(&self) -> Result<Store> {
+        let options = RemoteOptions {
+            read_attempts: 2,
+            backoff: Duration::from_millis(50),
+            timeout: Duration::from_secs(10),
+            profile: StoreProfile::Reification,
+            ..RemoteOptions::default()
+        };
+        Ok(Store::connect(Endpoint::server(&self.url()), &options)?)
+    }
+}
+
+impl Drop for Server {
+    fn drop(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+}
+
+fn root() -> &'static Path {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+}
+
+fn milk() -> PathBuf {
+    root().join("examples/milk/kb.ttl")
+}
+
+/// `wasn` on the reification profile of `server`, with its own spool.
+fn wasn(server: &Server, spool: &Path) -> Command {
+    let mut c = Command::cargo_bin("wasn").expect("binary built");
+    c.arg("--store")
+        .arg(server.url())
+        .args(["--store-profile", "reification"])
+        .arg("--spool")
+        .arg(spool)
+        .args(["--remote-timeout", "5"])
+        .env_remove("WASN_STORE")
+        .env_remove("WASN_ROBOT")
+        .env_remove("WASN_STORE_PROFILE");
+    c
+}
+
+fn embedded(store: &Path) -> Command {
+    let mut c = Command::cargo_bin("wasn").expect("binary built");
+    c.arg("--store")
+        .arg(store)
+        .env_remove("WASN_STORE")
+        .env_remove("WASN_STORE_PROFILE");
+    c
+}
+
+fn stdout(c: &mut Command) -> Result<String> {
+    let out = c.output()?;
+    assert!(
+        out.status.success(),
+        "{c:?} failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    Ok(String::from_utf8(out.stdout)?)
+}
+
+/// The weight lines of an N-Quads export, blank labels dropped and the
+/// episode stamps left out: what learning changed.
+fn weights(nquads: &str) -> Vec<String> {
+    let mut lines: Vec<String> = nquads
+        .lines()
+        .filter(|l| l.contains("https://w3id.org/wasn#weight") && !l.contains("urn:wasn:episode"))
+        .map(|l| {
+            l.split_whitespace()
+                .filter(|t| !t.starts_with("_:"))
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect();
+    lines.sort();
+    lines
+}
+
+/// A transcript with its episode ids (time, clock, process) dropped.
+fn without_ids(transcript: &str) -> String {
+    let mut rest = transcript;
+    let mut out = String::new();
+    while let Some(at) = rest.find("urn:wasn:episode:") {
+        out.push_str(&rest[..at]);
+        let tail = &rest[at..];
+        rest = &tail[tail.find(['"', '/', ' ']).unwrap_or(tail.len())..];
+    }
+    out.push_str(rest);
+    out
+}
+
+/// The scenario's requests, one a line.
+fn requests() -> Result<String> {
+    let script = std::fs::read_to_string(root().join("examples/milk/scenario.jsonl"))?;
+    Ok(script
+        .lines()
+        .filter(|l| l.starts_with('{'))
+        .map(|l| [l, "\n"].concat())
+        .collect())
+}
+
+#[test]
+fn the_papers_scenario_on_a_reification_server_recommends_as_the_embedded_store() -> Result {
+    let server = Server::start()?;
+    let dir = tempfile::tempdir()?;
+    let spool = dir.path().join("spool");
+    let local = dir.path().join("local");
+    stdout(wasn(&server, &spool).arg("load").arg(milk()))?;
+    stdout(embedded(&local).arg("load").arg(milk()))?;
+    let session = |c: &mut Command| -> Result<String> {
+        stdout(
+            c.args(["session", "--policy", "paper"])
+                .write_stdin(requests()?),
+        )
+    };
+    let remote = session(&mut wasn(&server, &spool))?;
+    let here = session(&mut embedded(&local))?;
+    assert!(remote.contains("goal_reached"), "{remote}");
+    assert!(remote.contains("lookAround"), "{remote}");
+    assert_eq!(without_ids(&remote), without_ids(&here));
+    // What the outcome learnt is the embedded store's, weight for weight.
+    let export = |c: &mut Command| stdout(c.args(["export", "--format", "nquads"]));
+    let remote_weights = weights(&export(&mut wasn(&server, &spool))?);
+    assert!(!remote_weights.is_empty());
+    assert_eq!(remote_weights, weights(&export(&mut embedded(&local))?));
+    Ok(())
+}
+
+/// Every triple term on the server, in any graph: none on RDF 1.1 data.
+const TRIPLE_TERMS: &str = "SELECT (COUNT(*) AS ?n) WHERE {
+    { GRAPH ?g { ?s ?p ?o } } UNION { ?s ?p ?o } FILTER(isTRIPLE(?o)) }";
+/// The statements the server holds instead.
+const STATEMENTS: &str = "SELECT (COUNT(*) AS ?n) WHERE { GRAPH ?g { ?r a rdf:Statement } }";
+const GOOD_UPDATE: &str = "PREFIX ex: <http://example.org/home#>
+    PREFIX omrkf: <https://w3id.org/wasn/omrkf#> PREFIX wasn: <https://w3id.org/wasn#>
+    INSERT DATA { ex:Spoon_9 a omrkf:PhysicalObject ; omrkf:on ex:Table_1 {| wasn:weight 0.4 |} }";
+const BAD_UPDATE: &str = "PREFIX ex: <http://example.org/home#>
+    PREFIX omrkf: <https://w3id.org/wasn/omrkf#> PREFIX wasn: <https://w3id.org/wasn#>
+    INSERT DATA { ex:Fork_9 omrkf:on ex:Table_1 {| wasn:weight 1.5 |} }";
+/// The user's query sees the data as the server holds it.
+const SPOON_WEIGHT: &str = "PREFIX ex: <http://example.org/home#>
+    SELECT ?w WHERE { ?r rdf:subject ex:Spoon_9 ; rdf:predicate omrkf:on ;
+    rdf:object ex:Table_1 ; wasn:weight ?w }";
+
+/// The one number of a `SELECT (COUNT(*) AS ?n)` in TSV.
+fn count(tsv: &str) -> Result<u64> {
+    let cell = tsv.lines().nth(1).ok_or("no row")?;
+    let digits: String = cell.chars().filter(char::is_ascii_digit).collect();
+    Ok(digits.parse()?)
+}
+
+#[test]
+fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Result {
+    let server = Server::start()?;
+    let dir = tempfile::tempdir()?;
+    let (spool, local) = (dir.path().join("spool"), dir.path().join("local"));
+    let w = || wasn(&server, &spool);
+    stdout(w().arg("load").arg(milk()))?;
+    stdout(embedded(&local).arg("load").arg(milk()))?;
+    stdout(w().args(["update", GOOD_UPDATE]))?;
+    stdout(embedded(&local).args(["update", GOOD_UPDATE]))?;
+    let rows = stdout(w().args(["query", "--format", "tsv", SPOON_WEIGHT]))?;
+    assert!(rows.contains("0.4"), "{rows}");
+    // A weight the rules refuse is refused before the server sees it.
+    let before = stdout(w().args(["export", "--format", "nquads"]))?;
+    let refused = w().args(["update", BAD_UPDATE]).output()?;
+    assert!(!refused.status.success());
+    assert!(String::from_utf8_lossy(&refused.stderr).contains("invalid weight"));
+    assert_eq!(
+        weights(&stdout(w().args(["export", "--format", "nquads"]))?),
+        weights(&before)
+    );
+    // The export is the RDF 1.2 knowledge base, as the embedded store's.
+    let turtle = stdout(w().args(["export", "--format", "turtle"]))?;
+    assert!(turtle.contains("Spoon_9") && turtle.contains("wasn:weight"), "{turtle}");
+    assert!(!turtle.contains("rdf:Statement"), "{turtle}");
+    let here = stdout(embedded(&local).args(["export", "--format", "nquads"]))?;
+    assert_eq!(weights(&before), weights(&here));
+    // Statistics and validation read the statements as reifiers.
+    let stats = stdout(w().args(["stats", "--json"]))?;
+    let local_stats = stdout(embedded(&local).args(["stats", "--json"]))?;
+    let trimmed = |s: &str| s.lines().filter(|l| !l.contains("quads")).collect::<String>();
+    assert_eq!(trimmed(&stats), trimmed(&local_stats));
+    assert_eq!(
+        stdout(w().args(["validate"]))?,
+        stdout(embedded(&local).args(["validate"]))?
+    );
+    let recommend = |c: &mut Command| {
+        stdout(c.args([
+            "recommend",
+            "--goal",
+            "http://example.org/home#Milk_1",
+            "--at",
+            "http://example.org/home#Node_1",
+        ]))
+    };
+    assert_eq!(recommend(&mut w())?, recommend(&mut embedded(&local))?);
+    let session = stdout(
+        w().args(["--robot", "r1", "session", "--policy", "paper"])
+            .write_stdin(requests()?),
+    )?;
+    assert!(session.contains("goal_reached"), "{session}");
+    let episodes = stdout(w().args(["episodes", "list", "--json"]))?;
+    assert!(episodes.contains("urn:wasn:episode:r1:"), "{episodes}");
+    // RDF 1.1 data: no triple term in any graph, the weights on statements
+    // (the knowledge base's, the ontology's couplings, the episode's).
+    let terms = stdout(w().args(["query", "--format", "tsv", TRIPLE_TERMS]))?;
+    assert_eq!(count(&terms)?, 0, "{terms}");
+    let statements = stdout(w().args(["query", "--format", "tsv", STATEMENTS]))?;
+    assert!(count(&statements)? > 10, "{statements}");
+    // An embedded store is RDF 1.2: the profile is refused there.
+    let wrong = embedded(&local)
+        .args(["--store-profile", "reification", "stats"])
+        .output()?;
+    assert!(!wrong.status.success());
+    Ok(())
+}
+
+fn iri(local: &str) -> NamedNode {
+    NamedNode::new_unchecked(["http://example.org/home#", local].concat())
+}
+
+/// The weight of `triple` on `store` (its strongest reifier).
+fn weight_of(store: &Store, triple: &Triple) -> Result<f64> {
+    let reifiers = store.reifiers(triple)?;
+    let weights: Vec<f64> = reifiers
+        .iter()
+        .filter_map(|(_, w)| match w {
+            Some(Term::Literal(l)) => l.value().parse().ok(),
+            _ => None,
+        })
+        .collect();
+    assert_eq!(weights.len(), 1, "{reifiers:?}");
+    Ok(weights[0])
+}
+
+#[test]
+fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
+    const PER_LEARNER: usize = 40;
+    let server = Server::start()?;
+    let milk_kb = std::fs::read_to_string(milk())?;
+    server.connect()?.load_turtle("kb.ttl", &milk_kb)?;
+    let edge = Triple::new(
+        iri("Milk_1"),
+        NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#right"),
+        iri("Cocoball_1"),
+    );
+    // eq. (12) with the same t, A, eta each time: only the count matters.
+    let change = Learning {
+        triple: edge.clone(),
+        target: 1.0,
+        activation: 1.0,
+        eta: 0.01,
+        expected: None,
+    };
+    let episode = NamedNode::new_unchecked("urn:wasn:episode:test:1");
+    let learner = || {
+        let store = server.connect().map_err(|e| e.to_string());
+        let (episode, change) = (episode.clone(), change.clone());
+        move || -> std::result::Result<(), String> {
+            let store = store?;
+            for _ in 0..PER_LEARNER {
+                store
+                    .learn(
+                        std::slice::from_ref(&change),
+                        "2026-01-01T00:00:00Z",
+                        &episode,
+                    )
+                    .map_err(|e| e.to_string())?;
+            }
+            Ok(())
+        }
+    };
+    let a = std::thread::spawn(learner());
+    let b = std::thread::spawn(learner());
+    a.join().map_err(|_| "learner a panicked")??;
+    b.join().map_err(|_| "learner b panicked")??;
+    let replay = |n: usize| -> Result<f64> {
+        let serial = Store::in_memory()?;
+        serial.load_turtle("kb.ttl", &milk_kb)?;
+        for _ in 0..n {
+            serial.learn(
+                std::slice::from_ref(&change),
+                "2026-01-01T00:00:00Z",
+                &episode,
+            )?;
+        }
+        weight_of(&serial, &edge)
+    };
+    let remote = weight_of(&server.connect()?, &edge)?;
+    let replayed = replay(2 * PER_LEARNER)?;
+    assert_eq!(
+        remote.to_bits(),
+        replayed.to_bits(),
+        "{remote} vs {replayed}"
+    );
+    // Had one learner overwritten the other, the weight would be N steps.
+    assert_ne!(replay(PER_LEARNER)?, remote);
+    Ok(())
+}
+
+#[test]
+fn a_growth_ring_costs_one_round_trip_on_a_reification_server() -> Result {
+    let server = Server::start()?;
+    let store = server.connect()?;
+    let kb = std::fs::read_to_string(milk())?;
+    store.load_turtle("kb.ttl", &kb)?;
+    let schema = store.relation_schema()?;
+    let ring = [iri("Milk_1"), iri("Table_1"), iri("Node_1")];
+    let before = store.round_trips();
+    let neighbours = store.neighbours_batch(&ring, &schema)?;
+    assert_eq!(store.round_trips() - before, 1, "one request for the ring");
+    let local = Store::in_memory()?;
+    local.load_turtle("kb.ttl", &kb)?;
+    let here = local.neighbours_batch(&ring, &local.relation_schema()?)?;
+    for n in &ring {
+        assert!(!here[n].is_empty(), "{n}");
+        assert_eq!(neighbours[n], here[n], "{n}");
+    }
+    let facts = store.node_facts_batch(&ring)?;
+    let local_facts = local.node_facts_batch(&ring)?;
+    for n in &ring {
+        assert_eq!(facts[n].types, local_facts[n].types, "{n}");
+        assert_eq!(facts[n].actions, local_facts[n].actions, "{n}");
+    }
+    assert_eq!(
+        store.all_edges(&schema)?,
+        local.all_edges(&local.relation_schema()?)?
+    );
+    Ok(())
+}
