@@ -68,7 +68,13 @@ impl Server {
     }
 
     fn connect(&self) -> Result<Store> {
+        self.connect_plain(false)
+    }
+
+    /// With `plain`, the requests a server without `LATERAL` is sent.
+    fn connect_plain(&self, plain: bool) -> Result<Store> {
         let options = RemoteOptions {
+            plain_sparql: plain,
             read_attempts: 2,
             backoff: Duration::from_millis(50),
             timeout: Duration::from_secs(10),
@@ -323,8 +329,8 @@ fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
         expected: None,
     };
     let episode = NamedNode::new_unchecked("urn:wasn:episode:test:1");
-    let learner = || {
-        let store = server.connect().map_err(|e| e.to_string());
+    let learner = |plain: bool| {
+        let store = server.connect_plain(plain).map_err(|e| e.to_string());
         let (episode, change) = (episode.clone(), change.clone());
         move || -> std::result::Result<(), String> {
             let store = store?;
@@ -340,8 +346,9 @@ fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
             Ok(())
         }
     };
-    let a = std::thread::spawn(learner());
-    let b = std::thread::spawn(learner());
+    // One learner sends plain SPARQL 1.1, the other uses LATERAL.
+    let a = std::thread::spawn(learner(true));
+    let b = std::thread::spawn(learner(false));
     a.join().map_err(|_| "learner a panicked")??;
     b.join().map_err(|_| "learner b panicked")??;
     let replay = |n: usize| -> Result<f64> {
@@ -371,30 +378,32 @@ fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
 #[test]
 fn a_growth_ring_costs_one_round_trip_on_a_reification_server() -> Result {
     let server = Server::start()?;
-    let store = server.connect()?;
     let kb = std::fs::read_to_string(milk())?;
-    store.load_turtle("kb.ttl", &kb)?;
-    let schema = store.relation_schema()?;
-    let ring = [iri("Milk_1"), iri("Table_1"), iri("Node_1")];
-    let before = store.round_trips();
-    let neighbours = store.neighbours_batch(&ring, &schema)?;
-    assert_eq!(store.round_trips() - before, 1, "one request for the ring");
+    server.connect()?.load_turtle("kb.ttl", &kb)?;
     let local = Store::in_memory()?;
     local.load_turtle("kb.ttl", &kb)?;
-    let here = local.neighbours_batch(&ring, &local.relation_schema()?)?;
-    for n in &ring {
-        assert!(!here[n].is_empty(), "{n}");
-        assert_eq!(neighbours[n], here[n], "{n}");
-    }
-    let facts = store.node_facts_batch(&ring)?;
+    let local_schema = local.relation_schema()?;
+    let ring = [iri("Milk_1"), iri("Table_1"), iri("Node_1")];
+    let here = local.neighbours_batch(&ring, &local_schema)?;
     let local_facts = local.node_facts_batch(&ring)?;
-    for n in &ring {
-        assert_eq!(facts[n].types, local_facts[n].types, "{n}");
-        assert_eq!(facts[n].actions, local_facts[n].actions, "{n}");
+    // Both the requests with LATERAL and the plain SPARQL 1.1 ones.
+    for plain in [false, true] {
+        let store = server.connect_plain(plain)?;
+        let schema = store.relation_schema()?;
+        let before = store.round_trips();
+        let neighbours = store.neighbours_batch(&ring, &schema)?;
+        assert_eq!(store.round_trips() - before, 1, "one request for the ring");
+        let facts = store.node_facts_batch(&ring)?;
+        for n in &ring {
+            assert!(!here[n].is_empty(), "{n}");
+            assert_eq!(neighbours[n], here[n], "{n} plain={plain}");
+            assert_eq!(facts[n].types, local_facts[n].types, "{n}");
+            assert_eq!(facts[n].actions, local_facts[n].actions, "{n}");
+        }
+        assert_eq!(store.all_edges(&schema)?, local.all_edges(&local_schema)?);
+        assert_eq!(store.class_index()?.couplings, local.class_index()?.couplings);
+        let on = NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#on");
+        assert_eq!(store.mean_weight(&on)?, local.mean_weight(&on)?);
     }
-    assert_eq!(
-        store.all_edges(&schema)?,
-        local.all_edges(&local.relation_schema()?)?
-    );
     Ok(())
 }

@@ -34,6 +34,9 @@ impl Store {
         };
         if let Some(remote) = store.remote() {
             remote.flush()?;
+            if remote.profile() == super::StoreProfile::Reification {
+                remote.probe_lateral(&store.queries.algebra(Query::ProbeLateral))?;
+            }
         }
         store.ensure_ontology()?;
         Ok(store)

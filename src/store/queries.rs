@@ -123,6 +123,8 @@ named_queries! {
     ReificationValidateWeightConflicts => "reification/validate_weight_conflicts.rq",
     /// `class_couplings.rq` over `rdf:Statement`s.
     ReificationClassCouplings => "reification/class_couplings.rq",
+    /// Whether a server has `LATERAL` (ASK).
+    ProbeLateral => "probe_lateral.rq",
 }
 
 impl Query {
@@ -140,6 +142,7 @@ impl Query {
                 | Self::CountQuads
                 | Self::Graphs
                 | Self::LockHolders
+                | Self::ProbeLateral
         )
     }
 }
@@ -454,6 +457,7 @@ mod tests {
             assert_eq!(q.in_profile(StoreProfile::Rdf12), *q);
             if other == *q {
                 assert!(!q.text().contains("{|"), "{q} reads reifiers");
+                assert!(!q.text().contains("reifies"), "{q} reads reifiers");
                 continue;
             }
             counterparts += 1;

@@ -9,7 +9,6 @@
 
 use super::{KB_GRAPH, RemoteError};
 use crate::store::ONTOLOGY_GRAPH;
-use crate::store::queries::StoreProfile;
 use oxigraph::model::{GraphName, NamedNode, Quad, Term, Variable};
 use spargebra::algebra::{GraphPattern, QueryDataset};
 use spargebra::term::{
@@ -51,22 +50,12 @@ fn blank() -> RemoteError {
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(in crate::store) enum Meet {
     /// `VALUES … LATERAL { pattern }`: the pattern evaluated per row, as
-    /// `substitute_variable` does (SPARQL 1.2 draft; Oxigraph, Jena).
+    /// `substitute_variable` does (SEP-0006, in the SPARQL 1.2 drafts;
+    /// Oxigraph, Jena).
     Lateral,
-    /// `VALUES …` joined with the pattern (plain SPARQL 1.1): the same
-    /// answer for the named queries of `queries/reification/`, where every
-    /// bound variable is bound by a triple pattern of each branch.
+    /// `VALUES …` first in each group of the pattern ([`with_values_first`]),
+    /// plain SPARQL 1.1, for a server without `LATERAL`.
     Join,
-}
-
-impl Meet {
-    /// The meeting a server of `profile` is sent.
-    pub(in crate::store) const fn of(profile: StoreProfile) -> Self {
-        match profile {
-            StoreProfile::Rdf12 => Self::Lateral,
-            StoreProfile::Reification => Self::Join,
-        }
-    }
 }
 
 /// `pattern` evaluated once per row of `VALUES (variables) { rows }`, as
@@ -78,19 +67,16 @@ pub(in crate::store) fn with_values(
     bindings: Vec<Vec<Option<GroundTerm>>>,
     meet: Meet,
 ) -> GraphPattern {
+    if meet == Meet::Join {
+        return with_values_first(pattern, variables, bindings);
+    }
     let values = GraphPattern::Values {
         variables,
         bindings,
     };
-    let lateral = |inner: GraphPattern| match meet {
-        Meet::Lateral => GraphPattern::Lateral {
-            left: Box::new(values),
-            right: Box::new(inner),
-        },
-        Meet::Join => GraphPattern::Join {
-            left: Box::new(values),
-            right: Box::new(inner),
-        },
+    let lateral = |inner: GraphPattern| GraphPattern::Lateral {
+        left: Box::new(values),
+        right: Box::new(inner),
     };
     match pattern {
         GraphPattern::Project { inner, variables } => GraphPattern::Project {
@@ -107,27 +93,35 @@ pub(in crate::store) fn with_values(
     }
 }
 
-/// `VALUES (variables) { rows }` joined first in `pattern`'s group: below
-/// its filters, binds and optionals, so that they see the block's columns
-/// (an update template's `WHERE` in plain SPARQL 1.1, where a `BIND`
-/// sees only what comes before it in its group).
+/// `VALUES (variables) { rows }` joined first in each group of `pattern`
+/// that binds them: below its filters, binds and optionals, so that they
+/// see the block's columns (in plain SPARQL 1.1 a `BIND` sees only what
+/// comes before it in its group), and into both branches of a union, so
+/// that a simple planner starts every branch from the bound rows.
+///
+/// The same answer as `substitute_variable` where every variable of the
+/// block is bound by the leftmost pattern of each branch (or is a group
+/// key), as in the named queries of `queries/reification/`.
 pub(in crate::store) fn with_values_first(
     pattern: GraphPattern,
     variables: Vec<Variable>,
     bindings: Vec<Vec<Option<GroundTerm>>>,
 ) -> GraphPattern {
-    let down = |p: GraphPattern, v, b| Box::new(with_values_first(p, v, b));
+    let down = |p: Box<GraphPattern>, v: &[Variable], b: &[Vec<Option<GroundTerm>>]| {
+        Box::new(with_values_first(*p, v.to_vec(), b.to_vec()))
+    };
+    let (v, b) = (&variables, &bindings);
     match pattern {
         GraphPattern::Filter { expr, inner } => GraphPattern::Filter {
             expr,
-            inner: down(*inner, variables, bindings),
+            inner: down(inner, v, b),
         },
         GraphPattern::Extend {
             inner,
             variable,
             expression,
         } => GraphPattern::Extend {
-            inner: down(*inner, variables, bindings),
+            inner: down(inner, v, b),
             variable,
             expression,
         },
@@ -136,13 +130,37 @@ pub(in crate::store) fn with_values_first(
             right,
             expression,
         } => GraphPattern::LeftJoin {
-            left: down(*left, variables, bindings),
+            left: down(left, v, b),
             right,
             expression,
         },
         GraphPattern::Join { left, right } => GraphPattern::Join {
-            left: down(*left, variables, bindings),
+            left: down(left, v, b),
             right,
+        },
+        GraphPattern::Union { left, right } => GraphPattern::Union {
+            left: down(left, v, b),
+            right: down(right, v, b),
+        },
+        GraphPattern::Project { inner, variables } => GraphPattern::Project {
+            inner: down(inner, v, b),
+            variables,
+        },
+        GraphPattern::Distinct { inner } => GraphPattern::Distinct {
+            inner: down(inner, v, b),
+        },
+        GraphPattern::OrderBy { inner, expression } => GraphPattern::OrderBy {
+            inner: down(inner, v, b),
+            expression,
+        },
+        GraphPattern::Group {
+            inner,
+            variables: keys,
+            aggregates,
+        } if v.iter().all(|x| keys.contains(x)) => GraphPattern::Group {
+            inner: down(inner, v, b),
+            variables: keys,
+            aggregates,
         },
         other => GraphPattern::Join {
             left: Box::new(GraphPattern::Values {
@@ -151,6 +169,70 @@ pub(in crate::store) fn with_values_first(
             }),
             right: Box::new(other),
         },
+    }
+}
+
+/// `pattern` with each `OPTIONAL { X }` (without a condition) as `LATERAL
+/// { OPTIONAL { X } }`: the same rows, but a server that has `LATERAL`
+/// looks `X` up from each row's bound terms instead of planning it as a
+/// join with every match of `X` in the store (Oxigraph server does: 1.3 s
+/// against 13 ms for one growth ring of a 39,000-quad wASN).
+pub(in crate::store) fn lateral_optionals(pattern: GraphPattern) -> GraphPattern {
+    let down = |p: Box<GraphPattern>| Box::new(lateral_optionals(*p));
+    match pattern {
+        GraphPattern::LeftJoin {
+            left,
+            right,
+            expression: None,
+        } => GraphPattern::Lateral {
+            left: down(left),
+            right: Box::new(GraphPattern::LeftJoin {
+                left: Box::new(GraphPattern::Bgp {
+                    patterns: Vec::new(),
+                }),
+                right: down(right),
+                expression: None,
+            }),
+        },
+        GraphPattern::Filter { expr, inner } => GraphPattern::Filter {
+            expr,
+            inner: down(inner),
+        },
+        GraphPattern::Extend {
+            inner,
+            variable,
+            expression,
+        } => GraphPattern::Extend {
+            inner: down(inner),
+            variable,
+            expression,
+        },
+        GraphPattern::Join { left, right } => GraphPattern::Join {
+            left: down(left),
+            right: down(right),
+        },
+        GraphPattern::Union { left, right } => GraphPattern::Union {
+            left: down(left),
+            right: down(right),
+        },
+        GraphPattern::Project { inner, variables } => GraphPattern::Project {
+            inner: down(inner),
+            variables,
+        },
+        GraphPattern::Group {
+            inner,
+            variables,
+            aggregates,
+        } => GraphPattern::Group {
+            inner: down(inner),
+            variables,
+            aggregates,
+        },
+        GraphPattern::OrderBy { inner, expression } => GraphPattern::OrderBy {
+            inner: down(inner),
+            expression,
+        },
+        other => other,
     }
 }
 

@@ -46,7 +46,7 @@ use spargebra::Update;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Duration;
 use transport::Kind;
 
@@ -89,6 +89,10 @@ pub struct RemoteOptions {
     /// How the server holds the weights: RDF 1.2 reifiers (the default)
     /// or RDF 1.1 reification, for servers without triple terms.
     pub profile: StoreProfile,
+    /// With the reification profile, send plain SPARQL 1.1 even to a
+    /// server that has `LATERAL`: the path of the servers without it,
+    /// testable on one that has it.
+    pub plain_sparql: bool,
 }
 
 impl Default for RemoteOptions {
@@ -99,6 +103,7 @@ impl Default for RemoteOptions {
             read_attempts: 4,
             backoff: Duration::from_millis(200),
             profile: StoreProfile::Rdf12,
+            plain_sparql: false,
         }
     }
 }
@@ -132,6 +137,11 @@ pub(super) struct Remote {
     lock_query: spargebra::Query,
     /// How the server holds the weights.
     profile: StoreProfile,
+    /// Whether the server has `LATERAL` (asked at connect for the
+    /// reification profile; the rdf12 queries need it anyway).
+    lateral: AtomicBool,
+    /// [`RemoteOptions::plain_sparql`].
+    plain_sparql: bool,
 }
 
 impl Remote {
@@ -143,6 +153,8 @@ impl Remote {
         Self {
             lock_query,
             profile: options.profile,
+            lateral: AtomicBool::new(true),
+            plain_sparql: options.plain_sparql,
             endpoint,
             http: Http::new(options.timeout, options.read_attempts, options.backoff),
             spool: options.spool.clone().map(spool::Spool::new),
@@ -155,6 +167,35 @@ impl Remote {
     /// How the server holds the weights.
     pub(in crate::store) fn profile(&self) -> StoreProfile {
         self.profile
+    }
+
+    /// How a `VALUES` block meets the pattern it binds on this server.
+    pub(in crate::store) fn meet(&self) -> Meet {
+        if self.lateral.load(Ordering::Relaxed) {
+            Meet::Lateral
+        } else {
+            Meet::Join
+        }
+    }
+
+    /// Asks the server whether it has `LATERAL` (`queries/probe_lateral.rq`)
+    /// and sends plain SPARQL 1.1 from then on when it has not.
+    ///
+    /// # Errors
+    /// The server not answering (a refusal is the answer "no").
+    pub(in crate::store) fn probe_lateral(&self, probe: &spargebra::Query) -> Result<bool, StoreError> {
+        if self.plain_sparql {
+            self.lateral.store(false, Ordering::Relaxed);
+            return Ok(false);
+        }
+        let has = match self.query(probe) {
+            Ok(QueryResults::Boolean(b)) => b,
+            Ok(_) => false,
+            Err(StoreError::Remote(RemoteError::Status { status, .. })) if status < 500 => false,
+            Err(e) => return Err(e),
+        };
+        self.lateral.store(has, Ordering::Relaxed);
+        Ok(has)
     }
 
     pub(super) fn round_trips(&self) -> u64 {

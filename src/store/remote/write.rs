@@ -82,7 +82,7 @@ impl Store {
             };
             bindings.push(("g", name.into()));
         }
-        let meet = algebra::Meet::of(remote.profile());
+        let meet = remote.meet();
         let query = algebra::bind(self.queries.algebra(Query::Quads), &bindings, meet)?;
         let query = match (pattern.limit, statements) {
             (Some(length), false) => algebra::map_pattern(query, |inner| GraphPattern::Slice {
@@ -326,13 +326,31 @@ impl Store {
         graphs: Graphs,
         bindings: &[(&str, Term)],
     ) -> Result<spargebra::Query, StoreError> {
-        let profile = self.remote().map_or(StoreProfile::Rdf12, Remote::profile);
+        let remote = self.remote();
+        let profile = remote.map_or(StoreProfile::Rdf12, Remote::profile);
+        let meet = remote.map_or(algebra::Meet::Lateral, Remote::meet);
         let q = q.in_profile(profile);
-        let mut query = algebra::bind(self.queries.algebra(q), bindings, algebra::Meet::of(profile))?;
+        let mut query = algebra::bind(self.profile_algebra(q, profile, meet)?, bindings, meet)?;
         if !q.names_its_graphs() {
             algebra::set_dataset(&mut query, algebra::dataset(graphs == Graphs::WithOntology));
         }
         Ok(query)
+    }
+
+    /// A named query of `profile` as sent to a server that meets a
+    /// `VALUES` block by `meet`: a reification query's `OPTIONAL`s go
+    /// per row where the server has `LATERAL` ([`algebra::lateral_optionals`]).
+    fn profile_algebra(
+        &self,
+        q: Query,
+        profile: StoreProfile,
+        meet: algebra::Meet,
+    ) -> Result<spargebra::Query, StoreError> {
+        let query = self.queries.algebra(q);
+        if profile == StoreProfile::Rdf12 || meet == algebra::Meet::Join {
+            return Ok(query);
+        }
+        Ok(algebra::map_pattern(query, algebra::lateral_optionals)?)
     }
 
     /// A batched named query for the server (see `select_batch`).
@@ -348,9 +366,10 @@ impl Store {
             .map(|v| vec![Some(spargebra::term::GroundTerm::NamedNode(v.clone()))])
             .collect();
         let variables = vec![Variable::new_unchecked(variable)];
-        let meet = algebra::Meet::of(remote.profile());
+        let meet = remote.meet();
         let q = q.in_profile(remote.profile());
-        let mut query = algebra::map_pattern(self.queries.algebra(q), |p| {
+        let named = self.profile_algebra(q, remote.profile(), meet)?;
+        let mut query = algebra::map_pattern(named, |p| {
             algebra::with_values(p, variables, rows, meet)
         })?;
         algebra::set_dataset(&mut query, algebra::dataset(true));
