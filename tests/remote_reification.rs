@@ -247,14 +247,21 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
     );
     // The export is the RDF 1.2 knowledge base, as the embedded store's.
     let turtle = stdout(w().args(["export", "--format", "turtle"]))?;
-    assert!(turtle.contains("Spoon_9") && turtle.contains("wasn:weight"), "{turtle}");
+    assert!(
+        turtle.contains("Spoon_9") && turtle.contains("wasn:weight"),
+        "{turtle}"
+    );
     assert!(!turtle.contains("rdf:Statement"), "{turtle}");
     let here = stdout(embedded(&local).args(["export", "--format", "nquads"]))?;
     assert_eq!(weights(&before), weights(&here));
     // Statistics and validation read the statements as reifiers.
     let stats = stdout(w().args(["stats", "--json"]))?;
     let local_stats = stdout(embedded(&local).args(["stats", "--json"]))?;
-    let trimmed = |s: &str| s.lines().filter(|l| !l.contains("quads")).collect::<String>();
+    let trimmed = |s: &str| {
+        s.lines()
+            .filter(|l| !l.contains("quads"))
+            .collect::<String>()
+    };
     assert_eq!(trimmed(&stats), trimmed(&local_stats));
     assert_eq!(
         stdout(w().args(["validate"]))?,
@@ -401,7 +408,10 @@ fn a_growth_ring_costs_one_round_trip_on_a_reification_server() -> Result {
             assert_eq!(facts[n].actions, local_facts[n].actions, "{n}");
         }
         assert_eq!(store.all_edges(&schema)?, local.all_edges(&local_schema)?);
-        assert_eq!(store.class_index()?.couplings, local.class_index()?.couplings);
+        assert_eq!(
+            store.class_index()?.couplings,
+            local.class_index()?.couplings
+        );
         let on = NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#on");
         assert_eq!(store.mean_weight(&on)?, local.mean_weight(&on)?);
     }

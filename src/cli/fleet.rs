@@ -145,7 +145,11 @@ pub fn run(args: &FleetArgs, params: FleetParams, out: &mut dyn Write) -> Result
     }
     if args.rounds > 0 {
         let n = sizes.iter().copied().max().unwrap_or(1);
-        let profile = args.store_profile.first().copied().unwrap_or(Profile::Rdf12);
+        let profile = args
+            .store_profile
+            .first()
+            .copied()
+            .unwrap_or(Profile::Rdf12);
         sharing(n, &url, &ttl, &params, args, profile, out)?;
     }
     Ok(ok)

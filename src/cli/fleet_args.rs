@@ -41,7 +41,15 @@ pub struct RemoteArgs {
     /// default) or reification (rdf:Statement with rdf:subject/predicate/
     /// object, plain SPARQL 1.1, for servers without triple terms). One
     /// server, one profile.
-    #[arg(long, global = true, env = "WASN_STORE_PROFILE", value_enum, value_delimiter = ',', default_value = "rdf12", value_name = "PROFILE")]
+    #[arg(
+        long,
+        global = true,
+        env = "WASN_STORE_PROFILE",
+        value_enum,
+        value_delimiter = ',',
+        default_value = "rdf12",
+        value_name = "PROFILE"
+    )]
     pub store_profile: Vec<StoreProfileArg>,
 }
 
@@ -114,7 +122,13 @@ pub struct FleetArgs {
     #[arg(long, default_value_t = 10)]
     pub round_episodes: usize,
     /// The store profiles to run side by side (the global flag's list).
-    #[arg(long, value_enum, value_delimiter = ',', default_value = "rdf12", value_name = "PROFILE")]
+    #[arg(
+        long,
+        value_enum,
+        value_delimiter = ',',
+        default_value = "rdf12",
+        value_name = "PROFILE"
+    )]
     pub store_profile: Vec<StoreProfileArg>,
 }
 

@@ -42,7 +42,9 @@ pub fn open_store(cli: &Cli) -> Result<Store> {
     let store = if let Some(endpoint) = remote_endpoint(cli) {
         connect(cli, endpoint)?
     } else if cli.remote.profile()? != wasn::store::StoreProfile::Rdf12 {
-        anyhow::bail!("--store-profile is for a SPARQL server (--store http://…); an embedded store holds RDF 1.2")
+        anyhow::bail!(
+            "--store-profile is for a SPARQL server (--store http://…); an embedded store holds RDF 1.2"
+        )
     } else if cli.memory {
         Store::in_memory()?
     } else {

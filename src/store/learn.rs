@@ -108,12 +108,9 @@ pub(super) fn update(
             );
             let (variables, rows) = (variables.clone(), rows.clone());
             **pattern = match profile {
-                StoreProfile::Rdf12 => super::remote::with_values(
-                    inner,
-                    variables,
-                    rows,
-                    super::remote::Meet::Lateral,
-                ),
+                StoreProfile::Rdf12 => {
+                    super::remote::with_values(inner, variables, rows, super::remote::Meet::Lateral)
+                }
                 // Plain SPARQL 1.1: the block first in the group, so that
                 // the template's BINDs see it.
                 StoreProfile::Reification => {

@@ -46,7 +46,11 @@ impl Form {
         [
             Triple::new(node.clone(), rdf::TYPE, self.class.clone()),
             Triple::new(node.clone(), self.subject.clone(), triple.subject.clone()),
-            Triple::new(node.clone(), self.predicate.clone(), triple.predicate.clone()),
+            Triple::new(
+                node.clone(),
+                self.predicate.clone(),
+                triple.predicate.clone(),
+            ),
             Triple::new(node.clone(), self.object.clone(), triple.object.clone()),
         ]
     }
@@ -156,8 +160,18 @@ mod tests {
         let named: NamedOrBlankNode = iri("r2").into();
         let quads = vec![
             Quad::new(iri("a"), iri("p"), iri("b"), GraphName::DefaultGraph),
-            Quad::new(blank.clone(), rdf::REIFIES, t.clone(), GraphName::DefaultGraph),
-            Quad::new(blank, wasn::WEIGHT, Literal::from(0.5), GraphName::DefaultGraph),
+            Quad::new(
+                blank.clone(),
+                rdf::REIFIES,
+                t.clone(),
+                GraphName::DefaultGraph,
+            ),
+            Quad::new(
+                blank,
+                wasn::WEIGHT,
+                Literal::from(0.5),
+                GraphName::DefaultGraph,
+            ),
             Quad::new(named.clone(), rdf::REIFIES, t, g.clone()),
             Quad::new(named, wasn::WEIGHT, Literal::from(1.0), g),
         ];

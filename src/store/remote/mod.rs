@@ -32,12 +32,14 @@ pub use error::RemoteError;
 pub use lock::LOCKS_GRAPH;
 pub use transport::Http;
 
-pub(in crate::store) use algebra::{Meet, ground, to_server_layout, with_values, with_values_first};
+pub(in crate::store) use algebra::{
+    Meet, ground, to_server_layout, with_values, with_values_first,
+};
 pub(in crate::store) use write::Pattern;
 
 use super::StoreError;
-use super::queries::StoreProfile;
 use super::learn::Learning;
+use super::queries::StoreProfile;
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{NamedNodeRef, NamedOrBlankNode, Triple};
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsParser};
@@ -183,7 +185,10 @@ impl Remote {
     ///
     /// # Errors
     /// The server not answering (a refusal is the answer "no").
-    pub(in crate::store) fn probe_lateral(&self, probe: &spargebra::Query) -> Result<bool, StoreError> {
+    pub(in crate::store) fn probe_lateral(
+        &self,
+        probe: &spargebra::Query,
+    ) -> Result<bool, StoreError> {
         if self.plain_sparql {
             self.lateral.store(false, Ordering::Relaxed);
             return Ok(false);

@@ -12,7 +12,7 @@
 use super::{Remote, RemoteError, algebra};
 use crate::store::queries::StoreProfile;
 use crate::store::statement::{self, Form};
-use oxigraph::model::{GraphName, NamedNode, NamedOrBlankNode, Quad, Term, Triple};
+use oxigraph::model::{GraphName, NamedOrBlankNode, Quad, Term, Triple};
 use spargebra::GraphUpdateOperation;
 use spargebra::term::{GraphName as SparGraph, GroundQuad, GroundTerm, Quad as SparQuad};
 use std::borrow::Cow;
@@ -116,7 +116,7 @@ fn local_term(t: GroundTerm) -> Term {
         GroundTerm::NamedNode(n) => n.into(),
         GroundTerm::Literal(l) => l.into(),
         GroundTerm::Triple(t) => Term::Triple(Box::new(Triple::new(
-            NamedNode::from(t.subject),
+            t.subject,
             t.predicate,
             local_term(t.object),
         ))),

@@ -7,10 +7,10 @@ use crate::store::learn::{self, Learning};
 use crate::store::queries::{Graphs, Query, StoreProfile};
 use crate::store::{ONTOLOGY_GRAPH, Store, StoreError};
 use crate::vocab::wasn;
+use oxigraph::model::vocab::rdf;
 use oxigraph::model::{
     GraphName, Literal, NamedNode, NamedOrBlankNode, Quad, Term, Triple, Variable,
 };
-use oxigraph::model::vocab::rdf;
 use oxigraph::sparql::QuerySolution;
 use spargebra::algebra::GraphPattern;
 use spargebra::{GraphUpdateOperation, Update};
@@ -369,9 +369,8 @@ impl Store {
         let meet = remote.meet();
         let q = q.in_profile(remote.profile());
         let named = self.profile_algebra(q, remote.profile(), meet)?;
-        let mut query = algebra::map_pattern(named, |p| {
-            algebra::with_values(p, variables, rows, meet)
-        })?;
+        let mut query =
+            algebra::map_pattern(named, |p| algebra::with_values(p, variables, rows, meet))?;
         algebra::set_dataset(&mut query, algebra::dataset(true));
         remote.rows(&query)
     }
