@@ -122,3 +122,66 @@ fn local_term(t: GroundTerm) -> Term {
         ))),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::{Meet, faithful};
+    use super::algebra;
+    use crate::store::learn::{self, Learning};
+    use crate::store::queries::{Parsed, Query, StoreProfile};
+    use oxigraph::model::{NamedNode, Triple, Variable};
+    use spargebra::term::GroundTerm;
+
+    fn iri(local: &str) -> NamedNode {
+        NamedNode::new_unchecked(["http://example.org/t#", local].concat())
+    }
+
+    /// What a server without `LATERAL` is sent on the reification profile:
+    /// every read and eq. (12)'s update, bound, then serialized.
+    #[test]
+    fn a_plain_request_is_sparql_1_1_on_the_wire() -> Result<(), Box<dyn std::error::Error>> {
+        let parsed = Parsed::new()?;
+        let rows = vec![vec![Some(GroundTerm::NamedNode(iri("a")))]];
+        let mut texts = Vec::new();
+        for q in Query::ALL {
+            let other = q.in_profile(StoreProfile::Reification);
+            if other == *q {
+                continue;
+            }
+            let bound = algebra::map_pattern(parsed.algebra(other), |p| {
+                algebra::with_values(
+                    p,
+                    vec![Variable::new_unchecked("node")],
+                    rows.clone(),
+                    Meet::Join,
+                )
+            })?;
+            texts.push(faithful::query_text(&bound));
+        }
+        let change = Learning::increment(Triple::new(iri("a"), iri("p"), iri("b")), 0.5, 0.6);
+        let update = learn::update(
+            &[change],
+            "2026-01-01T00:00:00Z",
+            &iri("episode"),
+            StoreProfile::Reification,
+        )?;
+        let update = faithful::update_text(&update);
+        // The block comes before the BINDs that read its columns.
+        let (values, bind) = (update.find("VALUES"), update.find("BIND"));
+        assert!(values.is_some() && values < bind, "{update}");
+        texts.push(update);
+        assert_eq!(texts.len(), 11);
+        for text in &texts {
+            for not_1_1 in ["LATERAL", "<<", "{|", "reifies"] {
+                assert!(!text.contains(not_1_1), "{not_1_1} in {text}");
+            }
+        }
+        // The LATERAL form, where a server has it, only moves the OPTIONALs.
+        let neighbours = parsed.algebra(Query::ReificationNeighbours);
+        let lateral = algebra::map_pattern(neighbours, algebra::lateral_optionals)?;
+        let text = faithful::query_text(&lateral);
+        assert_eq!(text.matches("LATERAL").count(), 2, "{text}");
+        assert!(!text.contains("<<"), "{text}");
+        Ok(())
+    }
+}

@@ -47,6 +47,16 @@ fn quad_of(row: &QuerySolution) -> Option<Quad> {
     ))
 }
 
+/// The knowledge-base triples `insert` gives a reifier.
+fn new_reifiers(insert: &[Quad]) -> impl Iterator<Item = Triple> + '_ {
+    insert.iter().filter_map(|q| match &q.object {
+        Term::Triple(t) if q.predicate == rdf::REIFIES && q.graph_name.is_default_graph() => {
+            Some((**t).clone())
+        }
+        _ => None,
+    })
+}
+
 impl Store {
     /// The quads matching `pattern` on the server, in the local layout.
     pub(in crate::store) fn remote_quads(
@@ -220,15 +230,7 @@ impl Store {
         if !learning.is_empty() {
             remote.journal(order, learning);
         }
-        remote.journal_reified(plain_insert.iter().filter_map(|q| match &q.object {
-            Term::Triple(t)
-                if q.predicate == oxigraph::model::vocab::rdf::REIFIES
-                    && q.graph_name.is_default_graph() =>
-            {
-                Some((**t).clone())
-            }
-            _ => None,
-        }));
+        remote.journal_reified(new_reifiers(&plain_insert));
         // The learner's view is what it wrote; the next read brings the
         // others' changes.
         for (triple, after) in served {
