@@ -204,6 +204,9 @@ fn the_papers_scenario_on_a_reification_server_recommends_as_the_embedded_store(
 /// Every triple term on the server, in any graph: none on RDF 1.1 data.
 const TRIPLE_TERMS: &str = "SELECT (COUNT(*) AS ?n) WHERE {
     { GRAPH ?g { ?s ?p ?o } } UNION { ?s ?p ?o } FILTER(isTRIPLE(?o)) }";
+/// The knowledge base as the server holds it.
+const KB_GRAPH: &str =
+    "CONSTRUCT { ?s ?p ?o } WHERE { GRAPH <https://w3id.org/wasn/kb> { ?s ?p ?o } }";
 /// The statements the server holds instead.
 const STATEMENTS: &str = "SELECT (COUNT(*) AS ?n) WHERE { GRAPH ?g { ?r a rdf:Statement } }";
 const GOOD_UPDATE: &str = "PREFIX ex: <http://example.org/home#>
@@ -254,6 +257,23 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
     assert!(!turtle.contains("rdf:Statement"), "{turtle}");
     let here = stdout(embedded(&local).args(["export", "--format", "nquads"]))?;
     assert_eq!(weights(&before), weights(&here));
+    // The server's knowledge base is what the `reification` export profile
+    // writes of the same data: one mapping for both.
+    let server_kb = dir.path().join("server.ttl");
+    std::fs::write(&server_kb, stdout(w().args(["query", KB_GRAPH]))?)?;
+    let exported = dir.path().join("export.ttl");
+    stdout(
+        embedded(&local)
+            .args(["export", "--profile", "reification", "-o"])
+            .arg(&exported),
+    )?;
+    let same = stdout(
+        Command::cargo_bin("wasn")?
+            .arg("diff")
+            .arg(&server_kb)
+            .arg(&exported),
+    )?;
+    assert!(same.starts_with("same"), "{same}");
     // Statistics and validation read the statements as reifiers.
     let stats = stdout(w().args(["stats", "--json"]))?;
     let local_stats = stdout(embedded(&local).args(["stats", "--json"]))?;
