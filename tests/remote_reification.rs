@@ -310,6 +310,18 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
     assert_eq!(count(&terms)?, 0, "{terms}");
     let statements = stdout(w().args(["query", "--format", "tsv", STATEMENTS]))?;
     assert!(count(&statements)? > 10, "{statements}");
+    // One server, one profile: reading it as rdf12 would see no weight.
+    let other = Command::cargo_bin("wasn")?
+        .env_remove("WASN_STORE_PROFILE")
+        .arg("--store")
+        .arg(server.url())
+        .arg("--spool")
+        .arg(&spool)
+        .arg("stats")
+        .output()?;
+    assert!(!other.status.success());
+    let said = String::from_utf8_lossy(&other.stderr);
+    assert!(said.contains("another store profile"), "{said}");
     // An embedded store is RDF 1.2: the profile is refused there.
     let wrong = embedded(&local)
         .args(["--store-profile", "reification", "stats"])

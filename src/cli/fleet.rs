@@ -212,13 +212,21 @@ fn sharing(
 /// A fresh knowledge base on the server: every graph dropped, the world
 /// loaded.
 fn reset(url: &str, ttl: &str, profile: Profile) -> Result<Store> {
-    let options = RemoteOptions {
+    let options = |profile: Profile| RemoteOptions {
         profile: profile.into(),
         ..RemoteOptions::default()
     };
-    let store = Store::connect(Endpoint::server(url), &options)?;
-    store.update("DROP SILENT ALL")?;
-    let store = Store::connect(Endpoint::server(url), &options)?;
+    // The previous row may have left the other profile there, which a
+    // store of this one refuses to read.
+    let wipe = Store::connect(Endpoint::server(url), &options(profile)).or_else(|_| {
+        let other = match profile {
+            Profile::Rdf12 => Profile::Reification,
+            Profile::Reification => Profile::Rdf12,
+        };
+        Store::connect(Endpoint::server(url), &options(other))
+    })?;
+    wipe.update("DROP SILENT ALL")?;
+    let store = Store::connect(Endpoint::server(url), &options(profile))?;
     store.load_turtle("world.ttl", ttl)?;
     Ok(store)
 }

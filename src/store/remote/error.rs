@@ -46,6 +46,18 @@ pub enum RemoteError {
         /// Why the write failed.
         cause: Box<RemoteError>,
     },
+    /// The server's ontology graph weighs its couplings in the other
+    /// store profile: another robot wrote the wASN there as the other
+    /// one, and reading it as this one would see no weight.
+    #[error(
+        "the server at {url} holds the wASN in another store profile than --store-profile {profile} (one server, one profile)"
+    )]
+    OtherProfile {
+        /// The endpoint.
+        url: String,
+        /// This store's profile.
+        profile: &'static str,
+    },
     /// Something the remote backend does not do.
     #[error("not available on a remote store: {0}")]
     Unsupported(&'static str),

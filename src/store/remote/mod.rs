@@ -166,6 +166,11 @@ impl Remote {
         }
     }
 
+    /// The query endpoint's URL.
+    pub(in crate::store) fn query_url(&self) -> &str {
+        &self.endpoint.query
+    }
+
     /// How the server holds the weights.
     pub(in crate::store) fn profile(&self) -> StoreProfile {
         self.profile

@@ -144,7 +144,7 @@ impl Store {
             },
         )?;
         if !found.is_empty() {
-            return Ok(());
+            return self.remote_check_profile(remote, quads);
         }
         let update = Update {
             base_iri: None,
@@ -157,6 +157,28 @@ impl Store {
             ],
         };
         remote.write_now(&update)
+    }
+
+    /// One server, one profile: the ontology graph found must weigh its
+    /// first reified triple (a class's coupling) in this store's profile.
+    fn remote_check_profile(&self, remote: &Remote, ontology: &[Quad]) -> Result<(), StoreError> {
+        let Some(triple) = ontology.iter().find_map(|q| match &q.object {
+            Term::Triple(t) if q.predicate == rdf::REIFIES => Some((**t).clone()),
+            _ => None,
+        }) else {
+            return Ok(());
+        };
+        if !self.remote_reifiers(remote, &triple)?.is_empty() {
+            return Ok(());
+        }
+        Err(RemoteError::OtherProfile {
+            url: remote.query_url().to_owned(),
+            profile: match remote.profile() {
+                StoreProfile::Rdf12 => "rdf12",
+                StoreProfile::Reification => "reification",
+            },
+        }
+        .into())
     }
 
     /// The engine's write (`apply`) on the server, as one update: the
