@@ -46,6 +46,18 @@ fn blank() -> RemoteError {
     RemoteError::Unsupported("a blank node, which a server labels anew in every answer")
 }
 
+/// How a `VALUES` block meets the pattern it binds.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub(in crate::store) enum Meet {
+    /// `VALUES … LATERAL { pattern }`: the pattern evaluated per row, as
+    /// `substitute_variable` does (SEP-0006, in the SPARQL 1.2 drafts;
+    /// Oxigraph, Jena).
+    Lateral,
+    /// `VALUES …` first in each group of the pattern ([`with_values_first`]),
+    /// plain SPARQL 1.1, for a server without `LATERAL`.
+    Join,
+}
+
 /// `pattern` evaluated once per row of `VALUES (variables) { rows }`, as
 /// `substitute_variable` does on the embedded store; a projection stays
 /// outermost so the query's columns do not change.
@@ -53,7 +65,11 @@ pub(in crate::store) fn with_values(
     pattern: GraphPattern,
     variables: Vec<Variable>,
     bindings: Vec<Vec<Option<GroundTerm>>>,
+    meet: Meet,
 ) -> GraphPattern {
+    if meet == Meet::Join {
+        return with_values_first(pattern, variables, bindings);
+    }
     let values = GraphPattern::Values {
         variables,
         bindings,
@@ -74,6 +90,149 @@ pub(in crate::store) fn with_values(
             inner: Box::new(with_values_inner(*inner, lateral)),
         },
         other => lateral(other),
+    }
+}
+
+/// `VALUES (variables) { rows }` joined first in each group of `pattern`
+/// that binds them: below its filters, binds and optionals, so that they
+/// see the block's columns (in plain SPARQL 1.1 a `BIND` sees only what
+/// comes before it in its group), and into both branches of a union, so
+/// that a simple planner starts every branch from the bound rows.
+///
+/// The same answer as `substitute_variable` where every variable of the
+/// block is bound by the leftmost pattern of each branch (or is a group
+/// key), as in the named queries of `queries/reification/`.
+pub(in crate::store) fn with_values_first(
+    pattern: GraphPattern,
+    variables: Vec<Variable>,
+    bindings: Vec<Vec<Option<GroundTerm>>>,
+) -> GraphPattern {
+    let down = |p: Box<GraphPattern>, v: &[Variable], b: &[Vec<Option<GroundTerm>>]| {
+        Box::new(with_values_first(*p, v.to_vec(), b.to_vec()))
+    };
+    let (v, b) = (&variables, &bindings);
+    match pattern {
+        GraphPattern::Filter { expr, inner } => GraphPattern::Filter {
+            expr,
+            inner: down(inner, v, b),
+        },
+        GraphPattern::Extend {
+            inner,
+            variable,
+            expression,
+        } => GraphPattern::Extend {
+            inner: down(inner, v, b),
+            variable,
+            expression,
+        },
+        GraphPattern::LeftJoin {
+            left,
+            right,
+            expression,
+        } => GraphPattern::LeftJoin {
+            left: down(left, v, b),
+            right,
+            expression,
+        },
+        GraphPattern::Join { left, right } => GraphPattern::Join {
+            left: down(left, v, b),
+            right,
+        },
+        GraphPattern::Union { left, right } => GraphPattern::Union {
+            left: down(left, v, b),
+            right: down(right, v, b),
+        },
+        GraphPattern::Project { inner, variables } => GraphPattern::Project {
+            inner: down(inner, v, b),
+            variables,
+        },
+        GraphPattern::Distinct { inner } => GraphPattern::Distinct {
+            inner: down(inner, v, b),
+        },
+        GraphPattern::OrderBy { inner, expression } => GraphPattern::OrderBy {
+            inner: down(inner, v, b),
+            expression,
+        },
+        GraphPattern::Group {
+            inner,
+            variables: keys,
+            aggregates,
+        } if v.iter().all(|x| keys.contains(x)) => GraphPattern::Group {
+            inner: down(inner, v, b),
+            variables: keys,
+            aggregates,
+        },
+        other => GraphPattern::Join {
+            left: Box::new(GraphPattern::Values {
+                variables,
+                bindings,
+            }),
+            right: Box::new(other),
+        },
+    }
+}
+
+/// `pattern` with each `OPTIONAL { X }` (without a condition) as `LATERAL
+/// { OPTIONAL { X } }`: the same rows, but a server that has `LATERAL`
+/// looks `X` up from each row's bound terms instead of planning it as a
+/// join with every match of `X` in the store (Oxigraph server does: 1.3 s
+/// against 13 ms for one growth ring of a 39,000-quad wASN).
+pub(in crate::store) fn lateral_optionals(pattern: GraphPattern) -> GraphPattern {
+    let down = |p: Box<GraphPattern>| Box::new(lateral_optionals(*p));
+    match pattern {
+        GraphPattern::LeftJoin {
+            left,
+            right,
+            expression: None,
+        } => GraphPattern::Lateral {
+            left: down(left),
+            right: Box::new(GraphPattern::LeftJoin {
+                left: Box::new(GraphPattern::Bgp {
+                    patterns: Vec::new(),
+                }),
+                right: down(right),
+                expression: None,
+            }),
+        },
+        GraphPattern::Filter { expr, inner } => GraphPattern::Filter {
+            expr,
+            inner: down(inner),
+        },
+        GraphPattern::Extend {
+            inner,
+            variable,
+            expression,
+        } => GraphPattern::Extend {
+            inner: down(inner),
+            variable,
+            expression,
+        },
+        GraphPattern::Join { left, right } => GraphPattern::Join {
+            left: down(left),
+            right: down(right),
+        },
+        GraphPattern::Union { left, right } => GraphPattern::Union {
+            left: down(left),
+            right: down(right),
+        },
+        GraphPattern::Project { inner, variables } => GraphPattern::Project {
+            inner: down(inner),
+            variables,
+        },
+        GraphPattern::Group {
+            inner,
+            variables,
+            aggregates,
+        } => GraphPattern::Group {
+            inner: down(inner),
+            variables,
+            aggregates,
+        },
+        GraphPattern::OrderBy { inner, expression } => GraphPattern::OrderBy {
+            inner: down(inner),
+            expression,
+        },
+        other => other,
     }
 }
 
@@ -99,6 +258,7 @@ fn with_values_inner(
 pub(in crate::store) fn bind(
     query: Query,
     bindings: &[(&str, Term)],
+    meet: Meet,
 ) -> Result<Query, RemoteError> {
     if bindings.is_empty() {
         return Ok(query);
@@ -111,7 +271,7 @@ pub(in crate::store) fn bind(
         .iter()
         .map(|(_, t)| ground(t).map(Some))
         .collect::<Result<Vec<_>, _>>()?;
-    map_pattern(query, |p| with_values(p, variables, vec![row]))
+    map_pattern(query, |p| with_values(p, variables, vec![row], meet))
 }
 
 /// `query` with its pattern rewritten by `f`.

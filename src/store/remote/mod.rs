@@ -22,6 +22,7 @@ mod algebra;
 mod error;
 mod faithful;
 mod lock;
+mod reification;
 mod spool;
 mod transport;
 mod user;
@@ -31,11 +32,14 @@ pub use error::RemoteError;
 pub use lock::LOCKS_GRAPH;
 pub use transport::Http;
 
-pub(in crate::store) use algebra::{ground, to_server_layout, with_values};
+pub(in crate::store) use algebra::{
+    Meet, ground, to_server_layout, with_values, with_values_first,
+};
 pub(in crate::store) use write::Pattern;
 
 use super::StoreError;
 use super::learn::Learning;
+use super::queries::StoreProfile;
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{NamedNodeRef, NamedOrBlankNode, Triple};
 use oxigraph::sparql::results::{QueryResultsFormat, QueryResultsParser};
@@ -44,7 +48,7 @@ use spargebra::Update;
 use std::collections::HashMap;
 use std::path::PathBuf;
 use std::sync::Mutex;
-use std::sync::atomic::{AtomicU64, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use std::time::Duration;
 use transport::Kind;
 
@@ -84,6 +88,13 @@ pub struct RemoteOptions {
     pub read_attempts: u32,
     /// The wait before the first retry of a read; doubled after each.
     pub backoff: Duration,
+    /// How the server holds the weights: RDF 1.2 reifiers (the default)
+    /// or RDF 1.1 reification, for servers without triple terms.
+    pub profile: StoreProfile,
+    /// With the reification profile, send plain SPARQL 1.1 even to a
+    /// server that has `LATERAL`: the path of the servers without it,
+    /// testable on one that has it.
+    pub plain_sparql: bool,
 }
 
 impl Default for RemoteOptions {
@@ -93,6 +104,8 @@ impl Default for RemoteOptions {
             timeout: Duration::from_secs(30),
             read_attempts: 4,
             backoff: Duration::from_millis(200),
+            profile: StoreProfile::Rdf12,
+            plain_sparql: false,
         }
     }
 }
@@ -124,6 +137,13 @@ pub(super) struct Remote {
     seen: Mutex<Seen>,
     /// `queries/lock_holders.rq`, parsed.
     lock_query: spargebra::Query,
+    /// How the server holds the weights.
+    profile: StoreProfile,
+    /// Whether the server has `LATERAL` (asked at connect for the
+    /// reification profile; the rdf12 queries need it anyway).
+    lateral: AtomicBool,
+    /// [`RemoteOptions::plain_sparql`].
+    plain_sparql: bool,
 }
 
 impl Remote {
@@ -134,6 +154,9 @@ impl Remote {
     ) -> Self {
         Self {
             lock_query,
+            profile: options.profile,
+            lateral: AtomicBool::new(true),
+            plain_sparql: options.plain_sparql,
             endpoint,
             http: Http::new(options.timeout, options.read_attempts, options.backoff),
             spool: options.spool.clone().map(spool::Spool::new),
@@ -141,6 +164,48 @@ impl Remote {
             spooled: AtomicU64::new(0),
             seen: Mutex::new(Seen::default()),
         }
+    }
+
+    /// The query endpoint's URL.
+    pub(in crate::store) fn query_url(&self) -> &str {
+        &self.endpoint.query
+    }
+
+    /// How the server holds the weights.
+    pub(in crate::store) fn profile(&self) -> StoreProfile {
+        self.profile
+    }
+
+    /// How a `VALUES` block meets the pattern it binds on this server.
+    pub(in crate::store) fn meet(&self) -> Meet {
+        if self.lateral.load(Ordering::Relaxed) {
+            Meet::Lateral
+        } else {
+            Meet::Join
+        }
+    }
+
+    /// Asks the server whether it has `LATERAL` (`queries/probe_lateral.rq`)
+    /// and sends plain SPARQL 1.1 from then on when it has not.
+    ///
+    /// # Errors
+    /// The server not answering (a refusal is the answer "no").
+    pub(in crate::store) fn probe_lateral(
+        &self,
+        probe: &spargebra::Query,
+    ) -> Result<bool, StoreError> {
+        if self.plain_sparql {
+            self.lateral.store(false, Ordering::Relaxed);
+            return Ok(false);
+        }
+        let has = match self.query(probe) {
+            Ok(QueryResults::Boolean(b)) => b,
+            Ok(_) => false,
+            Err(StoreError::Remote(RemoteError::Status { status, .. })) if status < 500 => false,
+            Err(e) => return Err(e),
+        };
+        self.lateral.store(has, Ordering::Relaxed);
+        Ok(has)
     }
 
     pub(super) fn round_trips(&self) -> u64 {

@@ -4,9 +4,10 @@
 
 use super::{KB_GRAPH, Remote, RemoteError, algebra};
 use crate::store::learn::{self, Learning};
-use crate::store::queries::{Graphs, Query};
+use crate::store::queries::{Graphs, Query, StoreProfile};
 use crate::store::{ONTOLOGY_GRAPH, Store, StoreError};
 use crate::vocab::wasn;
+use oxigraph::model::vocab::rdf;
 use oxigraph::model::{
     GraphName, Literal, NamedNode, NamedOrBlankNode, Quad, Term, Triple, Variable,
 };
@@ -46,6 +47,16 @@ fn quad_of(row: &QuerySolution) -> Option<Quad> {
     ))
 }
 
+/// The knowledge-base triples `insert` gives a reifier.
+fn new_reifiers(insert: &[Quad]) -> impl Iterator<Item = Triple> + '_ {
+    insert.iter().filter_map(|q| match &q.object {
+        Term::Triple(t) if q.predicate == rdf::REIFIES && q.graph_name.is_default_graph() => {
+            Some((**t).clone())
+        }
+        _ => None,
+    })
+}
+
 impl Store {
     /// The quads matching `pattern` on the server, in the local layout.
     pub(in crate::store) fn remote_quads(
@@ -60,14 +71,18 @@ impl Store {
             // A blank node of ours is none of the server's.
             return Ok(Vec::new());
         }
+        // A server of RDF 1.1 reification holds no `rdf:reifies`: its
+        // statements are read whole and turned back into reifiers.
+        let statements = remote.profile() == StoreProfile::Reification
+            && pattern.predicate.is_some_and(|p| *p == rdf::REIFIES);
         let mut bindings: Vec<(&str, Term)> = Vec::new();
         if let Some(s) = pattern.subject {
             bindings.push(("s", s.clone().into()));
         }
-        if let Some(p) = pattern.predicate {
+        if let (Some(p), false) = (pattern.predicate, statements) {
             bindings.push(("p", p.clone().into()));
         }
-        if let Some(o) = pattern.object {
+        if let (Some(o), false) = (pattern.object, statements) {
             bindings.push(("o", o.clone()));
         }
         if let Some(g) = pattern.graph {
@@ -77,16 +92,25 @@ impl Store {
             };
             bindings.push(("g", name.into()));
         }
-        let query = algebra::bind(self.queries.algebra(Query::Quads), &bindings)?;
-        let query = match pattern.limit {
-            Some(length) => algebra::map_pattern(query, |inner| GraphPattern::Slice {
+        let meet = remote.meet();
+        let query = algebra::bind(self.queries.algebra(Query::Quads), &bindings, meet)?;
+        let query = match (pattern.limit, statements) {
+            (Some(length), false) => algebra::map_pattern(query, |inner| GraphPattern::Slice {
                 inner: Box::new(inner),
                 start: 0,
                 length: Some(length),
             })?,
-            None => query,
+            _ => query,
         };
-        Ok(remote.rows(&query)?.iter().filter_map(quad_of).collect())
+        let quads = remote.rows(&query)?.iter().filter_map(quad_of).collect();
+        let mut quads = remote.incoming(quads);
+        if statements {
+            quads.retain(|q| {
+                q.predicate == rdf::REIFIES && pattern.object.is_none_or(|o| *o == q.object)
+            });
+            quads.truncate(pattern.limit.unwrap_or(usize::MAX));
+        }
+        Ok(quads)
     }
 
     /// How many quads the server's named graphs hold.
@@ -120,7 +144,7 @@ impl Store {
             },
         )?;
         if !found.is_empty() {
-            return Ok(());
+            return self.remote_check_profile(remote, quads);
         }
         let update = Update {
             base_iri: None,
@@ -129,10 +153,32 @@ impl Store {
                     silent: true,
                     graph: spargebra::algebra::GraphTarget::NamedNode(ONTOLOGY_GRAPH.into_owned()),
                 },
-                algebra::insert_data(quads),
+                algebra::insert_data(&remote.outgoing(quads)),
             ],
         };
         remote.write_now(&update)
+    }
+
+    /// One server, one profile: the ontology graph found must weigh its
+    /// first reified triple (a class's coupling) in this store's profile.
+    fn remote_check_profile(&self, remote: &Remote, ontology: &[Quad]) -> Result<(), StoreError> {
+        let Some(triple) = ontology.iter().find_map(|q| match &q.object {
+            Term::Triple(t) if q.predicate == rdf::REIFIES => Some((**t).clone()),
+            _ => None,
+        }) else {
+            return Ok(());
+        };
+        if !self.remote_reifiers(remote, &triple)?.is_empty() {
+            return Ok(());
+        }
+        Err(RemoteError::OtherProfile {
+            url: remote.query_url().to_owned(),
+            profile: match remote.profile() {
+                StoreProfile::Rdf12 => "rdf12",
+                StoreProfile::Reification => "reification",
+            },
+        }
+        .into())
     }
 
     /// The engine's write (`apply`) on the server, as one update: the
@@ -187,14 +233,14 @@ impl Store {
                 )
                 .into());
             };
-            let update = learn::update(&learning, &time, &episode)?;
+            let update = learn::update(&learning, &time, &episode, remote.profile())?;
             operations.extend(update.operations.into_iter().map(algebra::to_server_layout));
         }
         if !plain_remove.is_empty() {
-            operations.push(algebra::delete_data(&plain_remove)?);
+            operations.push(algebra::delete_data(&remote.outgoing(&plain_remove))?);
         }
         if !plain_insert.is_empty() {
-            operations.push(algebra::insert_data(&plain_insert));
+            operations.push(algebra::insert_data(&remote.outgoing(&plain_insert)));
         }
         if operations.is_empty() {
             return Ok(());
@@ -206,15 +252,7 @@ impl Store {
         if !learning.is_empty() {
             remote.journal(order, learning);
         }
-        remote.journal_reified(plain_insert.iter().filter_map(|q| match &q.object {
-            Term::Triple(t)
-                if q.predicate == oxigraph::model::vocab::rdf::REIFIES
-                    && q.graph_name.is_default_graph() =>
-            {
-                Some((**t).clone())
-            }
-            _ => None,
-        }));
+        remote.journal_reified(new_reifiers(&plain_insert));
         // The learner's view is what it wrote; the next read brings the
         // others' changes.
         for (triple, after) in served {
@@ -312,11 +350,31 @@ impl Store {
         graphs: Graphs,
         bindings: &[(&str, Term)],
     ) -> Result<spargebra::Query, StoreError> {
-        let mut query = algebra::bind(self.queries.algebra(q), bindings)?;
+        let remote = self.remote();
+        let profile = remote.map_or(StoreProfile::Rdf12, Remote::profile);
+        let meet = remote.map_or(algebra::Meet::Lateral, Remote::meet);
+        let q = q.in_profile(profile);
+        let mut query = algebra::bind(self.profile_algebra(q, profile, meet)?, bindings, meet)?;
         if !q.names_its_graphs() {
             algebra::set_dataset(&mut query, algebra::dataset(graphs == Graphs::WithOntology));
         }
         Ok(query)
+    }
+
+    /// A named query of `profile` as sent to a server that meets a
+    /// `VALUES` block by `meet`: a reification query's `OPTIONAL`s go
+    /// per row where the server has `LATERAL` ([`algebra::lateral_optionals`]).
+    fn profile_algebra(
+        &self,
+        q: Query,
+        profile: StoreProfile,
+        meet: algebra::Meet,
+    ) -> Result<spargebra::Query, StoreError> {
+        let query = self.queries.algebra(q);
+        if profile == StoreProfile::Rdf12 || meet == algebra::Meet::Join {
+            return Ok(query);
+        }
+        Ok(algebra::map_pattern(query, algebra::lateral_optionals)?)
     }
 
     /// A batched named query for the server (see `select_batch`).
@@ -332,9 +390,11 @@ impl Store {
             .map(|v| vec![Some(spargebra::term::GroundTerm::NamedNode(v.clone()))])
             .collect();
         let variables = vec![Variable::new_unchecked(variable)];
-        let mut query = algebra::map_pattern(self.queries.algebra(q), |p| {
-            algebra::with_values(p, variables, rows)
-        })?;
+        let meet = remote.meet();
+        let q = q.in_profile(remote.profile());
+        let named = self.profile_algebra(q, remote.profile(), meet)?;
+        let mut query =
+            algebra::map_pattern(named, |p| algebra::with_values(p, variables, rows, meet))?;
         algebra::set_dataset(&mut query, algebra::dataset(true));
         remote.rows(&query)
     }
@@ -399,7 +459,7 @@ impl Store {
     ) -> Result<(), StoreError> {
         remote.write_now(&Update {
             base_iri: None,
-            operations: vec![algebra::insert_data(quads)],
+            operations: vec![algebra::insert_data(&remote.outgoing(quads))],
         })
     }
 }
