@@ -38,7 +38,10 @@ fn reading_ahead_changes_no_episode_and_moves_reads_out_of_the_cycles() -> TestR
     }
     let (plain, ahead) = (&runs[0], &runs[1]);
     assert_eq!(plain.0, ahead.0, "the same episodes");
-    assert!(plain.1 > 0, "cycles read from the store without reading ahead");
+    assert!(
+        plain.1 > 0,
+        "cycles read from the store without reading ahead"
+    );
     assert!(
         ahead.1 * 2 < plain.1,
         "reading ahead left {} of {} reads in the cycles",

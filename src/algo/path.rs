@@ -112,6 +112,41 @@ pub fn reliability(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Reliabi
     }
 }
 
+/// The costs of the most reliable ways from any of `from` to every node
+/// they reach, not through `avoid` (`keep` excepted): Dijkstra to the end.
+/// A search over part of a graph uses it from both ends of a chain.
+///
+/// # Complexity
+/// **O((|V| + |E|) log |V|)**.
+#[must_use]
+pub fn costs(
+    graph: &Csr,
+    from: &[u32],
+    avoid: &[u32],
+    keep: u32,
+) -> std::collections::HashMap<u32, f64> {
+    let mut blocked = vec![false; graph.node_count()];
+    for &a in avoid {
+        if a != keep {
+            blocked[a as usize] = true;
+        }
+    }
+    let search = search_graph(graph, &blocked, from);
+    let source = graph.node_count() as u32;
+    petgraph::algo::dijkstra(&search, source, None, |e| Cost {
+        value: if *e.weight() < 0.0 {
+            0.0
+        } else {
+            hop_cost(*e.weight())
+        },
+        node: e.target(),
+    })
+    .into_iter()
+    .filter(|&(n, _)| n != source)
+    .map(|(n, c)| (n, c.value))
+    .collect()
+}
+
 impl Reliability {
     /// The nodes the chain to `to` can depend on: those settled at a
     /// smaller cost than `to` (every node reached when `to` was not). A
@@ -127,6 +162,12 @@ impl Reliability {
             .collect();
         out.sort_unstable();
         out
+    }
+
+    /// Whether the search reached `node`.
+    #[must_use]
+    pub fn reaches(&self, node: u32) -> bool {
+        self.costs.contains_key(&node)
     }
 
     /// The most reliable chain, both ends included; `[to]` alone when `to`

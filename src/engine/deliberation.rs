@@ -146,6 +146,10 @@ impl Engine<'_> {
 /// whole wASN's snapshot (which gives the same subgoals).
 pub(super) const REGION_BUDGET: usize = 4096;
 
+/// Complete nodes up to which a region grows along the chain's search
+/// before it reads the balls of the exact meeting.
+const CHAIN_FIRST: usize = 1024;
+
 /// What the deliberation links: the goal, the inputs, and what contains an
 /// input (not a way through).
 struct Ends<'a> {
@@ -194,11 +198,6 @@ fn plan(
         .iter()
         .filter_map(|c| graph.ids.get(c).copied())
         .collect();
-    let m = match meeting(graph, g, &input_ids, &containers, params, scratch) {
-        Ok(Some(m)) => m,
-        Ok(None) => return Plan::Chain(Vec::new()),
-        Err(more) => return need(more),
-    };
     // The most reliable chain from the inputs to the goal, not through
     // what contains an input: passing "through the room the robot is
     // in" links everything in it and leads nowhere. Through the meeting
@@ -217,6 +216,35 @@ fn plan(
             Err(lacking)
         }
     };
+    let finish = |chain: Vec<u32>| {
+        Plan::Chain(
+            chain
+                .into_iter()
+                .filter(|&i| i != g && !input_ids.contains(&i))
+                .map(|i| graph.iris[i as usize].clone())
+                .collect(),
+        )
+    };
+    // A direct chain needs only that the fronts meet, not where: a region's
+    // activations are lower bounds of the whole wASN's (fewer non-negative
+    // terms, monotone rules), so a meeting in the region is one in the
+    // whole, and the balls around both ends need not be read.
+    let grow = graph.complete.iter().filter(|&&c| c).count() < CHAIN_FIRST;
+    match direct_chain(graph, &input_ids, g, &containers, grow) {
+        Err(more) => return need(more),
+        Ok(Some(direct)) if direct.len() > 1 => {
+            let lower = meeting(graph, g, &input_ids, &containers, params, scratch, false);
+            if matches!(lower, Ok(Some(_))) {
+                return finish(direct);
+            }
+        }
+        Ok(_) => {}
+    }
+    let m = match meeting(graph, g, &input_ids, &containers, params, scratch, true) {
+        Ok(Some(m)) => m,
+        Ok(None) => return Plan::Chain(Vec::new()),
+        Err(more) => return need(more),
+    };
     let direct = match chain(&input_ids, g) {
         Ok(c) => c,
         Err(more) => return need(more),
@@ -231,20 +259,79 @@ fn plan(
         via.extend(rest.into_iter().skip(1));
         via
     };
-    Plan::Chain(
-        chain
-            .into_iter()
-            .filter(|&i| i != g && !input_ids.contains(&i))
-            .map(|i| graph.iris[i as usize].clone())
-            .collect(),
-    )
+    finish(chain)
+}
+
+/// The most reliable chain from the inputs to the goal when `graph` provably
+/// holds it: every node on a most reliable way lies within cost `r` of one
+/// end, with `2r` above the way's cost `μ`, so both balls of radius `r`
+/// being whole puts every such way, and every predecessor the read-back
+/// weighs, in `graph` (bidirectional search: two half-balls, not the ball
+/// of radius `μ` that Dijkstra from one end settles). `Ok(None)` when the
+/// goal is out of reach (both searches closed), or not reached yet and
+/// `grow` is off; `Err` the nodes to read: the lacking nodes of the balls,
+/// or, before the searches meet, each search's cheapest lacking nodes.
+fn direct_chain(
+    graph: &Snapshot,
+    inputs: &[u32],
+    g: u32,
+    containers: &[u32],
+    grow: bool,
+) -> Result<Option<Vec<u32>>, Vec<u32>> {
+    // The margin that makes 2r exceed μ; a step of the frontier, about
+    // two hops of middling weight.
+    const MARGIN: f64 = 0.05;
+    const STEP: f64 = 0.5;
+    let csr = &graph.csr;
+    let forward = path::costs(csr, inputs, containers, g);
+    let backward = path::costs(csr, &[g], containers, g);
+    let lacking = |costs: &std::collections::HashMap<u32, f64>, below: f64| {
+        costs
+            .iter()
+            .filter(|&(&n, &c)| c < below && !graph.complete[n as usize])
+            .map(|(&n, _)| n)
+            .collect::<Vec<u32>>()
+    };
+    let mut more = match forward.get(&g) {
+        Some(&mu) => {
+            let r = mu / 2.0 + MARGIN;
+            let mut more = lacking(&forward, r);
+            more.extend(lacking(&backward, r));
+            if more.is_empty() {
+                return Ok(Some(path::most_reliable_chain(csr, inputs, g, containers)));
+            }
+            more
+        }
+        None if !grow => return Ok(None),
+        None => {
+            let cheapest = |costs: &std::collections::HashMap<u32, f64>| {
+                let open = costs
+                    .iter()
+                    .filter(|&(&n, _)| !graph.complete[n as usize])
+                    .map(|(_, &c)| c)
+                    .fold(f64::INFINITY, f64::min);
+                lacking(costs, open + STEP)
+            };
+            let mut more = cheapest(&forward);
+            more.extend(cheapest(&backward));
+            if more.is_empty() {
+                return Ok(None);
+            }
+            more
+        }
+    };
+    more.sort_unstable();
+    more.dedup();
+    Err(more)
 }
 
 /// Where the goal's and the inputs' wavefronts meet most strongly: the node
 /// (not the goal, an input or a container) with the highest product of the
 /// two activations, ties to the smaller IRI. The waves double, up to 48,
-/// until the fronts meet. `Err` lists the nodes within `waves − 1` hops of
-/// either end whose relations `graph` lacks: eq. (9) there reads them.
+/// until the fronts meet. When `exact`, `Err` lists the nodes within
+/// `waves − 1` hops of either end whose relations `graph` lacks: eq. (9)
+/// there reads them. Otherwise the answer is a lower bound: a meeting on
+/// part of the wASN is one on the whole, the node perhaps another.
 fn meeting(
     graph: &Snapshot,
     g: u32,
@@ -252,12 +339,13 @@ fn meeting(
     containers: &[u32],
     mut params: activation::Params,
     scratch: &mut activation::Scratch,
+    exact: bool,
 ) -> Result<Option<u32>, Vec<u32>> {
     let iris = &graph.iris;
     loop {
         let mut lacking = graph.incomplete_within(&[g], params.waves - 1);
         lacking.extend(graph.incomplete_within(input_ids, params.waves - 1));
-        if !lacking.is_empty() {
+        if exact && !lacking.is_empty() {
             lacking.sort_unstable();
             lacking.dedup();
             return Err(lacking);
