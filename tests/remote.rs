@@ -478,3 +478,69 @@ fn a_growth_ring_costs_one_round_trip() -> Result {
     }
     Ok(())
 }
+
+/// The weight the BoP of `episode` holds for the edge `from p to`.
+fn bop_weight(episode: &wasn::engine::Episode, from: &NamedNode, to: &NamedNode) -> Option<f64> {
+    let (a, b) = (episode.bop.id(from)?, episode.bop.id(to)?);
+    episode
+        .bop
+        .edges_of(a)
+        .find(|(e, other)| *other == b && e.from == a)
+        .map(|(e, _)| e.weight.get())
+}
+
+#[test]
+fn another_robots_learning_reaches_an_engine_at_its_next_goal() -> Result {
+    use wasn::engine::{Config, Engine, Goal, Observation};
+    let server = Server::start()?;
+    server
+        .connect()?
+        .load_turtle("kb.ttl", &std::fs::read_to_string(milk())?)?;
+    let (milk_1, cocoball) = (iri("Milk_1"), iri("Cocoball_1"));
+    let edge = Triple::new(
+        milk_1.clone(),
+        NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#right"),
+        cocoball.clone(),
+    );
+    let mine = server.connect()?;
+    let mut engine = Engine::new(&mine, Config::default())?;
+    let goal = Goal {
+        target: milk_1.clone(),
+        action: None,
+    };
+    let at = Observation {
+        at: Some(iri("Node_1")),
+        objects: vec![iri("Waffle_1")],
+        ..Observation::default()
+    };
+    let start = |engine: &mut Engine<'_>, n: &str| {
+        engine.start(
+            NamedNode::new_unchecked(["urn:wasn:episode:test:", n].concat()),
+            &goal,
+            &at,
+            "2026-01-01T00:00:00Z",
+            None,
+        )
+    };
+    let (first, _) = start(&mut engine, "1")?;
+    let before = bop_weight(&first, &milk_1, &cocoball).ok_or("the edge is in the BoP")?;
+    // Another robot learns on the same server.
+    let other = server.connect()?;
+    let change = Learning {
+        triple: edge.clone(),
+        target: 0.0,
+        activation: 1.0,
+        eta: 0.5,
+        expected: None,
+    };
+    other.learn(
+        &[change],
+        "2026-01-01T00:00:00Z",
+        &NamedNode::new_unchecked("urn:wasn:episode:other:1"),
+    )?;
+    let now = weight_of(&other, &edge)?;
+    assert!((now - before).abs() > 0.1, "{before} -> {now}");
+    let (second, _) = start(&mut engine, "2")?;
+    assert_eq!(bop_weight(&second, &milk_1, &cocoball), Some(now));
+    Ok(())
+}

@@ -36,6 +36,9 @@ pub(super) struct KbView<'s> {
     snapshot: Option<Snapshot>,
     neighbours: HashMap<NamedNode, Vec<Neighbour>>,
     info: HashMap<NamedNode, NodeInfo>,
+    /// Other robots' learning writes when the caches were last known good
+    /// (a remote store's; `None`: not asked yet, or embedded).
+    others: Option<u64>,
 }
 
 impl<'s> KbView<'s> {
@@ -49,6 +52,7 @@ impl<'s> KbView<'s> {
             snapshot: None,
             neighbours: HashMap::new(),
             info: HashMap::new(),
+            others: None,
         })
     }
 
@@ -193,6 +197,24 @@ impl<'s> KbView<'s> {
         } else {
             Err(EngineError::NotCos(iri.as_str().to_owned()))
         }
+    }
+
+    /// Drops what was read of the wASN when other robots have learnt since
+    /// (a remote store shared by a fleet, #14): their weights and inferred
+    /// relations reach this engine at its next goal. The ontology's
+    /// classes, couplings and rules stay. One request on a remote store,
+    /// none on an embedded one.
+    pub(super) fn refresh(&mut self) -> Result<(), EngineError> {
+        let now = self.store.others_learning()?;
+        if now != self.others {
+            if self.others.is_some() {
+                self.neighbours.clear();
+                self.info.clear();
+                self.snapshot = None;
+            }
+            self.others = now;
+        }
+        Ok(())
     }
 
     /// The caches' sizes.

@@ -79,6 +79,28 @@ impl Store {
         self.remote().map(remote::Remote::sent).unwrap_or_default()
     }
 
+    /// How many learning writes other robots made on this store's server
+    /// (the learning lock's count less this store's own, one request);
+    /// `None` for an embedded store, which no other process writes while
+    /// it is open. An engine whose count changed drops what it read
+    /// (`engine/kb_view.rs`), so one robot's learning reaches the others
+    /// at their next goal.
+    ///
+    /// # Errors
+    /// The server's failures.
+    pub fn others_learning(&self) -> Result<Option<u64>, StoreError> {
+        let Some(remote) = self.remote() else {
+            return Ok(None);
+        };
+        let total = remote.learning_sequence()?;
+        let own = remote
+            .sent()
+            .iter()
+            .filter(|(order, _)| order.is_some())
+            .count() as u64;
+        Ok(Some(total.saturating_sub(own)))
+    }
+
     /// The knowledge-base triples this store's writes gave a new reifier
     /// on its server (inferred relations, first weights): their weights
     /// also depend on writes outside the learning order.

@@ -113,6 +113,21 @@ impl Remote {
         Ok(survey)
     }
 
+    /// The learning writes the server has let through so far (the lock's
+    /// count; 0 before the first).
+    ///
+    /// # Errors
+    /// The endpoint's failures.
+    pub(in crate::store) fn learning_sequence(&self) -> Result<u64, StoreError> {
+        let mut count = 0;
+        for row in self.rows(&self.lock_query)? {
+            if let Some(Term::Literal(n)) = row.get("seq") {
+                count = n.value().parse::<u64>().unwrap_or(0);
+            }
+        }
+        Ok(count)
+    }
+
     /// Sends `update` while holding the learning lock, and returns its
     /// place in the server's order of learning writes (1, 2, …).
     ///
