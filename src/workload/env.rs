@@ -98,16 +98,17 @@ impl EpisodeSpec {
     pub fn independent(world: &World, dynamics: Dynamics, seed: u64) -> Self {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let target = rng.random_range(0..world.objects.len());
-        let mut truth = recorded(world);
+        let mut drift = super::drift::Drift::new(world);
         for o in 0..world.objects.len() {
             if rng.random_bool(dynamics.p_move) {
-                let to = moved_furniture(world, truth[o].furniture, dynamics, &mut rng);
-                place(&mut truth, o, to, dynamics.move_behind, &mut rng);
+                let here = drift.truth()[o].furniture;
+                let to = drift.moved_furniture(here, dynamics, &mut rng);
+                drift.place(o, to, dynamics.move_behind, &mut rng);
             }
         }
         let start = start_node(world, target, &mut rng);
         Self {
-            truth,
+            truth: drift.truth().to_vec(),
             target,
             start,
             seed: rng.random(),
@@ -127,37 +128,6 @@ impl EpisodeSpec {
 pub(super) fn start_node(world: &World, target: usize, rng: &mut ChaCha8Rng) -> usize {
     let room = world.furniture[world.objects[target].furniture].room;
     world.rooms[room.saturating_sub(rng.random_range(1..=3))][0]
-}
-
-/// Puts object `o` on furniture `to`, hidden behind a visible neighbour
-/// there with probability `behind`; whatever was hidden behind `o` comes
-/// into view (its occluder left).
-pub(super) fn place(truth: &mut [Place], o: usize, to: usize, behind: f64, rng: &mut ChaCha8Rng) {
-    for p in truth.iter_mut() {
-        if p.behind == Some(o) {
-            p.behind = None;
-        }
-    }
-    let neighbours: Vec<usize> = (0..truth.len())
-        .filter(|&x| x != o && truth[x].furniture == to && truth[x].behind.is_none())
-        .collect();
-    let hidden = !neighbours.is_empty() && rng.random_bool(behind);
-    truth[o] = Place {
-        furniture: to,
-        behind: hidden.then(|| neighbours[rng.random_range(0..neighbours.len())]),
-    };
-}
-
-fn moved_furniture(world: &World, here: usize, d: Dynamics, rng: &mut ChaCha8Rng) -> usize {
-    let room = world.furniture[here].room;
-    let same = rng.random_bool(d.move_same_room);
-    let candidates: Vec<usize> = (0..world.furniture.len())
-        .filter(|&f| f != here && (world.furniture[f].room == room) == same)
-        .collect();
-    if candidates.is_empty() {
-        return here;
-    }
-    candidates[rng.random_range(0..candidates.len())]
 }
 
 /// What the robot perceived.

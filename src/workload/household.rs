@@ -7,7 +7,7 @@
 //! Architecture invariant: the whole sequence is drawn from the seed before
 //! any agent runs, so every agent meets the same episodes.
 
-use super::env::{Dynamics, EpisodeSpec, place, recorded, start_node};
+use super::env::{Dynamics, EpisodeSpec, start_node};
 use super::world::World;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -79,19 +79,19 @@ pub fn habits(world: &World, seed: u64) -> Vec<Habits> {
 pub fn sequence(world: &World, dynamics: Dynamics, episodes: usize, seed: u64) -> Vec<EpisodeSpec> {
     let habits = habits(world, seed);
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut truth = recorded(world);
+    let mut drift = super::drift::Drift::new(world);
     (0..episodes)
         .map(|_| {
             for (o, h) in habits.iter().enumerate() {
                 if rng.random_bool(dynamics.p_move) {
                     let to = h.draw(&mut rng);
-                    place(&mut truth, o, to, dynamics.move_behind, &mut rng);
+                    drift.place(o, to, dynamics.move_behind, &mut rng);
                 }
             }
             let target = rng.random_range(0..world.objects.len());
             let start = start_node(world, target, &mut rng);
             EpisodeSpec {
-                truth: truth.clone(),
+                truth: drift.truth().to_vec(),
                 target,
                 start,
                 seed: rng.random(),

@@ -10,6 +10,7 @@
 pub mod agents;
 pub mod bench;
 pub mod bench_cycle;
+mod drift;
 pub mod engine_agent;
 pub mod env;
 pub mod executor;
