@@ -328,18 +328,20 @@ pub fn spread<'s>(
     params: Params,
     scratch: &'s mut Scratch,
 ) -> &'s [f32] {
-    waves(graph, sources, params, scratch, Csr::pull)
+    waves_with(graph.node_count(), sources, params, scratch, |o, a| {
+        graph.pull(o, a);
+    })
 }
 
-/// The wave loop of [`spread`] with the pass `pull`.
-fn waves<'s>(
-    graph: &Csr,
+/// The wave loop of [`spread`] with the pass `pull` over `n` nodes (the
+/// sliced form's too, `super::activation_sliced`).
+pub(crate) fn waves_with<'s>(
+    n: usize,
     sources: &[Source],
     params: Params,
     scratch: &'s mut Scratch,
-    pull: impl Fn(&Csr, &[f32], &mut [f32]),
+    pull: impl Fn(&[f32], &mut [f32]),
 ) -> &'s [f32] {
-    let n = graph.node_count();
     scratch.output.clear();
     scratch.output.resize(n, 0.0);
     scratch.activation.clear();
@@ -348,7 +350,7 @@ fn waves<'s>(
         scratch.output[s.node as usize] = s.output;
     }
     for _ in 0..params.waves {
-        pull(graph, &scratch.output, &mut scratch.activation);
+        pull(&scratch.output, &mut scratch.activation);
         for (o, a) in scratch.output.iter_mut().zip(&scratch.activation) {
             *o = params.decay * a.min(1.0);
         }
@@ -366,7 +368,9 @@ pub fn spread_parallel<'s>(
     params: Params,
     scratch: &'s mut Scratch,
 ) -> &'s [f32] {
-    waves(graph, sources, params, scratch, Csr::pull_parallel)
+    waves_with(graph.node_count(), sources, params, scratch, |o, a| {
+        graph.pull_parallel(o, a);
+    })
 }
 
 /// The straightforward reference of [`spread`]: an edge list pushed wave by

@@ -6,6 +6,8 @@
 //! parameters are validated.
 
 pub mod activation;
+pub mod activation_order;
+pub mod activation_sliced;
 pub mod learning;
 pub mod matching;
 pub mod path;

@@ -1,6 +1,6 @@
-//! Measurements behind `wasn bench` and `benches/`: activation passes
-//! against their baselines, improvisation cycles on growing stores, and
-//! loads against oxigraph's own bulk loader. Every figure is reported as a
+//! Measurements behind `wasn bench` and `benches/`: improvisation cycles
+//! on growing stores, and loads against oxigraph's own bulk loader (the
+//! activation passes are in `bench_activation`). Every figure is reported as a
 //! ratio to a baseline measured in the same run, because this machine is
 //! noisy.
 
@@ -10,100 +10,13 @@ use super::env::{Dynamics, Env, EpisodeSpec};
 use super::executor::Directory;
 use super::stats::percentile;
 use super::world::{World, WorldParams};
-use crate::algo::activation::{self, Csr, Params, Scratch, Source};
+use super::bench_activation::world_graph;
+use crate::algo::activation::Csr;
 use crate::engine::{Config, Engine};
 use crate::session::Session;
 use crate::store::{LoadSource, Store};
 use oxigraph::io::RdfFormat;
-use petgraph::graph::{Graph, NodeIndex};
-use petgraph::visit::EdgeRef;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
 use std::time::{Duration, Instant};
-
-/// A random directed graph with average in-degree 8: `(nodes, edges)`.
-#[must_use]
-pub fn random_graph(edges: usize, seed: u64) -> (usize, Vec<(u32, u32, f32)>) {
-    let n = (edges / 8).max(1);
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let list = (0..edges)
-        .map(|_| {
-            (
-                rng.random_range(0..n as u32),
-                rng.random_range(0..n as u32),
-                rng.random_range(0.0f32..1.0),
-            )
-        })
-        .collect();
-    (n, list)
-}
-
-/// A world graph of about `edges` directed edges, in the generator's order.
-#[must_use]
-pub fn world_graph(edges: usize, seed: u64) -> (usize, Vec<(u32, u32, f32)>) {
-    // About 50 directed edges per room.
-    let rooms = (edges / 50).max(1);
-    World::generate(WorldParams::rooms(rooms, seed)).graph()
-}
-
-/// Shuffles node ids: the world graph as a store snapshot with IRI-ordered
-/// ids would see it.
-#[must_use]
-pub fn shuffled(n: usize, edges: &[(u32, u32, f32)], seed: u64) -> Vec<(u32, u32, f32)> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut perm: Vec<u32> = (0..n as u32).collect();
-    for i in (1..n).rev() {
-        perm.swap(i, rng.random_range(0..=i));
-    }
-    edges
-        .iter()
-        .map(|&(a, b, w)| (perm[a as usize], perm[b as usize], w))
-        .collect()
-}
-
-/// The straightforward petgraph implementation: a `Graph`, activation
-/// pushed along each node's out-edges, wave by wave.
-#[must_use]
-pub fn petgraph_spread(graph: &Graph<(), f32>, sources: &[Source], params: Params) -> Vec<f32> {
-    let n = graph.node_count();
-    let mut output = vec![0f32; n];
-    let mut act = vec![0f32; n];
-    for s in sources {
-        output[s.node as usize] = s.output;
-    }
-    for _ in 0..params.waves {
-        act.iter_mut().for_each(|a| *a = 0.0);
-        for v in graph.node_indices() {
-            let o = output[v.index()];
-            if o == 0.0 {
-                continue;
-            }
-            for e in graph.edges(v) {
-                act[e.target().index()] += e.weight() * o;
-            }
-        }
-        for (o, a) in output.iter_mut().zip(&act) {
-            *o = params.decay * a.min(1.0);
-        }
-        for s in sources {
-            output[s.node as usize] = s.output;
-        }
-    }
-    act
-}
-
-/// The petgraph form of an edge list.
-#[must_use]
-pub fn to_petgraph(n: usize, edges: &[(u32, u32, f32)]) -> Graph<(), f32> {
-    let mut g = Graph::with_capacity(n, edges.len());
-    for _ in 0..n {
-        g.add_node(());
-    }
-    for &(a, b, w) in edges {
-        g.add_edge(NodeIndex::new(a as usize), NodeIndex::new(b as usize), w);
-    }
-    g
-}
 
 /// Median of `runs` timings of `f`.
 pub fn median(runs: usize, mut f: impl FnMut()) -> Duration {
@@ -116,121 +29,6 @@ pub fn median(runs: usize, mut f: impl FnMut()) -> Duration {
         .collect();
     times.sort();
     times[times.len() / 2]
-}
-
-/// One row of the activation table.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct ActivationRow {
-    /// `random` or `world`.
-    pub graph: &'static str,
-    /// Directed edges.
-    pub edges: usize,
-    /// One full pass, milliseconds: gather bound, CSR on one thread, CSR on
-    /// all threads, CSR after BFS reordering (world ids shuffled first),
-    /// petgraph.
-    pub gather_ms: f64,
-    /// CSR, one thread.
-    pub csr_ms: f64,
-    /// CSR, rayon.
-    pub csr_parallel_ms: f64,
-    /// CSR with shuffled ids (the store snapshot's IRI order).
-    pub csr_shuffled_ms: f64,
-    /// CSR with shuffled ids, then BFS-reordered.
-    pub csr_reordered_ms: f64,
-    /// petgraph push, one pass.
-    pub petgraph_ms: f64,
-    /// 10 waves + WTA over all nodes, CSR one thread.
-    pub waves10_wta_ms: f64,
-}
-
-/// The benchmark graph `graph` (`world`, else random) of about `edges`
-/// edges, seed 7: the same graphs in `wasn bench` and `benches/`.
-#[must_use]
-pub fn bench_graph(graph: &str, edges: usize) -> (usize, Vec<(u32, u32, f32)>) {
-    if graph == "world" {
-        world_graph(edges, 7)
-    } else {
-        random_graph(edges, 7)
-    }
-}
-
-/// Measures one full activation pass and a 10-wave spread with WTA.
-#[must_use]
-pub fn activation_row(graph: &'static str, edges: usize, runs: usize) -> ActivationRow {
-    let (n, list) = bench_graph(graph, edges);
-    let csr = Csr::from_edges(n, &list);
-    let output: Vec<f32> = (0..n).map(|i| (i % 7) as f32 / 7.0).collect();
-    let mut next = vec![0f32; n];
-    let gather = median(runs, || {
-        std::hint::black_box(csr.gather_bound(std::hint::black_box(&output)));
-    });
-    let serial = median(runs, || csr.pull(std::hint::black_box(&output), &mut next));
-    let parallel = median(runs, || {
-        csr.pull_parallel(std::hint::black_box(&output), &mut next)
-    });
-    let shuffled_list = shuffled(n, &list, 11);
-    let shuffled_csr = Csr::from_edges(n, &shuffled_list);
-    let csr_shuffled = median(runs, || shuffled_csr.pull(&output, &mut next));
-    let reordered = shuffled_csr.permuted(&shuffled_csr.bfs_order());
-    let csr_reordered = median(runs, || reordered.pull(&output, &mut next));
-    let pg = to_petgraph(n, &list);
-    let one = Params {
-        waves: 1,
-        decay: 0.7,
-    };
-    let sources: Vec<Source> = (0..n as u32)
-        .map(|node| Source {
-            node,
-            output: output[node as usize],
-        })
-        .collect();
-    let petgraph = median(runs, || {
-        std::hint::black_box(petgraph_spread(&pg, &sources, one));
-    });
-    let mut scratch = Scratch::default();
-    let ten = Params {
-        waves: 10,
-        decay: 0.7,
-    };
-    let few = [Source {
-        node: 0,
-        output: 1.0,
-    }];
-    let waves = median(runs, || {
-        let a = activation::spread(&csr, &few, ten, &mut scratch);
-        std::hint::black_box(crate::engine::winner(a, 0..n as u32));
-    });
-    let ms = |d: Duration| d.as_secs_f64() * 1e3;
-    ActivationRow {
-        graph,
-        edges: list.len(),
-        gather_ms: ms(gather),
-        csr_ms: ms(serial),
-        csr_parallel_ms: ms(parallel),
-        csr_shuffled_ms: ms(csr_shuffled),
-        csr_reordered_ms: ms(csr_reordered),
-        petgraph_ms: ms(petgraph),
-        waves10_wta_ms: ms(waves),
-    }
-}
-
-/// Writes an edge list as text (`from to weight` per line) for the scipy
-/// peer measurement in `benches/scipy_csr.py`.
-///
-/// # Errors
-/// On IO errors.
-pub fn write_edge_list(
-    path: &std::path::Path,
-    n: usize,
-    edges: &[(u32, u32, f32)],
-) -> std::io::Result<()> {
-    use std::io::Write;
-    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "{n}")?;
-    for (a, b, x) in edges {
-        writeln!(w, "{a} {b} {x}")?;
-    }
-    w.flush()
 }
 
 /// Peak resident memory of this process so far, in MiB (Linux `VmHWM`).
@@ -350,6 +148,7 @@ pub struct LoadRow {
 ///
 /// # Errors
 /// Store or IO failures.
+#[cfg(feature = "rocksdb")]
 pub fn load_row(dir: &std::path::Path, rooms: usize) -> Result<LoadRow, WorkloadError> {
     let file = dir.join("world.ttl");
     std::fs::write(

@@ -9,6 +9,8 @@
 
 pub mod agents;
 pub mod bench;
+pub mod bench_activation;
+pub mod bench_activation_peer;
 pub mod engine_agent;
 pub mod env;
 pub mod executor;

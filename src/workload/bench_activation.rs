@@ -1,0 +1,439 @@
+//! Measurements behind `wasn bench activation` and `benches/activation*.rs`
+//! (#15): one pass of eq. (9) in every layout and node order this crate
+//! has, against the gather and streaming floors and the peers (petgraph,
+//! and scipy.sparse in the same run). Every figure is a median measured in
+//! the same process as its baselines, because this machine is noisy.
+
+use super::bench::median;
+use super::world::{World, WorldParams};
+use crate::algo::activation::{self, Csr, Params, Scratch, Source};
+use crate::algo::activation_order::{NodeOrder, sorted_rows};
+use crate::algo::activation_sliced::{LaneWeight, SlicedCsr, spread_sliced};
+use petgraph::graph::{Graph, NodeIndex};
+use petgraph::visit::EdgeRef;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+
+/// A random directed graph with average in-degree 8: `(nodes, edges)`.
+#[must_use]
+pub fn random_graph(edges: usize, seed: u64) -> (usize, Vec<(u32, u32, f32)>) {
+    let n = (edges / 8).max(1);
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let list = (0..edges)
+        .map(|_| {
+            (
+                rng.random_range(0..n as u32),
+                rng.random_range(0..n as u32),
+                rng.random_range(0.0f32..1.0),
+            )
+        })
+        .collect();
+    (n, list)
+}
+
+/// A world graph of about `edges` directed edges, in the generator's order.
+#[must_use]
+pub fn world_graph(edges: usize, seed: u64) -> (usize, Vec<(u32, u32, f32)>) {
+    // About 50 directed edges per room.
+    let rooms = (edges / 50).max(1);
+    World::generate(WorldParams::rooms(rooms, seed)).graph()
+}
+
+/// Shuffles node ids: the world graph as a store snapshot with IRI-ordered
+/// ids would see it.
+#[must_use]
+pub fn shuffled(n: usize, edges: &[(u32, u32, f32)], seed: u64) -> Vec<(u32, u32, f32)> {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let mut perm: Vec<u32> = (0..n as u32).collect();
+    for i in (1..n).rev() {
+        perm.swap(i, rng.random_range(0..=i));
+    }
+    edges
+        .iter()
+        .map(|&(a, b, w)| (perm[a as usize], perm[b as usize], w))
+        .collect()
+}
+
+/// The straightforward petgraph implementation: a `Graph`, activation
+/// pushed along each node's out-edges, wave by wave.
+#[must_use]
+pub fn petgraph_spread(graph: &Graph<(), f32>, sources: &[Source], params: Params) -> Vec<f32> {
+    let n = graph.node_count();
+    let mut output = vec![0f32; n];
+    let mut act = vec![0f32; n];
+    for s in sources {
+        output[s.node as usize] = s.output;
+    }
+    for _ in 0..params.waves {
+        act.iter_mut().for_each(|a| *a = 0.0);
+        for v in graph.node_indices() {
+            let o = output[v.index()];
+            if o == 0.0 {
+                continue;
+            }
+            for e in graph.edges(v) {
+                act[e.target().index()] += e.weight() * o;
+            }
+        }
+        for (o, a) in output.iter_mut().zip(&act) {
+            *o = params.decay * a.min(1.0);
+        }
+        for s in sources {
+            output[s.node as usize] = s.output;
+        }
+    }
+    act
+}
+
+/// The petgraph form of an edge list.
+#[must_use]
+pub fn to_petgraph(n: usize, edges: &[(u32, u32, f32)]) -> Graph<(), f32> {
+    let mut g = Graph::with_capacity(n, edges.len());
+    for _ in 0..n {
+        g.add_node(());
+    }
+    for &(a, b, w) in edges {
+        g.add_edge(NodeIndex::new(a as usize), NodeIndex::new(b as usize), w);
+    }
+    g
+}
+
+/// The benchmark graph `graph` (`world`, else random) of about `edges`
+/// edges, seed 7: the same graphs in `wasn bench` and `benches/`.
+#[must_use]
+pub fn bench_graph(graph: &str, edges: usize) -> (usize, Vec<(u32, u32, f32)>) {
+    if graph == "world" {
+        world_graph(edges, 7)
+    } else {
+        random_graph(edges, 7)
+    }
+}
+
+/// Writes an edge list as text (`from to weight` per line) for the scipy
+/// peer measurement in `benches/scipy_csr.py`.
+///
+/// # Errors
+/// On IO errors.
+pub fn write_edge_list(
+    path: &std::path::Path,
+    n: usize,
+    edges: &[(u32, u32, f32)],
+) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    writeln!(w, "{n}")?;
+    for (a, b, x) in edges {
+        writeln!(w, "{a} {b} {x}")?;
+    }
+    w.flush()
+}
+
+
+/// Writes an edge list in the binary form `benches/scipy_csr.py` reads
+/// fast: the node count as a little-endian `u64`, then `(from: u32, to:
+/// u32, weight: f32)` little-endian per edge.
+///
+/// # Errors
+/// On IO errors.
+pub fn write_edge_list_binary(path: &Path, n: usize, edges: &[(u32, u32, f32)]) -> std::io::Result<()> {
+    use std::io::Write;
+    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
+    w.write_all(&(n as u64).to_le_bytes())?;
+    for (a, b, x) in edges {
+        w.write_all(&a.to_le_bytes())?;
+        w.write_all(&b.to_le_bytes())?;
+        w.write_all(&x.to_le_bytes())?;
+    }
+    w.flush()
+}
+
+/// The output vector every pass reads: values in \[0,1), no zeros
+/// pattern the hardware could exploit.
+#[must_use]
+pub fn bench_output(n: usize) -> Vec<f32> {
+    (0..n).map(|i| (i % 7) as f32 / 7.0).collect()
+}
+
+/// One node order's timings, all on the same graph.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct OrderTiming {
+    /// [`NodeOrder::name`], or `shuffled` (the store snapshot's IRI order).
+    pub order: &'static str,
+    /// CSR with each row's sources as given, one thread, ms.
+    pub csr_ms: f64,
+    /// CSR with sources sorted within each row, ms.
+    pub csr_sorted_ms: f64,
+    /// The sliced form of the sorted CSR, ms.
+    pub sliced_ms: f64,
+    /// Scalar gather floor on the sorted CSR, ms.
+    pub gather_ms: f64,
+    /// 8-wide gather floor on the sliced form, ms.
+    pub sliced_gather_ms: f64,
+    /// Slots of the sliced form over edges (1.0 = no padding).
+    pub fill: f64,
+}
+
+/// A 16-bit weight type's pass and its loss against eq. (9) in `f32`.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct HalfTiming {
+    /// `bf16` or `f16`.
+    pub kind: &'static str,
+    /// The sliced pass with these weights, best order, ms.
+    pub ms: f64,
+    /// Largest `|A_half − A_f32|` over the nodes of one pass.
+    pub max_abs: f64,
+    /// Largest relative difference over nodes with `A_f32 > 1e-6`.
+    pub max_rel: f64,
+    /// Whether 10 waves from node 0 pick the same WTA winner.
+    pub same_winner: bool,
+}
+
+/// One row of the activation table.
+#[derive(Debug, Clone, serde::Serialize)]
+pub struct ActivationRow {
+    /// `random` or `world`.
+    pub graph: &'static str,
+    /// Nodes.
+    pub nodes: usize,
+    /// Directed edges.
+    pub edges: usize,
+    /// Per node order, [`OrderTiming`].
+    pub orders: Vec<OrderTiming>,
+    /// The order whose sliced pass was fastest.
+    pub best_order: &'static str,
+    /// The gather floor: the fastest gather-only loop over every order and
+    /// layout, ms.
+    pub gather_bound_ms: f64,
+    /// Bytes a pass on the best layout must move, per edge: its arrays,
+    /// the output read once and `next` written once.
+    pub bytes_per_edge: f64,
+    /// Sequential read bandwidth measured in this run on a buffer of that
+    /// size, GB/s.
+    pub bandwidth_gbs: f64,
+    /// `bytes_per_edge · edges / bandwidth`, ms: the physical floor.
+    pub stream_bound_ms: f64,
+    /// The baseline: [`Csr::pull`] on the given order, as the engine runs.
+    pub csr_ms: f64,
+    /// The sliced pass on the best order, ms.
+    pub best_ms: f64,
+    /// [`Csr::pull_parallel`] on the given order, ms.
+    pub csr_parallel_ms: f64,
+    /// petgraph push, one pass, ms.
+    pub petgraph_ms: f64,
+    /// 10 waves + WTA over all nodes, CSR, given order, ms.
+    pub waves10_wta_ms: f64,
+    /// 16-bit weights (feature `half-weights`), best order.
+    pub half: Vec<HalfTiming>,
+    /// scipy.sparse on the given order's edge list, when run, ms.
+    pub scipy_ms: Option<f64>,
+    /// scipy.sparse on the best order's edge list, when run, ms.
+    pub scipy_best_order_ms: Option<f64>,
+}
+
+fn ms(d: Duration) -> f64 {
+    d.as_secs_f64() * 1e3
+}
+
+/// Times every layout on one ordering of the graph.
+fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> (OrderTiming, SlicedCsr) {
+    let n = csr.node_count();
+    let output = bench_output(n);
+    let mut next = vec![0f32; n];
+    let bb = std::hint::black_box::<&[f32]>;
+    let csr_ms = ms(median(runs, || csr.pull(bb(&output), &mut next)));
+    let sorted = sorted_rows(csr);
+    let csr_sorted_ms = ms(median(runs, || sorted.pull(bb(&output), &mut next)));
+    let gather_ms = ms(median(runs, || {
+        std::hint::black_box(sorted.gather_bound(bb(&output)));
+    }));
+    let sliced = SlicedCsr::<f32>::from_csr(&sorted, sigma);
+    drop(sorted);
+    let sliced_ms = ms(median(runs, || sliced.pull(bb(&output), &mut next)));
+    let sliced_gather_ms = ms(median(runs, || {
+        std::hint::black_box(sliced.gather_bound(bb(&output)));
+    }));
+    let timing = OrderTiming {
+        order,
+        csr_ms,
+        csr_sorted_ms,
+        sliced_ms,
+        gather_ms,
+        sliced_gather_ms,
+        fill: sliced.slot_count() as f64 / csr.edge_count().max(1) as f64,
+    };
+    (timing, sliced)
+}
+
+/// Median time of a sequential read of `bytes` bytes, and its rate in GB/s.
+#[must_use]
+pub fn stream_read(bytes: usize, runs: usize) -> (Duration, f64) {
+    let words = vec![1u64; bytes.div_ceil(8).max(1)];
+    let t = median(runs, || {
+        let w = std::hint::black_box(&words);
+        std::hint::black_box(w.iter().fold(0u64, |a, &b| a.wrapping_add(b)));
+    });
+    (t, (words.len() * 8) as f64 / t.as_secs_f64() / 1e9)
+}
+
+/// Options of [`activation_row`].
+#[derive(Debug, Clone, Default)]
+pub struct RowOptions {
+    /// Runs per median.
+    pub runs: usize,
+    /// The sliced form's sorting window.
+    pub sigma: usize,
+    /// Where to write the given and best-order edge lists for scipy.
+    pub edge_lists: Option<PathBuf>,
+}
+
+/// Measures one graph: every order and layout, the floors, the peers in
+/// this process, and the edge lists for scipy when asked.
+///
+/// # Errors
+/// When an edge list cannot be written.
+pub fn activation_row(graph: &'static str, edges: usize, options: &RowOptions) -> std::io::Result<(ActivationRow, Vec<PathBuf>)> {
+    let runs = options.runs;
+    let (n, list) = bench_graph(graph, edges);
+    let csr = Csr::from_edges(n, &list);
+    let mut row = baseline_row(graph, n, &list, &csr, runs);
+    let mut best: Option<(SlicedCsr, Vec<u32>)> = None;
+    let mut variants: Vec<(&'static str, Option<Vec<u32>>)> =
+        NodeOrder::ALL.iter().map(|o| (o.name(), Some(o.order(&csr)))).collect();
+    variants.push(("shuffled", None));
+    for (name, order) in variants {
+        let permuted = match &order {
+            Some(o) => csr.permuted(o),
+            None => Csr::from_edges(n, &shuffled(n, &list, 11)),
+        };
+        let (timing, sliced) = order_timing(name, &permuted, options.sigma, runs);
+        if order.is_some() && timing.sliced_ms < row.best_ms {
+            row.best_ms = timing.sliced_ms;
+            row.best_order = name;
+            best = Some((sliced, order.unwrap_or_default()));
+        }
+        row.orders.push(timing);
+    }
+    row.gather_bound_ms = row
+        .orders
+        .iter()
+        .map(|o| o.gather_ms.min(o.sliced_gather_ms))
+        .fold(f64::INFINITY, f64::min);
+    let (sliced, order) = best.expect("at least one order");
+    let bytes = sliced.bytes() + 8 * n;
+    let (t, gbs) = stream_read(bytes, runs);
+    row.bytes_per_edge = bytes as f64 / list.len().max(1) as f64;
+    row.bandwidth_gbs = gbs;
+    row.stream_bound_ms = ms(t);
+    row.half = half_timings(&csr, &order, options.sigma, runs);
+    let mut files = Vec::new();
+    if let Some(dir) = &options.edge_lists {
+        std::fs::create_dir_all(dir)?;
+        let given = dir.join(format!("{graph}-{edges}-given.bin"));
+        write_edge_list_binary(&given, n, &list)?;
+        let best_file = dir.join(format!("{graph}-{edges}-best.bin"));
+        write_edge_list_binary(&best_file, n, &relabelled(&list, &order))?;
+        files = vec![given, best_file];
+    }
+    Ok((row, files))
+}
+
+/// `edges` with node `order[new]` renamed `new`.
+fn relabelled(edges: &[(u32, u32, f32)], order: &[u32]) -> Vec<(u32, u32, f32)> {
+    let mut new_id = vec![0u32; order.len()];
+    for (new, &old) in order.iter().enumerate() {
+        new_id[old as usize] = new as u32;
+    }
+    edges
+        .iter()
+        .map(|&(a, b, w)| (new_id[a as usize], new_id[b as usize], w))
+        .collect()
+}
+
+/// The row's baselines on the given order: CSR, rayon, petgraph, waves.
+fn baseline_row(graph: &'static str, n: usize, list: &[(u32, u32, f32)], csr: &Csr, runs: usize) -> ActivationRow {
+    let output = bench_output(n);
+    let mut next = vec![0f32; n];
+    let bb = std::hint::black_box::<&[f32]>;
+    let csr_ms = ms(median(runs, || csr.pull(bb(&output), &mut next)));
+    let csr_parallel_ms = ms(median(runs, || csr.pull_parallel(bb(&output), &mut next)));
+    let pg = to_petgraph(n, list);
+    let one = Params { waves: 1, decay: 0.7 };
+    let sources: Vec<Source> = (0..n as u32)
+        .map(|node| Source { node, output: output[node as usize] })
+        .collect();
+    let petgraph_ms = ms(median(runs, || {
+        std::hint::black_box(petgraph_spread(&pg, &sources, one));
+    }));
+    drop(pg);
+    let mut scratch = Scratch::default();
+    let ten = Params { waves: 10, decay: 0.7 };
+    let few = [Source { node: 0, output: 1.0 }];
+    let waves10_wta_ms = ms(median(runs, || {
+        let a = activation::spread(csr, &few, ten, &mut scratch);
+        std::hint::black_box(crate::engine::winner(a, 0..n as u32));
+    }));
+    ActivationRow {
+        graph,
+        nodes: n,
+        edges: list.len(),
+        orders: Vec::new(),
+        best_order: "",
+        gather_bound_ms: f64::INFINITY,
+        bytes_per_edge: 0.0,
+        bandwidth_gbs: 0.0,
+        stream_bound_ms: 0.0,
+        csr_ms,
+        best_ms: f64::INFINITY,
+        csr_parallel_ms,
+        petgraph_ms,
+        waves10_wta_ms,
+        half: Vec::new(),
+        scipy_ms: None,
+        scipy_best_order_ms: None,
+    }
+}
+
+/// The 16-bit weight rows (feature `half-weights`; none without it).
+fn half_timings(csr: &Csr, order: &[u32], sigma: usize, runs: usize) -> Vec<HalfTiming> {
+    #[cfg(feature = "half-weights")]
+    {
+        let sorted = sorted_rows(&csr.permuted(order));
+        vec![
+            half_timing::<half::bf16>("bf16", &sorted, sigma, runs),
+            half_timing::<half::f16>("f16", &sorted, sigma, runs),
+        ]
+    }
+    #[cfg(not(feature = "half-weights"))]
+    {
+        let _ = (csr, order, sigma, runs);
+        Vec::new()
+    }
+}
+
+/// One 16-bit weight type against the `f32` sliced pass of the same graph.
+pub fn half_timing<W: LaneWeight>(kind: &'static str, sorted: &Csr, sigma: usize, runs: usize) -> HalfTiming {
+    let n = sorted.node_count();
+    let output = bench_output(n);
+    let exact = SlicedCsr::<f32>::from_csr(sorted, sigma);
+    let narrow = SlicedCsr::<W>::from_csr(sorted, sigma);
+    let (mut a, mut b) = (vec![0f32; n], vec![0f32; n]);
+    exact.pull(&output, &mut a);
+    let t = ms(median(runs, || narrow.pull(std::hint::black_box(&output), &mut b)));
+    let (mut max_abs, mut max_rel) = (0f64, 0f64);
+    for (&x, &y) in a.iter().zip(&b) {
+        let d = f64::from((x - y).abs());
+        max_abs = max_abs.max(d);
+        if x > 1e-6 {
+            max_rel = max_rel.max(d / f64::from(x));
+        }
+    }
+    let ten = Params { waves: 10, decay: 0.7 };
+    let few = [Source { node: 0, output: 1.0 }];
+    let (mut s1, mut s2) = (Scratch::default(), Scratch::default());
+    let w1 = crate::engine::winner(spread_sliced(&exact, &few, ten, &mut s1), 0..n as u32);
+    let w2 = crate::engine::winner(spread_sliced(&narrow, &few, ten, &mut s2), 0..n as u32);
+    HalfTiming { kind, ms: t, max_abs, max_rel, same_winner: w1 == w2 }
+}
+

@@ -1,0 +1,193 @@
+//! The activation table of `wasn bench activation` (#15): every graph and
+//! size of [`super::bench_activation`], scipy.sparse run on the edge lists
+//! just written, in the same run, and the cells both the command line and
+//! `benches/activation_table.rs` print.
+
+use super::bench_activation::{ActivationRow, RowOptions, activation_row};
+use std::path::{Path, PathBuf};
+
+/// The scipy peer, `benches/scipy_csr.py`, compiled in so that the binary
+/// runs it from anywhere.
+const SCIPY_SCRIPT: &str = include_str!("../../benches/scipy_csr.py");
+
+/// scipy.sparse's median pass on each edge list, in order, by running the
+/// peer script with `python3`; `None` when python3, numpy or scipy is
+/// missing.
+///
+/// # Errors
+/// When the script cannot be written, or runs but fails or prints
+/// something unreadable.
+pub fn scipy_peer(files: &[PathBuf], runs: usize) -> std::io::Result<Option<Vec<f64>>> {
+    use std::process::{Command, Stdio};
+    let probe = Command::new("python3")
+        .args(["-c", "import numpy, scipy.sparse"])
+        .stderr(Stdio::null())
+        .status();
+    if !probe.is_ok_and(|s| s.success()) || files.is_empty() {
+        return Ok(None);
+    }
+    let dir = files[0].parent().unwrap_or(Path::new("."));
+    let script = dir.join("scipy_csr.py");
+    std::fs::write(&script, SCIPY_SCRIPT)?;
+    let out = Command::new("python3")
+        .arg(&script)
+        .arg(format!("--runs={}", runs.max(1)))
+        .args(files)
+        .output()?;
+    let bad = |m: String| std::io::Error::other(format!("{}: {m}", script.display()));
+    if !out.status.success() {
+        return Err(bad(String::from_utf8_lossy(&out.stderr).into_owned()));
+    }
+    let text = String::from_utf8_lossy(&out.stdout);
+    let times: Vec<f64> = text
+        .lines()
+        .filter_map(|l| l.split('\t').find_map(|f| f.strip_prefix("scipy_ms=")))
+        .map(str::parse)
+        .collect::<Result<_, _>>()
+        .map_err(|e| bad(format!("unreadable time ({e}) in {text:?}")))?;
+    if times.len() != files.len() {
+        return Err(bad(format!("{} times for {} files: {text:?}", times.len(), files.len())));
+    }
+    Ok(Some(times))
+}
+
+/// Every graph at every size, each followed by scipy on the edge lists it
+/// has just written when `peer_scipy` (the lists go to a temporary folder
+/// unless `options.edge_lists` names one, and temporary ones are removed).
+///
+/// # Errors
+/// IO errors, or a failing scipy run.
+pub fn activation_table(
+    edges: &[usize],
+    options: &RowOptions,
+    peer_scipy: bool,
+    mut progress: impl FnMut(&ActivationRow),
+) -> std::io::Result<Vec<ActivationRow>> {
+    let temporary = peer_scipy && options.edge_lists.is_none();
+    let mut options = options.clone();
+    if temporary {
+        options.edge_lists = Some(std::env::temp_dir().join(format!("wasn-activation-{}", std::process::id())));
+    }
+    let mut rows = Vec::new();
+    for &e in edges {
+        for graph in ["random", "world"] {
+            let (mut row, files) = activation_row(graph, e, &options)?;
+            if peer_scipy {
+                if let Some(t) = scipy_peer(&files, options.runs)? {
+                    row.scipy_ms = Some(t[0]);
+                    row.scipy_best_order_ms = Some(t[1]);
+                }
+            }
+            if temporary {
+                files.iter().for_each(|f| drop(std::fs::remove_file(f)));
+            }
+            progress(&row);
+            rows.push(row);
+        }
+    }
+    if let (true, Some(dir)) = (temporary, &options.edge_lists) {
+        let _ = std::fs::remove_dir_all(dir);
+    }
+    Ok(rows)
+}
+
+/// A table: its header and its rows of cells.
+pub type Table = (Vec<&'static str>, Vec<Vec<String>>);
+
+fn f2(x: f64) -> String {
+    format!("{x:.2}")
+}
+
+fn ratio(a: Option<f64>, b: f64) -> String {
+    a.map_or_else(|| "-".into(), |a| f2(a / b))
+}
+
+/// The summary, the node orders and the 16-bit weights, as cells.
+#[must_use]
+pub fn tables(rows: &[ActivationRow]) -> [Table; 3] {
+    let summary = rows
+        .iter()
+        .map(|r| {
+            vec![
+                r.graph.to_owned(),
+                r.edges.to_string(),
+                f2(r.stream_bound_ms),
+                f2(r.gather_bound_ms),
+                f2(r.csr_ms),
+                r.best_order.to_owned(),
+                f2(r.best_ms),
+                f2(r.best_ms / r.gather_bound_ms),
+                f2(r.csr_ms / r.best_ms),
+                r.scipy_ms.map_or_else(|| "-".into(), f2),
+                ratio(r.scipy_ms, r.best_ms),
+                ratio(r.scipy_best_order_ms, r.best_ms),
+                f2(r.csr_parallel_ms),
+                f2(r.petgraph_ms / r.best_ms),
+                f2(r.waves10_wta_ms),
+                format!("{:.1}", r.bytes_per_edge),
+                format!("{:.1}", r.bandwidth_gbs),
+            ]
+        })
+        .collect();
+    let summary_head = vec![
+        "graph", "edges", "stream bound ms", "gather bound ms", "CSR ms (given)", "best order",
+        "sliced ms (best)", "sliced/gather", "CSR/sliced", "scipy ms (given)", "scipy/sliced",
+        "scipy(best order)/sliced", "CSR ×2 threads ms", "petgraph/sliced", "10 waves+WTA ms",
+        "bytes/edge", "read GB/s",
+    ];
+    let mut orders = Vec::new();
+    let mut half = Vec::new();
+    for r in rows {
+        for o in &r.orders {
+            orders.push(vec![
+                r.graph.to_owned(),
+                r.edges.to_string(),
+                o.order.to_owned(),
+                f2(o.csr_ms),
+                f2(o.csr_sorted_ms),
+                f2(o.sliced_ms),
+                f2(o.gather_ms),
+                f2(o.sliced_gather_ms),
+                f2(o.fill),
+            ]);
+        }
+        for h in &r.half {
+            half.push(vec![
+                r.graph.to_owned(),
+                r.edges.to_string(),
+                h.kind.to_owned(),
+                f2(h.ms),
+                f2(h.ms / r.best_ms),
+                format!("{:.1e}", h.max_abs),
+                format!("{:.1e}", h.max_rel),
+                (if h.same_winner { "yes" } else { "no" }).to_owned(),
+            ]);
+        }
+    }
+    let orders_head = vec![
+        "graph", "edges", "order", "CSR ms", "sorted rows ms", "sliced ms", "gather ms",
+        "8-wide gather ms", "slots/edge",
+    ];
+    let half_head = vec![
+        "graph", "edges", "weights", "sliced ms", "/ f32 sliced", "max |ΔA|", "max rel ΔA",
+        "same 10-wave winner",
+    ];
+    [(summary_head, summary), (orders_head, orders), (half_head, half)]
+}
+
+/// [`tables`] as Markdown, for `docs/performance.md`.
+#[must_use]
+pub fn markdown(rows: &[ActivationRow]) -> String {
+    let mut out = String::new();
+    for (head, cells) in tables(rows) {
+        if cells.is_empty() {
+            continue;
+        }
+        out.push_str(&format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len())));
+        for row in cells {
+            out.push_str(&format!("| {} |\n", row.join(" | ")));
+        }
+        out.push('\n');
+    }
+    out
+}
