@@ -1,11 +1,20 @@
-//! One full activation pass (eq. 9) on random and world graphs, against the
-//! gather bound and a straightforward petgraph implementation measured in
-//! the same group. Set WASN_BENCH_LARGE=1 to add 1e7 edges.
+//! One full activation pass (eq. 9) on random and world graphs (#15): the
+//! engine's CSR on the given ids, the sliced pass on the graph's best node
+//! order (`docs/performance.md`), and the floors, in the same group. The
+//! aims compare the sliced pass with scipy.sparse, which criterion cannot
+//! run: `benches/activation_table.rs` puts both in one run. Set
+//! WASN_BENCH_LARGE=1 to add 1e7 edges.
+//!
+//! ```sh
+//! cargo bench --no-default-features --features workload --bench activation
+//! ```
 
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use wasn::algo::activation::{Csr, Params, Source};
-use wasn::workload::bench::{bench_graph, petgraph_spread, to_petgraph};
+use wasn::algo::activation_order::{NodeOrder, sorted_rows};
+use wasn::algo::activation_sliced::SlicedCsr;
+use wasn::workload::bench_activation::{bench_graph, bench_output, petgraph_spread, to_petgraph};
 
 fn sizes() -> Vec<usize> {
     let mut s = vec![100_000, 1_000_000];
@@ -15,6 +24,15 @@ fn sizes() -> Vec<usize> {
     s
 }
 
+/// The order whose sliced pass measured fastest on each graph.
+fn best_order(graph: &str) -> NodeOrder {
+    if graph == "world" {
+        NodeOrder::Given
+    } else {
+        NodeOrder::Degree
+    }
+}
+
 fn pass(c: &mut Criterion) {
     for graph in ["random", "world"] {
         let mut group = c.benchmark_group(format!("pass/{graph}"));
@@ -22,17 +40,22 @@ fn pass(c: &mut Criterion) {
         for edges in sizes() {
             let (n, list) = bench_graph(graph, edges);
             let csr = Csr::from_edges(n, &list);
-            let output: Vec<f32> = (0..n).map(|i| (i % 7) as f32 / 7.0).collect();
+            let output = bench_output(n);
             let mut next = vec![0f32; n];
             group.throughput(Throughput::Elements(list.len() as u64));
-            group.bench_function(BenchmarkId::new("gather-bound", edges), |b| {
-                b.iter(|| black_box(csr.gather_bound(black_box(&output))))
-            });
             group.bench_function(BenchmarkId::new("csr", edges), |b| {
                 b.iter(|| csr.pull(black_box(&output), &mut next))
             });
             group.bench_function(BenchmarkId::new("csr-parallel", edges), |b| {
                 b.iter(|| csr.pull_parallel(black_box(&output), &mut next))
+            });
+            let best = sorted_rows(&csr.permuted(&best_order(graph).order(&csr)));
+            let sliced = SlicedCsr::<f32>::from_csr(&best, 256);
+            group.bench_function(BenchmarkId::new("sliced-best-order", edges), |b| {
+                b.iter(|| sliced.pull(black_box(&output), &mut next))
+            });
+            group.bench_function(BenchmarkId::new("gather-bound-best-order", edges), |b| {
+                b.iter(|| black_box(sliced.gather_bound(black_box(&output))))
             });
             let pg = to_petgraph(n, &list);
             let sources: Vec<Source> = (0..n as u32)

@@ -11,7 +11,8 @@ weight f32) per edge; any other file is the text form (the node count on the
 first line, then `from to weight` per line). Two timings per list: the
 public `m @ x`, which allocates its result, and scipy's own kernel into a
 preallocated vector (`_sparsetools.csr_matvec`, when this scipy has it). The
-faster is reported as `scipy_ms`: the strongest peer.
+faster is reported as `scipy_ms`: the strongest peer. With `--serve` it
+answers timing requests on stdin (see the end of this file).
 """
 import sys
 import time
@@ -47,19 +48,15 @@ def median_ms(f, runs):
     return times[len(times) // 2] * 1e3
 
 
-runs = 9
-paths = []
-for arg in sys.argv[1:]:
-    if arg.startswith("--runs="):
-        runs = max(1, int(arg.split("=", 1)[1]))
-    else:
-        paths.append(arg)
-
-for path in paths:
+def load(path):
     n, src, dst, w = read(path)
     # Pull form: row = target, column = source.
     m = sp.csr_matrix((w.astype(np.float32), (dst, src)), shape=(n, n))
     x = (np.arange(n) % 7 / 7.0).astype(np.float32)
+    return n, m, x
+
+
+def timings(n, m, x, runs):
     public = median_ms(lambda: m @ x, runs)
     kernel = float("inf")
     if csr_matvec is not None:
@@ -71,5 +68,33 @@ for path in paths:
             csr_matvec(n, n, m.indptr, m.indices, m.data, x, y)
 
         kernel = median_ms(into, runs)
-    print(f"{path}\tedges={m.nnz}\tpublic_ms={public:.3f}\tkernel_ms={kernel:.3f}"
-          f"\tscipy_ms={min(public, kernel):.3f}")
+    return public, kernel
+
+
+runs = 9
+serve = False
+paths = []
+for arg in sys.argv[1:]:
+    if arg.startswith("--runs="):
+        runs = max(1, int(arg.split("=", 1)[1]))
+    elif arg == "--serve":
+        serve = True
+    else:
+        paths.append(arg)
+
+if serve:
+    # wasn's interleaved rounds: load every list, say "ready", then answer
+    # each line "K" with the time of list K, so that wasn's passes and
+    # scipy's take turns under the same machine load.
+    mats = [load(p) for p in paths]
+    print("ready", flush=True)
+    for line in sys.stdin:
+        public, kernel = timings(*mats[int(line)], runs)
+        print(f"public_ms={public:.4f}\tkernel_ms={kernel:.4f}\tscipy_ms={min(public, kernel):.4f}",
+              flush=True)
+else:
+    for path in paths:
+        n, m, x = load(path)
+        public, kernel = timings(n, m, x, runs)
+        print(f"{path}\tedges={m.nnz}\tpublic_ms={public:.3f}\tkernel_ms={kernel:.3f}"
+              f"\tscipy_ms={min(public, kernel):.3f}")

@@ -57,6 +57,13 @@ if ! "$HOME/.cargo/bin/oxigraph" --version 2>/dev/null | grep -q " $OXIGRAPH_CLI
   PATH="$HOME/.cargo/bin:$PATH" CARGO_TARGET_DIR="$HOME/.cache/wasn/target-oxigraph-cli" \
     cargo install oxigraph-cli --locked --version "$OXIGRAPH_CLI_VERSION"
 fi
+# --- Activation peer (#15): `wasn bench activation --peer-scipy` and
+# benches/activation_table.rs run benches/scipy_csr.py on the same edge lists ---
+if ! python3 -c "import numpy, scipy.sparse" 2>/dev/null; then
+  echo "setup: installing scipy and numpy" >&2
+  python3 -m pip install --quiet scipy numpy 2>/dev/null \
+    || python3 -m pip install --quiet --break-system-packages scipy numpy
+fi
 # --- Fuzzing (#12), optional and not run by CI: `bash scripts/setup.sh
 # --fuzz` installs cargo-fuzz (crates.io) for `cargo +nightly fuzz run
 # <session|load|query>` (README, "Fuzzing"); nightly comes from rustup ---

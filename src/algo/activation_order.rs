@@ -87,6 +87,17 @@ pub fn rcm_order(graph: &Csr) -> Vec<u32> {
         order.truncate(head);
         stamp += 1;
         walk.run(far, stamp, &mut order);
+        if mark[s as usize] != stamp {
+            // On a directed graph the far node need not reach `s` back.
+            Sweep {
+                graph,
+                degree: &degree,
+                placed: &placed,
+                mark: &mut mark,
+                next: &mut scratch,
+            }
+            .run(s, stamp, &mut order);
+        }
         for &v in &order[head..] {
             placed[v as usize] = true;
         }
@@ -195,6 +206,14 @@ mod tests {
         for o in NodeOrder::ALL {
             assert!(is_permutation(&o.order(&g), 6), "{}", o.name());
         }
+    }
+
+    #[test]
+    fn rcm_places_every_node_of_a_directed_graph() {
+        // 0 → 1 ← 2: a sweep over incoming edges from 1 reaches 0 and 2,
+        // from 0 or 2 nothing.
+        let g = Csr::from_edges(4, &[(0, 1, 1.0), (2, 1, 1.0), (3, 3, 1.0)]);
+        assert!(is_permutation(&rcm_order(&g), 4));
     }
 
     #[test]

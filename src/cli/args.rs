@@ -265,9 +265,17 @@ pub enum BenchCommand {
         /// Repetitions (the median is reported).
         #[arg(long, default_value_t = 9)]
         runs: usize,
-        /// Also write each random graph's edge list here for benches/scipy_csr.py.
+        /// Also write each graph's edge lists here (given and best order,
+        /// the binary form benches/scipy_csr.py reads).
         #[arg(long)]
         edge_lists: Option<PathBuf>,
+        /// Run benches/scipy_csr.py (python3 with numpy and scipy) on the
+        /// edge lists just written, in the same run, and print its times.
+        #[arg(long)]
+        peer_scipy: bool,
+        /// The sliced pass's sorting window, in rows.
+        #[arg(long, default_value_t = 256)]
+        sigma: usize,
     },
     /// The deliberation's chain as the engine computes it, against its two
     /// petgraph parts (copy into petgraph's CSR, Dijkstra).

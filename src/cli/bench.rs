@@ -22,7 +22,16 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             edges,
             runs,
             edge_lists,
-        } => activation(edges, *runs, edge_lists.as_deref(), out)?,
+            peer_scipy,
+            sigma,
+        } => {
+            let options = wasn::workload::bench_activation::RowOptions {
+                runs: *runs,
+                sigma: *sigma,
+                edge_lists: edge_lists.clone(),
+            };
+            activation(edges, &options, *peer_scipy, out)?;
+        }
         BenchCommand::Cycle { rooms, episodes } => {
             let mut t = table(&[
                 "quads",
@@ -127,58 +136,32 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
     Ok(true)
 }
 
-/// `wasn bench activation`.
+/// `wasn bench activation`: the summary, the node orders and the 16-bit
+/// weights (`wasn::workload::bench_activation_peer::tables`).
 fn activation(
     edges: &[usize],
-    runs: usize,
-    edge_lists: Option<&Path>,
+    options: &wasn::workload::bench_activation::RowOptions,
+    peer_scipy: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
-    use wasn::workload::bench;
-
-    let mut t = table(&[
-        "graph",
-        "edges",
-        "gather ms",
-        "CSR ms",
-        "CSR/gather",
-        "CSR ×2 threads",
-        "shuffled ids",
-        "BFS-reordered",
-        "petgraph ms",
-        "petgraph/CSR",
-        "10 waves+WTA ms",
-        "peak RSS MiB",
-    ]);
-    for &e in edges {
-        for graph in ["random", "world"] {
-            let r = bench::activation_row(graph, e, runs);
-            t.add_row([
-                graph.to_owned(),
-                r.edges.to_string(),
-                format!("{:.2}", r.gather_ms),
-                format!("{:.2}", r.csr_ms),
-                format!("{:.2}", r.csr_ms / r.gather_ms),
-                format!("{:.2}", r.csr_parallel_ms),
-                format!("{:.2}", r.csr_shuffled_ms),
-                format!("{:.2}", r.csr_reordered_ms),
-                format!("{:.2}", r.petgraph_ms),
-                format!("{:.2}", r.petgraph_ms / r.csr_ms),
-                format!("{:.2}", r.waves10_wta_ms),
-                // The process peak so far: the largest graph's figure.
-                peak_rss(),
-            ]);
-            eprintln!("{graph} {e}: done");
-        }
-        if let Some(dir) = edge_lists {
-            std::fs::create_dir_all(dir)?;
-            let (n, list) = bench::random_graph(e, 7);
-            bench::write_edge_list(&dir.join(format!("random-{e}.txt")), n, &list)?;
-            let (n, list) = bench::world_graph(e, 7);
-            bench::write_edge_list(&dir.join(format!("world-{e}.txt")), n, &list)?;
-        }
+    use wasn::workload::bench_activation_peer::{activation_table, tables};
+    let rows = activation_table(edges, options, peer_scipy, |r| {
+        eprintln!("{} {}: done", r.graph, r.edges);
+    })?;
+    if peer_scipy && rows.iter().all(|r| r.scipy_ms.is_none()) {
+        writeln!(out, "scipy: not run (python3 with numpy and scipy not found)")?;
     }
-    writeln!(out, "{t}")?;
+    for (head, cells) in tables(&rows) {
+        if cells.is_empty() {
+            continue;
+        }
+        let mut t = table(&head);
+        for row in cells {
+            t.add_row(row);
+        }
+        writeln!(out, "{t}")?;
+    }
+    writeln!(out, "peak RSS MiB: {}", peak_rss())?;
     Ok(())
 }
 

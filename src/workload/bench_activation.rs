@@ -203,8 +203,8 @@ pub struct ActivationRow {
     pub orders: Vec<OrderTiming>,
     /// The order whose sliced pass was fastest.
     pub best_order: &'static str,
-    /// The gather floor: the fastest gather-only loop over every order and
-    /// layout, ms.
+    /// The gather floor on the best order: the faster of the scalar
+    /// gather-only loop (sorted rows) and the 8-wide one (sliced), ms.
     pub gather_bound_ms: f64,
     /// Bytes a pass on the best layout must move, per edge: its arrays,
     /// the output read once and `next` written once.
@@ -237,7 +237,7 @@ fn ms(d: Duration) -> f64 {
 }
 
 /// Times every layout on one ordering of the graph.
-fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> (OrderTiming, SlicedCsr) {
+fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> OrderTiming {
     let n = csr.node_count();
     let output = bench_output(n);
     let mut next = vec![0f32; n];
@@ -254,7 +254,7 @@ fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> (O
     let sliced_gather_ms = ms(median(runs, || {
         std::hint::black_box(sliced.gather_bound(bb(&output)));
     }));
-    let timing = OrderTiming {
+    OrderTiming {
         order,
         csr_ms,
         csr_sorted_ms,
@@ -262,17 +262,24 @@ fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> (O
         gather_ms,
         sliced_gather_ms,
         fill: sliced.slot_count() as f64 / csr.edge_count().max(1) as f64,
-    };
-    (timing, sliced)
+    }
 }
 
 /// Median time of a sequential read of `bytes` bytes, and its rate in GB/s.
 #[must_use]
 pub fn stream_read(bytes: usize, runs: usize) -> (Duration, f64) {
-    let words = vec![1u64; bytes.div_ceil(8).max(1)];
+    // Sixteen independent sums, so that the adds vectorise and never wait
+    // on each other: the loop is bound by the loads alone.
+    const WIDTH: usize = 16;
+    let words = vec![1u64; bytes.div_ceil(8 * WIDTH).max(1) * WIDTH];
     let t = median(runs, || {
-        let w = std::hint::black_box(&words);
-        std::hint::black_box(w.iter().fold(0u64, |a, &b| a.wrapping_add(b)));
+        let mut acc = [0u64; WIDTH];
+        for chunk in std::hint::black_box(&words).chunks_exact(WIDTH) {
+            for (a, &b) in acc.iter_mut().zip(chunk) {
+                *a = a.wrapping_add(b);
+            }
+        }
+        std::hint::black_box(acc);
     });
     (t, (words.len() * 8) as f64 / t.as_secs_f64() / 1e9)
 }
@@ -288,45 +295,57 @@ pub struct RowOptions {
     pub edge_lists: Option<PathBuf>,
 }
 
-/// Measures one graph: every order and layout, the floors, the peers in
-/// this process, and the edge lists for scipy when asked.
+/// What the final, interleaved rounds time: the baseline, the best order's
+/// layouts and floors, and the 16-bit weights.
+pub struct Contenders {
+    csr: Csr,
+    sorted: Csr,
+    sliced: SlicedCsr,
+    #[cfg(feature = "half-weights")]
+    bf16: SlicedCsr<half::bf16>,
+    #[cfg(feature = "half-weights")]
+    f16: SlicedCsr<half::f16>,
+    /// The edge lists written for scipy: given order, best order.
+    pub files: Vec<PathBuf>,
+}
+
+/// Surveys one graph: every order and layout once (a median of
+/// `options.runs` each), the peers in this process, the 16-bit weights'
+/// loss, and the edge lists for scipy when asked. The figures the summary
+/// compares come from [`final_rounds`] on the returned contenders.
 ///
 /// # Errors
 /// When an edge list cannot be written.
-pub fn activation_row(graph: &'static str, edges: usize, options: &RowOptions) -> std::io::Result<(ActivationRow, Vec<PathBuf>)> {
+pub fn activation_row(
+    graph: &'static str,
+    edges: usize,
+    options: &RowOptions,
+) -> std::io::Result<(ActivationRow, Contenders)> {
     let runs = options.runs;
     let (n, list) = bench_graph(graph, edges);
     let csr = Csr::from_edges(n, &list);
     let mut row = baseline_row(graph, n, &list, &csr, runs);
-    let mut best: Option<(SlicedCsr, Vec<u32>)> = None;
-    let mut variants: Vec<(&'static str, Option<Vec<u32>>)> =
-        NodeOrder::ALL.iter().map(|o| (o.name(), Some(o.order(&csr)))).collect();
+    let mut best: Option<(f64, Vec<u32>)> = None;
+    let mut variants: Vec<(&'static str, Option<Vec<u32>>)> = NodeOrder::ALL
+        .iter()
+        .map(|o| (o.name(), Some(o.order(&csr))))
+        .collect();
     variants.push(("shuffled", None));
     for (name, order) in variants {
         let permuted = match &order {
             Some(o) => csr.permuted(o),
             None => Csr::from_edges(n, &shuffled(n, &list, 11)),
         };
-        let (timing, sliced) = order_timing(name, &permuted, options.sigma, runs);
-        if order.is_some() && timing.sliced_ms < row.best_ms {
-            row.best_ms = timing.sliced_ms;
+        let timing = order_timing(name, &permuted, options.sigma, runs);
+        if let Some(o) = order.filter(|_| best.as_ref().is_none_or(|b| timing.sliced_ms < b.0)) {
             row.best_order = name;
-            best = Some((sliced, order.unwrap_or_default()));
+            best = Some((timing.sliced_ms, o));
         }
         row.orders.push(timing);
     }
-    row.gather_bound_ms = row
-        .orders
-        .iter()
-        .map(|o| o.gather_ms.min(o.sliced_gather_ms))
-        .fold(f64::INFINITY, f64::min);
-    let (sliced, order) = best.expect("at least one order");
-    let bytes = sliced.bytes() + 8 * n;
-    let (t, gbs) = stream_read(bytes, runs);
-    row.bytes_per_edge = bytes as f64 / list.len().max(1) as f64;
-    row.bandwidth_gbs = gbs;
-    row.stream_bound_ms = ms(t);
-    row.half = half_timings(&csr, &order, options.sigma, runs);
+    let (_, order) = best.expect("at least one order");
+    let sorted = sorted_rows(&csr.permuted(&order));
+    row.half = half_timings(&sorted, options.sigma, runs);
     let mut files = Vec::new();
     if let Some(dir) = &options.edge_lists {
         std::fs::create_dir_all(dir)?;
@@ -336,7 +355,78 @@ pub fn activation_row(graph: &'static str, edges: usize, options: &RowOptions) -
         write_edge_list_binary(&best_file, n, &relabelled(&list, &order))?;
         files = vec![given, best_file];
     }
-    Ok((row, files))
+    let contenders = Contenders {
+        sliced: SlicedCsr::from_csr(&sorted, options.sigma),
+        #[cfg(feature = "half-weights")]
+        bf16: SlicedCsr::from_csr(&sorted, options.sigma),
+        #[cfg(feature = "half-weights")]
+        f16: SlicedCsr::from_csr(&sorted, options.sigma),
+        csr,
+        sorted,
+        files,
+    };
+    Ok((row, contenders))
+}
+
+/// The median over `rounds` of each contender's median of `runs`, the
+/// contenders (and scipy, through `scipy(k)` for edge list `k`) taking
+/// turns within every round, so that a change in the machine's load
+/// reaches all of them alike. Fills the row's summary figures.
+///
+/// # Errors
+/// When scipy fails.
+pub fn final_rounds(
+    row: &mut ActivationRow,
+    c: &Contenders,
+    rounds: usize,
+    runs: usize,
+    mut scipy: Option<&mut dyn FnMut(usize) -> std::io::Result<f64>>,
+) -> std::io::Result<()> {
+    let n = c.csr.node_count();
+    let output = bench_output(n);
+    let mut next = vec![0f32; n];
+    let bb = std::hint::black_box::<&[f32]>;
+    let bytes = c.sliced.bytes() + 8 * n;
+    // [csr, sliced, scalar gather, 8-wide gather, stream, scipy given,
+    //  scipy best, bf16, f16]
+    let mut t: [Vec<f64>; 9] = Default::default();
+    for _ in 0..rounds.max(1) {
+        t[0].push(ms(median(runs, || c.csr.pull(bb(&output), &mut next))));
+        t[1].push(ms(median(runs, || c.sliced.pull(bb(&output), &mut next))));
+        t[2].push(ms(median(runs, || {
+            std::hint::black_box(c.sorted.gather_bound(bb(&output)));
+        })));
+        t[3].push(ms(median(runs, || {
+            std::hint::black_box(c.sliced.gather_bound(bb(&output)));
+        })));
+        t[4].push(ms(stream_read(bytes, runs).0));
+        if let Some(f) = scipy.as_mut() {
+            t[5].push(f(0)?);
+            t[6].push(f(1)?);
+        }
+        #[cfg(feature = "half-weights")]
+        {
+            t[7].push(ms(median(runs, || c.bf16.pull(bb(&output), &mut next))));
+            t[8].push(ms(median(runs, || c.f16.pull(bb(&output), &mut next))));
+        }
+    }
+    let mid = |v: &mut Vec<f64>| {
+        v.sort_by(f64::total_cmp);
+        v.get(v.len() / 2).copied()
+    };
+    let [csr, sliced, gather, gather8, stream, scipy_given, scipy_best, bf16, f16] = &mut t;
+    row.csr_ms = mid(csr).unwrap_or(f64::NAN);
+    row.best_ms = mid(sliced).unwrap_or(f64::NAN);
+    row.gather_bound_ms = mid(gather).unwrap_or(f64::NAN).min(mid(gather8).unwrap_or(f64::NAN));
+    row.stream_bound_ms = mid(stream).unwrap_or(f64::NAN);
+    row.bytes_per_edge = bytes as f64 / c.csr.edge_count().max(1) as f64;
+    row.bandwidth_gbs = bytes as f64 / row.stream_bound_ms / 1e6;
+    row.scipy_ms = mid(scipy_given);
+    row.scipy_best_order_ms = mid(scipy_best);
+    for (h, v) in row.half.iter_mut().zip([bf16, f16]) {
+        h.ms = mid(v).unwrap_or(h.ms);
+    }
+    Ok(())
 }
 
 /// `edges` with node `order[new]` renamed `new`.
@@ -396,18 +486,17 @@ fn baseline_row(graph: &'static str, n: usize, list: &[(u32, u32, f32)], csr: &C
 }
 
 /// The 16-bit weight rows (feature `half-weights`; none without it).
-fn half_timings(csr: &Csr, order: &[u32], sigma: usize, runs: usize) -> Vec<HalfTiming> {
+fn half_timings(sorted: &Csr, sigma: usize, runs: usize) -> Vec<HalfTiming> {
     #[cfg(feature = "half-weights")]
     {
-        let sorted = sorted_rows(&csr.permuted(order));
         vec![
-            half_timing::<half::bf16>("bf16", &sorted, sigma, runs),
-            half_timing::<half::f16>("f16", &sorted, sigma, runs),
+            half_timing::<half::bf16>("bf16", sorted, sigma, runs),
+            half_timing::<half::f16>("f16", sorted, sigma, runs),
         ]
     }
     #[cfg(not(feature = "half-weights"))]
     {
-        let _ = (csr, order, sigma, runs);
+        let _ = (sorted, sigma, runs);
         Vec::new()
     }
 }

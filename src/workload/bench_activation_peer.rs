@@ -3,57 +3,103 @@
 //! just written, in the same run, and the cells both the command line and
 //! `benches/activation_table.rs` print.
 
-use super::bench_activation::{ActivationRow, RowOptions, activation_row};
+use super::bench_activation::{ActivationRow, RowOptions, activation_row, final_rounds};
 use std::path::{Path, PathBuf};
 
 /// The scipy peer, `benches/scipy_csr.py`, compiled in so that the binary
 /// runs it from anywhere.
 const SCIPY_SCRIPT: &str = include_str!("../../benches/scipy_csr.py");
 
-/// scipy.sparse's median pass on each edge list, in order, by running the
-/// peer script with `python3`; `None` when python3, numpy or scipy is
-/// missing.
-///
-/// # Errors
-/// When the script cannot be written, or runs but fails or prints
-/// something unreadable.
-pub fn scipy_peer(files: &[PathBuf], runs: usize) -> std::io::Result<Option<Vec<f64>>> {
-    use std::process::{Command, Stdio};
-    let probe = Command::new("python3")
-        .args(["-c", "import numpy, scipy.sparse"])
-        .stderr(Stdio::null())
-        .status();
-    if !probe.is_ok_and(|s| s.success()) || files.is_empty() {
-        return Ok(None);
-    }
-    let dir = files[0].parent().unwrap_or(Path::new("."));
-    let script = dir.join("scipy_csr.py");
-    std::fs::write(&script, SCIPY_SCRIPT)?;
-    let out = Command::new("python3")
-        .arg(&script)
-        .arg(format!("--runs={}", runs.max(1)))
-        .args(files)
-        .output()?;
-    let bad = |m: String| std::io::Error::other(format!("{}: {m}", script.display()));
-    if !out.status.success() {
-        return Err(bad(String::from_utf8_lossy(&out.stderr).into_owned()));
-    }
-    let text = String::from_utf8_lossy(&out.stdout);
-    let times: Vec<f64> = text
-        .lines()
-        .filter_map(|l| l.split('\t').find_map(|f| f.strip_prefix("scipy_ms=")))
-        .map(str::parse)
-        .collect::<Result<_, _>>()
-        .map_err(|e| bad(format!("unreadable time ({e}) in {text:?}")))?;
-    if times.len() != files.len() {
-        return Err(bad(format!("{} times for {} files: {text:?}", times.len(), files.len())));
-    }
-    Ok(Some(times))
+/// A running `benches/scipy_csr.py --serve`: it has loaded the edge lists
+/// and times list `k` on request. Stopped (stdin closed, waited for) on
+/// drop.
+pub struct ScipyPeer {
+    child: std::process::Child,
+    reply: std::io::BufReader<std::process::ChildStdout>,
+    script: PathBuf,
 }
 
-/// Every graph at every size, each followed by scipy on the edge lists it
-/// has just written when `peer_scipy` (the lists go to a temporary folder
-/// unless `options.edge_lists` names one, and temporary ones are removed).
+impl ScipyPeer {
+    /// Starts the peer on `files` (the script is written beside them);
+    /// `None` when python3, numpy or scipy is missing.
+    ///
+    /// # Errors
+    /// When the script cannot be written, or starts but fails to load.
+    pub fn start(files: &[PathBuf], runs: usize) -> std::io::Result<Option<Self>> {
+        use std::process::{Command, Stdio};
+        let probe = Command::new("python3")
+            .args(["-c", "import numpy, scipy.sparse"])
+            .stderr(Stdio::null())
+            .status();
+        if !probe.is_ok_and(|s| s.success()) || files.is_empty() {
+            return Ok(None);
+        }
+        let dir = files[0].parent().unwrap_or(Path::new("."));
+        let script = dir.join("scipy_csr.py");
+        std::fs::write(&script, SCIPY_SCRIPT)?;
+        let mut child = Command::new("python3")
+            .arg(&script)
+            .arg("--serve")
+            .arg(format!("--runs={}", runs.max(1)))
+            .args(files)
+            .stdin(Stdio::piped())
+            .stdout(Stdio::piped())
+            .spawn()?;
+        let stdout = child.stdout.take().ok_or_else(|| std::io::Error::other("no stdout"))?;
+        let mut peer = Self {
+            child,
+            reply: std::io::BufReader::new(stdout),
+            script,
+        };
+        let first = peer.line()?;
+        if first.trim() != "ready" {
+            return Err(peer.error(&format!("expected \"ready\", got {first:?}")));
+        }
+        Ok(Some(peer))
+    }
+
+    fn line(&mut self) -> std::io::Result<String> {
+        use std::io::BufRead;
+        let mut line = String::new();
+        if self.reply.read_line(&mut line)? == 0 {
+            return Err(self.error("stopped (see its error output above)"));
+        }
+        Ok(line)
+    }
+
+    fn error(&self, message: &str) -> std::io::Error {
+        std::io::Error::other(format!("{}: {message}", self.script.display()))
+    }
+
+    /// scipy's median pass on edge list `k`, ms (the faster of its public
+    /// mat-vec and its kernel into a preallocated vector).
+    ///
+    /// # Errors
+    /// When the peer stopped or answered something unreadable.
+    pub fn time(&mut self, k: usize) -> std::io::Result<f64> {
+        use std::io::Write;
+        let stdin = self.child.stdin.as_mut().ok_or_else(|| std::io::Error::other("no stdin"))?;
+        writeln!(stdin, "{k}")?;
+        stdin.flush()?;
+        let line = self.line()?;
+        line.split('\t')
+            .find_map(|f| f.trim().strip_prefix("scipy_ms="))
+            .and_then(|t| t.parse().ok())
+            .ok_or_else(|| self.error(&format!("unreadable answer {line:?}")))
+    }
+}
+
+impl Drop for ScipyPeer {
+    fn drop(&mut self) {
+        drop(self.child.stdin.take());
+        let _ = self.child.wait();
+    }
+}
+
+/// Every graph at every size: the survey of [`activation_row`], then
+/// [`final_rounds`] with scipy taking its turns on the edge lists just
+/// written when `peer_scipy` (the lists go to a temporary folder unless
+/// `options.edge_lists` names one, and temporary ones are removed).
 ///
 /// # Errors
 /// IO errors, or a failing scipy run.
@@ -66,20 +112,26 @@ pub fn activation_table(
     let temporary = peer_scipy && options.edge_lists.is_none();
     let mut options = options.clone();
     if temporary {
-        options.edge_lists = Some(std::env::temp_dir().join(format!("wasn-activation-{}", std::process::id())));
+        let dir = std::env::temp_dir().join(format!("wasn-activation-{}", std::process::id()));
+        options.edge_lists = Some(dir);
     }
     let mut rows = Vec::new();
     for &e in edges {
         for graph in ["random", "world"] {
-            let (mut row, files) = activation_row(graph, e, &options)?;
-            if peer_scipy {
-                if let Some(t) = scipy_peer(&files, options.runs)? {
-                    row.scipy_ms = Some(t[0]);
-                    row.scipy_best_order_ms = Some(t[1]);
-                }
+            let (mut row, contenders) = activation_row(graph, e, &options)?;
+            let mut peer = match peer_scipy {
+                true => ScipyPeer::start(&contenders.files, options.runs)?,
+                false => None,
+            };
+            let mut time = |k: usize| peer.as_mut().map_or(Ok(f64::NAN), |p| p.time(k));
+            let scipy: Option<&mut dyn FnMut(usize) -> std::io::Result<f64>> =
+                peer_scipy.then_some(&mut time);
+            final_rounds(&mut row, &contenders, ROUNDS, options.runs, scipy)?;
+            if row.scipy_ms.is_some_and(f64::is_nan) {
+                (row.scipy_ms, row.scipy_best_order_ms) = (None, None);
             }
             if temporary {
-                files.iter().for_each(|f| drop(std::fs::remove_file(f)));
+                contenders.files.iter().for_each(|f| drop(std::fs::remove_file(f)));
             }
             progress(&row);
             rows.push(row);
@@ -90,6 +142,10 @@ pub fn activation_table(
     }
     Ok(rows)
 }
+
+/// Rounds of [`final_rounds`]: each contender's figure is the median of
+/// five medians.
+const ROUNDS: usize = 5;
 
 /// A table: its header and its rows of cells.
 pub type Table = (Vec<&'static str>, Vec<Vec<String>>);
