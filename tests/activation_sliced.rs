@@ -101,9 +101,17 @@ fn sixteen_bit_weights_lose_what_their_significand_says() {
         narrow.pull(output, &mut b);
         let mut worst = 0f32;
         for v in 0..n {
-            let mass: f32 = csr.incoming(v as u32).map(|(s, w)| w * output[s as usize]).sum();
+            let mass: f32 = csr
+                .incoming(v as u32)
+                .map(|(s, w)| w * output[s as usize])
+                .sum();
             let d = (a[v] - b[v]).abs();
-            assert!(d <= unit * mass + 1e-5 * (1.0 + mass), "node {v}: {} vs {}", a[v], b[v]);
+            assert!(
+                d <= unit * mass + 1e-5 * (1.0 + mass),
+                "node {v}: {} vs {}",
+                a[v],
+                b[v]
+            );
             worst = worst.max(d);
         }
         // Not lossless either: the measurement would otherwise be void.
@@ -111,7 +119,13 @@ fn sixteen_bit_weights_lose_what_their_significand_says() {
     }
     let n = 500u32;
     let edges: Vec<(u32, u32, f32)> = (0..n * 6)
-        .map(|k| ((k * 7919) % n, (k * 104_729 + 13) % n, ((k % 97) as f32 + 0.37) / 97.5))
+        .map(|k| {
+            (
+                (k * 7919) % n,
+                (k * 104_729 + 13) % n,
+                ((k % 97) as f32 + 0.37) / 97.5,
+            )
+        })
         .collect();
     let csr = Csr::from_edges(n as usize, &edges);
     let output: Vec<f32> = (0..n).map(|i| (i % 11) as f32 / 11.0).collect();

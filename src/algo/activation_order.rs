@@ -60,7 +60,9 @@ impl NodeOrder {
 #[must_use]
 pub fn rcm_order(graph: &Csr) -> Vec<u32> {
     let n = graph.node_count();
-    let degree: Vec<u32> = (0..n as u32).map(|v| graph.incoming(v).count() as u32).collect();
+    let degree: Vec<u32> = (0..n as u32)
+        .map(|v| graph.incoming(v).count() as u32)
+        .collect();
     let mut starts: Vec<u32> = (0..n as u32).collect();
     starts.sort_by_key(|&v| degree[v as usize]);
     let mut mark = vec![0u32; n];

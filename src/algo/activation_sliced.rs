@@ -178,7 +178,7 @@ impl<W: LaneWeight> SlicedCsr<W> {
         assert_eq!(output.len(), self.node_count);
         assert_eq!(next.len(), self.node_count);
         #[cfg(target_arch = "x86_64")]
-        if x86::has_features::<W>() {
+        if x86::has_features() {
             // SAFETY: the CPU has the features checked just above, and the
             // invariants of `SlicedCsr` bound every index (see `x86`).
             unsafe { x86::pull(self, output, next) };
@@ -211,7 +211,7 @@ impl<W: LaneWeight> SlicedCsr<W> {
     pub fn gather_bound(&self, output: &[f32]) -> u32 {
         assert_eq!(output.len(), self.node_count);
         #[cfg(target_arch = "x86_64")]
-        if x86::has_features::<W>() {
+        if x86::has_features() {
             // SAFETY: as in `pull`.
             return unsafe { x86::gather(self, output) };
         }
@@ -246,7 +246,7 @@ mod x86 {
 
     /// The kernels are compiled for AVX2 and F16C (every AVX2 CPU has
     /// both), whatever the weight type.
-    pub(super) fn has_features<W: LaneWeight>() -> bool {
+    pub(super) fn has_features() -> bool {
         std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("f16c")
     }
 

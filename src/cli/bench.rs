@@ -149,7 +149,10 @@ fn activation(
         eprintln!("{} {}: done", r.graph, r.edges);
     })?;
     if peer_scipy && rows.iter().all(|r| r.scipy_ms.is_none()) {
-        writeln!(out, "scipy: not run (python3 with numpy and scipy not found)")?;
+        writeln!(
+            out,
+            "scipy: not run (python3 with numpy and scipy not found)"
+        )?;
     }
     for (head, cells) in tables(&rows) {
         if cells.is_empty() {

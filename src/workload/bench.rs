@@ -5,12 +5,12 @@
 //! noisy.
 
 use super::WorkloadError;
+use super::bench_activation::world_graph;
 use super::engine_agent::run_engine;
 use super::env::{Dynamics, Env, EpisodeSpec};
 use super::executor::Directory;
 use super::stats::percentile;
 use super::world::{World, WorldParams};
-use super::bench_activation::world_graph;
 use crate::algo::activation::Csr;
 use crate::engine::{Config, Engine};
 use crate::session::Session;

@@ -130,14 +130,17 @@ pub fn write_edge_list(
     w.flush()
 }
 
-
 /// Writes an edge list in the binary form `benches/scipy_csr.py` reads
 /// fast: the node count as a little-endian `u64`, then `(from: u32, to:
 /// u32, weight: f32)` little-endian per edge.
 ///
 /// # Errors
 /// On IO errors.
-pub fn write_edge_list_binary(path: &Path, n: usize, edges: &[(u32, u32, f32)]) -> std::io::Result<()> {
+pub fn write_edge_list_binary(
+    path: &Path,
+    n: usize,
+    edges: &[(u32, u32, f32)],
+) -> std::io::Result<()> {
     use std::io::Write;
     let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
     w.write_all(&(n as u64).to_le_bytes())?;
@@ -414,10 +417,22 @@ pub fn final_rounds(
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied()
     };
-    let [csr, sliced, gather, gather8, stream, scipy_given, scipy_best, bf16, f16] = &mut t;
+    let [
+        csr,
+        sliced,
+        gather,
+        gather8,
+        stream,
+        scipy_given,
+        scipy_best,
+        bf16,
+        f16,
+    ] = &mut t;
     row.csr_ms = mid(csr).unwrap_or(f64::NAN);
     row.best_ms = mid(sliced).unwrap_or(f64::NAN);
-    row.gather_bound_ms = mid(gather).unwrap_or(f64::NAN).min(mid(gather8).unwrap_or(f64::NAN));
+    row.gather_bound_ms = mid(gather)
+        .unwrap_or(f64::NAN)
+        .min(mid(gather8).unwrap_or(f64::NAN));
     row.stream_bound_ms = mid(stream).unwrap_or(f64::NAN);
     row.bytes_per_edge = bytes as f64 / c.csr.edge_count().max(1) as f64;
     row.bandwidth_gbs = bytes as f64 / row.stream_bound_ms / 1e6;
@@ -442,24 +457,42 @@ fn relabelled(edges: &[(u32, u32, f32)], order: &[u32]) -> Vec<(u32, u32, f32)> 
 }
 
 /// The row's baselines on the given order: CSR, rayon, petgraph, waves.
-fn baseline_row(graph: &'static str, n: usize, list: &[(u32, u32, f32)], csr: &Csr, runs: usize) -> ActivationRow {
+fn baseline_row(
+    graph: &'static str,
+    n: usize,
+    list: &[(u32, u32, f32)],
+    csr: &Csr,
+    runs: usize,
+) -> ActivationRow {
     let output = bench_output(n);
     let mut next = vec![0f32; n];
     let bb = std::hint::black_box::<&[f32]>;
     let csr_ms = ms(median(runs, || csr.pull(bb(&output), &mut next)));
     let csr_parallel_ms = ms(median(runs, || csr.pull_parallel(bb(&output), &mut next)));
     let pg = to_petgraph(n, list);
-    let one = Params { waves: 1, decay: 0.7 };
+    let one = Params {
+        waves: 1,
+        decay: 0.7,
+    };
     let sources: Vec<Source> = (0..n as u32)
-        .map(|node| Source { node, output: output[node as usize] })
+        .map(|node| Source {
+            node,
+            output: output[node as usize],
+        })
         .collect();
     let petgraph_ms = ms(median(runs, || {
         std::hint::black_box(petgraph_spread(&pg, &sources, one));
     }));
     drop(pg);
     let mut scratch = Scratch::default();
-    let ten = Params { waves: 10, decay: 0.7 };
-    let few = [Source { node: 0, output: 1.0 }];
+    let ten = Params {
+        waves: 10,
+        decay: 0.7,
+    };
+    let few = [Source {
+        node: 0,
+        output: 1.0,
+    }];
     let waves10_wta_ms = ms(median(runs, || {
         let a = activation::spread(csr, &few, ten, &mut scratch);
         std::hint::black_box(crate::engine::winner(a, 0..n as u32));
@@ -502,14 +535,21 @@ fn half_timings(sorted: &Csr, sigma: usize, runs: usize) -> Vec<HalfTiming> {
 }
 
 /// One 16-bit weight type against the `f32` sliced pass of the same graph.
-pub fn half_timing<W: LaneWeight>(kind: &'static str, sorted: &Csr, sigma: usize, runs: usize) -> HalfTiming {
+pub fn half_timing<W: LaneWeight>(
+    kind: &'static str,
+    sorted: &Csr,
+    sigma: usize,
+    runs: usize,
+) -> HalfTiming {
     let n = sorted.node_count();
     let output = bench_output(n);
     let exact = SlicedCsr::<f32>::from_csr(sorted, sigma);
     let narrow = SlicedCsr::<W>::from_csr(sorted, sigma);
     let (mut a, mut b) = (vec![0f32; n], vec![0f32; n]);
     exact.pull(&output, &mut a);
-    let t = ms(median(runs, || narrow.pull(std::hint::black_box(&output), &mut b)));
+    let t = ms(median(runs, || {
+        narrow.pull(std::hint::black_box(&output), &mut b)
+    }));
     let (mut max_abs, mut max_rel) = (0f64, 0f64);
     for (&x, &y) in a.iter().zip(&b) {
         let d = f64::from((x - y).abs());
@@ -518,11 +558,22 @@ pub fn half_timing<W: LaneWeight>(kind: &'static str, sorted: &Csr, sigma: usize
             max_rel = max_rel.max(d / f64::from(x));
         }
     }
-    let ten = Params { waves: 10, decay: 0.7 };
-    let few = [Source { node: 0, output: 1.0 }];
+    let ten = Params {
+        waves: 10,
+        decay: 0.7,
+    };
+    let few = [Source {
+        node: 0,
+        output: 1.0,
+    }];
     let (mut s1, mut s2) = (Scratch::default(), Scratch::default());
     let w1 = crate::engine::winner(spread_sliced(&exact, &few, ten, &mut s1), 0..n as u32);
     let w2 = crate::engine::winner(spread_sliced(&narrow, &few, ten, &mut s2), 0..n as u32);
-    HalfTiming { kind, ms: t, max_abs, max_rel, same_winner: w1 == w2 }
+    HalfTiming {
+        kind,
+        ms: t,
+        max_abs,
+        max_rel,
+        same_winner: w1 == w2,
+    }
 }
-

@@ -45,7 +45,10 @@ impl ScipyPeer {
             .stdin(Stdio::piped())
             .stdout(Stdio::piped())
             .spawn()?;
-        let stdout = child.stdout.take().ok_or_else(|| std::io::Error::other("no stdout"))?;
+        let stdout = child
+            .stdout
+            .take()
+            .ok_or_else(|| std::io::Error::other("no stdout"))?;
         let mut peer = Self {
             child,
             reply: std::io::BufReader::new(stdout),
@@ -78,7 +81,11 @@ impl ScipyPeer {
     /// When the peer stopped or answered something unreadable.
     pub fn time(&mut self, k: usize) -> std::io::Result<f64> {
         use std::io::Write;
-        let stdin = self.child.stdin.as_mut().ok_or_else(|| std::io::Error::other("no stdin"))?;
+        let stdin = self
+            .child
+            .stdin
+            .as_mut()
+            .ok_or_else(|| std::io::Error::other("no stdin"))?;
         writeln!(stdin, "{k}")?;
         stdin.flush()?;
         let line = self.line()?;
@@ -131,7 +138,10 @@ pub fn activation_table(
                 (row.scipy_ms, row.scipy_best_order_ms) = (None, None);
             }
             if temporary {
-                contenders.files.iter().for_each(|f| drop(std::fs::remove_file(f)));
+                contenders
+                    .files
+                    .iter()
+                    .for_each(|f| drop(std::fs::remove_file(f)));
             }
             progress(&row);
             rows.push(row);
@@ -186,10 +196,23 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 3] {
         })
         .collect();
     let summary_head = vec![
-        "graph", "edges", "stream bound ms", "gather bound ms", "CSR ms (given)", "best order",
-        "sliced ms (best)", "sliced/gather", "CSR/sliced", "scipy ms (given)", "scipy/sliced",
-        "scipy(best order)/sliced", "CSR ×2 threads ms", "petgraph/sliced", "10 waves+WTA ms",
-        "bytes/edge", "read GB/s",
+        "graph",
+        "edges",
+        "stream bound ms",
+        "gather bound ms",
+        "CSR ms (given)",
+        "best order",
+        "sliced ms (best)",
+        "sliced/gather",
+        "CSR/sliced",
+        "scipy ms (given)",
+        "scipy/sliced",
+        "scipy(best order)/sliced",
+        "CSR ×2 threads ms",
+        "petgraph/sliced",
+        "10 waves+WTA ms",
+        "bytes/edge",
+        "read GB/s",
     ];
     let mut orders = Vec::new();
     let mut half = Vec::new();
@@ -221,14 +244,31 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 3] {
         }
     }
     let orders_head = vec![
-        "graph", "edges", "order", "CSR ms", "sorted rows ms", "sliced ms", "gather ms",
-        "8-wide gather ms", "slots/edge",
+        "graph",
+        "edges",
+        "order",
+        "CSR ms",
+        "sorted rows ms",
+        "sliced ms",
+        "gather ms",
+        "8-wide gather ms",
+        "slots/edge",
     ];
     let half_head = vec![
-        "graph", "edges", "weights", "sliced ms", "/ f32 sliced", "max |ΔA|", "max rel ΔA",
+        "graph",
+        "edges",
+        "weights",
+        "sliced ms",
+        "/ f32 sliced",
+        "max |ΔA|",
+        "max rel ΔA",
         "same 10-wave winner",
     ];
-    [(summary_head, summary), (orders_head, orders), (half_head, half)]
+    [
+        (summary_head, summary),
+        (orders_head, orders),
+        (half_head, half),
+    ]
 }
 
 /// [`tables`] as Markdown, for `docs/performance.md`.
@@ -239,7 +279,11 @@ pub fn markdown(rows: &[ActivationRow]) -> String {
         if cells.is_empty() {
             continue;
         }
-        out.push_str(&format!("| {} |\n|{}\n", head.join(" | "), "---|".repeat(head.len())));
+        out.push_str(&format!(
+            "| {} |\n|{}\n",
+            head.join(" | "),
+            "---|".repeat(head.len())
+        ));
         for row in cells {
             out.push_str(&format!("| {} |\n", row.join(" | ")));
         }
