@@ -85,7 +85,7 @@ proptest! {
     }
 }
 
-/// bf16 and f16 keep 8 and 11 significant bits of each weight, so a pass
+/// f16 keeps 11 significant bits of each weight, so a pass
 /// over outputs in [0,1] is off by at most that share of the row's sum of
 /// `w · O` (plus `f32` rounding).
 #[cfg(feature = "half-weights")]
@@ -129,6 +129,5 @@ fn sixteen_bit_weights_lose_what_their_significand_says() {
         .collect();
     let csr = Csr::from_edges(n as usize, &edges);
     let output: Vec<f32> = (0..n).map(|i| (i % 11) as f32 / 11.0).collect();
-    check::<half::bf16>(&csr, &output, 2f32.powi(-8));
     check::<half::f16>(&csr, &output, 2f32.powi(-11));
 }

@@ -19,14 +19,29 @@ fn the_table_has_every_order_and_scipy_in_the_same_run() -> Result {
     let dir = tempfile::tempdir()?;
     let lists = dir.path().join("lists");
     let out = Command::cargo_bin("wasn")?
-        .args(["bench", "activation", "--edges", "3000", "--runs", "1", "--peer-scipy"])
+        .args([
+            "bench",
+            "activation",
+            "--edges",
+            "3000",
+            "--runs",
+            "1",
+            "--peer-scipy",
+        ])
         .arg("--edge-lists")
         .arg(&lists)
         .output()?;
     let text = String::from_utf8(out.stdout)?;
-    assert!(out.status.success(), "{text}\n{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{text}\n{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     for order in ["given", "BFS", "RCM", "degree", "shuffled"] {
-        assert!(text.contains(&format!(" {order} ")), "no {order} row:\n{text}");
+        assert!(
+            text.contains(&format!(" {order} ")),
+            "no {order} row:\n{text}"
+        );
     }
     // Each list: a u64 node count, then 12 bytes per edge.
     for graph in ["random", "world"] {

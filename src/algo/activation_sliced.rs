@@ -13,8 +13,9 @@ use super::activation::{Csr, Params, Scratch, Source};
 /// Rows summed side by side: one 256-bit vector of `f32`.
 pub const LANES: usize = 8;
 
-/// How a weight is held: `f32`, or 16 bits behind the feature
-/// `half-weights`.
+/// How a weight is held: `f32`, or IEEE half behind the feature
+/// `half-weights` (bfloat16 was measured too, as fast and 8× less precise
+/// on weights in \[0,1\]: `docs/performance.md`).
 pub trait LaneWeight: Copy + Send + Sync + 'static {
     /// Which of the kernel's loads reads it.
     const KIND: WeightKind;
@@ -33,8 +34,6 @@ pub trait LaneWeight: Copy + Send + Sync + 'static {
 pub enum WeightKind {
     /// 4 bytes.
     F32,
-    /// bfloat16: `f32`'s exponent, 8 bits of significand.
-    Bf16,
     /// IEEE half: 11 bits of significand.
     F16,
 }
@@ -46,17 +45,6 @@ impl LaneWeight for f32 {
     }
     fn to_f32(self) -> f32 {
         self
-    }
-}
-
-#[cfg(feature = "half-weights")]
-impl LaneWeight for half::bf16 {
-    const KIND: WeightKind = WeightKind::Bf16;
-    fn from_f32(w: f32) -> Self {
-        half::bf16::from_f32(w)
-    }
-    fn to_f32(self) -> f32 {
-        half::bf16::to_f32(self)
     }
 }
 
@@ -160,6 +148,26 @@ impl<W: LaneWeight> SlicedCsr<W> {
         self.sources.len()
     }
 
+    /// The share of slices whose sources all lie within `2^bits` of the
+    /// slice's smallest: those whose indices would fit in `bits`-bit
+    /// deltas from a per-slice base (the measure of #15's `u16` idea).
+    #[must_use]
+    pub fn narrow_share(&self, bits: u32) -> f64 {
+        let slices = self.starts.len().saturating_sub(1);
+        let narrow = self
+            .starts
+            .windows(2)
+            .filter(|r| {
+                let s = &self.sources[r[0] as usize..r[1] as usize];
+                let (lo, hi) = s
+                    .iter()
+                    .fold((u32::MAX, 0), |(a, b), &x| (a.min(x), b.max(x)));
+                s.is_empty() || u64::from(hi - lo) < 1u64 << bits
+            })
+            .count();
+        narrow as f64 / slices.max(1) as f64
+    }
+
     /// Bytes the pass streams: slots (source and weight), lane rows and
     /// lengths, slice starts.
     #[must_use]
@@ -250,18 +258,13 @@ mod x86 {
         std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("f16c")
     }
 
-    /// Eight weights as `f32`. bf16 is the top half of an `f32`, so a
-    /// shift is exact; f16 goes through the F16C conversion, also exact.
+    /// Eight weights as `f32` (F16C's conversion of f16 is exact).
     #[inline(always)]
     unsafe fn load_weights<W: LaneWeight>(p: *const W) -> __m256 {
         // SAFETY (all arms): the caller passes 8 readable weights.
         unsafe {
             match W::KIND {
                 WeightKind::F32 => _mm256_loadu_ps(p.cast::<f32>()),
-                WeightKind::Bf16 => {
-                    let h = _mm_loadu_si128(p.cast::<__m128i>());
-                    _mm256_castsi256_ps(_mm256_slli_epi32::<16>(_mm256_cvtepu16_epi32(h)))
-                }
                 WeightKind::F16 => _mm256_cvtph_ps(_mm_loadu_si128(p.cast::<__m128i>())),
             }
         }

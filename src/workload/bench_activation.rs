@@ -176,12 +176,14 @@ pub struct OrderTiming {
     pub sliced_gather_ms: f64,
     /// Slots of the sliced form over edges (1.0 = no padding).
     pub fill: f64,
+    /// Share of slices whose sources fit `u16` deltas from a base.
+    pub u16_share: f64,
 }
 
 /// A 16-bit weight type's pass and its loss against eq. (9) in `f32`.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct HalfTiming {
-    /// `bf16` or `f16`.
+    /// `f16` (bf16 was measured too: `docs/performance.md`).
     pub kind: &'static str,
     /// The sliced pass with these weights, best order, ms.
     pub ms: f64,
@@ -206,8 +208,9 @@ pub struct ActivationRow {
     pub orders: Vec<OrderTiming>,
     /// The order whose sliced pass was fastest.
     pub best_order: &'static str,
-    /// The gather floor on the best order: the faster of the scalar
-    /// gather-only loop (sorted rows) and the 8-wide one (sliced), ms.
+    /// The gather floor: the fastest of the gather-only loops (scalar on
+    /// sorted rows, 8-wide on the sliced form), on the best order in the
+    /// final rounds or on any order in the survey, ms.
     pub gather_bound_ms: f64,
     /// Bytes a pass on the best layout must move, per edge: its arrays,
     /// the output read once and `next` written once.
@@ -265,6 +268,7 @@ fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> Or
         gather_ms,
         sliced_gather_ms,
         fill: sliced.slot_count() as f64 / csr.edge_count().max(1) as f64,
+        u16_share: sliced.narrow_share(16),
     }
 }
 
@@ -304,8 +308,6 @@ pub struct Contenders {
     csr: Csr,
     sorted: Csr,
     sliced: SlicedCsr,
-    #[cfg(feature = "half-weights")]
-    bf16: SlicedCsr<half::bf16>,
     #[cfg(feature = "half-weights")]
     f16: SlicedCsr<half::f16>,
     /// The edge lists written for scipy: given order, best order.
@@ -361,8 +363,6 @@ pub fn activation_row(
     let contenders = Contenders {
         sliced: SlicedCsr::from_csr(&sorted, options.sigma),
         #[cfg(feature = "half-weights")]
-        bf16: SlicedCsr::from_csr(&sorted, options.sigma),
-        #[cfg(feature = "half-weights")]
         f16: SlicedCsr::from_csr(&sorted, options.sigma),
         csr,
         sorted,
@@ -391,8 +391,8 @@ pub fn final_rounds(
     let bb = std::hint::black_box::<&[f32]>;
     let bytes = c.sliced.bytes() + 8 * n;
     // [csr, sliced, scalar gather, 8-wide gather, stream, scipy given,
-    //  scipy best, bf16, f16]
-    let mut t: [Vec<f64>; 9] = Default::default();
+    //  scipy best, f16]
+    let mut t: [Vec<f64>; 8] = Default::default();
     for _ in 0..rounds.max(1) {
         t[0].push(ms(median(runs, || c.csr.pull(bb(&output), &mut next))));
         t[1].push(ms(median(runs, || c.sliced.pull(bb(&output), &mut next))));
@@ -408,10 +408,7 @@ pub fn final_rounds(
             t[6].push(f(1)?);
         }
         #[cfg(feature = "half-weights")]
-        {
-            t[7].push(ms(median(runs, || c.bf16.pull(bb(&output), &mut next))));
-            t[8].push(ms(median(runs, || c.f16.pull(bb(&output), &mut next))));
-        }
+        t[7].push(ms(median(runs, || c.f16.pull(bb(&output), &mut next))));
     }
     let mid = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
@@ -425,20 +422,25 @@ pub fn final_rounds(
         stream,
         scipy_given,
         scipy_best,
-        bf16,
         f16,
     ] = &mut t;
     row.csr_ms = mid(csr).unwrap_or(f64::NAN);
     row.best_ms = mid(sliced).unwrap_or(f64::NAN);
-    row.gather_bound_ms = mid(gather)
-        .unwrap_or(f64::NAN)
-        .min(mid(gather8).unwrap_or(f64::NAN));
+    // A floor is the fastest the gather-only loops ever ran on this graph:
+    // on the best order in these rounds, or on any order in the survey.
+    row.gather_bound_ms = row
+        .orders
+        .iter()
+        .flat_map(|o| [o.gather_ms, o.sliced_gather_ms])
+        .chain(mid(gather))
+        .chain(mid(gather8))
+        .fold(f64::INFINITY, f64::min);
     row.stream_bound_ms = mid(stream).unwrap_or(f64::NAN);
     row.bytes_per_edge = bytes as f64 / c.csr.edge_count().max(1) as f64;
     row.bandwidth_gbs = bytes as f64 / row.stream_bound_ms / 1e6;
     row.scipy_ms = mid(scipy_given);
     row.scipy_best_order_ms = mid(scipy_best);
-    for (h, v) in row.half.iter_mut().zip([bf16, f16]) {
+    for (h, v) in row.half.iter_mut().zip([f16]) {
         h.ms = mid(v).unwrap_or(h.ms);
     }
     Ok(())
@@ -522,10 +524,7 @@ fn baseline_row(
 fn half_timings(sorted: &Csr, sigma: usize, runs: usize) -> Vec<HalfTiming> {
     #[cfg(feature = "half-weights")]
     {
-        vec![
-            half_timing::<half::bf16>("bf16", sorted, sigma, runs),
-            half_timing::<half::f16>("f16", sorted, sigma, runs),
-        ]
+        vec![half_timing::<half::f16>("f16", sorted, sigma, runs)]
     }
     #[cfg(not(feature = "half-weights"))]
     {

@@ -228,6 +228,7 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 3] {
                 f2(o.gather_ms),
                 f2(o.sliced_gather_ms),
                 f2(o.fill),
+                f2(o.u16_share),
             ]);
         }
         for h in &r.half {
@@ -253,6 +254,7 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 3] {
         "gather ms",
         "8-wide gather ms",
         "slots/edge",
+        "slices within u16",
     ];
     let half_head = vec![
         "graph",
