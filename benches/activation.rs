@@ -24,14 +24,9 @@ fn sizes() -> Vec<usize> {
     s
 }
 
-/// The order whose sliced pass measured fastest on each graph.
-fn best_order(graph: &str) -> NodeOrder {
-    if graph == "world" {
-        NodeOrder::Given
-    } else {
-        NodeOrder::Degree
-    }
-}
+/// The order whose sliced pass measured fastest most often in the table's
+/// survey (`docs/performance.md`), on both kinds of graph.
+const BEST_ORDER: NodeOrder = NodeOrder::Degree;
 
 fn pass(c: &mut Criterion) {
     for graph in ["random", "world"] {
@@ -49,7 +44,7 @@ fn pass(c: &mut Criterion) {
             group.bench_function(BenchmarkId::new("csr-parallel", edges), |b| {
                 b.iter(|| csr.pull_parallel(black_box(&output), &mut next))
             });
-            let best = sorted_rows(&csr.permuted(&best_order(graph).order(&csr)));
+            let best = sorted_rows(&csr.permuted(&BEST_ORDER.order(&csr)));
             let sliced = SlicedCsr::<f32>::from_csr(&best, 256);
             group.bench_function(BenchmarkId::new("sliced-best-order", edges), |b| {
                 b.iter(|| sliced.pull(black_box(&output), &mut next))
