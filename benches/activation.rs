@@ -45,7 +45,7 @@ fn pass(c: &mut Criterion) {
                 b.iter(|| csr.pull_parallel(black_box(&output), &mut next))
             });
             let best = sorted_rows(&csr.permuted(&BEST_ORDER.order(&csr)));
-            let sliced = SlicedCsr::<f32>::from_csr(&best, 256);
+            let sliced = SlicedCsr::from_csr(&best, 256);
             group.bench_function(BenchmarkId::new("sliced-best-order", edges), |b| {
                 b.iter(|| sliced.pull(black_box(&output), &mut next))
             });

@@ -4,7 +4,7 @@
 //! run, printed as Markdown for `docs/performance.md`.
 //!
 //! ```sh
-//! cargo bench --no-default-features --features workload,half-weights \
+//! cargo bench --no-default-features --features workload \
 //!     --bench activation_table -- --edges 100000,1000000,10000000 --peer-scipy
 //! ```
 //! Flags: `--edges N,N,…`, `--runs N` (median of, default 9), `--sigma N`

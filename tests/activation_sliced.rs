@@ -1,7 +1,6 @@
 //! The sliced pass (#15) against the engine's: the same bits for every
 //! graph, sorting window and input, so a caller may switch to it without a
-//! recommendation changing; the reorderings and 16-bit weights measured as
-//! what they are.
+//! recommendation changing; the reorderings measured as what they are.
 
 use proptest::prelude::*;
 use wasn::algo::activation::{Csr, Params, Scratch, Source, spread};
@@ -27,7 +26,7 @@ proptest! {
         output in proptest::collection::vec(-2.0f32..2.0, 70),
     ) {
         let csr = Csr::from_edges(n, &edges);
-        let sliced = SlicedCsr::<f32>::from_csr(&csr, sigma);
+        let sliced = SlicedCsr::from_csr(&csr, sigma);
         let output = &output[..n];
         let (mut a, mut b, mut c) = (vec![9f32; n], vec![7f32; n], vec![5f32; n]);
         csr.pull(output, &mut a);
@@ -52,7 +51,7 @@ proptest! {
             .collect();
         let params = Params { waves, decay };
         let csr = Csr::from_edges(n, &edges);
-        let sliced = SlicedCsr::<f32>::from_csr(&csr, sigma);
+        let sliced = SlicedCsr::from_csr(&csr, sigma);
         let (mut s1, mut s2) = (Scratch::default(), Scratch::default());
         let a = spread(&csr, &sources, params, &mut s1).to_vec();
         let b = spread_sliced(&sliced, &sources, params, &mut s2).to_vec();
@@ -83,51 +82,4 @@ proptest! {
             }
         }
     }
-}
-
-/// f16 keeps 11 significant bits of each weight, so a pass
-/// over outputs in [0,1] is off by at most that share of the row's sum of
-/// `w · O` (plus `f32` rounding).
-#[cfg(feature = "half-weights")]
-#[test]
-fn sixteen_bit_weights_lose_what_their_significand_says() {
-    use wasn::algo::activation_sliced::LaneWeight;
-    fn check<W: LaneWeight>(csr: &Csr, output: &[f32], unit: f32) {
-        let n = csr.node_count();
-        let exact = SlicedCsr::<f32>::from_csr(csr, 64);
-        let narrow = SlicedCsr::<W>::from_csr(csr, 64);
-        let (mut a, mut b) = (vec![0f32; n], vec![0f32; n]);
-        exact.pull(output, &mut a);
-        narrow.pull(output, &mut b);
-        let mut worst = 0f32;
-        for v in 0..n {
-            let mass: f32 = csr
-                .incoming(v as u32)
-                .map(|(s, w)| w * output[s as usize])
-                .sum();
-            let d = (a[v] - b[v]).abs();
-            assert!(
-                d <= unit * mass + 1e-5 * (1.0 + mass),
-                "node {v}: {} vs {}",
-                a[v],
-                b[v]
-            );
-            worst = worst.max(d);
-        }
-        // Not lossless either: the measurement would otherwise be void.
-        assert!(worst > 0.0);
-    }
-    let n = 500u32;
-    let edges: Vec<(u32, u32, f32)> = (0..n * 6)
-        .map(|k| {
-            (
-                (k * 7919) % n,
-                (k * 104_729 + 13) % n,
-                ((k % 97) as f32 + 0.37) / 97.5,
-            )
-        })
-        .collect();
-    let csr = Csr::from_edges(n as usize, &edges);
-    let output: Vec<f32> = (0..n).map(|i| (i % 11) as f32 / 11.0).collect();
-    check::<half::f16>(&csr, &output, 2f32.powi(-11));
 }

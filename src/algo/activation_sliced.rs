@@ -5,6 +5,10 @@
 //! each product separately rounded, as [`Csr::pull`] does: the sums are the
 //! same bits (`tests/activation_sliced.rs`).
 //!
+//! 16-bit weights (`half`'s f16 and bf16) and software prefetching were
+//! measured in this layout and removed: neither was faster from run to run
+//! (`docs/performance.md`).
+//!
 //! Architecture invariant: an [`SlicedCsr`] is a read-only copy; the
 //! engine's `Csr` stays the one that learning changes.
 
@@ -12,52 +16,6 @@ use super::activation::{Csr, Params, Scratch, Source};
 
 /// Rows summed side by side: one 256-bit vector of `f32`.
 pub const LANES: usize = 8;
-
-/// How a weight is held: `f32`, or IEEE half behind the feature
-/// `half-weights` (bfloat16 was measured too, as fast and 8× less precise
-/// on weights in \[0,1\]: `docs/performance.md`).
-pub trait LaneWeight: Copy + Send + Sync + 'static {
-    /// Which of the kernel's loads reads it.
-    const KIND: WeightKind;
-    /// The weight nearest to `w` (round to nearest even).
-    fn from_f32(w: f32) -> Self;
-    /// The weight as the pass multiplies it.
-    fn to_f32(self) -> f32;
-    /// The padding weight, zero.
-    fn zero() -> Self {
-        Self::from_f32(0.0)
-    }
-}
-
-/// The storage of a [`LaneWeight`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum WeightKind {
-    /// 4 bytes.
-    F32,
-    /// IEEE half: 11 bits of significand.
-    F16,
-}
-
-impl LaneWeight for f32 {
-    const KIND: WeightKind = WeightKind::F32;
-    fn from_f32(w: f32) -> Self {
-        w
-    }
-    fn to_f32(self) -> f32 {
-        self
-    }
-}
-
-#[cfg(feature = "half-weights")]
-impl LaneWeight for half::f16 {
-    const KIND: WeightKind = WeightKind::F16;
-    fn from_f32(w: f32) -> Self {
-        half::f16::from_f32(w)
-    }
-    fn to_f32(self) -> f32 {
-        half::f16::to_f32(self)
-    }
-}
 
 /// A pull-form graph in slices of [`LANES`] rows, each slice stored column
 /// by column and padded to its longest row.
@@ -71,16 +29,16 @@ impl LaneWeight for half::f16 {
 /// - every node is computed by exactly one lane, every source is
 ///   `< node_count`, padding slots have source 0 and weight 0.
 #[derive(Debug, Clone, PartialEq)]
-pub struct SlicedCsr<W: LaneWeight = f32> {
+pub struct SlicedCsr {
     node_count: usize,
     starts: Vec<u32>,
     rows: Vec<u32>,
     lens: Vec<u32>,
     sources: Vec<u32>,
-    weights: Vec<W>,
+    weights: Vec<f32>,
 }
 
-impl<W: LaneWeight> SlicedCsr<W> {
+impl SlicedCsr {
     /// The sliced copy of `graph`. Within windows of `sigma` consecutive
     /// rows (rounded up to a multiple of [`LANES`]), rows are sorted by
     /// decreasing length before slicing, so a slice pads little; `sigma`
@@ -115,13 +73,13 @@ impl<W: LaneWeight> SlicedCsr<W> {
         }
         let total = *starts.last().unwrap_or(&0) as usize;
         let mut sources = vec![0u32; total];
-        let mut weights = vec![W::zero(); total];
+        let mut weights = vec![0f32; total];
         for (c, lanes) in rows.chunks(LANES).enumerate() {
             for (l, &v) in lanes.iter().enumerate().filter(|(_, v)| **v != u32::MAX) {
                 for (j, (s, w)) in graph.incoming(v).enumerate() {
                     let k = starts[c] as usize + j * LANES + l;
                     sources[k] = s;
-                    weights[k] = W::from_f32(w);
+                    weights[k] = w;
                 }
             }
         }
@@ -172,9 +130,7 @@ impl<W: LaneWeight> SlicedCsr<W> {
     /// lengths, slice starts.
     #[must_use]
     pub fn bytes(&self) -> usize {
-        self.sources.len() * (4 + std::mem::size_of::<W>())
-            + self.rows.len() * 8
-            + self.starts.len() * 4
+        self.sources.len() * 8 + self.rows.len() * 8 + self.starts.len() * 4
     }
 
     /// One pass of eq. (9), `next[i] = Σ_j w_ij · output[j]`, each row
@@ -205,7 +161,7 @@ impl<W: LaneWeight> SlicedCsr<W> {
                 let mut sum = 0f32;
                 for j in 0..self.lens[c * LANES + l] as usize {
                     let k = lo + j * LANES + l;
-                    sum += self.weights[k].to_f32() * output[self.sources[k] as usize];
+                    sum += self.weights[k] * output[self.sources[k] as usize];
                 }
                 next[v as usize] = sum;
             }
@@ -231,8 +187,8 @@ impl<W: LaneWeight> SlicedCsr<W> {
 
 /// [`super::activation::spread`] over a sliced graph: the same waves, the
 /// same output rule, and (for `f32` weights) the same bits.
-pub fn spread_sliced<'s, W: LaneWeight>(
-    graph: &SlicedCsr<W>,
+pub fn spread_sliced<'s>(
+    graph: &SlicedCsr,
     sources: &[Source],
     params: Params,
     scratch: &'s mut Scratch,
@@ -249,29 +205,15 @@ mod x86 {
     //! and lanes without a row have length 0, so their gathers are masked
     //! off and nothing is written for them.
 
-    use super::{LANES, LaneWeight, SlicedCsr, WeightKind};
+    use super::{LANES, SlicedCsr};
     use std::arch::x86_64::*;
 
-    /// The kernels are compiled for AVX2 and F16C (every AVX2 CPU has
-    /// both), whatever the weight type.
     pub(super) fn has_features() -> bool {
-        std::is_x86_feature_detected!("avx2") && std::is_x86_feature_detected!("f16c")
+        std::is_x86_feature_detected!("avx2")
     }
 
-    /// Eight weights as `f32` (F16C's conversion of f16 is exact).
-    #[inline(always)]
-    unsafe fn load_weights<W: LaneWeight>(p: *const W) -> __m256 {
-        // SAFETY (all arms): the caller passes 8 readable weights.
-        unsafe {
-            match W::KIND {
-                WeightKind::F32 => _mm256_loadu_ps(p.cast::<f32>()),
-                WeightKind::F16 => _mm256_cvtph_ps(_mm_loadu_si128(p.cast::<__m128i>())),
-            }
-        }
-    }
-
-    #[target_feature(enable = "avx2,f16c")]
-    pub(super) unsafe fn pull<W: LaneWeight>(g: &SlicedCsr<W>, output: &[f32], next: &mut [f32]) {
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn pull(g: &SlicedCsr, output: &[f32], next: &mut [f32]) {
         let base = output.as_ptr();
         let mut sums = [0f32; LANES];
         for c in 0..g.rows.len() / LANES {
@@ -286,7 +228,7 @@ mod x86 {
                     let idx = _mm256_loadu_si256(g.sources.as_ptr().add(k).cast());
                     let live = _mm256_castsi256_ps(_mm256_cmpgt_epi32(lens, step));
                     let x = _mm256_mask_i32gather_ps::<4>(_mm256_setzero_ps(), base, idx, live);
-                    let w = load_weights(g.weights.as_ptr().add(k));
+                    let w = _mm256_loadu_ps(g.weights.as_ptr().add(k));
                     // eq. (9), w_ij · O_j rounded, then added: no FMA, as in
                     // `Csr::pull`. A padded lane adds 0 · 0 = +0.
                     sum = _mm256_add_ps(sum, _mm256_mul_ps(w, x));
@@ -304,8 +246,8 @@ mod x86 {
         }
     }
 
-    #[target_feature(enable = "avx2,f16c")]
-    pub(super) unsafe fn gather<W: LaneWeight>(g: &SlicedCsr<W>, output: &[f32]) -> u32 {
+    #[target_feature(enable = "avx2")]
+    pub(super) unsafe fn gather(g: &SlicedCsr, output: &[f32]) -> u32 {
         let base = output.as_ptr();
         let mut acc = _mm256_setzero_si256();
         for c in 0..g.rows.len() / LANES {

@@ -8,7 +8,7 @@ use super::bench::median;
 use super::world::{World, WorldParams};
 use crate::algo::activation::{self, Csr, Params, Scratch, Source};
 use crate::algo::activation_order::{NodeOrder, sorted_rows};
-use crate::algo::activation_sliced::{LaneWeight, SlicedCsr, spread_sliced};
+use crate::algo::activation_sliced::SlicedCsr;
 use petgraph::graph::{Graph, NodeIndex};
 use petgraph::visit::EdgeRef;
 use rand::{Rng, SeedableRng};
@@ -180,21 +180,6 @@ pub struct OrderTiming {
     pub u16_share: f64,
 }
 
-/// A 16-bit weight type's pass and its loss against eq. (9) in `f32`.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct HalfTiming {
-    /// `f16` (bf16 was measured too: `docs/performance.md`).
-    pub kind: &'static str,
-    /// The sliced pass with these weights, best order, ms.
-    pub ms: f64,
-    /// Largest `|A_half − A_f32|` over the nodes of one pass.
-    pub max_abs: f64,
-    /// Largest relative difference over nodes with `A_f32 > 1e-6`.
-    pub max_rel: f64,
-    /// Whether 10 waves from node 0 pick the same WTA winner.
-    pub same_winner: bool,
-}
-
 /// One row of the activation table.
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct ActivationRow {
@@ -230,8 +215,6 @@ pub struct ActivationRow {
     pub petgraph_ms: f64,
     /// 10 waves + WTA over all nodes, CSR, given order, ms.
     pub waves10_wta_ms: f64,
-    /// 16-bit weights (feature `half-weights`), best order.
-    pub half: Vec<HalfTiming>,
     /// scipy.sparse on the given order's edge list, when run, ms.
     pub scipy_ms: Option<f64>,
     /// scipy.sparse on the best order's edge list, when run, ms.
@@ -254,7 +237,7 @@ fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> Or
     let gather_ms = ms(median(runs, || {
         std::hint::black_box(sorted.gather_bound(bb(&output)));
     }));
-    let sliced = SlicedCsr::<f32>::from_csr(&sorted, sigma);
+    let sliced = SlicedCsr::from_csr(&sorted, sigma);
     drop(sorted);
     let sliced_ms = ms(median(runs, || sliced.pull(bb(&output), &mut next)));
     let sliced_gather_ms = ms(median(runs, || {
@@ -303,20 +286,18 @@ pub struct RowOptions {
 }
 
 /// What the final, interleaved rounds time: the baseline, the best order's
-/// layouts and floors, and the 16-bit weights.
+/// layouts and floors.
 pub struct Contenders {
     csr: Csr,
     sorted: Csr,
     sliced: SlicedCsr,
-    #[cfg(feature = "half-weights")]
-    f16: SlicedCsr<half::f16>,
     /// The edge lists written for scipy: given order, best order.
     pub files: Vec<PathBuf>,
 }
 
 /// Surveys one graph: every order and layout once (a median of
-/// `options.runs` each), the peers in this process, the 16-bit weights'
-/// loss, and the edge lists for scipy when asked. The figures the summary
+/// `options.runs` each), the peers in this process, and the edge lists for
+/// scipy when asked. The figures the summary
 /// compares come from [`final_rounds`] on the returned contenders.
 ///
 /// # Errors
@@ -350,7 +331,6 @@ pub fn activation_row(
     }
     let (_, order) = best.expect("at least one order");
     let sorted = sorted_rows(&csr.permuted(&order));
-    row.half = half_timings(&sorted, options.sigma, runs);
     let mut files = Vec::new();
     if let Some(dir) = &options.edge_lists {
         std::fs::create_dir_all(dir)?;
@@ -362,8 +342,6 @@ pub fn activation_row(
     }
     let contenders = Contenders {
         sliced: SlicedCsr::from_csr(&sorted, options.sigma),
-        #[cfg(feature = "half-weights")]
-        f16: SlicedCsr::from_csr(&sorted, options.sigma),
         csr,
         sorted,
         files,
@@ -391,8 +369,8 @@ pub fn final_rounds(
     let bb = std::hint::black_box::<&[f32]>;
     let bytes = c.sliced.bytes() + 8 * n;
     // [csr, sliced, scalar gather, 8-wide gather, stream, scipy given,
-    //  scipy best, f16]
-    let mut t: [Vec<f64>; 8] = Default::default();
+    //  scipy best]
+    let mut t: [Vec<f64>; 7] = Default::default();
     for _ in 0..rounds.max(1) {
         t[0].push(ms(median(runs, || c.csr.pull(bb(&output), &mut next))));
         t[1].push(ms(median(runs, || c.sliced.pull(bb(&output), &mut next))));
@@ -407,8 +385,6 @@ pub fn final_rounds(
             t[5].push(f(0)?);
             t[6].push(f(1)?);
         }
-        #[cfg(feature = "half-weights")]
-        t[7].push(ms(median(runs, || c.f16.pull(bb(&output), &mut next))));
     }
     let mid = |v: &mut Vec<f64>| {
         v.sort_by(f64::total_cmp);
@@ -422,7 +398,6 @@ pub fn final_rounds(
         stream,
         scipy_given,
         scipy_best,
-        f16,
     ] = &mut t;
     row.csr_ms = mid(csr).unwrap_or(f64::NAN);
     row.best_ms = mid(sliced).unwrap_or(f64::NAN);
@@ -440,9 +415,6 @@ pub fn final_rounds(
     row.bandwidth_gbs = bytes as f64 / row.stream_bound_ms / 1e6;
     row.scipy_ms = mid(scipy_given);
     row.scipy_best_order_ms = mid(scipy_best);
-    for (h, v) in row.half.iter_mut().zip([f16]) {
-        h.ms = mid(v).unwrap_or(h.ms);
-    }
     Ok(())
 }
 
@@ -514,65 +486,7 @@ fn baseline_row(
         csr_parallel_ms,
         petgraph_ms,
         waves10_wta_ms,
-        half: Vec::new(),
         scipy_ms: None,
         scipy_best_order_ms: None,
-    }
-}
-
-/// The 16-bit weight rows (feature `half-weights`; none without it).
-fn half_timings(sorted: &Csr, sigma: usize, runs: usize) -> Vec<HalfTiming> {
-    #[cfg(feature = "half-weights")]
-    {
-        vec![half_timing::<half::f16>("f16", sorted, sigma, runs)]
-    }
-    #[cfg(not(feature = "half-weights"))]
-    {
-        let _ = (sorted, sigma, runs);
-        Vec::new()
-    }
-}
-
-/// One 16-bit weight type against the `f32` sliced pass of the same graph.
-pub fn half_timing<W: LaneWeight>(
-    kind: &'static str,
-    sorted: &Csr,
-    sigma: usize,
-    runs: usize,
-) -> HalfTiming {
-    let n = sorted.node_count();
-    let output = bench_output(n);
-    let exact = SlicedCsr::<f32>::from_csr(sorted, sigma);
-    let narrow = SlicedCsr::<W>::from_csr(sorted, sigma);
-    let (mut a, mut b) = (vec![0f32; n], vec![0f32; n]);
-    exact.pull(&output, &mut a);
-    let t = ms(median(runs, || {
-        narrow.pull(std::hint::black_box(&output), &mut b)
-    }));
-    let (mut max_abs, mut max_rel) = (0f64, 0f64);
-    for (&x, &y) in a.iter().zip(&b) {
-        let d = f64::from((x - y).abs());
-        max_abs = max_abs.max(d);
-        if x > 1e-6 {
-            max_rel = max_rel.max(d / f64::from(x));
-        }
-    }
-    let ten = Params {
-        waves: 10,
-        decay: 0.7,
-    };
-    let few = [Source {
-        node: 0,
-        output: 1.0,
-    }];
-    let (mut s1, mut s2) = (Scratch::default(), Scratch::default());
-    let w1 = crate::engine::winner(spread_sliced(&exact, &few, ten, &mut s1), 0..n as u32);
-    let w2 = crate::engine::winner(spread_sliced(&narrow, &few, ten, &mut s2), 0..n as u32);
-    HalfTiming {
-        kind,
-        ms: t,
-        max_abs,
-        max_rel,
-        same_winner: w1 == w2,
     }
 }

@@ -168,9 +168,9 @@ fn ratio(a: Option<f64>, b: f64) -> String {
     a.map_or_else(|| "-".into(), |a| f2(a / b))
 }
 
-/// The summary, the node orders and the 16-bit weights, as cells.
+/// The summary and the node orders, as cells.
 #[must_use]
-pub fn tables(rows: &[ActivationRow]) -> [Table; 3] {
+pub fn tables(rows: &[ActivationRow]) -> [Table; 2] {
     let summary = rows
         .iter()
         .map(|r| {
@@ -215,7 +215,6 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 3] {
         "read GB/s",
     ];
     let mut orders = Vec::new();
-    let mut half = Vec::new();
     for r in rows {
         for o in &r.orders {
             orders.push(vec![
@@ -231,18 +230,6 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 3] {
                 f2(o.u16_share),
             ]);
         }
-        for h in &r.half {
-            half.push(vec![
-                r.graph.to_owned(),
-                r.edges.to_string(),
-                h.kind.to_owned(),
-                f2(h.ms),
-                f2(h.ms / r.best_ms),
-                format!("{:.1e}", h.max_abs),
-                format!("{:.1e}", h.max_rel),
-                (if h.same_winner { "yes" } else { "no" }).to_owned(),
-            ]);
-        }
     }
     let orders_head = vec![
         "graph",
@@ -256,21 +243,7 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 3] {
         "slots/edge",
         "slices within u16",
     ];
-    let half_head = vec![
-        "graph",
-        "edges",
-        "weights",
-        "sliced ms",
-        "/ f32 sliced",
-        "max |ΔA|",
-        "max rel ΔA",
-        "same 10-wave winner",
-    ];
-    [
-        (summary_head, summary),
-        (orders_head, orders),
-        (half_head, half),
-    ]
+    [(summary_head, summary), (orders_head, orders)]
 }
 
 /// [`tables`] as Markdown, for `docs/performance.md`.
