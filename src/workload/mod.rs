@@ -9,6 +9,9 @@
 
 pub mod agents;
 pub mod bench;
+pub mod bench_activation;
+pub mod bench_activation_peer;
+#[cfg(feature = "rocksdb")]
 pub mod bench_cycle;
 mod drift;
 pub mod engine_agent;
