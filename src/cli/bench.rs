@@ -330,6 +330,8 @@ fn cycle(
             format!("{:.1} ({})", row.first_goal_ms, row.first_goal_reads),
             row.whole_first_goal_ms
                 .map_or("-".into(), |w| format!("{w:.0}")),
+            row.without_read_ahead
+                .map_or("-".into(), |(a, b)| format!("{a:.3} / {b:.3}")),
             peak_rss(),
         ]);
         eprintln!("{r} rooms: done");

@@ -201,7 +201,7 @@ impl Engine<'_> {
         time: &str,
     ) -> Result<(), EngineError> {
         let predicate = omrkf::NEAR.into_owned();
-        let weight = self.kb.store.mean_weight(&predicate)?;
+        let weight = self.kb.mean_weight(&predicate)?;
         ep.bop.insert_edge(Edge {
             from: x,
             to: place,

@@ -5,6 +5,7 @@
 use super::episode::Episode;
 use super::{Engine, EngineError};
 use crate::bop::{Edge, EdgeKind, Node, NodeId};
+use crate::vocab::omrkf;
 use oxigraph::model::NamedNode;
 use std::collections::HashSet;
 
@@ -139,13 +140,16 @@ impl Engine<'_> {
     /// what the next cycle's growth step will read (IV.B): the rings of up
     /// to `growth_limit` hops around the node it was sent to (the place of
     /// a `goto`, the thing of a look), batched per ring as growth reads
-    /// them, at most [`READ_AHEAD_LIMIT`] nodes. Returns how many nodes it
+    /// them, at most [`READ_AHEAD_LIMIT`] nodes, and the prior of a dummy's
+    /// inferred `near` (V.A). Returns how many nodes it
     /// read. It changes no recommendation: the caches are the store's
     /// contents, read earlier.
     ///
     /// # Errors
     /// Storage failures.
     pub fn read_ahead(&mut self, ep: &Episode) -> Result<usize, EngineError> {
+        // The prior a dummy's merge needs: a scan, so read while idle.
+        self.kb.mean_weight(&omrkf::NEAR.into_owned())?;
         let Some((target, _)) = &ep.last else {
             return Ok(0);
         };

@@ -10,7 +10,7 @@ use super::EngineError;
 use super::snapshot::{Edge, Snapshot};
 use crate::model::{
     ActionRules, ClassIndex, CoupledAction, Couplings, Neighbour, NodeClass, RelationSchema,
-    WeightUpdate,
+    Weight, WeightUpdate,
 };
 use crate::store::{NodeFacts, Store};
 use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
@@ -36,6 +36,8 @@ pub(super) struct KbView<'s> {
     snapshot: Option<Snapshot>,
     neighbours: HashMap<NamedNode, Vec<Neighbour>>,
     info: HashMap<NamedNode, NodeInfo>,
+    /// The wASN's mean weight per predicate (a dummy's prior, V.A).
+    means: HashMap<NamedNode, Weight>,
     /// Other robots' learning writes when the caches were last known good
     /// (a remote store's; `None`: not asked yet, or embedded).
     others: Option<u64>,
@@ -53,6 +55,7 @@ impl<'s> KbView<'s> {
             neighbours: HashMap::new(),
             info: HashMap::new(),
             others: None,
+            means: HashMap::new(),
         })
     }
 
@@ -210,11 +213,27 @@ impl<'s> KbView<'s> {
             if self.others.is_some() {
                 self.neighbours.clear();
                 self.info.clear();
+                self.means.clear();
                 self.snapshot = None;
             }
             self.others = now;
         }
         Ok(())
+    }
+
+    /// The wASN's mean weight of `predicate`, the prior of a relation a
+    /// dummy's merge infers (V.A): a scan of the predicate's weights, so
+    /// read once per engine (and again after other robots learnt), not at
+    /// every merge. The engine's own learning moves it by at most η per
+    /// changed edge over the predicate's edge count, which it ignores
+    /// (`docs/algorithm.md`, "Reading ahead").
+    pub(super) fn mean_weight(&mut self, predicate: &NamedNode) -> Result<Weight, EngineError> {
+        if let Some(&w) = self.means.get(predicate) {
+            return Ok(w);
+        }
+        let w = self.store.mean_weight(predicate)?;
+        self.means.insert(predicate.clone(), w);
+        Ok(w)
     }
 
     /// The caches' sizes.
