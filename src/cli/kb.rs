@@ -312,11 +312,14 @@ pub fn load_merging(
             format,
         });
     }
-    let report = store.load_merging(
-        sources,
-        |q| wasn::rdf_io::profile::import(q, profile),
-        merge,
-    )?;
+    // RDF 1.2 and RDF-star parse as they are and stream; the other
+    // profiles convert each whole file.
+    let convert = |q| wasn::rdf_io::profile::import(q, profile);
+    let import = match profile {
+        Profile::Rdf12 | Profile::RdfStar => wasn::store::Import::AsParsed,
+        _ => wasn::store::Import::PerFile(&convert),
+    };
+    let report = store.load_merging(sources, import, merge)?;
     writeln!(
         out,
         "loaded {} file(s): {} triples parsed, {} new quads, {} weighted edges",

@@ -15,6 +15,9 @@ use std::sync::atomic::{AtomicU64, Ordering};
 /// A place in a write path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub(super) enum Point {
+    /// A batch of a load's quads is handed to the bulk loader (its files
+    /// are being written), more are to come.
+    LoadBatch,
     /// A load's quads are staged (the bulk loader's files are written),
     /// not yet committed.
     LoadStaged,
@@ -28,7 +31,8 @@ pub(super) enum Point {
 }
 
 impl Point {
-    const ALL: [Self; 4] = [
+    const ALL: [Self; 5] = [
+        Self::LoadBatch,
         Self::LoadStaged,
         Self::LoadCommitted,
         Self::WriteStaged,
@@ -37,6 +41,7 @@ impl Point {
 
     const fn name(self) -> &'static str {
         match self {
+            Self::LoadBatch => "load-batch",
             Self::LoadStaged => "load-staged",
             Self::LoadCommitted => "load-committed",
             Self::WriteStaged => "write-staged",
@@ -70,7 +75,13 @@ fn plan() -> &'static Plan {
     })
 }
 
-static PASSED: [AtomicU64; 4] = [const { AtomicU64::new(0) }; 4];
+static PASSED: [AtomicU64; 5] = [const { AtomicU64::new(0) }; 5];
+
+/// Whether a kill test runs (`WASN_TEST_KILL_AT` set): loads then stage
+/// small batches, so that a small file has kill points between them.
+pub(super) fn armed() -> bool {
+    !matches!(plan(), Plan::Inert)
+}
 
 /// Passes `point`: dies there when the plan says so.
 pub(super) fn point(point: Point) {

@@ -1,19 +1,21 @@
 //! Loading RDF: parsing with positions kept in errors, weight validation,
 //! and the one atomic write of a load.
 //!
-//! Architecture invariant: a load writes every file or nothing. Every file
-//! is parsed and every `wasn:weight` validated before the first quad is
-//! written, and the write is one bulk load, ingested at commit only.
+//! Architecture invariant: a load writes every file or nothing. Every quad
+//! is parsed and its `wasn:weight` rules checked (`src/store/ledger.rs`) on
+//! its way into one bulk load (`src/store/stream.rs`), which is ingested at
+//! commit only, after the last file: the first error commits nothing.
 
-use super::depth::{self, Guarded, Language};
-use super::rules;
+use super::depth::{self, Language};
+use super::ledger::Ledger;
+use super::stream::{Import, Sink};
 use super::{LoadError, Store, StoreError};
 use crate::vocab::wasn;
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::vocab::rdf;
-use oxigraph::model::{GraphName, NamedOrBlankNode, Quad, Term, Triple};
-use std::collections::{BTreeMap, HashMap};
-use std::io::{BufRead, Read};
+use oxigraph::model::{Quad, Term};
+use std::collections::BTreeMap;
+use std::io::Read;
 use std::path::Path;
 
 /// One input of a load: a name for messages, the bytes, the format.
@@ -54,18 +56,21 @@ pub enum ParseMode {
 
 impl Store {
     /// Loads files in one transaction: every file parses and every weight is
-    /// valid, or nothing is written.
+    /// valid, or nothing is written. The quads stream into oxigraph's bulk
+    /// loader as they are checked (see `src/store/stream.rs`): memory does
+    /// not grow with the input, and the first error drops what was staged.
     ///
     /// Blank nodes are renamed per file so two files never share one.
     ///
     /// # Errors
     /// [`LoadError`] naming the file (and line and column for syntax errors).
     pub fn load(&self, sources: Vec<LoadSource<'_>>) -> Result<LoadReport, StoreError> {
-        self.load_with(sources, |q| q)
+        self.load_merging(sources, Import::AsParsed, super::Merge::Add)
     }
 
     /// [`Store::load`], with each file's quads passed through `transform`
-    /// before validation (the import of an interchange profile).
+    /// before validation (the import of an interchange profile). Each file
+    /// is held in memory while it is converted, one file at a time.
     ///
     /// # Errors
     /// As [`Store::load`].
@@ -74,19 +79,21 @@ impl Store {
         sources: Vec<LoadSource<'_>>,
         transform: impl Fn(Vec<Quad>) -> Vec<Quad>,
     ) -> Result<LoadReport, StoreError> {
-        self.load_merging(sources, transform, super::Merge::Add)
+        self.load_merging(sources, Import::PerFile(&transform), super::Merge::Add)
     }
 
     /// [`Store::load_with`], with each loaded weight on a triple the store
     /// already weighs merged by `merge` (one transaction; see
-    /// [`super::Merge`]).
+    /// [`super::Merge`]). A merge, and a load into a remote store, hold
+    /// every quad: the merge reads the stored weights of each, the remote
+    /// store takes one request.
     ///
     /// # Errors
     /// As [`Store::load`].
     pub fn load_merging(
         &self,
         sources: Vec<LoadSource<'_>>,
-        transform: impl Fn(Vec<Quad>) -> Vec<Quad>,
+        import: Import<'_>,
         merge: super::Merge,
     ) -> Result<LoadReport, StoreError> {
         if self.remote().is_some() && merge != super::Merge::Add {
@@ -101,28 +108,21 @@ impl Store {
             before: self.len()?,
             ..LoadReport::default()
         };
-        let mut files = Vec::new();
-        for source in sources {
-            let name = source.name.clone();
-            let parsed = transform(parse_source(source)?);
-            count(&parsed, &mut report);
-            files.push((name, parsed));
-        }
-        self.check_weights(&files, merge == super::Merge::Add)?;
-        let quads: Vec<Quad> = files.into_iter().flat_map(|(_, q)| q).collect();
-        report.quads = quads.len();
-        if let (Some(remote), super::Merge::Add) = (self.remote(), merge) {
-            // One INSERT DATA: the server applies all of it or none.
-            self.remote_load(remote, &quads)?;
-        } else if merge == super::Merge::Add {
-            // The bulk loader is atomic: its files are ingested at commit only.
-            let mut loader = self.inner.bulk_loader();
-            loader.load_quads(quads)?;
-            super::kill::point(super::kill::Point::LoadStaged);
-            loader.commit()?;
-            super::kill::point(super::kill::Point::LoadCommitted);
+        let add = merge == super::Merge::Add;
+        let mut ledger = Ledger::new(self, add && self.holds_weights());
+        let mut sink = if add && self.remote().is_none() {
+            Sink::staging(&self.inner)
         } else {
-            let (insert, remove) = self.merged(quads, merge)?;
+            Sink::Held(Vec::new())
+        };
+        self.stream_load(sources, import, &mut ledger, &mut sink, &mut report)?;
+        drop(ledger);
+        let held = sink.finish()?;
+        if let Some(remote) = self.remote() {
+            // One INSERT DATA: the server applies all of it or none.
+            self.remote_load(remote, &held)?;
+        } else if !add {
+            let (insert, remove) = self.merged(held, merge)?;
             self.apply(&insert, &remove)?;
         }
         report.after = self.len()?;
@@ -140,87 +140,36 @@ impl Store {
             format: RdfFormat::Turtle,
         }])
     }
-}
 
-/// Parses one source of a load, its blank nodes renamed and its name as
-/// base IRI.
-fn parse_source(source: LoadSource<'_>) -> Result<Vec<Quad>, LoadError> {
-    let mut parser = RdfParser::from_format(source.format).rename_blank_nodes();
-    if let Ok(with_base) = parser.clone().with_base_iri(base_iri(&source.name)) {
-        parser = with_base;
-    }
-    // Turtle-family text is scanned for nesting as it streams (RDF/XML
-    // and JSON-LD nest elements and objects, not terms).
-    let reader: Box<dyn Read + '_> = if is_turtle_family(source.format) {
-        // A UTF-8 byte order mark (Windows editors write one) is no Turtle:
-        // oxttl reads it as a subject. Skipped.
-        let mut reader = std::io::BufReader::new(source.reader);
-        if reader
-            .fill_buf()
-            .is_ok_and(|head| head.starts_with(b"\xEF\xBB\xBF"))
-        {
-            reader.consume(3);
-        }
-        Box::new(Guarded::new(reader))
-    } else {
-        source.reader
-    };
-    parser
-        .for_reader(reader)
-        .collect::<Result<Vec<_>, _>>()
-        .map_err(|e| LoadError::from_parse(&source.name, e))
-}
-
-impl Store {
-    /// The weight rules ([`rules`]) on every file of a load, against what
-    /// the load and the store hold together: a named reifier may be stated
-    /// in another file or be in the store already.
-    fn check_weights(&self, files: &[(String, Vec<Quad>)], stored: bool) -> Result<(), LoadError> {
-        let mut reified: HashMap<(&NamedOrBlankNode, &GraphName), &Triple> = HashMap::new();
-        for q in files.iter().flat_map(|(_, quads)| quads) {
-            if let (true, Term::Triple(t)) = (q.predicate == rdf::REIFIES, &q.object) {
-                reified.insert((&q.subject, &q.graph_name), t);
-            }
-        }
-        let lookup = |r: &NamedOrBlankNode, g: &GraphName| -> Option<Triple> {
-            reified
-                .get(&(r, g))
-                .map(|t| (*t).clone())
-                .or_else(|| self.stored_reified(r, g))
-        };
-        let mut weights: Vec<Quad> = Vec::new();
-        for (name, quads) in files {
-            for q in quads.iter().filter(|q| q.predicate == wasn::WEIGHT) {
-                // A named reifier's weights already stored count too.
-                if let (true, NamedOrBlankNode::NamedNode(_)) = (stored, &q.subject) {
-                    weights.extend(self.stored_weights(&q.subject, &q.graph_name));
-                }
-                weights.push(q.clone());
-            }
-            rules::check(&weights, &lookup).map_err(|rule| LoadError::rule(name, rule))?;
-        }
-        Ok(())
+    /// Whether any weight is stored: when none is, a load's weights need
+    /// no look-up in the store.
+    fn holds_weights(&self) -> bool {
+        self.remote().is_some()
+            || self
+                .inner
+                .quads_for_pattern(None, Some(wasn::WEIGHT), None, None)
+                .next()
+                .is_some()
     }
 }
 
-/// Counts the weights and the typed individuals of one file into `report`.
-fn count(quads: &[Quad], report: &mut LoadReport) {
-    for quad in quads {
-        if quad.predicate == wasn::WEIGHT {
-            report.weighted_edges += 1;
-        }
-        if quad.predicate == rdf::TYPE {
-            if let Term::NamedNode(class) = &quad.object {
-                *report
-                    .individuals_per_class
-                    .entry(class.as_str().to_owned())
-                    .or_default() += 1;
-            }
+/// Counts one quad into `report`: its weight, its typed individual.
+pub(super) fn count(quad: &Quad, report: &mut LoadReport) {
+    report.quads += 1;
+    if quad.predicate == wasn::WEIGHT {
+        report.weighted_edges += 1;
+    }
+    if quad.predicate == rdf::TYPE {
+        if let Term::NamedNode(class) = &quad.object {
+            *report
+                .individuals_per_class
+                .entry(class.as_str().to_owned())
+                .or_default() += 1;
         }
     }
 }
 
-fn is_turtle_family(format: RdfFormat) -> bool {
+pub(super) fn is_turtle_family(format: RdfFormat) -> bool {
     matches!(
         format,
         RdfFormat::Turtle
@@ -231,7 +180,7 @@ fn is_turtle_family(format: RdfFormat) -> bool {
     )
 }
 
-fn base_iri(name: &str) -> String {
+pub(super) fn base_iri(name: &str) -> String {
     let path = Path::new(name);
     let absolute = std::fs::canonicalize(path).unwrap_or_else(|_| path.to_path_buf());
     format!("file://{}", absolute.display())

@@ -152,7 +152,7 @@ mod tests {
                     reader: Box::new(OTHER.as_bytes()),
                     format: oxigraph::io::RdfFormat::Turtle,
                 }],
-                |q| q,
+                super::super::Import::AsParsed,
                 merge,
             )?;
             let got = weights(&store)?;

@@ -31,6 +31,7 @@ mod hint;
 mod inspect;
 mod kill;
 mod learn;
+mod ledger;
 mod limit;
 mod load;
 mod merge;
@@ -40,6 +41,7 @@ mod read;
 pub mod remote;
 mod rules;
 mod select;
+mod stream;
 
 pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary};
 pub use error::{LoadError, StoreError};
@@ -54,6 +56,7 @@ pub use queries::Query;
 pub use read::NodeFacts;
 pub use remote::{Endpoint, RemoteError, RemoteOptions};
 pub use select::{Selection, parse_select, select_over};
+pub use stream::{Import, LOAD_BATCH};
 
 use crate::vocab;
 use crate::vocab::wasn;

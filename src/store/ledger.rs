@@ -1,0 +1,307 @@
+//! The weight rules of [`super::rules`] checked while a load streams: a
+//! weight is a number in \[0,1\], on a node that reifies a triple (in the
+//! load or in the store), one per reifier.
+//!
+//! Architecture invariant: the ledger keeps no quad of the load. Per
+//! reifier it keeps one 16-byte key (a keyed 128-bit hash of the reifier
+//! and its graph) and 16 bytes of state (reified yet, the weight's hash and
+//! value), so its memory grows by about 33 bytes per reifier of the file
+//! being loaded, never by the quads; a blank reifier's entry goes at the end
+//! of its file, since renamed blank nodes never recur in another file or in
+//! the store. The only quads it holds are the weights whose reifier is not
+//! reified yet (a reifier stated after its weight), until it is.
+//!
+//! Why one pass and not two (validate every file, then load every file):
+//! the checks that need the whole input — a weight whose reifier is stated
+//! in a later file, a second weight on a reifier, a weight the store holds —
+//! need the same per-reifier state either way, and the only thing a first
+//! pass would add is the certainty before the first quad is staged. The
+//! bulk loader gives that certainty anyway (nothing is visible before its
+//! commit, and a dropped loader removes its files), while a second pass
+//! parses every file twice (measured in docs/performance.md: parsing alone
+//! is most of a load) and cannot read standard input twice.
+
+use super::rules::WeightRule;
+use super::{LoadError, Store};
+use crate::model::Weight;
+use crate::vocab::wasn;
+use oxigraph::model::vocab::rdf;
+use oxigraph::model::{BlankNode, GraphName, NamedOrBlankNode, Quad, Term, Triple};
+use std::collections::{HashMap, VecDeque};
+use std::hash::{BuildHasher, Hash, Hasher, RandomState};
+
+/// A keyed 128-bit hash: two SipHash-1-3 keyed at random. Two distinct
+/// reifiers share a key with odds of about n²/2¹²⁹, for n reifiers.
+#[derive(Clone)]
+pub(super) struct Hash128(RandomState, RandomState);
+
+impl Hash128 {
+    pub(super) fn new() -> Self {
+        Self(RandomState::new(), RandomState::new())
+    }
+
+    fn of(&self, value: &impl Hash) -> Key {
+        let mut a = self.0.build_hasher();
+        let mut b = self.1.build_hasher();
+        value.hash(&mut a);
+        value.hash(&mut b);
+        Key(a.finish(), b.finish())
+    }
+
+    /// A blank node renamed as `rename_blank_nodes` would, without its
+    /// map: the same label gives the same node within one file (one
+    /// `Hash128`), another file's keys give another node. The top nibble
+    /// is set so the label starts with a letter, as RDF/XML requires.
+    pub(super) fn rename(&self, node: &BlankNode) -> BlankNode {
+        let Key(a, b) = self.of(&node.as_str());
+        let id = (u128::from(a) << 64 | u128::from(b)) | (0xa << 124);
+        BlankNode::new_from_unique_id(id)
+    }
+}
+
+/// A reifier in a graph, hashed.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct Key(u64, u64);
+
+impl Hash for Key {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        // Already a keyed hash: the map's hasher passes it through.
+        state.write_u64(self.0);
+    }
+}
+
+/// The map's hasher: the key's first half as it is.
+#[derive(Default, Clone, Copy)]
+struct PassThrough(u64);
+
+impl Hasher for PassThrough {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = self.0.rotate_left(8) ^ u64::from(*b);
+        }
+    }
+    fn write_u64(&mut self, n: u64) {
+        self.0 = n;
+    }
+}
+
+#[derive(Default, Clone, Copy)]
+struct PassThroughState;
+
+impl BuildHasher for PassThroughState {
+    type Hasher = PassThrough;
+    fn build_hasher(&self) -> PassThrough {
+        PassThrough(0)
+    }
+}
+
+const REIFIED: u8 = 1;
+const BLANK: u8 = 2;
+
+/// What the ledger knows of one reifier.
+#[derive(Default, Clone, Copy)]
+struct Entry {
+    /// The weight literal's hash (0: no weight yet).
+    weight: u64,
+    /// Its value, for messages.
+    value: f32,
+    flags: u8,
+}
+
+/// How many recent `rdf:reifies` statements are kept whole, to name the
+/// triple in a message (annotations state it just before the weight).
+const RECENT: usize = 64;
+
+/// The weight rules over a stream of quads (see the module doc).
+pub(super) struct Ledger<'s> {
+    store: &'s Store,
+    /// Whether the store's weights count (a plain load, on a store that
+    /// holds weights; a merge resolves them instead).
+    stored: bool,
+    hash: Hash128,
+    reifiers: HashMap<Key, Entry, PassThroughState>,
+    /// Weights whose reifier reifies nothing yet, with their file.
+    pending: Vec<(Key, Quad, usize)>,
+    recent: VecDeque<(Key, Triple)>,
+}
+
+impl<'s> Ledger<'s> {
+    /// A ledger for a load into `store`; `stored`: the weights the store
+    /// holds count against the loaded ones.
+    pub(super) fn new(store: &'s Store, stored: bool) -> Self {
+        Self {
+            store,
+            stored,
+            hash: Hash128::new(),
+            reifiers: HashMap::with_hasher(PassThroughState),
+            pending: Vec::new(),
+            recent: VecDeque::with_capacity(RECENT),
+        }
+    }
+
+    fn key(&self, reifier: &NamedOrBlankNode, graph: &GraphName) -> Key {
+        self.hash.of(&(reifier, graph))
+    }
+
+    /// Notes one quad of file number `file`.
+    ///
+    /// # Errors
+    /// The first rule the quad breaks.
+    pub(super) fn see(&mut self, q: &Quad, file: usize) -> Result<(), WeightRule> {
+        if q.predicate == rdf::REIFIES {
+            if let Term::Triple(t) = &q.object {
+                let key = self.key(&q.subject, &q.graph_name);
+                let entry = self.entry(key, &q.subject);
+                entry.flags |= REIFIED;
+                if self.recent.len() == RECENT {
+                    self.recent.pop_front();
+                }
+                self.recent.push_back((key, (**t).clone()));
+            }
+        } else if q.predicate == wasn::WEIGHT {
+            self.weight(q, file)?;
+        }
+        Ok(())
+    }
+
+    fn entry(&mut self, key: Key, reifier: &NamedOrBlankNode) -> &mut Entry {
+        let blank = matches!(reifier, NamedOrBlankNode::BlankNode(_));
+        self.reifiers.entry(key).or_insert(Entry {
+            flags: if blank { BLANK } else { 0 },
+            ..Entry::default()
+        })
+    }
+
+    fn weight(&mut self, q: &Quad, file: usize) -> Result<(), WeightRule> {
+        let key = self.key(&q.subject, &q.graph_name);
+        let value = Weight::from_term(&q.object).map_err(|source| WeightRule::Invalid {
+            triple: match self.triple(key, q) {
+                Some(t) => format!("{t} (weight {})", q.object),
+                None => q.to_string(),
+            },
+            source,
+        })?;
+        let literal = self.hash.of(&q.object).0 | 1;
+        let value = value.get() as f32;
+        let first = {
+            let entry = self.entry(key, &q.subject);
+            let earlier = (entry.weight, entry.value);
+            if entry.weight == 0 {
+                entry.weight = literal;
+                entry.value = value;
+            }
+            earlier
+        };
+        match first {
+            (0, _) => self.first_weight(key, q, file)?,
+            (earlier, _) if earlier == literal => {}
+            (_, earlier) => {
+                return Err(self.several(key, q, vec![f64::from(earlier), f64::from(value)]));
+            }
+        }
+        Ok(())
+    }
+
+    /// The first weight on a reifier in this load: checked against the
+    /// store's, and noted as pending while nothing reifies the reifier.
+    fn first_weight(&mut self, key: Key, q: &Quad, file: usize) -> Result<(), WeightRule> {
+        let named = matches!(q.subject, NamedOrBlankNode::NamedNode(_));
+        if named && self.stored {
+            let stored: Vec<f64> = self
+                .store
+                .stored_weights(&q.subject, &q.graph_name)
+                .into_iter()
+                .filter(|w| w.object != q.object)
+                .filter_map(|w| Weight::from_term(&w.object).ok().map(Weight::get))
+                .collect();
+            if !stored.is_empty() {
+                let mut values = stored;
+                values.extend(Weight::from_term(&q.object).ok().map(Weight::get));
+                return Err(self.several(key, q, values));
+            }
+        }
+        let reified = self.reifiers.get(&key).is_some_and(|e| e.flags & REIFIED != 0);
+        if reified {
+            return Ok(());
+        }
+        if named && self.store.stored_reified(&q.subject, &q.graph_name).is_some() {
+            // Stated in the store: no need to wait for the load to state it.
+            if let Some(e) = self.reifiers.get_mut(&key) {
+                e.flags |= REIFIED;
+            }
+        } else {
+            self.pending.push((key, q.clone(), file));
+        }
+        Ok(())
+    }
+
+    fn several(&self, key: Key, q: &Quad, mut values: Vec<f64>) -> WeightRule {
+        values.sort_by(f64::total_cmp);
+        WeightRule::Several {
+            triple: self
+                .triple(key, q)
+                .map_or_else(|| q.subject.to_string(), |t| t.to_string()),
+            count: values.len(),
+            values: values
+                .iter()
+                .map(f64::to_string)
+                .collect::<Vec<_>>()
+                .join(", "),
+        }
+    }
+
+    /// The triple a weight's reifier reifies, for messages: a recent
+    /// statement of the load, else the store's.
+    fn triple(&self, key: Key, q: &Quad) -> Option<Triple> {
+        self.recent
+            .iter()
+            .rev()
+            .find(|(k, _)| *k == key)
+            .map(|(_, t)| t.clone())
+            .or_else(|| self.store.stored_reified(&q.subject, &q.graph_name))
+    }
+
+    /// The first weight of `files`' quads whose reifier nothing reifies,
+    /// among those that can no longer be: blank reifiers at the end of
+    /// their file, every reifier at the end of the load (`last`).
+    fn unreified(&mut self, last: bool) -> Option<(usize, WeightRule)> {
+        let reifiers = &self.reifiers;
+        let is_reified = |k: &Key| reifiers.get(k).is_some_and(|e| e.flags & REIFIED != 0);
+        self.pending.retain(|(k, _, _)| !is_reified(k));
+        let (_, q, file) = self
+            .pending
+            .iter()
+            .find(|(_, q, _)| last || matches!(q.subject, NamedOrBlankNode::BlankNode(_)))?;
+        let node = q.subject.to_string();
+        Some((*file, WeightRule::Unreified { node }))
+    }
+
+    /// Ends file number `file`, named `name`.
+    ///
+    /// # Errors
+    /// A weight of the file on a blank node that reifies nothing.
+    pub(super) fn end_file(&mut self, name: &str) -> Result<(), LoadError> {
+        if let Some((_, rule)) = self.unreified(false) {
+            return Err(LoadError::rule(name, rule));
+        }
+        // Renamed blank nodes never recur: their entries can go.
+        self.reifiers.retain(|_, e| e.flags & BLANK == 0);
+        self.recent.clear();
+        Ok(())
+    }
+
+    /// Ends the load of `names`.
+    ///
+    /// # Errors
+    /// A weight on a named node that reifies nothing in the load or in the
+    /// store, naming its file.
+    pub(super) fn end_load(&mut self, names: &[String]) -> Result<(), LoadError> {
+        match self.unreified(true) {
+            Some((file, rule)) => Err(LoadError::rule(&names[file], rule)),
+            None => Ok(()),
+        }
+    }
+}
