@@ -334,11 +334,25 @@ pub enum BenchCommand {
         #[arg(long, value_name = "DIR", requires = "trace_episode")]
         trace_out: Option<PathBuf>,
     },
-    /// `wasn load` against oxigraph's bulk loader on the same file.
+    /// `wasn load` against oxigraph's bulk loader on the same file, each
+    /// in its own process: time, peak RSS, throughput ratio.
     Load {
-        /// World size in rooms (7700 rooms ≈ 1e6 quads).
-        #[arg(long, default_value_t = 7700)]
-        rooms: usize,
+        /// World sizes in rooms (7700 rooms ≈ 1e6 quads, 80000 ≈ 1e7).
+        #[arg(long, value_delimiter = ',', default_value = "7700")]
+        rooms: Vec<usize>,
+    },
+    /// One baseline of `bench load` (started by it).
+    #[command(hide = true)]
+    LoadAlone {
+        /// `oxigraph` (its bulk loader) or `parse` (the parser alone).
+        #[arg(long)]
+        what: String,
+        /// The Turtle file.
+        #[arg(long)]
+        file: PathBuf,
+        /// The fresh store directory.
+        #[arg(long)]
+        into: PathBuf,
     },
     /// Robots over loopback against `wasn serve`, and in-process on the
     /// same store: per-cycle p50/p99, cycles/s, errors.

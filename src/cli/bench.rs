@@ -103,25 +103,15 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
         BenchCommand::FleetRobot(args) => {
             return super::fleet::robot(args);
         }
-        BenchCommand::Load { rooms } => {
-            let dir = tempfile_dir()?;
-            let row = bench::load_row(&dir, *rooms)?;
-            let _ = std::fs::remove_dir_all(&dir);
-            let mut t = table(&[
-                "quads",
-                "wasn load s",
-                "oxigraph bulk s",
-                "throughput ratio",
-                "peak RSS MiB",
-            ]);
-            t.add_row([
-                row.quads.to_string(),
-                format!("{:.2}", row.wasn_s),
-                format!("{:.2}", row.oxigraph_s),
-                format!("{:.2}", row.ratio),
-                peak_rss(),
-            ]);
-            writeln!(out, "{t}")?;
+        BenchCommand::Load { rooms } => load(rooms, out)?,
+        BenchCommand::LoadAlone { what, file, into } => {
+            use wasn::workload::bench_load::{Alone, alone};
+            let what = match what.as_str() {
+                "oxigraph" => Alone::Oxigraph,
+                "parse" => Alone::Parse,
+                other => anyhow::bail!("unknown load-alone {other}"),
+            };
+            writeln!(out, "{}", alone(what, file, into)?)?;
         }
     }
     Ok(true)
@@ -246,6 +236,41 @@ fn run_tasks(
     )?;
     bar.finish_and_clear();
     Ok(rows)
+}
+
+/// `wasn bench load`: one row per world size, each load in its own
+/// process.
+fn load(rooms: &[usize], out: &mut dyn Write) -> Result<()> {
+    let exe = std::env::current_exe()?;
+    let dir = tempfile_dir()?;
+    let mut t = table(&[
+        "rooms",
+        "quads",
+        "file MiB",
+        "wasn load s",
+        "wasn RSS MiB",
+        "oxigraph bulk s",
+        "oxigraph RSS MiB",
+        "parse alone s",
+        "throughput ratio",
+    ]);
+    for &n in rooms {
+        let row = wasn::workload::bench_load::load_row(&exe, &dir, n)?;
+        t.add_row([
+            row.rooms.to_string(),
+            row.quads.to_string(),
+            format!("{:.1}", row.file_mib),
+            format!("{:.2}", row.wasn_s),
+            format!("{:.0}", row.wasn_rss_mib),
+            format!("{:.2}", row.oxigraph_s),
+            format!("{:.0}", row.oxigraph_rss_mib),
+            format!("{:.2}", row.parse_s),
+            format!("{:.2}", row.ratio),
+        ]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    writeln!(out, "{t}")?;
+    Ok(())
 }
 
 pub(super) fn tempfile_dir() -> Result<PathBuf> {

@@ -1,6 +1,6 @@
 //! Measurements behind `wasn bench` and `benches/`: activation passes
-//! against their baselines, improvisation cycles on growing stores, and
-//! loads against oxigraph's own bulk loader. Every figure is reported as a
+//! against their baselines and improvisation cycles on growing stores
+//! (loads against oxigraph's own bulk loader: `bench_load`). Every figure is reported as a
 //! ratio to a baseline measured in the same run, because this machine is
 //! noisy.
 
@@ -329,59 +329,6 @@ pub fn cycle_row_with(
         p99_ms: percentile(&mut cycles, 0.99),
         goal_p50_ms: percentile(&mut goals, 0.5),
         snapshot_ms,
-    })
-}
-
-/// One row of the load table.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct LoadRow {
-    /// Quads in the file.
-    pub quads: usize,
-    /// `wasn load` (validation, atomic bulk load), seconds.
-    pub wasn_s: f64,
-    /// oxigraph's bulk loader on the same file, seconds.
-    pub oxigraph_s: f64,
-    /// Throughput ratio wasn / oxigraph (1.0 = as fast).
-    pub ratio: f64,
-}
-
-/// Loads the same generated Turtle file with `wasn load` and with
-/// oxigraph's bulk loader, each into a fresh on-disk store.
-///
-/// # Errors
-/// Store or IO failures.
-pub fn load_row(dir: &std::path::Path, rooms: usize) -> Result<LoadRow, WorkloadError> {
-    let file = dir.join("world.ttl");
-    std::fs::write(
-        &file,
-        World::generate(WorldParams::rooms(rooms, 3)).to_turtle(),
-    )?;
-    let t = Instant::now();
-    let ours = Store::open(dir.join("wasn"))?;
-    let report = ours.load(vec![LoadSource {
-        name: file.display().to_string(),
-        reader: Box::new(std::io::BufReader::new(std::fs::File::open(&file)?)),
-        format: RdfFormat::Turtle,
-    }])?;
-    let wasn_s = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let baseline = |e: Box<dyn std::error::Error + Send + Sync>| WorkloadError::Baseline(e);
-    let theirs =
-        oxigraph::store::Store::open(dir.join("oxigraph")).map_err(|e| baseline(e.into()))?;
-    let mut loader = theirs.bulk_loader();
-    loader
-        .load_from_reader(
-            oxigraph::io::RdfParser::from_format(RdfFormat::Turtle),
-            std::io::BufReader::new(std::fs::File::open(&file)?),
-        )
-        .map_err(|e| baseline(e.into()))?;
-    loader.commit().map_err(|e| baseline(e.into()))?;
-    let oxigraph_s = t.elapsed().as_secs_f64();
-    Ok(LoadRow {
-        quads: report.quads,
-        wasn_s,
-        oxigraph_s,
-        ratio: oxigraph_s / wasn_s,
     })
 }
 

@@ -9,6 +9,7 @@
 
 pub mod agents;
 pub mod bench;
+pub mod bench_load;
 pub mod engine_agent;
 pub mod env;
 pub mod executor;
