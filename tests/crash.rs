@@ -378,3 +378,59 @@ fn a_session_killed_inside_any_commit_leaves_every_weight_old_or_every_weight_le
     };
     kill_at_points(dir.path(), &template, session, requests.as_bytes(), weights)
 }
+
+/// The bulk loader's staged files in a store directory.
+fn staged_files(store: &Path) -> Result<Vec<String>> {
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(store)? {
+        let name = entry?.file_name().to_string_lossy().into_owned();
+        if name.starts_with("bulk-") && name.ends_with(".sst") {
+            names.push(name);
+        }
+    }
+    Ok(names)
+}
+
+/// The store's quads as N-Quads, sorted.
+fn dump(store: &Path) -> Result<Vec<String>> {
+    let mut c = wasn(store);
+    c.args(["export", "--format", "nquads"]);
+    let mut lines: Vec<String> = run(c)?.lines().map(str::to_owned).collect();
+    lines.sort();
+    Ok(lines)
+}
+
+#[test]
+fn a_load_killed_between_two_of_its_batches_leaves_a_readable_store_with_nothing_of_it() -> Result {
+    use std::os::unix::process::ExitStatusExt;
+    let dir = tempfile::tempdir()?;
+    let kb = dir.path().join("f.ttl");
+    let mut generate = Command::new(env!("CARGO_BIN_EXE_wasn"));
+    generate.args(["generate", "--rooms", "300", "-o"]).arg(&kb);
+    run(generate)?;
+    let store = dir.path().join("store");
+    let mut milk = wasn(&store);
+    milk.arg("load")
+        .arg(Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl"));
+    run(milk)?;
+    let before = dump(&store)?;
+    // Killed after its third batch was handed to the loader: the first is
+    // written to staged files by then (the loader runs two at a time).
+    let status = wasn(&store)
+        .env("WASN_TEST_KILL_AT", "load-batch:3")
+        .arg("load")
+        .arg(&kb)
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .status()?;
+    assert_eq!(status.signal(), Some(9), "killed mid-way: {status:?}");
+    assert!(!staged_files(&store)?.is_empty(), "the kill left staged files");
+    // A later command opens the store, reads it and finds it as it was.
+    assert_eq!(dump(&store)?, before, "nothing of the killed load");
+    assert_eq!(staged_files(&store)?, Vec::<String>::new(), "open removed them");
+    let mut again = wasn(&store);
+    again.arg("load").arg(&kb);
+    run(again)?;
+    assert!(dump(&store)?.len() > before.len() + 30_000, "the load, rerun, is whole");
+    Ok(())
+}

@@ -112,8 +112,9 @@ struct Entry {
 }
 
 /// How many recent `rdf:reifies` statements are kept whole, to name the
-/// triple in a message (annotations state it just before the weight).
-const RECENT: usize = 64;
+/// triple in a message (annotations state it just before the weight; a
+/// named reifier's second weight is often in the next file).
+const RECENT: usize = 256;
 
 /// The weight rules over a stream of quads (see the module doc).
 pub(super) struct Ledger<'s> {
@@ -198,9 +199,7 @@ impl<'s> Ledger<'s> {
         match first {
             (0, _) => self.first_weight(key, q, file)?,
             (earlier, _) if earlier == literal => {}
-            (_, earlier) => {
-                return Err(self.several(key, q, vec![f64::from(earlier), f64::from(value)]));
-            }
+            (_, earlier) => return Err(self.several(key, q, vec![earlier, value])),
         }
         Ok(())
     }
@@ -210,16 +209,16 @@ impl<'s> Ledger<'s> {
     fn first_weight(&mut self, key: Key, q: &Quad, file: usize) -> Result<(), WeightRule> {
         let named = matches!(q.subject, NamedOrBlankNode::NamedNode(_));
         if named && self.stored {
-            let stored: Vec<f64> = self
+            let stored: Vec<f32> = self
                 .store
                 .stored_weights(&q.subject, &q.graph_name)
                 .into_iter()
                 .filter(|w| w.object != q.object)
-                .filter_map(|w| Weight::from_term(&w.object).ok().map(Weight::get))
+                .filter_map(|w| Some(Weight::from_term(&w.object).ok()?.get() as f32))
                 .collect();
             if !stored.is_empty() {
                 let mut values = stored;
-                values.extend(Weight::from_term(&q.object).ok().map(Weight::get));
+                values.extend(Weight::from_term(&q.object).map(|w| w.get() as f32));
                 return Err(self.several(key, q, values));
             }
         }
@@ -238,8 +237,11 @@ impl<'s> Ledger<'s> {
         Ok(())
     }
 
-    fn several(&self, key: Key, q: &Quad, mut values: Vec<f64>) -> WeightRule {
-        values.sort_by(f64::total_cmp);
+    /// A second weight on a reifier. The values are shown as the ledger
+    /// keeps them, to 7 significant digits; the triple as a recent
+    /// statement of the load or the store states it, else the reifier.
+    fn several(&self, key: Key, q: &Quad, mut values: Vec<f32>) -> WeightRule {
+        values.sort_by(f32::total_cmp);
         WeightRule::Several {
             triple: self
                 .triple(key, q)
@@ -247,7 +249,7 @@ impl<'s> Ledger<'s> {
             count: values.len(),
             values: values
                 .iter()
-                .map(f64::to_string)
+                .map(f32::to_string)
                 .collect::<Vec<_>>()
                 .join(", "),
         }
@@ -289,7 +291,6 @@ impl<'s> Ledger<'s> {
         }
         // Renamed blank nodes never recur: their entries can go.
         self.reifiers.retain(|_, e| e.flags & BLANK == 0);
-        self.recent.clear();
         Ok(())
     }
 

@@ -1,0 +1,161 @@
+//! Streaming, atomic loads (issue #15, item 2) through the real binary:
+//! several files are one load, all of it or nothing, whichever file breaks
+//! and however much was staged before it; the checks that need the whole
+//! input (a reifier stated in a later file, a second weight in another
+//! file) hold across files.
+
+use assert_cmd::Command;
+use std::path::{Path, PathBuf};
+
+type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
+
+fn fixture(name: &str) -> PathBuf {
+    Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fixtures/load")
+        .join(name)
+}
+
+fn wasn(store: &Path) -> Result<Command> {
+    let mut c = Command::cargo_bin("wasn")?;
+    c.arg("--store")
+        .arg(store)
+        .env_remove("WASN_STORE")
+        .env_remove("WASN_TEST_KILL_AT");
+    Ok(c)
+}
+
+/// The store's quads as N-Quads, sorted.
+fn dump(store: &Path) -> Result<String> {
+    let out = wasn(store)?
+        .args(["export", "--format", "nquads"])
+        .output()?;
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let mut lines: Vec<String> = String::from_utf8(out.stdout)?
+        .lines()
+        .map(str::to_owned)
+        .collect();
+    lines.sort();
+    Ok(lines.join("\n"))
+}
+
+/// A store holding the example knowledge base.
+fn store(dir: &Path) -> Result<PathBuf> {
+    let store = dir.join("store");
+    let milk = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl");
+    wasn(&store)?.arg("load").arg(milk).assert().success();
+    Ok(store)
+}
+
+/// The files a bulk load stages in a store directory.
+fn staged(store: &Path) -> Result<Vec<String>> {
+    let mut names = Vec::new();
+    for entry in std::fs::read_dir(store)? {
+        let name = entry?.file_name().to_string_lossy().into_owned();
+        if name.starts_with("bulk-") {
+            names.push(name);
+        }
+    }
+    Ok(names)
+}
+
+#[test]
+fn a_load_whose_last_file_breaks_at_a_line_names_it_and_leaves_the_store_byte_identical()
+-> Result {
+    let dir = tempfile::tempdir()?;
+    let store = store(dir.path())?;
+    let big = dir.path().join("generated.ttl");
+    let mut generate = Command::cargo_bin("wasn")?;
+    generate.args(["generate", "--rooms", "300", "-o"]).arg(&big);
+    generate.assert().success();
+    let before = dump(&store)?;
+    // Listing the kill points makes the loader stage small batches and say
+    // when it hands one over: the error comes after staged batches.
+    let out = wasn(&store)?
+        .env("WASN_TEST_KILL_AT", "list")
+        .arg("load")
+        .arg(&big)
+        .arg(fixture("more.ttl"))
+        .arg(fixture("broken.ttl"))
+        .output()?;
+    let stderr = String::from_utf8(out.stderr)?;
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(stderr.contains("broken.ttl:6:1: "), "file:line:column: {stderr}");
+    let batches = stderr.matches("wasn-kill-point load-batch").count();
+    assert!(batches >= 4, "batches were staged before the error: {stderr}");
+    assert!(!stderr.contains("load-staged"), "nothing reached the commit");
+    assert_eq!(staged(&store)?, Vec::<String>::new(), "the staged files go");
+    assert_eq!(dump(&store)?, before, "nothing of the load is in the store");
+    // The same files without the broken one load, and change the store.
+    wasn(&store)?
+        .arg("load")
+        .arg(&big)
+        .arg(fixture("more.ttl"))
+        .assert()
+        .success();
+    assert_ne!(dump(&store)?, before);
+    Ok(())
+}
+
+#[test]
+fn a_second_weight_in_a_later_file_is_refused_naming_that_file() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = store(dir.path())?;
+    let before = dump(&store)?;
+    let out = wasn(&store)?
+        .arg("load")
+        .arg(fixture("more.ttl"))
+        .arg(fixture("conflicting.ttl"))
+        .output()?;
+    let stderr = String::from_utf8(out.stderr)?;
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert!(
+        stderr.contains(
+            "conflicting.ttl: 2 weights (0.6, 0.7) on one reifier of <http://example.org/load#box1> <https://w3id.org/wasn/omrkf#in> <http://example.org/load#room1>"
+        ),
+        "{stderr}"
+    );
+    assert_eq!(dump(&store)?, before);
+    // Once the first file is stored, the second conflicts with the store.
+    wasn(&store)?
+        .arg("load")
+        .arg(fixture("more.ttl"))
+        .assert()
+        .success();
+    let loaded = dump(&store)?;
+    let out = wasn(&store)?
+        .arg("load")
+        .arg(fixture("conflicting.ttl"))
+        .output()?;
+    let stderr = String::from_utf8(out.stderr)?;
+    assert!(stderr.contains("conflicting.ttl: 2 weights (0.6, 0.7)"), "{stderr}");
+    assert_eq!(dump(&store)?, loaded);
+    Ok(())
+}
+
+#[test]
+fn a_weight_whose_reifier_a_later_file_states_loads_and_alone_is_refused() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = store(dir.path())?;
+    let before = dump(&store)?;
+    let out = wasn(&store)?
+        .arg("load")
+        .arg(fixture("weight_first.ttl"))
+        .output()?;
+    let stderr = String::from_utf8(out.stderr)?;
+    assert!(
+        stderr.contains(
+            "weight_first.ttl: a weight on <http://example.org/load#r2>, which reifies no triple"
+        ),
+        "{stderr}"
+    );
+    assert_eq!(dump(&store)?, before);
+    wasn(&store)?
+        .arg("load")
+        .arg(fixture("weight_first.ttl"))
+        .arg(fixture("reifier_later.ttl"))
+        .assert()
+        .success();
+    let after = dump(&store)?;
+    assert!(after.contains("<http://example.org/load#r2> <https://w3id.org/wasn#weight>"));
+    Ok(())
+}
