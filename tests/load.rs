@@ -110,7 +110,7 @@ fn a_second_weight_in_a_later_file_is_refused_naming_that_file() -> Result {
     assert_eq!(out.status.code(), Some(2), "{stderr}");
     assert!(
         stderr.contains(
-            "conflicting.ttl: 2 weights (0.6, 0.7) on one reifier of <http://example.org/load#box1> <https://w3id.org/wasn/omrkf#in> <http://example.org/load#room1>"
+            "conflicting.ttl: 2 weights (\"0.6\"^^<http://www.w3.org/2001/XMLSchema#decimal>, \"0.7\"^^<http://www.w3.org/2001/XMLSchema#decimal>) on one reifier of <http://example.org/load#box1> <https://w3id.org/wasn/omrkf#in> <http://example.org/load#room1>"
         ),
         "{stderr}"
     );
@@ -127,7 +127,7 @@ fn a_second_weight_in_a_later_file_is_refused_naming_that_file() -> Result {
         .arg(fixture("conflicting.ttl"))
         .output()?;
     let stderr = String::from_utf8(out.stderr)?;
-    assert!(stderr.contains("conflicting.ttl: 2 weights (0.6, 0.7)"), "{stderr}");
+    assert!(stderr.contains("conflicting.ttl: 2 weights (\"0.6\""), "{stderr}");
     assert_eq!(dump(&store)?, loaded);
     Ok(())
 }

@@ -340,6 +340,9 @@ pub enum BenchCommand {
         /// World sizes in rooms (7700 rooms ≈ 1e6 quads, 80000 ≈ 1e7).
         #[arg(long, value_delimiter = ',', default_value = "7700")]
         rooms: Vec<usize>,
+        /// Runs of each load (the median is reported).
+        #[arg(long, default_value_t = 1)]
+        runs: usize,
     },
     /// One baseline of `bench load` (started by it).
     #[command(hide = true)]

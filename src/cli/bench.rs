@@ -103,7 +103,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
         BenchCommand::FleetRobot(args) => {
             return super::fleet::robot(args);
         }
-        BenchCommand::Load { rooms } => load(rooms, out)?,
+        BenchCommand::Load { rooms, runs } => load(rooms, *runs, out)?,
         BenchCommand::LoadAlone { what, file, into } => {
             use wasn::workload::bench_load::{Alone, alone};
             let what = match what.as_str() {
@@ -240,32 +240,35 @@ fn run_tasks(
 
 /// `wasn bench load`: one row per world size, each load in its own
 /// process.
-fn load(rooms: &[usize], out: &mut dyn Write) -> Result<()> {
+fn load(rooms: &[usize], runs: usize, out: &mut dyn Write) -> Result<()> {
     let exe = std::env::current_exe()?;
     let dir = tempfile_dir()?;
     let mut t = table(&[
         "rooms",
         "quads",
         "file MiB",
-        "wasn load s",
+        "wasn load s (CPU s)",
         "wasn RSS MiB",
-        "oxigraph bulk s",
+        "oxigraph bulk s (CPU s)",
         "oxigraph RSS MiB",
-        "parse alone s",
-        "throughput ratio",
+        "parse alone s (CPU s)",
+        "ratio wall",
+        "ratio CPU",
     ]);
+    let time = |r: &wasn::workload::bench_load::Ran| format!("{:.2} ({:.2})", r.seconds, r.cpu_seconds);
     for &n in rooms {
-        let row = wasn::workload::bench_load::load_row(&exe, &dir, n)?;
+        let row = wasn::workload::bench_load::load_row(&exe, &dir, n, runs)?;
         t.add_row([
             row.rooms.to_string(),
             row.quads.to_string(),
             format!("{:.1}", row.file_mib),
-            format!("{:.2}", row.wasn_s),
-            format!("{:.0}", row.wasn_rss_mib),
-            format!("{:.2}", row.oxigraph_s),
-            format!("{:.0}", row.oxigraph_rss_mib),
-            format!("{:.2}", row.parse_s),
+            time(&row.wasn),
+            format!("{:.0}", row.wasn.rss_mib),
+            time(&row.oxigraph),
+            format!("{:.0}", row.oxigraph.rss_mib),
+            time(&row.parse),
             format!("{:.2}", row.ratio),
+            format!("{:.2}", row.cpu_ratio),
         ]);
     }
     let _ = std::fs::remove_dir_all(&dir);

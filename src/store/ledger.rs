@@ -104,9 +104,10 @@ const BLANK: u8 = 2;
 /// What the ledger knows of one reifier.
 #[derive(Default, Clone, Copy)]
 struct Entry {
-    /// The weight literal's hash (0: no weight yet).
+    /// Which weight literal (0: no weight yet): [`INTERNED`] and an index
+    /// into the ledger's literals, or a hash of the literal.
     weight: u64,
-    /// Its value, for messages.
+    /// Its value, to show a weight that is known by its hash.
     value: f32,
     flags: u8,
 }
@@ -115,6 +116,21 @@ struct Entry {
 /// triple in a message (annotations state it just before the weight; a
 /// named reifier's second weight is often in the next file).
 const RECENT: usize = 256;
+
+/// How many distinct weight literals are kept whole, to show them in a
+/// message as written (a knowledge base has few: generated ones 51 in
+/// 176 093 weights); past that, a weight is known by its hash and shown by
+/// its value.
+const LITERALS: usize = 1 << 16;
+const INTERNED: u64 = 1 << 63;
+
+/// A second weight on a reifier: reported at the end of its file, with
+/// every weight the reifier has by then, as [`super::rules::check`] does.
+struct Conflict {
+    key: Key,
+    triple: String,
+    values: Vec<String>,
+}
 
 /// The weight rules over a stream of quads (see the module doc).
 pub(super) struct Ledger<'s> {
@@ -127,6 +143,9 @@ pub(super) struct Ledger<'s> {
     /// Weights whose reifier reifies nothing yet, with their file.
     pending: Vec<(Key, Quad, usize)>,
     recent: VecDeque<(Key, Triple)>,
+    literals: HashMap<Term, u32>,
+    literal_list: Vec<Term>,
+    conflict: Option<Conflict>,
 }
 
 impl<'s> Ledger<'s> {
@@ -140,6 +159,9 @@ impl<'s> Ledger<'s> {
             reifiers: HashMap::with_hasher(PassThroughState),
             pending: Vec::new(),
             recent: VecDeque::with_capacity(RECENT),
+            literals: HashMap::new(),
+            literal_list: Vec::new(),
+            conflict: None,
         }
     }
 
@@ -176,6 +198,30 @@ impl<'s> Ledger<'s> {
         })
     }
 
+    /// Which weight literal `object` is (see [`Entry::weight`]).
+    fn identity(&mut self, object: &Term) -> u64 {
+        if let Some(i) = self.literals.get(object) {
+            return INTERNED | u64::from(*i);
+        }
+        if let (true, Ok(i)) = (
+            self.literal_list.len() < LITERALS,
+            u32::try_from(self.literal_list.len()),
+        ) {
+            self.literals.insert(object.clone(), i);
+            self.literal_list.push(object.clone());
+            return INTERNED | u64::from(i);
+        }
+        (self.hash.of(object).0 & !INTERNED) | 1
+    }
+
+    /// A weight as a message shows it: as written, or by its value.
+    fn shown(&self, weight: u64, value: f32) -> String {
+        let interned = (weight & INTERNED != 0)
+            .then(|| self.literal_list.get(usize::try_from(weight & !INTERNED).ok()?))
+            .flatten();
+        interned.map_or_else(|| value.to_string(), Term::to_string)
+    }
+
     fn weight(&mut self, q: &Quad, file: usize) -> Result<(), WeightRule> {
         let key = self.key(&q.subject, &q.graph_name);
         let value = Weight::from_term(&q.object).map_err(|source| WeightRule::Invalid {
@@ -185,21 +231,21 @@ impl<'s> Ledger<'s> {
             },
             source,
         })?;
-        let literal = self.hash.of(&q.object).0 | 1;
+        let literal = self.identity(&q.object);
         let value = value.get() as f32;
-        let first = {
-            let entry = self.entry(key, &q.subject);
-            let earlier = (entry.weight, entry.value);
-            if entry.weight == 0 {
-                entry.weight = literal;
-                entry.value = value;
-            }
-            earlier
-        };
-        match first {
-            (0, _) => self.first_weight(key, q, file)?,
-            (earlier, _) if earlier == literal => {}
-            (_, earlier) => return Err(self.several(key, q, vec![earlier, value])),
+        let entry = self.entry(key, &q.subject);
+        let earlier = *entry;
+        if entry.weight == 0 {
+            entry.weight = literal;
+            entry.value = value;
+            return self.first_weight(key, q, file);
+        }
+        if earlier.weight != literal {
+            let values = vec![
+                self.shown(earlier.weight, earlier.value),
+                self.shown(literal, value),
+            ];
+            self.conflicting(key, q, values);
         }
         Ok(())
     }
@@ -209,17 +255,16 @@ impl<'s> Ledger<'s> {
     fn first_weight(&mut self, key: Key, q: &Quad, file: usize) -> Result<(), WeightRule> {
         let named = matches!(q.subject, NamedOrBlankNode::NamedNode(_));
         if named && self.stored {
-            let stored: Vec<f32> = self
+            let mut values: Vec<String> = self
                 .store
                 .stored_weights(&q.subject, &q.graph_name)
                 .into_iter()
                 .filter(|w| w.object != q.object)
-                .filter_map(|w| Some(Weight::from_term(&w.object).ok()?.get() as f32))
+                .map(|w| w.object.to_string())
                 .collect();
-            if !stored.is_empty() {
-                let mut values = stored;
-                values.extend(Weight::from_term(&q.object).map(|w| w.get() as f32));
-                return Err(self.several(key, q, values));
+            if !values.is_empty() {
+                values.push(q.object.to_string());
+                self.conflicting(key, q, values);
             }
         }
         let reified = self.reifiers.get(&key).is_some_and(|e| e.flags & REIFIED != 0);
@@ -237,21 +282,25 @@ impl<'s> Ledger<'s> {
         Ok(())
     }
 
-    /// A second weight on a reifier. The values are shown as the ledger
-    /// keeps them, to 7 significant digits; the triple as a recent
-    /// statement of the load or the store states it, else the reifier.
-    fn several(&self, key: Key, q: &Quad, mut values: Vec<f32>) -> WeightRule {
-        values.sort_by(f32::total_cmp);
-        WeightRule::Several {
-            triple: self
+    /// Notes weights `values` on the reifier of `q`: the first reifier
+    /// with several is reported at the end of the file.
+    fn conflicting(&mut self, key: Key, q: &Quad, values: Vec<String>) {
+        if self.conflict.is_none() {
+            let triple = self
                 .triple(key, q)
-                .map_or_else(|| q.subject.to_string(), |t| t.to_string()),
-            count: values.len(),
-            values: values
-                .iter()
-                .map(f32::to_string)
-                .collect::<Vec<_>>()
-                .join(", "),
+                .map_or_else(String::new, |t| t.to_string());
+            self.conflict = Some(Conflict {
+                key,
+                triple,
+                values: Vec::new(),
+            });
+        }
+        if let Some(c) = self.conflict.as_mut().filter(|c| c.key == key) {
+            for v in values {
+                if !c.values.contains(&v) {
+                    c.values.push(v);
+                }
+            }
         }
     }
 
@@ -287,6 +336,18 @@ impl<'s> Ledger<'s> {
     /// A weight of the file on a blank node that reifies nothing.
     pub(super) fn end_file(&mut self, name: &str) -> Result<(), LoadError> {
         if let Some((_, rule)) = self.unreified(false) {
+            return Err(LoadError::rule(name, rule));
+        }
+        if let Some(Conflict {
+            triple, mut values, ..
+        }) = self.conflict.take()
+        {
+            values.sort();
+            let rule = WeightRule::Several {
+                triple,
+                count: values.len(),
+                values: values.join(", "),
+            };
             return Err(LoadError::rule(name, rule));
         }
         // Renamed blank nodes never recur: their entries can go.

@@ -161,10 +161,14 @@ pub(super) fn count(quad: &Quad, report: &mut LoadReport) {
     }
     if quad.predicate == rdf::TYPE {
         if let Term::NamedNode(class) = &quad.object {
-            *report
-                .individuals_per_class
-                .entry(class.as_str().to_owned())
-                .or_default() += 1;
+            // Looked up before it is copied: a load has few classes.
+            let classes = &mut report.individuals_per_class;
+            match classes.get_mut(class.as_str()) {
+                Some(n) => *n += 1,
+                None => {
+                    classes.insert(class.as_str().to_owned(), 1);
+                }
+            }
         }
     }
 }
