@@ -424,13 +424,23 @@ fn a_load_killed_between_two_of_its_batches_leaves_a_readable_store_with_nothing
         .stderr(Stdio::null())
         .status()?;
     assert_eq!(status.signal(), Some(9), "killed mid-way: {status:?}");
-    assert!(!staged_files(&store)?.is_empty(), "the kill left staged files");
+    assert!(
+        !staged_files(&store)?.is_empty(),
+        "the kill left staged files"
+    );
     // A later command opens the store, reads it and finds it as it was.
     assert_eq!(dump(&store)?, before, "nothing of the killed load");
-    assert_eq!(staged_files(&store)?, Vec::<String>::new(), "open removed them");
+    assert_eq!(
+        staged_files(&store)?,
+        Vec::<String>::new(),
+        "open removed them"
+    );
     let mut again = wasn(&store);
     again.arg("load").arg(&kb);
     run(again)?;
-    assert!(dump(&store)?.len() > before.len() + 30_000, "the load, rerun, is whole");
+    assert!(
+        dump(&store)?.len() > before.len() + 30_000,
+        "the load, rerun, is whole"
+    );
     Ok(())
 }

@@ -29,7 +29,11 @@ fn dump(store: &Path) -> Result<String> {
     let out = wasn(store)?
         .args(["export", "--format", "nquads"])
         .output()?;
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     let mut lines: Vec<String> = String::from_utf8(out.stdout)?
         .lines()
         .map(str::to_owned)
@@ -59,13 +63,15 @@ fn staged(store: &Path) -> Result<Vec<String>> {
 }
 
 #[test]
-fn a_load_whose_last_file_breaks_at_a_line_names_it_and_leaves_the_store_byte_identical()
--> Result {
+fn a_load_whose_last_file_breaks_at_a_line_names_it_and_leaves_the_store_byte_identical() -> Result
+{
     let dir = tempfile::tempdir()?;
     let store = store(dir.path())?;
     let big = dir.path().join("generated.ttl");
     let mut generate = Command::cargo_bin("wasn")?;
-    generate.args(["generate", "--rooms", "300", "-o"]).arg(&big);
+    generate
+        .args(["generate", "--rooms", "300", "-o"])
+        .arg(&big);
     generate.assert().success();
     let before = dump(&store)?;
     // Listing the kill points makes the loader stage small batches and say
@@ -79,10 +85,19 @@ fn a_load_whose_last_file_breaks_at_a_line_names_it_and_leaves_the_store_byte_id
         .output()?;
     let stderr = String::from_utf8(out.stderr)?;
     assert_eq!(out.status.code(), Some(2), "{stderr}");
-    assert!(stderr.contains("broken.ttl:6:1: "), "file:line:column: {stderr}");
+    assert!(
+        stderr.contains("broken.ttl:6:1: "),
+        "file:line:column: {stderr}"
+    );
     let batches = stderr.matches("wasn-kill-point load-batch").count();
-    assert!(batches >= 4, "batches were staged before the error: {stderr}");
-    assert!(!stderr.contains("load-staged"), "nothing reached the commit");
+    assert!(
+        batches >= 4,
+        "batches were staged before the error: {stderr}"
+    );
+    assert!(
+        !stderr.contains("load-staged"),
+        "nothing reached the commit"
+    );
     assert_eq!(staged(&store)?, Vec::<String>::new(), "the staged files go");
     assert_eq!(dump(&store)?, before, "nothing of the load is in the store");
     // The same files without the broken one load, and change the store.
@@ -127,7 +142,10 @@ fn a_second_weight_in_a_later_file_is_refused_naming_that_file() -> Result {
         .arg(fixture("conflicting.ttl"))
         .output()?;
     let stderr = String::from_utf8(out.stderr)?;
-    assert!(stderr.contains("conflicting.ttl: 2 weights (\"0.6\""), "{stderr}");
+    assert!(
+        stderr.contains("conflicting.ttl: 2 weights (\"0.6\""),
+        "{stderr}"
+    );
     assert_eq!(dump(&store)?, loaded);
     Ok(())
 }

@@ -255,7 +255,8 @@ fn load(rooms: &[usize], runs: usize, out: &mut dyn Write) -> Result<()> {
         "ratio wall",
         "ratio CPU",
     ]);
-    let time = |r: &wasn::workload::bench_load::Ran| format!("{:.2} ({:.2})", r.seconds, r.cpu_seconds);
+    let time =
+        |r: &wasn::workload::bench_load::Ran| format!("{:.2} ({:.2})", r.seconds, r.cpu_seconds);
     for &n in rooms {
         let row = wasn::workload::bench_load::load_row(&exe, &dir, n, runs)?;
         t.add_row([

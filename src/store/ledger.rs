@@ -41,11 +41,7 @@ impl Hash128 {
     }
 
     fn of(&self, value: &impl Hash) -> Key {
-        let mut a = self.0.build_hasher();
-        let mut b = self.1.build_hasher();
-        value.hash(&mut a);
-        value.hash(&mut b);
-        Key(a.finish(), b.finish())
+        Key(self.0.hash_one(value), self.1.hash_one(value))
     }
 
     /// A blank node renamed as `rename_blank_nodes` would, without its
@@ -217,7 +213,10 @@ impl<'s> Ledger<'s> {
     /// A weight as a message shows it: as written, or by its value.
     fn shown(&self, weight: u64, value: f32) -> String {
         let interned = (weight & INTERNED != 0)
-            .then(|| self.literal_list.get(usize::try_from(weight & !INTERNED).ok()?))
+            .then(|| {
+                self.literal_list
+                    .get(usize::try_from(weight & !INTERNED).ok()?)
+            })
             .flatten();
         interned.map_or_else(|| value.to_string(), Term::to_string)
     }
@@ -267,11 +266,19 @@ impl<'s> Ledger<'s> {
                 self.conflicting(key, q, values);
             }
         }
-        let reified = self.reifiers.get(&key).is_some_and(|e| e.flags & REIFIED != 0);
+        let reified = self
+            .reifiers
+            .get(&key)
+            .is_some_and(|e| e.flags & REIFIED != 0);
         if reified {
             return Ok(());
         }
-        if named && self.store.stored_reified(&q.subject, &q.graph_name).is_some() {
+        if named
+            && self
+                .store
+                .stored_reified(&q.subject, &q.graph_name)
+                .is_some()
+        {
             // Stated in the store: no need to wait for the load to state it.
             if let Some(e) = self.reifiers.get_mut(&key) {
                 e.flags |= REIFIED;
@@ -365,5 +372,85 @@ impl<'s> Ledger<'s> {
             Some((file, rule)) => Err(LoadError::rule(&names[file], rule)),
             None => Ok(()),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::StoreError;
+    use oxigraph::model::{Literal, NamedNode};
+
+    fn n(s: &str) -> NamedNode {
+        NamedNode::new_unchecked(format!("http://example.org/t#{s}"))
+    }
+
+    fn reifies(r: impl Into<NamedOrBlankNode>, s: &str) -> Quad {
+        let t = Triple::new(n(s), n("p"), n("o"));
+        Quad::new(r, rdf::REIFIES, t, GraphName::DefaultGraph)
+    }
+
+    fn weight(r: impl Into<NamedOrBlankNode>, w: &str) -> Quad {
+        let w = Literal::new_typed_literal(w, oxigraph::model::vocab::xsd::DECIMAL);
+        Quad::new(r, wasn::WEIGHT, w, GraphName::DefaultGraph)
+    }
+
+    #[test]
+    fn renaming_keeps_a_label_within_a_file_and_changes_it_across_files() {
+        let (a, b) = (Hash128::new(), Hash128::new());
+        let x = BlankNode::new_unchecked("x");
+        assert_eq!(a.rename(&x), a.rename(&x));
+        assert_ne!(a.rename(&x), a.rename(&BlankNode::new_unchecked("y")));
+        assert_ne!(a.rename(&x), b.rename(&x));
+        assert!(matches!(a.rename(&x).as_str().as_bytes()[0], b'a'..=b'f'));
+    }
+
+    #[test]
+    fn blank_reifiers_are_forgotten_at_the_end_of_their_file() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let mut ledger = Ledger::new(&store, false);
+        for i in 0..100 {
+            let r = BlankNode::default();
+            ledger.see(&reifies(r.clone(), &format!("s{i}")), 0).ok();
+            ledger.see(&weight(r, "0.5"), 0).ok();
+        }
+        ledger.see(&reifies(n("r"), "s"), 0).ok();
+        assert_eq!(ledger.reifiers.len(), 101);
+        ledger.end_file("a.ttl")?;
+        assert_eq!(ledger.reifiers.len(), 1, "the named reifier stays");
+        Ok(ledger.end_load(&["a.ttl".into()])?)
+    }
+
+    #[test]
+    fn each_rule_is_found_in_a_stream() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let names = ["a.ttl".to_owned(), "b.ttl".to_owned()];
+        // A weight out of range: at once, naming the triple just stated.
+        let mut ledger = Ledger::new(&store, false);
+        ledger.see(&reifies(n("r"), "s"), 0).ok();
+        let e = ledger.see(&weight(n("r"), "1.5"), 0).unwrap_err();
+        assert!(e.to_string().contains("<http://example.org/t#s>"), "{e}");
+        // A second weight: at the end of the file, with every weight.
+        let mut ledger = Ledger::new(&store, false);
+        for q in [reifies(n("r"), "s"), weight(n("r"), "0.2")] {
+            assert!(ledger.see(&q, 0).is_ok());
+        }
+        ledger.end_file(&names[0]).ok();
+        for w in ["0.3", "0.2", "0.4"] {
+            assert!(ledger.see(&weight(n("r"), w), 1).is_ok());
+        }
+        let e = ledger.end_file(&names[1]).unwrap_err().to_string();
+        assert!(e.starts_with("b.ttl: 3 weights"), "{e}");
+        // A weight on a named node reified in no file: at the end of the load.
+        let mut ledger = Ledger::new(&store, false);
+        assert!(ledger.see(&weight(n("q"), "0.5"), 0).is_ok());
+        assert!(ledger.end_file(&names[0]).is_ok());
+        assert!(ledger.end_file(&names[1]).is_ok());
+        let e = ledger.end_load(&names).unwrap_err().to_string();
+        assert!(
+            e.starts_with("a.ttl: a weight on <http://example.org/t#q>"),
+            "{e}"
+        );
+        Ok(())
     }
 }

@@ -89,7 +89,7 @@ impl<'a> Sink<'a> {
                 let quads = quads.inspect(|_| {
                     // The loader hands a batch to a thread as its last quad
                     // arrives: the next one finds it staged.
-                    if *staged > 0 && staged.is_multiple_of(batch) {
+                    if *staged > 0 && *staged % batch == 0 {
                         kill::point(kill::Point::LoadBatch);
                     }
                     *staged += 1;

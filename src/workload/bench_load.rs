@@ -142,7 +142,8 @@ pub fn load_row(
         let store = dir.join(format!("wasn-{rooms}-{run}"));
         let mut load = Command::new(exe);
         load.arg("--store").arg(&store).arg("load").arg(&file);
-        load.env_remove("WASN_STORE").env_remove("WASN_TEST_KILL_AT");
+        load.env_remove("WASN_STORE")
+            .env_remove("WASN_TEST_KILL_AT");
         ours.push(measure(load)?);
         let _ = std::fs::remove_dir_all(&store);
         let store = dir.join(format!("oxigraph-{rooms}-{run}"));
