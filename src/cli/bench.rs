@@ -104,15 +104,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             return super::fleet::robot(args);
         }
         BenchCommand::Load { rooms, runs } => load(rooms, *runs, out)?,
-        BenchCommand::LoadAlone { what, file, into } => {
-            use wasn::workload::bench_load::{Alone, alone};
-            let what = match what.as_str() {
-                "oxigraph" => Alone::Oxigraph,
-                "parse" => Alone::Parse,
-                other => anyhow::bail!("unknown load-alone {other}"),
-            };
-            writeln!(out, "{}", alone(what, file, into)?)?;
-        }
+        BenchCommand::LoadAlone { what, file, into } => load_alone(what, file, into, out)?,
     }
     Ok(true)
 }
@@ -274,6 +266,18 @@ fn load(rooms: &[usize], runs: usize, out: &mut dyn Write) -> Result<()> {
     }
     let _ = std::fs::remove_dir_all(&dir);
     writeln!(out, "{t}")?;
+    Ok(())
+}
+
+/// One child of `wasn bench load`: a baseline alone.
+fn load_alone(what: &str, file: &Path, into: &Path, out: &mut dyn Write) -> Result<()> {
+    use wasn::workload::bench_load::{Alone, alone};
+    let what = match what {
+        "oxigraph" => Alone::Oxigraph,
+        "parse" => Alone::Parse,
+        other => anyhow::bail!("unknown load-alone {other}"),
+    };
+    writeln!(out, "{}", alone(what, file, into)?)?;
     Ok(())
 }
 

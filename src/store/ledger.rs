@@ -14,12 +14,14 @@
 //! Why one pass and not two (validate every file, then load every file):
 //! the checks that need the whole input — a weight whose reifier is stated
 //! in a later file, a second weight on a reifier, a weight the store holds —
-//! need the same per-reifier state either way, and the only thing a first
-//! pass would add is the certainty before the first quad is staged. The
-//! bulk loader gives that certainty anyway (nothing is visible before its
-//! commit, and a dropped loader removes its files), while a second pass
-//! parses every file twice (measured in docs/performance.md: parsing alone
-//! is most of a load) and cannot read standard input twice.
+//! need the same per-reifier state either way, and all a first pass would
+//! add is the certainty before the first quad is staged. The bulk loader
+//! gives that certainty anyway (nothing is visible before its commit, and a
+//! dropped loader removes its files). A second pass costs a second parse of
+//! every file — measured at 14 % of a whole load's CPU time at 1e6 quads
+//! (docs/performance.md, "Bulk load"), which alone would take the load
+//! below 0.9× oxigraph's bulk loader — and standard input cannot be read
+//! twice.
 
 use super::rules::WeightRule;
 use super::{LoadError, Store};

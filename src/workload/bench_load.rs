@@ -5,7 +5,7 @@
 
 use super::WorkloadError;
 use oxigraph::io::{RdfFormat, RdfParser};
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::process::{Command, Stdio};
 use std::time::Instant;
 
@@ -169,7 +169,7 @@ pub fn load_row(
 ///
 /// # Errors
 /// IO, parse and store failures.
-pub fn alone(what: Alone, file: &PathBuf, into: &Path) -> Result<usize, WorkloadError> {
+pub fn alone(what: Alone, file: &Path, into: &Path) -> Result<usize, WorkloadError> {
     let reader = std::io::BufReader::new(std::fs::File::open(file)?);
     let baseline = |e: Box<dyn std::error::Error + Send + Sync>| WorkloadError::Baseline(e);
     match what {
