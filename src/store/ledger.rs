@@ -18,7 +18,7 @@
 //! add is the certainty before the first quad is staged. The bulk loader
 //! gives that certainty anyway (nothing is visible before its commit, and a
 //! dropped loader removes its files). A second pass costs a second parse of
-//! every file — measured at 14 % of a whole load's CPU time at 1e6 quads
+//! every file — measured at 15 % of a whole load's CPU time at 1e6 quads
 //! (docs/performance.md, "Bulk load"), which alone would take the load
 //! below 0.9× oxigraph's bulk loader — and standard input cannot be read
 //! twice.
