@@ -5,7 +5,10 @@
 //!
 //! Architecture invariant: the rules are stated once, here; each write
 //! path hands in the weight quads it would leave and how to find what a
-//! reifier reifies, and refuses the write on the first broken rule.
+//! reifier reifies, and refuses the write on the first broken rule. A load
+//! cannot hand in its weights without holding them: `src/store/ledger.rs`
+//! checks the same rules as the load streams, with the same
+//! [`WeightRule`]s and messages (`tests/bad_input.rs` holds both to them).
 
 use crate::model::{Weight, WeightError};
 use oxigraph::model::{GraphName, NamedOrBlankNode, Quad, Term, Triple};

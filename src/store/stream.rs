@@ -51,12 +51,14 @@ impl<'a> Sink<'a> {
     /// A staging sink into `store`'s bulk loader.
     pub(super) fn staging(store: &'a oxigraph::store::Store) -> Self {
         // A kill test wants kill points between batches of a small file.
-        let batch = if kill::armed() { 4096 } else { LOAD_BATCH };
+        let batch = if kill::armed() { 4000 } else { LOAD_BATCH };
         let threads = threads();
         let loader = store
             .bulk_loader()
             .with_num_threads(threads)
-            // oxigraph's batch is this × 1000 / threads quads.
+            // oxigraph's batch is this × 1000 / threads quads: exactly
+            // `batch` for a multiple of 1000 and one or two threads, so
+            // the kill point below falls between two batches.
             .with_max_memory_size_in_megabytes((batch * threads).div_ceil(1000));
         Self::Staging {
             loader,
