@@ -57,8 +57,9 @@ pub enum ParseMode {
 impl Store {
     /// Loads files in one transaction: every file parses and every weight is
     /// valid, or nothing is written. The quads stream into oxigraph's bulk
-    /// loader as they are checked (see `src/store/stream.rs`): memory does
-    /// not grow with the input, and the first error drops what was staged.
+    /// loader as they are checked (see `src/store/stream.rs`): memory grows
+    /// by the ledger's few bytes per reifier, never by the quads, and the
+    /// first error drops what was staged.
     ///
     /// Blank nodes are renamed per file so two files never share one.
     ///
