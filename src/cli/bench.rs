@@ -8,7 +8,6 @@ use std::path::{Path, PathBuf};
 
 /// Runs one `wasn bench` measurement.
 pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
-    use wasn::workload::bench;
     if let BenchCommand::Tasks {
         trace_episode: Some(_),
         ..
@@ -86,26 +85,8 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
         BenchCommand::FleetRobot(args) => {
             return super::fleet::robot(args);
         }
-        BenchCommand::Load { rooms } => {
-            let dir = tempfile_dir()?;
-            let row = bench::load_row(&dir, *rooms)?;
-            let _ = std::fs::remove_dir_all(&dir);
-            let mut t = table(&[
-                "quads",
-                "wasn load s",
-                "oxigraph bulk s",
-                "throughput ratio",
-                "peak RSS MiB",
-            ]);
-            t.add_row([
-                row.quads.to_string(),
-                format!("{:.2}", row.wasn_s),
-                format!("{:.2}", row.oxigraph_s),
-                format!("{:.2}", row.ratio),
-                peak_rss(),
-            ]);
-            writeln!(out, "{t}")?;
-        }
+        BenchCommand::Load { rooms, runs } => load(rooms, *runs, out)?,
+        BenchCommand::LoadAlone { what, file, into } => load_alone(what, file, into, out)?,
     }
     Ok(true)
 }
@@ -206,6 +187,57 @@ fn run_tasks(
     )?;
     bar.finish_and_clear();
     Ok(rows)
+}
+
+/// `wasn bench load`: one row per world size, each load in its own
+/// process.
+fn load(rooms: &[usize], runs: usize, out: &mut dyn Write) -> Result<()> {
+    let exe = std::env::current_exe()?;
+    let dir = tempfile_dir()?;
+    let mut t = table(&[
+        "rooms",
+        "quads",
+        "file MiB",
+        "wasn load s (CPU s)",
+        "wasn RSS MiB",
+        "oxigraph bulk s (CPU s)",
+        "oxigraph RSS MiB",
+        "parse alone s (CPU s)",
+        "ratio wall",
+        "ratio CPU",
+    ]);
+    let time =
+        |r: &wasn::workload::bench_load::Ran| format!("{:.2} ({:.2})", r.seconds, r.cpu_seconds);
+    for &n in rooms {
+        let row = wasn::workload::bench_load::load_row(&exe, &dir, n, runs)?;
+        t.add_row([
+            row.rooms.to_string(),
+            row.quads.to_string(),
+            format!("{:.1}", row.file_mib),
+            time(&row.wasn),
+            format!("{:.0}", row.wasn.rss_mib),
+            time(&row.oxigraph),
+            format!("{:.0}", row.oxigraph.rss_mib),
+            time(&row.parse),
+            format!("{:.2}", row.ratio),
+            format!("{:.2}", row.cpu_ratio),
+        ]);
+    }
+    let _ = std::fs::remove_dir_all(&dir);
+    writeln!(out, "{t}")?;
+    Ok(())
+}
+
+/// One child of `wasn bench load`: a baseline alone.
+fn load_alone(what: &str, file: &Path, into: &Path, out: &mut dyn Write) -> Result<()> {
+    use wasn::workload::bench_load::{Alone, alone};
+    let what = match what {
+        "oxigraph" => Alone::Oxigraph,
+        "parse" => Alone::Parse,
+        other => anyhow::bail!("unknown load-alone {other}"),
+    };
+    writeln!(out, "{}", alone(what, file, into)?)?;
+    Ok(())
 }
 
 pub(super) fn tempfile_dir() -> Result<PathBuf> {

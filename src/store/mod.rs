@@ -31,6 +31,7 @@ mod hint;
 mod inspect;
 mod kill;
 mod learn;
+mod ledger;
 mod limit;
 mod load;
 mod merge;
@@ -41,6 +42,7 @@ pub mod remote;
 mod rules;
 mod select;
 pub mod statement;
+mod stream;
 
 pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary};
 pub use error::{LoadError, StoreError};
@@ -55,6 +57,7 @@ pub use queries::{Query, StoreProfile};
 pub use read::NodeFacts;
 pub use remote::{Endpoint, RemoteError, RemoteOptions};
 pub use select::{Selection, parse_select, select_over};
+pub use stream::{Import, LOAD_BATCH};
 
 use crate::vocab;
 use crate::vocab::wasn;

@@ -1,19 +1,12 @@
-//! Measurements behind `wasn bench` and `benches/`: loads against
-//! oxigraph's own bulk loader (cycles: `bench_cycle.rs`; the activation
-//! passes: `bench_activation.rs`). Every figure is reported as a
+//! Measurements behind `wasn bench` and `benches/`: the deliberation's
+//! chain, and what the others share (cycles: `bench_cycle.rs`, loads:
+//! `bench_load.rs`, activation passes: `bench_activation.rs`). Every figure
+//! is reported as a
 //! ratio to a baseline measured in the same run, because this machine is
 //! noisy.
 
-#[cfg(feature = "rocksdb")]
-use super::WorkloadError;
 use super::bench_activation::world_graph;
-#[cfg(feature = "rocksdb")]
-use super::world::{World, WorldParams};
 use crate::algo::activation::Csr;
-#[cfg(feature = "rocksdb")]
-use crate::store::{LoadSource, Store};
-#[cfg(feature = "rocksdb")]
-use oxigraph::io::RdfFormat;
 use std::time::{Duration, Instant};
 
 /// Median of `runs` timings of `f`.
@@ -36,60 +29,6 @@ pub fn peak_rss_mib() -> Option<f64> {
     let line = status.lines().find(|l| l.starts_with("VmHWM:"))?;
     let kb: f64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kb / 1024.0)
-}
-
-/// One row of the load table.
-#[derive(Debug, Clone, serde::Serialize)]
-pub struct LoadRow {
-    /// Quads in the file.
-    pub quads: usize,
-    /// `wasn load` (validation, atomic bulk load), seconds.
-    pub wasn_s: f64,
-    /// oxigraph's bulk loader on the same file, seconds.
-    pub oxigraph_s: f64,
-    /// Throughput ratio wasn / oxigraph (1.0 = as fast).
-    pub ratio: f64,
-}
-
-/// Loads the same generated Turtle file with `wasn load` and with
-/// oxigraph's bulk loader, each into a fresh on-disk store.
-///
-/// # Errors
-/// Store or IO failures.
-#[cfg(feature = "rocksdb")]
-pub fn load_row(dir: &std::path::Path, rooms: usize) -> Result<LoadRow, WorkloadError> {
-    let file = dir.join("world.ttl");
-    std::fs::write(
-        &file,
-        World::generate(WorldParams::rooms(rooms, 3)).to_turtle(),
-    )?;
-    let t = Instant::now();
-    let ours = Store::open(dir.join("wasn"))?;
-    let report = ours.load(vec![LoadSource {
-        name: file.display().to_string(),
-        reader: Box::new(std::io::BufReader::new(std::fs::File::open(&file)?)),
-        format: RdfFormat::Turtle,
-    }])?;
-    let wasn_s = t.elapsed().as_secs_f64();
-    let t = Instant::now();
-    let baseline = |e: Box<dyn std::error::Error + Send + Sync>| WorkloadError::Baseline(e);
-    let theirs =
-        oxigraph::store::Store::open(dir.join("oxigraph")).map_err(|e| baseline(e.into()))?;
-    let mut loader = theirs.bulk_loader();
-    loader
-        .load_from_reader(
-            oxigraph::io::RdfParser::from_format(RdfFormat::Turtle),
-            std::io::BufReader::new(std::fs::File::open(&file)?),
-        )
-        .map_err(|e| baseline(e.into()))?;
-    loader.commit().map_err(|e| baseline(e.into()))?;
-    let oxigraph_s = t.elapsed().as_secs_f64();
-    Ok(LoadRow {
-        quads: report.quads,
-        wasn_s,
-        oxigraph_s,
-        ratio: oxigraph_s / wasn_s,
-    })
 }
 
 /// One row of the chain table: the deliberation's most reliable chain as

@@ -13,6 +13,8 @@ pub mod bench_activation;
 pub mod bench_activation_peer;
 #[cfg(feature = "rocksdb")]
 pub mod bench_cycle;
+#[cfg(feature = "rocksdb")]
+pub mod bench_load;
 mod drift;
 pub mod engine_agent;
 pub mod env;

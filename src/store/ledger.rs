@@ -1,0 +1,458 @@
+//! The weight rules of [`super::rules`] checked while a load streams: a
+//! weight is a number in \[0,1\], on a node that reifies a triple (in the
+//! load or in the store), one per reifier.
+//!
+//! Architecture invariant: the ledger keeps no quad of the load. Per
+//! reifier it keeps one 16-byte key (a keyed 128-bit hash of the reifier
+//! and its graph) and 16 bytes of state (reified yet, the weight's hash and
+//! value), so its memory grows by about 33 bytes per reifier of the file
+//! being loaded, never by the quads; a blank reifier's entry goes at the end
+//! of its file, since renamed blank nodes never recur in another file or in
+//! the store. The only quads it holds are the weights whose reifier is not
+//! reified yet (a reifier stated after its weight), until it is.
+//!
+//! Why one pass and not two (validate every file, then load every file):
+//! the checks that need the whole input — a weight whose reifier is stated
+//! in a later file, a second weight on a reifier, a weight the store holds —
+//! need the same per-reifier state either way, and all a first pass would
+//! add is the certainty before the first quad is staged. The bulk loader
+//! gives that certainty anyway (nothing is visible before its commit, and a
+//! dropped loader removes its files). A second pass costs a second parse of
+//! every file — measured at 15 % of a whole load's CPU time at 1e6 quads
+//! (docs/performance.md, "Bulk load"), which alone would take the load
+//! below 0.9× oxigraph's bulk loader — and standard input cannot be read
+//! twice.
+
+use super::rules::WeightRule;
+use super::{LoadError, Store};
+use crate::model::Weight;
+use crate::vocab::wasn;
+use oxigraph::model::vocab::rdf;
+use oxigraph::model::{BlankNode, GraphName, NamedOrBlankNode, Quad, Term, Triple};
+use std::collections::{HashMap, VecDeque};
+use std::hash::{BuildHasher, Hash, Hasher, RandomState};
+
+/// A keyed 128-bit hash: two SipHash-1-3 keyed at random. Two distinct
+/// reifiers share a key with odds of about n²/2¹²⁹, for n reifiers.
+#[derive(Clone)]
+pub(super) struct Hash128(RandomState, RandomState);
+
+impl Hash128 {
+    pub(super) fn new() -> Self {
+        Self(RandomState::new(), RandomState::new())
+    }
+
+    fn of(&self, value: &impl Hash) -> Key {
+        Key(self.0.hash_one(value), self.1.hash_one(value))
+    }
+
+    /// A blank node renamed as `rename_blank_nodes` would, without its
+    /// map: the same label gives the same node within one file (one
+    /// `Hash128`), another file's keys give another node. The top nibble
+    /// is set so the label starts with a letter, as RDF/XML requires.
+    pub(super) fn rename(&self, node: &BlankNode) -> BlankNode {
+        let Key(a, b) = self.of(&node.as_str());
+        let id = (u128::from(a) << 64 | u128::from(b)) | (0xa << 124);
+        BlankNode::new_from_unique_id(id)
+    }
+}
+
+/// A reifier in a graph, hashed.
+#[derive(Clone, Copy, PartialEq, Eq, Debug)]
+struct Key(u64, u64);
+
+impl Hash for Key {
+    fn hash<H: Hasher>(&self, state: &mut H) {
+        // Already a keyed hash: the map's hasher passes it through.
+        state.write_u64(self.0);
+    }
+}
+
+/// The map's hasher: the key's first half as it is.
+#[derive(Default, Clone, Copy)]
+struct PassThrough(u64);
+
+impl Hasher for PassThrough {
+    fn finish(&self) -> u64 {
+        self.0
+    }
+    fn write(&mut self, bytes: &[u8]) {
+        for b in bytes {
+            self.0 = self.0.rotate_left(8) ^ u64::from(*b);
+        }
+    }
+    fn write_u64(&mut self, n: u64) {
+        self.0 = n;
+    }
+}
+
+#[derive(Default, Clone, Copy)]
+struct PassThroughState;
+
+impl BuildHasher for PassThroughState {
+    type Hasher = PassThrough;
+    fn build_hasher(&self) -> PassThrough {
+        PassThrough(0)
+    }
+}
+
+const REIFIED: u8 = 1;
+const BLANK: u8 = 2;
+
+/// What the ledger knows of one reifier.
+#[derive(Default, Clone, Copy)]
+struct Entry {
+    /// Which weight literal (0: no weight yet): [`INTERNED`] and an index
+    /// into the ledger's literals, or a hash of the literal.
+    weight: u64,
+    /// Its value, to show a weight that is known by its hash.
+    value: f32,
+    flags: u8,
+}
+
+/// How many recent `rdf:reifies` statements are kept whole, to name the
+/// triple in a message (annotations state it just before the weight; a
+/// named reifier's second weight is often in the next file).
+const RECENT: usize = 256;
+
+/// How many distinct weight literals are kept whole, to show them in a
+/// message as written (a knowledge base has few: generated ones 51 in
+/// 176 093 weights); past that, a weight is known by its hash and shown by
+/// its value.
+const LITERALS: usize = 1 << 16;
+const INTERNED: u64 = 1 << 63;
+
+/// A second weight on a reifier: reported at the end of its file, with
+/// every weight the reifier has by then, as [`super::rules::check`] does.
+struct Conflict {
+    key: Key,
+    triple: String,
+    values: Vec<String>,
+}
+
+/// The weight rules over a stream of quads (see the module doc).
+pub(super) struct Ledger<'s> {
+    store: &'s Store,
+    /// Whether the store's weights count (a plain load, on a store that
+    /// holds weights; a merge resolves them instead).
+    stored: bool,
+    hash: Hash128,
+    reifiers: HashMap<Key, Entry, PassThroughState>,
+    /// Weights whose reifier reifies nothing yet, with their file.
+    pending: Vec<(Key, Quad, usize)>,
+    recent: VecDeque<(Key, Triple)>,
+    literals: HashMap<Term, u32>,
+    literal_list: Vec<Term>,
+    conflict: Option<Conflict>,
+}
+
+impl<'s> Ledger<'s> {
+    /// A ledger for a load into `store`; `stored`: the weights the store
+    /// holds count against the loaded ones.
+    pub(super) fn new(store: &'s Store, stored: bool) -> Self {
+        Self {
+            store,
+            stored,
+            hash: Hash128::new(),
+            reifiers: HashMap::with_hasher(PassThroughState),
+            pending: Vec::new(),
+            recent: VecDeque::with_capacity(RECENT),
+            literals: HashMap::new(),
+            literal_list: Vec::new(),
+            conflict: None,
+        }
+    }
+
+    fn key(&self, reifier: &NamedOrBlankNode, graph: &GraphName) -> Key {
+        self.hash.of(&(reifier, graph))
+    }
+
+    /// Notes one quad of file number `file`.
+    ///
+    /// # Errors
+    /// The first rule the quad breaks.
+    pub(super) fn see(&mut self, q: &Quad, file: usize) -> Result<(), WeightRule> {
+        if q.predicate == rdf::REIFIES {
+            if let Term::Triple(t) = &q.object {
+                let key = self.key(&q.subject, &q.graph_name);
+                let entry = self.entry(key, &q.subject);
+                entry.flags |= REIFIED;
+                if self.recent.len() == RECENT {
+                    self.recent.pop_front();
+                }
+                self.recent.push_back((key, (**t).clone()));
+            }
+        } else if q.predicate == wasn::WEIGHT {
+            self.weight(q, file)?;
+        }
+        Ok(())
+    }
+
+    fn entry(&mut self, key: Key, reifier: &NamedOrBlankNode) -> &mut Entry {
+        let blank = matches!(reifier, NamedOrBlankNode::BlankNode(_));
+        self.reifiers.entry(key).or_insert(Entry {
+            flags: if blank { BLANK } else { 0 },
+            ..Entry::default()
+        })
+    }
+
+    /// Which weight literal `object` is (see [`Entry::weight`]).
+    fn identity(&mut self, object: &Term) -> u64 {
+        if let Some(i) = self.literals.get(object) {
+            return INTERNED | u64::from(*i);
+        }
+        if let (true, Ok(i)) = (
+            self.literal_list.len() < LITERALS,
+            u32::try_from(self.literal_list.len()),
+        ) {
+            self.literals.insert(object.clone(), i);
+            self.literal_list.push(object.clone());
+            return INTERNED | u64::from(i);
+        }
+        (self.hash.of(object).0 & !INTERNED) | 1
+    }
+
+    /// A weight as a message shows it: as written, or by its value.
+    fn shown(&self, weight: u64, value: f32) -> String {
+        let interned = (weight & INTERNED != 0)
+            .then(|| {
+                self.literal_list
+                    .get(usize::try_from(weight & !INTERNED).ok()?)
+            })
+            .flatten();
+        interned.map_or_else(|| value.to_string(), Term::to_string)
+    }
+
+    fn weight(&mut self, q: &Quad, file: usize) -> Result<(), WeightRule> {
+        let key = self.key(&q.subject, &q.graph_name);
+        let value = Weight::from_term(&q.object).map_err(|source| WeightRule::Invalid {
+            triple: match self.triple(key, q) {
+                Some(t) => format!("{t} (weight {})", q.object),
+                None => q.to_string(),
+            },
+            source,
+        })?;
+        let literal = self.identity(&q.object);
+        let value = value.get() as f32;
+        let entry = self.entry(key, &q.subject);
+        let earlier = *entry;
+        if entry.weight == 0 {
+            entry.weight = literal;
+            entry.value = value;
+            return self.first_weight(key, q, file);
+        }
+        if earlier.weight != literal {
+            let values = vec![
+                self.shown(earlier.weight, earlier.value),
+                self.shown(literal, value),
+            ];
+            self.conflicting(key, q, values);
+        }
+        Ok(())
+    }
+
+    /// The first weight on a reifier in this load: checked against the
+    /// store's, and noted as pending while nothing reifies the reifier.
+    fn first_weight(&mut self, key: Key, q: &Quad, file: usize) -> Result<(), WeightRule> {
+        let named = matches!(q.subject, NamedOrBlankNode::NamedNode(_));
+        if named && self.stored {
+            let mut values: Vec<String> = self
+                .store
+                .stored_weights(&q.subject, &q.graph_name)
+                .into_iter()
+                .filter(|w| w.object != q.object)
+                .map(|w| w.object.to_string())
+                .collect();
+            if !values.is_empty() {
+                values.push(q.object.to_string());
+                self.conflicting(key, q, values);
+            }
+        }
+        let reified = self
+            .reifiers
+            .get(&key)
+            .is_some_and(|e| e.flags & REIFIED != 0);
+        if reified {
+            return Ok(());
+        }
+        if named
+            && self
+                .store
+                .stored_reified(&q.subject, &q.graph_name)
+                .is_some()
+        {
+            // Stated in the store: no need to wait for the load to state it.
+            if let Some(e) = self.reifiers.get_mut(&key) {
+                e.flags |= REIFIED;
+            }
+        } else {
+            self.pending.push((key, q.clone(), file));
+        }
+        Ok(())
+    }
+
+    /// Notes weights `values` on the reifier of `q`: the first reifier
+    /// with several is reported at the end of the file.
+    fn conflicting(&mut self, key: Key, q: &Quad, values: Vec<String>) {
+        if self.conflict.is_none() {
+            let triple = self
+                .triple(key, q)
+                .map_or_else(String::new, |t| t.to_string());
+            self.conflict = Some(Conflict {
+                key,
+                triple,
+                values: Vec::new(),
+            });
+        }
+        if let Some(c) = self.conflict.as_mut().filter(|c| c.key == key) {
+            for v in values {
+                if !c.values.contains(&v) {
+                    c.values.push(v);
+                }
+            }
+        }
+    }
+
+    /// The triple a weight's reifier reifies, for messages: a recent
+    /// statement of the load, else the store's.
+    fn triple(&self, key: Key, q: &Quad) -> Option<Triple> {
+        self.recent
+            .iter()
+            .rev()
+            .find(|(k, _)| *k == key)
+            .map(|(_, t)| t.clone())
+            .or_else(|| self.store.stored_reified(&q.subject, &q.graph_name))
+    }
+
+    /// The first weight of `files`' quads whose reifier nothing reifies,
+    /// among those that can no longer be: blank reifiers at the end of
+    /// their file, every reifier at the end of the load (`last`).
+    fn unreified(&mut self, last: bool) -> Option<(usize, WeightRule)> {
+        let reifiers = &self.reifiers;
+        let is_reified = |k: &Key| reifiers.get(k).is_some_and(|e| e.flags & REIFIED != 0);
+        self.pending.retain(|(k, _, _)| !is_reified(k));
+        let (_, q, file) = self
+            .pending
+            .iter()
+            .find(|(_, q, _)| last || matches!(q.subject, NamedOrBlankNode::BlankNode(_)))?;
+        let node = q.subject.to_string();
+        Some((*file, WeightRule::Unreified { node }))
+    }
+
+    /// Ends file number `file`, named `name`.
+    ///
+    /// # Errors
+    /// A weight of the file on a blank node that reifies nothing.
+    pub(super) fn end_file(&mut self, name: &str) -> Result<(), LoadError> {
+        if let Some((_, rule)) = self.unreified(false) {
+            return Err(LoadError::rule(name, rule));
+        }
+        if let Some(Conflict {
+            triple, mut values, ..
+        }) = self.conflict.take()
+        {
+            values.sort();
+            let rule = WeightRule::Several {
+                triple,
+                count: values.len(),
+                values: values.join(", "),
+            };
+            return Err(LoadError::rule(name, rule));
+        }
+        // Renamed blank nodes never recur: their entries can go.
+        self.reifiers.retain(|_, e| e.flags & BLANK == 0);
+        Ok(())
+    }
+
+    /// Ends the load of `names`.
+    ///
+    /// # Errors
+    /// A weight on a named node that reifies nothing in the load or in the
+    /// store, naming its file.
+    pub(super) fn end_load(&mut self, names: &[String]) -> Result<(), LoadError> {
+        match self.unreified(true) {
+            Some((file, rule)) => Err(LoadError::rule(&names[file], rule)),
+            None => Ok(()),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::store::StoreError;
+    use oxigraph::model::{Literal, NamedNode};
+
+    fn n(s: &str) -> NamedNode {
+        NamedNode::new_unchecked(format!("http://example.org/t#{s}"))
+    }
+
+    fn reifies(r: impl Into<NamedOrBlankNode>, s: &str) -> Quad {
+        let t = Triple::new(n(s), n("p"), n("o"));
+        Quad::new(r, rdf::REIFIES, t, GraphName::DefaultGraph)
+    }
+
+    fn weight(r: impl Into<NamedOrBlankNode>, w: &str) -> Quad {
+        let w = Literal::new_typed_literal(w, oxigraph::model::vocab::xsd::DECIMAL);
+        Quad::new(r, wasn::WEIGHT, w, GraphName::DefaultGraph)
+    }
+
+    #[test]
+    fn renaming_keeps_a_label_within_a_file_and_changes_it_across_files() {
+        let (a, b) = (Hash128::new(), Hash128::new());
+        let x = BlankNode::new_unchecked("x");
+        assert_eq!(a.rename(&x), a.rename(&x));
+        assert_ne!(a.rename(&x), a.rename(&BlankNode::new_unchecked("y")));
+        assert_ne!(a.rename(&x), b.rename(&x));
+        assert!(matches!(a.rename(&x).as_str().as_bytes()[0], b'a'..=b'f'));
+    }
+
+    #[test]
+    fn blank_reifiers_are_forgotten_at_the_end_of_their_file() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let mut ledger = Ledger::new(&store, false);
+        for i in 0..100 {
+            let r = BlankNode::default();
+            ledger.see(&reifies(r.clone(), &format!("s{i}")), 0).ok();
+            ledger.see(&weight(r, "0.5"), 0).ok();
+        }
+        ledger.see(&reifies(n("r"), "s"), 0).ok();
+        assert_eq!(ledger.reifiers.len(), 101);
+        ledger.end_file("a.ttl")?;
+        assert_eq!(ledger.reifiers.len(), 1, "the named reifier stays");
+        Ok(ledger.end_load(&["a.ttl".into()])?)
+    }
+
+    #[test]
+    fn each_rule_is_found_in_a_stream() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let names = ["a.ttl".to_owned(), "b.ttl".to_owned()];
+        // A weight out of range: at once, naming the triple just stated.
+        let mut ledger = Ledger::new(&store, false);
+        ledger.see(&reifies(n("r"), "s"), 0).ok();
+        let e = ledger.see(&weight(n("r"), "1.5"), 0).unwrap_err();
+        assert!(e.to_string().contains("<http://example.org/t#s>"), "{e}");
+        // A second weight: at the end of the file, with every weight.
+        let mut ledger = Ledger::new(&store, false);
+        for q in [reifies(n("r"), "s"), weight(n("r"), "0.2")] {
+            assert!(ledger.see(&q, 0).is_ok());
+        }
+        ledger.end_file(&names[0]).ok();
+        for w in ["0.3", "0.2", "0.4"] {
+            assert!(ledger.see(&weight(n("r"), w), 1).is_ok());
+        }
+        let e = ledger.end_file(&names[1]).unwrap_err().to_string();
+        assert!(e.starts_with("b.ttl: 3 weights"), "{e}");
+        // A weight on a named node reified in no file: at the end of the load.
+        let mut ledger = Ledger::new(&store, false);
+        assert!(ledger.see(&weight(n("q"), "0.5"), 0).is_ok());
+        assert!(ledger.end_file(&names[0]).is_ok());
+        assert!(ledger.end_file(&names[1]).is_ok());
+        let e = ledger.end_load(&names).unwrap_err().to_string();
+        assert!(
+            e.starts_with("a.ttl: a weight on <http://example.org/t#q>"),
+            "{e}"
+        );
+        Ok(())
+    }
+}
