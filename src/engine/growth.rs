@@ -140,7 +140,7 @@ impl Engine<'_> {
     /// what the next cycle's growth step will read (IV.B): the rings of up
     /// to `growth_limit` hops around the node it was sent to (the place of
     /// a `goto`, the thing of a look), batched per ring as growth reads
-    /// them, at most [`READ_AHEAD_LIMIT`] nodes, and the prior of a dummy's
+    /// them, at most 512 nodes, and the prior of a dummy's
     /// inferred `near` (V.A). Returns how many nodes it
     /// read. It changes no recommendation: the caches are the store's
     /// contents, read earlier.
