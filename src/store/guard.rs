@@ -45,11 +45,32 @@ pub(super) fn evaluator(evaluator: SparqlEvaluator, deadline: &Deadline) -> Spar
     with_checks(evaluator, deadline.token(), deadline.at(), None)
 }
 
-/// [`evaluator`], which keeps `deadline` watched for as long as the
-/// evaluation (and its lazy results) lives.
-pub(super) fn evaluator_owning(evaluator: SparqlEvaluator, deadline: Deadline) -> SparqlEvaluator {
-    let (token, at) = (deadline.token(), deadline.at());
-    with_checks(evaluator, token, at, Some(deadline))
+/// `evaluator` stopped past `deadline` by oxigraph's token alone, its
+/// optimiser on: for the product's own named queries, which are index
+/// lookups and scans that read the store as they go (where the token is
+/// checked) and never a cross product of what they read. The checks'
+/// rewrite, planned before the bindings are known and then frozen, turned
+/// their lookups into scans: a deliberation at 1e6 quads took 19 s against
+/// 43 ms (#15). The results must keep `deadline` watched ([`owning`]).
+pub(super) fn cancellable(evaluator: SparqlEvaluator, deadline: &Deadline) -> SparqlEvaluator {
+    evaluator.with_cancellation_token(deadline.token())
+}
+
+/// `results` that keep `deadline` watched for as long as they are read.
+pub(super) fn owning(results: QueryResults<'static>, deadline: Deadline) -> QueryResults<'static> {
+    match results {
+        QueryResults::Solutions(s) => {
+            let variables = s.variables().into();
+            QuerySolutionIter::new(
+                variables,
+                s.inspect(move |_| {
+                    let _watched = &deadline;
+                }),
+            )
+            .into()
+        }
+        other => other,
+    }
 }
 
 fn with_checks(

@@ -234,6 +234,29 @@ impl Watchdog {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::store::Store;
+    use oxigraph::model::{GraphName, NamedNode, Quad};
+
+    #[test]
+    fn the_products_own_scan_stops_at_its_deadline() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let node = |i: usize| NamedNode::new_unchecked(format!("urn:x-wasn-test:n{i}"));
+        let p = NamedNode::new_unchecked("urn:x-wasn-test:p");
+        let chain: Vec<Quad> = (0..200_000)
+            .map(|i| Quad::new(node(i), p.clone(), node(i + 1), GraphName::DefaultGraph))
+            .collect();
+        store.apply(&chain, &[])?;
+        let schema = store.relation_schema()?;
+        store.set_query_limit(Some(Duration::from_millis(1)));
+        let stopped = store.all_edges(&schema);
+        assert!(
+            matches!(stopped, Err(StoreError::QueryCancelled { .. })),
+            "{stopped:?}"
+        );
+        store.set_query_limit(None);
+        assert!(store.all_edges(&schema).is_ok());
+        Ok(())
+    }
 
     #[test]
     fn a_dropped_deadline_never_cancels_and_a_passed_one_does() -> Result<(), StoreError> {

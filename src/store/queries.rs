@@ -219,9 +219,6 @@ pub(super) fn parser() -> spargebra::SparqlParser {
 pub(super) struct Parsed {
     prepared: Vec<PreparedSparqlQuery>,
     algebra: Vec<spargebra::Query>,
-    /// Optimised with the deadline's checks, for a store with a query
-    /// limit ([`Store::set_query_limit`]).
-    guarded: Vec<spargebra::Query>,
 }
 
 impl Parsed {
@@ -236,12 +233,7 @@ impl Parsed {
             prepared.push(SparqlEvaluator::new().parse_query(q.text())?);
             algebra.push(spargebra::SparqlParser::new().parse_query(q.text())?);
         }
-        let guarded = algebra.iter().cloned().map(guard::query).collect();
-        Ok(Self {
-            prepared,
-            algebra,
-            guarded,
-        })
+        Ok(Self { prepared, algebra })
     }
 
     fn prepared(&self, q: Query) -> PreparedSparqlQuery {
@@ -249,10 +241,10 @@ impl Parsed {
     }
 
     /// The query ready for `deadline`, or as prepared at open without one.
-    fn prepared_within(&self, q: Query, deadline: Option<Deadline>) -> PreparedSparqlQuery {
+    fn prepared_within(&self, q: Query, deadline: Option<&Deadline>) -> PreparedSparqlQuery {
         match deadline {
-            Some(d) => guard::evaluator_owning(SparqlEvaluator::new(), d)
-                .for_query(self.guarded[q as usize].clone()),
+            Some(d) => guard::cancellable(SparqlEvaluator::new(), d)
+                .for_query(self.algebra[q as usize].clone()),
             None => self.prepared(q),
         }
     }
@@ -293,14 +285,13 @@ impl Store {
             return remote.query(&self.remote_named(q, graphs, bindings)?);
         }
         let deadline = self.internal_deadline()?;
-        let limited = deadline.is_some();
-        let mut prepared = self.queries.prepared_within(q, deadline);
+        let mut prepared = self.queries.prepared_within(q, deadline.as_ref());
         set_graphs(&mut prepared, graphs);
         let mut bound = prepared.on_store(&self.inner);
         for (var, term) in bindings {
             bound = bound.substitute_variable(Variable::new_unchecked(*var), term.clone());
         }
-        self.limited(limited, || bound.execute())
+        self.limited(deadline, || bound.execute())
     }
 
     /// The solutions of a named SELECT query, one at a time (for the full
@@ -382,16 +373,13 @@ impl Store {
             base_iri,
         };
         let deadline = self.internal_deadline()?;
-        let limited = deadline.is_some();
-        let mut prepared = match deadline {
-            Some(d) => {
-                guard::evaluator_owning(SparqlEvaluator::new(), d).for_query(guard::query(query))
-            }
+        let mut prepared = match &deadline {
+            Some(d) => guard::cancellable(SparqlEvaluator::new(), d).for_query(query),
             None => SparqlEvaluator::new().for_query(query),
         };
         set_graphs(&mut prepared, Graphs::WithOntology);
         let bound = prepared.on_store(&self.inner);
-        match self.limited(limited, || bound.execute())? {
+        match self.limited(deadline, || bound.execute())? {
             QueryResults::Solutions(s) => Ok(s
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(|e| self.internal_cancelled(e))?),
@@ -403,14 +391,14 @@ impl Store {
     /// when `limited`.
     fn limited(
         &self,
-        limited: bool,
+        deadline: Option<Deadline>,
         execute: impl FnOnce() -> Result<QueryResults<'static>, QueryEvaluationError>,
     ) -> Result<QueryResults<'static>, StoreError> {
-        if !limited {
+        let Some(deadline) = deadline else {
             return Ok(execute()?);
-        }
-        guard::stopped(execute)
-            .map(guard::results)
+        };
+        execute()
+            .map(|r| guard::owning(r, deadline))
             .map_err(|e| self.internal_cancelled(e))
     }
 

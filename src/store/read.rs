@@ -275,7 +275,9 @@ impl Store {
     /// # Errors
     /// On storage failures, or a stored weight outside \[0,1\].
     pub fn all_edges(&self, schema: &RelationSchema) -> Result<Vec<WeightedEdge>, StoreError> {
-        let rows = self.stream(Query::AllEdges, Graphs::WithOntology, &[])?;
+        let rows = self
+            .stream(Query::AllEdges, Graphs::WithOntology, &[])?
+            .map(|r| r.map_err(|e| self.internal_cancelled(e)));
         let by_edge = strongest_by_edge(rows, ["s", "p", "o"], schema, |[s, p, o], _| {
             (s.clone(), p.clone(), o.clone())
         })?;
