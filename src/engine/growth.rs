@@ -2,10 +2,9 @@
 //! BoP with their edges, and rings of neighbours grown around where the
 //! robot is until an input is matched or the growth limit is reached.
 
-use super::episode::{DummyStatus, Episode};
+use super::episode::Episode;
 use super::{Engine, EngineError};
 use crate::bop::{Edge, EdgeKind, Node, NodeId};
-use crate::vocab::omrkf;
 use oxigraph::model::NamedNode;
 use std::collections::HashSet;
 
@@ -140,19 +139,14 @@ impl Engine<'_> {
     /// what the next cycle's growth step will read (IV.B): the rings of up
     /// to `growth_limit` hops around the node it was sent to (the place of
     /// a `goto`, the thing of a look), batched per ring as growth reads
-    /// them, at most 512 nodes, and, while a dummy is pending, the prior of
-    /// the `near` its merge infers (V.A). Returns how many nodes it
+    /// them, at most 512 nodes: bounded idle work (not the dummy prior's
+    /// scan, which a request arriving meanwhile would wait for). Returns how many nodes it
     /// read. It changes no recommendation: the caches are the store's
     /// contents, read earlier.
     ///
     /// # Errors
     /// Storage failures.
     pub fn read_ahead(&mut self, ep: &Episode) -> Result<usize, EngineError> {
-        // The prior a pending dummy's merge will need: a scan of every
-        // `near` weight, so read while idle, and only when a merge can come.
-        if ep.dummies.iter().any(|d| d.status == DummyStatus::Pending) {
-            self.kb.mean_weight(&omrkf::NEAR.into_owned())?;
-        }
         let Some((target, _)) = &ep.last else {
             return Ok(0);
         };
