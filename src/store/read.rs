@@ -342,8 +342,9 @@ impl Store {
             .collect())
     }
 
-    /// The mean stored weight of `predicate`, or [`DEFAULT_WEIGHT`] when no
-    /// triple of it is weighted.
+    /// The mean stored weight of `predicate` over its first 1 000 weighted
+    /// triples (a bounded read), or [`DEFAULT_WEIGHT`] when no triple of it
+    /// is weighted.
     ///
     /// # Errors
     /// On storage failures.
@@ -353,14 +354,17 @@ impl Store {
             Graphs::WithOntology,
             &[("p", predicate.clone().into())],
         )?;
-        let mean = rows
-            .first()
-            .and_then(|s| s.get("mean"))
-            .and_then(|t| match t {
-                Term::Literal(l) => l.value().parse::<f64>().ok(),
+        let weights: Vec<f64> = rows
+            .iter()
+            .filter_map(|s| match s.get("w") {
+                Some(Term::Literal(l)) => l.value().parse::<f64>().ok(),
                 _ => None,
             })
-            .unwrap_or(DEFAULT_WEIGHT);
+            .collect();
+        if weights.is_empty() {
+            return Ok(Weight::saturating(DEFAULT_WEIGHT));
+        }
+        let mean = weights.iter().sum::<f64>() / weights.len() as f64;
         Ok(Weight::saturating(mean))
     }
 }
