@@ -5,116 +5,15 @@
 //! tests fail: the set-up installs it.
 
 use assert_cmd::Command;
-use oxigraph::model::{NamedNode, Term, Triple};
+use oxigraph::model::{NamedNode, Triple};
 use std::io::{BufRead, BufReader, Write};
-use std::net::{TcpListener, TcpStream};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Stdio};
-use std::time::{Duration, Instant};
-use wasn::store::{Endpoint, Learning, RemoteOptions, Store};
+use std::path::Path;
+use std::process::Stdio;
+use wasn::store::{Learning, Store};
 
-type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
+mod common;
 
-/// The `oxigraph` binary: `$OXIGRAPH_BIN`, else the one `cargo install`
-/// put in ~/.cargo/bin, else the PATH's.
-fn oxigraph_bin() -> PathBuf {
-    if let Some(bin) = std::env::var_os("OXIGRAPH_BIN") {
-        return bin.into();
-    }
-    let installed = std::env::var_os("HOME")
-        .map(|h| Path::new(&h).join(".cargo/bin/oxigraph"))
-        .filter(|p| p.exists());
-    installed.unwrap_or_else(|| "oxigraph".into())
-}
-
-/// A running `oxigraph serve`, killed on drop.
-struct Server {
-    child: Option<Child>,
-    location: PathBuf,
-    port: u16,
-    _dir: tempfile::TempDir,
-}
-
-impl Server {
-    fn start() -> Result<Self> {
-        let dir = tempfile::tempdir()?;
-        let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
-        let mut server = Self {
-            child: None,
-            location: dir.path().join("db"),
-            port,
-            _dir: dir,
-        };
-        server.spawn()?;
-        Ok(server)
-    }
-
-    fn spawn(&mut self) -> Result {
-        let child = std::process::Command::new(oxigraph_bin())
-            .arg("serve")
-            .arg("--location")
-            .arg(&self.location)
-            .arg("--bind")
-            .arg(format!("127.0.0.1:{}", self.port))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .map_err(|e| {
-                format!(
-                    "cannot start `oxigraph serve` ({e}): run scripts/setup.sh, which installs oxigraph-cli"
-                )
-            })?;
-        self.child = Some(child);
-        let deadline = Instant::now() + Duration::from_secs(30);
-        while TcpStream::connect(("127.0.0.1", self.port)).is_err() {
-            if Instant::now() > deadline {
-                return Err("oxigraph serve did not listen within 30 s".into());
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        Ok(())
-    }
-
-    /// SIGKILL, as a crashed or unplugged server.
-    fn kill(&mut self) {
-        if let Some(mut child) = self.child.take() {
-            let _ = child.kill();
-            let _ = child.wait();
-        }
-    }
-
-    fn url(&self) -> String {
-        format!("http://127.0.0.1:{}/", self.port)
-    }
-
-    fn connect(&self) -> Result<Store> {
-        Ok(Store::connect(Endpoint::server(&self.url()), &fast())?)
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        self.kill();
-    }
-}
-
-/// Retries short enough for a test of a dead server.
-fn fast() -> RemoteOptions {
-    RemoteOptions {
-        read_attempts: 2,
-        backoff: Duration::from_millis(50),
-        timeout: Duration::from_secs(10),
-        ..RemoteOptions::default()
-    }
-}
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn milk() -> PathBuf {
-    root().join("examples/milk/kb.ttl")
-}
+use common::{Result, Server, iri, milk, root, stdout, weight_of, weights};
 
 /// `wasn` on the remote store of `server`, with its own spool.
 fn wasn(server: &Server, spool: &Path) -> Command {
@@ -134,33 +33,6 @@ fn embedded(store: &Path) -> Command {
     let mut c = Command::cargo_bin("wasn").expect("binary built");
     c.arg("--store").arg(store).env_remove("WASN_STORE");
     c
-}
-
-fn stdout(c: &mut Command) -> Result<String> {
-    let out = c.output()?;
-    assert!(
-        out.status.success(),
-        "{c:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    Ok(String::from_utf8(out.stdout)?)
-}
-
-/// The weight lines of an N-Quads export, blank labels dropped and the
-/// episode stamps (time, episode IRI) left out: what learning changed.
-fn weights(nquads: &str) -> Vec<String> {
-    let mut lines: Vec<String> = nquads
-        .lines()
-        .filter(|l| l.contains("https://w3id.org/wasn#weight") && !l.contains("urn:wasn:episode"))
-        .map(|l| {
-            l.split_whitespace()
-                .filter(|t| !t.starts_with("_:"))
-                .collect::<Vec<_>>()
-                .join(" ")
-        })
-        .collect();
-    lines.sort();
-    lines
 }
 
 /// A transcript with its episode ids (time, clock, process) dropped.
@@ -283,24 +155,6 @@ fn every_command_runs_against_the_remote_store() -> Result {
     // The relations the episode inferred (its dummies' links) name r1.
     assert!(observed.lines().count() > 1, "{observed}");
     Ok(())
-}
-
-fn iri(local: &str) -> NamedNode {
-    NamedNode::new_unchecked(["http://example.org/home#", local].concat())
-}
-
-/// The weight of `triple` on `store` (its strongest reifier).
-fn weight_of(store: &Store, triple: &Triple) -> Result<f64> {
-    let reifiers = store.reifiers(triple)?;
-    let weights: Vec<f64> = reifiers
-        .iter()
-        .filter_map(|(_, w)| match w {
-            Some(Term::Literal(l)) => l.value().parse().ok(),
-            _ => None,
-        })
-        .collect();
-    assert_eq!(weights.len(), 1, "{reifiers:?}");
-    Ok(weights[0])
 }
 
 #[test]

@@ -7,97 +7,22 @@
 //! ephemeral 127.0.0.1 port with a temporary directory, stopped by a guard.
 
 use assert_cmd::Command;
-use oxigraph::model::{NamedNode, Term, Triple};
-use std::net::{TcpListener, TcpStream};
-use std::path::{Path, PathBuf};
-use std::process::{Child, Stdio};
-use std::time::{Duration, Instant};
-use wasn::store::{Endpoint, Learning, RemoteOptions, Store, StoreProfile};
+use oxigraph::model::{NamedNode, Triple};
+use std::path::Path;
+use wasn::store::{Learning, RemoteOptions, Store, StoreProfile};
 
-type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
+mod common;
 
-/// The `oxigraph` binary: `$OXIGRAPH_BIN`, else ~/.cargo/bin's, else the PATH's.
-fn oxigraph_bin() -> PathBuf {
-    if let Some(bin) = std::env::var_os("OXIGRAPH_BIN") {
-        return bin.into();
-    }
-    let installed = std::env::var_os("HOME")
-        .map(|h| Path::new(&h).join(".cargo/bin/oxigraph"))
-        .filter(|p| p.exists());
-    installed.unwrap_or_else(|| "oxigraph".into())
-}
+use common::{Result, Server, fast, iri, milk, root, stdout, weight_of, weights};
 
-/// A running `oxigraph serve`, killed on drop.
-struct Server {
-    child: Child,
-    port: u16,
-    _dir: tempfile::TempDir,
-}
-
-impl Server {
-    fn start() -> Result<Self> {
-        let dir = tempfile::tempdir()?;
-        let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
-        let child = std::process::Command::new(oxigraph_bin())
-            .arg("serve")
-            .arg("--location")
-            .arg(dir.path().join("db"))
-            .arg("--bind")
-            .arg(format!("127.0.0.1:{port}"))
-            .stdout(Stdio::null())
-            .stderr(Stdio::null())
-            .spawn()
-            .map_err(|e| format!("cannot start `oxigraph serve` ({e}): run scripts/setup.sh"))?;
-        let server = Self {
-            child,
-            port,
-            _dir: dir,
-        };
-        let deadline = Instant::now() + Duration::from_secs(30);
-        while TcpStream::connect(("127.0.0.1", port)).is_err() {
-            if Instant::now() > deadline {
-                return Err("oxigraph serve did not listen within 30 s".into());
-            }
-            std::thread::sleep(Duration::from_millis(50));
-        }
-        Ok(server)
-    }
-
-    fn url(&self) -> String {
-        format!("http://127.0.0.1:{}/", self.port)
-    }
-
-    fn connect(&self) -> Result<Store> {
-        self.connect_plain(false)
-    }
-
-    /// With `plain`, the requests a server without `LATERAL` is sent.
-    fn connect_plain(&self, plain: bool) -> Result<Store> {
-        let options = RemoteOptions {
-            plain_sparql: plain,
-            read_attempts: 2,
-            backoff: Duration::from_millis(50),
-            timeout: Duration::from_secs(10),
-            profile: StoreProfile::Reification,
-            ..RemoteOptions::default()
-        };
-        Ok(Store::connect(Endpoint::server(&self.url()), &options)?)
-    }
-}
-
-impl Drop for Server {
-    fn drop(&mut self) {
-        let _ = self.child.kill();
-        let _ = self.child.wait();
-    }
-}
-
-fn root() -> &'static Path {
-    Path::new(env!("CARGO_MANIFEST_DIR"))
-}
-
-fn milk() -> PathBuf {
-    root().join("examples/milk/kb.ttl")
+/// A store on `server`'s reification profile; with `plain`, sent the
+/// requests of a server without `LATERAL`.
+fn reification(server: &Server, plain: bool) -> Result<Store> {
+    server.connect_with(&RemoteOptions {
+        plain_sparql: plain,
+        profile: StoreProfile::Reification,
+        ..fast()
+    })
 }
 
 /// `wasn` on the reification profile of `server`, with its own spool.
@@ -122,33 +47,6 @@ fn embedded(store: &Path) -> Command {
         .env_remove("WASN_STORE")
         .env_remove("WASN_STORE_PROFILE");
     c
-}
-
-fn stdout(c: &mut Command) -> Result<String> {
-    let out = c.output()?;
-    assert!(
-        out.status.success(),
-        "{c:?} failed: {}",
-        String::from_utf8_lossy(&out.stderr)
-    );
-    Ok(String::from_utf8(out.stdout)?)
-}
-
-/// The weight lines of an N-Quads export, blank labels dropped and the
-/// episode stamps left out: what learning changed.
-fn weights(nquads: &str) -> Vec<String> {
-    let mut lines: Vec<String> = nquads
-        .lines()
-        .filter(|l| l.contains("https://w3id.org/wasn#weight") && !l.contains("urn:wasn:episode"))
-        .map(|l| {
-            l.split_whitespace()
-                .filter(|t| !t.starts_with("_:"))
-                .collect::<Vec<_>>()
-                .join(" ")
-        })
-        .collect();
-    lines.sort();
-    lines
 }
 
 /// A transcript with its episode ids (time, clock, process) dropped.
@@ -330,30 +228,12 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
     Ok(())
 }
 
-fn iri(local: &str) -> NamedNode {
-    NamedNode::new_unchecked(["http://example.org/home#", local].concat())
-}
-
-/// The weight of `triple` on `store` (its strongest reifier).
-fn weight_of(store: &Store, triple: &Triple) -> Result<f64> {
-    let reifiers = store.reifiers(triple)?;
-    let weights: Vec<f64> = reifiers
-        .iter()
-        .filter_map(|(_, w)| match w {
-            Some(Term::Literal(l)) => l.value().parse().ok(),
-            _ => None,
-        })
-        .collect();
-    assert_eq!(weights.len(), 1, "{reifiers:?}");
-    Ok(weights[0])
-}
-
 #[test]
 fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
     const PER_LEARNER: usize = 40;
     let server = Server::start()?;
     let milk_kb = std::fs::read_to_string(milk())?;
-    server.connect()?.load_turtle("kb.ttl", &milk_kb)?;
+    reification(&server, false)?.load_turtle("kb.ttl", &milk_kb)?;
     let edge = Triple::new(
         iri("Milk_1"),
         NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#right"),
@@ -369,7 +249,7 @@ fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
     };
     let episode = NamedNode::new_unchecked("urn:wasn:episode:test:1");
     let learner = |plain: bool| {
-        let store = server.connect_plain(plain).map_err(|e| e.to_string());
+        let store = reification(&server, plain).map_err(|e| e.to_string());
         let (episode, change) = (episode.clone(), change.clone());
         move || -> std::result::Result<(), String> {
             let store = store?;
@@ -402,7 +282,7 @@ fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
         }
         weight_of(&serial, &edge)
     };
-    let remote = weight_of(&server.connect()?, &edge)?;
+    let remote = weight_of(&reification(&server, false)?, &edge)?;
     let replayed = replay(2 * PER_LEARNER)?;
     assert_eq!(
         remote.to_bits(),
@@ -418,7 +298,7 @@ fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
 fn a_growth_ring_costs_one_round_trip_on_a_reification_server() -> Result {
     let server = Server::start()?;
     let kb = std::fs::read_to_string(milk())?;
-    server.connect()?.load_turtle("kb.ttl", &kb)?;
+    reification(&server, false)?.load_turtle("kb.ttl", &kb)?;
     let local = Store::in_memory()?;
     local.load_turtle("kb.ttl", &kb)?;
     let local_schema = local.relation_schema()?;
@@ -427,7 +307,7 @@ fn a_growth_ring_costs_one_round_trip_on_a_reification_server() -> Result {
     let local_facts = local.node_facts_batch(&ring)?;
     // Both the requests with LATERAL and the plain SPARQL 1.1 ones.
     for plain in [false, true] {
-        let store = server.connect_plain(plain)?;
+        let store = reification(&server, plain)?;
         let schema = store.relation_schema()?;
         let before = store.round_trips();
         let neighbours = store.neighbours_batch(&ring, &schema)?;

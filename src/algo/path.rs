@@ -83,6 +83,22 @@ pub struct Reliability {
 /// **O((|V| + |E|) log |V|)** (stopped at `to`).
 #[must_use]
 pub fn reliability(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Reliability {
+    search(graph, from, to, avoid, true)
+}
+
+/// [`reliability`] not stopped at `to`: the cost of every node reached. A
+/// search over part of a graph uses it from both ends of a chain; the
+/// chain read from it is [`reliability`]'s (a predecessor on it costs less
+/// than `to`, and such costs are final when `to` is settled).
+///
+/// # Complexity
+/// **O((|V| + |E|) log |V|)**.
+#[must_use]
+pub fn reliability_everywhere(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Reliability {
+    search(graph, from, to, avoid, false)
+}
+
+fn search(graph: &Csr, from: &[u32], to: u32, avoid: &[u32], stop: bool) -> Reliability {
     let mut blocked = vec![false; graph.node_count()];
     for &a in avoid {
         if a != to {
@@ -91,7 +107,7 @@ pub fn reliability(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Reliabi
     }
     let search = search_graph(graph, &blocked, from);
     let source = graph.node_count() as u32;
-    let scores = petgraph::algo::dijkstra(&search, source, Some(to), |e| Cost {
+    let scores = petgraph::algo::dijkstra(&search, source, stop.then_some(to), |e| Cost {
         value: if *e.weight() < 0.0 {
             0.0
         } else {
@@ -112,41 +128,6 @@ pub fn reliability(graph: &Csr, from: &[u32], to: u32, avoid: &[u32]) -> Reliabi
     }
 }
 
-/// The costs of the most reliable ways from any of `from` to every node
-/// they reach, not through `avoid` (`keep` excepted): Dijkstra to the end.
-/// A search over part of a graph uses it from both ends of a chain.
-///
-/// # Complexity
-/// **O((|V| + |E|) log |V|)**.
-#[must_use]
-pub fn costs(
-    graph: &Csr,
-    from: &[u32],
-    avoid: &[u32],
-    keep: u32,
-) -> std::collections::HashMap<u32, f64> {
-    let mut blocked = vec![false; graph.node_count()];
-    for &a in avoid {
-        if a != keep {
-            blocked[a as usize] = true;
-        }
-    }
-    let search = search_graph(graph, &blocked, from);
-    let source = graph.node_count() as u32;
-    petgraph::algo::dijkstra(&search, source, None, |e| Cost {
-        value: if *e.weight() < 0.0 {
-            0.0
-        } else {
-            hop_cost(*e.weight())
-        },
-        node: e.target(),
-    })
-    .into_iter()
-    .filter(|&(n, _)| n != source)
-    .map(|(n, c)| (n, c.value))
-    .collect()
-}
-
 impl Reliability {
     /// The nodes the chain to `to` can depend on: those settled at a
     /// smaller cost than `to` (every node reached when `to` was not). A
@@ -164,10 +145,15 @@ impl Reliability {
         out
     }
 
-    /// Whether the search reached `node`.
+    /// The cost of the way to `node`, when the search reached it.
     #[must_use]
-    pub fn reaches(&self, node: u32) -> bool {
-        self.costs.contains_key(&node)
+    pub fn cost(&self, node: u32) -> Option<f64> {
+        self.costs.get(&node).copied()
+    }
+
+    /// The nodes reached, with their costs (in no order).
+    pub fn reached(&self) -> impl Iterator<Item = (u32, f64)> + '_ {
+        self.costs.iter().map(|(&n, &c)| (n, c))
     }
 
     /// The most reliable chain, both ends included; `[to]` alone when `to`
@@ -266,5 +252,32 @@ mod tests {
         assert_eq!(most_reliable_chain(&g, &[2], 2, &[]), vec![2]);
         // The goal is reachable even when listed among the avoided.
         assert_eq!(most_reliable_chain(&g, &[0], 2, &[2]), vec![0, 1, 2]);
+    }
+
+    #[test]
+    fn the_chain_read_from_a_search_to_the_end_is_the_stopped_searchs() {
+        // A ladder with ties: several equally reliable ways to each rung.
+        let mut edges = Vec::new();
+        for r in 0..6u32 {
+            let (a, b) = (2 * r, 2 * r + 1);
+            edges.extend([
+                (a, b, 0.9),
+                (a, a + 2, 0.8),
+                (b, b + 2, 0.8),
+                (a, b + 2, 0.5),
+            ]);
+        }
+        let g = symmetric(14, &edges);
+        for to in 1..14 {
+            for avoid in [vec![], vec![3], vec![4, 7]] {
+                let stopped = most_reliable_chain(&g, &[0], to, &avoid);
+                let everywhere = reliability_everywhere(&g, &[0], to, &avoid);
+                assert_eq!(everywhere.chain(&g), stopped, "to {to}, avoid {avoid:?}");
+                assert_eq!(
+                    everywhere.cost(to),
+                    reliability(&g, &[0], to, &avoid).cost(to)
+                );
+            }
+        }
     }
 }

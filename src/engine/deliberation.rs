@@ -283,34 +283,34 @@ fn direct_chain(
     const MARGIN: f64 = 0.05;
     const STEP: f64 = 0.5;
     let csr = &graph.csr;
-    let forward = path::costs(csr, inputs, containers, g);
-    let backward = path::costs(csr, &[g], containers, g);
-    let lacking = |costs: &std::collections::HashMap<u32, f64>, below: f64| {
-        costs
-            .iter()
-            .filter(|&(&n, &c)| c < below && !graph.complete[n as usize])
-            .map(|(&n, _)| n)
+    let forward = path::reliability_everywhere(csr, inputs, g, containers);
+    let backward = path::reliability_everywhere(csr, &[g], g, containers);
+    let lacking = |search: &path::Reliability, below: f64| {
+        search
+            .reached()
+            .filter(|&(n, c)| c < below && !graph.complete[n as usize])
+            .map(|(n, _)| n)
             .collect::<Vec<u32>>()
     };
-    let mut more = match forward.get(&g) {
-        Some(&mu) => {
+    let mut more = match forward.cost(g) {
+        Some(mu) => {
             let r = mu / 2.0 + MARGIN;
             let mut more = lacking(&forward, r);
             more.extend(lacking(&backward, r));
             if more.is_empty() {
-                return Ok(Some(path::most_reliable_chain(csr, inputs, g, containers)));
+                return Ok(Some(forward.chain(csr)));
             }
             more
         }
         None if !grow => return Ok(None),
         None => {
-            let cheapest = |costs: &std::collections::HashMap<u32, f64>| {
-                let open = costs
-                    .iter()
-                    .filter(|&(&n, _)| !graph.complete[n as usize])
-                    .map(|(_, &c)| c)
+            let cheapest = |search: &path::Reliability| {
+                let open = search
+                    .reached()
+                    .filter(|&(n, _)| !graph.complete[n as usize])
+                    .map(|(_, c)| c)
                     .fold(f64::INFINITY, f64::min);
-                lacking(costs, open + STEP)
+                lacking(search, open + STEP)
             };
             let mut more = cheapest(&forward);
             more.extend(cheapest(&backward));
@@ -343,12 +343,14 @@ fn meeting(
 ) -> Result<Option<u32>, Vec<u32>> {
     let iris = &graph.iris;
     loop {
-        let mut lacking = graph.incomplete_within(&[g], params.waves - 1);
-        lacking.extend(graph.incomplete_within(input_ids, params.waves - 1));
-        if exact && !lacking.is_empty() {
-            lacking.sort_unstable();
-            lacking.dedup();
-            return Err(lacking);
+        if exact {
+            let mut lacking = graph.incomplete_within(&[g], params.waves - 1);
+            lacking.extend(graph.incomplete_within(input_ids, params.waves - 1));
+            if !lacking.is_empty() {
+                lacking.sort_unstable();
+                lacking.dedup();
+                return Err(lacking);
+            }
         }
         let goal = [Source {
             node: g,

@@ -137,16 +137,7 @@ impl<'s> KbView<'s> {
     /// Fetches in one query each the neighbours and the facts of the nodes
     /// not cached yet: a growth ring costs two round trips, not two per node.
     pub(super) fn prefetch(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
-        let mut missing: Vec<NamedNode> = iris
-            .iter()
-            .filter(|i| !self.neighbours.contains_key(*i))
-            .cloned()
-            .collect();
-        missing.sort_by(|a, b| a.as_str().cmp(b.as_str()));
-        missing.dedup();
-        for (n, list) in self.store.neighbours_batch(&missing, &self.schema)? {
-            self.neighbours.insert(n, list);
-        }
+        self.prefetch_neighbours(iris)?;
         let unknown: Vec<NamedNode> = iris
             .iter()
             .filter(|i| !self.info.contains_key(*i))
@@ -161,11 +152,13 @@ impl<'s> KbView<'s> {
 
     /// Fetches in one query the neighbours of the nodes not cached yet.
     pub(super) fn prefetch_neighbours(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
-        let missing: Vec<NamedNode> = iris
+        let mut missing: Vec<NamedNode> = iris
             .iter()
             .filter(|i| !self.neighbours.contains_key(*i))
             .cloned()
             .collect();
+        missing.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        missing.dedup();
         for (n, list) in self.store.neighbours_batch(&missing, &self.schema)? {
             self.neighbours.insert(n, list);
         }

@@ -93,12 +93,7 @@ impl Store {
             return Ok(None);
         };
         let total = remote.learning_sequence()?;
-        let own = remote
-            .sent()
-            .iter()
-            .filter(|(order, _)| order.is_some())
-            .count() as u64;
-        Ok(Some(total.saturating_sub(own)))
+        Ok(Some(total.saturating_sub(remote.own_learning_writes())))
     }
 
     /// The knowledge-base triples this store's writes gave a new reifier

@@ -122,6 +122,8 @@ struct Seen {
     /// Every learning write sent (with its place in the server's order)
     /// or spooled (none): what a serial replay applies (`wasn bench fleet`).
     sent: Vec<(Option<u64>, Vec<Learning>)>,
+    /// How many of `sent` went out (a place in the server's order).
+    sent_out: u64,
     /// The knowledge-base triples a write gave a new reifier (an inferred
     /// relation, a first weight), outside the learning order.
     reified: Vec<Triple>,
@@ -235,7 +237,14 @@ impl Remote {
     /// Journals the learning of a write that went out as the server's
     /// `order`-th learning write (none: spooled).
     pub(super) fn journal(&self, order: Option<u64>, learning: Vec<Learning>) {
-        self.seen().sent.push((order, learning));
+        let mut seen = self.seen();
+        seen.sent_out += u64::from(order.is_some());
+        seen.sent.push((order, learning));
+    }
+
+    /// How many of this store's learning writes went out to the server.
+    pub(super) fn own_learning_writes(&self) -> u64 {
+        self.seen().sent_out
     }
 
     /// Journals the triples a write gave a new reifier.
