@@ -22,10 +22,22 @@ pub enum EdgeKind {
     Stored,
     /// A relation the episode inferred (a merged dummy, Section V.A).
     Inferred,
+    /// A triple of the wASN that an earlier episode inferred
+    /// (`wasn:inferred`): stored and weighted like [`EdgeKind::Stored`],
+    /// but a lead on where to look, not a record of what is seen where.
+    Learnt,
     /// `input hasFeature node`, weighted by SIM (eq. 7).
     Grounding,
     /// A dummy's link to its input or to the previous winner (eq. 6).
     Dummy,
+}
+
+impl EdgeKind {
+    /// A triple of the wASN (authored or learnt), the edges eq. (12) updates.
+    #[must_use]
+    pub fn in_store(self) -> bool {
+        matches!(self, Self::Stored | Self::Learnt)
+    }
 }
 
 /// An edge of the BoP. Activation spreads along it both ways.
@@ -187,9 +199,7 @@ impl Bop {
     pub fn containers(&self, place: NodeId) -> Vec<NodeId> {
         self.edges_of(place)
             .filter(|(e, _)| {
-                e.from == place
-                    && e.predicate == crate::vocab::omrkf::IN
-                    && e.kind == EdgeKind::Stored
+                e.from == place && e.predicate == crate::vocab::omrkf::IN && e.kind.in_store()
             })
             .map(|(_, o)| o)
             .collect()

@@ -261,6 +261,9 @@ pub struct Neighbour {
     pub weight: Weight,
     /// True for `node predicate other`.
     pub outgoing: bool,
+    /// True when every reifier of the triple says the engine inferred it
+    /// (`wasn:inferred`): a lead from an earlier episode, not authored.
+    pub inferred: bool,
 }
 
 /// An action coupled with a node.

@@ -107,7 +107,7 @@ pub(super) fn weight_updates(
     let mut changes = Vec::new();
     let mut seen = HashSet::new();
     for e in ep.bop.live_edges() {
-        if e.kind != EdgeKind::Stored {
+        if !e.kind.in_store() {
             continue;
         }
         let learnt = match policy {

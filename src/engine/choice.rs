@@ -368,10 +368,7 @@ fn beside_the_goal(ep: &Episode, x: NodeId) -> bool {
         .collect();
     supports.contains(&x)
         || supports.iter().any(|&y| rests(x, y))
-        || ep
-            .bop
-            .edges_of(x)
-            .any(|(e, o)| o == g && e.kind == crate::bop::EdgeKind::Stored)
+        || ep.bop.edges_of(x).any(|(e, o)| o == g && e.kind.in_store())
 }
 
 /// Whether a dummy's check can wait for the search's next action (robot

@@ -35,7 +35,7 @@ pub enum Blocked {
 
 /// A recorded relation of the BoP (not an input's or a dummy's link).
 fn recorded(kind: EdgeKind) -> bool {
-    matches!(kind, EdgeKind::Stored | EdgeKind::Inferred)
+    kind.in_store() || kind == EdgeKind::Inferred
 }
 
 /// Whether `x` is perceived in the current observation.
@@ -250,6 +250,33 @@ mod tests {
             assert!(!in_view(&ep, id(there), &containers), "{there}");
             assert_eq!(view_place(&ep, id(there)), Some(id("Spot_2")), "{there}");
         }
+    }
+
+    #[test]
+    fn a_relation_learnt_in_an_earlier_episode_is_not_a_view() {
+        let in_view_at_spot_1 = |extra: &str, text: &str| {
+            let store = fixture::store();
+            store.load_turtle(extra, text).expect("valid fixture");
+            let mut engine = fixture::engine(&store, |_| {});
+            let (ep, _) = fixture::start(&mut engine, "Tin_3", "Spot_1", &[]);
+            let (tin, spot) = (ep.goal_id, ep.bop.id(&iri("Spot_1")).expect("BoP"));
+            let kind = ep
+                .bop
+                .edges_of(tin)
+                .find(|(_, o)| *o == spot)
+                .map(|(e, _)| e.kind);
+            (kind, in_view(&ep, tin, &ep.bop.containers(spot)))
+        };
+        let authored = include_str!("../../tests/fixtures/row/authored.ttl");
+        let learnt = include_str!("../../tests/fixtures/row/learnt.ttl");
+        assert_eq!(
+            in_view_at_spot_1("authored.ttl", authored),
+            (Some(EdgeKind::Stored), true)
+        );
+        assert_eq!(
+            in_view_at_spot_1("learnt.ttl", learnt),
+            (Some(EdgeKind::Learnt), false)
+        );
     }
 
     #[test]

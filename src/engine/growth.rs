@@ -47,7 +47,11 @@ impl Engine<'_> {
                     to,
                     predicate: n.predicate.clone(),
                     weight: n.weight,
-                    kind: EdgeKind::Stored,
+                    kind: if n.inferred {
+                        EdgeKind::Learnt
+                    } else {
+                        EdgeKind::Stored
+                    },
                 });
             }
         }

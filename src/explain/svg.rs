@@ -47,6 +47,7 @@ text { font-family: sans-serif; font-size: 12px; fill: #1a202c; }
 .edge.grounding path { stroke: #dd6b20; stroke-dasharray: 6 3; }
 .edge.dummy path { stroke: #c53030; stroke-dasharray: 2 3; }
 .edge.inferred path { stroke: #6b46c1; }
+.edge.learnt path { stroke: #6b46c1; stroke-dasharray: 2 3; }
 .edge.changed path { stroke: #d69e2e; }
 .edge.changed text { fill: #975a16; font-weight: bold; }
 .edge.new path { stroke-opacity: 1; }
@@ -400,6 +401,7 @@ fn edge(w: &mut Xml, board: &Board, layout: &Layout, e: &BoardEdge) -> io::Resul
     let kind = match e.kind {
         EdgeKind::Stored => "stored",
         EdgeKind::Inferred => "inferred",
+        EdgeKind::Learnt => "learnt",
         EdgeKind::Grounding => "grounding",
         EdgeKind::Dummy => "dummy",
     };

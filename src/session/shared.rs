@@ -9,7 +9,6 @@
 //! still goes through [`Session::handle_with_id`] and the engine.
 
 use super::{Session, SessionError};
-use crate::bop::EdgeKind;
 use crate::engine::Engine;
 use crate::model::{Weight, strongest};
 use oxigraph::model::{NamedNode, Triple};
@@ -76,7 +75,7 @@ impl<'s> Session<'s> {
             return Ok(0);
         };
         let mut fresh = HashMap::new();
-        for e in ep.bop.live_edges().filter(|e| e.kind == EdgeKind::Stored) {
+        for e in ep.bop.live_edges().filter(|e| e.kind.in_store()) {
             let triple = Triple::new(
                 ep.bop.node(e.from).iri.clone(),
                 e.predicate.clone(),

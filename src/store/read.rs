@@ -422,18 +422,37 @@ fn neighbour_rows(
     rows: Vec<QuerySolution>,
     schema: &RelationSchema,
 ) -> Result<HashMap<NamedNode, Vec<Neighbour>>, StoreError> {
+    let is_true = |t: Option<&Term>| matches!(t, Some(Term::Literal(l)) if l.value() == "true");
+    let key = |[n, p, o]: [&NamedNode; 3], s: &QuerySolution| {
+        (n.clone(), p.clone(), o.clone(), is_true(s.get("out")))
+    };
+    // An edge is a lead inferred by an earlier episode only when every
+    // reifier row says so: one authored reifier makes it a record.
+    let mut inferred: HashMap<_, bool> = HashMap::new();
+    for s in &rows {
+        let cols = ["node", "p", "other"].map(|c| s.get(c));
+        if let [
+            Some(Term::NamedNode(a)),
+            Some(Term::NamedNode(p)),
+            Some(Term::NamedNode(b)),
+        ] = cols
+        {
+            *inferred.entry(key([a, p, b], s)).or_insert(true) &= is_true(s.get("inf"));
+        }
+    }
     let rows = rows.into_iter().map(Ok::<_, StoreError>);
-    let by_edge = strongest_by_edge(rows, ["node", "p", "other"], schema, |[n, p, o], s| {
-        let outgoing = matches!(s.get("out"), Some(Term::Literal(l)) if l.value() == "true");
-        (n.clone(), p.clone(), o.clone(), outgoing)
-    })?;
+    let by_edge = strongest_by_edge(rows, ["node", "p", "other"], schema, key)?;
     let mut out: HashMap<NamedNode, Vec<Neighbour>> = HashMap::new();
     for ((node, predicate, other, outgoing), w) in by_edge {
+        let key = (node, predicate, other, outgoing);
+        let inferred = inferred.get(&key).copied().unwrap_or(false);
+        let (node, predicate, other, outgoing) = key;
         out.entry(node).or_default().push(Neighbour {
             predicate,
             other,
             weight: w.unwrap_or_default(),
             outgoing,
+            inferred,
         });
     }
     for list in out.values_mut() {
