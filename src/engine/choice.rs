@@ -53,6 +53,9 @@ impl Engine<'_> {
                 };
                 let search =
                     self.robot_choice(ep, &act, &order, &containers, goal_place, &mut explained);
+                if let Some(reason) = search.as_ref().and_then(|c| self.weak_lead(ep, &act, c)) {
+                    return Ok(ended(ep, Status::GaveUp, grounding, reason));
+                }
                 match (new_dummy, search) {
                     (Some(d), Some(c)) if !check_later(ep, d, &c) => self.dummy_choice(ep, d),
                     (Some(d), None) => self.dummy_choice(ep, d),
@@ -99,6 +102,23 @@ impl Engine<'_> {
             }
         };
         self.recommend(ep, choice, top, grounding, explained)
+    }
+
+    /// Why the robot policy gives up on `c`: its COS activation is below
+    /// `give_up_below` of the episode's first lead's, so the search has
+    /// nothing left that the knowledge points at strongly.
+    fn weak_lead(&self, ep: &mut Episode, act: &Activations, c: &Choice) -> Option<String> {
+        let score = act.score[c.winner as usize];
+        let first = *ep.first_lead.get_or_insert(score);
+        let limit = self.config.give_up_below as f32 * first;
+        // Only travel: a look where the robot stands costs little.
+        (score < limit && c.action == crate::vocab::omrkf::GOTO).then(|| {
+            format!(
+                "the strongest lead, {} ({score:.3}), is below {} of the first lead's activation ({first:.3})",
+                ep.bop.node(c.winner).iri,
+                self.config.give_up_below
+            )
+        })
     }
 
     /// The robot policy's choice: the candidates in score order (eq. 10,
@@ -461,6 +481,37 @@ mod tests {
             &next(omrkf::LOOK_AROUND)
         ));
         assert_eq!(step.recommendation.map(|r| r.target), Some(iri("Mug_1")));
+    }
+
+    /// Follows the recommendations for `Mug_3`, moved out of the household:
+    /// the robot never perceives anything. The steps until the episode ends,
+    /// and why it ended.
+    fn search_for_a_mug_that_is_gone(give_up_below: f64) -> (usize, String) {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |c| c.give_up_below = give_up_below);
+        let (mut ep, mut step) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
+        let mut at = "Spot_1".to_owned();
+        for n in 0..60 {
+            let Some(rec) = step.recommendation.clone() else {
+                return (n, step.explanation.reason);
+            };
+            if rec.action == omrkf::GOTO {
+                // Everything of the row fixture ends in its room's number.
+                let k = rec.target.as_str().rsplit('_').next().expect("numbered");
+                at = format!("Spot_{k}");
+            }
+            let seen = fixture::observation(&at, &[]);
+            step = engine.observe(&mut ep, &seen, "t", None).expect("valid");
+        }
+        panic!("the search never ended");
+    }
+
+    #[test]
+    fn the_search_gives_up_when_its_best_lead_is_weak() {
+        let (all_the_way, _) = search_for_a_mug_that_is_gone(0.0);
+        let (weak, reason) = search_for_a_mug_that_is_gone(0.3);
+        assert!(weak < all_the_way, "{weak} vs {all_the_way}");
+        assert!(reason.contains("strongest lead"), "{reason}");
     }
 
     #[test]

@@ -71,6 +71,9 @@ pub struct Config {
     pub growth_limit: usize,
     /// Recommendations before the episode gives up.
     pub iteration_limit: usize,
+    /// Robot policy: give up when the best lead's COS activation (eq. 10)
+    /// falls below this fraction of the episode's first (0: never).
+    pub give_up_below: f64,
     /// SIM (eq. 7) a feature set needs to match a model.
     pub match_threshold: f64,
     /// η of eq. (12).
@@ -95,6 +98,7 @@ impl Default for Config {
             subgoals: 1,
             growth_limit: 3,
             iteration_limit: 30,
+            give_up_below: 0.02,
             match_threshold: 0.75,
             learning_rate: 0.1,
             dummies: true,
@@ -147,6 +151,13 @@ impl Config {
         unit("learning_rate", self.learning_rate)?;
         if self.iteration_limit == 0 {
             return Err(ConfigError::NoIterations);
+        }
+        if !(0.0..1.0).contains(&self.give_up_below) {
+            return Err(ConfigError::OutOfRange {
+                name: "give_up_below",
+                value: self.give_up_below,
+                range: "[0,1)",
+            });
         }
         Ok(self)
     }

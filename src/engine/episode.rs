@@ -200,6 +200,9 @@ pub struct Episode {
     pub(super) exhausted: BTreeSet<NodeId>,
     /// Where the robot was when the goal was perceived.
     pub(super) found_at: Option<NodeId>,
+    /// The first search choice's COS activation (eq. 10), the scale the
+    /// robot policy's give-up compares later leads with.
+    pub(super) first_lead: Option<f32>,
     /// How often each individual was perceived at a place the wASN does
     /// not record it at (robot policy).
     pub(super) sightings: BTreeMap<(NodeId, NodeId), u32>,
@@ -241,6 +244,7 @@ impl Episode {
             last_output: Vec::new(),
             exhausted: BTreeSet::new(),
             found_at: None,
+            first_lead: None,
             sightings: BTreeMap::new(),
             seen_at: BTreeMap::new(),
             minted: 0,

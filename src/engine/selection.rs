@@ -112,9 +112,8 @@ impl Engine<'_> {
             .map(|a| {
                 let mut s = a.weight.get() as f32;
                 for (e, other) in ep.bop.edges_of(winner) {
-                    if e.kind.in_store()
-                        || e.kind == EdgeKind::Inferred
-                            && self.kb.schema.coupled_action(&e.predicate) == Some(&a.action)
+                    if (e.kind.in_store() || e.kind == EdgeKind::Inferred)
+                        && self.kb.schema.coupled_action(&e.predicate) == Some(&a.action)
                     {
                         s += e.weight.get() as f32 * output[other as usize];
                     }

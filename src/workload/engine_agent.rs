@@ -85,8 +85,9 @@ fn act(
     let target = directory.resolve(rec.target.as_str());
     let verdict = env.execute(action, target);
     if tracing() {
+        let why = resp.step.as_ref().map_or("", |s| s.explanation.reason.as_str());
         eprintln!(
-            "  at node{} (target truly at node{}): {}({}) -> {verdict:?}",
+            "  at node{} (target truly at node{}): {}({}) -> {verdict:?}  [{why}]",
             env.at,
             env.true_node(env.target),
             crate::vocab::short(rec.action.as_str()),
