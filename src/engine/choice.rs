@@ -175,6 +175,12 @@ impl Engine<'_> {
                     super::Travel::Subgoal => f,
                 };
                 let choice = self.robot_reason(ep, c, act, f, scores);
+                let cap = self.config.looks_per_place;
+                if cap > 0 && ep.looks_here >= cap && choice.action != crate::vocab::omrkf::GOTO {
+                    let iri = ep.bop.node(c).iri.clone();
+                    refused.push((iri, Some(choice.action), Blocked::Exhausted));
+                    continue;
+                }
                 if at_recorded && choice.action == crate::vocab::omrkf::GOTO {
                     leave.get_or_insert(choice);
                 } else if leave.is_none() || beside_the_goal(ep, c) {
@@ -280,6 +286,9 @@ impl Engine<'_> {
             action: choice.action.clone(),
             target: choice.target,
         };
+        if recommendation.epistemic && !ep.bop.node(winner).dummy {
+            ep.looks_here += 1;
+        }
         ep.last = Some((choice.target_id, choice.action));
         ep.recommendations.push(recommendation.clone());
         let mut explanation = Explanation::of(ep, choice.reason, grounding);
@@ -512,6 +521,23 @@ mod tests {
         let (weak, reason) = search_for_a_mug_that_is_gone(0.3);
         assert!(weak < all_the_way, "{weak} vs {all_the_way}");
         assert!(reason.contains("strongest lead"), "{reason}");
+    }
+
+    #[test]
+    fn a_place_counts_as_searched_after_its_looks() {
+        // The robot stands where Mug_3 is recorded and never sees it.
+        let second_action = |cap: usize| {
+            let store = fixture::store();
+            let mut engine = fixture::engine(&store, |c| c.looks_per_place = cap);
+            let (mut ep, first) = fixture::start(&mut engine, "Mug_3", "Spot_3", &[]);
+            let first = first.recommendation.expect("searching").action;
+            let here = fixture::observation("Spot_3", &[]);
+            let second = engine.observe(&mut ep, &here, "t", None).expect("valid");
+            (first, second.recommendation.expect("searching").action)
+        };
+        let look = omrkf::LOOK_AROUND.into_owned();
+        assert_eq!(second_action(0), (look.clone(), look.clone()));
+        assert_eq!(second_action(1), (look, omrkf::GOTO.into_owned()));
     }
 
     #[test]

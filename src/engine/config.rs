@@ -74,6 +74,9 @@ pub struct Config {
     /// Robot policy: give up when the best lead's COS activation (eq. 10)
     /// falls below this fraction of the episode's first (0: never).
     pub give_up_below: f64,
+    /// Robot policy: search looks at one place before the place counts as
+    /// searched (0: no limit).
+    pub looks_per_place: usize,
     /// SIM (eq. 7) a feature set needs to match a model.
     pub match_threshold: f64,
     /// η of eq. (12).
@@ -99,6 +102,7 @@ impl Default for Config {
             growth_limit: 3,
             iteration_limit: 30,
             give_up_below: 0.02,
+            looks_per_place: 4,
             match_threshold: 0.75,
             learning_rate: 0.1,
             dummies: true,

@@ -203,6 +203,8 @@ pub struct Episode {
     /// The first search choice's COS activation (eq. 10), the scale the
     /// robot policy's give-up compares later leads with.
     pub(super) first_lead: Option<f32>,
+    /// Search looks recommended since the robot reached its place.
+    pub(super) looks_here: usize,
     /// How often each individual was perceived at a place the wASN does
     /// not record it at (robot policy).
     pub(super) sightings: BTreeMap<(NodeId, NodeId), u32>,
@@ -245,6 +247,7 @@ impl Episode {
             exhausted: BTreeSet::new(),
             found_at: None,
             first_lead: None,
+            looks_here: 0,
             sightings: BTreeMap::new(),
             seen_at: BTreeMap::new(),
             minted: 0,

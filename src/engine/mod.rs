@@ -465,6 +465,9 @@ impl<'s> Engine<'s> {
         if let Some(old) = ep.location.filter(|&old| old != id) {
             ep.exhausted.insert(old);
         }
+        if ep.location != Some(id) {
+            ep.looks_here = 0;
+        }
         if !ep.bop.node(id).expanded {
             self.expand(ep, id)?;
         }
