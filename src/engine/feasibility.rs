@@ -103,6 +103,53 @@ pub(super) fn recorded_at(ep: &Episode, x: NodeId, at: NodeId) -> bool {
     recorded_places(ep, x).iter().any(|&(p, _)| p == at)
 }
 
+/// Where to go for a look at `x`: for the goal, any place the wASN puts
+/// it; for another thing (a look for the goal hidden by or on it), only
+/// where it is recorded as authored — where an earlier episode saw it
+/// moved, the goal's relations to it no longer say the goal is beside it.
+fn look_place(ep: &Episode, x: NodeId) -> Option<NodeId> {
+    if x == ep.goal_id {
+        return view_place(ep, x);
+    }
+    authored_places(ep, x)
+        .into_iter()
+        .filter(|(p, _)| Some(*p) != ep.location && !ep.exhausted.contains(p))
+        .max_by(|a, b| {
+            a.1.total_cmp(&b.1).then_with(|| {
+                let iri = |n: NodeId| ep.bop.node(n).iri.as_str();
+                iri(b.0).cmp(iri(a.0))
+            })
+        })
+        .map(|(p, _)| p)
+}
+
+/// [`recorded_places`] through authored relations only.
+fn authored_places(ep: &Episode, x: NodeId) -> Vec<(NodeId, f64)> {
+    let authored = |y: NodeId| {
+        ep.bop.edges_of(y).filter_map(move |(e, p)| {
+            let is_place = ep.bop.node(p).class == NodeClass::Space;
+            let near = e.predicate == omrkf::NEAR;
+            (e.from == y && near && e.kind == EdgeKind::Stored && is_place)
+                .then(|| (p, e.weight.get()))
+        })
+    };
+    let mut places: Vec<(NodeId, f64)> = authored(x).collect();
+    let on: Vec<(NodeId, f64)> = ep
+        .bop
+        .edges_of(x)
+        .filter(|(e, _)| {
+            e.from == x
+                && (e.predicate == omrkf::ON || e.predicate == omrkf::IN)
+                && e.kind == EdgeKind::Stored
+        })
+        .map(|(e, y)| (y, e.weight.get()))
+        .collect();
+    for (y, w) in on {
+        places.extend(authored(y).map(|(p, v)| (p, w * v)));
+    }
+    places
+}
+
 /// The place to go to bring `x` into view: a place `x` (or what it rests
 /// on) is recorded `near`, not the robot's place and not searched already;
 /// the most reliable (weight product), ties to the smaller IRI.
@@ -200,7 +247,7 @@ impl Engine<'_> {
                 }
                 Some(Blocked::NotInView) => {
                     let goto = omrkf::GOTO.into_owned();
-                    if let Some(place) = view_place(ep, node) {
+                    if let Some(place) = look_place(ep, node) {
                         if !ep.done.contains(&(place, goto.clone())) {
                             return Some(Feasible {
                                 target: place,
@@ -277,6 +324,23 @@ mod tests {
             in_view_at_spot_1("learnt.ttl", learnt),
             (Some(EdgeKind::Learnt), false)
         );
+    }
+
+    #[test]
+    fn a_look_beside_the_goal_goes_where_the_thing_is_authored() {
+        let store = fixture::store();
+        let learnt = include_str!("../../tests/fixtures/row/learnt.ttl");
+        store
+            .load_turtle("learnt.ttl", learnt)
+            .expect("valid fixture");
+        let mut engine = fixture::engine(&store, |_| {});
+        // The goal Mug_3 is recorded beside Tin_3 on Shelf_3 (Spot_3); an
+        // earlier episode saw the tin at Spot_1.
+        let (ep, _) = fixture::start(&mut engine, "Mug_3", "Spot_5", &["Tin_3"]);
+        let id = |s: &str| ep.bop.id(&iri(s)).expect("in the BoP");
+        assert_eq!(view_place(&ep, id("Tin_3")), Some(id("Spot_1")));
+        assert_eq!(look_place(&ep, id("Tin_3")), Some(id("Spot_3")));
+        assert_eq!(look_place(&ep, ep.goal_id), view_place(&ep, ep.goal_id));
     }
 
     #[test]

@@ -85,7 +85,10 @@ fn act(
     let target = directory.resolve(rec.target.as_str());
     let verdict = env.execute(action, target);
     if tracing() {
-        let why = resp.step.as_ref().map_or("", |s| s.explanation.reason.as_str());
+        let why = resp
+            .step
+            .as_ref()
+            .map_or("", |s| s.explanation.reason.as_str());
         eprintln!(
             "  at node{} (target truly at node{}): {}({}) -> {verdict:?}  [{why}]",
             env.at,
