@@ -150,10 +150,13 @@ pub struct Event {
     pub time: String,
 }
 
-/// What the episode graph holds in the store, so only changes are written.
+/// What the episode graph holds in the store, so only changes are written:
+/// the request log is append-only (each event's quads written once), the
+/// rest of the state is diffed.
 #[derive(Debug, Clone, Default)]
 pub(super) struct Journal {
     pub(super) events: Vec<Event>,
+    /// The stored quads of the state, events aside.
     pub(super) written: HashSet<Quad>,
 }
 

@@ -298,7 +298,13 @@ impl<'s> Engine<'s> {
     /// # Errors
     /// Storage failures.
     pub fn resumed(&self, ep: &mut Episode, events: Vec<Event>) -> Result<(), EngineError> {
-        ep.journal.written = self.kb.store.graph_quads(&ep.iri)?.into_iter().collect();
+        let mut written: HashSet<Quad> = self.kb.store.graph_quads(&ep.iri)?.into_iter().collect();
+        for (i, ev) in events.iter().enumerate() {
+            for q in record::event_quads(ep, i, ev) {
+                written.remove(&q);
+            }
+        }
+        ep.journal.written = written;
         ep.journal.events = events;
         Ok(())
     }
@@ -314,17 +320,17 @@ impl<'s> Engine<'s> {
         mut insert: Vec<Quad>,
         mut remove: Vec<Quad>,
     ) -> Result<(), EngineError> {
-        let mut events = ep.journal.events.clone();
-        events.push(Event {
+        let event = Event {
             request: request.to_owned(),
             time: time.to_owned(),
-        });
-        let quads: HashSet<Quad> = episode_quads(ep, &events, time).into_iter().collect();
+        };
+        insert.extend(record::event_quads(ep, ep.journal.events.len(), &event));
+        let quads: HashSet<Quad> = record::state_quads(ep, time).into_iter().collect();
         let (graph_insert, graph_remove) = record::diff(&ep.journal.written, &quads);
         insert.extend(graph_insert);
         remove.extend(graph_remove);
         self.kb.store.apply(&insert, &remove)?;
-        ep.journal.events = events;
+        ep.journal.events.push(event);
         ep.journal.written = quads;
         Ok(())
     }

@@ -57,30 +57,50 @@ impl Graph<'_> {
 /// as its request log and `time` as its last update.
 #[must_use]
 pub fn episode_quads(ep: &Episode, events: &[Event], time: &str) -> Vec<Quad> {
+    let mut quads = state_quads(ep, time);
+    for (i, ev) in events.iter().enumerate() {
+        quads.extend(event_quads(ep, i, ev));
+    }
+    quads
+}
+
+/// The quads of the `i`-th (from 0) event of the request log.
+pub(super) fn event_quads(ep: &Episode, i: usize, ev: &Event) -> Vec<Quad> {
+    let mut g = Graph {
+        name: GraphName::NamedNode(ep.iri.clone()),
+        episode: &ep.iri,
+        quads: Vec::new(),
+    };
+    let node = g.part("event", i + 1);
+    g.about(wasn::EVENT, node.clone());
+    g.add(node.clone(), wasn::SEQUENCE, Literal::from(i as i64 + 1));
+    g.add(
+        node.clone(),
+        wasn::REQUEST,
+        Literal::from(ev.request.as_str()),
+    );
+    g.add(node, wasn::OBSERVED_AT, date_time(&ev.time));
+    g.quads
+}
+
+/// The episode graph but its request log: what a write diffs.
+pub(super) fn state_quads(ep: &Episode, time: &str) -> Vec<Quad> {
     let mut g = Graph {
         name: GraphName::NamedNode(ep.iri.clone()),
         episode: &ep.iri,
         quads: Vec::new(),
     };
     header(&mut g, ep, time);
-    for (i, ev) in events.iter().enumerate() {
-        let node = g.part("event", i + 1);
-        g.about(wasn::EVENT, node.clone());
-        g.add(node.clone(), wasn::SEQUENCE, Literal::from(i as i64 + 1));
-        g.add(
-            node.clone(),
-            wasn::REQUEST,
-            Literal::from(ev.request.as_str()),
-        );
-        g.add(node, wasn::OBSERVED_AT, date_time(&ev.time));
-    }
+    // Each action once: every node of a class shares its couplings.
+    let mut actions = std::collections::BTreeSet::new();
     for (_, node) in ep.bop.nodes() {
         if !node.removed && !node.dummy {
             g.about(wasn::IN_BOP, node.iri.clone());
-            for a in &node.actions {
-                g.about(wasn::IN_BOP, a.action.clone());
-            }
+            actions.extend(node.actions.iter().map(|a| &a.action));
         }
+    }
+    for a in actions {
+        g.about(wasn::IN_BOP, a.clone());
     }
     for (i, r) in ep.recommendations.iter().enumerate() {
         let rec = g.part("recommendation", i + 1);
@@ -163,4 +183,52 @@ pub(super) fn diff(old: &HashSet<Quad>, new: &HashSet<Quad>) -> (Vec<Quad>, Vec<
         new.difference(old).cloned().collect(),
         old.difference(new).cloned().collect(),
     )
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixture;
+    use super::episode_quads;
+    use std::collections::HashSet;
+
+    #[test]
+    fn the_written_graph_is_the_whole_episode_graph_after_each_request() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let goal = super::super::Goal {
+            target: fixture::iri("Mug_4"),
+            action: None,
+        };
+        let iri = oxigraph::model::NamedNode::new_unchecked("urn:wasn:episode:record");
+        let at = fixture::observation("Spot_1", &[]);
+        let t = "2026-01-01T00:00:00Z";
+        let (mut ep, _) = engine
+            .start(iri.clone(), &goal, &at, t, Some("goal"))
+            .expect("valid");
+        let stored = |ep: &super::Episode| -> (HashSet<_>, HashSet<_>) {
+            let whole = episode_quads(ep, &ep.journal.events, t)
+                .into_iter()
+                .collect();
+            (
+                store
+                    .graph_quads(&iri)
+                    .expect("readable")
+                    .into_iter()
+                    .collect(),
+                whole,
+            )
+        };
+        let (s, w) = stored(&ep);
+        assert_eq!(s, w);
+        for (n, place) in ["Spot_2", "Spot_3", "Spot_4"].iter().enumerate() {
+            let seen = fixture::observation(place, if n == 1 { &["Tin_6"] } else { &[] });
+            let request = format!("observe {n}");
+            engine
+                .observe(&mut ep, &seen, t, Some(&request))
+                .expect("valid");
+            let (s, w) = stored(&ep);
+            assert_eq!(s, w, "after request {n}");
+        }
+        assert_eq!(ep.journal.events.len(), 4);
+    }
 }
