@@ -49,6 +49,12 @@ pub enum Command {
         /// the max, the mean, or the loaded weight on the stored reifier.
         #[arg(long, value_enum, default_value_t = MergeArg::Add)]
         merge: MergeArg,
+        // #15: the compaction after the load.
+        /// Skip the compaction after the load (`Store::optimize`): the load
+        /// ends sooner, and the first queries after it are slower until
+        /// RocksDB has merged the loaded files in the background.
+        #[arg(long)]
+        no_settle: bool,
     },
     /// Run a SPARQL 1.2 query (text, or @FILE).
     Query {
@@ -300,6 +306,10 @@ pub enum BenchCommand {
         /// for stores of at most this many quads.
         #[arg(long, default_value_t = 2_000_000)]
         baselines_up_to: usize,
+        /// Leave each store as `wasn load --no-settle` does (no compaction
+        /// after the load).
+        #[arg(long)]
+        no_settle: bool,
     },
     /// Task success of seven agents in the household simulator: independent
     /// episodes and a persistent household (docs/benchmarks.md).

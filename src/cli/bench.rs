@@ -35,7 +35,8 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             rooms,
             episodes,
             baselines_up_to,
-        } => cycle(rooms, *episodes, *baselines_up_to, out)?,
+            no_settle,
+        } => cycle(rooms, *episodes, *baselines_up_to, !*no_settle, out)?,
         BenchCommand::Tasks {
             quick,
             seed,
@@ -326,10 +327,12 @@ fn cycle(
     rooms: &[usize],
     episodes: usize,
     baselines_up_to: usize,
+    settle: bool,
     out: &mut dyn Write,
 ) -> Result<()> {
     let mut t = table(&[
         "quads",
+        "load s (settle s)",
         "cycles",
         "p50 ms",
         "p99 ms",
@@ -346,11 +349,12 @@ fn cycle(
     let mut base = None;
     for &r in rooms {
         let dir = tempfile_dir()?;
-        let row = wasn::workload::bench_cycle::cycle_row(&dir, r, episodes, 5, baselines_up_to)?;
+        let row = wasn::workload::bench_cycle::cycle_row(&dir, r, episodes, 5, baselines_up_to, settle)?;
         let _ = std::fs::remove_dir_all(&dir);
         let b = *base.get_or_insert(row.p50_ms);
         t.add_row([
             row.quads.to_string(),
+            format!("{:.1} ({:.1})", row.load_s, row.settle_s),
             row.cycles.to_string(),
             format!("{:.3}", row.p50_ms),
             format!("{:.3}", row.p99_ms),

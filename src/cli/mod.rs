@@ -189,7 +189,15 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             format,
             profile,
             merge,
-        } => kb::load_merging(&store, &files, format, profile.into(), merge.into(), out),
+            no_settle,
+        } => {
+            let loaded = kb::load_merging(&store, &files, format, profile.into(), merge.into(), out)?;
+            // #15: compacted before the first query needs it (Store::settle).
+            if loaded && !no_settle {
+                store.settle()?;
+            }
+            Ok(loaded)
+        }
         Command::Query {
             query,
             format,

@@ -5,11 +5,16 @@
 //! Architecture invariant: the ledger keeps no quad of the load. Per
 //! reifier it keeps one 16-byte key (a keyed 128-bit hash of the reifier
 //! and its graph) and 16 bytes of state (reified yet, the weight's hash and
-//! value), so its memory grows by about 33 bytes per reifier of the file
-//! being loaded, never by the quads; a blank reifier's entry goes at the end
-//! of its file, since renamed blank nodes never recur in another file or in
-//! the store. The only quads it holds are the weights whose reifier is not
-//! reified yet (a reifier stated after its weight), until it is.
+//! value, the file of the weight), about 33 bytes per reifier, never the
+//! quads; a blank reifier's entry goes at the end of its file, since
+//! renamed blank nodes never recur in another file or in the store. Its
+//! table holds at most [`BOUND`] reifiers (`WASN_LOAD_LEDGER_BOUND`): a
+//! full table is spilled to disk as a sorted run ([`spill`]) and emptied,
+//! so the ledger's memory is flat in the input size. The runs are merged
+//! once, at the end of the load, for what only they can show (a second
+//! weight on a reifier whose first weight was spilled). The only quads it
+//! holds are the weights whose reifier is not reified yet (a reifier stated
+//! after its weight), until it is.
 //!
 //! Why one pass and not two (validate every file, then load every file):
 //! the checks that need the whole input — a weight whose reifier is stated
@@ -29,8 +34,27 @@ use crate::model::Weight;
 use crate::vocab::wasn;
 use oxigraph::model::vocab::rdf;
 use oxigraph::model::{BlankNode, GraphName, NamedOrBlankNode, Quad, Term, Triple};
-use std::collections::{HashMap, VecDeque};
+use std::collections::{HashMap, HashSet, VecDeque};
 use std::hash::{BuildHasher, Hash, Hasher, RandomState};
+
+mod spill;
+
+/// Reifiers the ledger's table holds before it spills a run: 7/8 of 2¹⁸,
+/// hashbrown's load factor, so the table never grows past 2¹⁸ slots
+/// (8.6 MB). A generated world of 1e6 quads has 176 093 reifiers and never
+/// spills; 1e7 has 1.76 million and spills 7 runs (docs/performance.md,
+/// "Bulk load").
+pub const BOUND: usize = 229_376;
+
+/// The bound in effect: [`BOUND`], or `WASN_LOAD_LEDGER_BOUND` (tests
+/// spill small inputs with it).
+fn bound() -> usize {
+    std::env::var("WASN_LOAD_LEDGER_BOUND")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .filter(|b| *b > 0)
+        .unwrap_or(BOUND)
+}
 
 /// A keyed 128-bit hash: two SipHash-1-3 keyed at random. Two distinct
 /// reifiers share a key with odds of about n²/2¹²⁹, for n reifiers.
@@ -96,8 +120,10 @@ impl BuildHasher for PassThroughState {
     }
 }
 
-const REIFIED: u8 = 1;
-const BLANK: u8 = 2;
+const REIFIED: u32 = 1 << 31;
+const BLANK: u32 = 1 << 30;
+/// The bits of [`Entry::meta`] that hold a file number.
+const FILE: u32 = BLANK - 1;
 
 /// What the ledger knows of one reifier.
 #[derive(Default, Clone, Copy)]
@@ -107,7 +133,14 @@ struct Entry {
     weight: u64,
     /// Its value, to show a weight that is known by its hash.
     value: f32,
-    flags: u8,
+    /// [`REIFIED`], [`BLANK`], and the number of the file of the weight.
+    meta: u32,
+}
+
+impl Entry {
+    fn file(self) -> usize {
+        (self.meta & FILE) as usize
+    }
 }
 
 /// How many recent `rdf:reifies` statements are kept whole, to name the
@@ -144,12 +177,22 @@ pub(super) struct Ledger<'s> {
     literals: HashMap<Term, u32>,
     literal_list: Vec<Term>,
     conflict: Option<Conflict>,
+    /// Reifiers the table holds before it spills.
+    bound: usize,
+    runs: spill::Runs,
+    /// A spill that failed: reported at the end of the file.
+    spill_failed: Option<std::io::Error>,
 }
 
 impl<'s> Ledger<'s> {
     /// A ledger for a load into `store`; `stored`: the weights the store
     /// holds count against the loaded ones.
     pub(super) fn new(store: &'s Store, stored: bool) -> Self {
+        Self::with_bound(store, stored, bound())
+    }
+
+    /// [`Ledger::new`], spilling past `bound` reifiers.
+    fn with_bound(store: &'s Store, stored: bool, bound: usize) -> Self {
         Self {
             store,
             stored,
@@ -160,6 +203,9 @@ impl<'s> Ledger<'s> {
             literals: HashMap::new(),
             literal_list: Vec::new(),
             conflict: None,
+            bound,
+            runs: spill::Runs::default(),
+            spill_failed: None,
         }
     }
 
@@ -176,7 +222,7 @@ impl<'s> Ledger<'s> {
             if let Term::Triple(t) = &q.object {
                 let key = self.key(&q.subject, &q.graph_name);
                 let entry = self.entry(key, &q.subject);
-                entry.flags |= REIFIED;
+                entry.meta |= REIFIED;
                 if self.recent.len() == RECENT {
                     self.recent.pop_front();
                 }
@@ -189,11 +235,39 @@ impl<'s> Ledger<'s> {
     }
 
     fn entry(&mut self, key: Key, reifier: &NamedOrBlankNode) -> &mut Entry {
+        if self.reifiers.len() >= self.bound && !self.reifiers.contains_key(&key) {
+            self.spill();
+        }
         let blank = matches!(reifier, NamedOrBlankNode::BlankNode(_));
         self.reifiers.entry(key).or_insert(Entry {
-            flags: if blank { BLANK } else { 0 },
+            meta: if blank { BLANK } else { 0 },
             ..Entry::default()
         })
+    }
+
+    /// Writes the table as a sorted run and empties it. The pending
+    /// weights it shows reified go first: the runs are not read again
+    /// until the end of a file.
+    fn spill(&mut self) {
+        self.prune_pending();
+        let mut entries: Vec<(Key, Entry)> = self.reifiers.iter().map(|(k, e)| (*k, *e)).collect();
+        entries.sort_unstable_by_key(|(k, _)| spill::order(*k));
+        match self.runs.write(&entries) {
+            // Cleared, not shrunk: the next run reuses the slots.
+            Ok(()) => self.reifiers.clear(),
+            Err(e) => {
+                // Kept in memory, and said at the end of the file.
+                self.bound = usize::MAX;
+                self.spill_failed = Some(e);
+            }
+        }
+    }
+
+    /// Drops the pending weights whose reifier the table shows reified.
+    fn prune_pending(&mut self) {
+        let reifiers = &self.reifiers;
+        let is_reified = |k: &Key| reifiers.get(k).is_some_and(|e| e.meta & REIFIED != 0);
+        self.pending.retain(|(k, _, _)| !is_reified(k));
     }
 
     /// Which weight literal `object` is (see [`Entry::weight`]).
@@ -239,6 +313,7 @@ impl<'s> Ledger<'s> {
         if entry.weight == 0 {
             entry.weight = literal;
             entry.value = value;
+            entry.meta |= u32::try_from(file).map_or(FILE, |f| f.min(FILE));
             return self.first_weight(key, q, file);
         }
         if earlier.weight != literal {
@@ -271,7 +346,7 @@ impl<'s> Ledger<'s> {
         let reified = self
             .reifiers
             .get(&key)
-            .is_some_and(|e| e.flags & REIFIED != 0);
+            .is_some_and(|e| e.meta & REIFIED != 0);
         if reified {
             return Ok(());
         }
@@ -283,7 +358,7 @@ impl<'s> Ledger<'s> {
         {
             // Stated in the store: no need to wait for the load to state it.
             if let Some(e) = self.reifiers.get_mut(&key) {
-                e.flags |= REIFIED;
+                e.meta |= REIFIED;
             }
         } else {
             self.pending.push((key, q.clone(), file));
@@ -327,10 +402,26 @@ impl<'s> Ledger<'s> {
     /// The first weight of `files`' quads whose reifier nothing reifies,
     /// among those that can no longer be: blank reifiers at the end of
     /// their file, every reifier at the end of the load (`last`).
-    fn unreified(&mut self, last: bool) -> Option<(usize, WeightRule)> {
-        let reifiers = &self.reifiers;
-        let is_reified = |k: &Key| reifiers.get(k).is_some_and(|e| e.flags & REIFIED != 0);
-        self.pending.retain(|(k, _, _)| !is_reified(k));
+    fn unreified(&mut self, last: bool) -> std::io::Result<Option<(usize, WeightRule)>> {
+        self.prune_pending();
+        if !self.runs.is_empty() && !self.pending.is_empty() {
+            // Reified in a spilled run: one pass over the runs.
+            let mut keys: Vec<Key> = self.pending.iter().map(|(k, _, _)| *k).collect();
+            keys.sort_unstable_by_key(|k| spill::order(*k));
+            keys.dedup();
+            let reified: HashSet<(u64, u64)> = self
+                .runs
+                .reified(&keys)?
+                .into_iter()
+                .map(spill::order)
+                .collect();
+            self.pending
+                .retain(|(k, _, _)| !reified.contains(&spill::order(*k)));
+        }
+        Ok(self.first_unreified(last))
+    }
+
+    fn first_unreified(&self, last: bool) -> Option<(usize, WeightRule)> {
         let (_, q, file) = self
             .pending
             .iter()
@@ -344,36 +435,90 @@ impl<'s> Ledger<'s> {
     /// # Errors
     /// A weight of the file on a blank node that reifies nothing.
     pub(super) fn end_file(&mut self, name: &str) -> Result<(), LoadError> {
-        if let Some((_, rule)) = self.unreified(false) {
+        if let Some(source) = self.spill_failed.take() {
+            return Err(self.io_error(source));
+        }
+        let unreified = self.unreified(false).map_err(|e| self.io_error(e))?;
+        if let Some((_, rule)) = unreified {
             return Err(LoadError::rule(name, rule));
         }
         if let Some(Conflict {
-            triple, mut values, ..
+            triple, values, ..
         }) = self.conflict.take()
         {
-            values.sort();
-            let rule = WeightRule::Several {
-                triple,
-                count: values.len(),
-                values: values.join(", "),
-            };
-            return Err(LoadError::rule(name, rule));
+            return Err(LoadError::rule(name, several(triple, values)));
         }
         // Renamed blank nodes never recur: their entries can go.
-        self.reifiers.retain(|_, e| e.flags & BLANK == 0);
+        self.reifiers.retain(|_, e| e.meta & BLANK == 0);
         Ok(())
+    }
+
+    fn io_error(&self, source: std::io::Error) -> LoadError {
+        LoadError::Io {
+            path: format!("{} (the load's spilled weight ledger)", spill::dir().display()),
+            source,
+        }
     }
 
     /// Ends the load of `names`.
     ///
     /// # Errors
-    /// A weight on a named node that reifies nothing in the load or in the
-    /// store, naming its file.
+    /// A second weight on a reifier whose first weight was spilled, naming
+    /// the file of the second; a weight on a named node that reifies
+    /// nothing in the load or in the store, naming its file.
     pub(super) fn end_load(&mut self, names: &[String]) -> Result<(), LoadError> {
-        match self.unreified(true) {
+        if !self.runs.is_empty() {
+            if !self.reifiers.is_empty() {
+                self.spill();
+            }
+            if let Some(source) = self.spill_failed.take() {
+                return Err(self.io_error(source));
+            }
+            if let Some((file, rule)) = self.spilled_conflict().map_err(|e| self.io_error(e))? {
+                return Err(LoadError::rule(&names[file], rule));
+            }
+        }
+        match self.unreified(true).map_err(|e| self.io_error(e))? {
             Some((file, rule)) => Err(LoadError::rule(&names[file], rule)),
             None => Ok(()),
         }
+    }
+
+    /// The first reifier with two different weights across the runs, and
+    /// the file of the later one.
+    fn spilled_conflict(&self) -> std::io::Result<Option<(usize, WeightRule)>> {
+        let mut found = None;
+        self.runs.merged(|_, entries| {
+            let mut weighed = entries.iter().filter(|e| e.weight != 0);
+            let Some(first) = weighed.next() else {
+                return true;
+            };
+            let Some(second) = weighed.clone().find(|e| e.weight != first.weight) else {
+                return true;
+            };
+            let mut values = vec![self.shown(first.weight, first.value)];
+            for e in entries.iter().filter(|e| e.weight != 0) {
+                let v = self.shown(e.weight, e.value);
+                if !values.contains(&v) {
+                    values.push(v);
+                }
+            }
+            // The triple's statement was spilled with its hash only.
+            let triple = "a triple whose earlier weight the load spilled to disk".to_owned();
+            found = Some((second.file(), several(triple, values)));
+            false
+        })?;
+        Ok(found)
+    }
+}
+
+/// The rule of several weights on one reifier, its values sorted.
+fn several(triple: String, mut values: Vec<String>) -> WeightRule {
+    values.sort();
+    WeightRule::Several {
+        triple,
+        count: values.len(),
+        values: values.join(", "),
     }
 }
 
@@ -453,6 +598,78 @@ mod tests {
             e.starts_with("a.ttl: a weight on <http://example.org/t#q>"),
             "{e}"
         );
+        Ok(())
+    }
+
+    #[test]
+    fn a_second_weight_across_spilled_runs_names_the_later_file() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let names = ["a.ttl".to_owned(), "b.ttl".to_owned()];
+        let mut ledger = Ledger::with_bound(&store, false, 4);
+        for q in [reifies(n("r"), "s"), weight(n("r"), "0.2")] {
+            assert!(ledger.see(&q, 0).is_ok());
+        }
+        // Enough reifiers to spill `r` before its second weight arrives.
+        for i in 0..10 {
+            let r = BlankNode::default();
+            assert!(ledger.see(&reifies(r.clone(), &format!("s{i}")), 0).is_ok());
+            assert!(ledger.see(&weight(r, "0.5"), 0).is_ok());
+        }
+        ledger.end_file(&names[0])?;
+        assert!(ledger.runs.len() >= 2, "{} runs", ledger.runs.len());
+        assert!(ledger.see(&weight(n("r"), "0.3"), 1).is_ok());
+        // Reified in a spilled run: no error at the end of the file.
+        ledger.end_file(&names[1])?;
+        let e = ledger.end_load(&names).unwrap_err().to_string();
+        assert!(e.starts_with("b.ttl: 2 weights (\"0.2\""), "{e}");
+        assert!(e.contains("\"0.3\""), "{e}");
+        Ok(())
+    }
+
+    #[test]
+    fn a_spilled_ledger_finds_what_an_unbounded_one_finds() -> Result<(), StoreError> {
+        let store = Store::in_memory()?;
+        let names = ["a.ttl".to_owned(), "b.ttl".to_owned()];
+        // Each stream: (quads of a.ttl, quads of b.ttl).
+        let streams: Vec<(Vec<Quad>, Vec<Quad>)> = vec![
+            // The same weight twice, across the files: no error.
+            (vec![reifies(n("r"), "s"), weight(n("r"), "0.4")], vec![weight(n("r"), "0.4")]),
+            // A weight first, its reifier stated in the next file.
+            (vec![weight(n("q"), "0.4")], vec![reifies(n("q"), "s")]),
+            // A weight on a named node no file reifies.
+            (vec![weight(n("q"), "0.4")], vec![]),
+            // A second, different weight in the next file.
+            (vec![reifies(n("r"), "s"), weight(n("r"), "0.4")], vec![weight(n("r"), "0.9")]),
+        ];
+        let run = |bound: usize, a: &[Quad], b: &[Quad]| -> Option<String> {
+            let mut ledger = Ledger::with_bound(&store, false, bound);
+            let filler = |ledger: &mut Ledger<'_>, file: usize| {
+                for i in 0..8 {
+                    let r = BlankNode::default();
+                    ledger.see(&reifies(r.clone(), &format!("f{i}")), file).ok();
+                    ledger.see(&weight(r, "0.1"), file).ok();
+                }
+            };
+            for (file, quads) in [a, b].into_iter().enumerate() {
+                for q in quads {
+                    if let Err(e) = ledger.see(q, file) {
+                        return Some(LoadError::rule(&names[file], e).to_string());
+                    }
+                }
+                filler(&mut ledger, file);
+                if let Err(e) = ledger.end_file(&names[file]) {
+                    return Some(e.to_string());
+                }
+            }
+            ledger.end_load(&names).err().map(|e| e.to_string())
+        };
+        for (a, b) in &streams {
+            let (whole, spilled) = (run(usize::MAX, a, b), run(3, a, b));
+            // The same verdict, naming the same file.
+            let file = |e: &Option<String>| e.as_ref().map(|e| e[..5].to_owned());
+            assert_eq!(file(&whole), file(&spilled), "{whole:?} / {spilled:?}");
+        }
+        assert!(run(3, &streams[3].0, &streams[3].1).is_some_and(|e| e.starts_with("b.ttl: 2 weights")));
         Ok(())
     }
 }

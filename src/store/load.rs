@@ -130,6 +130,24 @@ impl Store {
         Ok(report)
     }
 
+    /// Compacts an on-disk store after a bulk load (oxigraph's
+    /// `Store::optimize`: RocksDB merges every level of every index). The
+    /// bulk loader ingests its files without merging them, and until the
+    /// background compaction has, the first reads are slow: the first goal
+    /// right after a 1e7-quad load took 8.9 s against 90 ms on a settled
+    /// store (docs/performance.md, "Bulk load"). A no-op in memory and on a
+    /// remote store.
+    ///
+    /// # Errors
+    /// The storage's.
+    pub fn settle(&self) -> Result<(), StoreError> {
+        #[cfg(feature = "rocksdb")]
+        if self.remote().is_none() {
+            self.inner.optimize()?;
+        }
+        Ok(())
+    }
+
     /// Loads one in-memory Turtle text (examples, tests).
     ///
     /// # Errors

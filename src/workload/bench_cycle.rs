@@ -21,6 +21,11 @@ use oxigraph::io::RdfFormat;
 pub struct CycleRow {
     /// Quads in the store.
     pub quads: usize,
+    /// Seconds the load of the store took, its compaction included.
+    pub load_s: f64,
+    /// Seconds of that the compaction took (`Store::settle`, as `wasn
+    /// load` ends; 0 with `--no-settle`).
+    pub settle_s: f64,
     /// Cycles measured (observations; goals and outcomes apart).
     pub cycles: usize,
     /// Median cycle, milliseconds.
@@ -49,20 +54,30 @@ pub struct CycleRow {
     pub without_read_ahead: Option<(f64, f64)>,
 }
 
-/// Loads a world of `rooms` rooms into an on-disk store at `dir`.
+/// Loads a world of `rooms` rooms into an on-disk store at `dir` as
+/// `wasn load` does: streamed, then compacted when `settle` (the
+/// default of `wasn load`). The seconds of both, and of the compaction.
 fn world_store(
     dir: &std::path::Path,
     rooms: usize,
     seed: u64,
-) -> Result<(World, Store), WorkloadError> {
+    settle: bool,
+) -> Result<(World, Store, f64, f64), WorkloadError> {
     let world = World::generate(WorldParams::rooms(rooms, seed));
+    let turtle = world.to_turtle().into_bytes();
+    let start = std::time::Instant::now();
     let store = Store::open(dir)?;
     store.load(vec![LoadSource {
         name: "world.ttl".into(),
-        reader: Box::new(std::io::Cursor::new(world.to_turtle().into_bytes())),
+        reader: Box::new(std::io::Cursor::new(turtle)),
         format: RdfFormat::Turtle,
     }])?;
-    Ok((world, store))
+    let loaded = start.elapsed().as_secs_f64();
+    if settle {
+        store.settle()?;
+    }
+    let total = start.elapsed().as_secs_f64();
+    Ok((world, store, total, total - loaded))
 }
 
 /// Runs `episodes` episodes (objects moved with probability 0.3, the
@@ -71,7 +86,8 @@ fn world_store(
 /// back and reading ahead between requests, and times each request. When
 /// the store has at most `baselines_up_to` quads, the baselines run on a
 /// second store loaded the same way: the first goal over the whole-wASN
-/// snapshot, then the same episodes without reading ahead.
+/// snapshot, then the same episodes without reading ahead. `settle`: each
+/// store is compacted after its load, as `wasn load` ends by default.
 ///
 /// # Errors
 /// Store failures.
@@ -81,8 +97,9 @@ pub fn cycle_row(
     episodes: usize,
     seed: u64,
     baselines_up_to: usize,
+    settle: bool,
 ) -> Result<CycleRow, WorkloadError> {
-    let (world, store) = world_store(&dir.join("a"), rooms, seed)?;
+    let (world, store, load_s, settle_s) = world_store(&dir.join("a"), rooms, seed, settle)?;
     let quads = store.len()?;
     let directory = Directory::new(&world);
     let dynamics = Dynamics::default();
@@ -99,8 +116,9 @@ pub fn cycle_row(
     let results = run(&store, true)?;
     drop(store);
     let mut row = summarise(quads, &results);
+    (row.load_s, row.settle_s) = (load_s, settle_s);
     if quads <= baselines_up_to {
-        let (_, base) = world_store(&dir.join("b"), rooms, seed)?;
+        let (_, base, _, _) = world_store(&dir.join("b"), rooms, seed, settle)?;
         let config = Config {
             deliberation_scope: Scope::Whole,
             ..Config::default()
@@ -147,6 +165,8 @@ fn summarise(quads: usize, results: &[EpisodeResult]) -> CycleRow {
     let slowest = &by_time[..by_time.len().div_ceil(20)];
     CycleRow {
         quads,
+        load_s: 0.0,
+        settle_s: 0.0,
         cycles: cycles.len(),
         p50_ms: percentile(&mut times, 0.5),
         p99_ms: percentile(&mut times, 0.99),
