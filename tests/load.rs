@@ -177,3 +177,112 @@ fn a_weight_whose_reifier_a_later_file_states_loads_and_alone_is_refused() -> Re
     assert!(after.contains("<http://example.org/load#r2> <https://w3id.org/wasn#weight>"));
     Ok(())
 }
+
+/// A generated world at `path`, large enough to spill a small ledger.
+fn generated(path: &Path) -> Result {
+    let mut generate = Command::cargo_bin("wasn")?;
+    generate
+        .args(["generate", "--rooms", "60", "-o"])
+        .arg(path);
+    generate.assert().success();
+    Ok(())
+}
+
+/// The sorted lines of a dump with blank node labels (random per load)
+/// blanked out.
+fn without_labels(dump: &str) -> Vec<String> {
+    let mut lines: Vec<String> = dump
+        .lines()
+        .map(|l| {
+            l.split(' ')
+                .map(|t| if t.starts_with("_:") { "_:" } else { t })
+                .collect::<Vec<_>>()
+                .join(" ")
+        })
+        .collect();
+    lines.sort();
+    lines
+}
+
+#[test]
+fn a_load_past_the_ledgers_bound_spills_and_stores_what_an_unbounded_one_stores() -> Result {
+    let dir = tempfile::tempdir()?;
+    let big = dir.path().join("generated.ttl");
+    generated(&big)?;
+    let spills = dir.path().join("spills");
+    std::fs::create_dir(&spills)?;
+    let mut dumps = Vec::new();
+    for (name, bound) in [("whole", None), ("spilled", Some("50"))] {
+        let store = store(&dir.path().join(name))?;
+        let mut load = wasn(&store)?;
+        if let Some(bound) = bound {
+            load.env("WASN_LOAD_LEDGER_BOUND", bound).env("TMPDIR", &spills);
+        }
+        // A weight before its reifier's file, across the spilled runs.
+        load.arg("load")
+            .arg(fixture("weight_first.ttl"))
+            .arg(&big)
+            .arg(fixture("reifier_later.ttl"))
+            .arg(fixture("more.ttl"))
+            .assert()
+            .success();
+        dumps.push(without_labels(&dump(&store)?));
+    }
+    assert!(dumps[0].len() > 1000, "the world was loaded");
+    assert_eq!(dumps[0], dumps[1]);
+    let left = std::fs::read_dir(&spills)?.count();
+    assert_eq!(left, 0, "no run outlives its load");
+    Ok(())
+}
+
+#[test]
+fn a_second_weight_found_only_across_spilled_runs_names_its_file_and_writes_nothing() -> Result {
+    let dir = tempfile::tempdir()?;
+    let store = store(dir.path())?;
+    let big = dir.path().join("generated.ttl");
+    generated(&big)?;
+    let before = dump(&store)?;
+    let load = |bound: &str| -> Result<String> {
+        // The first weight is spilled with the world before the second.
+        let out = wasn(&store)?
+            .env("WASN_LOAD_LEDGER_BOUND", bound)
+            .arg("load")
+            .arg(fixture("more.ttl"))
+            .arg(&big)
+            .arg(fixture("conflicting.ttl"))
+            .output()?;
+        assert_eq!(out.status.code(), Some(2));
+        Ok(String::from_utf8(out.stderr)?)
+    };
+    let spilled = load("50")?;
+    assert!(
+        spilled.contains(
+            "conflicting.ttl: 2 weights (\"0.6\"^^<http://www.w3.org/2001/XMLSchema#decimal>, \"0.7\"^^<http://www.w3.org/2001/XMLSchema#decimal>) on one reifier of a triple whose earlier weight the load spilled to disk"
+        ),
+        "{spilled}"
+    );
+    assert_eq!(staged(&store)?, Vec::<String>::new(), "the staged files go");
+    assert_eq!(dump(&store)?, before);
+    // Unspilled, the same conflict names its reifier (its statement is
+    // past the ledger's recent ones).
+    let whole = load("100000000")?;
+    assert!(
+        whole.contains("conflicting.ttl: 2 weights (\"0.6\"")
+            && whole.contains("on one reifier of the triple <http://example.org/load#r1> reifies"),
+        "{whole}"
+    );
+    // A weight no file reifies, its reifier's state spilled: refused.
+    let out = wasn(&store)?
+        .env("WASN_LOAD_LEDGER_BOUND", "50")
+        .arg("load")
+        .arg(fixture("weight_first.ttl"))
+        .arg(&big)
+        .output()?;
+    let stderr = String::from_utf8(out.stderr)?;
+    assert!(
+        stderr.contains("weight_first.ttl: a weight on <http://example.org/load#r2>, which reifies no triple"),
+        "{stderr}"
+    );
+    assert_eq!(dump(&store)?, before);
+    Ok(())
+}

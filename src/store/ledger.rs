@@ -370,9 +370,12 @@ impl<'s> Ledger<'s> {
     /// with several is reported at the end of the file.
     fn conflicting(&mut self, key: Key, q: &Quad, values: Vec<String>) {
         if self.conflict.is_none() {
-            let triple = self
-                .triple(key, q)
-                .map_or_else(String::new, |t| t.to_string());
+            // Past the recent statements and not stored: named by its
+            // reifier.
+            let triple = self.triple(key, q).map_or_else(
+                || format!("the triple {} reifies", q.subject),
+                |t| t.to_string(),
+            );
             self.conflict = Some(Conflict {
                 key,
                 triple,
