@@ -181,9 +181,7 @@ fn a_weight_whose_reifier_a_later_file_states_loads_and_alone_is_refused() -> Re
 /// A generated world at `path`, large enough to spill a small ledger.
 fn generated(path: &Path) -> Result {
     let mut generate = Command::cargo_bin("wasn")?;
-    generate
-        .args(["generate", "--rooms", "60", "-o"])
-        .arg(path);
+    generate.args(["generate", "--rooms", "60", "-o"]).arg(path);
     generate.assert().success();
     Ok(())
 }
@@ -216,7 +214,8 @@ fn a_load_past_the_ledgers_bound_spills_and_stores_what_an_unbounded_one_stores(
         let store = store(&dir.path().join(name))?;
         let mut load = wasn(&store)?;
         if let Some(bound) = bound {
-            load.env("WASN_LOAD_LEDGER_BOUND", bound).env("TMPDIR", &spills);
+            load.env("WASN_LOAD_LEDGER_BOUND", bound)
+                .env("TMPDIR", &spills);
         }
         // A weight before its reifier's file, across the spilled runs.
         load.arg("load")
@@ -280,7 +279,9 @@ fn a_second_weight_found_only_across_spilled_runs_names_its_file_and_writes_noth
         .output()?;
     let stderr = String::from_utf8(out.stderr)?;
     assert!(
-        stderr.contains("weight_first.ttl: a weight on <http://example.org/load#r2>, which reifies no triple"),
+        stderr.contains(
+            "weight_first.ttl: a weight on <http://example.org/load#r2>, which reifies no triple"
+        ),
         "{stderr}"
     );
     assert_eq!(dump(&store)?, before);

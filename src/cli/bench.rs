@@ -206,6 +206,8 @@ fn load(rooms: &[usize], runs: usize, out: &mut dyn Write) -> Result<()> {
         "parse alone s (CPU s)",
         "ratio wall",
         "ratio CPU",
+        "--no-settle s (CPU s), RSS MiB",
+        "its ratio wall",
     ]);
     let time =
         |r: &wasn::workload::bench_load::Ran| format!("{:.2} ({:.2})", r.seconds, r.cpu_seconds);
@@ -222,6 +224,8 @@ fn load(rooms: &[usize], runs: usize, out: &mut dyn Write) -> Result<()> {
             time(&row.parse),
             format!("{:.2}", row.ratio),
             format!("{:.2}", row.cpu_ratio),
+            format!("{}, {:.0}", time(&row.unsettled), row.unsettled.rss_mib),
+            format!("{:.2}", row.unsettled_ratio),
         ]);
     }
     let _ = std::fs::remove_dir_all(&dir);
@@ -349,7 +353,8 @@ fn cycle(
     let mut base = None;
     for &r in rooms {
         let dir = tempfile_dir()?;
-        let row = wasn::workload::bench_cycle::cycle_row(&dir, r, episodes, 5, baselines_up_to, settle)?;
+        let row =
+            wasn::workload::bench_cycle::cycle_row(&dir, r, episodes, 5, baselines_up_to, settle)?;
         let _ = std::fs::remove_dir_all(&dir);
         let b = *base.get_or_insert(row.p50_ms);
         t.add_row([

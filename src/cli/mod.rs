@@ -191,7 +191,8 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
             merge,
             no_settle,
         } => {
-            let loaded = kb::load_merging(&store, &files, format, profile.into(), merge.into(), out)?;
+            let loaded =
+                kb::load_merging(&store, &files, format, profile.into(), merge.into(), out)?;
             // #15: compacted before the first query needs it (Store::settle).
             if loaded && !no_settle {
                 store.settle()?;

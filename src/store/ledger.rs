@@ -445,10 +445,7 @@ impl<'s> Ledger<'s> {
         if let Some((_, rule)) = unreified {
             return Err(LoadError::rule(name, rule));
         }
-        if let Some(Conflict {
-            triple, values, ..
-        }) = self.conflict.take()
-        {
+        if let Some(Conflict { triple, values, .. }) = self.conflict.take() {
             return Err(LoadError::rule(name, several(triple, values)));
         }
         // Renamed blank nodes never recur: their entries can go.
@@ -458,7 +455,10 @@ impl<'s> Ledger<'s> {
 
     fn io_error(&self, source: std::io::Error) -> LoadError {
         LoadError::Io {
-            path: format!("{} (the load's spilled weight ledger)", spill::dir().display()),
+            path: format!(
+                "{} (the load's spilled weight ledger)",
+                spill::dir().display()
+            ),
             source,
         }
     }
@@ -636,13 +636,19 @@ mod tests {
         // Each stream: (quads of a.ttl, quads of b.ttl).
         let streams: Vec<(Vec<Quad>, Vec<Quad>)> = vec![
             // The same weight twice, across the files: no error.
-            (vec![reifies(n("r"), "s"), weight(n("r"), "0.4")], vec![weight(n("r"), "0.4")]),
+            (
+                vec![reifies(n("r"), "s"), weight(n("r"), "0.4")],
+                vec![weight(n("r"), "0.4")],
+            ),
             // A weight first, its reifier stated in the next file.
             (vec![weight(n("q"), "0.4")], vec![reifies(n("q"), "s")]),
             // A weight on a named node no file reifies.
             (vec![weight(n("q"), "0.4")], vec![]),
             // A second, different weight in the next file.
-            (vec![reifies(n("r"), "s"), weight(n("r"), "0.4")], vec![weight(n("r"), "0.9")]),
+            (
+                vec![reifies(n("r"), "s"), weight(n("r"), "0.4")],
+                vec![weight(n("r"), "0.9")],
+            ),
         ];
         let run = |bound: usize, a: &[Quad], b: &[Quad]| -> Option<String> {
             let mut ledger = Ledger::with_bound(&store, false, bound);
@@ -672,7 +678,9 @@ mod tests {
             let file = |e: &Option<String>| e.as_ref().map(|e| e[..5].to_owned());
             assert_eq!(file(&whole), file(&spilled), "{whole:?} / {spilled:?}");
         }
-        assert!(run(3, &streams[3].0, &streams[3].1).is_some_and(|e| e.starts_with("b.ttl: 2 weights")));
+        assert!(
+            run(3, &streams[3].0, &streams[3].1).is_some_and(|e| e.starts_with("b.ttl: 2 weights"))
+        );
         Ok(())
     }
 }

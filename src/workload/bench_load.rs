@@ -1,5 +1,5 @@
-//! `wasn bench load`: `wasn load` against oxigraph's bulk loader alone on
-//! the same generated file, each in a child process of its own so that its
+//! `wasn bench load`: `wasn load` (and `wasn load --no-settle`) against
+//! oxigraph's bulk loader alone on the same generated file, each in a child process of its own so that its
 //! peak RSS is its own (`wait4`'s `ru_maxrss`), and the parse alone (what
 //! a second, validating pass over the files would add).
 
@@ -27,8 +27,11 @@ pub struct LoadRow {
     pub quads: usize,
     /// The file's size, MiB.
     pub file_mib: f64,
-    /// `wasn load` (parse, check, atomic bulk load): the whole process.
+    /// `wasn load` (parse, check, atomic bulk load, compaction): the whole
+    /// process.
     pub wasn: Ran,
+    /// `wasn load --no-settle`: the same without the compaction.
+    pub unsettled: Ran,
     /// oxigraph's bulk loader alone on the same file.
     pub oxigraph: Ran,
     /// Parsing the file alone.
@@ -38,6 +41,8 @@ pub struct LoadRow {
     /// The same in CPU time (user + system, every thread): steadier than
     /// wall-clock time on a shared machine.
     pub cpu_ratio: f64,
+    /// The wall-clock ratio of `wasn load --no-settle`.
+    pub unsettled_ratio: f64,
 }
 
 /// A finished child, the median of its runs.
@@ -136,15 +141,25 @@ pub fn load_row(
         c
     };
     let (mut ours, mut theirs, mut parses) = (Vec::new(), Vec::new(), Vec::new());
+    let mut unsettled = Vec::new();
+    let wasn_load = |store: &Path, settle: bool| {
+        let mut load = Command::new(exe);
+        load.arg("--store").arg(store).arg("load").arg(&file);
+        if !settle {
+            load.arg("--no-settle");
+        }
+        load.env_remove("WASN_STORE")
+            .env_remove("WASN_TEST_KILL_AT")
+            .env_remove("WASN_LOAD_LEDGER_BOUND");
+        load
+    };
     for run in 0..runs.max(1) {
         parses.push(measure(alone("parse", &dir.join("unused")))?);
         // Alternated, so that a busy spell of the machine hits both.
         let store = dir.join(format!("wasn-{rooms}-{run}"));
-        let mut load = Command::new(exe);
-        load.arg("--store").arg(&store).arg("load").arg(&file);
-        load.env_remove("WASN_STORE")
-            .env_remove("WASN_TEST_KILL_AT");
-        ours.push(measure(load)?);
+        ours.push(measure(wasn_load(&store, true))?);
+        let _ = std::fs::remove_dir_all(&store);
+        unsettled.push(measure(wasn_load(&store, false))?);
         let _ = std::fs::remove_dir_all(&store);
         let store = dir.join(format!("oxigraph-{rooms}-{run}"));
         theirs.push(measure(alone("oxigraph", &store))?);
@@ -152,12 +167,15 @@ pub fn load_row(
     }
     let _ = std::fs::remove_file(&file);
     let (wasn, oxigraph, parse) = (median(ours), median(theirs), median(parses));
+    let unsettled = median(unsettled);
     Ok(LoadRow {
         rooms,
         quads: parse.stdout.trim().parse().unwrap_or(0),
         file_mib,
         ratio: oxigraph.seconds / wasn.seconds,
         cpu_ratio: oxigraph.cpu_seconds / wasn.cpu_seconds,
+        unsettled_ratio: oxigraph.seconds / unsettled.seconds,
+        unsettled,
         wasn,
         oxigraph,
         parse,

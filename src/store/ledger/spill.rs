@@ -163,7 +163,12 @@ impl Runs {
         let mut group = Vec::with_capacity(cursors.len());
         // Few runs (the load's reifiers / the bound): a scan for the least
         // key beats a heap's bookkeeping.
-        while let Some(least) = cursors.iter().filter_map(|c| c.next).map(|(k, _)| order(k)).min() {
+        while let Some(least) = cursors
+            .iter()
+            .filter_map(|c| c.next)
+            .map(|(k, _)| order(k))
+            .min()
+        {
             group.clear();
             for c in &mut cursors {
                 if let Some((_, e)) = c.next.filter(|(k, _)| order(*k) == least) {
@@ -208,11 +213,17 @@ mod tests {
     #[test]
     fn runs_merge_in_key_order_oldest_first() -> std::io::Result<()> {
         let mut runs = Runs::default();
-        runs.write(&[(Key(1, 0), entry(7, 0)), (Key(3, 1), entry(0, super::super::REIFIED))])?;
+        runs.write(&[
+            (Key(1, 0), entry(7, 0)),
+            (Key(3, 1), entry(0, super::super::REIFIED)),
+        ])?;
         runs.write(&[(Key(2, 5), entry(9, 0)), (Key(3, 1), entry(8, 4))])?;
         let mut seen = Vec::new();
         runs.merged(|k, es| {
-            seen.push((order(k), es.iter().map(|e| (e.weight, e.meta)).collect::<Vec<_>>()));
+            seen.push((
+                order(k),
+                es.iter().map(|e| (e.weight, e.meta)).collect::<Vec<_>>(),
+            ));
             true
         })?;
         assert_eq!(
