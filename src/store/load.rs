@@ -58,8 +58,9 @@ impl Store {
     /// Loads files in one transaction: every file parses and every weight is
     /// valid, or nothing is written. The quads stream into oxigraph's bulk
     /// loader as they are checked (see `src/store/stream.rs`): memory grows
-    /// by the ledger's few bytes per reifier, never by the quads, and the
-    /// first error drops what was staged.
+    /// neither by the quads nor, past the ledger's bound, by the reifiers
+    /// (`src/store/ledger/spill.rs`), and the first error drops what was
+    /// staged. The store is not compacted here: see [`Store::settle`].
     ///
     /// Blank nodes are renamed per file so two files never share one.
     ///
