@@ -58,8 +58,9 @@ impl Store {
     /// Loads files in one transaction: every file parses and every weight is
     /// valid, or nothing is written. The quads stream into oxigraph's bulk
     /// loader as they are checked (see `src/store/stream.rs`): memory grows
-    /// by the ledger's few bytes per reifier, never by the quads, and the
-    /// first error drops what was staged.
+    /// neither by the quads nor, past the ledger's bound, by the reifiers
+    /// (`src/store/ledger/spill.rs`), and the first error drops what was
+    /// staged. The store is not compacted here: see [`Store::settle`].
     ///
     /// Blank nodes are renamed per file so two files never share one.
     ///
@@ -128,6 +129,24 @@ impl Store {
         }
         report.after = self.len()?;
         Ok(report)
+    }
+
+    /// Compacts an on-disk store after a bulk load (oxigraph's
+    /// `Store::optimize`: RocksDB merges every level of every index). The
+    /// bulk loader ingests its files without merging them, and until the
+    /// background compaction has, the first reads are slow: the first goal
+    /// right after a 1e7-quad load took 8.9 s against 90 ms on a settled
+    /// store (docs/performance.md, "Bulk load"). A no-op in memory and on a
+    /// remote store.
+    ///
+    /// # Errors
+    /// The storage's.
+    pub fn settle(&self) -> Result<(), StoreError> {
+        #[cfg(feature = "rocksdb")]
+        if self.remote().is_none() {
+            self.inner.optimize()?;
+        }
+        Ok(())
     }
 
     /// Loads one in-memory Turtle text (examples, tests).
