@@ -176,11 +176,12 @@ mod tests {
                 assert!(!text.contains(not_1_1), "{not_1_1} in {text}");
             }
         }
-        // The LATERAL form, where a server has it, only moves the OPTIONALs.
+        // The LATERAL form, where a server has it, only moves the OPTIONALs:
+        // per direction the weight's and, within it, the inferred flag's.
         let neighbours = parsed.algebra(Query::ReificationNeighbours);
         let lateral = algebra::map_pattern(neighbours, algebra::lateral_optionals)?;
         let text = faithful::query_text(&lateral);
-        assert_eq!(text.matches("LATERAL").count(), 2, "{text}");
+        assert_eq!(text.matches("LATERAL").count(), 4, "{text}");
         assert!(!text.contains("<<"), "{text}");
         Ok(())
     }
