@@ -1,4 +1,4 @@
-//! The engine's reads: neighbours, node facts, the class index, the
+//! The engine's reads: neighbours (`read/neighbours.rs`), node facts, the class index, the
 //! relation schema, the whole-wASN edges, reifiers, mean weights, and the
 //! recorded episodes. Each is one named query of `queries/`, its rows turned
 //! into the types of [`crate::model`].
@@ -8,10 +8,12 @@
 //! [`model::strongest`], the coupling inherited along the class hierarchy is
 //! [`ClassIndex`]'s).
 
+mod neighbours;
+
 use super::queries::Graphs;
 use super::{Query, Store, StoreError};
 use crate::model::{
-    self, ActionRules, ClassIndex, DEFAULT_WEIGHT, Neighbour, RelationSchema, Weight, WeightedEdge,
+    self, ActionRules, ClassIndex, DEFAULT_WEIGHT, RelationSchema, Weight, WeightedEdge,
 };
 use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
 use oxigraph::sparql::QuerySolution;
@@ -83,52 +85,6 @@ impl Store {
             }
         }
         Ok(RelationSchema::from_hierarchy(&parents, &own))
-    }
-
-    /// The weighted 1-hop neighbours of `node` through edge predicates.
-    ///
-    /// # Complexity
-    /// Two index lookups per direction: O(degree), whatever the store size.
-    ///
-    /// # Errors
-    /// On storage failures, or a stored weight outside \[0,1\].
-    pub fn neighbours(
-        &self,
-        node: &NamedNode,
-        schema: &RelationSchema,
-    ) -> Result<Vec<Neighbour>, StoreError> {
-        let rows = self.select(
-            Query::Neighbours,
-            Graphs::WithOntology,
-            &[("node", node.clone().into())],
-        )?;
-        self.remember_weights(&rows, schema);
-        Ok(neighbour_rows(rows, schema)?
-            .remove(node)
-            .unwrap_or_default())
-    }
-
-    /// [`Store::neighbours`] of many nodes in one query.
-    ///
-    /// # Complexity
-    /// O(Σ degree): one index lookup per node and direction, one round trip.
-    ///
-    /// # Errors
-    /// As [`Store::neighbours`].
-    pub fn neighbours_batch(
-        &self,
-        nodes: &[NamedNode],
-        schema: &RelationSchema,
-    ) -> Result<HashMap<NamedNode, Vec<Neighbour>>, StoreError> {
-        if nodes.is_empty() {
-            return Ok(HashMap::new());
-        }
-        let rows = self.select_batch(Query::Neighbours, "node", nodes)?;
-        self.remember_weights(&rows, schema);
-        let mut out: HashMap<NamedNode, Vec<Neighbour>> =
-            nodes.iter().map(|n| (n.clone(), Vec::new())).collect();
-        out.extend(neighbour_rows(rows, schema)?);
-        Ok(out)
     }
 
     /// Episodes still searching, newest first; with a robot named
@@ -416,57 +372,6 @@ where
     Ok(by_edge)
 }
 
-/// Groups `neighbours.rq` rows by ?node: one entry per (predicate, other,
-/// direction), with the strongest weight over the triple's reifiers.
-fn neighbour_rows(
-    rows: Vec<QuerySolution>,
-    schema: &RelationSchema,
-) -> Result<HashMap<NamedNode, Vec<Neighbour>>, StoreError> {
-    let is_true = |t: Option<&Term>| matches!(t, Some(Term::Literal(l)) if l.value() == "true");
-    let key = |[n, p, o]: [&NamedNode; 3], s: &QuerySolution| {
-        (n.clone(), p.clone(), o.clone(), is_true(s.get("out")))
-    };
-    // An edge is a lead inferred by an earlier episode only when every
-    // reifier row says so: one authored reifier makes it a record.
-    let mut inferred: HashMap<_, bool> = HashMap::new();
-    for s in &rows {
-        let cols = ["node", "p", "other"].map(|c| s.get(c));
-        if let [
-            Some(Term::NamedNode(a)),
-            Some(Term::NamedNode(p)),
-            Some(Term::NamedNode(b)),
-        ] = cols
-        {
-            *inferred.entry(key([a, p, b], s)).or_insert(true) &= is_true(s.get("inf"));
-        }
-    }
-    let rows = rows.into_iter().map(Ok::<_, StoreError>);
-    let by_edge = strongest_by_edge(rows, ["node", "p", "other"], schema, key)?;
-    let mut out: HashMap<NamedNode, Vec<Neighbour>> = HashMap::new();
-    for ((node, predicate, other, outgoing), w) in by_edge {
-        let key = (node, predicate, other, outgoing);
-        let inferred = inferred.get(&key).copied().unwrap_or(false);
-        let (node, predicate, other, outgoing) = key;
-        out.entry(node).or_default().push(Neighbour {
-            predicate,
-            other,
-            weight: w.unwrap_or_default(),
-            outgoing,
-            inferred,
-        });
-    }
-    for list in out.values_mut() {
-        list.sort_by(|a, b| {
-            (a.other.as_str(), a.predicate.as_str(), a.outgoing).cmp(&(
-                b.other.as_str(),
-                b.predicate.as_str(),
-                b.outgoing,
-            ))
-        });
-    }
-    Ok(out)
-}
-
 /// Groups `node_info.rq` rows by ?node.
 fn facts_rows(rows: &[QuerySolution]) -> Result<HashMap<NamedNode, NodeFacts>, StoreError> {
     let mut out: HashMap<NamedNode, NodeFacts> = HashMap::new();
@@ -520,7 +425,7 @@ fn facts_rows(rows: &[QuerySolution]) -> Result<HashMap<NamedNode, NodeFacts>, S
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::model::NodeClass;
+    use crate::model::{Neighbour, NodeClass};
     use crate::vocab::omrkf;
 
     const KB: &str = "@prefix t: <http://example.org/t#> .\n\

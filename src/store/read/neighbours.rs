@@ -1,0 +1,466 @@
+//! The engine's neighbour reads (#15): on a remote store `neighbours.rq`,
+//! on the embedded one the same rows read straight from oxigraph's quad
+//! indexes. The query cost 0.5–3 ms a node on RocksDB (planned at every
+//! execution, each annotation a LATERAL lookup that turns the triple term
+//! into strings and back); the index reads cost a few seeks a node
+//! (`docs/performance.md`, the cycle section).
+//!
+//! Architecture invariant: both paths give the same rows up to duplicates,
+//! which the grouping ignores (a strongest weight, an "every reifier says
+//! inferred"); `tests` below compares them node by node.
+
+use super::super::queries::Graphs;
+use super::super::{ONTOLOGY_GRAPH, Query, Store, StoreError};
+use crate::model::{self, Neighbour, RelationSchema, Weight};
+use crate::vocab::wasn;
+use oxigraph::model::vocab::rdf;
+use oxigraph::model::{GraphNameRef, NamedNode, NamedOrBlankNode, Term, Triple};
+use oxigraph::sparql::QuerySolution;
+use std::collections::HashMap;
+use std::time::Instant;
+
+/// One row of `neighbours.rq`: `node p other` (`out`) or `other p node`,
+/// with one weight of one reifier of that triple and one `wasn:inferred`
+/// value of that reifier, when there are.
+#[derive(Debug, Clone, PartialEq, Eq, Hash)]
+pub(super) struct Row {
+    pub(super) node: NamedNode,
+    pub(super) p: NamedNode,
+    pub(super) other: NamedNode,
+    pub(super) w: Option<Term>,
+    pub(super) inf: Option<Term>,
+    pub(super) out: bool,
+}
+
+/// Quads read between two looks at the clock of the query limit.
+const CLOCK_EVERY: usize = 256;
+
+impl Store {
+    /// The weighted 1-hop neighbours of `node` through edge predicates.
+    ///
+    /// # Complexity
+    /// O(degree) index seeks, whatever the store size.
+    ///
+    /// # Errors
+    /// On storage failures, or a stored weight outside \[0,1\].
+    pub fn neighbours(
+        &self,
+        node: &NamedNode,
+        schema: &RelationSchema,
+    ) -> Result<Vec<Neighbour>, StoreError> {
+        let rows = match self.remote() {
+            Some(_) => {
+                let rows = self.select(
+                    Query::Neighbours,
+                    Graphs::WithOntology,
+                    &[("node", node.clone().into())],
+                )?;
+                self.remember_weights(&rows, schema);
+                from_solutions(&rows)
+            }
+            None => self.index_rows(std::slice::from_ref(node), schema)?,
+        };
+        Ok(group(rows, schema)?.remove(node).unwrap_or_default())
+    }
+
+    /// [`Store::neighbours`] of many nodes at once (one query on a remote
+    /// store).
+    ///
+    /// # Complexity
+    /// O(Σ degree): index seeks per node and direction, one round trip.
+    ///
+    /// # Errors
+    /// As [`Store::neighbours`].
+    pub fn neighbours_batch(
+        &self,
+        nodes: &[NamedNode],
+        schema: &RelationSchema,
+    ) -> Result<HashMap<NamedNode, Vec<Neighbour>>, StoreError> {
+        if nodes.is_empty() {
+            return Ok(HashMap::new());
+        }
+        let rows = match self.remote() {
+            Some(_) => self.query_rows(nodes, schema)?,
+            None => self.index_rows(nodes, schema)?,
+        };
+        let mut out: HashMap<NamedNode, Vec<Neighbour>> =
+            nodes.iter().map(|n| (n.clone(), Vec::new())).collect();
+        out.extend(group(rows, schema)?);
+        Ok(out)
+    }
+
+    /// `neighbours.rq`'s rows for `nodes`, batched (`VALUES … LATERAL`).
+    pub(super) fn query_rows(
+        &self,
+        nodes: &[NamedNode],
+        schema: &RelationSchema,
+    ) -> Result<Vec<Row>, StoreError> {
+        let rows = self.select_batch(Query::Neighbours, "node", nodes)?;
+        self.remember_weights(&rows, schema);
+        Ok(from_solutions(&rows))
+    }
+
+    /// `neighbours.rq`'s rows for `nodes` from the embedded store's indexes:
+    /// the triples with the node as subject or object in the knowledge base
+    /// and the ontology graph (the query's default graph), then each edge's
+    /// reifiers and their weights and `wasn:inferred` values in either
+    /// graph. Rows of predicates that are no edge of `schema` are left out
+    /// (the grouping drops them anyway).
+    ///
+    /// # Errors
+    /// On storage failures, and past the store's query limit.
+    pub(super) fn index_rows(
+        &self,
+        nodes: &[NamedNode],
+        schema: &RelationSchema,
+    ) -> Result<Vec<Row>, StoreError> {
+        let mut reader = Reader {
+            store: &self.inner,
+            limit: self.query_limit().map(|l| (Instant::now() + l, l)),
+            read: 0,
+        };
+        let mut rows = Vec::new();
+        for node in nodes {
+            for (p, other, out) in reader.edges(node, schema)? {
+                let triple = if out {
+                    Triple::new(node.clone(), p.clone(), other.clone())
+                } else {
+                    Triple::new(other.clone(), p.clone(), node.clone())
+                };
+                let annotations = reader.annotations(triple)?;
+                let row = |(w, inf)| Row {
+                    node: node.clone(),
+                    p: p.clone(),
+                    other: other.clone(),
+                    w,
+                    inf,
+                    out,
+                };
+                if annotations.is_empty() {
+                    rows.push(row((None, None)));
+                }
+                rows.extend(annotations.into_iter().map(row));
+            }
+        }
+        Ok(rows)
+    }
+}
+
+/// The graphs `neighbours.rq` reads as its default graph.
+const GRAPHS: [GraphNameRef<'static>; 2] = [
+    GraphNameRef::DefaultGraph,
+    GraphNameRef::NamedNode(ONTOLOGY_GRAPH),
+];
+
+/// Index reads under the store's query limit.
+struct Reader<'a> {
+    store: &'a oxigraph::store::Store,
+    /// When the limit passes, and the limit.
+    limit: Option<(Instant, std::time::Duration)>,
+    read: usize,
+}
+
+impl Reader<'_> {
+    /// Counts a quad read; past the limit, the error a cancelled query gives.
+    fn tick(&mut self) -> Result<(), StoreError> {
+        self.read += 1;
+        match self.limit {
+            Some((at, limit)) if self.read % CLOCK_EVERY == 0 && Instant::now() >= at => {
+                Err(StoreError::QueryCancelled {
+                    seconds: limit.as_secs_f64(),
+                })
+            }
+            _ => Ok(()),
+        }
+    }
+
+    /// `(p, other, out)` of every edge triple with `node` at one end and
+    /// an IRI at the other, in both graphs.
+    fn edges(
+        &mut self,
+        node: &NamedNode,
+        schema: &RelationSchema,
+    ) -> Result<Vec<(NamedNode, NamedNode, bool)>, StoreError> {
+        let mut edges = Vec::new();
+        for g in GRAPHS {
+            for q in self
+                .store
+                .quads_for_pattern(Some(node.as_ref().into()), None, None, Some(g))
+            {
+                let q = q?;
+                self.tick()?;
+                if let Term::NamedNode(o) = q.object {
+                    if schema.is_edge(&q.predicate) {
+                        edges.push((q.predicate, o, true));
+                    }
+                }
+            }
+            for q in self
+                .store
+                .quads_for_pattern(None, None, Some(node.as_ref().into()), Some(g))
+            {
+                let q = q?;
+                self.tick()?;
+                if let NamedOrBlankNode::NamedNode(s) = q.subject {
+                    if schema.is_edge(&q.predicate) {
+                        edges.push((q.predicate, s, false));
+                    }
+                }
+            }
+        }
+        edges.sort_by(|a, b| {
+            (a.0.as_str(), a.1.as_str(), a.2).cmp(&(b.0.as_str(), b.1.as_str(), b.2))
+        });
+        edges.dedup();
+        Ok(edges)
+    }
+
+    /// `(w, inf)` for every reifier of `triple` with a weight: each weight
+    /// with each `wasn:inferred` value (none when it has none), as the
+    /// query's nested OPTIONALs give them.
+    fn annotations(
+        &mut self,
+        triple: Triple,
+    ) -> Result<Vec<(Option<Term>, Option<Term>)>, StoreError> {
+        let term = Term::Triple(Box::new(triple));
+        let mut reifiers: Vec<NamedOrBlankNode> = Vec::new();
+        for g in GRAPHS {
+            for q in
+                self.store
+                    .quads_for_pattern(None, Some(rdf::REIFIES), Some(term.as_ref()), Some(g))
+            {
+                let q = q?;
+                self.tick()?;
+                if !reifiers.contains(&q.subject) {
+                    reifiers.push(q.subject);
+                }
+            }
+        }
+        let mut out = Vec::new();
+        for r in &reifiers {
+            let weights = self.values(r, wasn::WEIGHT.into_owned())?;
+            if weights.is_empty() {
+                continue;
+            }
+            let infs = self.values(r, wasn::INFERRED.into_owned())?;
+            for w in weights {
+                if infs.is_empty() {
+                    out.push((Some(w.clone()), None));
+                }
+                out.extend(infs.iter().map(|i| (Some(w.clone()), Some(i.clone()))));
+            }
+        }
+        Ok(out)
+    }
+
+    /// The distinct objects of `r predicate ?` in both graphs.
+    fn values(
+        &mut self,
+        r: &NamedOrBlankNode,
+        predicate: NamedNode,
+    ) -> Result<Vec<Term>, StoreError> {
+        let mut values = Vec::new();
+        for g in GRAPHS {
+            for q in self.store.quads_for_pattern(
+                Some(r.as_ref()),
+                Some(predicate.as_ref()),
+                None,
+                Some(g),
+            ) {
+                let q = q?;
+                self.tick()?;
+                if !values.contains(&q.object) {
+                    values.push(q.object);
+                }
+            }
+        }
+        Ok(values)
+    }
+}
+
+/// `neighbours.rq`'s solutions as rows (solutions without the three IRIs
+/// are no edge and left out).
+fn from_solutions(rows: &[QuerySolution]) -> Vec<Row> {
+    rows.iter()
+        .filter_map(|s| {
+            let iri = |c: &str| match s.get(c) {
+                Some(Term::NamedNode(n)) => Some(n.clone()),
+                _ => None,
+            };
+            Some(Row {
+                node: iri("node")?,
+                p: iri("p")?,
+                other: iri("other")?,
+                w: s.get("w").cloned(),
+                inf: s.get("inf").cloned(),
+                out: is_true(s.get("out")),
+            })
+        })
+        .collect()
+}
+
+fn is_true(t: Option<&Term>) -> bool {
+    matches!(t, Some(Term::Literal(l)) if l.value() == "true")
+}
+
+/// Groups rows by node: one entry per (predicate, other, direction) of an
+/// edge predicate, with the strongest weight over the triple's reifiers
+/// ([`model::strongest`]), inferred when every row says so (one authored
+/// reifier makes it a record), sorted by other, predicate, direction.
+pub(super) fn group(
+    rows: Vec<Row>,
+    schema: &RelationSchema,
+) -> Result<HashMap<NamedNode, Vec<Neighbour>>, StoreError> {
+    type Key = (NamedNode, NamedNode, NamedNode, bool);
+    let mut by_edge: HashMap<Key, (Option<Weight>, bool)> = HashMap::new();
+    for r in rows {
+        if !schema.is_edge(&r.p) {
+            continue;
+        }
+        let w =
+            r.w.as_ref()
+                .map(Weight::from_term)
+                .transpose()
+                .map_err(|e| StoreError::Weight {
+                    triple: format!("<{}> <{}> <{}>", r.node, r.p, r.other),
+                    source: e,
+                })?;
+        let inferred = is_true(r.inf.as_ref());
+        let slot = by_edge
+            .entry((r.node, r.p, r.other, r.out))
+            .or_insert((None, true));
+        slot.0 = model::strongest(slot.0, w);
+        slot.1 &= inferred;
+    }
+    let mut out: HashMap<NamedNode, Vec<Neighbour>> = HashMap::new();
+    for ((node, predicate, other, outgoing), (w, inferred)) in by_edge {
+        out.entry(node).or_default().push(Neighbour {
+            predicate,
+            other,
+            weight: w.unwrap_or_default(),
+            outgoing,
+            inferred,
+        });
+    }
+    for list in out.values_mut() {
+        list.sort_by(|a, b| {
+            (a.other.as_str(), a.predicate.as_str(), a.outgoing).cmp(&(
+                b.other.as_str(),
+                b.predicate.as_str(),
+                b.outgoing,
+            ))
+        });
+    }
+    Ok(out)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use std::collections::HashSet;
+
+    /// Every case the grouping tells apart: two reifiers, a blank and a
+    /// named one, an inferred and an authored reifier on one triple, an
+    /// inferred reifier without a weight, a triple without a reifier, a
+    /// blank subject and a literal object (no neighbours), a self loop,
+    /// a predicate that is no edge, and a triple stated in the ontology
+    /// graph too.
+    const KB: &str = "@prefix t: <http://example.org/t#> .\n\
+        @prefix omrkf: <https://w3id.org/wasn/omrkf#> .\n\
+        @prefix wasn: <https://w3id.org/wasn#> .\n\
+        @prefix rdfs: <http://www.w3.org/2000/01/rdf-schema#> .\n\
+        t:a a omrkf:PhysicalObject ; rdfs:label \"a\" .\n\
+        t:a omrkf:on t:b {| wasn:weight 0.3 |} {| wasn:weight 0.8 |} .\n\
+        t:a omrkf:near t:c ~ t:r1 {| wasn:weight 0.4 ; wasn:inferred true |} .\n\
+        t:a omrkf:near t:c ~ t:r2 {| wasn:weight 0.2 |} .\n\
+        t:d omrkf:near t:a ~ t:r3 {| wasn:weight 0.9 ; wasn:inferred true |} .\n\
+        t:e omrkf:near t:a ~ t:r4 {| wasn:inferred true |} .\n\
+        t:a omrkf:left t:f .\n\
+        t:a omrkf:near t:a {| wasn:weight 0.5 |} .\n\
+        _:x omrkf:on t:a .\n\
+        t:b omrkf:in omrkf:Object {| wasn:weight 0.6 |} .\n";
+
+    fn store() -> Result<Store, StoreError> {
+        let store = Store::in_memory()?;
+        store.load_turtle("kb.ttl", KB)?;
+        let fixtures = concat!(env!("CARGO_MANIFEST_DIR"), "/tests/fixtures/row/");
+        for f in ["kb.ttl", "learnt.ttl", "authored.ttl"] {
+            let text = std::fs::read_to_string(format!("{fixtures}{f}"))
+                .map_err(|e| StoreError::UnknownIri(format!("{fixtures}{f}: {e}")))?;
+            store.load_turtle(f, &text)?;
+        }
+        Ok(store)
+    }
+
+    /// Every IRI at either end of a quad of the knowledge base or the
+    /// ontology graph.
+    fn every_iri(store: &Store) -> Vec<NamedNode> {
+        let mut iris: Vec<NamedNode> = store
+            .inner
+            .iter()
+            .filter_map(Result::ok)
+            .flat_map(|q| {
+                let s = match q.subject {
+                    NamedOrBlankNode::NamedNode(n) => Some(n),
+                    NamedOrBlankNode::BlankNode(_) => None,
+                };
+                let o = match q.object {
+                    Term::NamedNode(n) => Some(n),
+                    _ => None,
+                };
+                s.into_iter().chain(o)
+            })
+            .collect();
+        iris.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        iris.dedup();
+        iris
+    }
+
+    #[test]
+    fn the_index_reads_give_the_querys_rows_and_neighbours() -> Result<(), StoreError> {
+        let store = store()?;
+        let schema = store.relation_schema()?;
+        let nodes = every_iri(&store);
+        assert!(nodes.len() > 100, "{}", nodes.len());
+        let edge_rows = |rows: Vec<Row>| -> HashSet<Row> {
+            rows.into_iter().filter(|r| schema.is_edge(&r.p)).collect()
+        };
+        for chunk in nodes.chunks(7) {
+            let query = store.query_rows(chunk, &schema)?;
+            let index = store.index_rows(chunk, &schema)?;
+            assert_eq!(
+                edge_rows(query.clone()),
+                edge_rows(index.clone()),
+                "{chunk:?}"
+            );
+            assert_eq!(group(query, &schema)?, group(index, &schema)?, "{chunk:?}");
+        }
+        Ok(())
+    }
+
+    #[test]
+    fn an_edge_is_inferred_only_when_every_weighted_reifier_says_so() -> Result<(), StoreError> {
+        let store = store()?;
+        let schema = store.relation_schema()?;
+        let t = |l: &str| NamedNode::new_unchecked(format!("http://example.org/t#{l}"));
+        let list = store.neighbours(&t("a"), &schema)?;
+        let find = |other: &str, outgoing: bool| {
+            list.iter()
+                .find(|n| n.other == t(other) && n.outgoing == outgoing)
+                .cloned()
+        };
+        let c = find("c", true).expect("a near c");
+        assert_eq!((c.weight.get(), c.inferred), (0.4, false));
+        let d = find("d", false).expect("d near a");
+        assert_eq!((d.weight.get(), d.inferred), (0.9, true));
+        // A reifier without a weight is no annotation row: the edge is a
+        // record at the default weight.
+        let e = find("e", false).expect("e near a");
+        assert!(!e.inferred);
+        assert_eq!(find("b", true).map(|n| n.weight.get()), Some(0.8));
+        assert!(find("f", true).is_some() && find("a", true).is_some());
+        assert!(find("a", false).is_some(), "a self loop is both ways");
+        assert_eq!(list.len(), 7, "{list:?}");
+        Ok(())
+    }
+}
