@@ -2,9 +2,10 @@
 //! BoP with their edges, and rings of neighbours grown around where the
 //! robot is until an input is matched or the growth limit is reached.
 
-use super::episode::Episode;
+use super::episode::{DummyInput, DummyStatus, Episode};
 use super::{Engine, EngineError};
 use crate::bop::{Edge, EdgeKind, Node, NodeId};
+use crate::model::NodeClass;
 use oxigraph::model::NamedNode;
 use std::collections::HashSet;
 
@@ -133,20 +134,23 @@ impl Engine<'_> {
     }
 }
 
-/// The anchors of perception: the robot's place when known (what it sees
-/// is near it), else every COS node of the BoP.
 /// Nodes [`Engine::read_ahead`] reads at most: bounded idle work.
 const READ_AHEAD_LIMIT: usize = 512;
 
 impl Engine<'_> {
     /// Reads ahead, while the robot carries out the last recommendation,
-    /// what the next cycle's growth step will read (IV.B): the rings of up
-    /// to `growth_limit` hops around the node it was sent to (the place of
-    /// a `goto`, the thing of a look), batched per ring as growth reads
-    /// them, at most 512 nodes: bounded idle work (not the dummy prior's
-    /// scan, which a request arriving meanwhile would wait for). Returns how many nodes it
-    /// read. It changes no recommendation: the caches are the store's
-    /// contents, read earlier.
+    /// what the next cycle will probably read (IV.B), each batched per ring
+    /// as growth reads them, at most 512 nodes in all: bounded idle work
+    /// (not the dummy prior's scan, which a request arriving meanwhile
+    /// would wait for). In order: the rings of up to `growth_limit` hops
+    /// around the node the robot was sent to (the place of a `goto`, the
+    /// thing of a look); the individuals pending dummies stand for (a
+    /// confirmed dummy's merge adds its individual to the BoP); and the
+    /// rings around the BoP's places not expanded yet, which a cycle with
+    /// nothing left to try grows outward over (#15: such a cycle read
+    /// 75–170 nodes, one batch per place, and made the p99). Returns how
+    /// many nodes it read. It changes no recommendation: the caches are the
+    /// store's contents, read earlier.
     ///
     /// # Errors
     /// Storage failures.
@@ -156,7 +160,38 @@ impl Engine<'_> {
         };
         let before = self.kb.reads().neighbour_lists;
         let mut visited: HashSet<NamedNode> = HashSet::new();
-        let mut frontier = vec![ep.bop.node(*target).iri.clone()];
+        let sent = vec![ep.bop.node(*target).iri.clone()];
+        self.read_rings(sent, &mut visited, before)?;
+        let stood_for: Vec<NamedNode> = ep
+            .dummies
+            .iter()
+            .filter(|d| d.status == DummyStatus::Pending)
+            .filter_map(|d| match &d.input {
+                DummyInput::Named(x) => Some(x.clone()),
+                DummyInput::Features(_) => None,
+            })
+            .collect();
+        self.read_rings(stood_for, &mut visited, before)?;
+        let mut places: Vec<NamedNode> = ep
+            .bop
+            .nodes()
+            .filter(|(_, n)| n.class == NodeClass::Space && !n.expanded && !n.removed)
+            .map(|(_, n)| n.iri.clone())
+            .collect();
+        places.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        self.read_rings(places, &mut visited, before)?;
+        Ok(self.kb.reads().neighbour_lists - before)
+    }
+
+    /// Reads the neighbours and facts of `frontier` and of the rings around
+    /// it, `growth_limit` of them, one batch per ring, while fewer than
+    /// [`READ_AHEAD_LIMIT`] lists were read since `before`.
+    fn read_rings(
+        &mut self,
+        mut frontier: Vec<NamedNode>,
+        visited: &mut HashSet<NamedNode>,
+        before: usize,
+    ) -> Result<(), EngineError> {
         for _ in 0..=self.config.growth_limit {
             frontier.retain(|n| visited.insert(n.clone()));
             let room = READ_AHEAD_LIMIT.saturating_sub(self.kb.reads().neighbour_lists - before);
@@ -174,10 +209,12 @@ impl Engine<'_> {
             next.dedup();
             frontier = next;
         }
-        Ok(self.kb.reads().neighbour_lists - before)
+        Ok(())
     }
 }
 
+/// The anchors of perception: the robot's place when known (what it sees
+/// is near it), else every COS node of the BoP.
 fn anchors(ep: &Episode) -> Vec<NodeId> {
     match ep.location {
         Some(l) => vec![l],
