@@ -32,6 +32,9 @@ pub(super) struct Row {
     pub(super) out: bool,
 }
 
+/// One weight of a reifier and one of its `wasn:inferred` values.
+type Annotation = (Option<Term>, Option<Term>);
+
 /// Quads read between two looks at the clock of the query limit.
 const CLOCK_EVERY: usize = 256;
 
@@ -218,10 +221,7 @@ impl Reader<'_> {
     /// `(w, inf)` for every reifier of `triple` with a weight: each weight
     /// with each `wasn:inferred` value (none when it has none), as the
     /// query's nested OPTIONALs give them.
-    fn annotations(
-        &mut self,
-        triple: Triple,
-    ) -> Result<Vec<(Option<Term>, Option<Term>)>, StoreError> {
+    fn annotations(&mut self, triple: Triple) -> Result<Vec<Annotation>, StoreError> {
         let term = Term::Triple(Box::new(triple));
         let mut reifiers: Vec<NamedOrBlankNode> = Vec::new();
         for g in GRAPHS {
