@@ -463,4 +463,29 @@ mod tests {
         assert_eq!(list.len(), 7, "{list:?}");
         Ok(())
     }
+
+    #[test]
+    fn a_read_past_the_query_limit_is_cancelled() -> Result<(), StoreError> {
+        let store = store()?;
+        let schema = store.relation_schema()?;
+        let t = |l: String| NamedNode::new_unchecked(format!("http://example.org/t#{l}"));
+        let hub = t("hub".into());
+        let near = crate::vocab::omrkf::NEAR.into_owned();
+        for i in 0..2 * CLOCK_EVERY {
+            let quad = oxigraph::model::Quad::new(
+                t(format!("n{i}")),
+                near.clone(),
+                hub.clone(),
+                oxigraph::model::GraphName::DefaultGraph,
+            );
+            store.inner.insert(&quad)?;
+        }
+        assert_eq!(store.neighbours(&hub, &schema)?.len(), 2 * CLOCK_EVERY);
+        store.set_query_limit(Some(std::time::Duration::ZERO));
+        assert!(matches!(
+            store.neighbours(&hub, &schema),
+            Err(StoreError::QueryCancelled { .. })
+        ));
+        Ok(())
+    }
 }
