@@ -36,6 +36,9 @@ pub(super) struct KbView<'s> {
     snapshot: Option<Snapshot>,
     neighbours: HashMap<NamedNode, Vec<Neighbour>>,
     info: HashMap<NamedNode, NodeInfo>,
+    /// IRIs the store was seen to know (a perceived object is checked at
+    /// every request; an IRI stays known while the caches hold).
+    known: std::collections::HashSet<NamedNode>,
     /// The wASN's mean weight per predicate (a dummy's prior, V.A).
     means: HashMap<NamedNode, Weight>,
     /// Other robots' learning writes when the caches were last known good
@@ -54,6 +57,7 @@ impl<'s> KbView<'s> {
             snapshot: None,
             neighbours: HashMap::new(),
             info: HashMap::new(),
+            known: std::collections::HashSet::new(),
             others: None,
             means: HashMap::new(),
         })
@@ -181,8 +185,23 @@ impl<'s> KbView<'s> {
 
     /// Fails unless `iri` is a known COS individual.
     pub(super) fn require_cos(&mut self, iri: &NamedNode) -> Result<NodeInfo, EngineError> {
-        self.store.require(iri)?;
+        if !self.exists(iri)? {
+            self.store.require(iri)?;
+        }
         self.cos(iri)
+    }
+
+    /// Whether the knowledge base uses `iri` ([`Store::exists`]), asked once
+    /// per IRI it knows.
+    pub(super) fn exists(&mut self, iri: &NamedNode) -> Result<bool, EngineError> {
+        if self.known.contains(iri) {
+            return Ok(true);
+        }
+        let known = self.store.exists(iri)?;
+        if known {
+            self.known.insert(iri.clone());
+        }
+        Ok(known)
     }
 
     /// Fails unless `iri`, known, is a COS individual.
@@ -206,6 +225,7 @@ impl<'s> KbView<'s> {
             if self.others.is_some() {
                 self.neighbours.clear();
                 self.info.clear();
+                self.known.clear();
                 self.means.clear();
                 self.snapshot = None;
             }

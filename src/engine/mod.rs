@@ -135,7 +135,7 @@ impl<'s> Engine<'s> {
             self.kb.require_cos(at)?;
         }
         for o in &obs.objects {
-            if self.kb.store.exists(o)? {
+            if self.kb.exists(o)? {
                 self.kb.cos(o)?;
             }
         }
