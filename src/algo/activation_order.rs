@@ -20,11 +20,19 @@ pub enum NodeOrder {
     Rcm,
     /// [`degree_order`]: by decreasing degree.
     Degree,
+    /// [`cluster_order`]: bounded breadth-first clusters, seeds in id order.
+    Clusters,
 }
 
 impl NodeOrder {
     /// Every order, in the table's order.
-    pub const ALL: [Self; 4] = [Self::Given, Self::Bfs, Self::Rcm, Self::Degree];
+    pub const ALL: [Self; 5] = [
+        Self::Given,
+        Self::Bfs,
+        Self::Rcm,
+        Self::Degree,
+        Self::Clusters,
+    ];
 
     /// The short name printed in tables.
     #[must_use]
@@ -34,6 +42,7 @@ impl NodeOrder {
             Self::Bfs => "BFS",
             Self::Rcm => "RCM",
             Self::Degree => "degree",
+            Self::Clusters => "clusters",
         }
     }
 
@@ -45,6 +54,7 @@ impl NodeOrder {
             Self::Bfs => graph.bfs_order(),
             Self::Rcm => rcm_order(graph),
             Self::Degree => degree_order(graph),
+            Self::Clusters => cluster_order(graph, CLUSTER),
         }
     }
 }
@@ -157,6 +167,72 @@ pub fn degree_order(graph: &Csr) -> Vec<u32> {
     order
 }
 
+/// The nodes [`cluster_order`] puts in one cluster at most: a few rooms'
+/// worth of a world graph (about 14 nodes each), small enough that a
+/// cluster's neighbours stay within `u16` offsets.
+pub const CLUSTER: usize = 64;
+
+/// Bounded breadth-first clusters: from each unplaced node in id order, a
+/// breadth-first walk over incoming edges places up to `cap` unplaced
+/// nodes. A node's neighbourhood gets nearby ids and the given order's
+/// locality between clusters is kept; BFS and RCM lose it on graphs with a
+/// few long edges (a world's extra doors), whose levels grow wide, so a
+/// slice's sources spread over more than 2^16 ids (`docs/performance.md`).
+///
+/// # Complexity
+/// **O(|V| + |E|)**.
+#[must_use]
+pub fn cluster_order(graph: &Csr, cap: usize) -> Vec<u32> {
+    let n = graph.node_count();
+    let cap = cap.max(1);
+    let mut placed = vec![false; n];
+    let mut order = Vec::with_capacity(n);
+    for seed in 0..n as u32 {
+        if std::mem::replace(&mut placed[seed as usize], true) {
+            continue;
+        }
+        let start = order.len();
+        order.push(seed);
+        let mut head = start;
+        while head < order.len() && order.len() - start < cap {
+            let v = order[head];
+            head += 1;
+            for (u, _) in graph.incoming(v) {
+                if order.len() - start < cap && !std::mem::replace(&mut placed[u as usize], true)
+                {
+                    order.push(u);
+                }
+            }
+        }
+    }
+    order
+}
+
+/// The slice order of the sliced passes: within windows of `sigma`
+/// consecutive nodes (rounded up to a multiple of 8), nodes by decreasing
+/// in-degree, ties in id order. A graph numbered so has its rows where
+/// [`super::activation_sliced::SlicedCsr`] would put them, and
+/// [`super::activation_packed::PackedCsr`] pads it little.
+///
+/// # Complexity
+/// **O(|V| log σ)**.
+#[must_use]
+pub fn slice_order(graph: &Csr, sigma: usize) -> Vec<u32> {
+    let sigma = sigma.max(8).div_ceil(8) * 8;
+    let mut order: Vec<u32> = (0..graph.node_count() as u32).collect();
+    for window in order.chunks_mut(sigma) {
+        window.sort_by_key(|&v| std::cmp::Reverse(graph.incoming(v).count()));
+    }
+    order
+}
+
+/// `first` followed by `second`, an order of the graph renumbered by
+/// `first`: `order[new] = first[second[new]]`.
+#[must_use]
+pub fn then(first: &[u32], second: &[u32]) -> Vec<u32> {
+    second.iter().map(|&v| first[v as usize]).collect()
+}
+
 /// The same graph with each row's sources in increasing id order (a
 /// source's parallel edges keep their order). The sum of a row then runs
 /// in that order, which is a different rounding from the original order's:
@@ -227,6 +303,31 @@ mod tests {
                 assert_eq!(u.abs_diff(v), 1, "edge {u}–{v} is not between neighbours");
             }
         }
+    }
+
+    #[test]
+    fn clusters_keep_a_neighbourhood_together() {
+        // Two stars, centres 0 and 1, leaves interleaved: 2, 4 on 0; 3, 5 on 1.
+        let mut edges = Vec::new();
+        for (c, leaf) in [(0, 2), (0, 4), (1, 3), (1, 5)] {
+            edges.push((c, leaf, 1.0));
+            edges.push((leaf, c, 1.0));
+        }
+        let g = Csr::from_edges(6, &edges);
+        assert_eq!(cluster_order(&g, 3), [0, 2, 4, 1, 3, 5]);
+        assert!(is_permutation(&cluster_order(&g, 1), 6));
+    }
+
+    #[test]
+    fn slice_order_sorts_within_windows_only() {
+        // In-degrees: 3 has one, 9 two, 12 one; windows 0..8 and 8..16.
+        let edges = [(0, 9, 1.0), (1, 9, 1.0), (2, 3, 1.0), (0, 12, 1.0)];
+        let g = Csr::from_edges(16, &edges);
+        let o = slice_order(&g, 8);
+        assert_eq!(&o[..3], [3, 0, 1]);
+        assert_eq!(&o[8..11], [9, 12, 8]);
+        assert!(is_permutation(&o, 16));
+        assert_eq!(then(&[2, 0, 1], &[1, 2, 0]), [0, 1, 2]);
     }
 
     #[test]

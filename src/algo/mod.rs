@@ -7,6 +7,7 @@
 
 pub mod activation;
 pub mod activation_order;
+pub mod activation_packed;
 pub mod activation_sliced;
 pub mod learning;
 pub mod matching;

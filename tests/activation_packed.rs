@@ -1,0 +1,117 @@
+//! The packed pass (#15) against the engine's: the same bits for every
+//! graph and finite input, with `u16` or `u32` sources and coded or full
+//! weights alike.
+
+use proptest::prelude::*;
+use wasn::algo::activation::{Csr, Params, Scratch, Source, spread};
+use wasn::algo::activation_order::{NodeOrder, slice_order, sorted_rows, then};
+use wasn::algo::activation_packed::{PackedCsr, spread_packed};
+
+/// Graphs up to 200,000 nodes, so that slices with sources over 2^16
+/// apart (stored as `u32`) occur; `coarse` weights (a few values) take
+/// the coded path, fine ones the `f32` path.
+fn graph() -> impl Strategy<Value = (usize, Vec<(u32, u32, f32)>)> {
+    (1usize..70, prop_oneof![Just(1usize), Just(3000)], any::<bool>()).prop_flat_map(
+        |(n, spread, coarse)| {
+            let n = n * spread;
+            let weight = (0u32..=1000).prop_map(move |w| {
+                if coarse {
+                    (w % 5) as f32 / 4.0
+                } else {
+                    w as f32 / 1000.0
+                }
+            });
+            let edge = (0..n as u32, 0..n as u32, weight);
+            (Just(n), proptest::collection::vec(edge, 0..400))
+        },
+    )
+}
+
+fn bits(v: &[f32]) -> Vec<u32> {
+    v.iter().map(|x| x.to_bits()).collect()
+}
+
+proptest! {
+    #[test]
+    fn the_packed_pass_gives_the_csr_bits(
+        (n, edges) in graph(),
+        output in proptest::collection::vec(-2.0f32..2.0, 64),
+        sigma in 0usize..100,
+    ) {
+        let csr = Csr::from_edges(n, &edges);
+        let output: Vec<f32> = (0..n).map(|i| output[i % 64]).collect();
+        for g in [csr.clone(), csr.permuted(&slice_order(&csr, sigma))] {
+            let packed = PackedCsr::from_csr(&g);
+            let (mut a, mut b, mut c) = (vec![9f32; n], vec![7f32; n], vec![5f32; n]);
+            g.pull(&output, &mut a);
+            packed.pull(&output, &mut b);
+            packed.pull_scalar(&output, &mut c);
+            prop_assert_eq!(bits(&a), bits(&b), "SIMD pass");
+            prop_assert_eq!(bits(&a), bits(&c), "scalar pass");
+            prop_assert!(packed.slot_count() >= edges.len());
+        }
+    }
+
+    #[test]
+    fn a_packed_spread_gives_the_engine_s_bits(
+        (n, edges) in graph(),
+        sources in proptest::collection::vec((0u32..u32::MAX, 0.0f32..=1.0), 1..5),
+        waves in 1usize..8,
+        decay in 0.05f32..=1.0,
+    ) {
+        let sources: Vec<Source> = sources
+            .into_iter()
+            .map(|(node, output)| Source { node: node % n as u32, output })
+            .collect();
+        let params = Params { waves, decay };
+        let csr = Csr::from_edges(n, &edges);
+        let packed = PackedCsr::from_csr(&csr);
+        let (mut s1, mut s2) = (Scratch::default(), Scratch::default());
+        let a = spread(&csr, &sources, params, &mut s1).to_vec();
+        let b = spread_packed(&packed, &sources, params, &mut s2).to_vec();
+        prop_assert_eq!(bits(&a), bits(&b));
+        prop_assert_eq!(bits(s1.output()), bits(s2.output()));
+    }
+}
+
+#[test]
+fn few_weights_are_coded_and_near_sources_narrow() {
+    // A ring: each row's sources are its two neighbours, weights 0.5.
+    let n = 1000u32;
+    let edges: Vec<_> = (0..n)
+        .flat_map(|v| [((v + 1) % n, v, 0.5), ((v + n - 1) % n, v, 0.5)])
+        .collect();
+    let packed = PackedCsr::from_csr(&Csr::from_edges(n as usize, &edges));
+    assert!(packed.coded());
+    assert_eq!(packed.narrow_share(), 1.0);
+    // Over 256 distinct weights: stored as f32.
+    let fine: Vec<_> = edges
+        .iter()
+        .enumerate()
+        .map(|(i, &(a, b, _))| (a, b, i as f32 / 4000.0))
+        .collect();
+    assert!(!PackedCsr::from_csr(&Csr::from_edges(n as usize, &fine)).coded());
+    // Sources 2^16 apart in one slice: stored as u32.
+    let far = Csr::from_edges(70_000, &[(0, 1, 1.0), (69_999, 2, 1.0)]);
+    let packed = PackedCsr::from_csr(&far);
+    assert!(packed.narrow_share() < 1.0);
+    let output: Vec<f32> = (0..70_000).map(|i| i as f32).collect();
+    let mut next = vec![0f32; 70_000];
+    packed.pull(&output, &mut next);
+    assert_eq!(&next[..3], [0.0, 0.0, 69_999.0]);
+}
+
+#[test]
+fn every_order_then_the_slice_order_is_a_permutation() {
+    let edges: Vec<_> = (0..300u32).map(|v| (v, (v * 7) % 300, 1.0)).collect();
+    let csr = Csr::from_edges(300, &edges);
+    for o in NodeOrder::ALL {
+        let first = o.order(&csr);
+        let order = then(&first, &slice_order(&csr.permuted(&first), 64));
+        let mut seen = order.clone();
+        seen.sort_unstable();
+        assert_eq!(seen, (0..300).collect::<Vec<u32>>(), "{}", o.name());
+        let g = sorted_rows(&csr.permuted(&order));
+        assert_eq!(g.edge_count(), 300);
+    }
+}
