@@ -8,7 +8,8 @@
 //!     --bench activation_table -- --edges 100000,1000000,10000000 --peer-scipy
 //! ```
 //! Flags: `--edges N,N,…`, `--runs N` (median of, default 9), `--sigma N`
-//! (the sliced form's sorting window, default 256), `--peer-scipy`,
+//! (the sliced form's sorting window, default 256), `--graphs
+//! random,world` (both unless given), `--peer-scipy`,
 //! `--json FILE` (the rows as JSON too). Others (cargo's `--bench`) are
 //! ignored.
 
@@ -21,6 +22,7 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
         runs: 9,
         sigma: 256,
         edge_lists: None,
+        graphs: Vec::new(),
     };
     let (mut peer, mut json) = (false, None);
     let mut args = std::env::args().skip(1);
@@ -32,6 +34,10 @@ fn main() -> Result<(), Box<dyn std::error::Error>> {
             }
             "--runs" => options.runs = args.next().ok_or("--runs needs N")?.parse()?,
             "--sigma" => options.sigma = args.next().ok_or("--sigma needs N")?.parse()?,
+            "--graphs" => {
+                let list = args.next().ok_or("--graphs needs a list")?;
+                options.graphs = list.split(',').map(str::to_owned).collect();
+            }
             "--peer-scipy" => peer = true,
             "--json" => json = Some(args.next().ok_or("--json needs a file")?),
             _ => {}

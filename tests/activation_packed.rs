@@ -1,11 +1,11 @@
 //! The packed pass (#15) against the engine's: the same bits for every
-//! graph and finite input, with `u16` or `u32` sources and coded or full
-//! weights alike.
+//! graph and finite input, with `u16` or `u32` sources, coded or full
+//! weights, one panel or several, alike.
 
 use proptest::prelude::*;
 use wasn::algo::activation::{Csr, Params, Scratch, Source, spread};
 use wasn::algo::activation_order::{NodeOrder, slice_order, sorted_rows, then};
-use wasn::algo::activation_packed::{PackedCsr, spread_packed};
+use wasn::algo::activation_packed::{PANEL, PackedCsr, spread_packed};
 
 /// Graphs up to 200,000 nodes, so that slices with sources over 2^16
 /// apart (stored as `u32`) occur; `coarse` weights (a few values) take
@@ -37,11 +37,15 @@ proptest! {
         (n, edges) in graph(),
         output in proptest::collection::vec(-2.0f32..2.0, 64),
         sigma in 0usize..100,
+        panels in 1usize..8,
     ) {
         let csr = Csr::from_edges(n, &edges);
+        let csr = csr.permuted(&slice_order(&csr, sigma));
         let output: Vec<f32> = (0..n).map(|i| output[i % 64]).collect();
-        for g in [csr.clone(), csr.permuted(&slice_order(&csr, sigma))] {
-            let packed = PackedCsr::from_csr(&g);
+        let sorted = sorted_rows(&csr);
+        let panel = n.div_ceil(panels);
+        for (g, panel) in [(&csr, PANEL), (&sorted, panel), (&sorted, usize::MAX)] {
+            let packed = PackedCsr::with_panel(g, panel);
             let (mut a, mut b, mut c) = (vec![9f32; n], vec![7f32; n], vec![5f32; n]);
             g.pull(&output, &mut a);
             packed.pull(&output, &mut b);
@@ -65,7 +69,8 @@ proptest! {
             .collect();
         let params = Params { waves, decay };
         let csr = Csr::from_edges(n, &edges);
-        let packed = PackedCsr::from_csr(&csr);
+        let csr = sorted_rows(&csr);
+        let packed = PackedCsr::with_panel(&csr, 1 + n / 3);
         let (mut s1, mut s2) = (Scratch::default(), Scratch::default());
         let a = spread(&csr, &sources, params, &mut s1).to_vec();
         let b = spread_packed(&packed, &sources, params, &mut s2).to_vec();
@@ -91,14 +96,30 @@ fn few_weights_are_coded_and_near_sources_narrow() {
         .map(|(i, &(a, b, _))| (a, b, i as f32 / 4000.0))
         .collect();
     assert!(!PackedCsr::from_csr(&Csr::from_edges(n as usize, &fine)).coded());
-    // Sources 2^16 apart in one slice: stored as u32.
-    let far = Csr::from_edges(70_000, &[(0, 1, 1.0), (69_999, 2, 1.0)]);
-    let packed = PackedCsr::from_csr(&far);
-    assert!(packed.narrow_share() < 1.0);
+    // Two windows of 2^15 cover sources 0 and 69,999, not a third between.
+    let two = Csr::from_edges(70_000, &[(0, 1, 1.0), (69_999, 2, 1.0)]);
+    assert_eq!(PackedCsr::from_csr(&two).narrow_share(), 1.0);
+    let edges = [(0, 1, 1.0), (35_000, 2, 1.0), (69_999, 3, 1.0)];
+    let three = PackedCsr::from_csr(&Csr::from_edges(70_000, &edges));
+    assert!(three.narrow_share() < 1.0);
     let output: Vec<f32> = (0..70_000).map(|i| i as f32).collect();
     let mut next = vec![0f32; 70_000];
+    three.pull(&output, &mut next);
+    assert_eq!(&next[..4], [0.0, 0.0, 35_000.0, 69_999.0]);
+}
+
+#[test]
+fn sorted_rows_take_panels_and_unsorted_rows_one() {
+    // Row 0's sources 9 then 1: panels of 4 would sum them out of order.
+    let g = Csr::from_edges(12, &[(9, 0, 0.5), (1, 0, 0.25), (5, 1, 1.0)]);
+    assert_eq!(PackedCsr::with_panel(&g, 4).panel_count(), 1);
+    let sorted = sorted_rows(&g);
+    let packed = PackedCsr::with_panel(&sorted, 4);
+    assert_eq!(packed.panel_count(), 3);
+    let output: Vec<f32> = (0..12).map(|i| i as f32).collect();
+    let mut next = vec![0f32; 12];
     packed.pull(&output, &mut next);
-    assert_eq!(&next[..3], [0.0, 0.0, 69_999.0]);
+    assert_eq!(&next[..2], [0.25 + 4.5, 5.0]);
 }
 
 #[test]

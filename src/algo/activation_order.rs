@@ -20,7 +20,8 @@ pub enum NodeOrder {
     Rcm,
     /// [`degree_order`]: by decreasing degree.
     Degree,
-    /// [`cluster_order`]: bounded breadth-first clusters, seeds in id order.
+    /// [`cluster_order`]: breadth-first clusters of bounded depth, seeds in
+    /// id order.
     Clusters,
 }
 
@@ -54,7 +55,7 @@ impl NodeOrder {
             Self::Bfs => graph.bfs_order(),
             Self::Rcm => rcm_order(graph),
             Self::Degree => degree_order(graph),
-            Self::Clusters => cluster_order(graph, CLUSTER),
+            Self::Clusters => cluster_order(graph, CLUSTER_DEPTH),
         }
     }
 }
@@ -167,40 +168,43 @@ pub fn degree_order(graph: &Csr) -> Vec<u32> {
     order
 }
 
-/// The nodes [`cluster_order`] puts in one cluster at most: a few rooms'
-/// worth of a world graph (about 14 nodes each), small enough that a
-/// cluster's neighbours stay within `u16` offsets.
-pub const CLUSTER: usize = 64;
+/// How far [`cluster_order`] walks from a seed: a world's room reaches
+/// its nodes and furniture in one step and the objects on them in two.
+pub const CLUSTER_DEPTH: u32 = 2;
 
-/// Bounded breadth-first clusters: from each unplaced node in id order, a
-/// breadth-first walk over incoming edges places up to `cap` unplaced
-/// nodes. A node's neighbourhood gets nearby ids and the given order's
-/// locality between clusters is kept; BFS and RCM lose it on graphs with a
-/// few long edges (a world's extra doors), whose levels grow wide, so a
-/// slice's sources spread over more than 2^16 ids (`docs/performance.md`).
+/// Breadth-first clusters: from each unplaced node in id order, a
+/// breadth-first walk over incoming edges places every unplaced node
+/// within `depth` steps. A node's neighbourhood gets nearby ids and the
+/// given order's locality between clusters is kept; BFS and RCM lose it on
+/// graphs with a few long edges (a world's extra doors), whose levels grow
+/// wide, so that a slice's sources spread over more than 2^16 ids
+/// (`docs/performance.md`).
 ///
 /// # Complexity
 /// **O(|V| + |E|)**.
 #[must_use]
-pub fn cluster_order(graph: &Csr, cap: usize) -> Vec<u32> {
+pub fn cluster_order(graph: &Csr, depth: u32) -> Vec<u32> {
     let n = graph.node_count();
-    let cap = cap.max(1);
     let mut placed = vec![false; n];
     let mut order = Vec::with_capacity(n);
+    let mut level = Vec::with_capacity(n);
     for seed in 0..n as u32 {
         if std::mem::replace(&mut placed[seed as usize], true) {
             continue;
         }
-        let start = order.len();
+        let mut head = order.len();
         order.push(seed);
-        let mut head = start;
-        while head < order.len() && order.len() - start < cap {
-            let v = order[head];
+        level.push(0u32);
+        while head < order.len() {
+            let (v, d) = (order[head], level[head]);
             head += 1;
+            if d == depth {
+                continue;
+            }
             for (u, _) in graph.incoming(v) {
-                if order.len() - start < cap && !std::mem::replace(&mut placed[u as usize], true)
-                {
+                if !std::mem::replace(&mut placed[u as usize], true) {
                     order.push(u);
+                    level.push(d + 1);
                 }
             }
         }
@@ -314,8 +318,9 @@ mod tests {
             edges.push((leaf, c, 1.0));
         }
         let g = Csr::from_edges(6, &edges);
-        assert_eq!(cluster_order(&g, 3), [0, 2, 4, 1, 3, 5]);
-        assert!(is_permutation(&cluster_order(&g, 1), 6));
+        assert_eq!(cluster_order(&g, 1), [0, 2, 4, 1, 3, 5]);
+        assert!(is_permutation(&cluster_order(&g, 0), 6));
+        assert_eq!(cluster_order(&path(), 1), [0, 3, 4, 1, 2, 5]);
     }
 
     #[test]

@@ -276,6 +276,9 @@ pub enum BenchCommand {
         /// The sliced pass's sorting window, in rows.
         #[arg(long, default_value_t = 256)]
         sigma: usize,
+        /// The graphs: random, world.
+        #[arg(long, value_delimiter = ',', default_value = "random,world")]
+        graphs: Vec<String>,
     },
     /// The deliberation's chain as the engine computes it, against its two
     /// petgraph parts (copy into petgraph's CSR, Dijkstra).

@@ -23,11 +23,13 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             edge_lists,
             peer_scipy,
             sigma,
+            graphs,
         } => {
             let options = wasn::workload::bench_activation::RowOptions {
                 runs: *runs,
                 sigma: *sigma,
                 edge_lists: edge_lists.clone(),
+                graphs: graphs.clone(),
             };
             activation(edges, &options, *peer_scipy, out)?;
         }

@@ -7,7 +7,8 @@
 use super::bench::median;
 use super::world::{World, WorldParams};
 use crate::algo::activation::{self, Csr, Params, Scratch, Source};
-use crate::algo::activation_order::{NodeOrder, sorted_rows};
+use crate::algo::activation_order::{NodeOrder, slice_order, sorted_rows, then};
+use crate::algo::activation_packed::{PANEL, PackedCsr};
 use crate::algo::activation_sliced::SlicedCsr;
 use petgraph::graph::{Graph, NodeIndex};
 use petgraph::visit::EdgeRef;
@@ -168,16 +169,24 @@ pub struct OrderTiming {
     pub csr_ms: f64,
     /// CSR with sources sorted within each row, ms.
     pub csr_sorted_ms: f64,
-    /// The sliced form of the sorted CSR, ms.
+    /// The sliced form of the sorted CSR (in slice order), ms.
     pub sliced_ms: f64,
+    /// The packed form of the same graph, one panel, ms.
+    pub packed_ms: f64,
+    /// The packed form in panels of [`PANEL`] sources, ms.
+    pub panels_ms: f64,
     /// Scalar gather floor on the sorted CSR, ms.
     pub gather_ms: f64,
     /// 8-wide gather floor on the sliced form, ms.
     pub sliced_gather_ms: f64,
+    /// 8-wide gather floor on the packed form, ms.
+    pub packed_gather_ms: f64,
     /// Slots of the sliced form over edges (1.0 = no padding).
     pub fill: f64,
-    /// Share of slices whose sources fit `u16` deltas from a base.
+    /// Share of the packed form's slices stored with `u16` sources.
     pub u16_share: f64,
+    /// Bytes per edge of the packed form (its arrays only).
+    pub packed_bytes_per_edge: f64,
 }
 
 /// One row of the activation table.
@@ -191,7 +200,8 @@ pub struct ActivationRow {
     pub edges: usize,
     /// Per node order, [`OrderTiming`].
     pub orders: Vec<OrderTiming>,
-    /// The order whose sliced pass was fastest.
+    /// The order whose packed pass was fastest (followed by the slice
+    /// order).
     pub best_order: &'static str,
     /// The gather floor: the fastest of the gather-only loops (scalar on
     /// sorted rows, 8-wide on the sliced form), on the best order in the
@@ -207,8 +217,16 @@ pub struct ActivationRow {
     pub stream_bound_ms: f64,
     /// The baseline: [`Csr::pull`] on the given order, as the engine runs.
     pub csr_ms: f64,
-    /// The sliced pass on the best order, ms.
+    /// The packed pass on the best order, ms: the fastest layout.
     pub best_ms: f64,
+    /// The sliced pass on the best order, ms.
+    pub sliced_ms: f64,
+    /// The best order's packed form: share of `u16` slices.
+    pub u16_share: f64,
+    /// The best order's packed form stores `u8` weight codes.
+    pub coded: bool,
+    /// The best packed form's panels.
+    pub panels: usize,
     /// [`Csr::pull_parallel`] on the given order, ms.
     pub csr_parallel_ms: f64,
     /// petgraph push, one pass, ms.
@@ -219,14 +237,25 @@ pub struct ActivationRow {
     pub scipy_ms: Option<f64>,
     /// scipy.sparse on the best order's edge list, when run, ms.
     pub scipy_best_order_ms: Option<f64>,
+    /// The median over the rounds of scipy's time on the given list over
+    /// the packed pass's in the same round.
+    pub scipy_ratio: Option<f64>,
+    /// The same with scipy on the best order's list.
+    pub scipy_best_order_ratio: Option<f64>,
 }
 
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-/// Times every layout on one ordering of the graph.
-fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> OrderTiming {
+/// Times every layout on one ordering of the graph; the sliced and packed
+/// forms on it renumbered by [`slice_order`], which is returned.
+fn order_timing(
+    order: &'static str,
+    csr: &Csr,
+    sigma: usize,
+    runs: usize,
+) -> (OrderTiming, Vec<u32>) {
     let n = csr.node_count();
     let output = bench_output(n);
     let mut next = vec![0f32; n];
@@ -237,22 +266,40 @@ fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> Or
     let gather_ms = ms(median(runs, || {
         std::hint::black_box(sorted.gather_bound(bb(&output)));
     }));
-    let sliced = SlicedCsr::from_csr(&sorted, sigma);
     drop(sorted);
+    let slices = slice_order(csr, sigma);
+    let sorted = sorted_rows(&csr.permuted(&slices));
+    let sliced = SlicedCsr::from_csr(&sorted, sigma);
     let sliced_ms = ms(median(runs, || sliced.pull(bb(&output), &mut next)));
     let sliced_gather_ms = ms(median(runs, || {
         std::hint::black_box(sliced.gather_bound(bb(&output)));
     }));
-    OrderTiming {
+    let fill = sliced.slot_count() as f64 / csr.edge_count().max(1) as f64;
+    drop(sliced);
+    let panels = PackedCsr::with_panel(&sorted, PANEL);
+    let panels_ms = ms(median(runs, || panels.pull(bb(&output), &mut next)));
+    drop(panels);
+    let packed = PackedCsr::with_panel(&sorted, usize::MAX);
+    drop(sorted);
+    let packed_ms = ms(median(runs, || packed.pull(bb(&output), &mut next)));
+    let packed_gather_ms = ms(median(runs, || {
+        std::hint::black_box(packed.gather_bound(bb(&output)));
+    }));
+    let timing = OrderTiming {
         order,
         csr_ms,
         csr_sorted_ms,
         sliced_ms,
+        packed_ms,
+        panels_ms,
         gather_ms,
         sliced_gather_ms,
-        fill: sliced.slot_count() as f64 / csr.edge_count().max(1) as f64,
-        u16_share: sliced.narrow_share(16),
-    }
+        packed_gather_ms,
+        fill,
+        u16_share: packed.narrow_share(),
+        packed_bytes_per_edge: packed.bytes() as f64 / csr.edge_count().max(1) as f64,
+    };
+    (timing, slices)
 }
 
 /// Median time of a sequential read of `bytes` bytes, and its rate in GB/s.
@@ -283,6 +330,8 @@ pub struct RowOptions {
     pub sigma: usize,
     /// Where to write the given and best-order edge lists for scipy.
     pub edge_lists: Option<PathBuf>,
+    /// The graphs to run (`random`, `world`); empty: both.
+    pub graphs: Vec<String>,
 }
 
 /// What the final, interleaved rounds time: the baseline, the best order's
@@ -291,6 +340,7 @@ pub struct Contenders {
     csr: Csr,
     sorted: Csr,
     sliced: SlicedCsr,
+    packed: PackedCsr,
     /// The edge lists written for scipy: given order, best order.
     pub files: Vec<PathBuf>,
 }
@@ -311,7 +361,8 @@ pub fn activation_row(
     let (n, list) = bench_graph(graph, edges);
     let csr = Csr::from_edges(n, &list);
     let mut row = baseline_row(graph, n, &list, &csr, runs);
-    let mut best: Option<(f64, Vec<u32>)> = None;
+    // (time, order, panel width) of the fastest packed pass.
+    let mut best: Option<(f64, Vec<u32>, usize)> = None;
     let mut variants: Vec<(&'static str, Option<Vec<u32>>)> = NodeOrder::ALL
         .iter()
         .map(|o| (o.name(), Some(o.order(&csr))))
@@ -322,14 +373,21 @@ pub fn activation_row(
             Some(o) => csr.permuted(o),
             None => Csr::from_edges(n, &shuffled(n, &list, 11)),
         };
-        let timing = order_timing(name, &permuted, options.sigma, runs);
-        if let Some(o) = order.filter(|_| best.as_ref().is_none_or(|b| timing.sliced_ms < b.0)) {
+        let (timing, slices) = order_timing(name, &permuted, options.sigma, runs);
+        drop(permuted);
+        let fastest = timing.packed_ms.min(timing.panels_ms);
+        if let Some(o) = order.filter(|_| best.as_ref().is_none_or(|b| fastest < b.0)) {
             row.best_order = name;
-            best = Some((timing.sliced_ms, o));
+            let width = if timing.panels_ms < timing.packed_ms {
+                PANEL
+            } else {
+                usize::MAX
+            };
+            best = Some((fastest, then(&o, &slices), width));
         }
         row.orders.push(timing);
     }
-    let (_, order) = best.expect("at least one order");
+    let (_, order, width) = best.expect("at least one order");
     let sorted = sorted_rows(&csr.permuted(&order));
     let mut files = Vec::new();
     if let Some(dir) = &options.edge_lists {
@@ -340,8 +398,12 @@ pub fn activation_row(
         write_edge_list_binary(&best_file, n, &relabelled(&list, &order))?;
         files = vec![given, best_file];
     }
+    let packed = PackedCsr::with_panel(&sorted, width);
+    (row.u16_share, row.coded) = (packed.narrow_share(), packed.coded());
+    row.panels = packed.panel_count();
     let contenders = Contenders {
         sliced: SlicedCsr::from_csr(&sorted, options.sigma),
+        packed,
         csr,
         sorted,
         files,
@@ -367,10 +429,10 @@ pub fn final_rounds(
     let output = bench_output(n);
     let mut next = vec![0f32; n];
     let bb = std::hint::black_box::<&[f32]>;
-    let bytes = c.sliced.bytes() + 8 * n;
+    let bytes = c.packed.bytes() + 8 * n;
     // [csr, sliced, scalar gather, 8-wide gather, stream, scipy given,
-    //  scipy best]
-    let mut t: [Vec<f64>; 7] = Default::default();
+    //  scipy best, packed, packed gather]
+    let mut t: [Vec<f64>; 9] = Default::default();
     for _ in 0..rounds.max(1) {
         t[0].push(ms(median(runs, || c.csr.pull(bb(&output), &mut next))));
         t[1].push(ms(median(runs, || c.sliced.pull(bb(&output), &mut next))));
@@ -381,6 +443,10 @@ pub fn final_rounds(
             std::hint::black_box(c.sliced.gather_bound(bb(&output)));
         })));
         t[4].push(ms(stream_read(bytes, runs).0));
+        t[7].push(ms(median(runs, || c.packed.pull(bb(&output), &mut next))));
+        t[8].push(ms(median(runs, || {
+            std::hint::black_box(c.packed.gather_bound(bb(&output)));
+        })));
         if let Some(f) = scipy.as_mut() {
             t[5].push(f(0)?);
             t[6].push(f(1)?);
@@ -390,6 +456,14 @@ pub fn final_rounds(
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied()
     };
+    // Each round's scipy over the same round's packed pass: a change in
+    // the machine's load between rounds cancels out.
+    let per_round = |k: usize| {
+        let mut r: Vec<f64> = t[k].iter().zip(&t[7]).map(|(s, p)| s / p).collect();
+        mid(&mut r)
+    };
+    row.scipy_ratio = per_round(5);
+    row.scipy_best_order_ratio = per_round(6);
     let [
         csr,
         sliced,
@@ -398,17 +472,21 @@ pub fn final_rounds(
         stream,
         scipy_given,
         scipy_best,
+        packed,
+        gather_packed,
     ] = &mut t;
     row.csr_ms = mid(csr).unwrap_or(f64::NAN);
-    row.best_ms = mid(sliced).unwrap_or(f64::NAN);
+    row.sliced_ms = mid(sliced).unwrap_or(f64::NAN);
+    row.best_ms = mid(packed).unwrap_or(f64::NAN);
     // A floor is the fastest the gather-only loops ever ran on this graph:
     // on the best order in these rounds, or on any order in the survey.
     row.gather_bound_ms = row
         .orders
         .iter()
-        .flat_map(|o| [o.gather_ms, o.sliced_gather_ms])
+        .flat_map(|o| [o.gather_ms, o.sliced_gather_ms, o.packed_gather_ms])
         .chain(mid(gather))
         .chain(mid(gather8))
+        .chain(mid(gather_packed))
         .fold(f64::INFINITY, f64::min);
     row.stream_bound_ms = mid(stream).unwrap_or(f64::NAN);
     row.bytes_per_edge = bytes as f64 / c.csr.edge_count().max(1) as f64;
@@ -483,10 +561,16 @@ fn baseline_row(
         stream_bound_ms: 0.0,
         csr_ms,
         best_ms: f64::INFINITY,
+        sliced_ms: f64::INFINITY,
+        u16_share: 0.0,
+        coded: false,
+        panels: 1,
         csr_parallel_ms,
         petgraph_ms,
         waves10_wta_ms,
         scipy_ms: None,
         scipy_best_order_ms: None,
+        scipy_ratio: None,
+        scipy_best_order_ratio: None,
     }
 }

@@ -125,17 +125,21 @@ pub fn activation_table(
     let mut rows = Vec::new();
     for &e in edges {
         for graph in ["random", "world"] {
+            if !options.graphs.is_empty() && !options.graphs.iter().any(|g| g == graph) {
+                continue;
+            }
             let (mut row, contenders) = activation_row(graph, e, &options)?;
             let mut peer = match peer_scipy {
-                true => ScipyPeer::start(&contenders.files, options.runs)?,
+                true => ScipyPeer::start(&contenders.files, round_runs(options.runs))?,
                 false => None,
             };
             let mut time = |k: usize| peer.as_mut().map_or(Ok(f64::NAN), |p| p.time(k));
             let scipy: Option<&mut dyn FnMut(usize) -> std::io::Result<f64>> =
                 peer_scipy.then_some(&mut time);
-            final_rounds(&mut row, &contenders, ROUNDS, options.runs, scipy)?;
+            final_rounds(&mut row, &contenders, ROUNDS, round_runs(options.runs), scipy)?;
             if row.scipy_ms.is_some_and(f64::is_nan) {
                 (row.scipy_ms, row.scipy_best_order_ms) = (None, None);
+                (row.scipy_ratio, row.scipy_best_order_ratio) = (None, None);
             }
             if temporary {
                 contenders
@@ -154,8 +158,14 @@ pub fn activation_table(
 }
 
 /// Rounds of [`final_rounds`]: each contender's figure is the median of
-/// five medians.
-const ROUNDS: usize = 5;
+/// fifteen medians, each of a third of `--runs`, so that the contenders
+/// take turns often and a burst of load on this shared machine reaches few
+/// of one contender's runs only.
+const ROUNDS: usize = 15;
+
+fn round_runs(runs: usize) -> usize {
+    runs.div_ceil(3).max(1)
+}
 
 /// A table: its header and its rows of cells.
 pub type Table = (Vec<&'static str>, Vec<Vec<String>>);
@@ -181,16 +191,22 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 2] {
                 f2(r.gather_bound_ms),
                 f2(r.csr_ms),
                 r.best_order.to_owned(),
+                f2(r.sliced_ms),
                 f2(r.best_ms),
                 f2(r.best_ms / r.gather_bound_ms),
+                f2(r.best_ms / r.stream_bound_ms),
                 f2(r.csr_ms / r.best_ms),
                 r.scipy_ms.map_or_else(|| "-".into(), f2),
-                ratio(r.scipy_ms, r.best_ms),
-                ratio(r.scipy_best_order_ms, r.best_ms),
+                r.scipy_ratio.map_or_else(|| "-".into(), f2),
+                r.scipy_best_order_ratio.map_or_else(|| "-".into(), f2),
+                ratio(r.scipy_ms, r.sliced_ms),
                 f2(r.csr_parallel_ms),
                 f2(r.petgraph_ms / r.best_ms),
                 f2(r.waves10_wta_ms),
                 format!("{:.1}", r.bytes_per_edge),
+                f2(r.u16_share),
+                (if r.coded { "yes" } else { "no" }).to_owned(),
+                r.panels.to_string(),
                 format!("{:.1}", r.bandwidth_gbs),
             ]
         })
@@ -202,16 +218,22 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 2] {
         "gather bound ms",
         "CSR ms (given)",
         "best order",
-        "sliced ms (best)",
-        "sliced/gather",
-        "CSR/sliced",
+        "sliced ms",
+        "packed ms",
+        "packed/gather",
+        "packed/stream",
+        "CSR/packed",
         "scipy ms (given)",
+        "scipy/packed",
+        "scipy(best order)/packed",
         "scipy/sliced",
-        "scipy(best order)/sliced",
         "CSR ×2 threads ms",
-        "petgraph/sliced",
+        "petgraph/packed",
         "10 waves+WTA ms",
         "bytes/edge",
+        "u16 slices",
+        "u8 weights",
+        "panels",
         "read GB/s",
     ];
     let mut orders = Vec::new();
@@ -224,10 +246,14 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 2] {
                 f2(o.csr_ms),
                 f2(o.csr_sorted_ms),
                 f2(o.sliced_ms),
+                f2(o.packed_ms),
+                f2(o.panels_ms),
                 f2(o.gather_ms),
                 f2(o.sliced_gather_ms),
+                f2(o.packed_gather_ms),
                 f2(o.fill),
                 f2(o.u16_share),
+                format!("{:.1}", o.packed_bytes_per_edge),
             ]);
         }
     }
@@ -238,10 +264,14 @@ pub fn tables(rows: &[ActivationRow]) -> [Table; 2] {
         "CSR ms",
         "sorted rows ms",
         "sliced ms",
+        "packed ms",
+        "panels ms",
         "gather ms",
         "8-wide gather ms",
+        "packed gather ms",
         "slots/edge",
-        "slices within u16",
+        "u16 slices",
+        "packed bytes/edge",
     ];
     [(summary_head, summary), (orders_head, orders)]
 }
