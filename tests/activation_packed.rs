@@ -51,6 +51,10 @@ proptest! {
             packed.pull(&output, &mut b);
             packed.pull_scalar(&output, &mut c);
             prop_assert_eq!(bits(&a), bits(&b), "SIMD pass");
+            for streaming in [false, true] {
+                packed.pull_stores(&output, &mut b, streaming);
+                prop_assert_eq!(bits(&a), bits(&b), "streaming stores {}", streaming);
+            }
             prop_assert_eq!(bits(&a), bits(&c), "scalar pass");
             prop_assert!(packed.slot_count() >= edges.len());
         }

@@ -221,6 +221,9 @@ pub struct ActivationRow {
     pub best_ms: f64,
     /// The sliced pass on the best order, ms.
     pub sliced_ms: f64,
+    /// The packed pass with cached stores only
+    /// ([`PackedCsr::pull_stores`]), ms.
+    pub cached_ms: f64,
     /// The best order's packed form: share of `u16` slices.
     pub u16_share: f64,
     /// The best order's packed form stores `u8` weight codes.
@@ -431,8 +434,8 @@ pub fn final_rounds(
     let bb = std::hint::black_box::<&[f32]>;
     let bytes = c.packed.bytes() + 8 * n;
     // [csr, sliced, scalar gather, 8-wide gather, stream, scipy given,
-    //  scipy best, packed, packed gather]
-    let mut t: [Vec<f64>; 9] = Default::default();
+    //  scipy best, packed, packed gather, packed streaming]
+    let mut t: [Vec<f64>; 10] = Default::default();
     for _ in 0..rounds.max(1) {
         t[0].push(ms(median(runs, || c.csr.pull(bb(&output), &mut next))));
         t[1].push(ms(median(runs, || c.sliced.pull(bb(&output), &mut next))));
@@ -446,6 +449,9 @@ pub fn final_rounds(
         t[7].push(ms(median(runs, || c.packed.pull(bb(&output), &mut next))));
         t[8].push(ms(median(runs, || {
             std::hint::black_box(c.packed.gather_bound(bb(&output)));
+        })));
+        t[9].push(ms(median(runs, || {
+            c.packed.pull_stores(bb(&output), &mut next, false);
         })));
         if let Some(f) = scipy.as_mut() {
             t[5].push(f(0)?);
@@ -474,7 +480,9 @@ pub fn final_rounds(
         scipy_best,
         packed,
         gather_packed,
+        streaming,
     ] = &mut t;
+    row.cached_ms = mid(streaming).unwrap_or(f64::NAN);
     row.csr_ms = mid(csr).unwrap_or(f64::NAN);
     row.sliced_ms = mid(sliced).unwrap_or(f64::NAN);
     row.best_ms = mid(packed).unwrap_or(f64::NAN);
@@ -562,6 +570,7 @@ fn baseline_row(
         csr_ms,
         best_ms: f64::INFINITY,
         sliced_ms: f64::INFINITY,
+        cached_ms: f64::INFINITY,
         u16_share: 0.0,
         coded: false,
         panels: 1,

@@ -124,7 +124,7 @@ unsafe fn pull_with<const CODED: bool>(
     w: Ws,
     output: &[f32],
     next: &mut [f32],
-    first: bool,
+    (first, stream): (bool, bool),
 ) {
     let out = output.as_ptr();
     let full = next.len() / LANES;
@@ -138,7 +138,15 @@ unsafe fn pull_with<const CODED: bool>(
                 // A later panel goes on from the sums the earlier left.
                 let init = if first { _mm256_setzero_ps() } else { _mm256_loadu_ps(at) };
                 let sum = slice_sum::<CODED>(g, w, out, c, &mut cursor, init);
-                _mm256_storeu_ps(at, sum);
+                if stream {
+                    // Around the caches: no line of `next` is read for
+                    // ownership first (`at` is 16-byte aligned, checked by
+                    // the caller).
+                    _mm_stream_ps(at, _mm256_castps256_ps128(sum));
+                    _mm_stream_ps(at.add(4), _mm256_extractf128_ps::<1>(sum));
+                } else {
+                    _mm256_storeu_ps(at, sum);
+                }
             } else {
                 let rest = &mut next[c * LANES..];
                 let mut tail = [0f32; LANES];
@@ -153,10 +161,14 @@ unsafe fn pull_with<const CODED: bool>(
             }
         }
     }
+    if stream {
+        _mm_sfence();
+    }
 }
 
+/// `mode`: (the first panel, streaming stores).
 #[target_feature(enable = "avx2")]
-pub(super) unsafe fn pull(g: &Panel, output: &[f32], next: &mut [f32], first: bool) {
+pub(super) unsafe fn pull(g: &Panel, output: &[f32], next: &mut [f32], mode: (bool, bool)) {
     let none = Ws {
         full: std::ptr::null(),
         table: std::ptr::null(),
@@ -173,7 +185,7 @@ pub(super) unsafe fn pull(g: &Panel, output: &[f32], next: &mut [f32], first: bo
                 },
                 output,
                 next,
-                first,
+                mode,
             ),
             Weights::Coded { table, codes } => pull_with::<true>(
                 g,
@@ -184,7 +196,7 @@ pub(super) unsafe fn pull(g: &Panel, output: &[f32], next: &mut [f32], first: bo
                 },
                 output,
                 next,
-                first,
+                mode,
             ),
         }
     }
