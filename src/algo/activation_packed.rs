@@ -70,11 +70,6 @@ struct Panel {
     weights: Weights,
 }
 
-/// The size of `next` from which [`PackedCsr::pull`] stores around the
-/// caches: this machine's L2, past which `next`'s lines leave it before
-/// they are read again.
-pub const STREAM_BYTES: usize = 4 << 20;
-
 /// Sources per panel of [`PackedCsr::from_csr`]: 2^19 nodes, whose outputs
 /// (2 MiB) stay in this machine's L2 (4 MiB) beside the streamed arrays.
 pub const PANEL: usize = 1 << 19;
@@ -168,18 +163,15 @@ impl PackedCsr {
     ///
     /// # Complexity
     /// **O(panels · |V| + slots)**, one 8-wide gather per step of a slice.
-    ///
-    /// When `next` is larger than [`STREAM_BYTES`], the last panel's sums
-    /// are stored around the caches (see [`PackedCsr::pull_stores`]).
     pub fn pull(&self, output: &[f32], next: &mut [f32]) {
-        self.pull_stores(output, next, next.len() * 4 > STREAM_BYTES);
+        self.pull_stores(output, next, false);
     }
 
     /// [`PackedCsr::pull`], the last panel's sums stored around the caches
     /// (non-temporal stores, where `next` is 16-byte aligned) when
     /// `streaming`: the same bits either way, and no read of `next`'s lines
-    /// for ownership, a quarter less traffic on a world graph at 1e7 edges
-    /// (`docs/performance.md`).
+    /// for ownership. Not the default: on this machine it was faster in one
+    /// run and slower in five (`docs/performance.md`).
     pub fn pull_stores(&self, output: &[f32], next: &mut [f32], streaming: bool) {
         let stream = streaming;
         assert_eq!(output.len(), self.node_count);

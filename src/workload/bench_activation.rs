@@ -221,9 +221,9 @@ pub struct ActivationRow {
     pub best_ms: f64,
     /// The sliced pass on the best order, ms.
     pub sliced_ms: f64,
-    /// The packed pass with cached stores only
+    /// The packed pass storing around the caches
     /// ([`PackedCsr::pull_stores`]), ms.
-    pub cached_ms: f64,
+    pub streaming_ms: f64,
     /// The best order's packed form: share of `u16` slices.
     pub u16_share: f64,
     /// The best order's packed form stores `u8` weight codes.
@@ -364,8 +364,8 @@ pub fn activation_row(
     let (n, list) = bench_graph(graph, edges);
     let csr = Csr::from_edges(n, &list);
     let mut row = baseline_row(graph, n, &list, &csr, runs);
-    // (time, order, panel width) of the fastest packed pass.
-    let mut best: Option<(f64, Vec<u32>, usize)> = None;
+    // (time, name, order, panel width) of each order's faster packed pass.
+    let mut candidates: Vec<(f64, &'static str, Vec<u32>, usize)> = Vec::new();
     let mut variants: Vec<(&'static str, Option<Vec<u32>>)> = NodeOrder::ALL
         .iter()
         .map(|o| (o.name(), Some(o.order(&csr))))
@@ -379,18 +379,18 @@ pub fn activation_row(
         let (timing, slices) = order_timing(name, &permuted, options.sigma, runs);
         drop(permuted);
         let fastest = timing.packed_ms.min(timing.panels_ms);
-        if let Some(o) = order.filter(|_| best.as_ref().is_none_or(|b| fastest < b.0)) {
-            row.best_order = name;
+        if let Some(o) = order {
             let width = if timing.panels_ms < timing.packed_ms {
                 PANEL
             } else {
                 usize::MAX
             };
-            best = Some((fastest, then(&o, &slices), width));
+            candidates.push((fastest, name, then(&o, &slices), width));
         }
         row.orders.push(timing);
     }
-    let (_, order, width) = best.expect("at least one order");
+    let (name, order, width) = playoff(&csr, candidates, runs);
+    row.best_order = name;
     let sorted = sorted_rows(&csr.permuted(&order));
     let mut files = Vec::new();
     if let Some(dir) = &options.edge_lists {
@@ -451,7 +451,7 @@ pub fn final_rounds(
             std::hint::black_box(c.packed.gather_bound(bb(&output)));
         })));
         t[9].push(ms(median(runs, || {
-            c.packed.pull_stores(bb(&output), &mut next, false);
+            c.packed.pull_stores(bb(&output), &mut next, true);
         })));
         if let Some(f) = scipy.as_mut() {
             t[5].push(f(0)?);
@@ -482,7 +482,7 @@ pub fn final_rounds(
         gather_packed,
         streaming,
     ] = &mut t;
-    row.cached_ms = mid(streaming).unwrap_or(f64::NAN);
+    row.streaming_ms = mid(streaming).unwrap_or(f64::NAN);
     row.csr_ms = mid(csr).unwrap_or(f64::NAN);
     row.sliced_ms = mid(sliced).unwrap_or(f64::NAN);
     row.best_ms = mid(packed).unwrap_or(f64::NAN);
@@ -502,6 +502,40 @@ pub fn final_rounds(
     row.scipy_ms = mid(scipy_given);
     row.scipy_best_order_ms = mid(scipy_best);
     Ok(())
+}
+
+/// The survey's two fastest packed passes timed in turns (five rounds of
+/// a third of `runs`): one median of the survey is too noisy on this
+/// machine to pick the order by. Returns the faster's name, order and
+/// panel width.
+fn playoff(
+    csr: &Csr,
+    mut candidates: Vec<(f64, &'static str, Vec<u32>, usize)>,
+    runs: usize,
+) -> (&'static str, Vec<u32>, usize) {
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    candidates.truncate(2);
+    let packed: Vec<PackedCsr> = candidates
+        .iter()
+        .map(|(_, _, order, width)| PackedCsr::with_panel(&sorted_rows(&csr.permuted(order)), *width))
+        .collect();
+    let output = bench_output(csr.node_count());
+    let mut next = vec![0f32; csr.node_count()];
+    let mut times = vec![Vec::new(); packed.len()];
+    for _ in 0..5 {
+        for (p, t) in packed.iter().zip(&mut times) {
+            let bb = std::hint::black_box::<&[f32]>;
+            t.push(ms(median(runs.div_ceil(3), || p.pull(bb(&output), &mut next))));
+        }
+    }
+    let mid = |t: &mut Vec<f64>| {
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2]
+    };
+    let medians: Vec<f64> = times.iter_mut().map(mid).collect();
+    let k = usize::from(medians.len() > 1 && medians[1] < medians[0]);
+    let (_, name, order, width) = candidates.swap_remove(k);
+    (name, order, width)
 }
 
 /// `edges` with node `order[new]` renamed `new`.
@@ -570,7 +604,7 @@ fn baseline_row(
         csr_ms,
         best_ms: f64::INFINITY,
         sliced_ms: f64::INFINITY,
-        cached_ms: f64::INFINITY,
+        streaming_ms: f64::INFINITY,
         u16_share: 0.0,
         coded: false,
         panels: 1,
