@@ -11,8 +11,12 @@ use wasn::algo::activation_packed::{PANEL, PackedCsr, spread_packed};
 /// apart (stored as `u32`) occur; `coarse` weights (a few values) take
 /// the coded path, fine ones the `f32` path.
 fn graph() -> impl Strategy<Value = (usize, Vec<(u32, u32, f32)>)> {
-    (1usize..70, prop_oneof![Just(1usize), Just(3000)], any::<bool>()).prop_flat_map(
-        |(n, spread, coarse)| {
+    (
+        1usize..70,
+        prop_oneof![Just(1usize), Just(3000)],
+        any::<bool>(),
+    )
+        .prop_flat_map(|(n, spread, coarse)| {
             let n = n * spread;
             let weight = (0u32..=1000).prop_map(move |w| {
                 if coarse {
@@ -23,8 +27,7 @@ fn graph() -> impl Strategy<Value = (usize, Vec<(u32, u32, f32)>)> {
             });
             let edge = (0..n as u32, 0..n as u32, weight);
             (Just(n), proptest::collection::vec(edge, 0..400))
-        },
-    )
+        })
 }
 
 fn bits(v: &[f32]) -> Vec<u32> {
@@ -32,6 +35,10 @@ fn bits(v: &[f32]) -> Vec<u32> {
 }
 
 proptest! {
+    // Graphs to 210,000 nodes: fewer cases than proptest's 256 keep the
+    // debug build's run near half a minute.
+    #![proptest_config(ProptestConfig::with_cases(96))]
+
     #[test]
     fn the_packed_pass_gives_the_csr_bits(
         (n, edges) in graph(),

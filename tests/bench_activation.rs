@@ -37,7 +37,7 @@ fn the_table_has_every_order_and_scipy_in_the_same_run() -> Result {
         "{text}\n{}",
         String::from_utf8_lossy(&out.stderr)
     );
-    for order in ["given", "BFS", "RCM", "degree", "shuffled"] {
+    for order in ["given", "BFS", "RCM", "degree", "clusters", "shuffled"] {
         assert!(
             text.contains(&format!(" {order} ")),
             "no {order} row:\n{text}"

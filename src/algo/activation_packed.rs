@@ -34,7 +34,10 @@ const WINDOW: u32 = 1 << 15;
 enum Weights {
     Full(Vec<f32>),
     /// `table` has 256 entries (unused ones 0), so any `u8` code is in it.
-    Coded { table: Vec<f32>, codes: Vec<u8> },
+    Coded {
+        table: Vec<f32>,
+        codes: Vec<u8>,
+    },
 }
 
 /// A pull-form graph in slices of [`LANES`] consecutive rows, each stored

@@ -517,7 +517,9 @@ fn playoff(
     candidates.truncate(2);
     let packed: Vec<PackedCsr> = candidates
         .iter()
-        .map(|(_, _, order, width)| PackedCsr::with_panel(&sorted_rows(&csr.permuted(order)), *width))
+        .map(|(_, _, order, width)| {
+            PackedCsr::with_panel(&sorted_rows(&csr.permuted(order)), *width)
+        })
         .collect();
     let output = bench_output(csr.node_count());
     let mut next = vec![0f32; csr.node_count()];
@@ -525,7 +527,9 @@ fn playoff(
     for _ in 0..5 {
         for (p, t) in packed.iter().zip(&mut times) {
             let bb = std::hint::black_box::<&[f32]>;
-            t.push(ms(median(runs.div_ceil(3), || p.pull(bb(&output), &mut next))));
+            t.push(ms(median(runs.div_ceil(3), || {
+                p.pull(bb(&output), &mut next)
+            })));
         }
     }
     let mid = |t: &mut Vec<f64>| {

@@ -136,7 +136,13 @@ pub fn activation_table(
             let mut time = |k: usize| peer.as_mut().map_or(Ok(f64::NAN), |p| p.time(k));
             let scipy: Option<&mut dyn FnMut(usize) -> std::io::Result<f64>> =
                 peer_scipy.then_some(&mut time);
-            final_rounds(&mut row, &contenders, ROUNDS, round_runs(options.runs), scipy)?;
+            final_rounds(
+                &mut row,
+                &contenders,
+                ROUNDS,
+                round_runs(options.runs),
+                scipy,
+            )?;
             if row.scipy_ms.is_some_and(f64::is_nan) {
                 (row.scipy_ms, row.scipy_best_order_ms) = (None, None);
                 (row.scipy_ratio, row.scipy_best_order_ratio) = (None, None);

@@ -136,7 +136,11 @@ unsafe fn pull_with<const CODED: bool>(
             let at = next.as_mut_ptr().add(c * LANES);
             if c < full {
                 // A later panel goes on from the sums the earlier left.
-                let init = if first { _mm256_setzero_ps() } else { _mm256_loadu_ps(at) };
+                let init = if first {
+                    _mm256_setzero_ps()
+                } else {
+                    _mm256_loadu_ps(at)
+                };
                 let sum = slice_sum::<CODED>(g, w, out, c, &mut cursor, init);
                 if stream {
                     // Around the caches: no line of `next` is read for
