@@ -10,6 +10,7 @@
 pub mod agents;
 pub mod bench;
 pub mod bench_activation;
+pub mod bench_activation_graphs;
 pub mod bench_activation_peer;
 #[cfg(feature = "rocksdb")]
 pub mod bench_cycle;
