@@ -1,9 +1,9 @@
 //! One full activation pass (eq. 9) on random and world graphs (#15): the
 //! engine's CSR on the given ids, the sliced pass on the graph's best node
-//! order (`docs/performance.md`), and the floors, in the same group. The
-//! aims compare the sliced pass with scipy.sparse, which criterion cannot
-//! run: `benches/activation_table.rs` puts both in one run. Set
-//! WASN_BENCH_LARGE=1 to add 1e7 edges.
+//! order (`docs/performance.md`), the packed pass, and the floors, in the
+//! same group. The aims compare the packed pass with scipy.sparse, which
+//! criterion cannot run: `benches/activation_table.rs` puts both in one
+//! run. Set WASN_BENCH_LARGE=1 to add 1e7 edges.
 //!
 //! ```sh
 //! cargo bench --no-default-features --features workload --bench activation
@@ -12,7 +12,8 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use wasn::algo::activation::{Csr, Params, Source};
-use wasn::algo::activation_order::{NodeOrder, sorted_rows};
+use wasn::algo::activation_order::{NodeOrder, slice_order, sorted_rows};
+use wasn::algo::activation_packed::PackedCsr;
 use wasn::algo::activation_sliced::SlicedCsr;
 use wasn::workload::bench_activation::{bench_graph, bench_output, petgraph_spread, to_petgraph};
 
@@ -52,6 +53,15 @@ fn pass(c: &mut Criterion) {
             group.bench_function(BenchmarkId::new("gather-bound-best-order", edges), |b| {
                 b.iter(|| black_box(sliced.gather_bound(black_box(&output))))
             });
+            drop((best, sliced));
+            // The packed pass on the given ids in slice order: the table's
+            // best order for world graphs in most runs (docs/performance.md).
+            let given = sorted_rows(&csr.permuted(&slice_order(&csr, 256)));
+            let packed = PackedCsr::from_csr(&given);
+            group.bench_function(BenchmarkId::new("packed-given-order", edges), |b| {
+                b.iter(|| packed.pull(black_box(&output), &mut next))
+            });
+            drop((given, packed));
             let pg = to_petgraph(n, &list);
             let sources: Vec<Source> = (0..n as u32)
                 .map(|node| Source {
