@@ -5,159 +5,16 @@
 //! the same process as its baselines, because this machine is noisy.
 
 use super::bench::median;
-use super::world::{World, WorldParams};
+pub use super::bench_activation_graphs::{
+    bench_graph, bench_output, petgraph_spread, random_graph, shuffled, to_petgraph, world_graph,
+    write_edge_list, write_edge_list_binary,
+};
 use crate::algo::activation::{self, Csr, Params, Scratch, Source};
-use crate::algo::activation_order::{NodeOrder, sorted_rows};
+use crate::algo::activation_order::{NodeOrder, slice_order, sorted_rows, then};
+use crate::algo::activation_packed::{PANEL, PackedCsr};
 use crate::algo::activation_sliced::SlicedCsr;
-use petgraph::graph::{Graph, NodeIndex};
-use petgraph::visit::EdgeRef;
-use rand::{Rng, SeedableRng};
-use rand_chacha::ChaCha8Rng;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Duration;
-
-/// A random directed graph with average in-degree 8: `(nodes, edges)`.
-#[must_use]
-pub fn random_graph(edges: usize, seed: u64) -> (usize, Vec<(u32, u32, f32)>) {
-    let n = (edges / 8).max(1);
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let list = (0..edges)
-        .map(|_| {
-            (
-                rng.random_range(0..n as u32),
-                rng.random_range(0..n as u32),
-                rng.random_range(0.0f32..1.0),
-            )
-        })
-        .collect();
-    (n, list)
-}
-
-/// A world graph of about `edges` directed edges, in the generator's order.
-#[must_use]
-pub fn world_graph(edges: usize, seed: u64) -> (usize, Vec<(u32, u32, f32)>) {
-    // About 50 directed edges per room.
-    let rooms = (edges / 50).max(1);
-    World::generate(WorldParams::rooms(rooms, seed)).graph()
-}
-
-/// Shuffles node ids: the world graph as a store snapshot with IRI-ordered
-/// ids would see it.
-#[must_use]
-pub fn shuffled(n: usize, edges: &[(u32, u32, f32)], seed: u64) -> Vec<(u32, u32, f32)> {
-    let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let mut perm: Vec<u32> = (0..n as u32).collect();
-    for i in (1..n).rev() {
-        perm.swap(i, rng.random_range(0..=i));
-    }
-    edges
-        .iter()
-        .map(|&(a, b, w)| (perm[a as usize], perm[b as usize], w))
-        .collect()
-}
-
-/// The straightforward petgraph implementation: a `Graph`, activation
-/// pushed along each node's out-edges, wave by wave.
-#[must_use]
-pub fn petgraph_spread(graph: &Graph<(), f32>, sources: &[Source], params: Params) -> Vec<f32> {
-    let n = graph.node_count();
-    let mut output = vec![0f32; n];
-    let mut act = vec![0f32; n];
-    for s in sources {
-        output[s.node as usize] = s.output;
-    }
-    for _ in 0..params.waves {
-        act.iter_mut().for_each(|a| *a = 0.0);
-        for v in graph.node_indices() {
-            let o = output[v.index()];
-            if o == 0.0 {
-                continue;
-            }
-            for e in graph.edges(v) {
-                act[e.target().index()] += e.weight() * o;
-            }
-        }
-        for (o, a) in output.iter_mut().zip(&act) {
-            *o = params.decay * a.min(1.0);
-        }
-        for s in sources {
-            output[s.node as usize] = s.output;
-        }
-    }
-    act
-}
-
-/// The petgraph form of an edge list.
-#[must_use]
-pub fn to_petgraph(n: usize, edges: &[(u32, u32, f32)]) -> Graph<(), f32> {
-    let mut g = Graph::with_capacity(n, edges.len());
-    for _ in 0..n {
-        g.add_node(());
-    }
-    for &(a, b, w) in edges {
-        g.add_edge(NodeIndex::new(a as usize), NodeIndex::new(b as usize), w);
-    }
-    g
-}
-
-/// The benchmark graph `graph` (`world`, else random) of about `edges`
-/// edges, seed 7: the same graphs in `wasn bench` and `benches/`.
-#[must_use]
-pub fn bench_graph(graph: &str, edges: usize) -> (usize, Vec<(u32, u32, f32)>) {
-    if graph == "world" {
-        world_graph(edges, 7)
-    } else {
-        random_graph(edges, 7)
-    }
-}
-
-/// Writes an edge list as text (`from to weight` per line) for the scipy
-/// peer measurement in `benches/scipy_csr.py`.
-///
-/// # Errors
-/// On IO errors.
-pub fn write_edge_list(
-    path: &std::path::Path,
-    n: usize,
-    edges: &[(u32, u32, f32)],
-) -> std::io::Result<()> {
-    use std::io::Write;
-    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    writeln!(w, "{n}")?;
-    for (a, b, x) in edges {
-        writeln!(w, "{a} {b} {x}")?;
-    }
-    w.flush()
-}
-
-/// Writes an edge list in the binary form `benches/scipy_csr.py` reads
-/// fast: the node count as a little-endian `u64`, then `(from: u32, to:
-/// u32, weight: f32)` little-endian per edge.
-///
-/// # Errors
-/// On IO errors.
-pub fn write_edge_list_binary(
-    path: &Path,
-    n: usize,
-    edges: &[(u32, u32, f32)],
-) -> std::io::Result<()> {
-    use std::io::Write;
-    let mut w = std::io::BufWriter::new(std::fs::File::create(path)?);
-    w.write_all(&(n as u64).to_le_bytes())?;
-    for (a, b, x) in edges {
-        w.write_all(&a.to_le_bytes())?;
-        w.write_all(&b.to_le_bytes())?;
-        w.write_all(&x.to_le_bytes())?;
-    }
-    w.flush()
-}
-
-/// The output vector every pass reads: values in \[0,1), no zeros
-/// pattern the hardware could exploit.
-#[must_use]
-pub fn bench_output(n: usize) -> Vec<f32> {
-    (0..n).map(|i| (i % 7) as f32 / 7.0).collect()
-}
 
 /// One node order's timings, all on the same graph.
 #[derive(Debug, Clone, serde::Serialize)]
@@ -168,16 +25,24 @@ pub struct OrderTiming {
     pub csr_ms: f64,
     /// CSR with sources sorted within each row, ms.
     pub csr_sorted_ms: f64,
-    /// The sliced form of the sorted CSR, ms.
+    /// The sliced form of the sorted CSR (in slice order), ms.
     pub sliced_ms: f64,
+    /// The packed form of the same graph, one panel, ms.
+    pub packed_ms: f64,
+    /// The packed form in panels of [`PANEL`] sources, ms.
+    pub panels_ms: f64,
     /// Scalar gather floor on the sorted CSR, ms.
     pub gather_ms: f64,
     /// 8-wide gather floor on the sliced form, ms.
     pub sliced_gather_ms: f64,
+    /// 8-wide gather floor on the packed form, ms.
+    pub packed_gather_ms: f64,
     /// Slots of the sliced form over edges (1.0 = no padding).
     pub fill: f64,
-    /// Share of slices whose sources fit `u16` deltas from a base.
+    /// Share of the packed form's slices stored with `u16` sources.
     pub u16_share: f64,
+    /// Bytes per edge of the packed form (its arrays only).
+    pub packed_bytes_per_edge: f64,
 }
 
 /// One row of the activation table.
@@ -191,7 +56,8 @@ pub struct ActivationRow {
     pub edges: usize,
     /// Per node order, [`OrderTiming`].
     pub orders: Vec<OrderTiming>,
-    /// The order whose sliced pass was fastest.
+    /// The order whose packed pass was fastest (followed by the slice
+    /// order).
     pub best_order: &'static str,
     /// The gather floor: the fastest of the gather-only loops (scalar on
     /// sorted rows, 8-wide on the sliced form), on the best order in the
@@ -207,8 +73,19 @@ pub struct ActivationRow {
     pub stream_bound_ms: f64,
     /// The baseline: [`Csr::pull`] on the given order, as the engine runs.
     pub csr_ms: f64,
-    /// The sliced pass on the best order, ms.
+    /// The packed pass on the best order, ms: the fastest layout.
     pub best_ms: f64,
+    /// The sliced pass on the best order, ms.
+    pub sliced_ms: f64,
+    /// The packed pass storing around the caches
+    /// ([`PackedCsr::pull_stores`]), ms.
+    pub streaming_ms: f64,
+    /// The best order's packed form: share of `u16` slices.
+    pub u16_share: f64,
+    /// The best order's packed form stores `u8` weight codes.
+    pub coded: bool,
+    /// The best packed form's panels.
+    pub panels: usize,
     /// [`Csr::pull_parallel`] on the given order, ms.
     pub csr_parallel_ms: f64,
     /// petgraph push, one pass, ms.
@@ -219,14 +96,25 @@ pub struct ActivationRow {
     pub scipy_ms: Option<f64>,
     /// scipy.sparse on the best order's edge list, when run, ms.
     pub scipy_best_order_ms: Option<f64>,
+    /// The median over the rounds of scipy's time on the given list over
+    /// the packed pass's in the same round.
+    pub scipy_ratio: Option<f64>,
+    /// The same with scipy on the best order's list.
+    pub scipy_best_order_ratio: Option<f64>,
 }
 
 fn ms(d: Duration) -> f64 {
     d.as_secs_f64() * 1e3
 }
 
-/// Times every layout on one ordering of the graph.
-fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> OrderTiming {
+/// Times every layout on one ordering of the graph; the sliced and packed
+/// forms on it renumbered by [`slice_order`], which is returned.
+fn order_timing(
+    order: &'static str,
+    csr: &Csr,
+    sigma: usize,
+    runs: usize,
+) -> (OrderTiming, Vec<u32>) {
     let n = csr.node_count();
     let output = bench_output(n);
     let mut next = vec![0f32; n];
@@ -237,22 +125,40 @@ fn order_timing(order: &'static str, csr: &Csr, sigma: usize, runs: usize) -> Or
     let gather_ms = ms(median(runs, || {
         std::hint::black_box(sorted.gather_bound(bb(&output)));
     }));
-    let sliced = SlicedCsr::from_csr(&sorted, sigma);
     drop(sorted);
+    let slices = slice_order(csr, sigma);
+    let sorted = sorted_rows(&csr.permuted(&slices));
+    let sliced = SlicedCsr::from_csr(&sorted, sigma);
     let sliced_ms = ms(median(runs, || sliced.pull(bb(&output), &mut next)));
     let sliced_gather_ms = ms(median(runs, || {
         std::hint::black_box(sliced.gather_bound(bb(&output)));
     }));
-    OrderTiming {
+    let fill = sliced.slot_count() as f64 / csr.edge_count().max(1) as f64;
+    drop(sliced);
+    let panels = PackedCsr::with_panel(&sorted, PANEL);
+    let panels_ms = ms(median(runs, || panels.pull(bb(&output), &mut next)));
+    drop(panels);
+    let packed = PackedCsr::with_panel(&sorted, usize::MAX);
+    drop(sorted);
+    let packed_ms = ms(median(runs, || packed.pull(bb(&output), &mut next)));
+    let packed_gather_ms = ms(median(runs, || {
+        std::hint::black_box(packed.gather_bound(bb(&output)));
+    }));
+    let timing = OrderTiming {
         order,
         csr_ms,
         csr_sorted_ms,
         sliced_ms,
+        packed_ms,
+        panels_ms,
         gather_ms,
         sliced_gather_ms,
-        fill: sliced.slot_count() as f64 / csr.edge_count().max(1) as f64,
-        u16_share: sliced.narrow_share(16),
-    }
+        packed_gather_ms,
+        fill,
+        u16_share: packed.narrow_share(),
+        packed_bytes_per_edge: packed.bytes() as f64 / csr.edge_count().max(1) as f64,
+    };
+    (timing, slices)
 }
 
 /// Median time of a sequential read of `bytes` bytes, and its rate in GB/s.
@@ -283,6 +189,8 @@ pub struct RowOptions {
     pub sigma: usize,
     /// Where to write the given and best-order edge lists for scipy.
     pub edge_lists: Option<PathBuf>,
+    /// The graphs to run (`random`, `world`); empty: both.
+    pub graphs: Vec<String>,
 }
 
 /// What the final, interleaved rounds time: the baseline, the best order's
@@ -291,6 +199,7 @@ pub struct Contenders {
     csr: Csr,
     sorted: Csr,
     sliced: SlicedCsr,
+    packed: PackedCsr,
     /// The edge lists written for scipy: given order, best order.
     pub files: Vec<PathBuf>,
 }
@@ -311,7 +220,8 @@ pub fn activation_row(
     let (n, list) = bench_graph(graph, edges);
     let csr = Csr::from_edges(n, &list);
     let mut row = baseline_row(graph, n, &list, &csr, runs);
-    let mut best: Option<(f64, Vec<u32>)> = None;
+    // (time, name, order, panel width) of each order's faster packed pass.
+    let mut candidates: Vec<(f64, &'static str, Vec<u32>, usize)> = Vec::new();
     let mut variants: Vec<(&'static str, Option<Vec<u32>>)> = NodeOrder::ALL
         .iter()
         .map(|o| (o.name(), Some(o.order(&csr))))
@@ -322,14 +232,21 @@ pub fn activation_row(
             Some(o) => csr.permuted(o),
             None => Csr::from_edges(n, &shuffled(n, &list, 11)),
         };
-        let timing = order_timing(name, &permuted, options.sigma, runs);
-        if let Some(o) = order.filter(|_| best.as_ref().is_none_or(|b| timing.sliced_ms < b.0)) {
-            row.best_order = name;
-            best = Some((timing.sliced_ms, o));
+        let (timing, slices) = order_timing(name, &permuted, options.sigma, runs);
+        drop(permuted);
+        let fastest = timing.packed_ms.min(timing.panels_ms);
+        if let Some(o) = order {
+            let width = if timing.panels_ms < timing.packed_ms {
+                PANEL
+            } else {
+                usize::MAX
+            };
+            candidates.push((fastest, name, then(&o, &slices), width));
         }
         row.orders.push(timing);
     }
-    let (_, order) = best.expect("at least one order");
+    let (name, order, width) = playoff(&csr, candidates, runs);
+    row.best_order = name;
     let sorted = sorted_rows(&csr.permuted(&order));
     let mut files = Vec::new();
     if let Some(dir) = &options.edge_lists {
@@ -340,8 +257,12 @@ pub fn activation_row(
         write_edge_list_binary(&best_file, n, &relabelled(&list, &order))?;
         files = vec![given, best_file];
     }
+    let packed = PackedCsr::with_panel(&sorted, width);
+    (row.u16_share, row.coded) = (packed.narrow_share(), packed.coded());
+    row.panels = packed.panel_count();
     let contenders = Contenders {
         sliced: SlicedCsr::from_csr(&sorted, options.sigma),
+        packed,
         csr,
         sorted,
         files,
@@ -367,10 +288,10 @@ pub fn final_rounds(
     let output = bench_output(n);
     let mut next = vec![0f32; n];
     let bb = std::hint::black_box::<&[f32]>;
-    let bytes = c.sliced.bytes() + 8 * n;
+    let bytes = c.packed.bytes() + 8 * n;
     // [csr, sliced, scalar gather, 8-wide gather, stream, scipy given,
-    //  scipy best]
-    let mut t: [Vec<f64>; 7] = Default::default();
+    //  scipy best, packed, packed gather, packed streaming]
+    let mut t: [Vec<f64>; 10] = Default::default();
     for _ in 0..rounds.max(1) {
         t[0].push(ms(median(runs, || c.csr.pull(bb(&output), &mut next))));
         t[1].push(ms(median(runs, || c.sliced.pull(bb(&output), &mut next))));
@@ -381,6 +302,13 @@ pub fn final_rounds(
             std::hint::black_box(c.sliced.gather_bound(bb(&output)));
         })));
         t[4].push(ms(stream_read(bytes, runs).0));
+        t[7].push(ms(median(runs, || c.packed.pull(bb(&output), &mut next))));
+        t[8].push(ms(median(runs, || {
+            std::hint::black_box(c.packed.gather_bound(bb(&output)));
+        })));
+        t[9].push(ms(median(runs, || {
+            c.packed.pull_stores(bb(&output), &mut next, true);
+        })));
         if let Some(f) = scipy.as_mut() {
             t[5].push(f(0)?);
             t[6].push(f(1)?);
@@ -390,6 +318,14 @@ pub fn final_rounds(
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied()
     };
+    // Each round's scipy over the same round's packed pass: a change in
+    // the machine's load between rounds cancels out.
+    let per_round = |k: usize| {
+        let mut r: Vec<f64> = t[k].iter().zip(&t[7]).map(|(s, p)| s / p).collect();
+        mid(&mut r)
+    };
+    row.scipy_ratio = per_round(5);
+    row.scipy_best_order_ratio = per_round(6);
     let [
         csr,
         sliced,
@@ -398,17 +334,23 @@ pub fn final_rounds(
         stream,
         scipy_given,
         scipy_best,
+        packed,
+        gather_packed,
+        streaming,
     ] = &mut t;
+    row.streaming_ms = mid(streaming).unwrap_or(f64::NAN);
     row.csr_ms = mid(csr).unwrap_or(f64::NAN);
-    row.best_ms = mid(sliced).unwrap_or(f64::NAN);
+    row.sliced_ms = mid(sliced).unwrap_or(f64::NAN);
+    row.best_ms = mid(packed).unwrap_or(f64::NAN);
     // A floor is the fastest the gather-only loops ever ran on this graph:
     // on the best order in these rounds, or on any order in the survey.
     row.gather_bound_ms = row
         .orders
         .iter()
-        .flat_map(|o| [o.gather_ms, o.sliced_gather_ms])
+        .flat_map(|o| [o.gather_ms, o.sliced_gather_ms, o.packed_gather_ms])
         .chain(mid(gather))
         .chain(mid(gather8))
+        .chain(mid(gather_packed))
         .fold(f64::INFINITY, f64::min);
     row.stream_bound_ms = mid(stream).unwrap_or(f64::NAN);
     row.bytes_per_edge = bytes as f64 / c.csr.edge_count().max(1) as f64;
@@ -416,6 +358,44 @@ pub fn final_rounds(
     row.scipy_ms = mid(scipy_given);
     row.scipy_best_order_ms = mid(scipy_best);
     Ok(())
+}
+
+/// The survey's two fastest packed passes timed in turns (five rounds of
+/// a third of `runs`): one median of the survey is too noisy on this
+/// machine to pick the order by. Returns the faster's name, order and
+/// panel width.
+fn playoff(
+    csr: &Csr,
+    mut candidates: Vec<(f64, &'static str, Vec<u32>, usize)>,
+    runs: usize,
+) -> (&'static str, Vec<u32>, usize) {
+    candidates.sort_by(|a, b| a.0.total_cmp(&b.0));
+    candidates.truncate(2);
+    let packed: Vec<PackedCsr> = candidates
+        .iter()
+        .map(|(_, _, order, width)| {
+            PackedCsr::with_panel(&sorted_rows(&csr.permuted(order)), *width)
+        })
+        .collect();
+    let output = bench_output(csr.node_count());
+    let mut next = vec![0f32; csr.node_count()];
+    let mut times = vec![Vec::new(); packed.len()];
+    for _ in 0..5 {
+        for (p, t) in packed.iter().zip(&mut times) {
+            let bb = std::hint::black_box::<&[f32]>;
+            t.push(ms(median(runs.div_ceil(3), || {
+                p.pull(bb(&output), &mut next)
+            })));
+        }
+    }
+    let mid = |t: &mut Vec<f64>| {
+        t.sort_by(f64::total_cmp);
+        t[t.len() / 2]
+    };
+    let medians: Vec<f64> = times.iter_mut().map(mid).collect();
+    let k = usize::from(medians.len() > 1 && medians[1] < medians[0]);
+    let (_, name, order, width) = candidates.swap_remove(k);
+    (name, order, width)
 }
 
 /// `edges` with node `order[new]` renamed `new`.
@@ -483,10 +463,17 @@ fn baseline_row(
         stream_bound_ms: 0.0,
         csr_ms,
         best_ms: f64::INFINITY,
+        sliced_ms: f64::INFINITY,
+        streaming_ms: f64::INFINITY,
+        u16_share: 0.0,
+        coded: false,
+        panels: 1,
         csr_parallel_ms,
         petgraph_ms,
         waves10_wta_ms,
         scipy_ms: None,
         scipy_best_order_ms: None,
+        scipy_ratio: None,
+        scipy_best_order_ratio: None,
     }
 }
