@@ -6,6 +6,7 @@ use super::episode::{DummyInput, DummyStatus, Episode};
 use super::{Engine, EngineError};
 use crate::bop::{Edge, EdgeKind, Node, NodeId};
 use crate::model::NodeClass;
+use crate::vocab::omrkf;
 use oxigraph::model::NamedNode;
 use std::collections::HashSet;
 
@@ -171,6 +172,11 @@ impl Engine<'_> {
                 DummyInput::Features(_) => None,
             })
             .collect();
+        // A merge or a second sighting infers `near` with the wASN's mean
+        // weight (V.A): read once per engine, here rather than in the cycle.
+        if !stood_for.is_empty() || !ep.sightings.is_empty() {
+            self.kb.mean_weight(&omrkf::NEAR.into_owned())?;
+        }
         self.read_rings(stood_for, &mut visited, before)?;
         let mut places: Vec<NamedNode> = ep
             .bop
