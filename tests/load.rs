@@ -62,29 +62,37 @@ fn staged(store: &Path) -> Result<Vec<String>> {
     Ok(names)
 }
 
+/// Runs `load`, which must be refused as bad input (exit 2) and leave
+/// `store` as `before` with no staged file; its stderr.
+fn refused(load: &mut Command, store: &Path, before: &str) -> Result<String> {
+    let out = load.output()?;
+    let stderr = String::from_utf8(out.stderr)?;
+    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    assert_eq!(staged(store)?, Vec::<String>::new(), "the staged files go");
+    assert_eq!(dump(store)?, before, "nothing of the load is in the store");
+    Ok(stderr)
+}
+
 #[test]
 fn a_load_whose_last_file_breaks_at_a_line_names_it_and_leaves_the_store_byte_identical() -> Result
 {
     let dir = tempfile::tempdir()?;
     let store = store(dir.path())?;
     let big = dir.path().join("generated.ttl");
-    let mut generate = Command::cargo_bin("wasn")?;
-    generate
-        .args(["generate", "--rooms", "300", "-o"])
-        .arg(&big);
-    generate.assert().success();
+    generated(&big, 300)?;
     let before = dump(&store)?;
     // Listing the kill points makes the loader stage small batches and say
     // when it hands one over: the error comes after staged batches.
-    let out = wasn(&store)?
-        .env("WASN_TEST_KILL_AT", "list")
-        .arg("load")
-        .arg(&big)
-        .arg(fixture("more.ttl"))
-        .arg(fixture("broken.ttl"))
-        .output()?;
-    let stderr = String::from_utf8(out.stderr)?;
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    let stderr = refused(
+        wasn(&store)?
+            .env("WASN_TEST_KILL_AT", "list")
+            .arg("load")
+            .arg(&big)
+            .arg(fixture("more.ttl"))
+            .arg(fixture("broken.ttl")),
+        &store,
+        &before,
+    )?;
     assert!(
         stderr.contains("broken.ttl:6:1: "),
         "file:line:column: {stderr}"
@@ -98,8 +106,6 @@ fn a_load_whose_last_file_breaks_at_a_line_names_it_and_leaves_the_store_byte_id
         !stderr.contains("load-staged"),
         "nothing reached the commit"
     );
-    assert_eq!(staged(&store)?, Vec::<String>::new(), "the staged files go");
-    assert_eq!(dump(&store)?, before, "nothing of the load is in the store");
     // The same files without the broken one load, and change the store.
     wasn(&store)?
         .arg("load")
@@ -116,20 +122,20 @@ fn a_second_weight_in_a_later_file_is_refused_naming_that_file() -> Result {
     let dir = tempfile::tempdir()?;
     let store = store(dir.path())?;
     let before = dump(&store)?;
-    let out = wasn(&store)?
-        .arg("load")
-        .arg(fixture("more.ttl"))
-        .arg(fixture("conflicting.ttl"))
-        .output()?;
-    let stderr = String::from_utf8(out.stderr)?;
-    assert_eq!(out.status.code(), Some(2), "{stderr}");
+    let stderr = refused(
+        wasn(&store)?
+            .arg("load")
+            .arg(fixture("more.ttl"))
+            .arg(fixture("conflicting.ttl")),
+        &store,
+        &before,
+    )?;
     assert!(
         stderr.contains(
             "conflicting.ttl: 2 weights (\"0.6\"^^<http://www.w3.org/2001/XMLSchema#decimal>, \"0.7\"^^<http://www.w3.org/2001/XMLSchema#decimal>) on one reifier of <http://example.org/load#box1> <https://w3id.org/wasn/omrkf#in> <http://example.org/load#room1>"
         ),
         "{stderr}"
     );
-    assert_eq!(dump(&store)?, before);
     // Once the first file is stored, the second conflicts with the store.
     wasn(&store)?
         .arg("load")
@@ -137,16 +143,15 @@ fn a_second_weight_in_a_later_file_is_refused_naming_that_file() -> Result {
         .assert()
         .success();
     let loaded = dump(&store)?;
-    let out = wasn(&store)?
-        .arg("load")
-        .arg(fixture("conflicting.ttl"))
-        .output()?;
-    let stderr = String::from_utf8(out.stderr)?;
+    let stderr = refused(
+        wasn(&store)?.arg("load").arg(fixture("conflicting.ttl")),
+        &store,
+        &loaded,
+    )?;
     assert!(
         stderr.contains("conflicting.ttl: 2 weights (\"0.6\""),
         "{stderr}"
     );
-    assert_eq!(dump(&store)?, loaded);
     Ok(())
 }
 
@@ -155,18 +160,17 @@ fn a_weight_whose_reifier_a_later_file_states_loads_and_alone_is_refused() -> Re
     let dir = tempfile::tempdir()?;
     let store = store(dir.path())?;
     let before = dump(&store)?;
-    let out = wasn(&store)?
-        .arg("load")
-        .arg(fixture("weight_first.ttl"))
-        .output()?;
-    let stderr = String::from_utf8(out.stderr)?;
+    let stderr = refused(
+        wasn(&store)?.arg("load").arg(fixture("weight_first.ttl")),
+        &store,
+        &before,
+    )?;
     assert!(
         stderr.contains(
             "weight_first.ttl: a weight on <http://example.org/load#r2>, which reifies no triple"
         ),
         "{stderr}"
     );
-    assert_eq!(dump(&store)?, before);
     wasn(&store)?
         .arg("load")
         .arg(fixture("weight_first.ttl"))
@@ -178,10 +182,13 @@ fn a_weight_whose_reifier_a_later_file_states_loads_and_alone_is_refused() -> Re
     Ok(())
 }
 
-/// A generated world at `path`, large enough to spill a small ledger.
-fn generated(path: &Path) -> Result {
+/// A generated world of `rooms` at `path` (60 spill a small ledger).
+fn generated(path: &Path, rooms: usize) -> Result {
     let mut generate = Command::cargo_bin("wasn")?;
-    generate.args(["generate", "--rooms", "60", "-o"]).arg(path);
+    let rooms = rooms.to_string();
+    generate
+        .args(["generate", "--rooms", &rooms, "-o"])
+        .arg(path);
     generate.assert().success();
     Ok(())
 }
@@ -206,7 +213,7 @@ fn without_labels(dump: &str) -> Vec<String> {
 fn a_load_past_the_ledgers_bound_spills_and_stores_what_an_unbounded_one_stores() -> Result {
     let dir = tempfile::tempdir()?;
     let big = dir.path().join("generated.ttl");
-    generated(&big)?;
+    generated(&big, 60)?;
     let spills = dir.path().join("spills");
     std::fs::create_dir(&spills)?;
     let mut dumps = Vec::new();
@@ -239,19 +246,17 @@ fn a_second_weight_found_only_across_spilled_runs_names_its_file_and_writes_noth
     let dir = tempfile::tempdir()?;
     let store = store(dir.path())?;
     let big = dir.path().join("generated.ttl");
-    generated(&big)?;
+    generated(&big, 60)?;
     let before = dump(&store)?;
     let load = |bound: &str| -> Result<String> {
         // The first weight is spilled with the world before the second.
-        let out = wasn(&store)?
-            .env("WASN_LOAD_LEDGER_BOUND", bound)
+        let mut load = wasn(&store)?;
+        load.env("WASN_LOAD_LEDGER_BOUND", bound)
             .arg("load")
             .arg(fixture("more.ttl"))
             .arg(&big)
-            .arg(fixture("conflicting.ttl"))
-            .output()?;
-        assert_eq!(out.status.code(), Some(2));
-        Ok(String::from_utf8(out.stderr)?)
+            .arg(fixture("conflicting.ttl"));
+        refused(&mut load, &store, &before)
     };
     let spilled = load("50")?;
     assert!(
@@ -260,8 +265,6 @@ fn a_second_weight_found_only_across_spilled_runs_names_its_file_and_writes_noth
         ),
         "{spilled}"
     );
-    assert_eq!(staged(&store)?, Vec::<String>::new(), "the staged files go");
-    assert_eq!(dump(&store)?, before);
     // Unspilled, the same conflict names its reifier (its statement is
     // past the ledger's recent ones).
     let whole = load("100000000")?;
@@ -271,19 +274,20 @@ fn a_second_weight_found_only_across_spilled_runs_names_its_file_and_writes_noth
         "{whole}"
     );
     // A weight no file reifies, its reifier's state spilled: refused.
-    let out = wasn(&store)?
-        .env("WASN_LOAD_LEDGER_BOUND", "50")
-        .arg("load")
-        .arg(fixture("weight_first.ttl"))
-        .arg(&big)
-        .output()?;
-    let stderr = String::from_utf8(out.stderr)?;
+    let stderr = refused(
+        wasn(&store)?
+            .env("WASN_LOAD_LEDGER_BOUND", "50")
+            .arg("load")
+            .arg(fixture("weight_first.ttl"))
+            .arg(&big),
+        &store,
+        &before,
+    )?;
     assert!(
         stderr.contains(
             "weight_first.ttl: a weight on <http://example.org/load#r2>, which reifies no triple"
         ),
         "{stderr}"
     );
-    assert_eq!(dump(&store)?, before);
     Ok(())
 }

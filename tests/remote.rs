@@ -13,7 +13,7 @@ use wasn::store::{Learning, Store};
 
 mod common;
 
-use common::{Result, Server, iri, milk, root, stdout, weight_of, weights};
+use common::{Increments, Result, Server, iri, milk, root, stdout, weight_of, weights};
 
 /// `wasn` on the remote store of `server`, with its own spool.
 fn wasn(server: &Server, spool: &Path) -> Command {
@@ -161,69 +161,19 @@ fn every_command_runs_against_the_remote_store() -> Result {
 fn two_concurrent_learners_both_count() -> Result {
     const PER_LEARNER: usize = 60;
     let server = Server::start()?;
-    let milk_kb = std::fs::read_to_string(milk())?;
-    server.connect()?.load_turtle("kb.ttl", &milk_kb)?;
-    let edge = Triple::new(
-        iri("Milk_1"),
-        NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#right"),
-        iri("Cocoball_1"),
-    );
-    // eq. (12) with the same t, A, eta each time: the order of the 2N
-    // updates does not matter, only that none is lost.
-    let change = Learning {
-        triple: edge.clone(),
-        target: 1.0,
-        activation: 1.0,
-        eta: 0.01,
-        expected: None,
-    };
-    let episode = NamedNode::new_unchecked("urn:wasn:episode:test:1");
-    let learner = |changes: Vec<Learning>| {
-        let store = server.connect().map_err(|e| e.to_string());
-        let episode = episode.clone();
+    let steps = std::sync::Arc::new(Increments::milk()?);
+    server.connect()?.load_turtle("kb.ttl", &steps.kb)?;
+    let learner = || {
+        let (store, steps) = (server.connect().map_err(|e| e.to_string()), steps.clone());
         move || -> std::result::Result<(), String> {
-            let store = store?;
-            for c in changes {
-                store
-                    .learn(&[c], "2026-01-01T00:00:00Z", &episode)
-                    .map_err(|e| e.to_string())?;
-            }
-            Ok(())
+            steps.learn(&store?, PER_LEARNER).map_err(|e| e.to_string())
         }
     };
-    let a = std::thread::spawn(learner(vec![change.clone(); PER_LEARNER]));
-    let b = std::thread::spawn(learner(vec![change.clone(); PER_LEARNER]));
+    let a = std::thread::spawn(learner());
+    let b = std::thread::spawn(learner());
     a.join().map_err(|_| "learner a panicked")??;
     b.join().map_err(|_| "learner b panicked")??;
-    // The serial replay: the same 2N updates on an embedded store.
-    let serial = Store::in_memory()?;
-    serial.load_turtle("kb.ttl", &milk_kb)?;
-    for _ in 0..2 * PER_LEARNER {
-        serial.learn(
-            std::slice::from_ref(&change),
-            "2026-01-01T00:00:00Z",
-            &episode,
-        )?;
-    }
-    let remote = weight_of(&server.connect()?, &edge)?;
-    let replayed = weight_of(&serial, &edge)?;
-    assert_eq!(
-        remote.to_bits(),
-        replayed.to_bits(),
-        "{remote} vs {replayed}"
-    );
-    // Had one learner overwritten the other, the weight would be N steps.
-    let half = Store::in_memory()?;
-    half.load_turtle("kb.ttl", &milk_kb)?;
-    for _ in 0..PER_LEARNER {
-        half.learn(
-            std::slice::from_ref(&change),
-            "2026-01-01T00:00:00Z",
-            &episode,
-        )?;
-    }
-    assert_ne!(weight_of(&half, &edge)?, remote);
-    Ok(())
+    steps.assert_none_lost(&server.connect()?, PER_LEARNER)
 }
 
 #[test]

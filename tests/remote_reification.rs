@@ -7,13 +7,13 @@
 //! ephemeral 127.0.0.1 port with a temporary directory, stopped by a guard.
 
 use assert_cmd::Command;
-use oxigraph::model::{NamedNode, Triple};
+use oxigraph::model::NamedNode;
 use std::path::Path;
-use wasn::store::{Learning, RemoteOptions, Store, StoreProfile};
+use wasn::store::{RemoteOptions, Store, StoreProfile};
 
 mod common;
 
-use common::{Result, Server, fast, iri, milk, root, stdout, weight_of, weights};
+use common::{Increments, Result, Server, fast, iri, milk, root, stdout, weights};
 
 /// A store on `server`'s reification profile; with `plain`, sent the
 /// requests of a server without `LATERAL`.
@@ -232,37 +232,13 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
 fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
     const PER_LEARNER: usize = 40;
     let server = Server::start()?;
-    let milk_kb = std::fs::read_to_string(milk())?;
-    reification(&server, false)?.load_turtle("kb.ttl", &milk_kb)?;
-    let edge = Triple::new(
-        iri("Milk_1"),
-        NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#right"),
-        iri("Cocoball_1"),
-    );
-    // eq. (12) with the same t, A, eta each time: only the count matters.
-    let change = Learning {
-        triple: edge.clone(),
-        target: 1.0,
-        activation: 1.0,
-        eta: 0.01,
-        expected: None,
-    };
-    let episode = NamedNode::new_unchecked("urn:wasn:episode:test:1");
+    let steps = std::sync::Arc::new(Increments::milk()?);
+    reification(&server, false)?.load_turtle("kb.ttl", &steps.kb)?;
     let learner = |plain: bool| {
         let store = reification(&server, plain).map_err(|e| e.to_string());
-        let (episode, change) = (episode.clone(), change.clone());
+        let steps = steps.clone();
         move || -> std::result::Result<(), String> {
-            let store = store?;
-            for _ in 0..PER_LEARNER {
-                store
-                    .learn(
-                        std::slice::from_ref(&change),
-                        "2026-01-01T00:00:00Z",
-                        &episode,
-                    )
-                    .map_err(|e| e.to_string())?;
-            }
-            Ok(())
+            steps.learn(&store?, PER_LEARNER).map_err(|e| e.to_string())
         }
     };
     // One learner sends plain SPARQL 1.1, the other uses LATERAL.
@@ -270,28 +246,7 @@ fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
     let b = std::thread::spawn(learner(false));
     a.join().map_err(|_| "learner a panicked")??;
     b.join().map_err(|_| "learner b panicked")??;
-    let replay = |n: usize| -> Result<f64> {
-        let serial = Store::in_memory()?;
-        serial.load_turtle("kb.ttl", &milk_kb)?;
-        for _ in 0..n {
-            serial.learn(
-                std::slice::from_ref(&change),
-                "2026-01-01T00:00:00Z",
-                &episode,
-            )?;
-        }
-        weight_of(&serial, &edge)
-    };
-    let remote = weight_of(&reification(&server, false)?, &edge)?;
-    let replayed = replay(2 * PER_LEARNER)?;
-    assert_eq!(
-        remote.to_bits(),
-        replayed.to_bits(),
-        "{remote} vs {replayed}"
-    );
-    // Had one learner overwritten the other, the weight would be N steps.
-    assert_ne!(replay(PER_LEARNER)?, remote);
-    Ok(())
+    steps.assert_none_lost(&reification(&server, false)?, PER_LEARNER)
 }
 
 #[test]

@@ -60,12 +60,21 @@ fn seen_from(ep: &Episode, x: NodeId, at: NodeId) -> bool {
             .any(|(e, o)| o == at && e.predicate == omrkf::NEAR && e.kind == EdgeKind::Stored)
 }
 
-/// What `x` rests on or in (`x on y`, `x in y`), as recorded.
-fn rests_on(ep: &Episode, x: NodeId) -> impl Iterator<Item = (NodeId, f64)> + '_ {
+/// What `x` rests on or in (`x on y`, `x in y`), through edges `keep`s.
+fn rests_on_by(
+    ep: &Episode,
+    x: NodeId,
+    keep: fn(EdgeKind) -> bool,
+) -> impl Iterator<Item = (NodeId, f64)> + '_ {
     ep.bop.edges_of(x).filter_map(move |(e, y)| {
         let rest = e.predicate == omrkf::ON || e.predicate == omrkf::IN;
-        (e.from == x && rest && recorded(e.kind)).then(|| (y, e.weight.get()))
+        (e.from == x && rest && keep(e.kind)).then(|| (y, e.weight.get()))
     })
+}
+
+/// What `x` rests on or in, as recorded.
+fn rests_on(ep: &Episode, x: NodeId) -> impl Iterator<Item = (NodeId, f64)> + '_ {
+    rests_on_by(ep, x, recorded)
 }
 
 /// `wasn:TargetInView`: `x`, or what it rests on or in, is seen from the
@@ -83,15 +92,20 @@ pub(super) fn in_view(ep: &Episode, x: NodeId, containers: &[NodeId]) -> bool {
 /// The places `x` (or what it rests on) is recorded `near`, with the
 /// product of the weights on the way.
 pub(super) fn recorded_places(ep: &Episode, x: NodeId) -> Vec<(NodeId, f64)> {
+    places_by(ep, x, recorded)
+}
+
+/// [`recorded_places`] through the edges `keep` accepts.
+fn places_by(ep: &Episode, x: NodeId, keep: fn(EdgeKind) -> bool) -> Vec<(NodeId, f64)> {
     let near = |y: NodeId, w: f64| {
         ep.bop.edges_of(y).filter_map(move |(e, p)| {
             let is_place = ep.bop.node(p).class == NodeClass::Space;
-            (e.from == y && e.predicate == omrkf::NEAR && recorded(e.kind) && is_place)
+            (e.from == y && e.predicate == omrkf::NEAR && keep(e.kind) && is_place)
                 .then(|| (p, w * e.weight.get()))
         })
     };
     let mut places: Vec<(NodeId, f64)> = near(x, 1.0).collect();
-    for (y, w) in rests_on(ep, x).collect::<Vec<_>>() {
+    for (y, w) in rests_on_by(ep, x, keep).collect::<Vec<_>>() {
         places.extend(near(y, w));
     }
     places
@@ -111,50 +125,20 @@ fn look_place(ep: &Episode, x: NodeId) -> Option<NodeId> {
     if x == ep.goal_id {
         return view_place(ep, x);
     }
-    authored_places(ep, x)
-        .into_iter()
-        .filter(|(p, _)| Some(*p) != ep.location && !ep.exhausted.contains(p))
-        .max_by(|a, b| {
-            a.1.total_cmp(&b.1).then_with(|| {
-                let iri = |n: NodeId| ep.bop.node(n).iri.as_str();
-                iri(b.0).cmp(iri(a.0))
-            })
-        })
-        .map(|(p, _)| p)
-}
-
-/// [`recorded_places`] through authored relations only.
-fn authored_places(ep: &Episode, x: NodeId) -> Vec<(NodeId, f64)> {
-    let authored = |y: NodeId| {
-        ep.bop.edges_of(y).filter_map(move |(e, p)| {
-            let is_place = ep.bop.node(p).class == NodeClass::Space;
-            let near = e.predicate == omrkf::NEAR;
-            (e.from == y && near && e.kind == EdgeKind::Stored && is_place)
-                .then(|| (p, e.weight.get()))
-        })
-    };
-    let mut places: Vec<(NodeId, f64)> = authored(x).collect();
-    let on: Vec<(NodeId, f64)> = ep
-        .bop
-        .edges_of(x)
-        .filter(|(e, _)| {
-            e.from == x
-                && (e.predicate == omrkf::ON || e.predicate == omrkf::IN)
-                && e.kind == EdgeKind::Stored
-        })
-        .map(|(e, y)| (y, e.weight.get()))
-        .collect();
-    for (y, w) in on {
-        places.extend(authored(y).map(|(p, v)| (p, w * v)));
-    }
-    places
+    best_place(ep, places_by(ep, x, |k| k == EdgeKind::Stored))
 }
 
 /// The place to go to bring `x` into view: a place `x` (or what it rests
 /// on) is recorded `near`, not the robot's place and not searched already;
 /// the most reliable (weight product), ties to the smaller IRI.
 pub(super) fn view_place(ep: &Episode, x: NodeId) -> Option<NodeId> {
-    recorded_places(ep, x)
+    best_place(ep, recorded_places(ep, x))
+}
+
+/// Of `places`, the most reliable one that is neither the robot's place
+/// nor searched already; ties to the smaller IRI.
+fn best_place(ep: &Episode, places: Vec<(NodeId, f64)>) -> Option<NodeId> {
+    places
         .into_iter()
         .filter(|(p, _)| Some(*p) != ep.location && !ep.exhausted.contains(p))
         .max_by(|a, b| {

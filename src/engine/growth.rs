@@ -108,6 +108,17 @@ impl Engine<'_> {
 
     /// The next ring of wASN nodes around `frontier`, copied into the BoP,
     /// in IRI order.
+    /// Reads `frontier` and what it reaches in two batches (a request
+    /// each on a remote store), so that expanding it reads the cache.
+    pub(super) fn prefetch_reach(&mut self, frontier: &[NamedNode]) -> Result<(), EngineError> {
+        self.kb.prefetch(frontier)?;
+        let reached: Vec<NamedNode> = frontier
+            .iter()
+            .flat_map(|f| self.kb.fetched(f).iter().map(|n| n.other.clone()))
+            .collect();
+        self.kb.prefetch(&reached)
+    }
+
     fn grow_ring(
         &mut self,
         ep: &mut Episode,
@@ -115,13 +126,7 @@ impl Engine<'_> {
         visited: &mut HashSet<NamedNode>,
     ) -> Result<Vec<NamedNode>, EngineError> {
         let mut ring = Vec::new();
-        self.kb.prefetch(frontier)?;
-        let next: Vec<NamedNode> = frontier
-            .iter()
-            .flat_map(|f| self.kb.fetched(f).iter().map(|n| n.other.clone()))
-            .filter(|o| !visited.contains(o))
-            .collect();
-        self.kb.prefetch(&next)?;
+        self.prefetch_reach(frontier)?;
         for f in frontier {
             let neighbours = self.kb.neighbours_of(f)?.to_vec();
             for n in neighbours {

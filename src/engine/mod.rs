@@ -458,18 +458,11 @@ impl<'s> Engine<'s> {
             .filter(|(_, n)| n.class == NodeClass::Space && !n.expanded && !n.removed)
             .map(|(id, _)| id)
             .collect();
-        // One batch for the ring and one for what it reaches (a request each
-        // on a remote store), then each expansion reads from the cache.
         let iris: Vec<NamedNode> = frontier
             .iter()
             .map(|&id| ep.bop.node(id).iri.clone())
             .collect();
-        self.kb.prefetch(&iris)?;
-        let reached: Vec<NamedNode> = iris
-            .iter()
-            .flat_map(|i| self.kb.fetched(i).iter().map(|n| n.other.clone()))
-            .collect();
-        self.kb.prefetch(&reached)?;
+        self.prefetch_reach(&iris)?;
         for &id in &frontier {
             self.expand(ep, id)?;
         }

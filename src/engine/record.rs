@@ -228,6 +228,12 @@ mod tests {
                 .expect("valid");
             let (s, w) = stored(&ep);
             assert_eq!(s, w, "after request {n}");
+            if n == 1 {
+                // As a new session does: what is written read back from
+                // the store; the log must not be diffed away next time.
+                let events = ep.journal.events.clone();
+                engine.resumed(&mut ep, events).expect("readable");
+            }
         }
         assert_eq!(ep.journal.events.len(), 4);
     }

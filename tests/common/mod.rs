@@ -165,3 +165,73 @@ pub fn weight_of(store: &Store, triple: &Triple) -> Result<f64> {
     assert_eq!(weights.len(), 1, "{reifiers:?}");
     Ok(weights[0])
 }
+
+/// The same eq. (12) step (t, A and η fixed) on the milk KB's
+/// `Milk_1 right Cocoball_1`, taken by concurrent learners: the order of
+/// the updates does not matter, only that none is lost.
+pub struct Increments {
+    pub kb: String,
+    pub edge: Triple,
+    pub change: wasn::store::Learning,
+    pub episode: NamedNode,
+}
+
+impl Increments {
+    pub fn milk() -> Result<Self> {
+        let edge = Triple::new(
+            iri("Milk_1"),
+            NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#right"),
+            iri("Cocoball_1"),
+        );
+        Ok(Self {
+            kb: std::fs::read_to_string(milk())?,
+            change: wasn::store::Learning {
+                triple: edge.clone(),
+                target: 1.0,
+                activation: 1.0,
+                eta: 0.01,
+                expected: None,
+            },
+            edge,
+            episode: NamedNode::new_unchecked("urn:wasn:episode:test:1"),
+        })
+    }
+
+    /// `n` steps on `store`, one transaction each.
+    pub fn learn(
+        &self,
+        store: &Store,
+        n: usize,
+    ) -> std::result::Result<(), wasn::store::StoreError> {
+        for _ in 0..n {
+            store.learn(
+                std::slice::from_ref(&self.change),
+                "2026-01-01T00:00:00Z",
+                &self.episode,
+            )?;
+        }
+        Ok(())
+    }
+
+    /// The weight `n` steps give on an embedded store (the serial replay).
+    pub fn replayed(&self, n: usize) -> Result<f64> {
+        let serial = Store::in_memory()?;
+        serial.load_turtle("kb.ttl", &self.kb)?;
+        self.learn(&serial, n)?;
+        weight_of(&serial, &self.edge)
+    }
+
+    /// Two learners of `n` steps each left `remote`: the replay of 2n steps
+    /// bit for bit, not the n steps of one overwriting the other.
+    pub fn assert_none_lost(&self, remote: &Store, n: usize) -> Result {
+        let remote = weight_of(remote, &self.edge)?;
+        let replayed = self.replayed(2 * n)?;
+        assert_eq!(
+            remote.to_bits(),
+            replayed.to_bits(),
+            "{remote} vs {replayed}"
+        );
+        assert_ne!(self.replayed(n)?, remote);
+        Ok(())
+    }
+}
