@@ -1,0 +1,44 @@
+#!/usr/bin/env bash
+# What the test suite needs beyond the build (scripts/setup.sh, run first):
+# the independent readers the interoperability tests compare with (Apache
+# Jena and the OWL API with a JDK, from Debian), Chromium for the episode
+# page, curl, and in a virtual environment in the cache (the user's own
+# Python is left alone) rdflib, pyshacl, SPARQLWrapper, scipy and the
+# Oxigraph server (PyPI's `oxigraph` wheel ships the `oxigraph` binary; no
+# second RocksDB build). Installs only what is missing, says what it does,
+# and names the step that failed (exit code non-zero). Safe to run again.
+set -euo pipefail
+here="$(dirname "$0")"
+bash "$here/setup.sh"
+source "$here/lib.sh"
+
+debs=()
+command -v javac >/dev/null 2>&1 || debs+=(default-jdk-headless)
+dpkg -s libowlapi-java >/dev/null 2>&1 || debs+=(libowlapi-java)
+dpkg -s libapache-jena-java >/dev/null 2>&1 || debs+=(libapache-jena-java)
+command -v curl >/dev/null 2>&1 || debs+=(curl)
+command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || debs+=(chromium)
+command -v python3 >/dev/null 2>&1 || debs+=(python3)
+python3 -c "import venv, ensurepip" >/dev/null 2>&1 || debs+=(python3-venv)
+step "Debian packages for the tests (JDK, OWL API, Jena, curl, Chromium, Python)" apt_install "${debs[@]}"
+
+# The tools' virtual environment: the tests and `wasn bench` look here
+# first (src/workload/tools.rs), before the PATH.
+venv="$HOME/.cache/wasn/venv"
+OXIGRAPH_VERSION=0.5.13
+if [ ! -x "$venv/bin/python3" ]; then
+  step "a Python virtual environment for the test tools ($venv)" python3 -m venv "$venv"
+else
+  say "the test tools' virtual environment: present ($venv)"
+fi
+pkgs=()
+"$venv/bin/python3" -c "import rdflib, pyshacl" 2>/dev/null || pkgs+=(rdflib pyshacl)
+"$venv/bin/python3" -c "import SPARQLWrapper" 2>/dev/null || pkgs+=(sparqlwrapper)
+"$venv/bin/python3" -c "import numpy, scipy.sparse" 2>/dev/null || pkgs+=(numpy scipy)
+"$venv/bin/oxigraph" --version 2>/dev/null | grep -q " $OXIGRAPH_VERSION\$" || pkgs+=("oxigraph==$OXIGRAPH_VERSION")
+if [ ${#pkgs[@]} -gt 0 ]; then
+  step "Python packages: ${pkgs[*]}" "$venv/bin/python3" -m pip install --quiet --disable-pip-version-check "${pkgs[@]}"
+else
+  say "Python packages (rdflib, pyshacl, SPARQLWrapper, scipy, oxigraph $OXIGRAPH_VERSION): present"
+fi
+step "the Oxigraph server answers --version" sh -c "'$venv/bin/oxigraph' --version >/dev/null"
