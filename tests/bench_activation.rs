@@ -1,14 +1,13 @@
 //! `wasn bench activation` (#15): every node order in the table, the edge
 //! lists it writes in the form `benches/scipy_csr.py` reads, and scipy's
-//! times in the same run when python3 has scipy (scripts/setup.sh
-//! installs it).
+//! times in the same run (`scripts/setup-tests.sh` installs scipy).
 
 use assert_cmd::Command;
 
 type Result = std::result::Result<(), Box<dyn std::error::Error>>;
 
 fn python_has_scipy() -> bool {
-    std::process::Command::new("python3")
+    std::process::Command::new(wasn::workload::tools::python())
         .args(["-c", "import numpy, scipy.sparse"])
         .status()
         .is_ok_and(|s| s.success())
@@ -59,10 +58,11 @@ fn the_table_has_every_order_and_scipy_in_the_same_run() -> Result {
             }
         }
     }
-    if python_has_scipy() {
-        assert!(!text.contains("scipy: not run"), "{text}");
-    } else {
-        assert!(text.contains("scipy: not run"), "{text}");
-    }
+    assert!(
+        python_has_scipy(),
+        "this test compares with scipy: `{}` installs it",
+        wasn::workload::tools::SETUP
+    );
+    assert!(!text.contains("scipy: not run"), "{text}");
     Ok(())
 }

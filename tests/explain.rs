@@ -600,7 +600,7 @@ fn text_from_a_robot_is_escaped_in_the_svg_and_the_page() -> Result {
     Ok(())
 }
 
-/// Headless Chromium from Debian's `chromium` (scripts/setup.sh installs it).
+/// Headless Chromium from Debian's `chromium` (`scripts/setup-tests.sh` installs it).
 fn chromium() -> PathBuf {
     for name in ["chromium", "chromium-browser"] {
         let found = std::process::Command::new("which").arg(name).output();
@@ -612,7 +612,7 @@ fn chromium() -> PathBuf {
             return PathBuf::from(String::from_utf8_lossy(&o.stdout).trim());
         }
     }
-    panic!("this test needs Chromium: `apt-get install chromium`; .ci/run installs it");
+    panic!("this test needs Chromium: `bash scripts/setup-tests.sh` installs it");
 }
 
 fn headless(args: &[&str], url: &str) -> Result<std::process::Output> {

@@ -123,12 +123,12 @@ fn profiles_write_what_their_tools_expect() -> Result {
 /// sees with the store's.
 #[test]
 fn rdflib_reads_the_stores_weights() -> Result {
-    let probe = std::process::Command::new("python3")
+    let probe = std::process::Command::new(wasn::workload::tools::python())
         .args(["-c", "import rdflib"])
         .output();
     if !matches!(&probe, Ok(o) if o.status.success()) {
         panic!(
-            "this test needs Python's rdflib: `pip install rdflib` (or `apt-get install python3-rdflib`); .ci/run installs it"
+            "this test needs Python's rdflib: `pip install rdflib` (or `apt-get install python3-rdflib`); `bash scripts/setup-tests.sh` installs it"
         );
     }
     let store = learned_store()?;
@@ -178,7 +178,7 @@ fn rdflib_reads_the_stores_weights() -> Result {
              \x20   out[' '.join(x.n3() for x in t)] = float(w)\n\
              print(json.dumps(out))\n"
         );
-        let run = std::process::Command::new("python3")
+        let run = std::process::Command::new(wasn::workload::tools::python())
             .arg("-c")
             .arg(&script)
             .arg(&file)
@@ -211,7 +211,7 @@ fn the_owl_api_sees_every_weight_on_its_assertion() -> Result {
     let javac = std::process::Command::new("javac").arg("-version").output();
     if classpath.is_empty() || !classpath.contains("owlapi") || javac.is_err() {
         panic!(
-            "this test needs the OWL API and a JDK: `apt-get install -y libowlapi-java default-jdk-headless`; .ci/run installs them"
+            "this test needs the OWL API and a JDK: `apt-get install -y libowlapi-java default-jdk-headless`; `bash scripts/setup-tests.sh` installs them"
         );
     }
     let dir = tempfile::tempdir()?;
@@ -267,11 +267,11 @@ fn the_owl_api_sees_every_weight_on_its_assertion() -> Result {
 /// project wrote) agrees with `wasn validate` on a good and a bad KB.
 #[test]
 fn pyshacl_agrees_with_validate_on_the_shapes() -> Result {
-    let probe = std::process::Command::new("python3")
+    let probe = std::process::Command::new(wasn::workload::tools::python())
         .args(["-c", "import pyshacl"])
         .output();
     if !matches!(&probe, Ok(o) if o.status.success()) {
-        panic!("this test needs pyshacl: `pip install pyshacl`; .ci/run installs it");
+        panic!("this test needs pyshacl: `pip install pyshacl`; `bash scripts/setup-tests.sh` installs it");
     }
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir()?;
@@ -301,7 +301,7 @@ fn pyshacl_agrees_with_validate_on_the_shapes() -> Result {
         interop::export(&ontology_quads, Profile::Reification, &mut ontology)?;
         let ont = dir.path().join("ontology.ttl");
         std::fs::write(&ont, ontology)?;
-        let run = std::process::Command::new("python3")
+        let run = std::process::Command::new(wasn::workload::tools::python())
             .arg("-c")
             .arg(script)
             .arg(&data)
@@ -338,7 +338,7 @@ fn jena_riot_reads_the_rdf_star_weights() -> Result {
     let classpath = String::from_utf8(classpath.stdout)?.trim().to_owned();
     if !classpath.contains("jena-arq") {
         panic!(
-            "this test needs Apache Jena: `apt-get install -y libapache-jena-java default-jdk-headless`; .ci/run installs it"
+            "this test needs Apache Jena: `apt-get install -y libapache-jena-java default-jdk-headless`; `bash scripts/setup-tests.sh` installs it"
         );
     }
     let store = learned_store()?;

@@ -1,6 +1,6 @@
 //! A fleet sharing one wASN (#14): the remote store against the reference
 //! server, Oxigraph server (`oxigraph serve`, installed by
-//! `scripts/setup.sh`), started on an ephemeral 127.0.0.1 port with a
+//! `scripts/setup-tests.sh` from PyPI), started on an ephemeral 127.0.0.1 port with a
 //! temporary directory and stopped by a guard. Without the binary these
 //! tests fail: the set-up installs it.
 

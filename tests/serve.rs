@@ -726,8 +726,8 @@ fn sparqlwrapper_and_rdflib_work_unchanged() -> Result {
     let query = fixture("milk_neighbours.rq");
     let expected =
         plain_rows(&server.select(&std::fs::read_to_string(&query)?)?["results"]["bindings"]);
-    // scripts/setup.sh installs both.
-    let out = Command::new("python3")
+    // scripts/setup-tests.sh installs both.
+    let out = Command::new(wasn::workload::tools::python())
         .arg(fixture("sparql_clients.py"))
         .arg(&server.base)
         .arg("s3cret-token")

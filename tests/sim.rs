@@ -117,6 +117,7 @@ fn without_noise_or_moves_the_engine_and_the_planners_find_the_target() -> TestR
     for kind in [
         AgentKind::Static,
         AgentKind::NearestSweep,
+        AgentKind::Greedy,
         AgentKind::NoDummy,
         AgentKind::Dummy,
         AgentKind::Learning,
@@ -355,16 +356,17 @@ fn the_nearest_sweep_starts_at_the_recorded_place_and_the_oracle_looks_behind() 
     assert!(hidden > 5, "{hidden}");
 }
 
-fn python() -> &'static str {
-    let ok = Command::new("python3")
+fn python() -> std::path::PathBuf {
+    let python = wasn::workload::tools::python();
+    let ok = Command::new(&python)
         .arg("--version")
         .output()
         .is_ok_and(|o| o.status.success());
     assert!(
         ok,
-        "python3 is missing: run scripts/setup.sh (or apt-get install python3) to test the exported worlds"
+        "python3 is missing: run `bash scripts/setup-tests.sh` to test the exported worlds"
     );
-    "python3"
+    python
 }
 
 fn check(dir: &Path) -> std::process::Output {

@@ -38,18 +38,9 @@ struct Server {
 }
 
 impl Server {
-    /// Starts `oxigraph serve` (`$OXIGRAPH_BIN`, ~/.cargo/bin/oxigraph or
-    /// the PATH's) on a free 127.0.0.1 port with a temporary directory.
+    /// Starts `oxigraph serve` (`wasn::workload::tools::oxigraph`) on a free 127.0.0.1 port with a temporary directory.
     fn start() -> Result<Self> {
-        let bin = std::env::var_os("OXIGRAPH_BIN").map_or_else(
-            || {
-                dirs::home_dir()
-                    .map(|h| h.join(".cargo/bin/oxigraph"))
-                    .filter(|p| p.exists())
-                    .unwrap_or_else(|| PathBuf::from("oxigraph"))
-            },
-            PathBuf::from,
-        );
+        let bin = wasn::workload::tools::oxigraph();
         let dir = TempDir::new()?;
         let port = std::net::TcpListener::bind("127.0.0.1:0")?
             .local_addr()?
@@ -66,8 +57,9 @@ impl Server {
             .spawn()
             .with_context(|| {
                 format!(
-                    "cannot start {} serve (scripts/setup.sh installs it)",
-                    bin.display()
+                    "cannot start {} serve ({} installs it)",
+                    bin.display(),
+                    wasn::workload::tools::SETUP
                 )
             })?;
         let deadline = Instant::now() + Duration::from_secs(30);

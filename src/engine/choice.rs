@@ -29,6 +29,7 @@ impl Engine<'_> {
         ep: &mut Episode,
         new_dummy: Option<NodeId>,
         grounding: Vec<Grounding>,
+        cover: bool,
     ) -> Result<Step, EngineError> {
         // What contains the robot's place (its room) links everything in it
         // to everything else: it says nothing about direction, so it does
@@ -51,17 +52,32 @@ impl Engine<'_> {
                     super::Travel::Direct => self.goal_place(ep)?,
                     super::Travel::Subgoal => None,
                 };
-                let search =
-                    self.robot_choice(ep, &act, &order, &containers, goal_place, &mut explained);
-                if let Some(reason) = search.as_ref().and_then(|c| self.weak_lead(ep, &act, c)) {
+                let search = self.robot_search(
+                    ep,
+                    &act,
+                    &order,
+                    &containers,
+                    goal_place,
+                    &mut explained,
+                )?;
+                let weak = search.as_ref().and_then(|c| self.weak_lead(ep, &act, c));
+                let search = if cover && (search.is_none() || weak.is_some()) {
+                    self.coverage_choice(ep, &containers)?
+                } else if let Some(reason) = weak {
                     return Ok(ended(ep, Status::GaveUp, grounding, reason));
-                }
+                } else {
+                    search
+                };
                 match (new_dummy, search) {
                     (Some(d), Some(c)) if !check_later(ep, d, &c) => self.dummy_choice(ep, d),
                     (Some(d), None) => self.dummy_choice(ep, d),
                     (_, Some(c)) => c,
                     (None, None) => {
-                        let reason = "no node of the BoP linked to the goal has an action the robot can carry out";
+                        let reason = if cover {
+                            "every place reachable from the robot's is searched"
+                        } else {
+                            "no node of the BoP linked to the goal has an action the robot can carry out"
+                        };
                         return Ok(ended(ep, Status::GaveUp, grounding, reason.into()));
                     }
                 }
@@ -119,6 +135,39 @@ impl Engine<'_> {
                 self.config.give_up_below
             )
         })
+    }
+
+    /// The robot policy's choice, with a goto to a container resolved to a
+    /// place in it not searched yet; a container with none left counts as
+    /// searched and the choice is made again without it.
+    fn robot_search(
+        &mut self,
+        ep: &mut Episode,
+        act: &Activations,
+        order: &[NodeId],
+        containers: &[NodeId],
+        mut goal_place: Option<NodeId>,
+        explained: &mut Explained,
+    ) -> Result<Option<Choice>, EngineError> {
+        loop {
+            *explained = Explained::default();
+            let Some(c) = self.robot_choice(ep, act, order, containers, goal_place, explained)
+            else {
+                return Ok(None);
+            };
+            match self.resolve_goto(ep, c)? {
+                super::coverage::Resolved::To(c) => return Ok(Some(c)),
+                super::coverage::Resolved::Searched(room) => {
+                    if goal_place == Some(room) {
+                        goal_place = None;
+                    }
+                    // Each round searches one more container: it ends.
+                    if !ep.exhausted.insert(room) {
+                        return Ok(None);
+                    }
+                }
+            }
+        }
     }
 
     /// The robot policy's choice: the candidates in score order (eq. 10,
@@ -493,17 +542,22 @@ mod tests {
     }
 
     /// Follows the recommendations for `Mug_3`, moved out of the household:
-    /// the robot never perceives anything. The steps until the episode ends,
-    /// and why it ended.
-    fn search_for_a_mug_that_is_gone(give_up_below: f64) -> (usize, String) {
+    /// the robot never perceives anything. The recommendations until the
+    /// episode ends, and why it ended.
+    fn search_for_a_mug_that_is_gone(
+        config: impl FnOnce(&mut super::super::Config),
+    ) -> (Vec<(String, String)>, String) {
         let store = fixture::store();
-        let mut engine = fixture::engine(&store, |c| c.give_up_below = give_up_below);
+        let mut engine = fixture::engine(&store, config);
         let (mut ep, mut step) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
         let mut at = "Spot_1".to_owned();
-        for n in 0..60 {
+        let mut done = Vec::new();
+        for _ in 0..60 {
             let Some(rec) = step.recommendation.clone() else {
-                return (n, step.explanation.reason);
+                return (done, step.explanation.reason);
             };
+            let short = |i: &oxigraph::model::NamedNode| i.as_str().rsplit(['#', '/']).next().unwrap_or("").to_owned();
+            done.push((short(&rec.action), short(&rec.target)));
             if rec.action == omrkf::GOTO {
                 // Everything of the row fixture ends in its room's number.
                 let k = rec.target.as_str().rsplit('_').next().expect("numbered");
@@ -517,10 +571,73 @@ mod tests {
 
     #[test]
     fn the_search_gives_up_when_its_best_lead_is_weak() {
-        let (all_the_way, _) = search_for_a_mug_that_is_gone(0.0);
-        let (weak, reason) = search_for_a_mug_that_is_gone(0.3);
-        assert!(weak < all_the_way, "{weak} vs {all_the_way}");
+        let leads = |below: f64| {
+            move |c: &mut super::super::Config| {
+                c.search = super::super::Search::Leads;
+                c.give_up_below = below;
+            }
+        };
+        let (all_the_way, _) = search_for_a_mug_that_is_gone(leads(0.0));
+        let (weak, reason) = search_for_a_mug_that_is_gone(leads(0.3));
+        assert!(weak.len() < all_the_way.len(), "{weak:?} vs {all_the_way:?}");
         assert!(reason.contains("strongest lead"), "{reason}");
+    }
+
+    #[test]
+    fn the_search_covers_every_place_once_before_it_ends() {
+        let (done, reason) = search_for_a_mug_that_is_gone(|_| {});
+        let gotos: Vec<&str> = done
+            .iter()
+            .filter(|(a, _)| a == "goto")
+            .map(|(_, t)| t.as_str())
+            .collect();
+        // Every other spot of the row, none twice (nor through its zone).
+        let mut places: Vec<String> = gotos
+            .iter()
+            .map(|t| format!("Spot_{}", t.rsplit('_').next().unwrap_or("")))
+            .collect();
+        let visits = places.len();
+        places.sort();
+        places.dedup();
+        assert_eq!(places.len(), visits, "a place visited twice: {done:?}");
+        assert_eq!(places, ["Spot_2", "Spot_3", "Spot_4", "Spot_5", "Spot_6"], "{done:?}");
+        // At each, what is seen from it is looked behind.
+        for k in 2..=6 {
+            let shelf = format!("Shelf_{k}");
+            assert!(
+                done.iter().any(|(a, t)| a == "lookAround" && *t == shelf),
+                "{shelf} not looked around: {done:?}"
+            );
+        }
+        assert!(reason.contains("every place"), "{reason}");
+    }
+
+    #[test]
+    fn a_goto_to_a_room_goes_to_a_place_in_it_not_searched_yet() {
+        let store = fixture::store();
+        let mut engine = fixture::engine(&store, |_| {});
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
+        let zone = engine.add_node(&mut ep, &iri("Zone_2")).expect("read").expect("a node");
+        let goto = |ep: &super::Episode| super::Choice {
+            winner: zone,
+            target_id: zone,
+            target: ep.bop.node(zone).iri.clone(),
+            action: omrkf::GOTO.into_owned(),
+            scores: Vec::new(),
+            reason: String::new(),
+        };
+        let to = engine.resolve_goto(&mut ep, goto(&ep)).expect("read");
+        assert!(
+            matches!(&to, super::super::coverage::Resolved::To(c) if c.target == iri("Spot_2")),
+            "the zone's place"
+        );
+        let spot = ep.bop.id(&iri("Spot_2")).expect("in the BoP");
+        ep.exhausted.insert(spot);
+        let to = engine.resolve_goto(&mut ep, goto(&ep)).expect("read");
+        assert!(
+            matches!(to, super::super::coverage::Resolved::Searched(z) if z == zone),
+            "every place of the zone is searched"
+        );
     }
 
     #[test]

@@ -35,6 +35,19 @@ pub enum Travel {
     Subgoal,
 }
 
+/// What the robot policy does once the wASN's leads are spent.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Search {
+    /// Search the places not searched yet, by belief per travel, until one
+    /// shows the goal or none is left (`docs/algorithm.md`, "Coverage").
+    #[default]
+    Coverage,
+    /// Stop: the episode gives up when no lead is left, or the best is
+    /// below `give_up_below` of the first (an owner's explicit stop rule).
+    Leads,
+}
+
 /// What the initial deliberation spreads over (Section IV.A).
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
 #[serde(rename_all = "lowercase")]
@@ -71,8 +84,12 @@ pub struct Config {
     pub growth_limit: usize,
     /// Recommendations before the episode gives up.
     pub iteration_limit: usize,
-    /// Robot policy: give up when the best lead's COS activation (eq. 10)
-    /// falls below this fraction of the episode's first (0: never).
+    /// Robot policy: what the search does once the wASN's leads are spent.
+    pub search: Search,
+    /// Robot policy: a lead whose COS activation (eq. 10) is below this
+    /// fraction of the episode's first is spent (0: never); then the
+    /// coverage search takes over, or with `"search": "leads"` the episode
+    /// gives up.
     pub give_up_below: f64,
     /// Robot policy: search looks at one place before the place counts as
     /// searched (0: no limit).
@@ -101,6 +118,7 @@ impl Default for Config {
             subgoals: 1,
             growth_limit: 3,
             iteration_limit: 30,
+            search: Search::default(),
             give_up_below: 0.02,
             looks_per_place: 4,
             match_threshold: 0.75,

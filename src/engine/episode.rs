@@ -208,6 +208,9 @@ pub struct Episode {
     pub(super) first_lead: Option<f32>,
     /// Search looks recommended since the robot reached its place.
     pub(super) looks_here: usize,
+    /// Whether the wASN's leads are spent and the coverage search runs
+    /// (robot policy, `coverage.rs`).
+    pub(super) covering: bool,
     /// How often each individual was perceived at a place the wASN does
     /// not record it at (robot policy).
     pub(super) sightings: BTreeMap<(NodeId, NodeId), u32>,
@@ -251,6 +254,7 @@ impl Episode {
             found_at: None,
             first_lead: None,
             looks_here: 0,
+            covering: false,
             sightings: BTreeMap::new(),
             seen_at: BTreeMap::new(),
             minted: 0,

@@ -16,6 +16,7 @@
 mod acquisition;
 mod choice;
 mod config;
+mod coverage;
 mod deliberation;
 mod dummy;
 mod episode;
@@ -31,7 +32,7 @@ mod selection;
 mod snapshot;
 mod travel;
 
-pub use config::{Config, ConfigError, Policy, Scope, Travel};
+pub use config::{Config, ConfigError, Policy, Scope, Search, Travel};
 pub use episode::{
     Dummy, DummyInput, DummyStatus, Episode, Event, FeatureSet, Goal, Inferred, Observation, Status,
 };
@@ -419,15 +420,27 @@ impl<'s> Engine<'s> {
         grounding: Vec<Grounding>,
     ) -> Result<Step, EngineError> {
         let robot = self.config.policy == Policy::Robot;
-        let mut step = self.select(ep, check, grounding.clone())?;
+        let cover = robot && self.config.search == Search::Coverage;
+        let mut step = self.select(ep, check, grounding.clone(), ep.covering)?;
         let mut rings = 0;
-        while robot && step.status == Status::GaveUp && rings < self.config.growth_limit {
+        while robot
+            && !ep.covering
+            && step.status == Status::GaveUp
+            && rings < self.config.growth_limit
+        {
             if !self.grow_outward(ep)? {
                 break;
             }
             rings += 1;
             ep.status = Status::Searching;
-            step = self.select(ep, None, grounding.clone())?;
+            step = self.select(ep, None, grounding.clone(), false)?;
+        }
+        // The leads are spent: the coverage search (coverage.rs) instead
+        // of giving up while unsearched places remain.
+        if cover && !ep.covering && step.status == Status::GaveUp {
+            ep.status = Status::Searching;
+            ep.covering = true;
+            step = self.select(ep, check, grounding, true)?;
         }
         Ok(step)
     }

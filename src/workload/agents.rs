@@ -36,6 +36,8 @@ pub struct EpisodeResult {
     pub pointless: usize,
     /// Whether the target was not where the knowledge base recorded it.
     pub moved: bool,
+    /// Whether the target was in another room than the recorded one.
+    pub moved_room: bool,
     /// Whether the agent acted on a report that was not true.
     pub acted_on_spurious: bool,
     /// Decision latencies, milliseconds, one per request (engine agents):
@@ -58,6 +60,7 @@ pub fn finish(env: &Env<'_>, end: End, latencies_ms: Vec<f64>) -> EpisodeResult 
         infeasible: env.infeasible,
         pointless: env.pointless,
         moved: env.moved,
+        moved_room: env.moved_room(),
         acted_on_spurious: env.acted_on_spurious,
         latencies_ms,
         reads: Vec::new(),
@@ -87,6 +90,10 @@ pub enum AgentKind {
     /// Visits nodes nearest the target's recorded place first, looking
     /// around every object in view once, within the budget.
     NearestSweep,
+    /// A belief over nodes from the knowledge base as authored, the node
+    /// of most belief per travel next, a look around each piece of
+    /// furniture there, and a Bayes update after the looks.
+    Greedy,
     /// The paper's policy without dummy nodes (the 2008 method).
     PaperNoDummy,
     /// The paper's policy with dummy nodes, as published.
@@ -123,10 +130,11 @@ impl AgentKind {
     }
 
     /// Every agent, in table order.
-    pub const ALL: [Self; 10] = [
+    pub const ALL: [Self; 11] = [
         Self::Static,
         Self::ExhaustiveSweep,
         Self::NearestSweep,
+        Self::Greedy,
         Self::PaperNoDummy,
         Self::Paper,
         Self::PaperLearning,
@@ -143,6 +151,7 @@ impl AgentKind {
             Self::Static => "static",
             Self::ExhaustiveSweep => "exhaustive-sweep",
             Self::NearestSweep => "nearest-sweep",
+            Self::Greedy => "greedy-belief",
             Self::PaperNoDummy => "paper-no-dummy",
             Self::Paper => "paper",
             Self::PaperLearning => "paper-learning",
@@ -248,4 +257,77 @@ pub fn run_nearest_sweep(env: &mut Env<'_>) -> EpisodeResult {
     let mut order: Vec<usize> = (0..env.world().nodes.len()).collect();
     order.sort_by_key(|&n| (d[n], n));
     sweep(env, order)
+}
+
+/// The greedy searcher's prior: the recorded node, the rest of its room,
+/// everything else (each spread evenly).
+const GREEDY_PRIOR: (f64, f64, f64) = (0.5, 0.3, 0.2);
+
+/// What is left of a node's belief once it was searched without the
+/// target: the recogniser's miss rate.
+const GREEDY_MISS: f64 = 0.1;
+
+/// The greedy belief searcher: goes to the node of most belief per travel
+/// (belief over 1 + hops), looks around each piece of furniture seen from
+/// it, updates the node's belief by Bayes (times the miss rate; the others
+/// keep their odds) and declares on the first detection of the target.
+pub fn run_greedy(env: &mut Env<'_>) -> EpisodeResult {
+    let world = env.world();
+    let n = world.nodes.len();
+    let recorded = env.recorded_node(env.target);
+    let room = world.nodes[recorded].room;
+    let in_room = world.rooms[room].len().saturating_sub(1).max(1);
+    let rest = n.saturating_sub(world.rooms[room].len()).max(1);
+    let (p_node, p_room, p_rest) = GREEDY_PRIOR;
+    let mut belief: Vec<f64> = (0..n)
+        .map(|x| {
+            if x == recorded {
+                p_node
+            } else if world.nodes[x].room == room {
+                p_room / in_room as f64
+            } else {
+                p_rest / rest as f64
+            }
+        })
+        .collect();
+    let mut p = env.perceive();
+    loop {
+        if p.objects.contains(&env.target) {
+            return declare(env, Vec::new());
+        }
+        if env.exhausted() {
+            return finish(env, End::Budget, Vec::new());
+        }
+        let d = env.distances(env.at);
+        let score = |x: usize| belief[x] / (1.0 + d[x] as f64);
+        let Some(next) = (0..n).filter(|&x| d[x] != usize::MAX).max_by(|&a, &b| {
+            score(a)
+                .total_cmp(&score(b))
+                .then(d[b].cmp(&d[a]))
+                .then(b.cmp(&a))
+        }) else {
+            return finish(env, End::GaveUp, Vec::new());
+        };
+        if next != env.at {
+            env.execute(Action::Goto, Some(Entity::Node(next)));
+            p = env.perceive();
+            if p.objects.contains(&env.target) {
+                continue;
+            }
+        }
+        let furniture: Vec<usize> = (0..world.furniture.len())
+            .filter(|&f| world.furniture[f].node == next)
+            .collect();
+        for f in furniture {
+            if env.exhausted() {
+                return finish(env, End::Budget, Vec::new());
+            }
+            env.execute(Action::LookAround, Some(Entity::Furniture(f)));
+            p = env.perceive();
+            if p.objects.contains(&env.target) {
+                break;
+            }
+        }
+        belief[next] *= GREEDY_MISS;
+    }
 }

@@ -27,7 +27,7 @@ impl ScipyPeer {
     /// When the script cannot be written, or starts but fails to load.
     pub fn start(files: &[PathBuf], runs: usize) -> std::io::Result<Option<Self>> {
         use std::process::{Command, Stdio};
-        let probe = Command::new("python3")
+        let probe = Command::new(super::tools::python())
             .args(["-c", "import numpy, scipy.sparse"])
             .stderr(Stdio::null())
             .status();
@@ -37,7 +37,7 @@ impl ScipyPeer {
         let dir = files[0].parent().unwrap_or(Path::new("."));
         let script = dir.join("scipy_csr.py");
         std::fs::write(&script, SCIPY_SCRIPT)?;
-        let mut child = Command::new("python3")
+        let mut child = Command::new(super::tools::python())
             .arg(&script)
             .arg("--serve")
             .arg(format!("--runs={}", runs.max(1)))

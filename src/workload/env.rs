@@ -170,7 +170,7 @@ pub struct Env<'w> {
     /// Whether the agent acted on a report that was not true.
     pub acted_on_spurious: bool,
     /// Nodes the robot has been at this episode.
-    path: Vec<usize>,
+    pub(super) path: Vec<usize>,
     /// The last percept, which a refused action leaves standing.
     pub last_percept: Percept,
     /// What was reported at the robot's node since it arrived: where its
@@ -247,6 +247,13 @@ impl<'w> Env<'w> {
     #[must_use]
     pub fn true_node(&self, o: usize) -> usize {
         self.world.furniture[self.truth[o].furniture].node
+    }
+
+    /// Whether the target is truly in another room than recorded.
+    #[must_use]
+    pub fn moved_room(&self) -> bool {
+        let room = |f: usize| self.world.furniture[f].room;
+        room(self.truth[self.target].furniture) != room(self.world.objects[self.target].furniture)
     }
 
     /// The object `o` is truly hidden behind.

@@ -21,8 +21,10 @@
 //!   an action of the robot) costs one step and 1 and changes nothing; the
 //!   agent reports the same percept again.
 //! - Pointless but carried out: `localize` with the place known, `goto` the
-//!   current node, `recognizeObject` of furniture, a room or a node, and an
-//!   action repeated with no new percept since.
+//!   current node, a `goto` back to a node the robot has left in this
+//!   episode (through any alias: the room, furniture, an object),
+//!   `recognizeObject` of furniture, a room or a node, and an action
+//!   repeated with no new percept since.
 //!
 //! Architecture invariant: no special names; only the world's typed lists.
 
@@ -129,6 +131,8 @@ pub enum Pointless {
     Localize,
     /// `goto` the current node.
     GotoHere,
+    /// `goto` a node the robot has already been at in this episode.
+    Revisit,
     /// `recognizeObject` of furniture, a room or a node.
     RecognizeStructure,
     /// The same action again with no new percept since.
@@ -192,8 +196,11 @@ impl Env<'_> {
             (Action::Recognize, None) if !self.last_percept.features.is_empty() => Verdict::Done,
             (_, None) => Verdict::Infeasible(Refusal::UnknownTarget),
             (Action::Goto, Some(t)) => {
-                if self.node_of(t) == self.at {
+                let node = self.node_of(t);
+                if node == self.at {
                     Verdict::Pointless(Pointless::GotoHere)
+                } else if self.path.contains(&node) {
+                    Verdict::Pointless(Pointless::Revisit)
                 } else {
                     Verdict::Done
                 }

@@ -27,6 +27,7 @@ pub mod plot;
 pub mod report;
 pub mod stats;
 pub mod tasks;
+pub mod tools;
 #[cfg(feature = "explain")]
 pub mod trace;
 pub mod world;

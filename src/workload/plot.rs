@@ -24,7 +24,10 @@ pub const WINDOW: usize = 25;
 /// # Errors
 /// Plotting failures.
 pub fn all(dir: &Path, grid: &Grid, rows: &[Summary]) -> Result<(), WorkloadError> {
-    let household: Vec<&Summary> = rows.iter().filter(|r| r.cell.household).collect();
+    let household: Vec<&Summary> = rows
+        .iter()
+        .filter(|r| r.cell.household && r.cell.rooms == grid.household.rooms)
+        .collect();
     learning_curve(&dir.join("learning_curve.svg"), &household).map_err(WorkloadError::Plot)?;
     moved_split(&dir.join("cost_ratio_moved.svg"), &household).map_err(WorkloadError::Plot)?;
     decision_time(&dir.join("decision_time.svg"), &household).map_err(WorkloadError::Plot)?;

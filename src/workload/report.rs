@@ -118,6 +118,9 @@ fn parse_row(line: &str) -> Result<Summary, String> {
         cost_ratio_moved: num(12)?,
         cost_ratio_still: num(13)?,
         moved_episodes: int(14)?,
+        // Not in the CSV that peers write.
+        moved_room_episodes: 0,
+        moved_room_found: 0,
         epistemic: num(15)?,
         wrong_declarations: num(16)?,
         infeasible: num(17)?,

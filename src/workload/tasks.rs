@@ -4,7 +4,8 @@
 
 use super::WorkloadError;
 use super::agents::{
-    AgentKind, End, EpisodeResult, run_exhaustive_sweep, run_nearest_sweep, run_oracle, run_static,
+    AgentKind, End, EpisodeResult, run_exhaustive_sweep, run_greedy, run_nearest_sweep, run_oracle,
+    run_static,
 };
 use super::engine_agent::run_engine;
 use super::env::{Dynamics, Env, EpisodeSpec};
@@ -45,6 +46,9 @@ pub struct Grid {
     pub episodes: usize,
     /// The persistent household.
     pub household: HouseholdSetup,
+    /// Small persistent homes beside it, by rooms: worlds of their own
+    /// (not the independent cells'), the household's episodes and rates.
+    pub homes: Vec<usize>,
     /// Seed.
     pub seed: u64,
 }
@@ -68,6 +72,7 @@ impl Grid {
             p_confuse: vec![0.0, 0.1, 0.3],
             episodes: 60,
             household: HOUSEHOLD,
+            homes: vec![6, 8, 10],
             seed,
         }
     }
@@ -83,6 +88,7 @@ impl Grid {
             p_confuse: vec![0.0, 0.1, 0.3],
             episodes: 20,
             household: HOUSEHOLD,
+            homes: vec![6, 8, 10],
             seed,
         }
     }
@@ -112,13 +118,20 @@ impl Grid {
                 out.push(cell(mid_move, mid_fp, c));
             }
         }
-        out.push(Cell {
+        let home = |rooms| Cell {
             household: true,
-            rooms: self.household.rooms,
+            rooms,
             p_move: self.household.p_move,
             p_fp: Dynamics::default().p_fp,
             p_confuse: default_confuse,
-        });
+        };
+        out.push(home(self.household.rooms));
+        out.extend(
+            self.homes
+                .iter()
+                .filter(|&&r| r != self.household.rooms)
+                .map(|&r| home(r)),
+        );
         out
     }
 }
@@ -184,8 +197,13 @@ pub struct Options {
 #[must_use]
 pub fn episodes(cell: Cell, grid: &Grid, dynamics: Dynamics) -> (World, Vec<EpisodeSpec>) {
     // One world per size and the same episode seeds in every cell, so
-    // cells differ only in their rates (common random numbers).
-    let seed = grid.seed.wrapping_add(cell.rooms as u64);
+    // cells differ only in their rates (common random numbers); a small
+    // home is a world of its own.
+    let home = cell.household && cell.rooms != grid.household.rooms;
+    let seed = grid
+        .seed
+        .wrapping_add(cell.rooms as u64)
+        .wrapping_add(if home { 0x686f_6d65 } else { 0 });
     let world = World::generate(WorldParams::rooms(cell.rooms, seed));
     let d = cell.dynamics(dynamics);
     let specs = if cell.household {
@@ -262,6 +280,7 @@ pub fn run_agents(
                 AgentKind::Static => run_static(&mut env),
                 AgentKind::ExhaustiveSweep => run_exhaustive_sweep(&mut env),
                 AgentKind::NearestSweep => run_nearest_sweep(&mut env),
+                AgentKind::Greedy => run_greedy(&mut env),
                 AgentKind::Oracle => run_oracle(&mut env),
                 _ => run_engine(&mut session, &directory, &mut env)?,
             });
@@ -309,6 +328,10 @@ pub struct Summary {
     pub cost_ratio_still: f64,
     /// Episodes whose target was moved.
     pub moved_episodes: usize,
+    /// Episodes whose target was in another room than recorded.
+    pub moved_room_episodes: usize,
+    /// Of those, the ones it was found in.
+    pub moved_room_found: usize,
     /// Mean epistemic actions.
     pub epistemic: f64,
     /// Declarations with the target not in view, per episode.
@@ -374,6 +397,11 @@ pub fn summary(cell: Cell, agent: &str, rs: &[EpisodeResult], oracle: &[EpisodeR
         cost_ratio_moved: ratio(rs, oracle, |r| r.moved),
         cost_ratio_still: ratio(rs, oracle, |r| !r.moved),
         moved_episodes: rs.iter().filter(|r| r.moved).count(),
+        moved_room_episodes: rs.iter().filter(|r| r.moved_room).count(),
+        moved_room_found: rs
+            .iter()
+            .filter(|r| r.moved_room && r.end == End::Success)
+            .count(),
         epistemic: per_episode(|r| r.epistemic),
         wrong_declarations: per_episode(|r| usize::from(r.end == End::WrongDeclaration)),
         infeasible: per_episode(|r| r.infeasible),

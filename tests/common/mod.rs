@@ -14,16 +14,9 @@ use wasn::store::{Endpoint, RemoteOptions, Store};
 
 pub type Result<T = ()> = std::result::Result<T, Box<dyn std::error::Error>>;
 
-/// The `oxigraph` binary: `$OXIGRAPH_BIN`, else the one `cargo install`
-/// put in ~/.cargo/bin, else the PATH's.
+/// The `oxigraph` binary (`wasn::workload::tools::oxigraph`).
 pub fn oxigraph_bin() -> PathBuf {
-    if let Some(bin) = std::env::var_os("OXIGRAPH_BIN") {
-        return bin.into();
-    }
-    let installed = std::env::var_os("HOME")
-        .map(|h| Path::new(&h).join(".cargo/bin/oxigraph"))
-        .filter(|p| p.exists());
-    installed.unwrap_or_else(|| "oxigraph".into())
+    wasn::workload::tools::oxigraph()
 }
 
 /// A running `oxigraph serve`, killed on drop.
@@ -60,7 +53,7 @@ impl Server {
             .spawn()
             .map_err(|e| {
                 format!(
-                    "cannot start `oxigraph serve` ({e}): run scripts/setup.sh, which installs oxigraph-cli"
+                    "cannot start `oxigraph serve` ({e}): run `bash scripts/setup-tests.sh`, which installs it"
                 )
             })?;
         self.child = Some(child);

@@ -1,0 +1,292 @@
+//! The coverage search (robot policy): what the robot does once the wASN's
+//! leads are exhausted or weak. The paper gives up there (IV.B's iteration
+//! threshold, or nothing left to activate); a robot's owner wants the
+//! thing found while places remain. The activation stays the prior: its
+//! leads are followed first, and this search only ranks what they leave.
+//!
+//! - A place is searched once the robot has stood there and looked behind
+//!   what is seen from it (what rests there, `near` it as authored), or has
+//!   spent its looks there; a container (a room, a corridor) is searched
+//!   once every place in it is.
+//! - The next place is the unsearched place, reachable over `connectedTo`,
+//!   with the most belief per travel: belief from where the wASN records
+//!   the goal (its places, weighted, and their rooms), negative evidence
+//!   removing what was searched (a Bayes update with a miss rate of 0 after
+//!   the looks), over 1 + hops.
+//!
+//! Architecture invariant: reads go through the engine's `KbView` (cached,
+//! batched one ring of the place graph at a time), never a whole scan.
+
+use super::choice::Choice;
+use super::episode::Episode;
+use super::{Engine, EngineError};
+use crate::bop::{EdgeKind, NodeId};
+use crate::model::NodeClass;
+use crate::vocab::omrkf;
+use oxigraph::model::NamedNode;
+use std::collections::{BTreeSet, HashMap};
+
+/// Places the search ranks at most, nearest first: a bound on one cycle's
+/// reads in a store of millions of quads.
+const HORIZON: usize = 256;
+
+/// Belief of a place in a room where the wASN records the goal, against 1
+/// for a place elsewhere: a moved thing is most often put back in its
+/// room (docs/algorithm.md, "Coverage").
+const ROOM_PRIOR: f64 = 4.0;
+
+/// Belief of a place the wASN records the goal near, per unit of the
+/// record's weight (its leads are followed first; this ranks one the
+/// activation left weak).
+const RECORD_PRIOR: f64 = 8.0;
+
+/// Where a `goto` to a container leads.
+pub(super) enum Resolved {
+    /// To this place.
+    To(Choice),
+    /// Nowhere: every place in the container is searched.
+    Searched(NodeId),
+}
+
+impl Engine<'_> {
+    /// A `goto` to a container (a room, a corridor: something places are
+    /// stored `in`) goes to its nearest place not searched yet; with none
+    /// left, the container is searched and the goto is not recommended.
+    pub(super) fn resolve_goto(
+        &mut self,
+        ep: &mut Episode,
+        c: Choice,
+    ) -> Result<Resolved, EngineError> {
+        if c.action != omrkf::GOTO {
+            return Ok(Resolved::To(c));
+        }
+        let parts = self.parts(&c.target)?;
+        if parts.is_empty() {
+            return Ok(Resolved::To(c));
+        }
+        let open: Vec<NamedNode> = parts
+            .into_iter()
+            .filter(|p| {
+                ep.bop
+                    .id(p)
+                    .is_none_or(|id| !ep.exhausted.contains(&id) && Some(id) != ep.location)
+            })
+            .collect();
+        let hops = match ep.location {
+            Some(at) => self.place_hops(&ep.bop.node(at).iri.clone())?,
+            None => HashMap::new(),
+        };
+        let far = usize::MAX / 2;
+        let Some(best) = open
+            .into_iter()
+            .min_by(|a, b| {
+                let h = |p: &NamedNode| hops.get(p).copied().unwrap_or(far);
+                h(a).cmp(&h(b)).then_with(|| a.as_str().cmp(b.as_str()))
+            })
+        else {
+            return Ok(Resolved::Searched(c.target_id));
+        };
+        let Some(id) = self.add_node(ep, &best)? else {
+            return Ok(Resolved::Searched(c.target_id));
+        };
+        let reason = format!(
+            "{}; {} is a container, and {best} its nearest place not searched yet",
+            c.reason, c.target
+        );
+        Ok(Resolved::To(Choice {
+            target_id: id,
+            target: best,
+            reason,
+            ..c
+        }))
+    }
+
+    /// The places stored `in` `container`.
+    fn parts(&mut self, container: &NamedNode) -> Result<Vec<NamedNode>, EngineError> {
+        let inside: Vec<NamedNode> = self
+            .kb
+            .neighbours_of(container)?
+            .iter()
+            .filter(|n| !n.outgoing && n.predicate == omrkf::IN)
+            .map(|n| n.other.clone())
+            .collect();
+        self.kb.prefetch(&inside)?;
+        let mut parts = Vec::new();
+        for x in inside {
+            if self.kb.info(&x)?.class == NodeClass::Space {
+                parts.push(x);
+            }
+        }
+        Ok(parts)
+    }
+
+    /// Hops over `connectedTo` from `from` to the places within the
+    /// horizon, read one ring at a time (one batched read per ring).
+    fn place_hops(&mut self, from: &NamedNode) -> Result<HashMap<NamedNode, usize>, EngineError> {
+        let mut dist = HashMap::from([(from.clone(), 0)]);
+        let mut ring = vec![from.clone()];
+        let mut d = 0;
+        while !ring.is_empty() && dist.len() < HORIZON {
+            self.kb.prefetch_neighbours(&ring)?;
+            d += 1;
+            let mut next = Vec::new();
+            for p in &ring {
+                for n in self.kb.neighbours_of(p)? {
+                    if n.predicate == omrkf::CONNECTED_TO && !dist.contains_key(&n.other) {
+                        dist.insert(n.other.clone(), d);
+                        next.push(n.other.clone());
+                    }
+                }
+            }
+            ring = next;
+        }
+        Ok(dist)
+    }
+
+    /// The coverage choice: a look behind what is seen from the robot's
+    /// place, while the place is not searched; else the goto to the
+    /// unsearched place with the most belief per travel. None when every
+    /// reachable place is searched.
+    pub(super) fn coverage_choice(
+        &mut self,
+        ep: &mut Episode,
+        containers: &[NodeId],
+    ) -> Result<Option<Choice>, EngineError> {
+        if let Some(c) = self.look_behind(ep, containers) {
+            return Ok(Some(c));
+        }
+        self.next_place(ep)
+    }
+
+    /// A look around the first thing seen from the robot's place that is
+    /// not looked around yet: what rests there as authored, the strongest
+    /// first (what rests on it is covered by the same look).
+    fn look_behind(&self, ep: &Episode, containers: &[NodeId]) -> Option<Choice> {
+        let at = ep.location?;
+        let cap = self.config.looks_per_place;
+        if cap > 0 && ep.looks_here >= cap {
+            return None;
+        }
+        let look = omrkf::LOOK_AROUND.into_owned();
+        let mut seen: Vec<(NodeId, f64)> = seen_from(ep, at);
+        let ids: BTreeSet<NodeId> = seen.iter().map(|(x, _)| *x).collect();
+        // What rests on something else seen from here is looked behind
+        // with it.
+        seen.retain(|&(x, _)| {
+            !ep.bop.edges_of(x).any(|(e, y)| {
+                e.from == x
+                    && (e.predicate == omrkf::ON || e.predicate == omrkf::IN)
+                    && ids.contains(&y)
+            })
+        });
+        seen.sort_by(|a, b| {
+            b.1.total_cmp(&a.1)
+                .then_with(|| ep.bop.node(a.0).iri.as_str().cmp(ep.bop.node(b.0).iri.as_str()))
+        });
+        let (x, _) = seen.into_iter().find(|&(x, _)| {
+            !ep.done.contains(&(x, look.clone()))
+                && ep.last.as_ref() != Some(&(x, look.clone()))
+                && self.blocked(ep, x, &look, containers).is_none()
+        })?;
+        let iri = ep.bop.node(x).iri.clone();
+        Some(Choice {
+            winner: x,
+            target_id: x,
+            target: iri.clone(),
+            action: look,
+            scores: Vec::new(),
+            reason: format!(
+                "the wASN's leads are exhausted: the robot's place is searched by looking behind what is seen from it, {iri} first"
+            ),
+        })
+    }
+
+    /// The goto to the unsearched place of most belief per travel.
+    fn next_place(&mut self, ep: &mut Episode) -> Result<Option<Choice>, EngineError> {
+        let Some(at) = ep.location else {
+            return Ok(None);
+        };
+        let here = ep.bop.node(at).iri.clone();
+        let hops = self.place_hops(&here)?;
+        let records = super::feasibility::recorded_places(ep, ep.goal_id);
+        let mut rooms: BTreeSet<NamedNode> = BTreeSet::new();
+        let mut recorded: HashMap<NamedNode, f64> = HashMap::new();
+        for &(p, w) in &records {
+            let iri = ep.bop.node(p).iri.clone();
+            let best = recorded.entry(iri.clone()).or_insert(0.0);
+            *best = best.max(w);
+            rooms.extend(self.rooms_of(&iri)?);
+        }
+        let mut best: Option<(f64, usize, NamedNode)> = None;
+        for (p, &h) in &hops {
+            if h == 0 {
+                continue;
+            }
+            if let Some(id) = ep.bop.id(p) {
+                if ep.exhausted.contains(&id) || ep.bop.node(id).removed {
+                    continue;
+                }
+            }
+            let mut belief = 1.0;
+            if self.rooms_of(p)?.iter().any(|r| rooms.contains(r)) {
+                belief += ROOM_PRIOR;
+            }
+            belief += RECORD_PRIOR * recorded.get(p).copied().unwrap_or(0.0);
+            let score = belief / (1.0 + h as f64);
+            let better = best.as_ref().is_none_or(|(s, bh, b)| {
+                score
+                    .total_cmp(s)
+                    .then(bh.cmp(&h))
+                    .then_with(|| b.as_str().cmp(p.as_str()))
+                    .is_gt()
+            });
+            if better {
+                best = Some((score, h, p.clone()));
+            }
+        }
+        let Some((score, h, place)) = best else {
+            return Ok(None);
+        };
+        let Some(id) = self.add_node(ep, &place)? else {
+            return Ok(None);
+        };
+        Ok(Some(Choice {
+            winner: id,
+            target_id: id,
+            target: place.clone(),
+            action: omrkf::GOTO.into_owned(),
+            scores: Vec::new(),
+            reason: format!(
+                "the wASN's leads are exhausted: {place} is the unsearched place with the most belief per travel ({score:.3}, {h} hops away)"
+            ),
+        }))
+    }
+
+    /// What `place` is stored `in` (its room).
+    fn rooms_of(&mut self, place: &NamedNode) -> Result<Vec<NamedNode>, EngineError> {
+        Ok(self
+            .kb
+            .neighbours_of(place)?
+            .iter()
+            .filter(|n| n.outgoing && n.predicate == omrkf::IN)
+            .map(|n| n.other.clone())
+            .collect())
+    }
+}
+
+/// What is seen from `at` as authored (stored `near` it), with the weight.
+fn seen_from(ep: &Episode, at: NodeId) -> Vec<(NodeId, f64)> {
+    ep.bop
+        .edges_of(at)
+        .filter_map(|(e, x)| {
+            let n = ep.bop.node(x);
+            (e.to == at
+                && e.predicate == omrkf::NEAR
+                && e.kind == EdgeKind::Stored
+                && n.class == NodeClass::Object
+                && !n.dummy
+                && !n.removed)
+                .then(|| (x, e.weight.get()))
+        })
+        .collect()
+}
