@@ -166,6 +166,7 @@ fn episodes_and_learning_are_the_same_under_both_scopes() -> TestResult {
             episodes: 30,
             p_move: 0.2,
         },
+        homes: Vec::new(),
         seed: 7,
     };
     let independent = Cell {

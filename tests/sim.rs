@@ -33,6 +33,7 @@ fn small_grid(seed: u64) -> Grid {
             episodes: 12,
             p_move: 0.2,
         },
+        homes: Vec::new(),
         seed,
     }
 }

@@ -458,7 +458,9 @@ fn beside_the_goal(ep: &Episode, x: NodeId) -> bool {
 fn check_later(ep: &Episode, d: NodeId, next: &Choice) -> bool {
     let goal = DummyInput::Named(ep.goal.clone());
     let for_goal = ep.dummies.iter().any(|x| x.node == d && x.input == goal);
-    !for_goal && next.action != crate::vocab::omrkf::GOTO
+    // While the coverage search runs, where the robot goes next does not
+    // rest on the report: its check waits for the next observation.
+    !for_goal && (next.action != crate::vocab::omrkf::GOTO || ep.covering)
 }
 
 /// Whether a place the goal is recorded near (itself, or through what it
@@ -626,14 +628,16 @@ mod tests {
             scores: Vec::new(),
             reason: String::new(),
         };
-        let to = engine.resolve_goto(&mut ep, goto(&ep)).expect("read");
+        let c = goto(&ep);
+        let to = engine.resolve_goto(&mut ep, c).expect("read");
         assert!(
             matches!(&to, super::super::coverage::Resolved::To(c) if c.target == iri("Spot_2")),
             "the zone's place"
         );
         let spot = ep.bop.id(&iri("Spot_2")).expect("in the BoP");
         ep.exhausted.insert(spot);
-        let to = engine.resolve_goto(&mut ep, goto(&ep)).expect("read");
+        let c = goto(&ep);
+        let to = engine.resolve_goto(&mut ep, c).expect("read");
         assert!(
             matches!(to, super::super::coverage::Resolved::Searched(z) if z == zone),
             "every place of the zone is searched"

@@ -40,6 +40,11 @@ const ROOM_PRIOR: f64 = 4.0;
 /// activation left weak).
 const RECORD_PRIOR: f64 = 8.0;
 
+/// The share of a place's belief in plain view: seen on arrival, the rest
+/// hidden behind what is there until a look around it (most things are put
+/// where they can be seen).
+const PLAIN_VIEW: f64 = 0.7;
+
 /// Where a `goto` to a container leads.
 pub(super) enum Resolved {
     /// To this place.
@@ -143,96 +148,28 @@ impl Engine<'_> {
         Ok(dist)
     }
 
-    /// The coverage choice: a look behind what is seen from the robot's
-    /// place, while the place is not searched; else the goto to the
-    /// unsearched place with the most belief per travel. None when every
-    /// reachable place is searched.
+    /// The coverage choice: of a look behind something seen from the
+    /// robot's place and a goto to another place, the one that finds the
+    /// most belief per cost (a greedy step, as a Bayes searcher takes it).
+    /// None when no belief is left within reach.
     pub(super) fn coverage_choice(
         &mut self,
         ep: &mut Episode,
         containers: &[NodeId],
     ) -> Result<Option<Choice>, EngineError> {
-        if let Some(c) = self.look_behind(ep, containers) {
-            return Ok(Some(c));
-        }
-        self.next_place(ep)
-    }
-
-    /// A look around the first thing seen from the robot's place that is
-    /// not looked around yet: what rests there as authored, the strongest
-    /// first (what rests on it is covered by the same look).
-    fn look_behind(&self, ep: &Episode, containers: &[NodeId]) -> Option<Choice> {
-        let at = ep.location?;
-        let cap = self.config.looks_per_place;
-        if cap > 0 && ep.looks_here >= cap {
-            return None;
-        }
-        let look = omrkf::LOOK_AROUND.into_owned();
-        let mut seen: Vec<(NodeId, f64)> = seen_from(ep, at);
-        let ids: BTreeSet<NodeId> = seen.iter().map(|(x, _)| *x).collect();
-        // What rests on something else seen from here is looked behind
-        // with it.
-        seen.retain(|&(x, _)| {
-            !ep.bop.edges_of(x).any(|(e, y)| {
-                e.from == x
-                    && (e.predicate == omrkf::ON || e.predicate == omrkf::IN)
-                    && ids.contains(&y)
-            })
-        });
-        seen.sort_by(|a, b| {
-            b.1.total_cmp(&a.1)
-                .then_with(|| ep.bop.node(a.0).iri.as_str().cmp(ep.bop.node(b.0).iri.as_str()))
-        });
-        let (x, _) = seen.into_iter().find(|&(x, _)| {
-            !ep.done.contains(&(x, look.clone()))
-                && ep.last.as_ref() != Some(&(x, look.clone()))
-                && self.blocked(ep, x, &look, containers).is_none()
-        })?;
-        let iri = ep.bop.node(x).iri.clone();
-        Some(Choice {
-            winner: x,
-            target_id: x,
-            target: iri.clone(),
-            action: look,
-            scores: Vec::new(),
-            reason: format!(
-                "the wASN's leads are exhausted: the robot's place is searched by looking behind what is seen from it, {iri} first"
-            ),
-        })
-    }
-
-    /// The goto to the unsearched place of most belief per travel.
-    fn next_place(&mut self, ep: &mut Episode) -> Result<Option<Choice>, EngineError> {
         let Some(at) = ep.location else {
             return Ok(None);
         };
+        let prior = self.goal_prior(ep)?;
         let here = ep.bop.node(at).iri.clone();
         let hops = self.place_hops(&here)?;
-        let records = super::feasibility::recorded_places(ep, ep.goal_id);
-        let mut rooms: BTreeSet<NamedNode> = BTreeSet::new();
-        let mut recorded: HashMap<NamedNode, f64> = HashMap::new();
-        for &(p, w) in &records {
-            let iri = ep.bop.node(p).iri.clone();
-            let best = recorded.entry(iri.clone()).or_insert(0.0);
-            *best = best.max(w);
-            rooms.extend(self.rooms_of(&iri)?);
-        }
         let mut best: Option<(f64, usize, NamedNode)> = None;
         for (p, &h) in &hops {
             if h == 0 {
                 continue;
             }
-            if let Some(id) = ep.bop.id(p) {
-                if ep.exhausted.contains(&id) || ep.bop.node(id).removed {
-                    continue;
-                }
-            }
-            let mut belief = 1.0;
-            if self.rooms_of(p)?.iter().any(|r| rooms.contains(r)) {
-                belief += ROOM_PRIOR;
-            }
-            belief += RECORD_PRIOR * recorded.get(p).copied().unwrap_or(0.0);
-            let score = belief / (1.0 + h as f64);
+            let (left, looks) = self.left_to_find(ep, p, &prior)?;
+            let score = left / (1.0 + (h + looks) as f64);
             let better = best.as_ref().is_none_or(|(s, bh, b)| {
                 score
                     .total_cmp(s)
@@ -240,8 +177,23 @@ impl Engine<'_> {
                     .then_with(|| b.as_str().cmp(p.as_str()))
                     .is_gt()
             });
-            if better {
+            if score > 0.0 && better {
                 best = Some((score, h, p.clone()));
+            }
+        }
+        if let Some((x, gain)) = self.look_behind(ep, at, &here, &prior, containers)? {
+            if best.as_ref().is_none_or(|(s, _, _)| gain >= *s) {
+                let iri = ep.bop.node(x).iri.clone();
+                return Ok(Some(Choice {
+                    winner: x,
+                    target_id: x,
+                    target: iri.clone(),
+                    action: omrkf::LOOK_AROUND.into_owned(),
+                    scores: Vec::new(),
+                    reason: format!(
+                        "the wASN's leads are spent: looking behind {iri}, seen from the robot's place, finds the most belief per cost ({gain:.3})"
+                    ),
+                }));
             }
         }
         let Some((score, h, place)) = best else {
@@ -257,9 +209,86 @@ impl Engine<'_> {
             action: omrkf::GOTO.into_owned(),
             scores: Vec::new(),
             reason: format!(
-                "the wASN's leads are exhausted: {place} is the unsearched place with the most belief per travel ({score:.3}, {h} hops away)"
+                "the wASN's leads are spent: {place} finds the most belief per travel ({score:.3}, {h} hops away)"
             ),
         }))
+    }
+
+    /// Where the wASN records the goal: the rooms of its places, and each
+    /// place with its best record weight.
+    fn goal_prior(&mut self, ep: &Episode) -> Result<Prior, EngineError> {
+        let mut prior = Prior::default();
+        for (p, w) in super::feasibility::recorded_places(ep, ep.goal_id) {
+            let iri = ep.bop.node(p).iri.clone();
+            let best = prior.recorded.entry(iri.clone()).or_insert(0.0);
+            *best = best.max(w);
+            prior.rooms.extend(self.rooms_of(&iri)?);
+        }
+        Ok(prior)
+    }
+
+    /// The prior belief that the goal is at `place` (unnormalised: 1 for
+    /// a place the wASN says nothing of).
+    fn belief(&mut self, place: &NamedNode, prior: &Prior) -> Result<f64, EngineError> {
+        let mut b = 1.0;
+        if self.rooms_of(place)?.iter().any(|r| prior.rooms.contains(r)) {
+            b += ROOM_PRIOR;
+        }
+        Ok(b + RECORD_PRIOR * prior.recorded.get(place).copied().unwrap_or(0.0))
+    }
+
+    /// What a visit to `place` can still find, and the looks it takes
+    /// beyond the arrival: before the robot has stood there, the part of
+    /// its belief in plain view; after, the part hidden behind one thing
+    /// seen from it that no look has covered yet (negative evidence: a
+    /// Bayes update that takes out what was searched).
+    fn left_to_find(
+        &mut self,
+        ep: &Episode,
+        place: &NamedNode,
+        prior: &Prior,
+    ) -> Result<(f64, usize), EngineError> {
+        let b = self.belief(place, prior)?;
+        let Some(id) = ep.bop.id(place).filter(|&id| ep.exhausted.contains(&id)) else {
+            return Ok((b * PLAIN_VIEW, 0));
+        };
+        let look = omrkf::LOOK_AROUND.into_owned();
+        let supports = supports_at(ep, id);
+        let open = supports
+            .iter()
+            .any(|&(x, _)| !ep.done.contains(&(x, look.clone())));
+        if ep.bop.node(id).removed || !open {
+            return Ok((0.0, 0));
+        }
+        Ok((b * (1.0 - PLAIN_VIEW) / supports.len() as f64, 1))
+    }
+
+    /// The look behind what is seen from the robot's place not looked
+    /// around yet (the strongest record first), and what it can find: the
+    /// place's hidden belief over the number of things it hides behind.
+    fn look_behind(
+        &mut self,
+        ep: &Episode,
+        at: NodeId,
+        here: &NamedNode,
+        prior: &Prior,
+        containers: &[NodeId],
+    ) -> Result<Option<(NodeId, f64)>, EngineError> {
+        let cap = self.config.looks_per_place;
+        if cap > 0 && ep.looks_here >= cap {
+            return Ok(None);
+        }
+        let look = omrkf::LOOK_AROUND.into_owned();
+        let supports = supports_at(ep, at);
+        let Some(&(x, _)) = supports.iter().find(|&&(x, _)| {
+            !ep.done.contains(&(x, look.clone()))
+                && ep.last.as_ref() != Some(&(x, look.clone()))
+                && self.blocked(ep, x, &look, containers).is_none()
+        }) else {
+            return Ok(None);
+        };
+        let b = self.belief(here, prior)?;
+        Ok(Some((x, b * (1.0 - PLAIN_VIEW) / supports.len() as f64)))
     }
 
     /// What `place` is stored `in` (its room).
@@ -274,9 +303,20 @@ impl Engine<'_> {
     }
 }
 
-/// What is seen from `at` as authored (stored `near` it), with the weight.
-fn seen_from(ep: &Episode, at: NodeId) -> Vec<(NodeId, f64)> {
-    ep.bop
+/// Where the wASN records the goal (`Engine::goal_prior`).
+#[derive(Default)]
+struct Prior {
+    rooms: BTreeSet<NamedNode>,
+    recorded: HashMap<NamedNode, f64>,
+}
+
+/// What is seen from `at` as authored (stored `near` it) and rests on
+/// nothing else seen from there: what the things at a place can hide
+/// behind, a look around each covering what rests on it. Strongest record
+/// first, ties by IRI.
+fn supports_at(ep: &Episode, at: NodeId) -> Vec<(NodeId, f64)> {
+    let mut seen: Vec<(NodeId, f64)> = ep
+        .bop
         .edges_of(at)
         .filter_map(|(e, x)| {
             let n = ep.bop.node(x);
@@ -288,5 +328,17 @@ fn seen_from(ep: &Episode, at: NodeId) -> Vec<(NodeId, f64)> {
                 && !n.removed)
                 .then(|| (x, e.weight.get()))
         })
-        .collect()
+        .collect();
+    let ids: BTreeSet<NodeId> = seen.iter().map(|(x, _)| *x).collect();
+    seen.retain(|&(x, _)| {
+        !ep.bop.edges_of(x).any(|(e, y)| {
+            e.from == x && (e.predicate == omrkf::ON || e.predicate == omrkf::IN) && ids.contains(&y)
+        })
+    });
+    seen.sort_by(|a, b| {
+        b.1.total_cmp(&a.1)
+            .then_with(|| ep.bop.node(a.0).iri.as_str().cmp(ep.bop.node(b.0).iri.as_str()))
+    });
+    seen.dedup_by_key(|(x, _)| *x);
+    seen
 }

@@ -246,6 +246,21 @@ impl<'s> Engine<'s> {
                     ep.subgoals
                         .retain(|&s| bop.node(s).class != NodeClass::Space);
                 }
+                // A look around something covers what rests on it (the
+                // executor's contract): those looks are done too.
+                if self.config.policy == Policy::Robot && action == omrkf::LOOK_AROUND {
+                    let covered: Vec<NodeId> = ep
+                        .bop
+                        .edges_of(target)
+                        .filter(|(e, _)| {
+                            e.to == target && (e.predicate == omrkf::ON || e.predicate == omrkf::IN)
+                        })
+                        .map(|(_, y)| y)
+                        .collect();
+                    for y in covered {
+                        ep.done.insert((y, action.clone()));
+                    }
+                }
                 ep.done.insert((target, action));
                 ep.drop_subgoal(target);
             }

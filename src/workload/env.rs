@@ -171,6 +171,10 @@ pub struct Env<'w> {
     pub acted_on_spurious: bool,
     /// Nodes the robot has been at this episode.
     pub(super) path: Vec<usize>,
+    /// Furniture looked around this episode.
+    pub(super) looked: Vec<usize>,
+    /// Nodes at which the robot looked around the room or the node itself.
+    pub(super) looked_nodes: Vec<usize>,
     /// The last percept, which a refused action leaves standing.
     pub last_percept: Percept,
     /// What was reported at the robot's node since it arrived: where its
@@ -209,6 +213,8 @@ impl<'w> Env<'w> {
             lies: Vec::new(),
             acted_on_spurious: false,
             path: vec![spec.start],
+            looked: Vec::new(),
+            looked_nodes: Vec::new(),
             last_percept: Percept::default(),
             seen_here: Vec::new(),
             fresh: true,
@@ -292,6 +298,21 @@ impl<'w> Env<'w> {
             usize::MAX => self.adjacency.len(),
             d => d,
         }
+    }
+
+    /// Whether node `n` is searched: the robot has been there and looked
+    /// around every piece of furniture seen from it (or around the node or
+    /// its room, which covers them all).
+    #[must_use]
+    pub fn searched(&self, n: usize) -> bool {
+        self.path.contains(&n)
+            && (self.looked_nodes.contains(&n)
+                || self
+                    .world
+                    .furniture
+                    .iter()
+                    .enumerate()
+                    .all(|(f, x)| x.node != n || self.looked.contains(&f)))
     }
 
     /// Moves the robot; cost is the path length.

@@ -21,8 +21,10 @@
 //!   an action of the robot) costs one step and 1 and changes nothing; the
 //!   agent reports the same percept again.
 //! - Pointless but carried out: `localize` with the place known, `goto` the
-//!   current node, a `goto` back to a node the robot has left in this
-//!   episode (through any alias: the room, furniture, an object),
+//!   current node, a `goto` back to a node the robot has searched in this
+//!   episode — stood at and looked around every piece of furniture seen
+//!   from it, or around the node or its room — through any alias (the
+//!   room, furniture, an object),
 //!   `recognizeObject` of furniture, a room or a node, and an action
 //!   repeated with no new percept since.
 //!
@@ -131,7 +133,7 @@ pub enum Pointless {
     Localize,
     /// `goto` the current node.
     GotoHere,
-    /// `goto` a node the robot has already been at in this episode.
+    /// `goto` a node the robot has already searched in this episode.
     Revisit,
     /// `recognizeObject` of furniture, a room or a node.
     RecognizeStructure,
@@ -199,7 +201,7 @@ impl Env<'_> {
                 let node = self.node_of(t);
                 if node == self.at {
                     Verdict::Pointless(Pointless::GotoHere)
-                } else if self.path.contains(&node) {
+                } else if self.searched(node) {
                     Verdict::Pointless(Pointless::Revisit)
                 } else {
                     Verdict::Done
@@ -255,6 +257,13 @@ impl Env<'_> {
             Action::LookAround => {
                 self.epistemic += 1;
                 self.cost += 1.0;
+                match target {
+                    Entity::Furniture(f) if !self.looked.contains(&f) => self.looked.push(f),
+                    Entity::Room(_) | Entity::Node(_) if !self.looked_nodes.contains(&self.at) => {
+                        self.looked_nodes.push(self.at);
+                    }
+                    _ => {}
+                }
                 let around: Vec<usize> = match target {
                     // Around the object, or around where it should be.
                     Entity::Object(o) if self.visible(o) => vec![o],
