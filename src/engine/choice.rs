@@ -61,8 +61,20 @@ impl Engine<'_> {
                     &mut explained,
                 )?;
                 let weak = search.as_ref().and_then(|c| self.weak_lead(ep, &act, c));
+                // At a place where the wASN records the goal, what is seen
+                // there is looked behind before a lead leads away.
+                let stay = self.config.search == super::Search::Coverage
+                    && search.as_ref().is_some_and(|c| c.action == crate::vocab::omrkf::GOTO)
+                    && ep
+                        .location
+                        .is_some_and(|l| feasibility::recorded_at(ep, ep.goal_id, l));
                 let search = if cover && (search.is_none() || weak.is_some()) {
                     self.coverage_choice(ep, &containers)?
+                } else if stay {
+                    match self.coverage_look(ep, &containers)? {
+                        Some(c) => Some(c),
+                        None => search,
+                    }
                 } else if let Some(reason) = weak {
                     return Ok(ended(ep, Status::GaveUp, grounding, reason));
                 } else {
@@ -502,8 +514,9 @@ mod tests {
     fn another_inputs_check_waits_while_a_look_is_in_view() {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
-        let (mut ep, _) = fixture::start(&mut engine, "Mug_1", "Spot_1", &[]);
-        // A tin kept five rooms away is reported: a dummy.
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_1", "Spot_2", &[]);
+        // At the goal's place, a tin kept five rooms away is reported: a
+        // dummy.
         let seen = fixture::observation("Spot_1", &["Tin_6"]);
         let step = engine.observe(&mut ep, &seen, "t1", None).expect("valid");
         assert_eq!(step.status, Status::Searching);
@@ -519,13 +532,11 @@ mod tests {
         // It waits for a look where the robot stands, not for a goto away.
         assert!(super::check_later(&ep, dummy, &next(omrkf::LOOK_AROUND)));
         assert!(!super::check_later(&ep, dummy, &next(omrkf::GOTO)));
-        // Here, where the goal is recorded, the tin beside it is looked
-        // around first; the dummy waits, pending.
+        // Here, where the goal is recorded, what it could hide behind is
+        // looked around first; the dummy waits, pending.
         let rec = step.recommendation.expect("a look");
-        assert_eq!(
-            (rec.action, rec.target),
-            (omrkf::LOOK_AROUND.into_owned(), iri("Tin_1"))
-        );
+        assert_eq!(rec.action, omrkf::LOOK_AROUND.into_owned());
+        assert!([iri("Tin_1"), iri("Shelf_1")].contains(&rec.target), "{rec:?}");
         assert_eq!(
             ep.dummies.last().map(|d| d.status),
             Some(super::super::DummyStatus::Pending)
@@ -586,31 +597,28 @@ mod tests {
     }
 
     #[test]
-    fn the_search_covers_every_place_once_before_it_ends() {
+    fn the_search_covers_every_place_and_returns_to_none_it_searched() {
         let (done, reason) = search_for_a_mug_that_is_gone(|_| {});
-        let gotos: Vec<&str> = done
-            .iter()
-            .filter(|(a, _)| a == "goto")
-            .map(|(_, t)| t.as_str())
-            .collect();
-        // Every other spot of the row, none twice (nor through its zone).
-        let mut places: Vec<String> = gotos
-            .iter()
-            .map(|t| format!("Spot_{}", t.rsplit('_').next().unwrap_or("")))
-            .collect();
-        let visits = places.len();
-        places.sort();
-        places.dedup();
-        assert_eq!(places.len(), visits, "a place visited twice: {done:?}");
-        assert_eq!(places, ["Spot_2", "Spot_3", "Spot_4", "Spot_5", "Spot_6"], "{done:?}");
-        // At each, what is seen from it is looked behind.
-        for k in 2..=6 {
-            let shelf = format!("Shelf_{k}");
-            assert!(
-                done.iter().any(|(a, t)| a == "lookAround" && *t == shelf),
-                "{shelf} not looked around: {done:?}"
-            );
+        // A spot is searched once the robot stood there and looked around
+        // its shelf: no goto leads back to one.
+        let mut looked: Vec<String> = Vec::new();
+        let mut visited = vec!["1".to_owned()];
+        for (action, target) in &done {
+            let k = target.rsplit('_').next().unwrap_or("").to_owned();
+            match action.as_str() {
+                "goto" => {
+                    assert!(!looked.contains(&k), "back to searched Spot_{k}: {done:?}");
+                    visited.push(k);
+                }
+                "lookAround" if target.starts_with("Shelf") => looked.push(k),
+                _ => {}
+            }
         }
+        looked.sort();
+        visited.sort();
+        visited.dedup();
+        assert_eq!(looked, ["1", "2", "3", "4", "5", "6"], "every shelf: {done:?}");
+        assert_eq!(visited.len(), 6, "every spot: {done:?}");
         assert!(reason.contains("every place"), "{reason}");
     }
 
@@ -647,18 +655,27 @@ mod tests {
     #[test]
     fn a_place_counts_as_searched_after_its_looks() {
         // The robot stands where Mug_3 is recorded and never sees it.
-        let second_action = |cap: usize| {
+        let two_actions = |cap: usize| {
             let store = fixture::store();
             let mut engine = fixture::engine(&store, |c| c.looks_per_place = cap);
             let (mut ep, first) = fixture::start(&mut engine, "Mug_3", "Spot_3", &[]);
-            let first = first.recommendation.expect("searching").action;
+            let first = first.recommendation.expect("searching");
             let here = fixture::observation("Spot_3", &[]);
             let second = engine.observe(&mut ep, &here, "t", None).expect("valid");
-            (first, second.recommendation.expect("searching").action)
+            (first, second.recommendation.expect("searching"))
         };
         let look = omrkf::LOOK_AROUND.into_owned();
-        assert_eq!(second_action(0), (look.clone(), look.clone()));
-        assert_eq!(second_action(1), (look, omrkf::GOTO.into_owned()));
+        let (first, second) = two_actions(1);
+        assert_eq!((first.action, second.action), (look.clone(), omrkf::GOTO.into_owned()));
+        // Without a limit the robot stays for what the first look did not
+        // cover: a look around the shelf covers the mug and the tin on it.
+        let (first, second) = two_actions(0);
+        assert_eq!(first.action, look);
+        if first.target == iri("Shelf_3") {
+            assert_ne!(second.action, look, "{second:?}");
+        } else {
+            assert_eq!((second.action, second.target), (look, iri("Shelf_3")));
+        }
     }
 
     #[test]

@@ -183,17 +183,7 @@ impl Engine<'_> {
         }
         if let Some((x, gain)) = self.look_behind(ep, at, &here, &prior, containers)? {
             if best.as_ref().is_none_or(|(s, _, _)| gain >= *s) {
-                let iri = ep.bop.node(x).iri.clone();
-                return Ok(Some(Choice {
-                    winner: x,
-                    target_id: x,
-                    target: iri.clone(),
-                    action: omrkf::LOOK_AROUND.into_owned(),
-                    scores: Vec::new(),
-                    reason: format!(
-                        "the wASN's leads are spent: looking behind {iri}, seen from the robot's place, finds the most belief per cost ({gain:.3})"
-                    ),
-                }));
+                return Ok(Some(look_choice(ep, x, gain)));
             }
         }
         let Some((score, h, place)) = best else {
@@ -212,6 +202,23 @@ impl Engine<'_> {
                 "the wASN's leads are spent: {place} finds the most belief per travel ({score:.3}, {h} hops away)"
             ),
         }))
+    }
+
+    /// The coverage search's look behind something seen from the robot's
+    /// place, if one is open.
+    pub(super) fn coverage_look(
+        &mut self,
+        ep: &mut Episode,
+        containers: &[NodeId],
+    ) -> Result<Option<Choice>, EngineError> {
+        let Some(at) = ep.location else {
+            return Ok(None);
+        };
+        let prior = self.goal_prior(ep)?;
+        let here = ep.bop.node(at).iri.clone();
+        Ok(self
+            .look_behind(ep, at, &here, &prior, containers)?
+            .map(|(x, gain)| look_choice(ep, x, gain)))
     }
 
     /// Where the wASN records the goal: the rooms of its places, and each
@@ -300,6 +307,21 @@ impl Engine<'_> {
             .filter(|n| n.outgoing && n.predicate == omrkf::IN)
             .map(|n| n.other.clone())
             .collect())
+    }
+}
+
+/// The look around `x` that finds `gain`.
+fn look_choice(ep: &Episode, x: NodeId, gain: f64) -> Choice {
+    let iri = ep.bop.node(x).iri.clone();
+    Choice {
+        winner: x,
+        target_id: x,
+        target: iri.clone(),
+        action: omrkf::LOOK_AROUND.into_owned(),
+        scores: Vec::new(),
+        reason: format!(
+            "looking behind {iri}, seen from the robot's place, finds the most belief per cost ({gain:.3})"
+        ),
     }
 }
 
