@@ -271,7 +271,9 @@ fn pyshacl_agrees_with_validate_on_the_shapes() -> Result {
         .args(["-c", "import pyshacl"])
         .output();
     if !matches!(&probe, Ok(o) if o.status.success()) {
-        panic!("this test needs pyshacl: `pip install pyshacl`; `bash scripts/setup-tests.sh` installs it");
+        panic!(
+            "this test needs pyshacl: `pip install pyshacl`; `bash scripts/setup-tests.sh` installs it"
+        );
     }
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     let dir = tempfile::tempdir()?;

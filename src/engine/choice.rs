@@ -52,19 +52,15 @@ impl Engine<'_> {
                     super::Travel::Direct => self.goal_place(ep)?,
                     super::Travel::Subgoal => None,
                 };
-                let search = self.robot_search(
-                    ep,
-                    &act,
-                    &order,
-                    &containers,
-                    goal_place,
-                    &mut explained,
-                )?;
+                let search =
+                    self.robot_search(ep, &act, &order, &containers, goal_place, &mut explained)?;
                 let weak = search.as_ref().and_then(|c| self.weak_lead(ep, &act, c));
                 // At a place where the wASN records the goal, what is seen
                 // there is looked behind before a lead leads away.
                 let stay = self.config.search == super::Search::Coverage
-                    && search.as_ref().is_some_and(|c| c.action == crate::vocab::omrkf::GOTO)
+                    && search
+                        .as_ref()
+                        .is_some_and(|c| c.action == crate::vocab::omrkf::GOTO)
                     && ep
                         .location
                         .is_some_and(|l| feasibility::recorded_at(ep, ep.goal_id, l));
@@ -536,7 +532,10 @@ mod tests {
         // looked around first; the dummy waits, pending.
         let rec = step.recommendation.expect("a look");
         assert_eq!(rec.action, omrkf::LOOK_AROUND.into_owned());
-        assert!([iri("Tin_1"), iri("Shelf_1")].contains(&rec.target), "{rec:?}");
+        assert!(
+            [iri("Tin_1"), iri("Shelf_1")].contains(&rec.target),
+            "{rec:?}"
+        );
         assert_eq!(
             ep.dummies.last().map(|d| d.status),
             Some(super::super::DummyStatus::Pending)
@@ -569,7 +568,13 @@ mod tests {
             let Some(rec) = step.recommendation.clone() else {
                 return (done, step.explanation.reason);
             };
-            let short = |i: &oxigraph::model::NamedNode| i.as_str().rsplit(['#', '/']).next().unwrap_or("").to_owned();
+            let short = |i: &oxigraph::model::NamedNode| {
+                i.as_str()
+                    .rsplit(['#', '/'])
+                    .next()
+                    .unwrap_or("")
+                    .to_owned()
+            };
             done.push((short(&rec.action), short(&rec.target)));
             if rec.action == omrkf::GOTO {
                 // Everything of the row fixture ends in its room's number.
@@ -592,7 +597,10 @@ mod tests {
         };
         let (all_the_way, _) = search_for_a_mug_that_is_gone(leads(0.0));
         let (weak, reason) = search_for_a_mug_that_is_gone(leads(0.3));
-        assert!(weak.len() < all_the_way.len(), "{weak:?} vs {all_the_way:?}");
+        assert!(
+            weak.len() < all_the_way.len(),
+            "{weak:?} vs {all_the_way:?}"
+        );
         assert!(reason.contains("strongest lead"), "{reason}");
     }
 
@@ -617,7 +625,11 @@ mod tests {
         looked.sort();
         visited.sort();
         visited.dedup();
-        assert_eq!(looked, ["1", "2", "3", "4", "5", "6"], "every shelf: {done:?}");
+        assert_eq!(
+            looked,
+            ["1", "2", "3", "4", "5", "6"],
+            "every shelf: {done:?}"
+        );
         assert_eq!(visited.len(), 6, "every spot: {done:?}");
         assert!(reason.contains("every place"), "{reason}");
     }
@@ -627,7 +639,10 @@ mod tests {
         let store = fixture::store();
         let mut engine = fixture::engine(&store, |_| {});
         let (mut ep, _) = fixture::start(&mut engine, "Mug_3", "Spot_1", &[]);
-        let zone = engine.add_node(&mut ep, &iri("Zone_2")).expect("read").expect("a node");
+        let zone = engine
+            .add_node(&mut ep, &iri("Zone_2"))
+            .expect("read")
+            .expect("a node");
         let goto = |ep: &super::Episode| super::Choice {
             winner: zone,
             target_id: zone,
@@ -666,7 +681,10 @@ mod tests {
         };
         let look = omrkf::LOOK_AROUND.into_owned();
         let (first, second) = two_actions(1);
-        assert_eq!((first.action, second.action), (look.clone(), omrkf::GOTO.into_owned()));
+        assert_eq!(
+            (first.action, second.action),
+            (look.clone(), omrkf::GOTO.into_owned())
+        );
         // Without a limit the robot stays for what the first look did not
         // cover: a look around the shelf covers the mug and the tin on it.
         let (first, second) = two_actions(0);

@@ -82,13 +82,10 @@ impl Engine<'_> {
             None => HashMap::new(),
         };
         let far = usize::MAX / 2;
-        let Some(best) = open
-            .into_iter()
-            .min_by(|a, b| {
-                let h = |p: &NamedNode| hops.get(p).copied().unwrap_or(far);
-                h(a).cmp(&h(b)).then_with(|| a.as_str().cmp(b.as_str()))
-            })
-        else {
+        let Some(best) = open.into_iter().min_by(|a, b| {
+            let h = |p: &NamedNode| hops.get(p).copied().unwrap_or(far);
+            h(a).cmp(&h(b)).then_with(|| a.as_str().cmp(b.as_str()))
+        }) else {
             return Ok(Resolved::Searched(c.target_id));
         };
         let Some(id) = self.add_node(ep, &best)? else {
@@ -238,7 +235,11 @@ impl Engine<'_> {
     /// a place the wASN says nothing of).
     fn belief(&mut self, place: &NamedNode, prior: &Prior) -> Result<f64, EngineError> {
         let mut b = 1.0;
-        if self.rooms_of(place)?.iter().any(|r| prior.rooms.contains(r)) {
+        if self
+            .rooms_of(place)?
+            .iter()
+            .any(|r| prior.rooms.contains(r))
+        {
             b += ROOM_PRIOR;
         }
         Ok(b + RECORD_PRIOR * prior.recorded.get(place).copied().unwrap_or(0.0))
@@ -354,12 +355,19 @@ fn supports_at(ep: &Episode, at: NodeId) -> Vec<(NodeId, f64)> {
     let ids: BTreeSet<NodeId> = seen.iter().map(|(x, _)| *x).collect();
     seen.retain(|&(x, _)| {
         !ep.bop.edges_of(x).any(|(e, y)| {
-            e.from == x && (e.predicate == omrkf::ON || e.predicate == omrkf::IN) && ids.contains(&y)
+            e.from == x
+                && (e.predicate == omrkf::ON || e.predicate == omrkf::IN)
+                && ids.contains(&y)
         })
     });
     seen.sort_by(|a, b| {
-        b.1.total_cmp(&a.1)
-            .then_with(|| ep.bop.node(a.0).iri.as_str().cmp(ep.bop.node(b.0).iri.as_str()))
+        b.1.total_cmp(&a.1).then_with(|| {
+            ep.bop
+                .node(a.0)
+                .iri
+                .as_str()
+                .cmp(ep.bop.node(b.0).iri.as_str())
+        })
     });
     seen.dedup_by_key(|(x, _)| *x);
     seen
