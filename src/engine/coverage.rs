@@ -78,7 +78,7 @@ impl Engine<'_> {
             })
             .collect();
         let hops = match ep.location {
-            Some(at) => self.place_hops(&ep.bop.node(at).iri.clone())?,
+            Some(at) => self.place_hops(&ep.bop.node(at).iri.clone(), &open)?,
             None => HashMap::new(),
         };
         let far = usize::MAX / 2;
@@ -123,12 +123,20 @@ impl Engine<'_> {
     }
 
     /// Hops over `connectedTo` from `from` to the places within the
-    /// horizon, read one ring at a time (one batched read per ring).
-    fn place_hops(&mut self, from: &NamedNode) -> Result<HashMap<NamedNode, usize>, EngineError> {
+    /// horizon, read one ring at a time (one batched read per ring), until
+    /// every one of `targets` is reached.
+    fn place_hops(
+        &mut self,
+        from: &NamedNode,
+        targets: &[NamedNode],
+    ) -> Result<HashMap<NamedNode, usize>, EngineError> {
         let mut dist = HashMap::from([(from.clone(), 0)]);
         let mut ring = vec![from.clone()];
         let mut d = 0;
-        while !ring.is_empty() && dist.len() < HORIZON {
+        while !ring.is_empty()
+            && dist.len() < HORIZON
+            && !targets.iter().all(|t| dist.contains_key(t))
+        {
             self.kb.prefetch_neighbours(&ring)?;
             d += 1;
             let mut next = Vec::new();
@@ -159,26 +167,10 @@ impl Engine<'_> {
         };
         let prior = self.goal_prior(ep)?;
         let here = ep.bop.node(at).iri.clone();
-        let hops = self.place_hops(&here)?;
-        let mut best: Option<(f64, usize, NamedNode)> = None;
-        for (p, &h) in &hops {
-            if h == 0 {
-                continue;
-            }
-            let (left, looks) = self.left_to_find(ep, p, &prior)?;
-            let score = left / (1.0 + (h + looks) as f64);
-            let better = best.as_ref().is_none_or(|(s, bh, b)| {
-                score
-                    .total_cmp(s)
-                    .then(bh.cmp(&h))
-                    .then_with(|| b.as_str().cmp(p.as_str()))
-                    .is_gt()
-            });
-            if score > 0.0 && better {
-                best = Some((score, h, p.clone()));
-            }
-        }
-        if let Some((x, gain)) = self.look_behind(ep, at, &here, &prior, containers)? {
+        let look = self.look_behind(ep, at, &here, &prior, containers)?;
+        let floor = look.map_or(0.0, |(_, gain)| gain);
+        let best = self.best_place(ep, &here, &prior, floor)?;
+        if let Some((x, gain)) = look {
             if best.as_ref().is_none_or(|(s, _, _)| gain >= *s) {
                 return Ok(Some(look_choice(ep, x, gain)));
             }
@@ -216,6 +208,73 @@ impl Engine<'_> {
         Ok(self
             .look_behind(ep, at, &here, &prior, containers)?
             .map(|(x, gain)| look_choice(ep, x, gain)))
+    }
+
+    /// The place other than `here` that finds the most belief per travel,
+    /// with its score and hops. Breadth-first over `connectedTo`, one
+    /// batched read a ring, stopping once no place farther out can beat
+    /// the best so far or `floor` (branch and bound: a place's score is at
+    /// most its belief's plain-view share over 1 + hops, and only the
+    /// places the goal's records and rooms name have a belief above 1).
+    fn best_place(
+        &mut self,
+        ep: &Episode,
+        here: &NamedNode,
+        prior: &Prior,
+        floor: f64,
+    ) -> Result<Option<(f64, usize, NamedNode)>, EngineError> {
+        // The places with a prior above 1, still with something to find.
+        let mut named: HashMap<NamedNode, f64> = HashMap::new();
+        let mut candidates: Vec<NamedNode> = prior.recorded.keys().cloned().collect();
+        for room in prior.rooms.clone() {
+            candidates.extend(self.parts(&room)?);
+        }
+        for p in candidates {
+            if p != *here && self.left_to_find(ep, &p, prior)?.0 > 0.0 {
+                let b = self.belief(&p, prior)?;
+                named.insert(p, b);
+            }
+        }
+        let mut best: Option<(f64, usize, NamedNode)> = None;
+        let mut dist: HashMap<NamedNode, usize> = HashMap::from([(here.clone(), 0)]);
+        let mut ring = vec![here.clone()];
+        let mut d = 0;
+        while !ring.is_empty() {
+            self.kb.prefetch_neighbours(&ring)?;
+            for p in ring.iter().filter(|_| d > 0) {
+                named.remove(p);
+                let (left, looks) = self.left_to_find(ep, p, prior)?;
+                let score = left / (1.0 + (d + looks) as f64);
+                let better = best.as_ref().is_none_or(|(s, bh, b)| {
+                    score
+                        .total_cmp(s)
+                        .then(bh.cmp(&d))
+                        .then_with(|| b.as_str().cmp(p.as_str()))
+                        .is_gt()
+                });
+                if score > 0.0 && better {
+                    best = Some((score, d, p.clone()));
+                }
+            }
+            let top = named.values().copied().fold(1.0, f64::max);
+            let bound = top * PLAIN_VIEW / (2 + d) as f64;
+            let beaten = best.as_ref().map_or(floor, |(s, _, _)| s.max(floor));
+            if (beaten > 0.0 && beaten >= bound) || dist.len() >= HORIZON {
+                break;
+            }
+            d += 1;
+            let mut next = Vec::new();
+            for p in &ring {
+                for n in self.kb.neighbours_of(p)? {
+                    if n.predicate == omrkf::CONNECTED_TO && !dist.contains_key(&n.other) {
+                        dist.insert(n.other.clone(), d);
+                        next.push(n.other.clone());
+                    }
+                }
+            }
+            ring = next;
+        }
+        Ok(best)
     }
 
     /// Where the wASN records the goal: the rooms of its places, and each
