@@ -210,6 +210,26 @@ impl Engine<'_> {
             .map(|(x, gain)| look_choice(ep, x, gain)))
     }
 
+    /// Reads ahead what the coverage search's next cycle reads (while the
+    /// robot carries out the last recommendation): the place graph around
+    /// where it will stand, as far as the search's bound reaches.
+    pub(super) fn coverage_read_ahead(&mut self, ep: &Episode) -> Result<(), EngineError> {
+        if !ep.covering {
+            return Ok(());
+        }
+        let next = match &ep.last {
+            Some((t, a)) if *a == omrkf::GOTO => Some(*t),
+            _ => ep.location,
+        };
+        let Some(next) = next.filter(|&n| ep.bop.node(n).class == NodeClass::Space) else {
+            return Ok(());
+        };
+        let prior = self.goal_prior(ep)?;
+        let from = ep.bop.node(next).iri.clone();
+        self.best_place(ep, &from, &prior, 0.0)?;
+        Ok(())
+    }
+
     /// The place other than `here` that finds the most belief per travel,
     /// with its score and hops. Breadth-first over `connectedTo`, one
     /// batched read a ring, stopping once no place farther out can beat

@@ -154,7 +154,9 @@ impl Engine<'_> {
     /// confirmed dummy's merge adds its individual to the BoP); and the
     /// rings around the BoP's places not expanded yet, which a cycle with
     /// nothing left to try grows outward over (#15: such a cycle read
-    /// 75–170 nodes, one batch per place, and made the p99). Returns how
+    /// 75–170 nodes, one batch per place, and made the p99); and, while the
+    /// coverage search runs, the place graph around where the robot will
+    /// stand, as far as that search's bound reaches. Returns how
     /// many nodes it read. It changes no recommendation: the caches are the
     /// store's contents, read earlier.
     ///
@@ -191,6 +193,7 @@ impl Engine<'_> {
             .collect();
         places.sort_by(|a, b| a.as_str().cmp(b.as_str()));
         self.read_rings(places, &mut visited, before)?;
+        self.coverage_read_ahead(ep)?;
         Ok(self.kb.reads().neighbour_lists - before)
     }
 
