@@ -336,6 +336,60 @@ fn the_executor_refuses_infeasible_actions_and_flags_pointless_ones() {
 }
 
 #[test]
+fn a_goto_back_to_a_searched_node_is_pointless_through_any_alias() {
+    let world = World::generate(WorldParams::rooms(10, 1));
+    let spec = EpisodeSpec::independent(&world, quiet(), 7);
+    // A node with furniture, and another node to leave it for.
+    let home = (0..world.nodes.len())
+        .find(|&n| world.furniture.iter().filter(|f| f.node == n).count() >= 2)
+        .expect("a node with two pieces of furniture");
+    let away = (0..world.nodes.len())
+        .find(|&n| n != home)
+        .expect("two nodes");
+    let seen: Vec<usize> = (0..world.furniture.len())
+        .filter(|&f| world.furniture[f].node == home)
+        .collect();
+    let room = world.nodes[home].room;
+    let visit = |looks: usize| {
+        let mut env = Env::new(&world, &spec, quiet());
+        env.execute(Action::Goto, Some(Entity::Node(home)));
+        for &f in &seen[..looks] {
+            env.perceive();
+            assert_eq!(
+                env.execute(Action::LookAround, Some(Entity::Furniture(f))),
+                Verdict::Done
+            );
+        }
+        env.execute(Action::Goto, Some(Entity::Node(away)));
+        env
+    };
+    // Stood at and every piece of furniture looked around: searched.
+    for back in [Entity::Node(home), Entity::Furniture(seen[0])] {
+        let mut env = visit(seen.len());
+        assert!(env.searched(home));
+        assert_eq!(
+            env.execute(Action::Goto, Some(back)),
+            Verdict::Pointless(Pointless::Revisit)
+        );
+    }
+    // Through its room, when the room's nearest node is that one.
+    let mut env = visit(seen.len());
+    if env.node_of(Entity::Room(room)) == home {
+        assert_eq!(
+            env.execute(Action::Goto, Some(Entity::Room(room))),
+            Verdict::Pointless(Pointless::Revisit)
+        );
+    }
+    // A piece of furniture left unlooked: going back can still help.
+    let mut env = visit(seen.len() - 1);
+    assert!(!env.searched(home));
+    assert_eq!(
+        env.execute(Action::Goto, Some(Entity::Node(home))),
+        Verdict::Done
+    );
+}
+
+#[test]
 fn the_nearest_sweep_starts_at_the_recorded_place_and_the_oracle_looks_behind() {
     let world = World::generate(WorldParams::rooms(10, 3));
     let d = Dynamics {

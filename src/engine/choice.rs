@@ -525,9 +525,13 @@ mod tests {
             scores: Vec::new(),
             reason: String::new(),
         };
-        // It waits for a look where the robot stands, not for a goto away.
+        // It waits for a look where the robot stands, not for a goto away;
+        // while the coverage search runs, for a goto too.
         assert!(super::check_later(&ep, dummy, &next(omrkf::LOOK_AROUND)));
         assert!(!super::check_later(&ep, dummy, &next(omrkf::GOTO)));
+        let mut covering = ep.clone();
+        covering.covering = true;
+        assert!(super::check_later(&covering, dummy, &next(omrkf::GOTO)));
         // Here, where the goal is recorded, what it could hide behind is
         // looked around first; the dummy waits, pending.
         let rec = step.recommendation.expect("a look");

@@ -139,18 +139,29 @@ impl Engine<'_> {
         {
             self.kb.prefetch_neighbours(&ring)?;
             d += 1;
-            let mut next = Vec::new();
-            for p in &ring {
-                for n in self.kb.neighbours_of(p)? {
-                    if n.predicate == omrkf::CONNECTED_TO && !dist.contains_key(&n.other) {
-                        dist.insert(n.other.clone(), d);
-                        next.push(n.other.clone());
-                    }
-                }
-            }
-            ring = next;
+            ring = self.next_ring(&ring, &mut dist, d)?;
         }
         Ok(dist)
+    }
+
+    /// The places over `connectedTo` from `ring` not in `dist` yet, put
+    /// there at `d` hops (their lists read already, by the ring's batch).
+    fn next_ring(
+        &mut self,
+        ring: &[NamedNode],
+        dist: &mut HashMap<NamedNode, usize>,
+        d: usize,
+    ) -> Result<Vec<NamedNode>, EngineError> {
+        let mut next = Vec::new();
+        for p in ring {
+            for n in self.kb.neighbours_of(p)? {
+                if n.predicate == omrkf::CONNECTED_TO && !dist.contains_key(&n.other) {
+                    dist.insert(n.other.clone(), d);
+                    next.push(n.other.clone());
+                }
+            }
+        }
+        Ok(next)
     }
 
     /// The coverage choice: of a look behind something seen from the
@@ -162,11 +173,9 @@ impl Engine<'_> {
         ep: &mut Episode,
         containers: &[NodeId],
     ) -> Result<Option<Choice>, EngineError> {
-        let Some(at) = ep.location else {
+        let Some((at, here, prior)) = self.standing(ep)? else {
             return Ok(None);
         };
-        let prior = self.goal_prior(ep)?;
-        let here = ep.bop.node(at).iri.clone();
         let look = self.look_behind(ep, at, &here, &prior, containers)?;
         let floor = look.map_or(0.0, |(_, gain)| gain);
         let best = self.best_place(ep, &here, &prior, floor)?;
@@ -200,14 +209,25 @@ impl Engine<'_> {
         ep: &mut Episode,
         containers: &[NodeId],
     ) -> Result<Option<Choice>, EngineError> {
+        let Some((at, here, prior)) = self.standing(ep)? else {
+            return Ok(None);
+        };
+        Ok(self
+            .look_behind(ep, at, &here, &prior, containers)?
+            .map(|(x, gain)| look_choice(ep, x, gain)))
+    }
+
+    /// The robot's place, its IRI and the goal's prior, when the place is
+    /// known.
+    fn standing(
+        &mut self,
+        ep: &Episode,
+    ) -> Result<Option<(NodeId, NamedNode, Prior)>, EngineError> {
         let Some(at) = ep.location else {
             return Ok(None);
         };
         let prior = self.goal_prior(ep)?;
-        let here = ep.bop.node(at).iri.clone();
-        Ok(self
-            .look_behind(ep, at, &here, &prior, containers)?
-            .map(|(x, gain)| look_choice(ep, x, gain)))
+        Ok(Some((at, ep.bop.node(at).iri.clone(), prior)))
     }
 
     /// Reads ahead what the coverage search's next cycle reads (while the
@@ -283,16 +303,7 @@ impl Engine<'_> {
                 break;
             }
             d += 1;
-            let mut next = Vec::new();
-            for p in &ring {
-                for n in self.kb.neighbours_of(p)? {
-                    if n.predicate == omrkf::CONNECTED_TO && !dist.contains_key(&n.other) {
-                        dist.insert(n.other.clone(), d);
-                        next.push(n.other.clone());
-                    }
-                }
-            }
-            ring = next;
+            ring = self.next_ring(&ring, &mut dist, d)?;
         }
         Ok(best)
     }
