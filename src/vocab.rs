@@ -195,6 +195,12 @@ pub mod wasn {
         MERGED = "Merged";
         /// Dummy cleared as a false positive.
         RETRACTED = "Retracted";
+        /// Where an individual was last perceived, away from its records.
+        SIGHTING = "Sighting";
+        /// Sighting → the individual seen.
+        SIGHTING_OF = "sightingOf";
+        /// Sighting → the place it was seen at.
+        SEEN_AT = "seenAt";
         /// When a statement was observed or inferred.
         OBSERVED_AT = "observedAt";
         /// When a weight was last learned.

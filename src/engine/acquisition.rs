@@ -12,7 +12,9 @@ use crate::model::WeightUpdate;
 use crate::store::{Store, StoreError};
 use crate::vocab::{omrkf, wasn};
 use oxigraph::model::vocab::{rdf, xsd};
-use oxigraph::model::{BlankNode, GraphName, Literal, NamedOrBlankNode, Quad, Term, Triple};
+use oxigraph::model::{
+    BlankNode, GraphName, Literal, NamedNode, NamedOrBlankNode, Quad, Term, Triple,
+};
 use std::collections::HashSet;
 
 /// The A_j of eq. (12) for the edge `from — to`, or none when the edge is
@@ -151,9 +153,65 @@ fn date_time(t: &str) -> Literal {
     Literal::new_typed_literal(t, xsd::DATE_TIME)
 }
 
+/// Where each individual recognised in the episode was last perceived
+/// (the goal where it was found): a `wasn:Sighting` with its place, time
+/// and episode, replacing the individual's earlier sighting — the last
+/// sighting wins, and the store keeps one per individual. Seen where the
+/// wASN records it, the old sighting is only removed.
+fn sighting_quads(
+    store: &Store,
+    ep: &Episode,
+    time: &str,
+    insert: &mut Vec<Quad>,
+    remove: &mut Vec<Quad>,
+) -> Result<(), StoreError> {
+    let g = GraphName::DefaultGraph;
+    let mut seen: Vec<(NamedNode, NodeId)> =
+        ep.glimpsed.iter().map(|(x, &p)| (x.clone(), p)).collect();
+    if let (Some(true), Some(p)) = (ep.outcome, ep.found_at) {
+        seen.push((ep.goal.clone(), p));
+    }
+    for (k, (x, p)) in seen.into_iter().enumerate() {
+        // The episode's own nodes (inputs, dummies) are not individuals.
+        if x.as_str().starts_with(ep.iri.as_str()) {
+            continue;
+        }
+        let id = ep.bop.id(&x);
+        if id.is_some_and(|id| ep.bop.node(id).dummy) {
+            continue;
+        }
+        let old = store.default_graph_quads(
+            None,
+            Some(&wasn::SIGHTING_OF.into_owned()),
+            Some(&x.clone().into()),
+        )?;
+        for q in old {
+            remove.extend(store.default_graph_quads(Some(&q.subject), None, None)?);
+        }
+        if id.is_some_and(|id| super::feasibility::recorded_at(ep, id, p)) {
+            continue;
+        }
+        let s = NamedNode::new_unchecked(format!("{}/sighting/{k}", ep.iri.as_str()));
+        insert.extend([
+            Quad::new(s.clone(), rdf::TYPE, wasn::SIGHTING, g.clone()),
+            Quad::new(s.clone(), wasn::SIGHTING_OF, x, g.clone()),
+            Quad::new(
+                s.clone(),
+                wasn::SEEN_AT,
+                ep.bop.node(p).iri.clone(),
+                g.clone(),
+            ),
+            Quad::new(s.clone(), wasn::OBSERVED_AT, date_time(time), g.clone()),
+            Quad::new(s, wasn::EPISODE, ep.iri.clone(), g.clone()),
+        ]);
+    }
+    Ok(())
+}
+
 /// The quads of an outcome, to insert and to remove: each weight update on
-/// the triple's reifiers (a new one when it has none), and each inferred
-/// statement with a reifier carrying its weight and provenance.
+/// the triple's reifiers (a new one when it has none), each inferred
+/// statement with a reifier carrying its weight and provenance, and under
+/// the robot policy the episode's sightings ([`sighting_quads`]).
 ///
 /// # Errors
 /// On storage failures while looking up reifiers.
@@ -162,10 +220,14 @@ pub(super) fn quads(
     ep: &Episode,
     updates: &[WeightUpdate],
     time: &str,
+    policy: Policy,
 ) -> Result<(Vec<Quad>, Vec<Quad>), StoreError> {
     let g = GraphName::DefaultGraph;
     let mut insert = Vec::new();
     let mut remove = Vec::new();
+    if policy == Policy::Robot {
+        sighting_quads(store, ep, time, &mut insert, &mut remove)?;
+    }
     let annotate = |r: &NamedOrBlankNode, w: Weight, insert: &mut Vec<Quad>| {
         insert.push(Quad::new(
             r.clone(),

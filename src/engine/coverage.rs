@@ -22,8 +22,8 @@ use super::episode::Episode;
 use super::{Engine, EngineError};
 use crate::bop::{EdgeKind, NodeId};
 use crate::model::NodeClass;
-use crate::vocab::omrkf;
-use oxigraph::model::NamedNode;
+use crate::vocab::{omrkf, wasn};
+use oxigraph::model::{NamedNode, Term};
 use std::collections::{BTreeSet, HashMap};
 
 /// Places the search ranks at most, nearest first: a bound on one cycle's
@@ -39,6 +39,10 @@ const ROOM_PRIOR: f64 = 4.0;
 /// record's weight (its leads are followed first; this ranks one the
 /// activation left weak).
 const RECORD_PRIOR: f64 = 8.0;
+
+/// Belief of the place an earlier episode last saw the goal at: as much as
+/// a record of full weight (a sighting is what a record is made of).
+const SIGHTING_PRIOR: f64 = RECORD_PRIOR;
 
 /// The share of a place's belief in plain view: seen on arrival, the rest
 /// hidden behind what is there until a look around it (most things are put
@@ -173,6 +177,7 @@ impl Engine<'_> {
         ep: &mut Episode,
         containers: &[NodeId],
     ) -> Result<Option<Choice>, EngineError> {
+        self.read_sightings(ep)?;
         let Some((at, here, prior)) = self.standing(ep)? else {
             return Ok(None);
         };
@@ -209,6 +214,7 @@ impl Engine<'_> {
         ep: &mut Episode,
         containers: &[NodeId],
     ) -> Result<Option<Choice>, EngineError> {
+        self.read_sightings(ep)?;
         let Some((at, here, prior)) = self.standing(ep)? else {
             return Ok(None);
         };
@@ -266,6 +272,7 @@ impl Engine<'_> {
         // The places with a prior above 1, still with something to find.
         let mut named: HashMap<NamedNode, f64> = HashMap::new();
         let mut candidates: Vec<NamedNode> = prior.recorded.keys().cloned().collect();
+        candidates.extend(prior.seen.iter().cloned());
         for room in prior.rooms.clone() {
             candidates.extend(self.parts(&room)?);
         }
@@ -308,6 +315,27 @@ impl Engine<'_> {
         Ok(best)
     }
 
+    /// Where earlier episodes last saw the goal (`wasn:Sighting`s of it,
+    /// `acquisition.rs`), read once per episode.
+    fn read_sightings(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
+        if ep.goal_seen_at.is_some() {
+            return Ok(());
+        }
+        let store = self.kb.store;
+        let mut places = Vec::new();
+        let of = wasn::SIGHTING_OF.into_owned();
+        let at = wasn::SEEN_AT.into_owned();
+        for q in store.default_graph_quads(None, Some(&of), Some(&ep.goal.clone().into()))? {
+            for p in store.default_graph_quads(Some(&q.subject), Some(&at), None)? {
+                if let Term::NamedNode(place) = p.object {
+                    places.push(place);
+                }
+            }
+        }
+        ep.goal_seen_at = Some(places);
+        Ok(())
+    }
+
     /// Where the wASN records the goal: the rooms of its places, and each
     /// place with its best record weight.
     fn goal_prior(&mut self, ep: &Episode) -> Result<Prior, EngineError> {
@@ -317,6 +345,10 @@ impl Engine<'_> {
             let best = prior.recorded.entry(iri.clone()).or_insert(0.0);
             *best = best.max(w);
             prior.rooms.extend(self.rooms_of(&iri)?);
+        }
+        for p in ep.goal_seen_at.iter().flatten() {
+            prior.rooms.extend(self.rooms_of(p)?);
+            prior.seen.insert(p.clone());
         }
         Ok(prior)
     }
@@ -331,6 +363,9 @@ impl Engine<'_> {
             .any(|r| prior.rooms.contains(r))
         {
             b += ROOM_PRIOR;
+        }
+        if prior.seen.contains(place) {
+            b += SIGHTING_PRIOR;
         }
         Ok(b + RECORD_PRIOR * prior.recorded.get(place).copied().unwrap_or(0.0))
     }
@@ -421,6 +456,8 @@ fn look_choice(ep: &Episode, x: NodeId, gain: f64) -> Choice {
 struct Prior {
     rooms: BTreeSet<NamedNode>,
     recorded: HashMap<NamedNode, f64>,
+    /// Where an earlier episode last saw the goal.
+    seen: BTreeSet<NamedNode>,
 }
 
 /// What is seen from `at` as authored (stored `near` it) and rests on
@@ -461,4 +498,104 @@ fn supports_at(ep: &Episode, at: NodeId) -> Vec<(NodeId, f64)> {
     });
     seen.dedup_by_key(|(x, _)| *x);
     seen
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixture::{self, iri};
+    use crate::vocab::{omrkf, wasn};
+    use oxigraph::model::Term;
+
+    /// The places the store's sightings put `x` at.
+    fn sightings(store: &crate::store::Store, x: &str) -> Vec<Term> {
+        let of = wasn::SIGHTING_OF.into_owned();
+        let at = wasn::SEEN_AT.into_owned();
+        let mut places = Vec::new();
+        for q in store
+            .default_graph_quads(None, Some(&of), Some(&iri(x).into()))
+            .expect("read")
+        {
+            for p in store
+                .default_graph_quads(Some(&q.subject), Some(&at), None)
+                .expect("read")
+            {
+                places.push(p.object);
+            }
+        }
+        places
+    }
+
+    /// An episode for Mug_1 in which the robot, at `at`, recognises `seen`;
+    /// its outcome is written.
+    fn glimpse(store: &crate::store::Store, at: &str, seen: &str, n: usize) {
+        let mut engine = fixture::engine(store, |_| {});
+        let (mut ep, _) = fixture::start(&mut engine, "Mug_1", "Spot_1", &[]);
+        let here = fixture::observation(at, &[seen]);
+        engine.observe(&mut ep, &here, "t1", None).expect("valid");
+        let time = format!("2026-01-0{n}T00:00:00Z");
+        engine
+            .outcome(&mut ep, false, &time, Some("{}"))
+            .expect("written");
+    }
+
+    /// The gotos of a search for `Tin_6` that never perceives anything,
+    /// each with whether the coverage search chose it.
+    fn gotos(store: &crate::store::Store) -> Vec<(String, bool)> {
+        let mut engine = fixture::engine(store, |_| {});
+        let (mut ep, mut step) = fixture::start(&mut engine, "Tin_6", "Spot_1", &[]);
+        let mut at = "Spot_1".to_owned();
+        let mut out = Vec::new();
+        for _ in 0..40 {
+            let Some(rec) = step.recommendation.clone() else {
+                break;
+            };
+            if rec.action == omrkf::GOTO {
+                let k = rec.target.as_str().rsplit('_').next().expect("numbered");
+                at = format!("Spot_{k}");
+                let covering = step
+                    .explanation
+                    .reason
+                    .starts_with("the wASN's leads are spent");
+                out.push((at.clone(), covering));
+            }
+            let seen = fixture::observation(&at, &[]);
+            step = engine.observe(&mut ep, &seen, "t", None).expect("valid");
+        }
+        out
+    }
+
+    #[test]
+    fn the_last_sighting_wins_and_leads_the_search_once_the_records_fail() {
+        let store = fixture::store();
+        let before = gotos(&store);
+        // Tin_6 is kept on the last shelf; it is seen at Spot_2, later at
+        // Spot_4: one sighting, the last.
+        glimpse(&store, "Spot_2", "Tin_6", 1);
+        assert_eq!(sightings(&store, "Tin_6"), [Term::from(iri("Spot_2"))]);
+        glimpse(&store, "Spot_4", "Tin_6", 2);
+        assert_eq!(sightings(&store, "Tin_6"), [Term::from(iri("Spot_4"))]);
+        // Seen where the wASN records it, the sighting is dropped.
+        glimpse(&store, "Spot_6", "Tin_6", 3);
+        assert!(sightings(&store, "Tin_6").is_empty());
+        glimpse(&store, "Spot_2", "Tin_6", 4);
+        // Searched for: its shelf first; once the leads are spent, the
+        // sighting's place before the nearer places.
+        let after = gotos(&store);
+        assert_eq!(
+            after.first().map(|g| g.0.as_str()),
+            Some("Spot_6"),
+            "{after:?}"
+        );
+        let first_covered = |v: &[(String, bool)]| v.iter().find(|g| g.1).map(|g| g.0.clone());
+        assert_eq!(
+            first_covered(&after).as_deref(),
+            Some("Spot_2"),
+            "{after:?}"
+        );
+        assert_ne!(
+            first_covered(&before).as_deref(),
+            Some("Spot_2"),
+            "{before:?}"
+        );
+    }
 }

@@ -211,6 +211,12 @@ pub struct Episode {
     /// Whether the wASN's leads are spent and the coverage search runs
     /// (robot policy, `coverage.rs`).
     pub(super) covering: bool,
+    /// Where earlier episodes last saw the goal (`wasn:Sighting`s), read
+    /// once, when the coverage search first needs them.
+    pub(super) goal_seen_at: Option<Vec<NamedNode>>,
+    /// Where each individual recognised by name in the episode was last
+    /// perceived, the goal aside (robot policy).
+    pub(super) glimpsed: BTreeMap<NamedNode, NodeId>,
     /// How often each individual was perceived at a place the wASN does
     /// not record it at (robot policy).
     pub(super) sightings: BTreeMap<(NodeId, NodeId), u32>,
@@ -255,6 +261,8 @@ impl Episode {
             first_lead: None,
             looks_here: 0,
             covering: false,
+            goal_seen_at: None,
+            glimpsed: BTreeMap::new(),
             sightings: BTreeMap::new(),
             seen_at: BTreeMap::new(),
             minted: 0,

@@ -295,7 +295,7 @@ impl<'s> Engine<'s> {
             acquisition::weight_updates(ep, success, self.config.learning_rate, self.config.policy);
         ep.outcome = Some(success);
         if let Some(request) = log {
-            let written = acquisition::quads(self.kb.store, ep, &updates, time)
+            let written = acquisition::quads(self.kb.store, ep, &updates, time, self.config.policy)
                 .map_err(EngineError::from)
                 .and_then(|(insert, remove)| self.write_graph(ep, request, time, insert, remove));
             if let Err(e) = written {
@@ -373,6 +373,15 @@ impl<'s> Engine<'s> {
             .any(|g| g.via == Via::Confirmed && g.matched.as_ref() == Some(&ep.goal));
         let mut goal_seen = ep.goal_ontic && ep.location == Some(ep.goal_id);
         let mut new_dummies = Vec::new();
+        if self.config.policy == Policy::Robot {
+            // Everything recognised is evidence of where it is, checked or
+            // not (the outcome writes it as a sighting, acquisition.rs).
+            if let Some(at) = ep.location {
+                for x in observation.objects.iter().filter(|&x| *x != ep.goal) {
+                    ep.glimpsed.insert(x.clone(), at);
+                }
+            }
+        }
         for x in &named {
             let g = self.ground_named(ep, x, time, &mut new_dummies)?;
             let seen = g.matched.as_ref().filter(|_| g.via != Via::Dummy);

@@ -115,7 +115,10 @@ impl Engine<'_> {
                     if (e.kind.in_store() || e.kind == EdgeKind::Inferred)
                         && self.kb.schema.coupled_action(&e.predicate) == Some(&a.action)
                     {
-                        s += e.weight.get() as f32 * output[other as usize];
+                        // A node added after the activation (a place a goto resolved
+                        // to) has none yet.
+                        s += e.weight.get() as f32
+                            * output.get(other as usize).copied().unwrap_or(0.0);
                     }
                 }
                 (a.action.clone(), s)
