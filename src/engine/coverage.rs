@@ -504,7 +504,7 @@ fn supports_at(ep: &Episode, at: NodeId) -> Vec<(NodeId, f64)> {
 mod tests {
     use super::super::fixture::{self, iri};
     use crate::vocab::{omrkf, wasn};
-    use oxigraph::model::Term;
+    use oxigraph::model::{NamedNode, Term};
 
     /// The places the store's sightings put `x` at.
     fn sightings(store: &crate::store::Store, x: &str) -> Vec<Term> {
@@ -562,6 +562,111 @@ mod tests {
             step = engine.observe(&mut ep, &seen, "t", None).expect("valid");
         }
         out
+    }
+
+    /// Checks the bounded place search against the exhaustive one for the
+    /// goals `goals`, the robot at each of `spots`, with the searched
+    /// places drawn from `masks` (bit k: the k-th spot searched).
+    fn bounded_equals_exhaustive(
+        store: &crate::store::Store,
+        goals: &[NamedNode],
+        spots: &[NamedNode],
+        masks: impl Iterator<Item = u64> + Clone,
+    ) {
+        let mut engine = super::super::Engine::new(store, super::super::Config::default())
+            .expect("a valid configuration");
+        for goal in goals {
+            for at in spots {
+                let g = super::super::Goal {
+                    target: goal.clone(),
+                    action: None,
+                };
+                let seen = super::super::Observation {
+                    at: Some(at.clone()),
+                    ..Default::default()
+                };
+                let (mut ep, _) = engine
+                    .start(
+                        NamedNode::new_unchecked("urn:wasn:episode:t"),
+                        &g,
+                        &seen,
+                        "2026-01-01T00:00:00Z",
+                        None,
+                    )
+                    .expect("a valid goal");
+                for mask in masks.clone() {
+                    ep.exhausted.clear();
+                    for (k, s) in spots.iter().enumerate() {
+                        if mask & (1 << (k % 64)) != 0 && s != at {
+                            let id = engine.add_node(&mut ep, s).expect("read").expect("a node");
+                            ep.exhausted.insert(id);
+                        }
+                    }
+                    let prior = engine.goal_prior(&ep).expect("read");
+                    let here = at.clone();
+                    let bounded = engine.best_place(&ep, &here, &prior, 0.0).expect("read");
+                    let hops = engine.place_hops(&here, spots).expect("read");
+                    let mut all: Option<(f64, usize, oxigraph::model::NamedNode)> = None;
+                    for (p, &h) in &hops {
+                        if h == 0 {
+                            continue;
+                        }
+                        let (left, looks) = engine.left_to_find(&ep, p, &prior).expect("read");
+                        let score = left / (1.0 + (h + looks) as f64);
+                        let better = all.as_ref().is_none_or(|(s, bh, b)| {
+                            score
+                                .total_cmp(s)
+                                .then(bh.cmp(&h))
+                                .then_with(|| b.as_str().cmp(p.as_str()))
+                                .is_gt()
+                        });
+                        if score > 0.0 && better {
+                            all = Some((score, h, p.clone()));
+                        }
+                    }
+                    assert_eq!(bounded, all, "{goal} from {at}, searched {mask:b}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_bounded_place_search_chooses_as_the_exhaustive_one() {
+        let store = fixture::store();
+        let spots: Vec<NamedNode> = (1..=6).map(|k| iri(&format!("Spot_{k}"))).collect();
+        let goals = [iri("Mug_3"), iri("Tin_1"), iri("Mug_6")];
+        // Every subset of the row's spots searched.
+        bounded_equals_exhaustive(&store, &goals, &spots, 0..64);
+    }
+
+    /// The same in generated homes: rooms of one to three nodes, second
+    /// doors, a node searched with probability one half.
+    #[cfg(feature = "workload")]
+    #[test]
+    fn the_bounded_place_search_chooses_as_the_exhaustive_one_in_generated_homes() {
+        use crate::workload::world::{World, WorldParams};
+        for seed in 1..=3 {
+            let world = World::generate(WorldParams::rooms(8, seed));
+            let store = crate::store::Store::in_memory().expect("in memory");
+            store
+                .load_turtle("world.ttl", &world.to_turtle())
+                .expect("valid");
+            let spots: Vec<NamedNode> = (0..world.nodes.len())
+                .map(|n| NamedNode::new_unchecked(World::node_iri(n)))
+                .collect();
+            let goals: Vec<NamedNode> = [0, world.objects.len() / 2, world.objects.len() - 1]
+                .into_iter()
+                .map(|o| NamedNode::new_unchecked(World::object_iri(o)))
+                .collect();
+            // A fixed sequence of masks (an LCG), the same every run.
+            let masks = (0..12u64).scan(seed, |x, _| {
+                *x = x
+                    .wrapping_mul(6_364_136_223_846_793_005)
+                    .wrapping_add(1_442_695_040_888_963_407);
+                Some(*x >> 11)
+            });
+            bounded_equals_exhaustive(&store, &goals, &spots, masks);
+        }
     }
 
     #[test]
