@@ -73,6 +73,30 @@ fn the_papers_scenario_runs_on_oxigraph_server_as_on_the_embedded_store() -> Res
     Ok(())
 }
 
+#[test]
+fn queries_and_updates_go_as_forms_or_as_direct_posts_alike() -> Result {
+    let server = Server::start()?;
+    let dir = tempfile::tempdir()?;
+    let spool = dir.path().join("spool");
+    let post = |how: &str| {
+        let mut c = wasn(&server, &spool);
+        c.args(["--sparql-post", how]);
+        c
+    };
+    stdout(post("direct").arg("load").arg(milk()))?;
+    let query = root().join("examples/milk/neighbours.rq");
+    let arg = format!("@{}", query.display());
+    let form = stdout(post("form").args(["query", &arg]))?;
+    let direct = stdout(post("direct").args(["query", &arg]))?;
+    assert!(form.contains("Cocoball_1"), "{form}");
+    assert_eq!(form, direct);
+    // An update sent one way is read the other.
+    stdout(post("direct").args(["update", GOOD_UPDATE]))?;
+    let spoons = stdout(post("form").args(["query", COUNT_SPOONS]))?;
+    assert!(spoons.contains("0.4"), "{spoons}");
+    Ok(())
+}
+
 const GOOD_UPDATE: &str = "PREFIX ex: <http://example.org/home#>
     PREFIX omrkf: <https://w3id.org/wasn/omrkf#> PREFIX wasn: <https://w3id.org/wasn#>
     INSERT DATA { ex:Spoon_9 a omrkf:PhysicalObject ; omrkf:on ex:Table_1 {| wasn:weight 0.4 |} }";

@@ -2,7 +2,7 @@
 //! (global), and `wasn bench fleet`'s.
 
 use std::path::PathBuf;
-use wasn::store::StoreProfile;
+use wasn::store::{Post, StoreProfile};
 
 /// Where the remote store is and how it behaves (with `--store URL`).
 #[derive(Debug, clap::Args)]
@@ -51,6 +51,37 @@ pub struct RemoteArgs {
         value_name = "PROFILE"
     )]
     pub store_profile: Vec<StoreProfileArg>,
+    /// How queries and updates go to the server: form (URL-encoded
+    /// `query=`/`update=` bodies, which every SPARQL server accepts; the
+    /// default) or direct (`application/sparql-query` and
+    /// `application/sparql-update` bodies).
+    #[arg(
+        long,
+        global = true,
+        env = "WASN_SPARQL_POST",
+        value_enum,
+        default_value = "form",
+        value_name = "HOW"
+    )]
+    pub sparql_post: PostArg,
+}
+
+/// The flag's face of [`Post`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum PostArg {
+    /// URL-encoded forms.
+    Form,
+    /// The operation as the body.
+    Direct,
+}
+
+impl From<PostArg> for Post {
+    fn from(p: PostArg) -> Self {
+        match p {
+            PostArg::Form => Self::Form,
+            PostArg::Direct => Self::Direct,
+        }
+    }
 }
 
 /// The flag's face of [`StoreProfile`].

@@ -86,6 +86,7 @@ fn connect(cli: &Cli, endpoint: wasn::store::Endpoint) -> Result<Store> {
         spool: Some(spool),
         timeout: std::time::Duration::from_secs_f64(cli.remote.remote_timeout.max(0.1)),
         profile: cli.remote.profile()?,
+        post: cli.remote.sparql_post.into(),
         ..wasn::store::RemoteOptions::default()
     };
     let url = endpoint.query.clone();

@@ -639,25 +639,43 @@ mod tests {
         bounded_equals_exhaustive(&store, &goals, &spots, 0..64);
     }
 
-    /// The same in generated homes: rooms of one to three nodes, second
-    /// doors, a node searched with probability one half.
-    #[cfg(feature = "workload")]
+    /// The individuals of `class` in `store`, in IRI order.
+    fn all_of(
+        store: &crate::store::Store,
+        class: oxigraph::model::NamedNodeRef<'_>,
+    ) -> Vec<NamedNode> {
+        let mut out: Vec<NamedNode> = store
+            .default_graph_quads(
+                None,
+                Some(&oxigraph::model::vocab::rdf::TYPE.into_owned()),
+                Some(&class.into_owned().into()),
+            )
+            .expect("read")
+            .into_iter()
+            .filter_map(|q| match q.subject {
+                oxigraph::model::NamedOrBlankNode::NamedNode(n) => Some(n),
+                oxigraph::model::NamedOrBlankNode::BlankNode(_) => None,
+            })
+            .collect();
+        out.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        out
+    }
+
+    /// The same in generated homes (`wasn generate --rooms 8 --seed 2`
+    /// and `3`: rooms of one to three nodes, second doors), a node
+    /// searched with probability one half.
     #[test]
     fn the_bounded_place_search_chooses_as_the_exhaustive_one_in_generated_homes() {
-        use crate::workload::world::{World, WorldParams};
-        for seed in 1..=3 {
-            let world = World::generate(WorldParams::rooms(8, seed));
+        let homes = [
+            include_str!("../../tests/fixtures/homes/home8-seed2.ttl"),
+            include_str!("../../tests/fixtures/homes/home8-seed3.ttl"),
+        ];
+        for (seed, ttl) in (1u64..).zip(homes) {
             let store = crate::store::Store::in_memory().expect("in memory");
-            store
-                .load_turtle("world.ttl", &world.to_turtle())
-                .expect("valid");
-            let spots: Vec<NamedNode> = (0..world.nodes.len())
-                .map(|n| NamedNode::new_unchecked(World::node_iri(n)))
-                .collect();
-            let goals: Vec<NamedNode> = [0, world.objects.len() / 2, world.objects.len() - 1]
-                .into_iter()
-                .map(|o| NamedNode::new_unchecked(World::object_iri(o)))
-                .collect();
+            store.load_turtle("home.ttl", ttl).expect("valid");
+            let spots = all_of(&store, omrkf::TOPOLOGICAL_NODE);
+            let objects = all_of(&store, omrkf::PHYSICAL_OBJECT);
+            let goals = [0, objects.len() / 2, objects.len() - 1].map(|i| objects[i].clone());
             // A fixed sequence of masks (an LCG), the same every run.
             let masks = (0..12u64).scan(seed, |x, _| {
                 *x = x

@@ -55,7 +55,7 @@ pub use merge::Merge;
 pub use plan::{MAX_PLAN_DEPTH, MAX_SPARQL_BYTES};
 pub use queries::{Query, StoreProfile};
 pub use read::NodeFacts;
-pub use remote::{Endpoint, RemoteError, RemoteOptions};
+pub use remote::{Endpoint, Post, RemoteError, RemoteOptions};
 pub use select::{Selection, parse_select, select_over};
 pub use stream::{Import, LOAD_BATCH};
 

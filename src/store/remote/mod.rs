@@ -30,7 +30,7 @@ mod write;
 
 pub use error::RemoteError;
 pub use lock::LOCKS_GRAPH;
-pub use transport::Http;
+pub use transport::{Http, Post};
 
 pub(in crate::store) use algebra::{
     Meet, ground, to_server_layout, with_values, with_values_first,
@@ -95,6 +95,9 @@ pub struct RemoteOptions {
     /// server that has `LATERAL`: the path of the servers without it,
     /// testable on one that has it.
     pub plain_sparql: bool,
+    /// How queries and updates travel: URL-encoded forms (the default) or
+    /// direct POSTs.
+    pub post: Post,
 }
 
 impl Default for RemoteOptions {
@@ -106,6 +109,7 @@ impl Default for RemoteOptions {
             backoff: Duration::from_millis(200),
             profile: StoreProfile::Rdf12,
             plain_sparql: false,
+            post: Post::default(),
         }
     }
 }
@@ -160,7 +164,12 @@ impl Remote {
             lateral: AtomicBool::new(true),
             plain_sparql: options.plain_sparql,
             endpoint,
-            http: Http::new(options.timeout, options.read_attempts, options.backoff),
+            http: Http::new(
+                options.timeout,
+                options.read_attempts,
+                options.backoff,
+                options.post,
+            ),
             spool: options.spool.clone().map(spool::Spool::new),
             round_trips: AtomicU64::new(0),
             spooled: AtomicU64::new(0),
@@ -296,9 +305,9 @@ impl Remote {
         let body = self.http.post(
             Kind::Read,
             &self.endpoint.query,
-            "application/sparql-query",
+            transport::Operation::Query,
             accept,
-            text.as_bytes(),
+            &text,
         )?;
         let bad = |source: Box<dyn std::error::Error + Send + Sync>| RemoteError::Results {
             url: self.endpoint.query.clone(),
@@ -344,9 +353,9 @@ impl Remote {
             .post(
                 Kind::Write,
                 &self.endpoint.update,
-                "application/sparql-update",
+                transport::Operation::Update,
                 "*/*",
-                text.as_bytes(),
+                text,
             )
             .map(drop)
     }

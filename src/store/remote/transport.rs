@@ -1,6 +1,9 @@
 //! HTTP for the remote backend: one POST per request (the SPARQL 1.1
 //! Protocol's query and update operations), a read retried with backoff,
-//! a write sent once.
+//! a write sent once. The operation goes URL-encoded in a form body by
+//! default — the one form every SPARQL server accepts (Virtuoso 7.2 keeps
+//! a connection open after answering a direct POST) — or directly as
+//! `application/sparql-query` / `application/sparql-update`.
 //!
 //! Architecture invariant: only this file knows the HTTP client; without
 //! the `remote` feature every request fails with
@@ -9,9 +12,41 @@
 use super::RemoteError;
 use std::time::Duration;
 
+/// How an operation travels in its POST (SPARQL 1.1 Protocol, 2.1 and 2.2).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Post {
+    /// `query=…` or `update=…`, `application/x-www-form-urlencoded`.
+    #[default]
+    Form,
+    /// The text itself, `application/sparql-query` or
+    /// `application/sparql-update`.
+    Direct,
+}
+
+/// A SPARQL Protocol operation.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Operation {
+    /// A query.
+    Query,
+    /// An update.
+    Update,
+}
+
+impl Operation {
+    /// The form parameter and the direct POST's media type.
+    fn names(self) -> (&'static str, &'static str) {
+        match self {
+            Self::Query => ("query", "application/sparql-query"),
+            Self::Update => ("update", "application/sparql-update"),
+        }
+    }
+}
+
 /// How requests are sent.
 #[derive(Debug, Clone)]
 pub struct Http {
+    /// How the operation travels.
+    pub post: Post,
     /// Attempts for a read (at least 1).
     pub read_attempts: u32,
     /// The wait before the first retry; it doubles after each.
@@ -36,8 +71,9 @@ impl Http {
     /// A client with `timeout` per request and `read_attempts` tries for a
     /// read.
     #[must_use]
-    pub fn new(timeout: Duration, read_attempts: u32, backoff: Duration) -> Self {
+    pub fn new(timeout: Duration, read_attempts: u32, backoff: Duration, post: Post) -> Self {
         Self {
+            post,
             read_attempts: read_attempts.max(1),
             backoff,
             timeout,
@@ -51,9 +87,9 @@ impl Http {
         }
     }
 
-    /// POSTs `body` as `content_type` to `url` and returns the answer's
-    /// body; a read that gets no answer is retried with backoff, an error
-    /// status is never retried (the server said no).
+    /// POSTs the `operation` `text` to `url` (as [`Post`] says) and returns
+    /// the answer's body; a read that gets no answer is retried with
+    /// backoff, an error status is never retried (the server said no).
     ///
     /// # Errors
     /// [`RemoteError::Unreachable`] after the last attempt,
@@ -62,10 +98,20 @@ impl Http {
         &self,
         kind: Kind,
         url: &str,
-        content_type: &str,
+        operation: Operation,
         accept: &str,
-        body: &[u8],
+        text: &str,
     ) -> Result<Vec<u8>, RemoteError> {
+        let (name, direct) = operation.names();
+        let (content_type, body) = match self.post {
+            Post::Direct => (direct, text.to_owned()),
+            Post::Form => (
+                "application/x-www-form-urlencoded",
+                form(name, text)
+                    .map_err(|_| RemoteError::Unsupported("a text no form can carry"))?,
+            ),
+        };
+        let body = body.as_bytes();
         let attempts = match kind {
             Kind::Read => self.read_attempts,
             Kind::Write => 1,
@@ -93,6 +139,7 @@ impl Http {
 
     /// One request: the outer error is the transport's (retried), the
     /// inner the server's answer.
+    #[cfg_attr(not(feature = "remote"), allow(dead_code))]
     #[cfg(feature = "remote")]
     fn send(
         &self,
@@ -136,5 +183,41 @@ impl Http {
         Ok(Err(RemoteError::Unsupported(
             "this build has no HTTP client (the `remote` feature)",
         )))
+    }
+}
+
+/// `name=text`, URL-encoded as a form body.
+#[cfg(feature = "remote")]
+fn form(name: &str, text: &str) -> Result<String, serde_urlencoded::ser::Error> {
+    serde_urlencoded::to_string([(name, text)])
+}
+
+/// Without an HTTP client nothing is sent: the body is not needed.
+#[cfg(not(feature = "remote"))]
+#[expect(
+    clippy::unnecessary_wraps,
+    reason = "the signature of the real encoder"
+)]
+fn form(name: &str, text: &str) -> Result<String, std::convert::Infallible> {
+    Ok([name, "=", text].concat())
+}
+
+#[cfg(all(test, feature = "remote"))]
+mod tests {
+    #[test]
+    fn a_form_body_carries_the_operation_url_encoded() {
+        let body = super::form("query", "SELECT * WHERE { ?s ?p \"a&b=c é\" }").expect("encodes");
+        assert_eq!(
+            body,
+            "query=SELECT+*+WHERE+%7B+%3Fs+%3Fp+%22a%26b%3Dc+%C3%A9%22+%7D"
+        );
+        let back: Vec<(String, String)> = serde_urlencoded::from_str(&body).expect("decodes");
+        assert_eq!(
+            back,
+            [(
+                "query".to_owned(),
+                "SELECT * WHERE { ?s ?p \"a&b=c é\" }".to_owned()
+            )]
+        );
     }
 }
