@@ -6,16 +6,8 @@
 //! algebra on the embedded store. Every arithmetic (and `!`) operand that is
 //! itself arithmetic is wrapped in a one-argument `COALESCE`, the identity,
 //! which the serializer writes with its parentheses.
-//!
-//! Blank nodes are not allowed in `INSERT DATA` by every server (Virtuoso
-//! 7.2: "Blank node … is not allowed in a constant clause"), though the
-//! SPARQL 1.1 grammar allows them there. An `INSERT DATA` with a blank node
-//! is sent as the same quads in `INSERT { … } WHERE {}`: one solution, so
-//! each blank label becomes one fresh node, as in `INSERT DATA` — the form
-//! every SPARQL 1.1 server takes.
 
 use spargebra::algebra::{AggregateExpression, Expression, GraphPattern, OrderExpression};
-use spargebra::term::{Quad, QuadPattern, Term, TermPattern};
 use spargebra::{GraphUpdateOperation, Query, Update};
 
 /// `query`, serialized faithfully.
@@ -81,16 +73,6 @@ pub(super) fn update_text(update: &Update) -> String {
                 using,
                 pattern: Box::new(pattern_of(*pattern)),
             },
-            GraphUpdateOperation::InsertData { data } if data.iter().any(has_blank) => {
-                GraphUpdateOperation::DeleteInsert {
-                    delete: Vec::new(),
-                    insert: data.into_iter().map(template).collect(),
-                    using: None,
-                    pattern: Box::new(GraphPattern::Bgp {
-                        patterns: Vec::new(),
-                    }),
-                }
-            }
             other => other,
         })
         .collect();
@@ -99,28 +81,6 @@ pub(super) fn update_text(update: &Update) -> String {
         operations,
     }
     .to_string()
-}
-
-/// Whether a quad has a blank node, in a triple term too.
-fn has_blank(q: &Quad) -> bool {
-    fn term(t: &Term) -> bool {
-        match t {
-            Term::BlankNode(_) => true,
-            Term::Triple(t) => t.subject.is_blank_node() || term(&t.object),
-            _ => false,
-        }
-    }
-    q.subject.is_blank_node() || term(&q.object)
-}
-
-/// A data quad as an `INSERT` template quad.
-fn template(q: Quad) -> QuadPattern {
-    QuadPattern {
-        subject: TermPattern::from(q.subject),
-        predicate: q.predicate.into(),
-        object: TermPattern::from(q.object),
-        graph_name: q.graph_name.into(),
-    }
 }
 
 fn boxed(p: GraphPattern) -> Box<GraphPattern> {
@@ -301,40 +261,6 @@ fn expr(e: Expression) -> Expression {
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    /// Blank nodes go in `INSERT { … } WHERE {}`, not `INSERT DATA`; the
-    /// update does what the data one did: the same graph, one fresh node a
-    /// label.
-    #[test]
-    fn blank_nodes_are_inserted_by_a_template() -> Result<(), Box<dyn std::error::Error>> {
-        let data = "PREFIX e: <http://example.org/> PREFIX rdf: <http://www.w3.org/1999/02/22-rdf-syntax-ns#>
-            INSERT DATA { GRAPH e:g { _:r rdf:reifies <<( e:a e:p e:b )>> ; e:w 1 . _:r e:v _:s . e:a e:p e:b } }";
-        let parsed = spargebra::SparqlParser::new().parse_update(data)?;
-        let sent = update_text(&parsed);
-        assert!(!sent.contains("INSERT DATA"), "{sent}");
-        assert!(sent.contains("WHERE"), "{sent}");
-        let run = |u: &str| -> Result<(usize, usize), Box<dyn std::error::Error>> {
-            let store = oxigraph::store::Store::new()?;
-            store.update(u)?;
-            let quads = store.len()?;
-            let blanks: std::collections::HashSet<_> = store
-                .iter()
-                .filter_map(Result::ok)
-                .filter_map(|q| match q.subject {
-                    oxigraph::model::NamedOrBlankNode::BlankNode(b) => Some(b),
-                    oxigraph::model::NamedOrBlankNode::NamedNode(_) => None,
-                })
-                .collect();
-            Ok((quads, blanks.len()))
-        };
-        assert_eq!(run(&sent)?, run(data)?);
-        assert_eq!(run(&sent)?, (4, 1));
-        // Without a blank node, the data stays data.
-        let ground = spargebra::SparqlParser::new()
-            .parse_update("INSERT DATA { <http://e/a> <http://e/p> 1 }")?;
-        assert!(update_text(&ground).contains("INSERT DATA"));
-        Ok(())
-    }
 
     /// The text a server gets evaluates as the algebra does: parsed back,
     /// it is the same algebra (modulo the identity COALESCE).
