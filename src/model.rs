@@ -80,7 +80,7 @@ impl Weight {
             return Err(err());
         }
         // Decimals are exact: parsed as f64, 1.00000000000000000001 would
-        // round to 1 and pass (#12).
+        // round to 1 and pass.
         let exact = literal.datatype() == xsd::DECIMAL || literal.datatype() == xsd::INTEGER;
         let integer = literal.datatype() == xsd::INTEGER;
         if exact && !exact_in_unit_interval(literal.value(), integer) {

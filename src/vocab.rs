@@ -261,12 +261,12 @@ pub mod wasn {
         POSE_Y = "poseY";
         /// Mapping: viewpoint connection distance.
         VIEWPOINT_DISTANCE = "viewpointDistance";
-        // Map import, any ontology (#17).
+        // Map import, any ontology.
         /// Mapping: the SPARQL SELECT that reads the source's poses.
         POSE_QUERY = "poseQuery";
         /// Mapping: a source class left out on purpose.
         IGNORES_CLASS = "ignoresClass";
-        // A fleet sharing one wASN (#14).
+        // A fleet sharing one wASN.
         /// The robot that inferred a relation.
         OBSERVED_BY = "observedBy";
         /// A lock of a remote store → who holds it.

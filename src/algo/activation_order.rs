@@ -1,4 +1,4 @@
-//! Node orders and row orders for the activation pass (#15): which id a
+//! Node orders and row orders for the activation pass: which id a
 //! node gets decides which gathers of eq. (9) hit cache, and the order of
 //! sources within a row decides how far apart consecutive gathers land.
 //! Each function returns `order[new] = old`, for [`Csr::permuted`].

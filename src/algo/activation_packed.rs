@@ -1,4 +1,4 @@
-//! The pass of eq. (9) in a packed sliced form (#15): [`super::activation_sliced`]
+//! The pass of eq. (9) in a packed sliced form: [`super::activation_sliced`]
 //! with fewer bytes per edge, since at 1e7 edges that pass runs at the
 //! streaming bound. Slice `c` is rows `8c … 8c+7` as numbered (no row or
 //! length array: callers number nodes in slice order first,

@@ -1,4 +1,4 @@
-//! The pass of eq. (9) in sliced ELLPACK form (SELL-8-σ, #15): eight rows
+//! The pass of eq. (9) in sliced ELLPACK form (SELL-8-σ): eight rows
 //! are summed side by side, one edge of each per step, so one 8-wide gather
 //! serves eight rows and short rows cost no branch each. Built from a
 //! [`Csr`], it keeps every row's sources in the `Csr`'s order and adds
@@ -108,7 +108,7 @@ impl SlicedCsr {
 
     /// The share of slices whose sources all lie within `2^bits` of the
     /// slice's smallest: those whose indices would fit in `bits`-bit
-    /// deltas from a per-slice base (the measure of #15's `u16` idea).
+    /// deltas from a per-slice base (the measure of the `u16` idea).
     #[must_use]
     pub fn narrow_share(&self, bits: u32) -> f64 {
         let slices = self.starts.len().saturating_sub(1);

@@ -21,7 +21,7 @@ pub struct Cli {
     /// Use a throw-away in-memory store instead of a directory.
     #[arg(long, global = true, conflicts_with = "store")]
     pub memory: bool,
-    /// A fleet sharing one wASN (#14): the remote store's flags.
+    /// A fleet sharing one wASN: the remote store's flags.
     #[command(flatten)]
     pub remote: super::fleet_args::RemoteArgs,
     /// What to do.
@@ -49,7 +49,7 @@ pub enum Command {
         /// the max, the mean, or the loaded weight on the stored reifier.
         #[arg(long, value_enum, default_value_t = MergeArg::Add)]
         merge: MergeArg,
-        // #15: the compaction after the load.
+        // The compaction after the load.
         /// Skip the compaction after the load (`Store::optimize`): the load
         /// ends sooner, and the first queries after it are slower until
         /// RocksDB has merged the loaded files in the background.
@@ -204,7 +204,7 @@ pub enum Command {
         #[command(flatten)]
         engine: EngineArgs,
     },
-    // --- `wasn explain` (#16) ---
+    // --- `wasn explain` ---
     /// Draw an episode's Board of Processing at every step: step-NNN.svg and
     /// one self-contained index.html (or step-NNN.dot). Writes nothing to
     /// the store: a stored episode is replayed from its request log.
@@ -347,7 +347,7 @@ pub enum BenchCommand {
         /// Only the persistent household, not the independent cells.
         #[arg(long)]
         household_only: bool,
-        // --- `wasn explain` (#16) ---
+        // --- `wasn explain` ---
         /// Instead of the table: draw episode N (0-based) of the default
         /// engine agent step by step, as `wasn explain` does.
         #[arg(long, value_name = "N")]
@@ -430,7 +430,7 @@ pub struct EngineArgs {
     #[arg(long = "prefix", value_name = "NAME=IRI")]
     pub prefixes: Vec<String>,
     /// Seconds each of the engine's own queries may take before the request
-    /// fails with "query cancelled" (#12: no request hangs the robot); 0
+    /// fails with "query cancelled" (no request hangs the robot); 0
     /// sets no limit.
     #[arg(long, value_name = "SECONDS", default_value_t = 30)]
     pub query_timeout: u64,
@@ -628,7 +628,7 @@ fn agent_name(s: &str) -> Result<wasn::workload::agents::AgentKind, String> {
     })
 }
 
-// --- `wasn explain` (#16) ---
+// --- `wasn explain` ---
 /// What `wasn explain` writes.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
 pub enum ExplainFormat {
@@ -647,7 +647,7 @@ impl From<ExplainFormat> for wasn::explain::Format {
     }
 }
 
-/// The flags of `wasn serve` (issue #13).
+/// The flags of `wasn serve`.
 #[derive(Debug, Clone, clap::Args)]
 pub struct ServeArgs {
     /// The address to listen on (loopback unless told otherwise).

@@ -73,7 +73,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             rooms,
             steps,
         } => super::bench_serve::run(clients, *seconds, *rooms, *steps, out)?,
-        // A fleet sharing one wASN (#14).
+        // A fleet sharing one wASN.
         BenchCommand::Fleet(args) => {
             let params = wasn::workload::fleet::FleetParams {
                 rooms: args.rooms,

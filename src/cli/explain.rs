@@ -1,4 +1,4 @@
-//! `wasn explain` (#16): an episode's BoP drawn at every step, and the
+//! `wasn explain`: an episode's BoP drawn at every step, and the
 //! episode page. Formatting only: the work is `wasn::explain`'s.
 
 use super::args::{EngineArgs, ExplainFormat};

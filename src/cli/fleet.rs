@@ -1,4 +1,4 @@
-//! `wasn bench fleet` (#14): the server, the robot processes and the
+//! `wasn bench fleet`: the server, the robot processes and the
 //! table; each robot's run is `wasn::workload::fleet`.
 
 use super::fleet_args::{FleetArgs, FleetRobotArgs, StoreProfileArg as Profile};

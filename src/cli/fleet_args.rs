@@ -1,4 +1,4 @@
-//! The flags of a fleet sharing one wASN (#14): the remote store's
+//! The flags of a fleet sharing one wASN: the remote store's
 //! (global), and `wasn bench fleet`'s.
 
 use std::path::PathBuf;

@@ -57,7 +57,7 @@ pub fn open_store(cli: &Cli) -> Result<Store> {
     })
 }
 
-// --- A fleet sharing one wASN (#14) ---
+// --- A fleet sharing one wASN ---
 
 /// The SPARQL endpoint the flags name, if any: `--store http://…` or
 /// `--sparql-query` with `--sparql-update`.
@@ -107,7 +107,7 @@ impl Drop for SpoolNotice<'_> {
     }
 }
 
-// --- end #14 ---
+// --- end of a fleet sharing one wASN ---
 
 /// Reads `text`, or the file it names after `@`.
 ///
@@ -182,7 +182,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
     if let Command::Serve(args) = &cli.command {
         return serve::run(store, args, out);
     }
-    // #14: says on stderr, when the command ends, what was spooled.
+    // Says on stderr, when the command ends, what was spooled.
     let _notice = SpoolNotice(&store);
     match cli.command {
         Command::Load {
@@ -194,7 +194,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
         } => {
             let loaded =
                 kb::load_merging(&store, &files, format, profile.into(), merge.into(), out)?;
-            // #15: compacted before the first query needs it (Store::settle).
+            // Compacted before the first query needs it (Store::settle).
             if loaded && !no_settle {
                 store.settle()?;
             }

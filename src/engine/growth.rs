@@ -153,7 +153,7 @@ impl Engine<'_> {
     /// thing of a look); the individuals pending dummies stand for (a
     /// confirmed dummy's merge adds its individual to the BoP); and the
     /// rings around the BoP's places not expanded yet, which a cycle with
-    /// nothing left to try grows outward over (#15: such a cycle read
+    /// nothing left to try grows outward over (such a cycle read
     /// 75–170 nodes, one batch per place, and made the p99); and, while the
     /// coverage search runs, the place graph around where the robot will
     /// stand, as far as that search's bound reaches. Returns how

@@ -215,7 +215,7 @@ impl<'s> KbView<'s> {
     }
 
     /// Drops what was read of the wASN when other robots have learnt since
-    /// (a remote store shared by a fleet, #14): their weights and inferred
+    /// (a remote store shared by a fleet): their weights and inferred
     /// relations reach this engine at its next goal. The ontology's
     /// classes, couplings and rules stay. One request on a remote store,
     /// none on an embedded one.

@@ -159,7 +159,7 @@ impl<'s> Engine<'s> {
         time: &str,
         log: Option<&str>,
     ) -> Result<(Episode, Step), EngineError> {
-        // What other robots learnt since reaches this episode (#14).
+        // What other robots learnt since reaches this episode.
         self.kb.refresh()?;
         self.kb.require_cos(&goal.target)?;
         self.validate_observation(observation)?;

@@ -1,4 +1,4 @@
-//! `wasn explain` (#16): an episode's steps as pictures of the Board of
+//! `wasn explain`: an episode's steps as pictures of the Board of
 //! Processing, as the paper's Fig. 7–9 draw it, and one self-contained page
 //! for the episode. A [`Recorder`] drives a [`Session`] and takes the BoP
 //! after every response ([`board`]); the episode is laid out once

@@ -33,7 +33,7 @@ pub fn now() -> String {
 /// A fresh episode IRI: the request time, the clock's nanoseconds and the
 /// process id, so two sessions on one store never mint the same one; after
 /// `prefix` (`urn:wasn:episode:ROBOT:`) when the store names its robot, so
-/// two robots of a fleet never write the same graph (#14).
+/// two robots of a fleet never write the same graph.
 pub(super) fn episode_iri(time: &str, prefix: Option<&str>) -> NamedNode {
     let nanos = std::time::SystemTime::now()
         .duration_since(std::time::UNIX_EPOCH)

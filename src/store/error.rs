@@ -148,7 +148,7 @@ pub enum StoreError {
     /// A query that had to be a SELECT (a mapping's pose query) and is not.
     #[error("the query is not a SELECT")]
     NotASelect,
-    /// A remote SPARQL endpoint that is down, slow or refusing (#14).
+    /// A remote SPARQL endpoint that is down, slow or refusing.
     #[error(transparent)]
     Remote(#[from] super::remote::RemoteError),
     /// A robot id that cannot name episodes.

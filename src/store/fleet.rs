@@ -1,4 +1,4 @@
-//! What a fleet sharing one wASN needs of the store (#14): connecting to a
+//! What a fleet sharing one wASN needs of the store: connecting to a
 //! SPARQL server, the robot a store writes for (episode names,
 //! `wasn:observedBy`), the request count, and the journals the fleet
 //! benchmark replays. The remote backend itself is `remote/`.
@@ -15,7 +15,7 @@ use std::collections::HashMap;
 
 impl Store {
     /// A store backed by a SPARQL 1.1 Protocol endpoint that speaks RDF
-    /// 1.2 (#14): the knowledge base is the graph [`remote::KB_GRAPH`]
+    /// 1.2: the knowledge base is the graph [`remote::KB_GRAPH`]
     /// there, shared by every robot that connects. Writes kept in the
     /// spool by an earlier run are re-sent first.
     ///
@@ -107,7 +107,7 @@ impl Store {
     }
 
     /// Names the robot writing through this store: its episodes are named
-    /// after it and the relations it infers carry `wasn:observedBy` (#14).
+    /// after it and the relations it infers carry `wasn:observedBy`.
     ///
     /// # Errors
     /// [`StoreError::RobotId`] unless `id` is letters, digits, `.`, `_`
@@ -131,7 +131,7 @@ impl Store {
     }
 
     /// `r wasn:observedBy robot` for each inferred relation's reifier
-    /// `r` among `insert`, when the store names its robot (#14).
+    /// `r` among `insert`, when the store names its robot.
     pub(super) fn observed_by(&self, insert: &[Quad]) -> Vec<Quad> {
         let Some(robot) = &self.robot else {
             return Vec::new();

@@ -51,7 +51,7 @@ pub(super) fn evaluator(evaluator: SparqlEvaluator, deadline: &Deadline) -> Spar
 /// checked) and never a cross product of what they read. The checks'
 /// rewrite, planned before the bindings are known and then frozen, turned
 /// their lookups into scans: a deliberation at 1e6 quads took 19 s against
-/// 43 ms (#15). The results must keep `deadline` watched ([`owning`]).
+/// 43 ms. The results must keep `deadline` watched ([`owning`]).
 pub(super) fn cancellable(evaluator: SparqlEvaluator, deadline: &Deadline) -> SparqlEvaluator {
     evaluator.with_cancellation_token(deadline.token())
 }

@@ -1,4 +1,4 @@
-//! Kill points for the crash-consistency test (`tests/crash.rs`, #12): the
+//! Kill points for the crash-consistency test (`tests/crash.rs`): the
 //! places in the store's write paths between staging a write and committing
 //! it, and just after the commit, where a crash is most telling.
 //!

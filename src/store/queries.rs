@@ -101,7 +101,7 @@ named_queries! {
     /// Who holds a remote store's learning lock.
     LockHolders => "lock_holders.rq",
     // The counterparts, for a server of RDF 1.1 reification
-    // (`--store-profile reification`, #14), of every query above that
+    // (`--store-profile reification`), of every query above that
     // reads reifiers: see [`Query::in_profile`].
     /// `neighbours.rq` over `rdf:Statement`s.
     ReificationNeighbours => "reification/neighbours.rq",

@@ -6,7 +6,7 @@
 //! One mapping for two users, so that they agree: the `reification`
 //! export profile (`src/rdf_io/profile.rs`, which also uses the OWL
 //! axiom's terms in the same shape) and the remote store's
-//! `--store-profile reification` (#14), whose server holds RDF 1.1 data.
+//! `--store-profile reification`, whose server holds RDF 1.1 data.
 //!
 //! Architecture invariant: pure quads in, quads out; no IO, no SPARQL.
 

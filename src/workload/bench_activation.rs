@@ -1,5 +1,5 @@
 //! Measurements behind `wasn bench activation` and `benches/activation*.rs`
-//! (#15): one pass of eq. (9) in every layout and node order this crate
+//!: one pass of eq. (9) in every layout and node order this crate
 //! has, against the gather and streaming floors and the peers (petgraph,
 //! and scipy.sparse in the same run). Every figure is a median measured in
 //! the same process as its baselines, because this machine is noisy.

@@ -1,4 +1,4 @@
-//! The graphs and peers of `wasn bench activation` (#15): random and world
+//! The graphs and peers of `wasn bench activation`: random and world
 //! graphs as edge lists, their shuffled ids, the petgraph peer, and the
 //! edge lists written for scipy. Re-exported by
 //! [`super::bench_activation`].

@@ -1,4 +1,4 @@
-//! The activation table of `wasn bench activation` (#15): every graph and
+//! The activation table of `wasn bench activation`: every graph and
 //! size of [`super::bench_activation`], scipy.sparse run on the edge lists
 //! just written, in the same run, and the cells both the command line and
 //! `benches/activation_table.rs` print.

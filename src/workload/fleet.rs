@@ -1,4 +1,4 @@
-//! `wasn bench fleet` (#14): robots that share one wASN on a SPARQL
+//! `wasn bench fleet`: robots that share one wASN on a SPARQL
 //! server. Each robot is a process running persistent-household episodes
 //! of one generated world through the engine agent, against the server,
 //! for a bounded time; this module is one robot's run, the check that no

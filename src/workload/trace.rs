@@ -1,4 +1,4 @@
-//! `wasn bench tasks --trace-episode N` (#16): one simulated episode of
+//! `wasn bench tasks --trace-episode N`: one simulated episode of
 //! the default engine agent, run as the benchmark runs it and then drawn
 //! step by step with [`crate::explain`], so a failure can be looked at.
 //!

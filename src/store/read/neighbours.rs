@@ -1,4 +1,4 @@
-//! The engine's neighbour reads (#15): on a remote store `neighbours.rq`,
+//! The engine's neighbour reads: on a remote store `neighbours.rq`,
 //! on the embedded one the same rows read straight from oxigraph's quad
 //! indexes. The query cost 0.5–3 ms a node on RocksDB (planned at every
 //! execution, each annotation a LATERAL lookup that turns the triple term

@@ -1,4 +1,4 @@
-//! A SPARQL 1.1 Protocol endpoint as the store's backend (#14): the same
+//! A SPARQL 1.1 Protocol endpoint as the store's backend: the same
 //! named queries as the embedded store, sent as serialized algebra, their
 //! answers read by oxigraph's own parsers (sparesults for results, oxrdfio
 //! for RDF). A fleet of robots shares one knowledge base this way on a

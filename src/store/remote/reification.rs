@@ -1,4 +1,4 @@
-//! A server of `--store-profile reification` (#14) holds RDF 1.1 data: the
+//! A server of `--store-profile reification` holds RDF 1.1 data: the
 //! quads the store sends have their reifiers written as `rdf:Statement`s
 //! (`store::statement`, the mapping the `reification` export profile
 //! uses), and the quads it reads back are turned into reifiers again, so
