@@ -220,4 +220,79 @@ mod tests {
             )]
         );
     }
+
+    /// What one POST of `how` puts on the wire: its content type and body,
+    /// read by a one-shot listener on a loopback port.
+    fn sent(how: super::Post, operation: super::Operation) -> (String, String) {
+        use std::io::{BufRead, Read, Write};
+        let listener = std::net::TcpListener::bind("127.0.0.1:0").expect("a port");
+        let url = format!("http://{}/sparql", listener.local_addr().expect("bound"));
+        let server = std::thread::spawn(move || {
+            let (stream, _) = listener.accept().expect("a request");
+            let mut reader = std::io::BufReader::new(stream);
+            let (mut kind, mut length) = (String::new(), 0);
+            loop {
+                let mut line = String::new();
+                reader.read_line(&mut line).expect("a header");
+                let line = line.trim_end();
+                if line.is_empty() {
+                    break;
+                }
+                if let Some((name, value)) = line.split_once(": ") {
+                    match name.to_ascii_lowercase().as_str() {
+                        "content-type" => kind = value.to_owned(),
+                        "content-length" => length = value.parse().expect("a length"),
+                        _ => {}
+                    }
+                }
+            }
+            let mut body = vec![0; length];
+            reader.read_exact(&mut body).expect("the body");
+            let mut stream = reader.into_inner();
+            stream
+                .write_all(b"HTTP/1.1 200 OK\r\nContent-Length: 2\r\nConnection: close\r\n\r\nok")
+                .expect("answered");
+            (kind, String::from_utf8(body).expect("text"))
+        });
+        let http = super::Http::new(
+            std::time::Duration::from_secs(5),
+            1,
+            std::time::Duration::ZERO,
+            how,
+        );
+        let answer = http
+            .post(
+                super::Kind::Write,
+                &url,
+                operation,
+                "*/*",
+                "ASK { ?s ?p \"&\" }",
+            )
+            .expect("an answer");
+        assert_eq!(answer, b"ok");
+        server.join().expect("the listener")
+    }
+
+    #[test]
+    fn an_operation_goes_as_a_form_by_default_or_directly() {
+        assert_eq!(super::Post::default(), super::Post::Form);
+        assert_eq!(
+            sent(super::Post::Form, super::Operation::Query),
+            (
+                "application/x-www-form-urlencoded".to_owned(),
+                "query=ASK+%7B+%3Fs+%3Fp+%22%26%22+%7D".to_owned()
+            )
+        );
+        assert_eq!(
+            sent(super::Post::Form, super::Operation::Update).1,
+            "update=ASK+%7B+%3Fs+%3Fp+%22%26%22+%7D"
+        );
+        assert_eq!(
+            sent(super::Post::Direct, super::Operation::Update),
+            (
+                "application/sparql-update".to_owned(),
+                "ASK { ?s ?p \"&\" }".to_owned()
+            )
+        );
+    }
 }
