@@ -195,11 +195,11 @@ pub mod wasn {
         MERGED = "Merged";
         /// Dummy cleared as a false positive.
         RETRACTED = "Retracted";
-        /// Where an individual was last perceived, away from its records.
+        /// A weighted reifier of `x seenAt p`: where an individual was seen.
         SIGHTING = "Sighting";
         /// Sighting → the individual seen.
         SIGHTING_OF = "sightingOf";
-        /// Sighting → the place it was seen at.
+        /// Individual (or sighting) → the place it was seen at.
         SEEN_AT = "seenAt";
         /// When a statement was observed or inferred.
         OBSERVED_AT = "observedAt";

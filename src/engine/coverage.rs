@@ -21,10 +21,10 @@ use super::choice::Choice;
 use super::episode::Episode;
 use super::{Engine, EngineError};
 use crate::bop::{EdgeKind, NodeId};
-use crate::model::NodeClass;
+use crate::model::{NodeClass, Weight};
 use crate::vocab::{omrkf, wasn};
 use oxigraph::model::{NamedNode, Term};
-use std::collections::{BTreeSet, HashMap};
+use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 /// Places the search ranks at most, nearest first: a bound on one cycle's
 /// reads in a store of millions of quads.
@@ -40,8 +40,9 @@ const ROOM_PRIOR: f64 = 4.0;
 /// activation left weak).
 const RECORD_PRIOR: f64 = 8.0;
 
-/// Belief of the place an earlier episode last saw the goal at: as much as
-/// a record of full weight (a sighting is what a record is made of).
+/// Belief of a place earlier episodes saw the goal at, per unit of the
+/// sighting's weight: as much as a record's (a sighting is what a record
+/// is made of).
 const SIGHTING_PRIOR: f64 = RECORD_PRIOR;
 
 /// The share of a place's belief in plain view: seen on arrival, the rest
@@ -250,8 +251,8 @@ impl Engine<'_> {
         // The places with a prior above 1, still with something to find.
         let mut named: HashMap<NamedNode, f64> = HashMap::new();
         let mut candidates: Vec<NamedNode> = prior.recorded.keys().cloned().collect();
-        candidates.extend(prior.seen.iter().cloned());
-        for room in prior.rooms.clone() {
+        candidates.extend(prior.seen.keys().cloned());
+        for room in prior.rooms.keys().cloned().collect::<Vec<_>>() {
             candidates.extend(self.parts(&room)?);
         }
         for p in candidates {
@@ -283,8 +284,8 @@ impl Engine<'_> {
         Ok(best)
     }
 
-    /// Where earlier episodes last saw the goal (`wasn:Sighting`s of it,
-    /// `acquisition.rs`), read once per episode.
+    /// Where earlier episodes saw the goal (its `wasn:Sighting`s, with
+    /// their weights, `acquisition.rs`), read once per episode.
     fn read_sightings(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
         if ep.goal_seen_at.is_some() {
             return Ok(());
@@ -292,12 +293,20 @@ impl Engine<'_> {
         let store = self.kb.store;
         let mut places = Vec::new();
         let of = wasn::SIGHTING_OF.into_owned();
-        let at = wasn::SEEN_AT.into_owned();
         for q in store.default_graph_quads(None, Some(&of), Some(&ep.goal.clone().into()))? {
-            for p in store.default_graph_quads(Some(&q.subject), Some(&at), None)? {
-                if let Term::NamedNode(place) = p.object {
-                    places.push(place);
-                }
+            let quads = store.default_graph_quads(Some(&q.subject), None, None)?;
+            let place = quads.iter().find_map(|p| match &p.object {
+                Term::NamedNode(place) if p.predicate == wasn::SEEN_AT => Some(place.clone()),
+                _ => None,
+            });
+            // A sighting written before sightings had weights: fresh.
+            let weight = quads
+                .iter()
+                .find(|p| p.predicate == wasn::WEIGHT)
+                .and_then(|p| Weight::from_term(&p.object).ok())
+                .map_or(1.0, Weight::get);
+            if let Some(place) = place {
+                places.push((place, weight));
             }
         }
         ep.goal_seen_at = Some(places);
@@ -324,11 +333,17 @@ impl Engine<'_> {
             let iri = ep.bop.node(p).iri.clone();
             let best = prior.recorded.entry(iri.clone()).or_insert(0.0);
             *best = best.max(w);
-            prior.rooms.extend(self.rooms_of(&iri)?);
+            for room in self.rooms_of(&iri)? {
+                prior.rooms.insert(room, 1.0);
+            }
         }
-        for p in ep.goal_seen_at.iter().flatten() {
-            prior.rooms.extend(self.rooms_of(p)?);
-            prior.seen.insert(p.clone());
+        for (p, w) in ep.goal_seen_at.iter().flatten() {
+            for room in self.rooms_of(p)? {
+                let best = prior.rooms.entry(room).or_insert(0.0);
+                *best = best.max(*w);
+            }
+            let best = prior.seen.entry(p.clone()).or_insert(0.0);
+            *best = best.max(*w);
         }
         Ok(prior)
     }
@@ -336,18 +351,16 @@ impl Engine<'_> {
     /// The prior belief that the goal is at `place` (unnormalised: 1 for
     /// a place the wASN says nothing of).
     fn belief(&mut self, place: &NamedNode, prior: &Prior) -> Result<f64, EngineError> {
-        let mut b = 1.0;
-        if self
+        let room = self
             .rooms_of(place)?
             .iter()
-            .any(|r| prior.rooms.contains(r))
-        {
-            b += ROOM_PRIOR;
-        }
-        if prior.seen.contains(place) {
-            b += SIGHTING_PRIOR;
-        }
-        Ok(b + RECORD_PRIOR * prior.recorded.get(place).copied().unwrap_or(0.0))
+            .filter_map(|r| prior.rooms.get(r).copied())
+            .fold(0.0, f64::max);
+        let of = |m: &HashMap<NamedNode, f64>| m.get(place).copied().unwrap_or(0.0);
+        Ok(1.0
+            + ROOM_PRIOR * room
+            + SIGHTING_PRIOR * of(&prior.seen)
+            + RECORD_PRIOR * of(&prior.recorded))
     }
 
     /// What a visit to `place` can still find, and the looks it takes
@@ -449,10 +462,12 @@ fn keep_best(best: &mut Option<(f64, usize, NamedNode)>, score: f64, h: usize, p
 /// Where the wASN records the goal (`Engine::goal_prior`).
 #[derive(Default)]
 struct Prior {
-    rooms: BTreeSet<NamedNode>,
+    /// The rooms of the goal's places: 1 for a record's, a sighting's
+    /// weight for a sighting's.
+    rooms: BTreeMap<NamedNode, f64>,
     recorded: HashMap<NamedNode, f64>,
-    /// Where an earlier episode last saw the goal.
-    seen: BTreeSet<NamedNode>,
+    /// Where earlier episodes saw the goal, with the sightings' weights.
+    seen: HashMap<NamedNode, f64>,
 }
 
 /// What is seen from `at` as authored (stored `near` it) and rests on

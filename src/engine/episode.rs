@@ -211,9 +211,9 @@ pub struct Episode {
     /// Whether the wASN's leads are spent and the coverage search runs
     /// (robot policy, `coverage.rs`).
     pub(super) covering: bool,
-    /// Where earlier episodes last saw the goal (`wasn:Sighting`s), read
-    /// once, when the coverage search first needs them.
-    pub(super) goal_seen_at: Option<Vec<NamedNode>>,
+    /// Where earlier episodes saw the goal (`wasn:Sighting`s, with their
+    /// weights), read once, when the coverage search first needs them.
+    pub(super) goal_seen_at: Option<Vec<(NamedNode, f64)>>,
     /// Where each individual recognised by name in the episode was last
     /// perceived, the goal aside (robot policy).
     pub(super) glimpsed: BTreeMap<NamedNode, NodeId>,

@@ -2,36 +2,82 @@ use super::super::fixture::{self, iri};
 use crate::vocab::{omrkf, wasn};
 use oxigraph::model::{NamedNode, Term};
 
-/// The places the store's sightings put `x` at.
-fn sightings(store: &crate::store::Store, x: &str) -> Vec<Term> {
+/// The places the store's sightings put `x` at, with their weights,
+/// strongest first.
+fn sightings(store: &crate::store::Store, x: &str) -> Vec<(String, f64)> {
     let of = wasn::SIGHTING_OF.into_owned();
-    let at = wasn::SEEN_AT.into_owned();
     let mut places = Vec::new();
     for q in store
         .default_graph_quads(None, Some(&of), Some(&iri(x).into()))
         .expect("read")
     {
-        for p in store
-            .default_graph_quads(Some(&q.subject), Some(&at), None)
-            .expect("read")
-        {
-            places.push(p.object);
-        }
+        let quads = store
+            .default_graph_quads(Some(&q.subject), None, None)
+            .expect("read");
+        let object = |p: oxigraph::model::NamedNodeRef<'_>| {
+            quads
+                .iter()
+                .find(|q| q.predicate == p)
+                .map(|q| q.object.clone())
+                .expect("a sighting's place and weight")
+        };
+        let Term::NamedNode(place) = object(wasn::SEEN_AT) else {
+            panic!("a place");
+        };
+        let Term::Literal(w) = object(wasn::WEIGHT) else {
+            panic!("a weight");
+        };
+        // What the sighting reifies is where it puts the individual.
+        let reified = Term::Triple(Box::new(oxigraph::model::Triple::new(
+            iri(x),
+            wasn::SEEN_AT,
+            place.clone(),
+        )));
+        assert_eq!(object(oxigraph::model::vocab::rdf::REIFIES), reified);
+        let local = place.as_str().trim_start_matches(fixture::NS).to_owned();
+        places.push((local, w.value().parse::<f64>().expect("a number")));
     }
+    places.sort_by(|a, b| b.1.total_cmp(&a.1));
     places
+}
+
+/// The places of [`sightings`], strongest first.
+fn sighted(store: &crate::store::Store, x: &str) -> Vec<String> {
+    sightings(store, x).into_iter().map(|(p, _)| p).collect()
+}
+
+/// Episode `n`, for Mug_1: the robot starts at Spot_1 and stands at each
+/// of `path` in turn, recognising `seen` at the last; its outcome (a
+/// failure) is written.
+fn walk(store: &crate::store::Store, path: &[&str], seen: &str, n: usize) {
+    let mut engine = fixture::engine(store, |_| {});
+    let goal = super::super::Goal {
+        target: iri("Mug_1"),
+        action: None,
+    };
+    let episode = NamedNode::new_unchecked(format!("urn:wasn:episode:test{n}"));
+    let (mut ep, _) = engine
+        .start(episode, &goal, &fixture::observation("Spot_1", &[]), "t0", None)
+        .expect("a valid goal");
+    for (i, at) in path.iter().enumerate() {
+        let objects: &[&str] = if i + 1 == path.len() && !seen.is_empty() {
+            &[seen]
+        } else {
+            &[]
+        };
+        let here = fixture::observation(at, objects);
+        engine.observe(&mut ep, &here, "t1", None).expect("valid");
+    }
+    let time = format!("2026-01-{n:02}T00:00:00Z");
+    engine
+        .outcome(&mut ep, false, &time, Some("{}"))
+        .expect("written");
 }
 
 /// An episode for Mug_1 in which the robot, at `at`, recognises `seen`;
 /// its outcome is written.
 fn glimpse(store: &crate::store::Store, at: &str, seen: &str, n: usize) {
-    let mut engine = fixture::engine(store, |_| {});
-    let (mut ep, _) = fixture::start(&mut engine, "Mug_1", "Spot_1", &[]);
-    let here = fixture::observation(at, &[seen]);
-    engine.observe(&mut ep, &here, "t1", None).expect("valid");
-    let time = format!("2026-01-0{n}T00:00:00Z");
-    engine
-        .outcome(&mut ep, false, &time, Some("{}"))
-        .expect("written");
+    walk(store, &[at], seen, n);
 }
 
 /// The gotos of a search for `Tin_6` that never perceives anything,
@@ -172,15 +218,24 @@ fn the_last_sighting_wins_and_leads_the_search_once_the_records_fail() {
     let store = fixture::store();
     let before = gotos(&store);
     // Tin_6 is kept on the last shelf; it is seen at Spot_2, later at
-    // Spot_4: one sighting, the last.
+    // Spot_4: eq. (12) with η = 0.6, t = 1 where it is seen and t = 0 at
+    // its other sighting.
     glimpse(&store, "Spot_2", "Tin_6", 1);
-    assert_eq!(sightings(&store, "Tin_6"), [Term::from(iri("Spot_2"))]);
+    let close = |got: Vec<(String, f64)>, want: &[(&str, f64)]| {
+        assert_eq!(got.len(), want.len(), "{got:?}");
+        for ((p, w), (q, v)) in got.iter().zip(want) {
+            assert!(p == q && (w - v).abs() < 1e-9, "{got:?} against {want:?}");
+        }
+    };
+    close(sightings(&store, "Tin_6"), &[("Spot_2", 0.6)]);
     glimpse(&store, "Spot_4", "Tin_6", 2);
-    assert_eq!(sightings(&store, "Tin_6"), [Term::from(iri("Spot_4"))]);
-    // Seen where the wASN records it, the sighting is dropped.
+    close(sightings(&store, "Tin_6"), &[("Spot_4", 0.6), ("Spot_2", 0.24)]);
+    // Seen where the wASN records it: no sighting there (its record
+    // learns), and the others fade.
     glimpse(&store, "Spot_6", "Tin_6", 3);
-    assert!(sightings(&store, "Tin_6").is_empty());
+    close(sightings(&store, "Tin_6"), &[("Spot_4", 0.24), ("Spot_2", 0.096)]);
     glimpse(&store, "Spot_2", "Tin_6", 4);
+    assert_eq!(sighted(&store, "Tin_6"), ["Spot_2", "Spot_4"]);
     // Searched for: its shelf first; once the leads are spent, the
     // sighting's place before the nearer places.
     let after = gotos(&store);
@@ -200,4 +255,36 @@ fn the_last_sighting_wins_and_leads_the_search_once_the_records_fail() {
         Some("Spot_2"),
         "{before:?}"
     );
+}
+
+#[test]
+fn a_sighting_fades_with_each_search_that_does_not_show_it_and_is_forgotten() {
+    let store = fixture::store();
+    glimpse(&store, "Spot_3", "Tin_6", 1);
+    // Spot_3 searched (the robot stood there and left) without Tin_6:
+    // t = 0 with A = 0.5, a weight × 0.7 each time.
+    walk(&store, &["Spot_3", "Spot_2"], "", 2);
+    let w = sightings(&store, "Tin_6");
+    assert_eq!(w.len(), 1, "{w:?}");
+    assert!((w[0].1 - 0.42).abs() < 1e-9, "{w:?}");
+    // A place passed by without a stop there is no evidence: Spot_2 is
+    // searched, Spot_3 is not.
+    walk(&store, &["Spot_2"], "", 3);
+    assert!((sightings(&store, "Tin_6")[0].1 - 0.42).abs() < 1e-9);
+    for n in 4..20 {
+        walk(&store, &["Spot_3", "Spot_2"], "", n);
+    }
+    assert!(sightings(&store, "Tin_6").is_empty());
+}
+
+#[test]
+fn an_individual_keeps_a_few_sightings_however_often_it_moves() {
+    let store = fixture::store();
+    let spots = ["Spot_1", "Spot_2", "Spot_3", "Spot_4", "Spot_5"];
+    for n in 1..=20 {
+        glimpse(&store, spots[n % spots.len()], "Tin_6", n);
+        let s = sightings(&store, "Tin_6");
+        assert!(s.len() <= 4, "{s:?}");
+        assert_eq!(s[0].0, spots[n % spots.len()], "the last wins: {s:?}");
+    }
 }
