@@ -1,4 +1,4 @@
-//! One full activation pass (eq. 9) on random and world graphs (#15): the
+//! One full activation pass (eq. 9) on random and world graphs: the
 //! engine's CSR on the given ids, the sliced pass on the graph's best node
 //! order (`docs/performance.md`), the packed pass, and the floors, in the
 //! same group. The aims compare the packed pass with scipy.sparse, which

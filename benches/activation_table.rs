@@ -1,5 +1,5 @@
 //! The activation table of `wasn bench activation` in a release build that
-//! needs no RocksDB (#15): every node order and layout, the gather and
+//! needs no RocksDB: every node order and layout, the gather and
 //! streaming floors, and scipy.sparse on the same edge lists in the same
 //! run, printed as Markdown for `docs/performance.md`.
 //!

@@ -1,4 +1,4 @@
-//! The packed pass (#15) against the engine's: the same bits for every
+//! The packed pass against the engine's: the same bits for every
 //! graph and finite input, with `u16` or `u32` sources, coded or full
 //! weights, one panel or several, alike.
 

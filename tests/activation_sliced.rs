@@ -1,4 +1,4 @@
-//! The sliced pass (#15) against the engine's: the same bits for every
+//! The sliced pass against the engine's: the same bits for every
 //! graph, sorting window and input, so a caller may switch to it without a
 //! recommendation changing; the reorderings measured as what they are.
 

@@ -1,4 +1,4 @@
-//! The bad-input corpus of issue #12 through the real binary: every case of
+//! The bad-input corpus through the real binary: every case of
 //! `tests/fixtures/bad/cases.tsv` runs on a fresh store loaded with
 //! `examples/milk/kb.ttl`, must exit with its code (never by a signal), say
 //! its message, and leave the store byte-identical (`export --format

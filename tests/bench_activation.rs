@@ -1,4 +1,4 @@
-//! `wasn bench activation` (#15): every node order in the table, the edge
+//! `wasn bench activation`: every node order in the table, the edge
 //! lists it writes in the form `benches/scipy_csr.py` reads, and scipy's
 //! times in the same run (`scripts/setup-tests.sh` installs scipy).
 

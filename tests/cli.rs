@@ -649,7 +649,7 @@ fn recommend_answers_once_and_rejects_unknown_iris() -> Result {
     Ok(())
 }
 
-/// Issue #12: a line of invalid UTF-8 ended the session; an over-long line
+/// A line of invalid UTF-8 once ended the session; an over-long line
 /// was held whole. Both are answered with an error and the session goes on.
 #[test]
 fn session_answers_invalid_utf8_and_over_long_lines_and_goes_on() -> Result {
@@ -719,7 +719,7 @@ fn session_lines(
         .collect::<std::result::Result<_, _>>()?)
 }
 
-/// Issue #12: a KB changed under an active episode locked every session out
+/// A KB changed under an active episode once locked every session out
 /// at start-up; `wasn episodes` lets a person look and end an episode.
 #[test]
 fn episodes_are_listed_shown_abandoned_and_never_lock_a_session_out() -> Result {
@@ -813,7 +813,7 @@ fn an_active_episode_is_abandoned_by_hand_and_not_resumed() -> Result {
     Ok(())
 }
 
-/// Issue #12: two reifiers weighing one triple differently passed
+/// Two reifiers weighing one triple differently once passed
 /// `validate` silently; now they are a warning, and validation still passes.
 #[test]
 fn validate_warns_about_one_triple_weighed_differently() -> Result {
@@ -846,7 +846,7 @@ fn validate_warns_about_one_triple_weighed_differently() -> Result {
     Ok(())
 }
 
-/// Issue #12: a KB merged from two robots' exports doubled the learned
+/// A KB merged from two robots' exports once doubled the learned
 /// weights silently; `--merge` keeps one weight per triple.
 #[test]
 fn load_merge_keeps_one_weight_per_triple() -> Result {
@@ -877,5 +877,78 @@ fn load_merge_keeps_one_weight_per_triple() -> Result {
         .assert()
         .success()
         .stdout(predicate::str::contains("0 warning(s)"));
+    Ok(())
+}
+
+/// `wasn episodes prune` removes ended episodes' graphs and nothing else: a
+/// dry run lists them, a bad time is refused with the store unchanged, an
+/// active episode is never removed, and the knowledge base keeps what the
+/// pruned episodes taught.
+#[test]
+fn episodes_are_pruned_by_age_or_count_and_the_knowledge_stays() -> Result {
+    let (_dir, store) = milk_store()?;
+    for _ in 0..3 {
+        wasn(&store)
+            .args(["replay"])
+            .arg(milk().with_file_name("scenario.jsonl"))
+            .assert()
+            .success();
+    }
+    session_lines(
+        &store,
+        "{\"op\":\"goal\",\"target\":\"ex:Milk_1\",\"at\":\"ex:Node_1\"}\n",
+    )?;
+    let listed = || -> std::result::Result<Vec<serde_json::Value>, Box<dyn std::error::Error>> {
+        let out = wasn(&store).args(["episodes", "list", "--json"]).output()?;
+        Ok(serde_json::from_slice(&out.stdout)?)
+    };
+    let all = listed()?;
+    assert_eq!(all.len(), 4);
+    let kb = || {
+        let out = wasn(&store)
+            .args(["export", "--format", "ntriples"])
+            .output()
+            .expect("export");
+        String::from_utf8(out.stdout).expect("utf-8")
+    };
+    let (kb_before, before) = (kb(), dump(&store));
+    let dry = wasn(&store)
+        .args(["episodes", "prune", "--keep", "1", "--dry-run", "--json"])
+        .output()?;
+    let dry: serde_json::Value = serde_json::from_slice(&dry.stdout)?;
+    // The newest ended episode is kept; the active one is never counted.
+    let oldest: Vec<&serde_json::Value> = all.iter().filter(|e| e["status"] == "finished").collect();
+    assert_eq!(dry["episodes"].as_array().map(Vec::len), Some(2));
+    assert_eq!(dry["episodes"][0]["iri"], oldest[2]["iri"]);
+    assert_eq!(dump(&store), before, "a dry run removes nothing");
+    wasn(&store)
+        .args(["episodes", "prune", "--before", "last week"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::contains("\"last week\" is not an xsd:dateTime"));
+    assert_eq!(dump(&store), before);
+    wasn(&store)
+        .args(["episodes", "prune", "--before", "2000-01-01"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("pruned 0 episode(s)"));
+    wasn(&store)
+        .args(["episodes", "prune", "--keep", "1"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("pruned 2 episode(s)"));
+    let left = listed()?;
+    assert_eq!(left.len(), 2, "{left:?}");
+    assert!(left.iter().any(|e| e["status"] == "active"));
+    assert!(left.iter().any(|e| e["iri"] == oldest[0]["iri"]));
+    assert_eq!(kb(), kb_before, "the knowledge base is untouched");
+    wasn(&store)
+        .args(["episodes", "prune", "--before", "2999-01-01T00:00:00Z"])
+        .assert()
+        .success()
+        .stdout(predicate::str::contains("pruned 1 episode(s)"));
+    let left = listed()?;
+    assert_eq!(left.len(), 1);
+    assert_eq!(left[0]["status"], "active");
     Ok(())
 }

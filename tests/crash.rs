@@ -1,4 +1,4 @@
-//! Crash consistency (issue #12, part 7): a `wasn load` of a generated
+//! Crash consistency: a `wasn load` of a generated
 //! knowledge base and an outcome commit through `wasn session` are killed
 //! with SIGKILL (`Child::kill`) at seeded random points; after each kill a
 //! fresh `wasn` must open the store, find it all old or all new (the quad

@@ -1,4 +1,4 @@
-//! `wasn explain` (#16) on the paper's scenario (examples/milk/) and the
+//! `wasn explain` on the paper's scenario (examples/milk/) and the
 //! office (examples/office/): every step's SVG parses as XML and draws every
 //! BoP node of that step with its class, the winner and its action are
 //! outlined, a node keeps its position from step to step, the page has no

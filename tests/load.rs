@@ -1,4 +1,4 @@
-//! Streaming, atomic loads (issue #15, item 2) through the real binary:
+//! Streaming, atomic loads through the real binary:
 //! several files are one load, all of it or nothing, whichever file breaks
 //! and however much was staged before it; the checks that need the whole
 //! input (a reifier stated in a later file, a second weight in another

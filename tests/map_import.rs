@@ -1,4 +1,4 @@
-//! `wasn import-map` beyond the KnowRob 1 map (#17): KnowRob 2's IAI
+//! `wasn import-map` beyond the KnowRob 1 map: KnowRob 2's IAI
 //! kitchen in SOMA and DUL, the bundled mapping chosen by the map's
 //! namespaces, partial imports refused, and a map in an ontology of this
 //! test's own read through its own pose query.

@@ -1,4 +1,4 @@
-//! A fleet sharing one wASN (#14): the remote store against the reference
+//! A fleet sharing one wASN: the remote store against the reference
 //! server, Oxigraph server (`oxigraph serve`, installed by
 //! `scripts/setup-tests.sh` from PyPI), started on an ephemeral 127.0.0.1 port with a
 //! temporary directory and stopped by a guard. Without the binary these

@@ -1,4 +1,4 @@
-//! A fleet sharing one wASN on a server without triple terms (#14, part
+//! A fleet sharing one wASN on a server without triple terms (part
 //! 2): `--store-profile reification`, the weights as RDF 1.1
 //! `rdf:Statement`s, every request plain SPARQL 1.1. Run against the
 //! reference server, Oxigraph server, which then holds RDF 1.1 data only,

@@ -1,4 +1,4 @@
-//! The session as a robot relies on it (issue #12): resuming an episode that
+//! The session as a robot relies on it: resuming an episode that
 //! can no longer be replayed abandons it and goes on; a retried request is
 //! answered again without being applied twice; `status` says what the
 //! session is doing; responses have unique keys.
@@ -94,7 +94,7 @@ fn check_abandoned_after(damage: &str, cause: &str) -> Result {
 fn an_episode_whose_kb_changed_is_abandoned_and_the_session_goes_on() -> Result {
     check_abandoned_after(
         // The goal itself gone (an unknown recognised object would only be
-        // an unmatched input, issue #12).
+        // an unmatched input).
         "DELETE WHERE { <http://example.org/home#Milk_1> ?p ?o }",
         "unknown IRI <http://example.org/home#Milk_1>",
     )
@@ -192,7 +192,7 @@ fn a_request_id_must_be_a_string_and_is_echoed_on_errors() -> Result {
     Ok(())
 }
 
-/// Issue #12: every step response had the key `status` twice.
+/// Every step response once had the key `status` twice.
 #[test]
 fn a_step_response_has_each_key_once() -> Result {
     let store = milk()?;

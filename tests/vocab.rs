@@ -69,7 +69,7 @@ fn every_query_file_parses_and_is_embedded() {
     let embedded: BTreeSet<&str> = wasn::store::Query::ALL.iter().map(|q| q.file()).collect();
     let mut on_disk = BTreeSet::new();
     // A store profile's counterparts live in a folder of their own
-    // (`queries/reification/`, #14), named by their path below `queries/`.
+    // (`queries/reification/`), named by their path below `queries/`.
     let mut paths: Vec<std::path::PathBuf> = Vec::new();
     for entry in std::fs::read_dir(&dir).unwrap() {
         let path = entry.unwrap().path();
@@ -95,7 +95,7 @@ fn every_query_file_parses_and_is_embedded() {
             text.contains("Inputs:") && text.contains("Output"),
             "{name}: the header says its inputs and outputs"
         );
-        // An update template (`.ru`, #14) is parsed as an update; it is
+        // An update template (`.ru`) is parsed as an update; it is
         // embedded by the module that fills it (`src/store/learn.rs`).
         if name.ends_with(".ru") {
             let _ = oxigraph::sparql::SparqlEvaluator::new()

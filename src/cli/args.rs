@@ -250,6 +250,24 @@ pub enum EpisodesCommand {
         #[arg(long)]
         json: bool,
     },
+    /// Remove the graphs of ended episodes, in one transaction: those
+    /// matching every criterion given. The knowledge base keeps what they
+    /// taught (its weights and sightings name them as provenance).
+    #[command(group(clap::ArgGroup::new("which").required(true).multiple(true).args(["before", "keep"])))]
+    Prune {
+        /// Episodes started before this xsd:dateTime (or xsd:date).
+        #[arg(long)]
+        before: Option<String>,
+        /// Keep the newest this many ended episodes.
+        #[arg(long)]
+        keep: Option<usize>,
+        /// List what would be removed, and remove nothing.
+        #[arg(long)]
+        dry_run: bool,
+        /// Print JSON instead of a table.
+        #[arg(long)]
+        json: bool,
+    },
     /// End an active episode without an outcome, so no session resumes it.
     Abandon {
         /// The episode IRI.

@@ -1,12 +1,12 @@
-//! `wasn episodes list|show|abandon`: the recorded episodes for people.
-//! Formatting only; the reads and the one write are the store's.
+//! `wasn episodes list|show|prune|abandon`: the recorded episodes for
+//! people. Formatting only; the reads and the writes are the store's.
 
 use super::args::EpisodesCommand;
 use super::table::table;
 use anyhow::{Context, Result};
 use oxigraph::model::NamedNode;
 use std::io::Write;
-use wasn::store::{EpisodeDetail, EpisodeSummary, Store};
+use wasn::store::{EpisodeDetail, EpisodeSummary, Prune, Store};
 use wasn::vocab::short;
 
 /// Runs one `wasn episodes` subcommand.
@@ -14,6 +14,18 @@ pub fn run(store: &Store, what: &EpisodesCommand, out: &mut dyn Write) -> Result
     match what {
         EpisodesCommand::List { json } => list(store, *json, out),
         EpisodesCommand::Show { iri, json } => show(store, &episode_iri(iri)?, *json, out),
+        EpisodesCommand::Prune {
+            before,
+            keep,
+            dry_run,
+            json,
+        } => {
+            let prune = Prune {
+                before: before.clone(),
+                keep: *keep,
+            };
+            prune_episodes(store, &prune, *dry_run, *json, out)
+        }
         EpisodesCommand::Abandon { iri, reason } => {
             let iri = episode_iri(iri)?;
             store.abandon_episode(&iri, reason, &wasn::session::now())?;
@@ -29,14 +41,49 @@ fn episode_iri(text: &str) -> Result<NamedNode> {
 }
 
 fn list(store: &Store, json: bool, out: &mut dyn Write) -> Result<bool> {
-    let episodes = store.episodes()?;
+    write_episodes(&store.episodes()?, json, out)
+}
+
+/// `wasn episodes prune`: what it removes (or would, with `dry_run`).
+fn prune_episodes(
+    store: &Store,
+    prune: &Prune,
+    dry_run: bool,
+    json: bool,
+    out: &mut dyn Write,
+) -> Result<bool> {
+    let (episodes, quads) = if dry_run {
+        (store.prunable_episodes(prune)?, None)
+    } else {
+        let (episodes, quads) = store.prune_episodes(prune)?;
+        (episodes, Some(quads))
+    };
+    if json {
+        let report = serde_json::json!({
+            "episodes": episodes,
+            "removed_quads": quads,
+            "dry_run": dry_run,
+        });
+        serde_json::to_writer_pretty(&mut *out, &report)?;
+        writeln!(out)?;
+        return Ok(true);
+    }
+    write_episodes(&episodes, false, out)?;
+    match quads {
+        Some(q) => writeln!(out, "pruned {} episode(s): {q} quads removed", episodes.len())?,
+        None => writeln!(out, "would prune {} episode(s) (dry run: nothing removed)", episodes.len())?,
+    }
+    Ok(true)
+}
+
+fn write_episodes(episodes: &[EpisodeSummary], json: bool, out: &mut dyn Write) -> Result<bool> {
     if json {
         serde_json::to_writer_pretty(&mut *out, &episodes)?;
         writeln!(out)?;
         return Ok(true);
     }
     let mut t = table(&["episode", "status", "goal", "started", "updated"]);
-    for e in &episodes {
+    for e in episodes {
         t.add_row([
             e.iri.clone(),
             status(e),

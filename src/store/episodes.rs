@@ -110,7 +110,81 @@ fn summary(row: &QuerySolution) -> Option<EpisodeSummary> {
     })
 }
 
+/// Which ended episodes `wasn episodes prune` removes: those matching every
+/// criterion given. Only finished and abandoned episodes are pruned.
+#[derive(Debug, Clone, Default, PartialEq, Eq)]
+pub struct Prune {
+    /// Started before this `xsd:dateTime` (or `xsd:date`, its midnight UTC).
+    pub before: Option<String>,
+    /// All but the newest this many ended episodes.
+    pub keep: Option<usize>,
+}
+
+/// `time` as an `xsd:dateTime` literal, a date standing for its midnight
+/// UTC.
+fn date_time(time: &str) -> Result<Literal, StoreError> {
+    use std::str::FromStr;
+    let t = time.trim();
+    if oxsdatatypes::DateTime::from_str(t).is_ok() {
+        return Ok(Literal::new_typed_literal(t, xsd::DATE_TIME));
+    }
+    match oxsdatatypes::Date::from_str(t) {
+        Ok(_) if t.len() == 10 => Ok(Literal::new_typed_literal(
+            format!("{t}T00:00:00Z"),
+            xsd::DATE_TIME,
+        )),
+        _ => Err(StoreError::NotADateTime(time.to_owned())),
+    }
+}
+
 impl Store {
+    /// The ended episodes `prune` selects, oldest first.
+    ///
+    /// # Errors
+    /// [`StoreError::NotADateTime`] for a bad `before`; storage failures.
+    pub fn prunable_episodes(&self, prune: &Prune) -> Result<Vec<EpisodeSummary>, StoreError> {
+        let mut ended: Vec<EpisodeSummary> = self
+            .episodes()?
+            .into_iter()
+            .filter(|e| matches!(e.status, EpisodeStatus::Finished | EpisodeStatus::Abandoned))
+            .collect();
+        if let Some(keep) = prune.keep {
+            // Newest first: the first `keep` stay.
+            ended.drain(..keep.min(ended.len()));
+        }
+        if let Some(before) = &prune.before {
+            let bound = [("before", Term::from(date_time(before)?))];
+            let old: std::collections::HashSet<String> = self
+                .select(Query::PrunableEpisodes, Graphs::KnowledgeBase, &bound)?
+                .iter()
+                .filter_map(|row| text(row, "episode"))
+                .collect();
+            ended.retain(|e| old.contains(&e.iri));
+        }
+        ended.reverse();
+        Ok(ended)
+    }
+
+    /// Removes the graphs of the ended episodes `prune` selects, in one
+    /// transaction, and returns them with the number of quads removed. The
+    /// knowledge base keeps what they taught: weights, inferred
+    /// statements and sightings name them as provenance (`wasn:episode`).
+    ///
+    /// # Errors
+    /// As [`Store::prunable_episodes`]; nothing is removed then.
+    pub fn prune_episodes(
+        &self,
+        prune: &Prune,
+    ) -> Result<(Vec<EpisodeSummary>, usize), StoreError> {
+        let episodes = self.prunable_episodes(prune)?;
+        let mut remove = Vec::new();
+        for e in &episodes {
+            remove.extend(self.graph_quads(&NamedNode::new_unchecked(e.iri.clone()))?);
+        }
+        self.apply(&[], &remove)?;
+        Ok((episodes, remove.len()))
+    }
+
     /// Every recorded episode, newest first.
     ///
     /// # Errors

@@ -44,7 +44,7 @@ mod select;
 pub mod statement;
 mod stream;
 
-pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary};
+pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary, Prune};
 pub use error::{LoadError, StoreError};
 pub use export::{ExportFormat, UnknownExportFormat};
 pub use inspect::{Problem, Severity, Stats};

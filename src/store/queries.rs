@@ -92,6 +92,8 @@ named_queries! {
     Episodes => "episodes.rq",
     /// The recommendations of `?episode`, in order.
     EpisodeRecommendations => "episode_recommendations.rq",
+    /// The ended episodes started before `?before`, oldest first.
+    PrunableEpisodes => "prunable_episodes.rq",
     /// Every quad of the named graphs (a remote store's pattern reads).
     Quads => "quads.rq",
     /// How many quads the named graphs hold (a remote store's length).
@@ -138,6 +140,7 @@ impl Query {
                 | Self::EpisodeEvents
                 | Self::EpisodeRecommendations
                 | Self::Episodes
+                | Self::PrunableEpisodes
                 | Self::Quads
                 | Self::CountQuads
                 | Self::Graphs
