@@ -45,6 +45,42 @@ pub enum Profile {
     JsonldOwl,
 }
 
+impl Profile {
+    /// Every profile.
+    pub const ALL: [Self; 6] = [
+        Self::Rdf12,
+        Self::RdfStar,
+        Self::Owl,
+        Self::Reification,
+        Self::Jsonld,
+        Self::JsonldOwl,
+    ];
+
+    /// The name the command line and the bindings give it.
+    #[must_use]
+    pub const fn name(self) -> &'static str {
+        match self {
+            Self::Rdf12 => "rdf12",
+            Self::RdfStar => "rdf-star",
+            Self::Owl => "owl",
+            Self::Reification => "reification",
+            Self::Jsonld => "jsonld",
+            Self::JsonldOwl => "jsonld-owl",
+        }
+    }
+}
+
+impl std::str::FromStr for Profile {
+    type Err = String;
+
+    fn from_str(s: &str) -> Result<Self, Self::Err> {
+        Self::ALL.into_iter().find(|p| p.name() == s).ok_or_else(|| {
+            let names: Vec<&str> = Self::ALL.iter().map(|p| p.name()).collect();
+            format!("unknown profile {s:?} (one of {})", names.join(", "))
+        })
+    }
+}
+
 /// A reified statement: the triple and the annotations of its reifier.
 #[derive(Debug, Clone)]
 struct Annotated {

@@ -1,0 +1,514 @@
+//! `wasn._wasn`: the native half of the Python package. The store and the
+//! sessions of the library, with errors as Python exceptions; the typed
+//! answers are built in `python/wasn/__init__.py` from the session's own
+//! JSON, so the package and the JSON protocol cannot drift apart.
+//!
+//! Architecture invariant: every call that reads or writes the store runs
+//! with the GIL released (`Python::detach`), so Python threads query in
+//! parallel; a session holds its store through an `Arc`, never a leak.
+
+use oxigraph::io::RdfFormat;
+use oxigraph::model::Term;
+use oxigraph::sparql::QueryResults;
+use pyo3::create_exception;
+use pyo3::exceptions::PyException;
+use pyo3::prelude::*;
+use pyo3::types::{PyList, PyTuple};
+use std::path::PathBuf;
+use std::sync::Arc;
+use wasn::engine::{Config, Engine, Policy};
+use wasn::rdf_io::profile::Profile;
+use wasn::store::{ExportFormat, LoadSource, Store as Inner, StoreError};
+
+create_exception!(_wasn, WasnError, PyException, "An error of wasn.");
+create_exception!(
+    _wasn,
+    LoadError,
+    WasnError,
+    "A load refused; `path`, `line` and `column` say where, when known."
+);
+create_exception!(_wasn, QueryError, WasnError, "A SPARQL query or update refused.");
+create_exception!(_wasn, SessionError, WasnError, "A session request refused.");
+
+/// A Python exception for a store error, with the CLI's message; a load
+/// error carries its position.
+fn store_error(py: Python<'_>, e: &StoreError) -> PyErr {
+    let mut message = e.to_string();
+    let mut cause = std::error::Error::source(e);
+    while let Some(c) = cause {
+        message.push_str(": ");
+        message.push_str(&c.to_string());
+        cause = c.source();
+    }
+    match e {
+        StoreError::Load(load) => {
+            let err = LoadError::new_err(message);
+            let (path, line, column) = match load {
+                wasn::store::LoadError::Syntax {
+                    path, line, column, ..
+                }
+                | wasn::store::LoadError::TooDeep { path, line, column } => {
+                    (Some(path.clone()), Some(*line), Some(*column))
+                }
+                other => (load_path(other), None, None),
+            };
+            let value = err.value(py);
+            // Setting attributes on a fresh exception cannot fail.
+            let _ = value.setattr("path", path);
+            let _ = value.setattr("line", line);
+            let _ = value.setattr("column", column);
+            err
+        }
+        StoreError::Syntax { .. }
+        | StoreError::Query(_)
+        | StoreError::Update(_)
+        | StoreError::UnionWithFrom
+        | StoreError::QueryCancelled { .. }
+        | StoreError::UpdateCancelled { .. }
+        | StoreError::NotASelect => QueryError::new_err(message),
+        _ => WasnError::new_err(message),
+    }
+}
+
+/// The file a load error names.
+fn load_path(e: &wasn::store::LoadError) -> Option<String> {
+    use wasn::store::LoadError as L;
+    match e {
+        L::Syntax { path, .. }
+        | L::Parse { path, .. }
+        | L::Weight { path, .. }
+        | L::TooDeep { path, .. }
+        | L::Rule { path, .. }
+        | L::UnknownFormat { path }
+        | L::Io { path, .. } => Some(path.clone()),
+        _ => None,
+    }
+}
+
+/// An RDF syntax by name or file extension.
+fn rdf_format(name: &str) -> PyResult<RdfFormat> {
+    let f = match name.to_ascii_lowercase().as_str() {
+        "turtle" | "ttl" => RdfFormat::Turtle,
+        "trig" => RdfFormat::TriG,
+        "ntriples" | "nt" => RdfFormat::NTriples,
+        "nquads" | "nq" => RdfFormat::NQuads,
+        "rdfxml" | "rdf" | "xml" | "owl" => RdfFormat::RdfXml,
+        other => {
+            return Err(WasnError::new_err(format!(
+                "unknown RDF format {other:?} (turtle, trig, ntriples, nquads or rdfxml)"
+            )));
+        }
+    };
+    Ok(f)
+}
+
+/// Loads `sources` through `profile`'s import (RDF 1.2 and RDF-star as
+/// parsed, the statement forms converted file by file), as `wasn load
+/// --profile` does.
+fn load_through(
+    store: &Inner,
+    sources: Vec<LoadSource<'_>>,
+    profile: Profile,
+) -> Result<wasn::store::LoadReport, StoreError> {
+    let convert = |q| wasn::rdf_io::profile::import(q, profile);
+    let import = match profile {
+        Profile::Rdf12 | Profile::RdfStar => wasn::store::Import::AsParsed,
+        _ => wasn::store::Import::PerFile(&convert),
+    };
+    store.load_merging(sources, import, wasn::store::Merge::Add)
+}
+
+/// A term as the Python layer reads it: `("iri", value)`, `("bnode", id)`,
+/// `("literal", value, datatype, language)` or `("triple", s, p, o)`.
+fn term(py: Python<'_>, t: &Term) -> PyResult<Py<PyAny>> {
+    let tuple = match t {
+        Term::NamedNode(n) => PyTuple::new(py, ["iri", n.as_str()])?,
+        Term::BlankNode(b) => PyTuple::new(py, ["bnode", b.as_str()])?,
+        Term::Literal(l) => PyTuple::new(
+            py,
+            [
+                "literal".into_pyobject(py)?.into_any(),
+                l.value().into_pyobject(py)?.into_any(),
+                l.datatype().as_str().into_pyobject(py)?.into_any(),
+                l.language().into_pyobject(py)?.into_any(),
+            ],
+        )?,
+        Term::Triple(tr) => {
+            let s: Term = tr.subject.clone().into();
+            let o = &tr.object;
+            PyTuple::new(
+                py,
+                [
+                    "triple".into_pyobject(py)?.into_any().unbind(),
+                    term(py, &s)?,
+                    term(py, &Term::NamedNode(tr.predicate.clone()))?,
+                    term(py, o)?,
+                ],
+            )?
+        }
+    };
+    Ok(tuple.into_any().unbind())
+}
+
+/// A query's answer, owned, so that it crosses back from the thread that
+/// ran without the GIL.
+enum Answer {
+    Rows(Vec<String>, Vec<Vec<Option<Term>>>),
+    Boolean(bool),
+    Triples(Vec<[Term; 3]>),
+}
+
+fn answer(results: QueryResults<'static>) -> Result<Answer, StoreError> {
+    Ok(match results {
+        QueryResults::Solutions(solutions) => {
+            let vars: Vec<String> = solutions
+                .variables()
+                .iter()
+                .map(|v| v.as_str().to_owned())
+                .collect();
+            let mut rows = Vec::new();
+            for s in solutions {
+                let s = s.map_err(StoreError::from)?;
+                rows.push(s.values().to_vec());
+            }
+            Answer::Rows(vars, rows)
+        }
+        QueryResults::Boolean(b) => Answer::Boolean(b),
+        QueryResults::Graph(triples) => {
+            let mut out = Vec::new();
+            for t in triples {
+                let t = t.map_err(StoreError::from)?;
+                out.push([t.subject.into(), t.predicate.into(), t.object]);
+            }
+            Answer::Triples(out)
+        }
+    })
+}
+
+/// A wASN store: RocksDB on disk, or in memory.
+#[pyclass(frozen, module = "wasn._wasn")]
+struct Store {
+    inner: Arc<Inner>,
+}
+
+#[pymethods]
+impl Store {
+    /// Opens (creating when missing) the store at `path`; `robot` names the
+    /// robot that writes through it (`wasn:observedBy`).
+    #[new]
+    #[pyo3(signature = (path, robot = None))]
+    fn open(py: Python<'_>, path: PathBuf, robot: Option<&str>) -> PyResult<Self> {
+        let store = py
+            .detach(|| Inner::open(&path))
+            .map_err(|e| store_error(py, &e))?;
+        Self::with_robot(py, store, robot)
+    }
+
+    /// A throw-away store in memory.
+    #[staticmethod]
+    #[pyo3(signature = (robot = None))]
+    fn memory(py: Python<'_>, robot: Option<&str>) -> PyResult<Self> {
+        let store = Inner::in_memory().map_err(|e| store_error(py, &e))?;
+        Self::with_robot(py, store, robot)
+    }
+
+    /// Loads a file in one transaction; `format` by name, else the
+    /// profile's or the extension's; `profile` how the file carries
+    /// weights. Returns the quads parsed and the store's size before and
+    /// after.
+    #[pyo3(signature = (path, format = None, profile = "rdf12"))]
+    fn load_file(
+        &self,
+        py: Python<'_>,
+        path: PathBuf,
+        format: Option<&str>,
+        profile: &str,
+    ) -> PyResult<(usize, usize, usize)> {
+        let profile: Profile = profile.parse().map_err(WasnError::new_err)?;
+        let name = path.display().to_string();
+        let format = match format {
+            Some(f) => rdf_format(f)?,
+            None if profile != Profile::Rdf12 => wasn::rdf_io::profile::format(profile),
+            None => wasn::store::format_from_path(&path).ok_or_else(|| {
+                store_error(
+                    py,
+                    &StoreError::Load(wasn::store::LoadError::UnknownFormat { path: name.clone() }),
+                )
+            })?,
+        };
+        let store = &self.inner;
+        let report = py
+            .detach(|| {
+                let file = std::fs::File::open(&path).map_err(|source| {
+                    StoreError::Load(wasn::store::LoadError::Io {
+                        path: name.clone(),
+                        source,
+                    })
+                })?;
+                let source = LoadSource {
+                    name,
+                    reader: Box::new(std::io::BufReader::new(file)),
+                    format,
+                };
+                load_through(store, vec![source], profile)
+            })
+            .map_err(|e| store_error(py, &e))?;
+        Ok((report.quads, report.before, report.after))
+    }
+
+    /// Loads RDF text in one transaction; `name` stands for the file in
+    /// error messages.
+    #[pyo3(signature = (text, format = "turtle", name = "<text>", profile = "rdf12"))]
+    fn load_text(
+        &self,
+        py: Python<'_>,
+        text: &str,
+        format: &str,
+        name: &str,
+        profile: &str,
+    ) -> PyResult<(usize, usize, usize)> {
+        let profile: Profile = profile.parse().map_err(WasnError::new_err)?;
+        let format = rdf_format(format)?;
+        let store = &self.inner;
+        let report = py
+            .detach(|| {
+                let source = LoadSource {
+                    name: name.to_owned(),
+                    reader: Box::new(text.as_bytes()),
+                    format,
+                };
+                load_through(store, vec![source], profile)
+            })
+            .map_err(|e| store_error(py, &e))?;
+        Ok((report.quads, report.before, report.after))
+    }
+
+    /// Runs a SPARQL 1.2 query: `("rows", variables, rows)`,
+    /// `("boolean", b)` or `("triples", triples)`, with terms as
+    /// [`term`] gives them.
+    #[pyo3(signature = (sparql, union = false))]
+    fn query(&self, py: Python<'_>, sparql: &str, union: bool) -> PyResult<Py<PyAny>> {
+        let store = &self.inner;
+        let a = py
+            .detach(|| store.query(sparql, union).and_then(answer))
+            .map_err(|e| store_error(py, &e))?;
+        let out = match a {
+            Answer::Boolean(b) => PyTuple::new(
+                py,
+                [
+                    "boolean".into_pyobject(py)?.into_any(),
+                    b.into_pyobject(py)?.to_owned().into_any(),
+                ],
+            )?,
+            Answer::Rows(vars, rows) => {
+                let list = PyList::empty(py);
+                for row in rows {
+                    let values: Vec<Py<PyAny>> = row
+                        .iter()
+                        .map(|v| match v {
+                            Some(t) => term(py, t),
+                            None => Ok(py.None()),
+                        })
+                        .collect::<PyResult<_>>()?;
+                    list.append(PyTuple::new(py, values)?)?;
+                }
+                PyTuple::new(
+                    py,
+                    [
+                        "rows".into_pyobject(py)?.into_any(),
+                        PyTuple::new(py, vars)?.into_any(),
+                        list.into_any(),
+                    ],
+                )?
+            }
+            Answer::Triples(triples) => {
+                let list = PyList::empty(py);
+                for [s, p, o] in &triples {
+                    list.append(PyTuple::new(py, [term(py, s)?, term(py, p)?, term(py, o)?])?)?;
+                }
+                PyTuple::new(
+                    py,
+                    [
+                        "triples".into_pyobject(py)?.into_any(),
+                        list.into_any(),
+                    ],
+                )?
+            }
+        };
+        Ok(out.into_any().unbind())
+    }
+
+    /// Runs a SPARQL 1.2 update atomically.
+    fn update(&self, py: Python<'_>, sparql: &str) -> PyResult<()> {
+        let store = &self.inner;
+        py.detach(|| store.update(sparql))
+            .map_err(|e| store_error(py, &e))
+    }
+
+    /// The knowledge base as text: `format` turtle, trig, nquads or
+    /// ntriples; `profile` how weights are written (`rdf12`, `rdf-star`,
+    /// `owl`, `reification`, `jsonld`, `jsonld-owl`).
+    #[pyo3(signature = (format = "turtle", profile = "rdf12"))]
+    fn export(&self, py: Python<'_>, format: &str, profile: &str) -> PyResult<String> {
+        let format: ExportFormat = format
+            .parse()
+            .map_err(|e: wasn::store::UnknownExportFormat| WasnError::new_err(e.to_string()))?;
+        let profile: Profile = profile.parse().map_err(WasnError::new_err)?;
+        let store = &self.inner;
+        let bytes = py
+            .detach(|| -> Result<Vec<u8>, Result<StoreError, std::io::Error>> {
+                let mut out = Vec::new();
+                if profile == Profile::Rdf12 {
+                    store.export(format, &mut out).map_err(Ok)?;
+                } else {
+                    let quads = store.default_graph_quads(None, None, None).map_err(Ok)?;
+                    wasn::rdf_io::profile::export(&quads, profile, &mut out).map_err(Err)?;
+                }
+                Ok(out)
+            })
+            .map_err(|e| match e {
+                Ok(e) => store_error(py, &e),
+                Err(e) => WasnError::new_err(e.to_string()),
+            })?;
+        String::from_utf8(bytes).map_err(|e| WasnError::new_err(e.to_string()))
+    }
+
+    /// `wasn stats --json`, as JSON text.
+    fn stats_json(&self, py: Python<'_>) -> PyResult<String> {
+        let store = &self.inner;
+        let stats = py
+            .detach(|| store.stats())
+            .map_err(|e| store_error(py, &e))?;
+        serde_json::to_string(&stats).map_err(|e| WasnError::new_err(e.to_string()))
+    }
+
+    /// The problems `wasn validate` reports, as JSON text.
+    fn validate_json(&self, py: Python<'_>) -> PyResult<String> {
+        let store = &self.inner;
+        let problems = py
+            .detach(|| store.validate())
+            .map_err(|e| store_error(py, &e))?;
+        serde_json::to_string(&problems).map_err(|e| WasnError::new_err(e.to_string()))
+    }
+
+    /// Quads in all graphs.
+    fn __len__(&self, py: Python<'_>) -> PyResult<usize> {
+        let store = &self.inner;
+        py.detach(|| store.len()).map_err(|e| store_error(py, &e))
+    }
+
+    /// A session on this store: `config` the engine's settings as JSON
+    /// (`docs/algorithm.md`, "Settings"), `policy` over it, `prefixes`
+    /// the names requests may use; `persist` writes episodes and learning.
+    #[pyo3(signature = (config = None, policy = None, prefixes = None, persist = true))]
+    fn session(
+        &self,
+        py: Python<'_>,
+        config: Option<&str>,
+        policy: Option<&str>,
+        prefixes: Option<Vec<(String, String)>>,
+        persist: bool,
+    ) -> PyResult<Session> {
+        let mut config: Config = match config {
+            Some(text) => serde_json::from_str(text)
+                .map_err(|e| WasnError::new_err(format!("invalid engine configuration: {e}")))?,
+            None => Config::default(),
+        };
+        if let Some(p) = policy {
+            config.policy = match p {
+                "robot" => Policy::Robot,
+                "paper" => Policy::Paper,
+                other => {
+                    return Err(WasnError::new_err(format!(
+                        "unknown policy {other:?} (robot or paper)"
+                    )));
+                }
+            };
+        }
+        let owner = Arc::clone(&self.inner);
+        let cell = py
+            .detach(|| {
+                SessionCell::try_new(owner, |store| -> Result<_, String> {
+                    let engine = Engine::new(store, config).map_err(|e| e.to_string())?;
+                    let mut session =
+                        wasn::session::Session::new(engine, persist).map_err(|e| e.to_string())?;
+                    for (name, iri) in prefixes.iter().flatten() {
+                        session.add_prefix(name, iri);
+                    }
+                    Ok(session)
+                })
+            })
+            .map_err(SessionError::new_err)?;
+        Ok(Session { cell })
+    }
+}
+
+impl Store {
+    fn with_robot(py: Python<'_>, store: Inner, robot: Option<&str>) -> PyResult<Self> {
+        let store = match robot {
+            Some(id) => store.with_robot(id).map_err(|e| store_error(py, &e))?,
+            None => store,
+        };
+        Ok(Self {
+            inner: Arc::new(store),
+        })
+    }
+}
+
+type InnerSession<'s> = wasn::session::Session<'s>;
+
+self_cell::self_cell!(
+    /// A session and the store it borrows.
+    struct SessionCell {
+        owner: Arc<Inner>,
+        #[not_covariant]
+        dependent: InnerSession,
+    }
+);
+
+/// A session: requests and responses of the JSON protocol
+/// (`docs/protocol.schema.json`), one at a time.
+#[pyclass(unsendable, module = "wasn._wasn")]
+struct Session {
+    cell: SessionCell,
+}
+
+#[pymethods]
+impl Session {
+    /// Handles one request line and returns the response as JSON text; a
+    /// refused request is a response with status `error`, as on the wire.
+    fn handle(&mut self, request: &str) -> String {
+        self.cell.with_dependent_mut(|_, s| {
+            let response = s.handle_line(request);
+            serde_json::to_string(&response).unwrap_or_else(|e| {
+                format!("{{\"status\":\"error\",\"error\":{:?}}}", e.to_string())
+            })
+        })
+    }
+
+    /// Reads what the next cycle will need (bounded; changes no answer):
+    /// call it while the robot carries out a recommendation.
+    fn read_ahead(&mut self) -> usize {
+        self.cell.with_dependent_mut(|_, s| s.read_ahead())
+    }
+
+    /// The notice of the session's start (an episode resumed or
+    /// abandoned), if any.
+    fn notice(&self) -> Option<String> {
+        self.cell
+            .with_dependent(|_, s| s.notice().map(str::to_owned))
+    }
+}
+
+/// The module.
+#[pymodule]
+fn _wasn(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    let py = m.py();
+    m.add_class::<Store>()?;
+    m.add_class::<Session>()?;
+    m.add("WasnError", py.get_type::<WasnError>())?;
+    m.add("LoadError", py.get_type::<LoadError>())?;
+    m.add("QueryError", py.get_type::<QueryError>())?;
+    m.add("SessionError", py.get_type::<SessionError>())?;
+    Ok(())
+}
