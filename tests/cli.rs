@@ -917,7 +917,8 @@ fn episodes_are_pruned_by_age_or_count_and_the_knowledge_stays() -> Result {
         .output()?;
     let dry: serde_json::Value = serde_json::from_slice(&dry.stdout)?;
     // The newest ended episode is kept; the active one is never counted.
-    let oldest: Vec<&serde_json::Value> = all.iter().filter(|e| e["status"] == "finished").collect();
+    let oldest: Vec<&serde_json::Value> =
+        all.iter().filter(|e| e["status"] == "finished").collect();
     assert_eq!(dry["episodes"].as_array().map(Vec::len), Some(2));
     assert_eq!(dry["episodes"][0]["iri"], oldest[2]["iri"]);
     assert_eq!(dump(&store), before, "a dry run removes nothing");
@@ -925,7 +926,9 @@ fn episodes_are_pruned_by_age_or_count_and_the_knowledge_stays() -> Result {
         .args(["episodes", "prune", "--before", "last week"])
         .assert()
         .code(2)
-        .stderr(predicate::str::contains("\"last week\" is not an xsd:dateTime"));
+        .stderr(predicate::str::contains(
+            "\"last week\" is not an xsd:dateTime",
+        ));
     assert_eq!(dump(&store), before);
     wasn(&store)
         .args(["episodes", "prune", "--before", "2000-01-01"])

@@ -27,7 +27,12 @@ create_exception!(
     WasnError,
     "A load refused; `path`, `line` and `column` say where, when known."
 );
-create_exception!(_wasn, QueryError, WasnError, "A SPARQL query or update refused.");
+create_exception!(
+    _wasn,
+    QueryError,
+    WasnError,
+    "A SPARQL query or update refused."
+);
 create_exception!(_wasn, SessionError, WasnError, "A session request refused.");
 
 /// A Python exception for a store error, with the CLI's message; a load
@@ -324,14 +329,14 @@ impl Store {
             Answer::Triples(triples) => {
                 let list = PyList::empty(py);
                 for [s, p, o] in &triples {
-                    list.append(PyTuple::new(py, [term(py, s)?, term(py, p)?, term(py, o)?])?)?;
+                    list.append(PyTuple::new(
+                        py,
+                        [term(py, s)?, term(py, p)?, term(py, o)?],
+                    )?)?;
                 }
                 PyTuple::new(
                     py,
-                    [
-                        "triples".into_pyobject(py)?.into_any(),
-                        list.into_any(),
-                    ],
+                    ["triples".into_pyobject(py)?.into_any(), list.into_any()],
                 )?
             }
         };
@@ -484,6 +489,17 @@ impl Session {
                 format!("{{\"status\":\"error\",\"error\":{:?}}}", e.to_string())
             })
         })
+    }
+
+    /// [`Session::handle`], with the seconds the Rust session took (the
+    /// binding's overhead is the rest of a call's time).
+    fn handle_timed(&mut self, request: &str) -> (String, f64) {
+        let start = std::time::Instant::now();
+        let response = self.cell.with_dependent_mut(|_, s| s.handle_line(request));
+        let seconds = start.elapsed().as_secs_f64();
+        let text = serde_json::to_string(&response)
+            .unwrap_or_else(|e| format!("{{\"status\":\"error\",\"error\":{:?}}}", e.to_string()));
+        (text, seconds)
     }
 
     /// Reads what the next cycle will need (bounded; changes no answer):

@@ -163,7 +163,7 @@ pub enum Command {
         #[command(subcommand)]
         what: BenchCommand,
     },
-    /// The recorded episodes: list them, show one, abandon an active one.
+    /// The recorded episodes: list them, show one, prune ended ones, abandon an active one.
     Episodes {
         /// What to do.
         #[command(subcommand)]

@@ -70,8 +70,16 @@ fn prune_episodes(
     }
     write_episodes(&episodes, false, out)?;
     match quads {
-        Some(q) => writeln!(out, "pruned {} episode(s): {q} quads removed", episodes.len())?,
-        None => writeln!(out, "would prune {} episode(s) (dry run: nothing removed)", episodes.len())?,
+        Some(q) => writeln!(
+            out,
+            "pruned {} episode(s): {q} quads removed",
+            episodes.len()
+        )?,
+        None => writeln!(
+            out,
+            "would prune {} episode(s) (dry run: nothing removed)",
+            episodes.len()
+        )?,
     }
     Ok(true)
 }

@@ -290,7 +290,10 @@ fn sighting_quads(
                 (w, Some(Term::from(date_time(time))))
             }
             Some(_) => (learning::update(s.weight, 0.0, 1.0, SIGHTING_RATE), None),
-            None => (learning::update(s.weight, 0.0, MISS_EVIDENCE, SIGHTING_RATE), None),
+            None => (
+                learning::update(s.weight, 0.0, MISS_EVIDENCE, SIGHTING_RATE),
+                None,
+            ),
         };
         let Some(last) = last.or(s.seen.clone()) else {
             continue;
@@ -317,7 +320,15 @@ fn sighting_quads(
         }
         let node = NamedNode::new_unchecked(format!("{}/sighting/{k}", ep.iri.as_str())).into();
         let w = learning::update(Weight::ZERO, 1.0, 1.0, SIGHTING_RATE);
-        insert.extend(sighting_graph(&node, x, place, w, date_time(time).into(), time, &ep.iri));
+        insert.extend(sighting_graph(
+            &node,
+            x,
+            place,
+            w,
+            date_time(time).into(),
+            time,
+            &ep.iri,
+        ));
     }
     Ok(())
 }

@@ -57,7 +57,13 @@ fn walk(store: &crate::store::Store, path: &[&str], seen: &str, n: usize) {
     };
     let episode = NamedNode::new_unchecked(format!("urn:wasn:episode:test{n}"));
     let (mut ep, _) = engine
-        .start(episode, &goal, &fixture::observation("Spot_1", &[]), "t0", None)
+        .start(
+            episode,
+            &goal,
+            &fixture::observation("Spot_1", &[]),
+            "t0",
+            None,
+        )
         .expect("a valid goal");
     for (i, at) in path.iter().enumerate() {
         let objects: &[&str] = if i + 1 == path.len() && !seen.is_empty() {
@@ -229,11 +235,17 @@ fn the_last_sighting_wins_and_leads_the_search_once_the_records_fail() {
     };
     close(sightings(&store, "Tin_6"), &[("Spot_2", 0.6)]);
     glimpse(&store, "Spot_4", "Tin_6", 2);
-    close(sightings(&store, "Tin_6"), &[("Spot_4", 0.6), ("Spot_2", 0.24)]);
+    close(
+        sightings(&store, "Tin_6"),
+        &[("Spot_4", 0.6), ("Spot_2", 0.24)],
+    );
     // Seen where the wASN records it: no sighting there (its record
     // learns), and the others fade.
     glimpse(&store, "Spot_6", "Tin_6", 3);
-    close(sightings(&store, "Tin_6"), &[("Spot_4", 0.24), ("Spot_2", 0.096)]);
+    close(
+        sightings(&store, "Tin_6"),
+        &[("Spot_4", 0.24), ("Spot_2", 0.096)],
+    );
     glimpse(&store, "Spot_2", "Tin_6", 4);
     assert_eq!(sighted(&store, "Tin_6"), ["Spot_2", "Spot_4"]);
     // Searched for: its shelf first; once the leads are spent, the
