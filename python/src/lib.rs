@@ -20,20 +20,20 @@ use wasn::engine::{Config, Engine, Policy};
 use wasn::rdf_io::profile::Profile;
 use wasn::store::{ExportFormat, LoadSource, Store as Inner, StoreError};
 
-create_exception!(_wasn, WasnError, PyException, "An error of wasn.");
+create_exception!(wasn, WasnError, PyException, "An error of wasn.");
 create_exception!(
-    _wasn,
+    wasn,
     LoadError,
     WasnError,
     "A load refused; `path`, `line` and `column` say where, when known."
 );
 create_exception!(
-    _wasn,
+    wasn,
     QueryError,
     WasnError,
     "A SPARQL query or update refused."
 );
-create_exception!(_wasn, SessionError, WasnError, "A session request refused.");
+create_exception!(wasn, SessionError, WasnError, "A session request refused.");
 
 /// A Python exception for a store error, with the CLI's message; a load
 /// error carries its position.
