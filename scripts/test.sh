@@ -12,5 +12,5 @@ cargo test "$@"
 # same build cache, then its pytest suite (which drives the binary the
 # Rust tests built).
 venv="$HOME/.cache/wasn/venv"
-VIRTUAL_ENV="$venv" "$venv/bin/maturin" develop --quiet --manifest-path python/Cargo.toml
+PATH="$venv/bin:$PATH" VIRTUAL_ENV="$venv" "$venv/bin/maturin" develop --quiet --manifest-path python/Cargo.toml
 "$venv/bin/python3" -m pytest --quiet -p no:cacheprovider python/tests

@@ -7,6 +7,8 @@
 //! with the GIL released (`Python::detach`), so Python threads query in
 //! parallel; a session holds its store through an `Arc`, never a leak.
 
+mod sim;
+
 use oxigraph::io::RdfFormat;
 use oxigraph::model::Term;
 use oxigraph::sparql::QueryResults;
@@ -522,6 +524,7 @@ fn _wasn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_class::<Store>()?;
     m.add_class::<Session>()?;
+    m.add_class::<sim::Household>()?;
     m.add("WasnError", py.get_type::<WasnError>())?;
     m.add("LoadError", py.get_type::<LoadError>())?;
     m.add("QueryError", py.get_type::<QueryError>())?;

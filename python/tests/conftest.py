@@ -21,7 +21,7 @@ def milk_kb() -> pathlib.Path:
     return ROOT / "examples" / "milk" / "kb.ttl"
 
 
-@pytest.fixture
+@pytest.fixture(scope="session")
 def wasn_bin() -> str:
     """The command-line binary: $WASN_BIN, else the build cache's."""
     candidates = [os.environ.get("WASN_BIN")]

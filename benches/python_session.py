@@ -1,0 +1,98 @@
+"""What the Python binding adds to a decision: the same session requests
+timed inside the Rust session (``Session.handle_timed``) and around the
+Python call (``wasn.Session.request``: JSON in, the native call, JSON out,
+the typed ``Step``), in one run on one store.
+
+The requests come from a robot that follows every recommendation in a
+generated household (``wasn generate``, 40 rooms): at each place it
+reports what the knowledge base keeps near it. The knowledge is right, so
+the episodes are short; each request is still a full improvisation cycle.
+
+    python benches/python_session.py --wasn target/release/wasn --rooms 40 --episodes 200
+
+Build the package in release first (``maturin develop --release
+--manifest-path python/Cargo.toml``). Prints p50 and mean of both, and
+the overhead ratio; docs/performance.md keeps the figures.
+"""
+
+import argparse
+import json
+import statistics
+import subprocess
+import tempfile
+import time
+
+import wasn
+
+OMRKF = "https://w3id.org/wasn/omrkf#"
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--wasn", required=True, help="the wasn binary (for `wasn generate`)")
+    ap.add_argument("--rooms", type=int, default=40)
+    ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--episodes", type=int, default=200)
+    args = ap.parse_args()
+
+    with tempfile.NamedTemporaryFile(suffix=".ttl") as kb:
+        subprocess.run(
+            [args.wasn, "--memory", "generate", "--rooms", str(args.rooms), "--seed", str(args.seed), "-o", kb.name],
+            check=True, capture_output=True,
+        )
+        store = wasn.Store.memory()
+        store.load(kb.name)
+    near = {}
+    for row in store.query(f"SELECT ?x ?n WHERE {{ ?x <{OMRKF}near> ?n . ?n a <{OMRKF}TopologicalNode> }}"):
+        near.setdefault(row["n"], []).append(row["x"])
+    objects = [r["x"] for r in store.query(f"SELECT ?x WHERE {{ ?x a <{OMRKF}PhysicalObject> }} ORDER BY ?x")]
+    nodes = sorted(near)
+
+    session = store.session(persist=False)
+    native = session._transport.native
+    rust, python = [], []
+
+    def send(request):
+        # The same request twice would not be the same cycle: one call,
+        # timed both inside (Rust) and around (Python).
+        start = time.perf_counter()
+        text, inner = native.handle_timed(json.dumps(request))
+        step = wasn.Step.from_json(json.loads(text))
+        python.append(time.perf_counter() - start)
+        rust.append(inner)
+        return step
+
+    for e in range(args.episodes):
+        target = objects[(e * 7919) % len(objects)]
+        at = nodes[(e * 104729) % len(nodes)]
+        step = send({"op": "goal", "target": target, "at": at, "objects": near.get(at, [])})
+        for _ in range(30):
+            if step.status != "searching" or step.recommendation is None:
+                break
+            rec = step.recommendation
+            if rec.action == OMRKF + "goto" and rec.target in near:
+                at = rec.target
+            seen = list(near.get(at, []))
+            if target in seen:
+                seen.remove(target)
+                seen.append(target)
+            step = send({"op": "observe", "at": at, "objects": seen})
+        if step.status != "idle":
+            send({"op": "outcome", "success": step.status == "goal_reached"})
+
+    ms = lambda xs: 1e3 * xs  # noqa: E731
+    p50r, p50p = statistics.median(rust), statistics.median(python)
+    meanr, meanp = statistics.fmean(rust), statistics.fmean(python)
+    print(json.dumps({
+        "requests": len(rust),
+        "rust_p50_ms": round(ms(p50r), 4),
+        "python_p50_ms": round(ms(p50p), 4),
+        "rust_mean_ms": round(ms(meanr), 4),
+        "python_mean_ms": round(ms(meanp), 4),
+        "overhead_p50": round(p50p / p50r - 1, 4),
+        "overhead_mean": round(meanp / meanr - 1, 4),
+    }, indent=1))
+
+
+if __name__ == "__main__":
+    main()
