@@ -39,7 +39,10 @@ pub struct Household {
     env: Option<EnvCell>,
 }
 
-fn percept(env: &Env<'_>, p: &Percept) -> (usize, Vec<usize>, Vec<Vec<String>>) {
+/// A percept as Python reads it: (node, objects reported, feature sets).
+type Seen = (usize, Vec<usize>, Vec<Vec<String>>);
+
+fn percept(env: &Env<'_>, p: &Percept) -> Seen {
     (env.at, p.objects.clone(), p.features.clone())
 }
 
@@ -146,11 +149,7 @@ impl Household {
 
     /// Starts episode `episode`: (target, start node, recorded node of the
     /// target, the first percept as (node, objects, feature sets)).
-    #[allow(clippy::type_complexity)]
-    fn start(
-        &mut self,
-        episode: usize,
-    ) -> PyResult<(usize, usize, usize, (usize, Vec<usize>, Vec<Vec<String>>))> {
+    fn start(&mut self, episode: usize) -> PyResult<(usize, usize, usize, Seen)> {
         let spec = self.specs.get(episode).ok_or_else(|| {
             PyValueError::new_err(format!(
                 "no episode {episode} (there are {})",
@@ -178,12 +177,7 @@ impl Household {
     /// verdict (`Done`, `Pointless(…)`, `Infeasible(…)`) and the next
     /// percept (the last one again after a refusal).
     #[pyo3(signature = (action, kind = None, index = 0))]
-    fn act(
-        &mut self,
-        action: &str,
-        kind: Option<&str>,
-        index: usize,
-    ) -> PyResult<(String, (usize, Vec<usize>, Vec<Vec<String>>))> {
+    fn act(&mut self, action: &str, kind: Option<&str>, index: usize) -> PyResult<(String, Seen)> {
         let action = match action {
             "goto" => Action::Goto,
             "lookAround" => Action::LookAround,
