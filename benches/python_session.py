@@ -10,6 +10,10 @@ the episodes are short; each request is still a full improvisation cycle.
 
     python benches/python_session.py --wasn target/release/wasn --rooms 40 --episodes 200
 
+It also times ``wasn.sim.Household.step`` (Gymnasium) on the same
+household: gotos to every node in turn, each a full executor step with its
+percept.
+
 Build the package in release first (``maturin develop --release
 --manifest-path python/Cargo.toml``). Prints p50 and mean of both, and
 the overhead ratio; docs/performance.md keeps the figures.
@@ -80,6 +84,22 @@ def main() -> None:
         if step.status != "idle":
             send({"op": "outcome", "success": step.status == "goal_reached"})
 
+    from wasn.sim import ACTIONS, Household
+
+    env = Household(seed=args.seed, rooms=args.rooms, episodes=args.episodes)
+    steps = []
+    goto = ACTIONS.index("goto")
+    nodes_in_env = env.observation_space["at"].n
+    for e in range(args.episodes):
+        env.reset(options={"episode": e})
+        for k in range(env.budget):
+            node = env.action("goto", env._sim.iri("node", (e * 31 + k * 7) % nodes_in_env))
+            start = time.perf_counter()
+            _, _, terminated, truncated, _ = env.step((goto, node[1]))
+            steps.append(time.perf_counter() - start)
+            if terminated or truncated:
+                break
+
     ms = lambda xs: 1e3 * xs  # noqa: E731
     p50r, p50p = statistics.median(rust), statistics.median(python)
     meanr, meanp = statistics.fmean(rust), statistics.fmean(python)
@@ -91,6 +111,9 @@ def main() -> None:
         "python_mean_ms": round(ms(meanp), 4),
         "overhead_p50": round(p50p / p50r - 1, 4),
         "overhead_mean": round(meanp / meanr - 1, 4),
+        "gym_steps": len(steps),
+        "gym_step_p50_us": round(1e6 * statistics.median(steps), 2),
+        "gym_step_mean_us": round(1e6 * statistics.fmean(steps), 2),
     }, indent=1))
 
 
