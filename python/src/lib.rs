@@ -398,6 +398,36 @@ impl Store {
         serde_json::to_string(&problems).map_err(|e| WasnError::new_err(e.to_string()))
     }
 
+    /// The pictures of the stored episode `episode` (`wasn explain`): its
+    /// request log replayed in a session that writes nothing, under the
+    /// engine settings `config` (JSON): each step's SVG, the page, and
+    /// what the replay noticed.
+    #[pyo3(signature = (episode, config = None))]
+    fn explain(
+        &self,
+        py: Python<'_>,
+        episode: &str,
+        config: Option<&str>,
+    ) -> PyResult<(Vec<String>, String, Vec<String>)> {
+        let config: Config = match config {
+            Some(text) => serde_json::from_str(text)
+                .map_err(|e| WasnError::new_err(format!("invalid engine configuration: {e}")))?,
+            None => Config::default(),
+        };
+        let iri = oxigraph::model::NamedNode::new(episode)
+            .map_err(|e| WasnError::new_err(format!("invalid episode IRI {episode:?}: {e}")))?;
+        let store = &self.inner;
+        py.detach(|| {
+            let trace = wasn::explain::replay_episode(store, config, &iri)?;
+            let (svgs, html) = wasn::explain::render(&trace)?;
+            Ok::<_, wasn::explain::ExplainError>((svgs, html, trace.notes))
+        })
+        .map_err(|e| match e {
+            wasn::explain::ExplainError::Store(s) => store_error(py, &s),
+            other => WasnError::new_err(other.to_string()),
+        })
+    }
+
     /// Quads in all graphs.
     fn __len__(&self, py: Python<'_>) -> PyResult<usize> {
         let store = &self.inner;

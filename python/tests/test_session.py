@@ -148,3 +148,24 @@ def test_a_client_of_wasn_serve_runs_the_same_code(wasn_bin, milk_kb, tmp_path):
             client.query("SELECT WHERE")
     finally:
         server.stop()
+
+
+def test_explain_draws_every_step_of_the_episode(milk_kb, root, tmp_path):
+    store = wasn.Store(tmp_path / "s")
+    store.load(milk_kb)
+    session = store.session()
+    requests = scenario(root)
+    for r in requests:
+        session.request(r)
+    pictures = session.explain()
+    assert len(pictures) == len(requests)
+    for p in pictures.steps:
+        assert p._repr_svg_().startswith("<svg") and p.endswith("</svg>")
+    # Each step draws its own BoP: the first and the last differ.
+    assert pictures[0] != pictures[len(pictures) - 1]
+    assert "<html" in pictures._repr_html_()
+    # The replay under the session's own settings gives the recorded
+    # recommendations: nothing to note.
+    assert pictures.notes == []
+    with pytest.raises(wasn.SessionError):
+        wasn.Store.memory().session().explain()

@@ -39,6 +39,8 @@ __all__ = [
     "Explanation",
     "Activation",
     "Grounding",
+    "Picture",
+    "Pictures",
     "IRI",
     "BlankNode",
     "Literal",
@@ -222,13 +224,19 @@ class Store:
         "paper"; ``config`` the engine's settings (as ``--config`` takes
         them); ``prefixes`` names requests may use; ``persist`` writes the
         episodes and what they teach."""
-        native = self._native.session(
-            json.dumps(dict(config)) if config is not None else None,
-            policy,
-            list((prefixes or {}).items()),
-            persist,
-        )
-        return Session(_Embedded(native))
+        settings = dict(config or {})
+        if policy is not None:
+            settings["policy"] = policy
+        text = json.dumps(settings) if settings else None
+        native = self._native.session(text, None, list((prefixes or {}).items()), persist)
+        return Session(_Embedded(native, self, text))
+
+    def explain(self, episode: str, config: Optional[Mapping[str, Any]] = None) -> "Pictures":
+        """The pictures of a stored episode's BoP, step by step (``wasn
+        explain``), replayed from its request log under ``config``;
+        nothing is written."""
+        svgs, html, notes = self._native.explain(episode, json.dumps(dict(config)) if config else None)
+        return Pictures([Picture(s) for s in svgs], html, notes)
 
     def to_rdflib(self):
         """The knowledge base as an ``rdflib.Dataset``, through the
@@ -286,25 +294,43 @@ class Explanation:
     json: Dict[str, Any] = field(repr=False, compare=False)
 
 
-@dataclass(frozen=True)
 class Step:
     """A session's response: ``status`` (searching, goal_reached, gave_up,
     idle, …), the episode, the recommendation and its explanation when
-    there is one; ``json`` is the response as the JSON protocol sends it."""
+    there is one; ``json`` is the response as the JSON protocol sends it.
+    The typed fields are read from ``json`` when first asked for."""
 
-    status: str
-    episode: Optional[str]
-    recommendation: Optional[Recommendation]
-    explanation: Optional[Explanation]
-    json: Dict[str, Any] = field(repr=False, compare=False)
+    __slots__ = ("json", "_recommendation", "_explanation")
+
+    def __init__(self, response: Dict[str, Any]):
+        self.json = response
+        self._recommendation: Any = _UNSET
+        self._explanation: Any = _UNSET
 
     @classmethod
     def from_json(cls, response: Dict[str, Any]) -> "Step":
-        rec = response.get("recommendation")
-        exp = response.get("explanation")
-        explanation = None
-        if exp is not None:
-            explanation = Explanation(
+        return cls(response)
+
+    @property
+    def status(self) -> str:
+        return self.json["status"]
+
+    @property
+    def episode(self) -> Optional[str]:
+        return self.json.get("episode")
+
+    @property
+    def recommendation(self) -> Optional[Recommendation]:
+        if self._recommendation is _UNSET:
+            rec = self.json.get("recommendation")
+            self._recommendation = Recommendation(rec["action"], rec["target"], rec["epistemic"]) if rec else None
+        return self._recommendation
+
+    @property
+    def explanation(self) -> Optional[Explanation]:
+        if self._explanation is _UNSET:
+            exp = self.json.get("explanation")
+            self._explanation = None if exp is None else Explanation(
                 reason=exp.get("reason", ""),
                 top_activations=[Activation(a["node"], a["activation"]) for a in exp.get("top_activations", [])],
                 grounding=[
@@ -314,20 +340,54 @@ class Step:
                 dummies=list(exp.get("dummies", [])),
                 json=exp,
             )
-        return cls(
-            status=response["status"],
-            episode=response.get("episode"),
-            recommendation=Recommendation(rec["action"], rec["target"], rec["epistemic"]) if rec else None,
-            explanation=explanation,
-            json=response,
-        )
+        return self._explanation
+
+    def __eq__(self, other: object) -> bool:
+        return isinstance(other, Step) and other.json == self.json
+
+    def __repr__(self) -> str:
+        return f"Step(status={self.status!r}, recommendation={self.recommendation!r})"
+
+
+_UNSET = object()
+
+
+class Picture(str):
+    """One step's BoP as SVG; Jupyter displays it."""
+
+    __slots__ = ()
+
+    def _repr_svg_(self) -> str:
+        return str(self)
+
+
+@dataclass(frozen=True)
+class Pictures:
+    """An episode's pictures: ``steps`` (one SVG each), ``html`` (the
+    self-contained page with a slider), ``notes`` (where the replay
+    differed from the record). Jupyter displays the page."""
+
+    steps: List[Picture]
+    html: str = field(repr=False)
+    notes: List[str]
+
+    def _repr_html_(self) -> str:
+        return self.html
+
+    def __len__(self) -> int:
+        return len(self.steps)
+
+    def __getitem__(self, i: int) -> Picture:
+        return self.steps[i]
 
 
 class _Embedded:
     """A session in this process."""
 
-    def __init__(self, native: Any):
+    def __init__(self, native: Any, store: Optional["Store"] = None, config: Optional[str] = None):
         self.native = native
+        self.store = store
+        self.config = config
 
     def handle(self, request: Dict[str, Any]) -> Dict[str, Any]:
         return json.loads(self.native.handle(json.dumps(request)))
@@ -341,13 +401,28 @@ class Session:
 
     def __init__(self, transport: Any):
         self._transport = transport
+        self.episode: Optional[str] = None
 
     def request(self, request: Dict[str, Any]) -> Step:
         """Sends one request of the protocol as a ``dict``."""
         response = self._transport.handle(request)
         if response.get("status") == "error":
             raise SessionError(response.get("error", "refused"))
+        if response.get("episode"):
+            self.episode = response["episode"]
         return Step.from_json(response)
+
+    def explain(self) -> "Pictures":
+        """The pictures of this session's episode so far (or its last),
+        one per step; ``pictures[i]`` displays as SVG in Jupyter. Needs a
+        session that persists its episodes."""
+        store = getattr(self._transport, "store", None)
+        if store is None:
+            raise WasnError("explain() needs an embedded session (for a server: wasn explain on its store)")
+        if self.episode is None:
+            raise SessionError("no episode yet: send a goal first")
+        config = json.loads(self._transport.config) if self._transport.config else None
+        return store.explain(self.episode, config)
 
     def goal(
         self,

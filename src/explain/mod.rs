@@ -299,6 +299,24 @@ pub enum Format {
     Dot,
 }
 
+/// The trace's pictures in memory: each step's SVG, in order, and the
+/// self-contained page that puts them behind a slider.
+///
+/// # Errors
+/// When the page's data cannot be serialised.
+pub fn render(trace: &Trace) -> Result<(Vec<String>, String), ExplainError> {
+    let boards: Vec<&Board> = trace.steps.iter().map(|s| &s.board).collect();
+    let laid = layout::layout(&boards);
+    let svgs: Vec<String> = trace
+        .steps
+        .iter()
+        .enumerate()
+        .map(|(i, step)| svg::draw(&step.board, &laid, &svg::caption(i, step)))
+        .collect();
+    let html = page::page(trace, &svgs)?;
+    Ok((svgs, html))
+}
+
 /// Writes the trace's pictures into `dir` (created if need be); the files
 /// written, in order.
 ///
@@ -310,28 +328,26 @@ pub fn write(trace: &Trace, dir: &Path, format: Format) -> Result<Vec<PathBuf>, 
         move |source| ExplainError::Write { path, source }
     };
     std::fs::create_dir_all(dir).map_err(io(dir))?;
-    let boards: Vec<&Board> = trace.steps.iter().map(|s| &s.board).collect();
-    let laid = layout::layout(&boards);
     let mut written = Vec::new();
-    let mut svgs = Vec::new();
-    for (i, step) in trace.steps.iter().enumerate() {
-        let (name, text) = match format {
-            Format::Svg => {
-                let svg = svg::draw(&step.board, &laid, &svg::caption(i, step));
-                svgs.push(svg.clone());
-                (format!("step-{:03}.svg", i + 1), svg)
-            }
-            Format::Dot => (format!("step-{:03}.dot", i + 1), dot::draw(&step.board)),
-        };
+    let mut put = |name: String, text: &str| {
         let path = dir.join(name);
         std::fs::write(&path, text).map_err(io(&path))?;
         written.push(path);
-    }
-    if format == Format::Svg {
-        let html = page::page(trace, &svgs)?;
-        let path = dir.join("index.html");
-        std::fs::write(&path, html).map_err(io(&path))?;
-        written.push(path);
+        Ok::<(), ExplainError>(())
+    };
+    match format {
+        Format::Svg => {
+            let (svgs, html) = render(trace)?;
+            for (i, svg) in svgs.iter().enumerate() {
+                put(format!("step-{:03}.svg", i + 1), svg)?;
+            }
+            put("index.html".into(), &html)?;
+        }
+        Format::Dot => {
+            for (i, step) in trace.steps.iter().enumerate() {
+                put(format!("step-{:03}.dot", i + 1), &dot::draw(&step.board))?;
+            }
+        }
     }
     Ok(written)
 }
