@@ -58,12 +58,15 @@ fn quad_count(store: &Path) -> Result<Vec<String>> {
 
 fn weights(store: &Path) -> Result<Vec<String>> {
     // The default graph only: the episode graphs hold the BoP's own weights.
+    // Each weight by the statement it weighs, not by its reifier's name:
+    // a sighting's reifier is named after its episode, which differs from
+    // run to run.
     let mut c = wasn(store);
     c.args([
         "query",
         "--format",
         "csv",
-        "SELECT ?r ?w WHERE { ?r wasn:weight ?w }",
+        "SELECT ?t ?w WHERE { ?r wasn:weight ?w OPTIONAL { ?r rdf:reifies ?t } }",
     ]);
     let mut rows: Vec<String> = run(c)?.lines().skip(1).map(str::to_owned).collect();
     rows.sort();

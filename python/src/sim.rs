@@ -13,7 +13,7 @@ use std::sync::Arc;
 use wasn::workload::agents;
 use wasn::workload::env::{Dynamics, Env, EpisodeSpec, Percept};
 use wasn::workload::executor::{Action, Directory, Entity, Verdict};
-use wasn::workload::tasks::{Grid, episodes};
+use wasn::workload::tasks::{Cell, Grid, episodes};
 use wasn::workload::world::World;
 
 type EpisodeEnv<'w> = Env<'w>;
@@ -31,6 +31,7 @@ self_cell::self_cell!(
 /// that size and seed, and its sequence of `episodes` episodes.
 #[pyclass(unsendable, module = "wasn._wasn")]
 pub struct Household {
+    cell: Cell,
     world: Arc<World>,
     specs: Vec<EpisodeSpec>,
     dynamics: Dynamics,
@@ -91,6 +92,7 @@ impl Household {
         let (world, specs) = self::episodes(cell, &grid, Dynamics::default());
         let directory = Directory::new(&world);
         Ok(Self {
+            cell,
             world: Arc::new(world),
             specs,
             dynamics,
@@ -230,6 +232,27 @@ impl Household {
             .get(episode)
             .ok_or_else(|| PyValueError::new_err(format!("no episode {episode}")))?;
         Ok(spec.truth.iter().map(|p| (p.furniture, p.behind)).collect())
+    }
+
+    /// What the robot knows of episode `episode`, as `wasn bench tasks
+    /// --export-worlds` writes it (`wasn-episode/1` JSON).
+    fn episode_json(&self, episode: usize) -> PyResult<String> {
+        let spec = self
+            .specs
+            .get(episode)
+            .ok_or_else(|| PyValueError::new_err(format!("no episode {episode}")))?;
+        wasn::workload::export::episode_text(&self.world, &self.cell, spec, episode, self.dynamics)
+            .map_err(|e| PyValueError::new_err(e.to_string()))
+    }
+
+    /// Whether the target of episode `episode` is not where the knowledge
+    /// base records it.
+    fn moved(&self, episode: usize) -> PyResult<bool> {
+        let spec = self
+            .specs
+            .get(episode)
+            .ok_or_else(|| PyValueError::new_err(format!("no episode {episode}")))?;
+        Ok(spec.target_moved(&self.world))
     }
 
     /// The oracle's cost on episode `episode` (the benchmark's cost

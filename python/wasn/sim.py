@@ -170,6 +170,20 @@ class Household(gym.Env):
         the current one by default."""
         return self._sim.oracle_cost(self._episode if episode is None else episode)
 
+    def known(self, episode: Optional[int] = None) -> Dict[str, Any]:
+        """What the robot knows of an episode, in the format ``wasn bench
+        tasks --export-worlds`` writes (``wasn-episode/1``): nodes, edges,
+        furniture, objects where recorded, the target, the start, the
+        budget and the perception rates."""
+        import json
+
+        return json.loads(self._sim.episode_json(self._episode if episode is None else episode))
+
+    def moved(self, episode: Optional[int] = None) -> bool:
+        """Whether the episode's target is not where the knowledge base
+        records it (for evaluation)."""
+        return self._sim.moved(self._episode if episode is None else episode)
+
     def truth(self, episode: Optional[int] = None) -> List[Tuple[int, Optional[int]]]:
         """Where every object truly is in an episode: (furniture, the
         object it is hidden behind). Hidden from agents; for evaluation."""

@@ -137,6 +137,21 @@ fn episode_json<'a>(
     }
 }
 
+/// Episode `i` of a cell as `episode-NNN.json` holds it (format
+/// `wasn-episode/1`): what the robot knows, not the truth.
+///
+/// # Errors
+/// When serialising fails (it does not for these types).
+pub fn episode_text(
+    world: &World,
+    cell: &Cell,
+    spec: &EpisodeSpec,
+    i: usize,
+    dynamics: Dynamics,
+) -> Result<String, serde_json::Error> {
+    serde_json::to_string(&episode_json(world, cell, spec, i, dynamics))
+}
+
 /// Writes `episode-NNN.json` and `truth-NNN.json` for every episode into
 /// `dir`.
 ///
