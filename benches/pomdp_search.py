@@ -1,12 +1,16 @@
 #!/usr/bin/env python3
 """An outside peer for `wasn bench tasks`: a POUCT searcher (pomdp_py, as in
-its Multi-Object Search examples) on the episodes that
+its Multi-Object Search examples) on the benchmark's persistent household,
+through the Python package's Gymnasium environment (`wasn.sim.Household`:
+the benchmark's own episodes, executor and costs), or on the episodes that
 
     wasn bench tasks --export-worlds DIR
 
 wrote (one directory per cell: episode-NNN.json, what the robot knows, and
-truth-NNN.json, the hidden truth; format in src/workload/export.rs).
+truth-NNN.json, the hidden truth; format in src/workload/export.rs), with
+this script's own model of the recogniser.
 
+    python3 benches/pomdp_search.py --household 40 --seed 1 --summary pouct.csv
     python3 benches/pomdp_search.py --check DIR/CELL        # parse and validate only
     python3 benches/pomdp_search.py DIR/CELL --summary pouct.csv [--episodes N]
 
@@ -235,14 +239,76 @@ class World:
         return self.dist(self.ep["start"], self.fnode[t["furniture"]]) + (1.0 if t["behind"] is not None else 0.0)
 
 
+class Simulated:
+    """The world the planner acts in, simulated here from an exported
+    episode and its truth (`World`)."""
+
+    def __init__(self, world):
+        self.world = world
+        self.robot, self.revealed, self.path = world.ep["start"], False, [world.ep["start"]]
+
+    def first(self):
+        return self.world.target_reported(self.robot, self.revealed, self.path)
+
+    def move(self, node):
+        cost = self.world.dist(self.robot, node)
+        self.robot, self.revealed = node, False
+        self.path.append(node)
+        return cost, self.world.target_reported(self.robot, self.revealed, self.path)
+
+    def look(self):
+        self.revealed = True
+        return 1.0, self.world.target_reported(self.robot, self.revealed, self.path)
+
+    def declare(self):
+        return self.world.visible(self.world.target, self.robot, self.revealed)
+
+
+class Benchmark:
+    """The world the planner acts in, as `wasn bench tasks` runs it
+    (`wasn.sim.Household`): every action through the benchmark's executor,
+    every report from its recogniser, its costs."""
+
+    def __init__(self, env, episode):
+        self.env = env
+        _, self.info = env.reset(options={"episode": episode})
+        self.target = self.info["target"]
+        self.cost = 0.0
+
+    def _step(self, kind, iri):
+        from wasn.sim import ACTIONS
+
+        _, _, _, _, info = self.env.step((ACTIONS.index(kind), self.env.action(kind, iri)[1]))
+        cost, self.cost = info["cost"] - self.cost, info["cost"]
+        return cost, self.target in info["objects"]
+
+    def first(self):
+        return self.target in self.info["objects"]
+
+    def move(self, node):
+        return self._step("goto", self.env._sim.iri("node", node))
+
+    def look(self):
+        # Around everything at the robot's node.
+        return self._step("lookAround", self.env._sim.iri("node", self.env._percept[0]))
+
+    def declare(self):
+        from wasn.sim import ACTIONS
+
+        _, _, _, _, info = self.env.step((ACTIONS.index("declare"), 0))
+        return info["success"]
+
+
 # ---------------------------------------------------------------- the POMDP
 
 
-def pouct_episode(ep, truth, seed):
-    """One episode with POUCT; returns (end, cost, steps, looks, decision seconds)."""
+def pouct_episode(ep, actor, seed):
+    """One episode with POUCT, acting in `actor` (`Simulated` or
+    `Benchmark`); returns (end, cost, steps, looks, decision seconds)."""
     import pomdp_py
 
-    world = World(ep, truth, seed)
+    # The robot's map, for planning: distances only, no truth.
+    world = World(ep, None, seed)
     random.seed(seed)
     objs, fnode, p = ep["objects"], world.fnode, ep["perception"]
     target = ep["target"]
@@ -365,7 +431,7 @@ def pouct_episode(ep, truth, seed):
     agent = pomdp_py.Agent(belief, policy, T(), Z(), R())
     cost, steps, looks, times = 0.0, 0, 0, []
     # The first percept, on arrival at the start.
-    obs = O(world.target_reported(robot, revealed, path))
+    obs = O(actor.first())
     belief = pomdp_py.update_histogram_belief(belief, A("look"), obs, Z(), T(), static_transition=True)
     agent.set_belief(belief)
     while steps < ep["budget"]:
@@ -385,17 +451,18 @@ def pouct_episode(ep, truth, seed):
         steps += 1
         kind, node = action.t
         if kind == "declare":
-            visible = world.visible(target, robot, revealed)
+            visible = actor.declare()
             return ("success" if visible else "wrong_declaration"), cost, steps, looks, times
         if kind == "move":
-            cost += world.dist(robot, node)
+            spent, seen = actor.move(node)
             robot, revealed = node, False
             path.append(node)
         else:
-            cost += 1.0
+            spent, seen = actor.look()
             looks += 1
             revealed = True
-        obs = O(world.target_reported(robot, revealed, path))
+        cost += spent
+        obs = O(seen)
         spots = spots_of(agent.belief)
         new = {}
         for f, m in spots.items():
@@ -458,12 +525,19 @@ def summary_row(ep0, results):
 
 def main(argv):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    ap.add_argument("cell", help="one exported cell directory (episode-NNN.json, truth-NNN.json)")
+    ap.add_argument("cell", nargs="?", help="one exported cell directory (episode-NNN.json, truth-NNN.json)")
+    ap.add_argument("--household", type=int, metavar="ROOMS",
+                    help="the benchmark's household of ROOMS rooms through wasn.sim instead of exported files")
+    ap.add_argument("--seed", type=int, default=1, help="the benchmark's seed (with --household)")
     ap.add_argument("--check", action="store_true", help="only parse and validate the files")
     ap.add_argument("--episodes", type=int, help="the first N episodes only")
     ap.add_argument("--summary", help="write the summary row (results.csv columns) here")
     ap.add_argument("--per-episode", help="write one row per episode here")
     args = ap.parse_args(argv)
+    if args.household:
+        return run_household(args)
+    if not args.cell:
+        ap.error("give an exported cell directory or --household ROOMS")
     try:
         cell = load_cell(args.cell, args.episodes)
     except (FormatError, OSError, json.JSONDecodeError) as e:
@@ -480,12 +554,41 @@ def main(argv):
     results = []
     for i, (ep, truth) in enumerate(cell):
         world = World(ep, truth, 0)
-        end, cost, steps, looks, times = pouct_episode(ep, truth, seed=1000 + i)
+        actor = Simulated(World(ep, truth, 1000 + i))
+        end, cost, steps, looks, times = pouct_episode(ep, actor, seed=1000 + i)
         results.append(dict(end=end, cost=cost, steps=steps, looks=looks, times=times,
                             moved=truth["moved"], oracle=world.oracle_cost()))
         print(f"episode {i}: {end} cost {cost:.0f} steps {steps} "
               f"{1e3 * sum(times) / max(1, len(times)):.0f} ms/decision", file=sys.stderr)
-    row = summary_row(cell[0][0], results)
+    return report(cell[0][0], results, args)
+
+
+def run_household(args):
+    """POUCT on the benchmark's household through wasn.sim."""
+    try:
+        import pomdp_py  # noqa: F401
+        from wasn.sim import Household
+    except ImportError as e:
+        print(f"pomdp_search: {e.name} is missing (pip install pomdp-py; the wasn package: python/)",
+              file=sys.stderr)
+        return 2
+    episodes = args.episodes or 200
+    env = Household(seed=args.seed, rooms=args.household, episodes=200)
+    results = []
+    first = None
+    for i in range(episodes):
+        ep = env.known(i)
+        first = first or ep
+        end, cost, steps, looks, times = pouct_episode(ep, Benchmark(env, i), seed=1000 + i)
+        results.append(dict(end=end, cost=cost, steps=steps, looks=looks, times=times,
+                            moved=env.moved(i), oracle=env.oracle_cost(i)))
+        print(f"episode {i}: {end} cost {cost:.0f} steps {steps} "
+              f"{1e3 * sum(times) / max(1, len(times)):.0f} ms/decision", file=sys.stderr)
+    return report(first, results, args)
+
+
+def report(ep0, results, args):
+    row = summary_row(ep0, results)
     print(COLUMNS)
     print(row)
     if args.summary:
