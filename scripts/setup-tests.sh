@@ -38,12 +38,14 @@ pkgs=()
 # The Python package's build (maturin, patchelf) and its tests (pytest).
 "$venv/bin/python3" -c "import pytest" 2>/dev/null || pkgs+=(pytest)
 "$venv/bin/python3" -c "import gymnasium" 2>/dev/null || pkgs+=(gymnasium)
+# The POUCT peer (benches/pomdp_search.py), which a test runs on wasn.sim.
+"$venv/bin/python3" -c "import pomdp_py" 2>/dev/null || pkgs+=("pomdp-py==1.3.5.1")
 [ -x "$venv/bin/maturin" ] || pkgs+=("maturin>=1.5,<2")
 [ -x "$venv/bin/patchelf" ] || pkgs+=(patchelf)
 "$venv/bin/oxigraph" --version 2>/dev/null | grep -q " $OXIGRAPH_VERSION\$" || pkgs+=("oxigraph==$OXIGRAPH_VERSION")
 if [ ${#pkgs[@]} -gt 0 ]; then
   step "Python packages: ${pkgs[*]}" "$venv/bin/python3" -m pip install --quiet --disable-pip-version-check "${pkgs[@]}"
 else
-  say "Python packages (rdflib, pyshacl, SPARQLWrapper, scipy, pytest, gymnasium, maturin, oxigraph $OXIGRAPH_VERSION): present"
+  say "Python packages (rdflib, pyshacl, SPARQLWrapper, scipy, pytest, gymnasium, pomdp-py, maturin, oxigraph $OXIGRAPH_VERSION): present"
 fi
 step "the Oxigraph server answers --version" sh -c "'$venv/bin/oxigraph' --version >/dev/null"

@@ -132,3 +132,26 @@ def test_the_gymnasium_api():
         env.step((0, 0))
     with pytest.raises(ValueError):
         Household(seed=1, rooms=0)
+
+
+def test_the_pouct_peer_plans_on_the_benchmarks_executor(root, tmp_path):
+    """benches/pomdp_search.py acts through wasn.sim: its summary row
+    counts the episodes it ran and every one ends (found, wrong, or the
+    budget)."""
+    pytest.importorskip("pomdp_py", reason="pomdp-py comes with scripts/setup-tests.sh")
+    import sys
+
+    out = subprocess.run(
+        [sys.executable, str(root / "benches" / "pomdp_search.py"), "--household", "8", "--seed", "1",
+         "--episodes", "3", "--per-episode", str(tmp_path / "episodes.csv")],
+        capture_output=True, text=True, check=True,
+    )
+    header, row = out.stdout.strip().splitlines()[-2:]
+    fields = dict(zip(header.split(","), row.split(",")))
+    assert fields["agent"] == "pouct" and fields["episodes"] == "3" and fields["rooms"] == "8"
+    ends = [line.split(",")[1] for line in (tmp_path / "episodes.csv").read_text().splitlines()[1:]]
+    assert len(ends) == 3 and set(ends) <= {"success", "wrong_declaration", "budget"}
+    # The oracle costs are the environment's.
+    env = Household(seed=1, rooms=8, episodes=200)
+    oracle = [float(line.split(",")[6]) for line in (tmp_path / "episodes.csv").read_text().splitlines()[1:]]
+    assert oracle == [env.oracle_cost(e) for e in range(3)]
