@@ -201,6 +201,13 @@ pub mod wasn {
         SIGHTING_OF = "sightingOf";
         /// Individual (or sighting) → the place it was seen at.
         SEEN_AT = "seenAt";
+        /// A weighted reifier of `C foundAt p`: where things of a class are
+        /// found.
+        HABIT = "Habit";
+        /// Habit → the class.
+        HABIT_OF = "habitOf";
+        /// Class (or habit) → a place where things of the class were found.
+        FOUND_AT = "foundAt";
         /// When a statement was observed or inferred.
         OBSERVED_AT = "observedAt";
         /// When a weight was last learned.

@@ -21,9 +21,9 @@ use super::choice::Choice;
 use super::episode::Episode;
 use super::{Engine, EngineError};
 use crate::bop::{EdgeKind, NodeId};
-use crate::model::{NodeClass, Weight};
-use crate::vocab::{omrkf, wasn};
-use oxigraph::model::{NamedNode, Term};
+use crate::model::NodeClass;
+use crate::vocab::omrkf;
+use oxigraph::model::NamedNode;
 use std::collections::{BTreeMap, BTreeSet, HashMap};
 
 /// Places the search ranks at most, nearest first: a bound on one cycle's
@@ -44,6 +44,11 @@ const RECORD_PRIOR: f64 = 8.0;
 /// sighting's weight: as much as a record's (a sighting is what a record
 /// is made of).
 const SIGHTING_PRIOR: f64 = RECORD_PRIOR;
+
+/// Belief of a place where things of the goal's classes are found, per
+/// unit of the habit's weight: half a record's (a class says less about
+/// one thing than the thing's own record).
+const HABIT_PRIOR: f64 = RECORD_PRIOR / 2.0;
 
 /// The share of a place's belief in plain view: seen on arrival, the rest
 /// hidden behind what is there until a look around it (most things are put
@@ -252,6 +257,7 @@ impl Engine<'_> {
         let mut named: HashMap<NamedNode, f64> = HashMap::new();
         let mut candidates: Vec<NamedNode> = prior.recorded.keys().cloned().collect();
         candidates.extend(prior.seen.keys().cloned());
+        candidates.extend(prior.habits.keys().cloned());
         for room in prior.rooms.keys().cloned().collect::<Vec<_>>() {
             candidates.extend(self.parts(&room)?);
         }
@@ -284,32 +290,25 @@ impl Engine<'_> {
         Ok(best)
     }
 
-    /// Where earlier episodes saw the goal (its `wasn:Sighting`s, with
-    /// their weights, `acquisition.rs`), read once per episode.
+    /// Where earlier episodes saw the goal (its `wasn:Sighting`s) and
+    /// found things of its classes (their `wasn:Habit`s), with their
+    /// weights (`sightings.rs`), read once per episode.
     fn read_sightings(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
         if ep.goal_seen_at.is_some() {
             return Ok(());
         }
         let store = self.kb.store;
-        let mut places = Vec::new();
-        let of = wasn::SIGHTING_OF.into_owned();
-        for q in store.default_graph_quads(None, Some(&of), Some(&ep.goal.clone().into()))? {
-            let quads = store.default_graph_quads(Some(&q.subject), None, None)?;
-            let place = quads.iter().find_map(|p| match &p.object {
-                Term::NamedNode(place) if p.predicate == wasn::SEEN_AT => Some(place.clone()),
-                _ => None,
-            });
-            // A sighting written before sightings had weights: fresh.
-            let weight = quads
-                .iter()
-                .find(|p| p.predicate == wasn::WEIGHT)
-                .and_then(|p| Weight::from_term(&p.object).ok())
-                .map_or(1.0, Weight::get);
-            if let Some(place) = place {
-                places.push((place, weight));
-            }
+        let seen = super::sightings::places(store, &super::sightings::SIGHTING, &ep.goal)?;
+        let mut habits = Vec::new();
+        for class in super::sightings::goal_classes(store, &ep.goal)? {
+            habits.extend(super::sightings::places(
+                store,
+                &super::sightings::HABIT,
+                &class,
+            )?);
         }
-        ep.goal_seen_at = Some(places);
+        ep.goal_seen_at = Some(seen);
+        ep.goal_habits = habits;
         Ok(())
     }
 
@@ -345,6 +344,14 @@ impl Engine<'_> {
             let best = prior.seen.entry(p.clone()).or_insert(0.0);
             *best = best.max(*w);
         }
+        for (p, w) in &ep.goal_habits {
+            for room in self.rooms_of(p)? {
+                let best = prior.rooms.entry(room).or_insert(0.0);
+                *best = best.max(*w);
+            }
+            let best = prior.habits.entry(p.clone()).or_insert(0.0);
+            *best = best.max(*w);
+        }
         Ok(prior)
     }
 
@@ -360,6 +367,7 @@ impl Engine<'_> {
         Ok(1.0
             + ROOM_PRIOR * room
             + SIGHTING_PRIOR * of(&prior.seen)
+            + HABIT_PRIOR * of(&prior.habits)
             + RECORD_PRIOR * of(&prior.recorded))
     }
 
@@ -468,6 +476,9 @@ struct Prior {
     recorded: HashMap<NamedNode, f64>,
     /// Where earlier episodes saw the goal, with the sightings' weights.
     seen: HashMap<NamedNode, f64>,
+    /// Where things of the goal's classes were found, with the habits'
+    /// weights.
+    habits: HashMap<NamedNode, f64>,
 }
 
 /// What is seen from `at` as authored (stored `near` it) and rests on

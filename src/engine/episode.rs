@@ -214,6 +214,9 @@ pub struct Episode {
     /// Where earlier episodes saw the goal (`wasn:Sighting`s, with their
     /// weights), read once, when the coverage search first needs them.
     pub(super) goal_seen_at: Option<Vec<(NamedNode, f64)>>,
+    /// Where things of the goal's classes were found (`wasn:Habit`s, with
+    /// their weights), read with the sightings.
+    pub(super) goal_habits: Vec<(NamedNode, f64)>,
     /// Where each individual recognised by name in the episode was last
     /// perceived, the goal aside (robot policy).
     pub(super) glimpsed: BTreeMap<NamedNode, NodeId>,
@@ -262,6 +265,7 @@ impl Episode {
             looks_here: 0,
             covering: false,
             goal_seen_at: None,
+            goal_habits: Vec::new(),
             glimpsed: BTreeMap::new(),
             sightings: BTreeMap::new(),
             seen_at: BTreeMap::new(),

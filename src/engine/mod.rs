@@ -29,6 +29,7 @@ mod growth;
 mod kb_view;
 mod record;
 mod selection;
+mod sightings;
 mod snapshot;
 mod travel;
 

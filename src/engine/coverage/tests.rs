@@ -300,3 +300,106 @@ fn an_individual_keeps_a_few_sightings_however_often_it_moves() {
         assert_eq!(s[0].0, spots[n % spots.len()], "the last wins: {s:?}");
     }
 }
+
+/// The first goto of a search for `goal` from Spot_1 that never perceives
+/// anything, and whether the coverage search chose it.
+fn first_goto(store: &crate::store::Store, goal: &str) -> Option<(String, bool)> {
+    let mut engine = fixture::engine(store, |_| {});
+    let (mut ep, mut step) = fixture::start(&mut engine, goal, "Spot_1", &[]);
+    for _ in 0..10 {
+        let rec = step.recommendation.clone()?;
+        if rec.action == omrkf::GOTO {
+            let local = rec
+                .target
+                .as_str()
+                .trim_start_matches(fixture::NS)
+                .to_owned();
+            let covering = step
+                .explanation
+                .reason
+                .starts_with("the wASN's leads are spent");
+            return Some((local, covering));
+        }
+        step = engine
+            .observe(&mut ep, &fixture::observation("Spot_1", &[]), "t", None)
+            .expect("valid");
+    }
+    None
+}
+
+/// Episode `n`: `goal` found at `at` (seen there twice: a sighting the
+/// wASN does not predict is checked), and the success written.
+fn found(store: &crate::store::Store, goal: &str, at: &str, n: usize) {
+    let mut engine = fixture::engine(store, |_| {});
+    let g = super::super::Goal {
+        target: iri(goal),
+        action: None,
+    };
+    let episode = NamedNode::new_unchecked(format!("urn:wasn:episode:found{n}"));
+    let (mut ep, _) = engine
+        .start(
+            episode,
+            &g,
+            &fixture::observation("Spot_1", &[]),
+            "t0",
+            None,
+        )
+        .expect("a valid goal");
+    let mut status = super::super::Status::Searching;
+    for _ in 0..3 {
+        let step = engine
+            .observe(&mut ep, &fixture::observation(at, &[goal]), "t1", None)
+            .expect("valid");
+        status = step.status;
+        if status != super::super::Status::Searching {
+            break;
+        }
+    }
+    assert_eq!(status, super::super::Status::GoalReached);
+    let time = format!("2026-02-{n:02}T00:00:00Z");
+    engine
+        .outcome(&mut ep, true, &time, Some("{}"))
+        .expect("written");
+}
+
+#[test]
+fn where_things_of_a_class_are_found_leads_the_search_for_a_new_one() {
+    let store = fixture::store();
+    store
+        .update(
+            "PREFIX t: <http://example.org/t#> PREFIX omrkf: <https://w3id.org/wasn/omrkf#>
+             INSERT DATA { t:Tin rdfs:subClassOf omrkf:PhysicalObject .
+               t:Tin_2 a t:Tin . t:Tin_3 a t:Tin . t:Tin_9 a t:Tin , omrkf:PhysicalObject .
+               t:Mug_9 a omrkf:PhysicalObject . }",
+        )
+        .expect("valid update");
+    // A new tin, recorded nowhere: the search covers the nearest place
+    // first.
+    assert_eq!(first_goto(&store, "Tin_9"), Some(("Spot_2".into(), true)));
+    // Tins turn up at Spot_5, twice: a habit of the class, weighted by
+    // eq. (12) with η = 0.2, queryable as a reified statement.
+    found(&store, "Tin_2", "Spot_5", 1);
+    found(&store, "Tin_3", "Spot_5", 2);
+    let rows = store
+        .query(
+            "SELECT ?c ?p ?w WHERE { ?h a wasn:Habit ; wasn:habitOf ?c ; wasn:foundAt ?p ;
+               wasn:weight ?w ; rdf:reifies <<( ?c wasn:foundAt ?p )>> }",
+            false,
+        )
+        .expect("a query");
+    let oxigraph::sparql::QueryResults::Solutions(rows) = rows else {
+        panic!("solutions");
+    };
+    let rows: Vec<_> = rows.map(|r| r.expect("a row")).collect();
+    assert_eq!(rows.len(), 1, "{rows:?}");
+    assert_eq!(rows[0].get("c"), Some(&Term::from(iri("Tin"))));
+    assert_eq!(rows[0].get("p"), Some(&Term::from(iri("Spot_5"))));
+    let Some(Term::Literal(w)) = rows[0].get("w") else {
+        panic!("a weight");
+    };
+    assert!((w.value().parse::<f64>().expect("a number") - 0.36).abs() < 1e-9);
+    // The new tin's search now goes where tins are found first.
+    assert_eq!(first_goto(&store, "Tin_9"), Some(("Spot_5".into(), true)));
+    // A new thing of no class of the KB's: the search is as before.
+    assert_eq!(first_goto(&store, "Mug_9"), Some(("Spot_2".into(), true)));
+}
