@@ -158,6 +158,25 @@ fn tasks(
         rows.extend(wasn::workload::report::read_peer(p)?);
     }
     writeln!(out, "{}", tasks_table(&rows))?;
+    // What learning leaves in the knowledge base (episode graphs aside,
+    // which `wasn episodes prune` removes).
+    for r in &rows {
+        if let Some((authored, now)) = r.knowledge_quads {
+            writeln!(
+                out,
+                "{} {} rooms, {}: the knowledge base after {} episodes holds {now} quads, {:.2}× the {authored} authored",
+                if r.cell.household {
+                    "household"
+                } else {
+                    "independent"
+                },
+                r.cell.rooms,
+                r.agent,
+                r.episodes,
+                now as f64 / authored.max(1) as f64
+            )?;
+        }
+    }
     if let Some(dir) = dir {
         wasn::workload::report::write(dir, &grid, &rows)?;
         writeln!(out, "wrote {}", dir.display())?;

@@ -47,6 +47,11 @@ pub struct EpisodeResult {
     /// agents; what makes a cycle slow, `wasn bench cycle`).
     #[serde(skip)]
     pub reads: Vec<usize>,
+    /// After an agent's last episode (engine agents): the quads of its
+    /// knowledge base (the default graph, episode graphs aside), authored
+    /// and now.
+    #[serde(skip)]
+    pub knowledge_quads: Option<(usize, usize)>,
 }
 
 /// The result of an episode that ended with `end`.
@@ -64,6 +69,7 @@ pub fn finish(env: &Env<'_>, end: End, latencies_ms: Vec<f64>) -> EpisodeResult 
         acted_on_spurious: env.acted_on_spurious,
         latencies_ms,
         reads: Vec::new(),
+        knowledge_quads: None,
     }
 }
 

@@ -130,5 +130,6 @@ fn parse_row(line: &str) -> Result<Summary, String> {
         latency_p99_ms: num(21)?,
         curve: Vec::new(),
         cost_curve: Vec::new(),
+        knowledge_quads: None,
     })
 }

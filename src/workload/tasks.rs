@@ -271,6 +271,7 @@ pub fn run_agents(
     for kind in AgentKind::ALL.into_iter().filter(run) {
         let store = Store::in_memory()?;
         store.load_turtle("world.ttl", &ttl)?;
+        let authored = store.default_graph_quads(None, None, None)?.len();
         let engine = Engine::new(&store, kind.config())?;
         let mut session = Session::new(engine, kind.learns())?;
         let list = results.entry(kind).or_default();
@@ -284,6 +285,12 @@ pub fn run_agents(
                 AgentKind::Oracle => run_oracle(&mut env),
                 _ => run_engine(&mut session, &directory, &mut env)?,
             });
+        }
+        if kind.learns() {
+            if let Some(last) = list.last_mut() {
+                let now = store.default_graph_quads(None, None, None)?.len();
+                last.knowledge_quads = Some((authored, now));
+            }
         }
     }
     Ok(results)
@@ -350,6 +357,10 @@ pub struct Summary {
     pub curve: Vec<bool>,
     /// Cost per episode, in order.
     pub cost_curve: Vec<f64>,
+    /// A learning agent's knowledge base (default graph) after the run:
+    /// (authored quads, quads now).
+    #[serde(skip_serializing_if = "Option::is_none")]
+    pub knowledge_quads: Option<(usize, usize)>,
 }
 
 /// Summaries of every agent of one cell, in table order.
@@ -414,5 +425,6 @@ pub fn summary(cell: Cell, agent: &str, rs: &[EpisodeResult], oracle: &[EpisodeR
         latency_p99_ms: percentile(&mut lat, 0.99),
         curve: rs.iter().map(|r| r.end == End::Success).collect(),
         cost_curve: rs.iter().map(|r| r.cost).collect(),
+        knowledge_quads: rs.last().and_then(|r| r.knowledge_quads),
     }
 }
