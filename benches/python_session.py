@@ -1,7 +1,8 @@
 """What the Python binding adds to a decision: the same session requests
-timed inside the Rust session (``Session.handle_timed``) and around the
-Python call (``wasn.Session.request``: JSON in, the native call, JSON out,
-the typed ``Step``), in one run on one store.
+timed inside the Rust session (``Session.reply_timed``) and around the
+Python call (the request's JSON, the native call, the ``Step`` and the
+fields a robot's loop reads: status and recommendation), in one run on one
+store.
 
 The requests come from a robot that follows every recommendation in a
 generated household (``wasn generate``, 40 rooms): at each place it
@@ -60,8 +61,9 @@ def main() -> None:
         # The same request twice would not be the same cycle: one call,
         # timed both inside (Rust) and around (Python).
         start = time.perf_counter()
-        text, inner = native.handle_timed(json.dumps(request))
-        step = wasn.Step.from_json(json.loads(text))
+        reply, inner = native.reply_timed(json.dumps(request))
+        step = wasn.Step(reply)
+        step.status, step.recommendation  # what a robot's loop reads
         python.append(time.perf_counter() - start)
         rust.append(inner)
         return step

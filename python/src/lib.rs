@@ -514,24 +514,23 @@ struct Session {
 impl Session {
     /// Handles one request line and returns the response as JSON text; a
     /// refused request is a response with status `error`, as on the wire.
-    fn handle(&mut self, request: &str) -> String {
-        self.cell.with_dependent_mut(|_, s| {
-            let response = s.handle_line(request);
-            serde_json::to_string(&response).unwrap_or_else(|e| {
-                format!("{{\"status\":\"error\",\"error\":{:?}}}", e.to_string())
-            })
-        })
+    fn handle(&mut self, request: &str) -> PyResult<String> {
+        self.reply(request).json()
     }
 
-    /// [`Session::handle`], with the seconds the Rust session took (the
+    /// Handles one request line; the response stays in Rust until asked
+    /// for: its hot fields are read directly, its JSON written on demand.
+    fn reply(&mut self, request: &str) -> Reply {
+        let response = self.cell.with_dependent_mut(|_, s| s.handle_line(request));
+        Reply { response }
+    }
+
+    /// [`Session::reply`], with the seconds the Rust session took (the
     /// binding's overhead is the rest of a call's time).
-    fn handle_timed(&mut self, request: &str) -> (String, f64) {
+    fn reply_timed(&mut self, request: &str) -> (Reply, f64) {
         let start = std::time::Instant::now();
         let response = self.cell.with_dependent_mut(|_, s| s.handle_line(request));
-        let seconds = start.elapsed().as_secs_f64();
-        let text = serde_json::to_string(&response)
-            .unwrap_or_else(|e| format!("{{\"status\":\"error\",\"error\":{:?}}}", e.to_string()));
-        (text, seconds)
+        (Reply { response }, start.elapsed().as_secs_f64())
     }
 
     /// Reads what the next cycle will need (bounded; changes no answer):
@@ -548,12 +547,57 @@ impl Session {
     }
 }
 
+/// A session's response, held as the protocol's own type: `json()` is
+/// what `wasn session` writes, and the getters read the same fields.
+#[pyclass(frozen, module = "wasn._wasn")]
+struct Reply {
+    response: wasn::session::Response,
+}
+
+#[pymethods]
+impl Reply {
+    /// `status`, as the protocol spells it.
+    #[getter]
+    fn status(&self) -> String {
+        self.response.status.to_string()
+    }
+
+    /// `episode`.
+    #[getter]
+    fn episode(&self) -> Option<String> {
+        self.response.episode.clone()
+    }
+
+    /// `error`, for a refused request.
+    #[getter]
+    fn error(&self) -> Option<String> {
+        self.response.error.clone()
+    }
+
+    /// `recommendation`: (action, target, epistemic).
+    #[getter]
+    fn recommendation(&self) -> Option<(String, String, bool)> {
+        let r = self.response.step.as_ref()?.recommendation.as_ref()?;
+        Some((
+            r.action.as_str().to_owned(),
+            r.target.as_str().to_owned(),
+            r.epistemic,
+        ))
+    }
+
+    /// The response as the JSON protocol writes it.
+    fn json(&self) -> PyResult<String> {
+        serde_json::to_string(&self.response).map_err(|e| WasnError::new_err(e.to_string()))
+    }
+}
+
 /// The module.
 #[pymodule]
 fn _wasn(m: &Bound<'_, PyModule>) -> PyResult<()> {
     let py = m.py();
     m.add_class::<Store>()?;
     m.add_class::<Session>()?;
+    m.add_class::<Reply>()?;
     m.add_class::<sim::Household>()?;
     m.add("WasnError", py.get_type::<WasnError>())?;
     m.add("LoadError", py.get_type::<LoadError>())?;

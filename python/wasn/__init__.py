@@ -298,12 +298,15 @@ class Step:
     """A session's response: ``status`` (searching, goal_reached, gave_up,
     idle, …), the episode, the recommendation and its explanation when
     there is one; ``json`` is the response as the JSON protocol sends it.
-    The typed fields are read from ``json`` when first asked for."""
+    An embedded session's response stays in Rust until a field is asked
+    for; the JSON is written only when ``json`` or ``explanation`` is."""
 
-    __slots__ = ("json", "_recommendation", "_explanation")
+    __slots__ = ("_reply", "_json", "_recommendation", "_explanation")
 
-    def __init__(self, response: Dict[str, Any]):
-        self.json = response
+    def __init__(self, response: Any):
+        # A `dict` of the protocol's JSON (a server's), or the native reply.
+        self._reply = None if isinstance(response, dict) else response
+        self._json = response if isinstance(response, dict) else None
         self._recommendation: Any = _UNSET
         self._explanation: Any = _UNSET
 
@@ -312,18 +315,28 @@ class Step:
         return cls(response)
 
     @property
+    def json(self) -> Dict[str, Any]:
+        if self._json is None:
+            self._json = json.loads(self._reply.json())
+        return self._json
+
+    @property
     def status(self) -> str:
-        return self.json["status"]
+        return self._reply.status if self._reply is not None else self._json["status"]
 
     @property
     def episode(self) -> Optional[str]:
-        return self.json.get("episode")
+        return self._reply.episode if self._reply is not None else self._json.get("episode")
 
     @property
     def recommendation(self) -> Optional[Recommendation]:
         if self._recommendation is _UNSET:
-            rec = self.json.get("recommendation")
-            self._recommendation = Recommendation(rec["action"], rec["target"], rec["epistemic"]) if rec else None
+            if self._reply is not None:
+                rec = self._reply.recommendation
+                self._recommendation = Recommendation(*rec) if rec else None
+            else:
+                rec = self._json.get("recommendation")
+                self._recommendation = Recommendation(rec["action"], rec["target"], rec["epistemic"]) if rec else None
         return self._recommendation
 
     @property
@@ -389,8 +402,8 @@ class _Embedded:
         self.store = store
         self.config = config
 
-    def handle(self, request: Dict[str, Any]) -> Dict[str, Any]:
-        return json.loads(self.native.handle(json.dumps(request)))
+    def handle(self, request: Dict[str, Any]) -> Any:
+        return self.native.reply(json.dumps(request))
 
 
 class Session:
@@ -405,12 +418,13 @@ class Session:
 
     def request(self, request: Dict[str, Any]) -> Step:
         """Sends one request of the protocol as a ``dict``."""
-        response = self._transport.handle(request)
-        if response.get("status") == "error":
-            raise SessionError(response.get("error", "refused"))
-        if response.get("episode"):
-            self.episode = response["episode"]
-        return Step.from_json(response)
+        step = Step(self._transport.handle(request))
+        if step.status == "error":
+            error = step._reply.error if step._reply is not None else step.json.get("error")
+            raise SessionError(error or "refused")
+        if step.episode:
+            self.episode = step.episode
+        return step
 
     def explain(self) -> "Pictures":
         """The pictures of this session's episode so far (or its last),
