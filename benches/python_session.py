@@ -55,7 +55,7 @@ def main() -> None:
 
     session = store.session(persist=False)
     native = session._transport.native
-    rust, python = [], []
+    rust, python, explained = [], [], []
 
     def send(request):
         # The same request twice would not be the same cycle: one call,
@@ -66,6 +66,10 @@ def main() -> None:
         step.status, step.recommendation  # what a robot's loop reads
         python.append(time.perf_counter() - start)
         rust.append(inner)
+        # And with the explanation read too (the response's JSON written
+        # in Rust and read in Python).
+        step.explanation
+        explained.append(time.perf_counter() - start)
         return step
 
     for e in range(args.episodes):
@@ -113,6 +117,9 @@ def main() -> None:
         "python_mean_ms": round(ms(meanp), 4),
         "overhead_p50": round(p50p / p50r - 1, 4),
         "overhead_mean": round(meanp / meanr - 1, 4),
+        "explained_p50_ms": round(ms(statistics.median(explained)), 4),
+        "overhead_explained_p50": round(statistics.median(explained) / p50r - 1, 4),
+        "overhead_explained_mean": round(statistics.fmean(explained) / meanr - 1, 4),
         "gym_steps": len(steps),
         "gym_step_p50_us": round(1e6 * statistics.median(steps), 2),
         "gym_step_mean_us": round(1e6 * statistics.fmean(steps), 2),
