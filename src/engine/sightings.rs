@@ -122,8 +122,7 @@ pub(super) fn places(
 fn graph(
     kind: &Kind,
     node: &NamedOrBlankNode,
-    of: &NamedNode,
-    at: &NamedNode,
+    (of, at): (&NamedNode, &NamedNode),
     weight: Weight,
     seen: Term,
     time: &str,
@@ -206,7 +205,7 @@ impl Update<'_> {
             let new: HashSet<Quad> = if weight.get() < FORGET_BELOW {
                 HashSet::new()
             } else {
-                graph(kind, &node, &b.of, &b.at, weight, last, time, &ep.iri)
+                graph(kind, &node, (&b.of, &b.at), weight, last, time, &ep.iri)
                     .into_iter()
                     .collect()
             };
@@ -220,7 +219,7 @@ impl Update<'_> {
             let node = NamedNode::new_unchecked(format!("{}/{}/{k}", ep.iri.as_str(), self.prefix));
             let w = learning::update(Weight::ZERO, 1.0, 1.0, kind.rate);
             let at = date_time(time);
-            insert.extend(graph(kind, &node.into(), x, place, w, at, time, &ep.iri));
+            insert.extend(graph(kind, &node.into(), (x, place), w, at, time, &ep.iri));
         }
         Ok(())
     }
