@@ -43,11 +43,72 @@ fn learned_store() -> Result<Store> {
     Ok(store)
 }
 
+/// [`learned_store`] and an episode under the robot policy, which leaves a
+/// sighting (a weighted reifier with a type and properties of its own) of
+/// the coffee recognised at Node_1.
+fn sighted_store() -> Result<Store> {
+    let store = learned_store()?;
+    let engine = wasn::engine::Engine::new(&store, wasn::engine::Config::default())?;
+    let mut session = wasn::session::Session::new(engine, true)?;
+    for line in [
+        r#"{"op":"goal","target":"http://example.org/home#Milk_1","at":"http://example.org/home#Node_1","objects":["http://example.org/home#Coffee_1"]}"#,
+        r#"{"op":"outcome","success":false}"#,
+    ] {
+        assert_ne!(
+            session.handle_line(line).status,
+            wasn::session::Status::Error
+        );
+    }
+    drop(session);
+    let sightings = store.default_graph_quads(
+        None,
+        Some(&wasn::vocab::wasn::SIGHTING_OF.into_owned()),
+        None,
+    )?;
+    assert_eq!(sightings.len(), 1, "{sightings:?}");
+    Ok(store)
+}
+
 fn exported(store: &Store, profile: Profile) -> Result<Vec<u8>> {
     let quads = store.default_graph_quads(None, None, None)?;
     let mut out = Vec::new();
     interop::export(&quads, profile, &mut out)?;
     Ok(out)
+}
+
+/// The store's knowledge base as N-Triples with every named reifier made
+/// blank: what the RDF-star profile, which cannot name reifiers, keeps.
+fn with_blank_reifiers(store: &Store) -> Result<String> {
+    use oxigraph::model::{BlankNode, NamedOrBlankNode, Term, Triple};
+    use std::collections::HashMap;
+    let quads = store.default_graph_quads(None, None, None)?;
+    let mut blank: HashMap<NamedOrBlankNode, BlankNode> = HashMap::new();
+    for q in &quads {
+        if q.predicate == oxigraph::model::vocab::rdf::REIFIES {
+            if let NamedOrBlankNode::NamedNode(_) = &q.subject {
+                blank.entry(q.subject.clone()).or_default();
+            }
+        }
+    }
+    let mut out = Vec::new();
+    let mut w = oxigraph::io::RdfSerializer::from_format(oxigraph::io::RdfFormat::NTriples)
+        .for_writer(&mut out);
+    for q in &quads {
+        let subject: NamedOrBlankNode = match blank.get(&q.subject) {
+            Some(b) => b.clone().into(),
+            None => q.subject.clone(),
+        };
+        let object = match &q.object {
+            Term::NamedNode(n) => match blank.get(&n.clone().into()) {
+                Some(b) => b.clone().into(),
+                None => q.object.clone(),
+            },
+            other => other.clone(),
+        };
+        w.serialize_triple(&Triple::new(subject, q.predicate.clone(), object))?;
+    }
+    w.finish()?;
+    Ok(String::from_utf8(out)?)
 }
 
 fn ntriples(store: &Store) -> Result<String> {
@@ -58,7 +119,7 @@ fn ntriples(store: &Store) -> Result<String> {
 
 #[test]
 fn every_profile_round_trips_to_the_same_weighted_graph() -> Result {
-    let store = learned_store()?;
+    let store = sighted_store()?;
     let original = ntriples(&store)?;
     let weights = interop::weights(&store.default_graph_quads(None, None, None)?);
     assert!(weights.len() >= 22, "the example's weights are there");
@@ -74,8 +135,13 @@ fn every_profile_round_trips_to_the_same_weighted_graph() -> Result {
             |q| interop::import(q, profile),
         )?;
         let back = ntriples(&fresh)?;
+        let expected = if profile == Profile::RdfStar {
+            with_blank_reifiers(&store)?
+        } else {
+            original.clone()
+        };
         assert!(
-            wasn::rdf_io::diff::isomorphic_nquads(&original, &back)?,
+            wasn::rdf_io::diff::isomorphic_nquads(&expected, &back)?,
             "{profile:?} does not round-trip"
         );
         // No weight lost on the way (JSON-LD included).

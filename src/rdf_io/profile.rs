@@ -294,8 +294,9 @@ pub fn import(quads: Vec<Quad>, profile: Profile) -> Vec<Quad> {
     let annotation_property = owl("AnnotationProperty");
     let mut out = Vec::with_capacity(quads.len());
     for q in crate::store::statement::to_reifiers(quads, &form(owl_form)) {
-        // Declarations of the project's own vocabulary: the store's
-        // ontology graph holds them already.
+        // Declarations of the project's own vocabulary (the store's
+        // ontology graph holds them already) and of RDF's built-ins (a
+        // sighting's `rdf:type`, an annotation in OWL's form).
         let declaration = [
             annotation_property.clone(),
             owl("ObjectProperty"),
@@ -306,7 +307,9 @@ pub fn import(quads: Vec<Quad>, profile: Profile) -> Vec<Quad> {
                 .iter()
                 .any(|d| q.object == Term::from(d.clone()))
             && matches!(&q.subject, NamedOrBlankNode::NamedNode(n)
-                if n.as_str().starts_with(wasn::NAMESPACE) || n.as_str().starts_with(crate::vocab::omrkf::NAMESPACE));
+                if n.as_str().starts_with(wasn::NAMESPACE)
+                    || n.as_str().starts_with(crate::vocab::omrkf::NAMESPACE)
+                    || n.as_str().starts_with("http://www.w3.org/1999/02/22-rdf-syntax-ns#"));
         if !wasn_declaration {
             out.push(q);
         }
