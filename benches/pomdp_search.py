@@ -260,6 +260,8 @@ class Simulated:
         self.revealed = True
         return 1.0, self.world.target_reported(self.robot, self.revealed, self.path)
 
+    over = False
+
     def declare(self):
         return self.world.visible(self.world.target, self.robot, self.revealed)
 
@@ -274,12 +276,14 @@ class Benchmark:
         _, self.info = env.reset(options={"episode": episode})
         self.target = self.info["target"]
         self.cost = 0.0
+        self.over = False
 
     def _step(self, kind, iri):
         from wasn.sim import ACTIONS
 
-        _, _, _, _, info = self.env.step((ACTIONS.index(kind), self.env.action(kind, iri)[1]))
+        _, _, _, truncated, info = self.env.step((ACTIONS.index(kind), self.env.action(kind, iri)[1]))
         cost, self.cost = info["cost"] - self.cost, info["cost"]
+        self.over = truncated
         return cost, self.target in info["objects"]
 
     def first(self):
@@ -295,6 +299,8 @@ class Benchmark:
     def declare(self):
         from wasn.sim import ACTIONS
 
+        if self.over:
+            return False
         _, _, _, _, info = self.env.step((ACTIONS.index("declare"), 0))
         return info["success"]
 
@@ -434,7 +440,7 @@ def pouct_episode(ep, actor, seed):
     obs = O(actor.first())
     belief = pomdp_py.update_histogram_belief(belief, A("look"), obs, Z(), T(), static_transition=True)
     agent.set_belief(belief)
-    while steps < ep["budget"]:
+    while steps < ep["budget"] and not actor.over:
         by_node = collections.defaultdict(float)
         for f, m in spots_of(agent.belief).items():
             by_node[fnode[f]] += m
@@ -573,7 +579,9 @@ def run_household(args):
               file=sys.stderr)
         return 2
     episodes = args.episodes or 200
-    env = Household(seed=args.seed, rooms=args.household, episodes=200)
+    # The benchmark's household has 200 episodes; more make its sequence
+    # longer.
+    env = Household(seed=args.seed, rooms=args.household, episodes=max(200, episodes))
     results = []
     first = None
     for i in range(episodes):

@@ -1,11 +1,14 @@
 //! `wasn._wasn`: the native half of the Python package. The store and the
-//! sessions of the library, with errors as Python exceptions; the typed
-//! answers are built in `python/wasn/__init__.py` from the session's own
-//! JSON, so the package and the JSON protocol cannot drift apart.
+//! sessions of the library, with errors as Python exceptions; a session's
+//! response stays the protocol's own type (`Reply`), whose getters and
+//! JSON the typed answers of `python/wasn/__init__.py` read, so the package
+//! and the JSON protocol cannot drift apart.
 //!
-//! Architecture invariant: every call that reads or writes the store runs
-//! with the GIL released (`Python::detach`), so Python threads query in
-//! parallel; a session holds its store through an `Arc`, never a leak.
+//! Architecture invariant: every `Store` call runs with the GIL released
+//! (`Python::detach`), so Python threads query one store in parallel; a
+//! session's cycle (under a millisecond) holds it, its engine being bound
+//! to the thread that made it; a session holds its store through an
+//! `Arc`, never a leak.
 
 mod sim;
 
@@ -100,6 +103,9 @@ fn rdf_format(name: &str) -> PyResult<RdfFormat> {
         "ntriples" | "nt" => RdfFormat::NTriples,
         "nquads" | "nq" => RdfFormat::NQuads,
         "rdfxml" | "rdf" | "xml" | "owl" => RdfFormat::RdfXml,
+        "jsonld" | "json-ld" => RdfFormat::JsonLd {
+            profile: oxigraph::io::JsonLdProfileSet::empty(),
+        },
         other => {
             return Err(WasnError::new_err(format!(
                 "unknown RDF format {other:?} (turtle, trig, ntriples, nquads or rdfxml)"
@@ -263,19 +269,22 @@ impl Store {
         Ok((report.quads, report.before, report.after))
     }
 
-    /// Loads RDF text in one transaction; `name` stands for the file in
-    /// error messages.
-    #[pyo3(signature = (text, format = "turtle", name = "<text>", profile = "rdf12"))]
+    /// Loads RDF text in one transaction; `format` by name, else the
+    /// profile's syntax; `name` stands for the file in error messages.
+    #[pyo3(signature = (text, format = None, name = "<text>", profile = "rdf12"))]
     fn load_text(
         &self,
         py: Python<'_>,
         text: &str,
-        format: &str,
+        format: Option<&str>,
         name: &str,
         profile: &str,
     ) -> PyResult<(usize, usize, usize)> {
         let profile: Profile = profile.parse().map_err(WasnError::new_err)?;
-        let format = rdf_format(format)?;
+        let format = match format {
+            Some(f) => rdf_format(f)?,
+            None => wasn::rdf_io::profile::format(profile),
+        };
         let store = &self.inner;
         let report = py
             .detach(|| {
@@ -537,6 +546,13 @@ impl Session {
     /// call it while the robot carries out a recommendation.
     fn read_ahead(&mut self) -> usize {
         self.cell.with_dependent_mut(|_, s| s.read_ahead())
+    }
+
+    /// The IRI of the session's episode, if one is going (a resumed one
+    /// included).
+    fn episode(&self) -> Option<String> {
+        self.cell
+            .with_dependent(|_, s| s.episode().map(|e| e.iri.as_str().to_owned()))
     }
 
     /// The notice of the session's start (an episode resumed or

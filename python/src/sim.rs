@@ -89,7 +89,13 @@ impl Household {
             .find(|c| c.household && c.rooms == rooms)
             .ok_or_else(|| PyValueError::new_err(format!("no household of {rooms} rooms")))?;
         let dynamics = cell.dynamics(Dynamics::default());
-        let (world, specs) = self::episodes(cell, &grid, Dynamics::default());
+        // A world too small to hold an object has no episode to draw.
+        let drawn = std::panic::catch_unwind(|| self::episodes(cell, &grid, Dynamics::default()));
+        let (world, specs) = drawn.map_err(|_| {
+            PyValueError::new_err(format!(
+                "the household of {rooms} rooms for seed {seed} has no episodes to draw (too small)"
+            ))
+        })?;
         let directory = Directory::new(&world);
         Ok(Self {
             cell,

@@ -8,6 +8,8 @@ import pytest
 
 gym = pytest.importorskip("gymnasium", reason="gymnasium comes with scripts/setup-tests.sh")
 
+import numpy as np  # noqa: E402
+
 import wasn  # noqa: E402
 from wasn.sim import ACTIONS, Household  # noqa: E402
 
@@ -121,7 +123,7 @@ def test_the_gymnasium_api():
     assert env.observation_space.contains(obs)
     again, _ = env.reset(seed=3)
     assert again["at"] == obs["at"] and (again["objects"] == obs["objects"]).all()
-    assert "episode 0, step 0/30" in env.render()
+    assert "episode 3, step 0/30" in env.render()  # seed 3 starts at episode 3
     # Every step spends budget; the episode is truncated at the budget.
     truncated = False
     for _ in range(env.budget):
@@ -130,6 +132,18 @@ def test_the_gymnasium_api():
     assert truncated and info["steps"] == env.budget
     with pytest.raises(RuntimeError):
         env.step((0, 0))
+    env.reset()
+    with pytest.raises(ValueError):
+        env.step((-1, 0))
+    with pytest.raises(ValueError):
+        env.step((0, env.no_entity + 1))
+    with pytest.raises(ValueError):
+        env.action("fly", None)
+    # A target the world has no name for (a dummy) is no entity, in the
+    # space; recognising it without a report is refused as the benchmark's
+    # executor refuses it.
+    kind, entity = env.action("recognizeObject", "urn:wasn:episode:x/dummy/1")
+    assert entity == env.no_entity and env.action_space.contains((np.int64(kind), np.int64(entity)))
     with pytest.raises(ValueError):
         Household(seed=1, rooms=0)
 

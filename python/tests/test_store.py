@@ -113,6 +113,15 @@ def test_export_profiles_and_rdflib_keep_every_weight(milk_kb):
     assert again.query(weighted) == store.query(weighted)
 
 
+def test_every_export_profile_loads_back_as_text(milk_kb):
+    store = milk(milk_kb)
+    weighted = f"SELECT ?s ?p ?o ?w WHERE {{ ?s ?p ?o {{| <{WEIGHT}> ?w |}} }} ORDER BY ?s ?p ?o ?w"
+    for profile in ("rdf12", "rdf-star", "owl", "reification", "jsonld", "jsonld-owl"):
+        again = wasn.Store.memory()
+        again.load(store.export("turtle", profile), profile=profile)
+        assert again.query(weighted) == store.query(weighted), profile
+
+
 def test_stats_and_validate(milk_kb):
     store = milk(milk_kb)
     stats = store.stats()

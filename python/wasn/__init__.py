@@ -141,8 +141,9 @@ def _is_path(source: Any) -> bool:
 class Store:
     """A wASN store: RocksDB at ``path``, or in memory (:meth:`memory`).
 
-    One process holds an on-disk store at a time. Calls release the GIL,
-    so threads query one store in parallel.
+    One process holds an on-disk store at a time. Its calls release the
+    GIL, so threads query one store in parallel (a session's cycle, under
+    a millisecond, holds it).
     """
 
     def __init__(self, path: Union[str, "os.PathLike[str]"], robot: Optional[str] = None):
@@ -171,7 +172,7 @@ class Store:
         if isinstance(source, os.PathLike) or _is_path(source):
             quads, before, after = self._native.load_file(os.fspath(source), format, profile)
         else:
-            quads, before, after = self._native.load_text(str(source), format or "turtle", "<text>", profile)
+            quads, before, after = self._native.load_text(str(source), format, "<text>", profile)
         return {"quads": quads, "before": before, "after": after}
 
     def query(self, sparql: str, union: bool = False) -> Union[List[Dict[str, Any]], bool, List[Triple]]:
@@ -414,7 +415,9 @@ class Session:
 
     def __init__(self, transport: Any):
         self._transport = transport
-        self.episode: Optional[str] = None
+        # A persisting session resumes its store's active episode.
+        native = getattr(transport, "native", None)
+        self.episode: Optional[str] = native.episode() if native is not None else None
 
     def request(self, request: Dict[str, Any]) -> Step:
         """Sends one request of the protocol as a ``dict``."""
@@ -495,13 +498,18 @@ class _Http:
     def __init__(self, client: "Client"):
         self.client = client
         self.id: Optional[str] = None
+        self.searching = False
 
     def handle(self, request: Dict[str, Any]) -> Dict[str, Any]:
         op = request.get("op")
         if op == "goal":
+            if self.searching:
+                # As an embedded session does: one episode at a time.
+                return {"status": "error", "error": "an episode is active: send its outcome first"}
             answer = self.client._send("POST", "/sessions", request)
             if "session_id" in answer:
                 self.id = answer["session_id"]
+            self.searching = answer.get("status") not in ("finished", "idle", "error", None)
             return answer
         if self.id is None:
             return {"status": "idle"} if op == "status" else {
@@ -511,7 +519,10 @@ class _Http:
         path = f"/sessions/{self.id}"
         if op == "status":
             return self.client._send("GET", path, None)
-        return self.client._send("POST", f"{path}/{op}", request)
+        answer = self.client._send("POST", f"{path}/{op}", request)
+        if answer.get("status") != "error":
+            self.searching = answer.get("status") not in ("finished", "idle", None)
+        return answer
 
 
 class Client:

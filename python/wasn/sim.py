@@ -9,8 +9,10 @@ one ``options={"episode": i}`` names).
 
 Actions are ``(kind, entity)``: ``kind`` one of :data:`ACTIONS` (goto,
 lookAround, recognizeObject, localize, declare), ``entity`` an index into
-:attr:`Household.entities` (rooms, then nodes, furniture, objects; ignored
-by localize and declare). :meth:`Household.action` turns an engine's
+:attr:`Household.entities` (rooms, then nodes, furniture, objects), or
+``len(entities)`` for none (an engine's dummy node: something just
+reported that the world has no name for; ignored by localize and
+declare). :meth:`Household.action` turns an engine's
 recommendation (IRIs) into one. The observation says where the robot is
 and which objects the recogniser reported (look-alikes and false
 positives included, as in the benchmark); ``info`` carries the IRIs and
@@ -65,7 +67,8 @@ class Household(gym.Env):
             "objects": spaces.MultiBinary(objects),
             "unknown": spaces.Discrete(8),
         })
-        self.action_space = spaces.Tuple((spaces.Discrete(len(ACTIONS)), spaces.Discrete(len(self.entities))))
+        # The last entity is none: a target the world has no name for.
+        self.action_space = spaces.Tuple((spaces.Discrete(len(ACTIONS)), spaces.Discrete(len(self.entities) + 1)))
         self._next = 0
         self._episode: Optional[int] = None
         self._done = True
@@ -86,18 +89,26 @@ class Household(gym.Env):
                 return kind, index - start
         raise ValueError(index)
 
+    @property
+    def no_entity(self) -> int:
+        """The entity index of no entity: a target the world has no name
+        for."""
+        return len(self.entities)
+
     def action(self, action_iri: str, target_iri: Optional[str] = None) -> Tuple[int, int]:
-        """The action for an engine's recommendation (``goal_reached``
-        is ``declare``). A target the world does not know (a dummy node)
-        maps to entity 0 with ``recognizeObject``, which the executor
+        """The action for an engine's recommendation (``goal_reached`` is
+        ``declare``, an action IRI or a local name). A target the world has
+        no name for (a dummy node) is :attr:`no_entity`, which the executor
         treats as it treats the engine's."""
         local = action_iri[len(OMRKF):] if action_iri.startswith(OMRKF) else action_iri
-        kind = ACTIONS.index(local) if local in ACTIONS else ACTIONS.index("recognizeObject")
+        if local not in ACTIONS:
+            raise ValueError(f"{action_iri!r} is none of the robot's actions {ACTIONS}")
+        kind = ACTIONS.index(local)
         if target_iri is None:
-            return kind, 0
+            return kind, self.no_entity
         found = self._sim.resolve(target_iri)
         if found is None:
-            return kind, -1
+            return kind, self.no_entity
         k, i = found
         return kind, self._offsets[KINDS.index(k)] + i
 
@@ -117,12 +128,14 @@ class Household(gym.Env):
         return obs, info
 
     def reset(self, *, seed: Optional[int] = None, options: Optional[Dict[str, Any]] = None):
-        """The next episode of the sequence; ``seed`` draws that seed's
-        household and starts its sequence over (so a seeded reset is
-        reproducible); ``options={"episode": i}`` picks one."""
+        """The next episode of the sequence. The world is the
+        constructor's seed's, so the spaces never change; a ``seed`` here
+        picks the episode the sequence goes on from (``seed`` modulo the
+        episodes, so a seeded reset is reproducible); ``options={"episode":
+        i}`` picks one."""
         super().reset(seed=seed)
         if seed is not None:
-            self._build(seed)
+            self._next = seed % self.episodes
         episode = (options or {}).get("episode", self._next)
         target, start, recorded, percept = self._sim.start(episode)
         self._episode, self._next = episode, (episode + 1) % self.episodes
@@ -137,6 +150,8 @@ class Household(gym.Env):
     def step(self, action):
         if self._done:
             raise RuntimeError("the episode has ended: call reset()")
+        if not self.action_space.contains(tuple(np.int64(a) for a in action)):
+            raise ValueError(f"{action!r} is not in the action space {self.action_space}")
         kind, index = int(action[0]), int(action[1])
         name = ACTIONS[kind]
         if name == "declare":
@@ -146,7 +161,7 @@ class Household(gym.Env):
             obs, info = self._observe(self._percept)
             info.update(self._counters(), verdict=self._verdict, success=found)
             return obs, 1.0 if found else -1.0, True, False, info
-        if name == "localize" or index < 0:
+        if name == "localize" or index == self.no_entity:
             verdict, percept = self._sim.act(name)
         else:
             verdict, percept = self._sim.act(name, *self._entity(index))

@@ -245,7 +245,8 @@ impl Engine<'_> {
     /// batched read a ring, stopping once no place farther out can beat
     /// the best so far or `floor` (branch and bound: a place's score is at
     /// most its belief's plain-view share over 1 + hops, and only the
-    /// places the goal's records and rooms name have a belief above 1).
+    /// places the goal's records, sightings, habits and rooms name have a
+    /// belief above 1).
     fn best_place(
         &mut self,
         ep: &Episode,
@@ -470,8 +471,8 @@ fn keep_best(best: &mut Option<(f64, usize, NamedNode)>, score: f64, h: usize, p
 /// Where the wASN records the goal (`Engine::goal_prior`).
 #[derive(Default)]
 struct Prior {
-    /// The rooms of the goal's places: 1 for a record's, a sighting's
-    /// weight for a sighting's.
+    /// The rooms of the goal's places: 1 for a record's, a sighting's or a
+    /// habit's weight for theirs.
     rooms: BTreeMap<NamedNode, f64>,
     recorded: HashMap<NamedNode, f64>,
     /// Where earlier episodes saw the goal, with the sightings' weights.

@@ -282,7 +282,8 @@ pub fn format(profile: Profile) -> RdfFormat {
 /// every node with a source, a property and a target becomes a reifier of
 /// that triple, keeping its other statements as annotations. The
 /// property declarations of the omrkf and wasn vocabularies, which the
-/// store holds in its ontology graph, are dropped. `rdf12` and `rdf-star` parse
+/// store holds in its ontology graph, and of RDF's built-ins, which the
+/// export declares for OWL, are dropped. `rdf12` and `rdf-star` parse
 /// as RDF 1.2 already and pass unchanged.
 #[must_use]
 pub fn import(quads: Vec<Quad>, profile: Profile) -> Vec<Quad> {

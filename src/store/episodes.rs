@@ -125,7 +125,12 @@ pub struct Prune {
 fn date_time(time: &str) -> Result<Literal, StoreError> {
     use std::str::FromStr;
     let t = time.trim();
-    if oxsdatatypes::DateTime::from_str(t).is_ok() {
+    if let Ok(d) = oxsdatatypes::DateTime::from_str(t) {
+        // Without a zone, a comparison with the stored UTC times is
+        // indeterminate (XSD: ±14 h), and would prune nothing near it.
+        if d.timezone().is_none() {
+            return Err(StoreError::NotADateTime(time.to_owned()));
+        }
         return Ok(Literal::new_typed_literal(t, xsd::DATE_TIME));
     }
     match oxsdatatypes::Date::from_str(t) {

@@ -134,8 +134,11 @@ pub enum StoreError {
     /// An IRI that names no recorded episode.
     #[error("no episode <{0}> in the store (`wasn episodes list` lists them)")]
     UnknownEpisode(String),
-    /// A time that is not an `xsd:dateTime` (nor an `xsd:date`).
-    #[error("{0:?} is not an xsd:dateTime (2026-12-01T00:00:00Z) nor an xsd:date (2026-12-01)")]
+    /// A time that is not an `xsd:dateTime` with a time zone (nor an
+    /// `xsd:date`).
+    #[error(
+        "{0:?} is not an xsd:dateTime with a time zone (2026-12-01T00:00:00Z) nor an xsd:date (2026-12-01)"
+    )]
     NotADateTime(String),
     /// An episode that is not active, where only an active one will do.
     #[error("episode <{episode}> is not active (it is {status})")]
