@@ -21,7 +21,6 @@ from __future__ import annotations
 
 import json
 import os
-import pathlib
 import urllib.error
 import urllib.request
 from dataclasses import dataclass, field
