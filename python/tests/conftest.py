@@ -1,6 +1,7 @@
 """Shared fixtures: the repository's files and the `wasn` binary the Rust
 tests built (the README's test command builds it before pytest runs)."""
 
+import importlib
 import os
 import pathlib
 import shutil
@@ -32,3 +33,12 @@ def wasn_bin() -> str:
         if c and os.path.isfile(c) and os.access(c, os.X_OK):
             return c
     pytest.fail("no wasn binary: run `bash scripts/test.sh`, which builds it, or set WASN_BIN")
+
+
+def need(module: str):
+    """`module`, or a failure that names the set-up step that installs it
+    (a test whose tool is missing fails; none skips)."""
+    try:
+        return importlib.import_module(module)
+    except ImportError:
+        pytest.fail(f"{module} is missing: run `bash scripts/setup-tests.sh`", pytrace=False)

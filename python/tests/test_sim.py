@@ -6,7 +6,9 @@ import subprocess
 
 import pytest
 
-gym = pytest.importorskip("gymnasium", reason="gymnasium comes with scripts/setup-tests.sh")
+from conftest import need
+
+gym = need("gymnasium")
 
 import numpy as np  # noqa: E402
 
@@ -152,7 +154,7 @@ def test_the_pouct_peer_plans_on_the_benchmarks_executor(root, tmp_path):
     """benches/pomdp_search.py acts through wasn.sim: its summary row
     counts the episodes it ran and every one ends (found, wrong, or the
     budget)."""
-    pytest.importorskip("pomdp_py", reason="pomdp-py comes with scripts/setup-tests.sh")
+    need("pomdp_py")
     import sys
 
     out = subprocess.run(

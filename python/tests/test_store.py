@@ -7,6 +7,7 @@ import threading
 import pytest
 
 import wasn
+from conftest import need
 
 EX = "http://example.org/home#"
 WEIGHT = "https://w3id.org/wasn#weight"
@@ -92,7 +93,7 @@ def test_updates_are_atomic_and_a_bad_one_changes_nothing(milk_kb):
 
 
 def test_export_profiles_and_rdflib_keep_every_weight(milk_kb):
-    rdflib = pytest.importorskip("rdflib", reason="rdflib comes with scripts/setup-tests.sh")
+    rdflib = need("rdflib")
     store = milk(milk_kb)
     # The knowledge base's weights (the ontology's graph aside).
     weights = store.export("nquads").count(f"<{WEIGHT}>")
