@@ -21,7 +21,7 @@ use pyo3::prelude::*;
 use pyo3::types::{PyList, PyTuple};
 use std::path::PathBuf;
 use std::sync::Arc;
-use wasn::engine::{Config, Engine, Policy};
+use wasn::engine::{Config, Engine};
 use wasn::rdf_io::profile::Profile;
 use wasn::store::{ExportFormat, LoadSource, Store as Inner, StoreError};
 
@@ -113,6 +113,16 @@ fn rdf_format(name: &str) -> PyResult<RdfFormat> {
         }
     };
     Ok(f)
+}
+
+/// The engine settings of a JSON text (`--config`'s), the defaults for
+/// none.
+fn engine_config(text: Option<&str>) -> PyResult<Config> {
+    match text {
+        Some(t) => serde_json::from_str(t)
+            .map_err(|e| WasnError::new_err(format!("invalid engine configuration: {e}"))),
+        None => Ok(Config::default()),
+    }
 }
 
 /// Loads `sources` through `profile`'s import (RDF 1.2 and RDF-star as
@@ -418,11 +428,7 @@ impl Store {
         episode: &str,
         config: Option<&str>,
     ) -> PyResult<(Vec<String>, String, Vec<String>)> {
-        let config: Config = match config {
-            Some(text) => serde_json::from_str(text)
-                .map_err(|e| WasnError::new_err(format!("invalid engine configuration: {e}")))?,
-            None => Config::default(),
-        };
+        let config = engine_config(config)?;
         let iri = oxigraph::model::NamedNode::new(episode)
             .map_err(|e| WasnError::new_err(format!("invalid episode IRI {episode:?}: {e}")))?;
         let store = &self.inner;
@@ -444,33 +450,17 @@ impl Store {
     }
 
     /// A session on this store: `config` the engine's settings as JSON
-    /// (`docs/algorithm.md`, "Settings"), `policy` over it, `prefixes`
-    /// the names requests may use; `persist` writes episodes and learning.
-    #[pyo3(signature = (config = None, policy = None, prefixes = None, persist = true))]
+    /// (`docs/algorithm.md`, "Settings"), `prefixes` the names requests
+    /// may use; `persist` writes episodes and learning.
+    #[pyo3(signature = (config = None, prefixes = None, persist = true))]
     fn session(
         &self,
         py: Python<'_>,
         config: Option<&str>,
-        policy: Option<&str>,
         prefixes: Option<Vec<(String, String)>>,
         persist: bool,
     ) -> PyResult<Session> {
-        let mut config: Config = match config {
-            Some(text) => serde_json::from_str(text)
-                .map_err(|e| WasnError::new_err(format!("invalid engine configuration: {e}")))?,
-            None => Config::default(),
-        };
-        if let Some(p) = policy {
-            config.policy = match p {
-                "robot" => Policy::Robot,
-                "paper" => Policy::Paper,
-                other => {
-                    return Err(WasnError::new_err(format!(
-                        "unknown policy {other:?} (robot or paper)"
-                    )));
-                }
-            };
-        }
+        let config = engine_config(config)?;
         let owner = Arc::clone(&self.inner);
         let cell = py
             .detach(|| {

@@ -228,7 +228,7 @@ class Store:
         if policy is not None:
             settings["policy"] = policy
         text = json.dumps(settings) if settings else None
-        native = self._native.session(text, None, list((prefixes or {}).items()), persist)
+        native = self._native.session(text, list((prefixes or {}).items()), persist)
         return Session(_Embedded(native, self, text))
 
     def explain(self, episode: str, config: Optional[Mapping[str, Any]] = None) -> "Pictures":

@@ -29,7 +29,6 @@ class Store:
     def session(
         self,
         config: Optional[str] = None,
-        policy: Optional[str] = None,
         prefixes: Optional[List[Tuple[str, str]]] = None,
         persist: bool = True,
     ) -> "Session": ...

@@ -301,11 +301,11 @@ impl Engine<'_> {
         let store = self.kb.store;
         let seen = super::sightings::places(store, &super::sightings::SIGHTING, &ep.goal)?;
         let mut habits = Vec::new();
-        for class in super::sightings::goal_classes(store, &ep.goal)? {
+        for class in &ep.goal_classes {
             habits.extend(super::sightings::places(
                 store,
                 &super::sightings::HABIT,
-                &class,
+                class,
             )?);
         }
         ep.goal_seen_at = Some(seen);

@@ -217,6 +217,8 @@ pub struct Episode {
     /// Where things of the goal's classes were found (`wasn:Habit`s, with
     /// their weights), read with the sightings.
     pub(super) goal_habits: Vec<(NamedNode, f64)>,
+    /// The goal's classes of the user's knowledge base (`sightings.rs`).
+    pub(super) goal_classes: Vec<NamedNode>,
     /// Where each individual recognised by name in the episode was last
     /// perceived, the goal aside (robot policy).
     pub(super) glimpsed: BTreeMap<NamedNode, NodeId>,
@@ -266,6 +268,7 @@ impl Episode {
             covering: false,
             goal_seen_at: None,
             goal_habits: Vec::new(),
+            goal_classes: Vec::new(),
             glimpsed: BTreeMap::new(),
             sightings: BTreeMap::new(),
             seen_at: BTreeMap::new(),

@@ -34,13 +34,25 @@ pub(super) fn start(
     at: &str,
     objects: &[&str],
 ) -> (Episode, Step) {
+    start_named(engine, "urn:wasn:episode:test", target, at, objects)
+}
+
+/// [`start`], the episode named `episode` (episodes whose outcomes are
+/// written to one store need names of their own).
+pub(super) fn start_named(
+    engine: &mut Engine<'_>,
+    episode: &str,
+    target: &str,
+    at: &str,
+    objects: &[&str],
+) -> (Episode, Step) {
     let goal = Goal {
         target: iri(target),
         action: None,
     };
     engine
         .start(
-            NamedNode::new_unchecked("urn:wasn:episode:test"),
+            NamedNode::new_unchecked(episode),
             &goal,
             &observation(at, objects),
             "2026-01-01T00:00:00Z",

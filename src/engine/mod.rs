@@ -174,6 +174,7 @@ impl<'s> Engine<'s> {
         }
         let goal_ontic = !self.kb.epistemic(&goal_action)?;
         let mut ep = Episode::new(iri, goal.target.clone(), goal_action, goal_ontic, time);
+        ep.goal_classes = sightings::user_classes(&self.kb.info(&goal.target)?.types);
         let mut inputs: Vec<NamedNode> = observation.at.iter().cloned().collect();
         inputs.extend(observation.objects.iter().cloned());
         self.seed(&mut ep, &inputs)?;

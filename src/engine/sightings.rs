@@ -29,6 +29,8 @@ pub(super) struct Kind {
     at: NamedNodeRef<'static>,
     /// η of eq. (12).
     rate: f64,
+    /// What a new belief's IRI is named, after its episode's.
+    name: &'static str,
 }
 
 /// Where an individual was seen. η above ½, so the last sighting outweighs
@@ -38,6 +40,7 @@ pub(super) const SIGHTING: Kind = Kind {
     of: wasn::SIGHTING_OF,
     at: wasn::SEEN_AT,
     rate: 0.6,
+    name: "sighting",
 };
 
 /// Where things of a class are found: a slower η, since one find says
@@ -47,6 +50,7 @@ pub(super) const HABIT: Kind = Kind {
     of: wasn::HABIT_OF,
     at: wasn::FOUND_AT,
     rate: 0.2,
+    name: "habit",
 };
 
 /// The A of eq. (12) for a place searched without showing a thing sighted
@@ -153,7 +157,6 @@ struct Update<'a> {
     seen: BTreeMap<NamedNode, NamedNode>,
     missed: Vec<NamedNode>,
     fresh: HashSet<NamedNode>,
-    prefix: String,
 }
 
 impl Update<'_> {
@@ -216,7 +219,7 @@ impl Update<'_> {
             if !self.fresh.contains(x) || held.contains(&(x.clone(), place.clone())) {
                 continue;
             }
-            let node = NamedNode::new_unchecked(format!("{}/{}/{k}", ep.iri.as_str(), self.prefix));
+            let node = NamedNode::new_unchecked(format!("{}/{}/{k}", ep.iri.as_str(), kind.name));
             let w = learning::update(Weight::ZERO, 1.0, 1.0, kind.rate);
             let at = date_time(time);
             insert.extend(graph(kind, &node.into(), (x, place), w, at, time, &ep.iri));
@@ -228,7 +231,7 @@ impl Update<'_> {
 /// The classes of the user's knowledge base among `types`: not the
 /// ontology's own (omrkf, wasn, RDF, RDFS, OWL), which every thing of its
 /// kind has.
-fn user_classes(types: &[NamedNode]) -> Vec<NamedNode> {
+pub(super) fn user_classes(types: &[NamedNode]) -> Vec<NamedNode> {
     const VOCABULARIES: [&str; 5] = [
         omrkf::NAMESPACE,
         wasn::NAMESPACE,
@@ -241,14 +244,6 @@ fn user_classes(types: &[NamedNode]) -> Vec<NamedNode> {
         .filter(|t| !VOCABULARIES.iter().any(|v| t.as_str().starts_with(v)))
         .cloned()
         .collect()
-}
-
-/// The goal's classes of the user's knowledge base, from the store.
-///
-/// # Errors
-/// Storage failures.
-pub(super) fn goal_classes(store: &Store, goal: &NamedNode) -> Result<Vec<NamedNode>, StoreError> {
-    Ok(user_classes(&store.node_facts(goal)?.types))
 }
 
 /// The quads of the episode's sightings and habits (robot policy): every
@@ -304,17 +299,18 @@ pub(super) fn quads(
         seen: seen.iter().map(|(x, &p)| (x.clone(), iri(p))).collect(),
         missed,
         fresh,
-        prefix: "sighting".into(),
     };
     sightings.quads(store, ep, time, insert, remove)?;
     if let Some(p) = found {
-        let classes = goal_classes(store, &ep.goal)?;
         let habits = Update {
             kind: &HABIT,
-            fresh: classes.iter().cloned().collect(),
-            seen: classes.into_iter().map(|c| (c, iri(p))).collect(),
+            fresh: ep.goal_classes.iter().cloned().collect(),
+            seen: ep
+                .goal_classes
+                .iter()
+                .map(|c| (c.clone(), iri(p)))
+                .collect(),
             missed: Vec::new(),
-            prefix: "habit".into(),
         };
         habits.quads(store, ep, time, insert, remove)?;
     }

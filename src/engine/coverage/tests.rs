@@ -51,20 +51,8 @@ fn sighted(store: &crate::store::Store, x: &str) -> Vec<String> {
 /// failure) is written.
 fn walk(store: &crate::store::Store, path: &[&str], seen: &str, n: usize) {
     let mut engine = fixture::engine(store, |_| {});
-    let goal = super::super::Goal {
-        target: iri("Mug_1"),
-        action: None,
-    };
-    let episode = NamedNode::new_unchecked(format!("urn:wasn:episode:test{n}"));
-    let (mut ep, _) = engine
-        .start(
-            episode,
-            &goal,
-            &fixture::observation("Spot_1", &[]),
-            "t0",
-            None,
-        )
-        .expect("a valid goal");
+    let episode = format!("urn:wasn:episode:test{n}");
+    let (mut ep, _) = fixture::start_named(&mut engine, &episode, "Mug_1", "Spot_1", &[]);
     for (i, at) in path.iter().enumerate() {
         let objects: &[&str] = if i + 1 == path.len() && !seen.is_empty() {
             &[seen]
@@ -331,20 +319,8 @@ fn first_goto(store: &crate::store::Store, goal: &str) -> Option<(String, bool)>
 /// wASN does not predict is checked), and the success written.
 fn found(store: &crate::store::Store, goal: &str, at: &str, n: usize) {
     let mut engine = fixture::engine(store, |_| {});
-    let g = super::super::Goal {
-        target: iri(goal),
-        action: None,
-    };
-    let episode = NamedNode::new_unchecked(format!("urn:wasn:episode:found{n}"));
-    let (mut ep, _) = engine
-        .start(
-            episode,
-            &g,
-            &fixture::observation("Spot_1", &[]),
-            "t0",
-            None,
-        )
-        .expect("a valid goal");
+    let episode = format!("urn:wasn:episode:found{n}");
+    let (mut ep, _) = fixture::start_named(&mut engine, &episode, goal, "Spot_1", &[]);
     let mut status = super::super::Status::Searching;
     for _ in 0..3 {
         let step = engine
