@@ -311,7 +311,17 @@ fn tasks_table(rows: &[wasn::workload::tasks::Summary]) -> comfy_table::Table {
             r.agent.clone(),
             format!("{:.2}", r.success),
             format!("[{:.2}, {:.2}]", r.success_low, r.success_high),
-            format!("{} of {}", r.moved_room_found, r.moved_room_episodes),
+            if c.household {
+                format!(
+                    "{} of {} ({} of {} seen)",
+                    r.moved_room_found,
+                    r.moved_room_episodes,
+                    r.moved_room_seen_found,
+                    r.moved_room_seen
+                )
+            } else {
+                format!("{} of {}", r.moved_room_found, r.moved_room_episodes)
+            },
             format!("{:.1}", r.cost),
             format!("{:.2}", r.cost_ratio),
             format!("{:.2}", r.cost_ratio_moved),

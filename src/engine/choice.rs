@@ -55,6 +55,13 @@ impl Engine<'_> {
                 let search =
                     self.robot_search(ep, &act, &order, &containers, goal_place, &mut explained)?;
                 let weak = search.as_ref().and_then(|c| self.weak_lead(ep, &act, c));
+                // Once the record's places are searched, the robot's own
+                // sightings and the goal's classes' habits outrank the
+                // activation's leads around them.
+                let yields = self.config.search == super::Search::Coverage
+                    && weak.is_none()
+                    && search.as_ref().is_some_and(|c| self.lead_yields(ep, c))
+                    && self.named_place_left(ep)?;
                 // At a place where the wASN records the goal, what is seen
                 // there is looked behind before a lead leads away.
                 let stay = self.config.search == super::Search::Coverage
@@ -69,10 +76,13 @@ impl Engine<'_> {
                 } else if stay {
                     match self.coverage_choice(ep, &containers, false)? {
                         Some(c) => Some(c),
+                        None if yields => self.coverage_choice(ep, &containers, true)?,
                         None => search,
                     }
                 } else if let Some(reason) = weak {
                     return Ok(ended(ep, Status::GaveUp, grounding, reason));
+                } else if yields {
+                    self.coverage_choice(ep, &containers, true)?
                 } else {
                     search
                 };
@@ -143,6 +153,17 @@ impl Engine<'_> {
                 self.config.give_up_below
             )
         })
+    }
+
+    /// Whether the lead `c` is a goto and every place where the wASN
+    /// records the goal was searched without it.
+    fn lead_yields(&self, ep: &Episode, c: &Choice) -> bool {
+        let places = feasibility::recorded_places(ep, ep.goal_id);
+        c.action == crate::vocab::omrkf::GOTO
+            && !places.is_empty()
+            && places
+                .iter()
+                .all(|(p, _)| ep.exhausted.contains(p) || Some(*p) == ep.location)
     }
 
     /// The robot policy's choice, with a goto to a container resolved to a

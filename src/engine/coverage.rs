@@ -220,6 +220,39 @@ impl Engine<'_> {
         }))
     }
 
+    /// Whether a sighting of the goal or a habit of its classes names a
+    /// place not searched yet, other than the robot's.
+    pub(super) fn named_place_left(&mut self, ep: &mut Episode) -> Result<bool, EngineError> {
+        self.read_sightings(ep)?;
+        let open = |p: &NamedNode| {
+            ep.bop
+                .id(p)
+                .is_none_or(|id| !ep.exhausted.contains(&id) && Some(id) != ep.location)
+        };
+        Ok(ep.goal_seen_at.iter().flatten().any(|(p, _)| open(p))
+            || ep.goal_habits.iter().any(|(p, _)| open(p)))
+    }
+
+    /// Whether a sighting of the goal at another place weighs more than
+    /// the wASN's record of it at the robot's place.
+    pub(super) fn sighted_elsewhere(&mut self, ep: &mut Episode) -> Result<bool, EngineError> {
+        let Some(at) = ep.location else {
+            return Ok(false);
+        };
+        self.read_sightings(ep)?;
+        let here = super::feasibility::recorded_places(ep, ep.goal_id)
+            .into_iter()
+            .filter(|&(p, _)| p == at)
+            .map(|(_, w)| w)
+            .fold(0.0, f64::max);
+        let iri = ep.bop.node(at).iri.clone();
+        Ok(ep
+            .goal_seen_at
+            .iter()
+            .flatten()
+            .any(|(p, w)| *p != iri && *w > here))
+    }
+
     /// Reads ahead what the coverage search's next cycle reads (while the
     /// robot carries out the last recommendation): the place graph around
     /// where it will stand, as far as the search's bound reaches.

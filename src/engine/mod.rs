@@ -402,9 +402,14 @@ impl<'s> Engine<'s> {
         }
         let robot = self.config.policy == Policy::Robot;
         let threshold = self.config.match_threshold;
-        let predicted = ep.location.is_some_and(|at| {
+        let mut predicted = ep.location.is_some_and(|at| {
             feasibility::recorded_at(ep, ep.goal_id, at) && !lookalike_at(ep, at, threshold)
         });
+        if goal_seen && predicted && robot && self.config.search == Search::Coverage {
+            // The robot's own newer sightings place the goal elsewhere
+            // more strongly than the record here: not what it predicts.
+            predicted = !self.sighted_elsewhere(ep)?;
+        }
         if goal_seen && robot && self.config.dummies && !ep.goal_ontic && !confirmed && !predicted {
             // Verified sightings: a look-alike or a confused recogniser
             // reports the goal too; where the wASN does not place the goal,

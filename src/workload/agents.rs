@@ -38,6 +38,9 @@ pub struct EpisodeResult {
     pub moved: bool,
     /// Whether the target was in another room than the recorded one.
     pub moved_room: bool,
+    /// Whether this agent's robot had, in an earlier episode of the same
+    /// home, truly seen the target where it is now (persistent homes).
+    pub seen_there_before: bool,
     /// Whether the agent acted on a report that was not true.
     pub acted_on_spurious: bool,
     /// Decision latencies, milliseconds, one per request (engine agents):
@@ -66,6 +69,7 @@ pub fn finish(env: &Env<'_>, end: End, latencies_ms: Vec<f64>) -> EpisodeResult 
         pointless: env.pointless,
         moved: env.moved,
         moved_room: env.moved_room(),
+        seen_there_before: false,
         acted_on_spurious: env.acted_on_spurious,
         latencies_ms,
         reads: Vec::new(),

@@ -175,6 +175,10 @@ pub struct Env<'w> {
     pub(super) looked: Vec<usize>,
     /// Nodes at which the robot looked around the room or the node itself.
     pub(super) looked_nodes: Vec<usize>,
+    /// (object, furniture) of every true report this episode: what the
+    /// robot's senses told it of where things are, for the benchmark's
+    /// count of targets it had seen at their present place before.
+    pub sighted: Vec<(usize, usize)>,
     /// The last percept, which a refused action leaves standing.
     pub last_percept: Percept,
     /// What was reported at the robot's node since it arrived: where its
@@ -215,6 +219,7 @@ impl<'w> Env<'w> {
             path: vec![spec.start],
             looked: Vec::new(),
             looked_nodes: Vec::new(),
+            sighted: Vec::new(),
             last_percept: Percept::default(),
             seen_here: Vec::new(),
             fresh: true,
@@ -374,6 +379,9 @@ impl<'w> Env<'w> {
                     }
                 };
             }
+            if seen == o && !self.sighted.contains(&(o, self.truth[o].furniture)) {
+                self.sighted.push((o, self.truth[o].furniture));
+            }
             if !p.objects.contains(&seen) {
                 p.objects.push(seen);
             }
@@ -413,5 +421,42 @@ impl<'w> Env<'w> {
                 .collect();
             p.features.push(f);
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::workload::world::WorldParams;
+
+    #[test]
+    fn what_is_sighted_is_where_a_thing_truly_was_in_view() {
+        let world = World::generate(WorldParams::rooms(8, 3));
+        let dynamics = Dynamics {
+            p_move: 0.5,
+            ..Dynamics::default()
+        };
+        let mut reported = 0;
+        for seed in 0..20 {
+            let spec = EpisodeSpec::independent(&world, dynamics, seed);
+            let mut env = Env::new(&world, &spec, dynamics);
+            for node in 0..world.nodes.len() {
+                env.at = node;
+                let before = env.sighted.len();
+                let p = env.perceive();
+                for &(o, f) in &env.sighted[before..] {
+                    assert_eq!(
+                        spec.truth[o].furniture, f,
+                        "object {o} sighted off its place"
+                    );
+                    assert!(
+                        env.visible(o) && p.objects.contains(&o),
+                        "object {o} not in view"
+                    );
+                }
+                reported += env.sighted.len() - before;
+            }
+        }
+        assert!(reported > 100, "{reported} sightings");
     }
 }

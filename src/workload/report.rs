@@ -121,6 +121,8 @@ fn parse_row(line: &str) -> Result<Summary, String> {
         // Not in the CSV that peers write.
         moved_room_episodes: 0,
         moved_room_found: 0,
+        moved_room_seen: 0,
+        moved_room_seen_found: 0,
         epistemic: num(15)?,
         wrong_declarations: num(16)?,
         infeasible: num(17)?,

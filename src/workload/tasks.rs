@@ -16,7 +16,7 @@ use super::world::{World, WorldParams};
 use crate::engine::Engine;
 use crate::session::Session;
 use crate::store::Store;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::path::PathBuf;
 
 /// The persistent household of a run.
@@ -275,16 +275,22 @@ pub fn run_agents(
         let engine = Engine::new(&store, kind.config())?;
         let mut session = Session::new(engine, kind.learns())?;
         let list = results.entry(kind).or_default();
+        // What this robot has truly seen where, over the home's episodes.
+        let mut sighted: HashSet<(usize, usize)> = HashSet::new();
         for spec in specs {
             let mut env = Env::new(world, spec, dynamics);
-            list.push(match kind {
+            let before = sighted.contains(&(spec.target, spec.truth[spec.target].furniture));
+            let mut result = match kind {
                 AgentKind::Static => run_static(&mut env),
                 AgentKind::ExhaustiveSweep => run_exhaustive_sweep(&mut env),
                 AgentKind::NearestSweep => run_nearest_sweep(&mut env),
                 AgentKind::Greedy => run_greedy(&mut env),
                 AgentKind::Oracle => run_oracle(&mut env),
                 _ => run_engine(&mut session, &directory, &mut env)?,
-            });
+            };
+            result.seen_there_before = before;
+            sighted.extend(env.sighted.iter().copied());
+            list.push(result);
         }
         if kind.learns() {
             if let Some(last) = list.last_mut() {
@@ -339,6 +345,12 @@ pub struct Summary {
     pub moved_room_episodes: usize,
     /// Of those, the ones it was found in.
     pub moved_room_found: usize,
+    /// Of those, the ones whose target the agent's robot had seen at its
+    /// present place in an earlier episode (persistent homes): what a
+    /// learner could have known.
+    pub moved_room_seen: usize,
+    /// Of those, the ones it was found in.
+    pub moved_room_seen_found: usize,
     /// Mean epistemic actions.
     pub epistemic: f64,
     /// Declarations with the target not in view, per episode.
@@ -412,6 +424,14 @@ pub fn summary(cell: Cell, agent: &str, rs: &[EpisodeResult], oracle: &[EpisodeR
         moved_room_found: rs
             .iter()
             .filter(|r| r.moved_room && r.end == End::Success)
+            .count(),
+        moved_room_seen: rs
+            .iter()
+            .filter(|r| r.moved_room && r.seen_there_before)
+            .count(),
+        moved_room_seen_found: rs
+            .iter()
+            .filter(|r| r.moved_room && r.seen_there_before && r.end == End::Success)
             .count(),
         epistemic: per_episode(|r| r.epistemic),
         wrong_declarations: per_episode(|r| usize::from(r.end == End::WrongDeclaration)),

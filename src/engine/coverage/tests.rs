@@ -379,3 +379,64 @@ fn where_things_of_a_class_are_found_leads_the_search_for_a_new_one() {
     // A new thing of no class of the KB's: the search is as before.
     assert_eq!(first_goto(&store, "Mug_9"), Some(("Spot_2".into(), true)));
 }
+
+#[test]
+fn once_the_records_places_are_searched_a_sighting_leads_before_weaker_leads() {
+    let store = fixture::store();
+    glimpse(&store, "Spot_2", "Tin_6", 1);
+    // Its shelf's place first (the wASN's record), and straight after it
+    // the place the robot last saw it at: the activation's leads around
+    // the record no longer come first.
+    let after = gotos(&store);
+    let places: Vec<&str> = after.iter().map(|g| g.0.as_str()).collect();
+    assert_eq!(
+        places.get(..2),
+        Some(&["Spot_6", "Spot_2"][..]),
+        "{after:?}"
+    );
+    assert!(after[1].1, "chosen by the coverage search: {after:?}");
+}
+
+/// The status after the robot, at `at` in a search for `goal`, first
+/// perceives it there.
+fn reported_at(
+    store: &crate::store::Store,
+    goal: &str,
+    at: &str,
+) -> (super::super::Status, Option<String>) {
+    let mut engine = fixture::engine(store, |_| {});
+    let (mut ep, _) = fixture::start(&mut engine, goal, "Spot_1", &[]);
+    let step = engine
+        .observe(&mut ep, &fixture::observation(at, &[goal]), "t1", None)
+        .expect("valid");
+    let action = step.recommendation.map(|r| {
+        r.action
+            .as_str()
+            .trim_start_matches(omrkf::NAMESPACE)
+            .to_owned()
+    });
+    (step.status, action)
+}
+
+#[test]
+fn a_report_where_the_record_puts_the_goal_is_checked_once_the_robot_saw_it_elsewhere_since() {
+    let store = fixture::store();
+    // Where the wASN records it, a report of the goal is what the
+    // knowledge predicts: declared at once.
+    assert_eq!(
+        reported_at(&store, "Tin_6", "Spot_6"),
+        (super::super::Status::GoalReached, None)
+    );
+    // The robot has since seen it at Spot_2, twice (a sighting stronger
+    // than the record's weight): a report at Spot_6 may be a recogniser's
+    // guess from the record, and is checked first.
+    glimpse(&store, "Spot_2", "Tin_6", 1);
+    glimpse(&store, "Spot_2", "Tin_6", 2);
+    assert_eq!(
+        reported_at(&store, "Tin_6", "Spot_6"),
+        (
+            super::super::Status::Searching,
+            Some("recognizeObject".to_owned())
+        )
+    );
+}
