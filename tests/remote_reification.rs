@@ -3,8 +3,9 @@
 //! `rdf:Statement`s, every request plain SPARQL 1.1. Run against the
 //! reference server, Oxigraph server, which then holds RDF 1.1 data only,
 //! so it proves the path the SPARQL 1.1 stores (Neptune, GraphDB,
-//! Virtuoso, Stardog) take. As `tests/remote.rs`: `oxigraph serve` on an
-//! ephemeral 127.0.0.1 port with a temporary directory, stopped by a guard.
+//! Virtuoso, Stardog) take, and against Debian's Virtuoso 7.2. As
+//! `tests/remote.rs`: each server on ephemeral 127.0.0.1 ports with a
+//! temporary directory, stopped by a guard.
 
 use assert_cmd::Command;
 use oxigraph::model::NamedNode;
@@ -13,7 +14,9 @@ use wasn::store::{RemoteOptions, Store, StoreProfile};
 
 mod common;
 
-use common::{Increments, Result, Server, fast, iri, milk, root, stdout, weights};
+use common::{
+    Increments, Kind, Result, Server, assert_same_weights, fast, iri, milk, root, stdout, weights,
+};
 
 /// A store on `server`'s reification profile; with `plain`, sent the
 /// requests of a server without `LATERAL`.
@@ -74,7 +77,16 @@ fn requests() -> Result<String> {
 
 #[test]
 fn the_papers_scenario_on_a_reification_server_recommends_as_the_embedded_store() -> Result {
-    let server = Server::start()?;
+    papers_scenario(Kind::Oxigraph)
+}
+
+#[test]
+fn the_papers_scenario_on_virtuoso_recommends_as_the_embedded_store() -> Result {
+    papers_scenario(Kind::Virtuoso)
+}
+
+fn papers_scenario(kind: Kind) -> Result {
+    let server = Server::of(kind)?;
     let dir = tempfile::tempdir()?;
     let spool = dir.path().join("spool");
     let local = dir.path().join("local");
@@ -95,7 +107,7 @@ fn the_papers_scenario_on_a_reification_server_recommends_as_the_embedded_store(
     let export = |c: &mut Command| stdout(c.args(["export", "--format", "nquads"]));
     let remote_weights = weights(&export(&mut wasn(&server, &spool))?);
     assert!(!remote_weights.is_empty());
-    assert_eq!(remote_weights, weights(&export(&mut embedded(&local))?));
+    assert_same_weights(&remote_weights, &weights(&export(&mut embedded(&local))?));
     Ok(())
 }
 
@@ -127,7 +139,16 @@ fn count(tsv: &str) -> Result<u64> {
 
 #[test]
 fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Result {
-    let server = Server::start()?;
+    every_command(Kind::Oxigraph)
+}
+
+#[test]
+fn every_command_runs_against_virtuoso() -> Result {
+    every_command(Kind::Virtuoso)
+}
+
+fn every_command(kind: Kind) -> Result {
+    let server = Server::of(kind)?;
     let dir = tempfile::tempdir()?;
     let (spool, local) = (dir.path().join("spool"), dir.path().join("local"));
     let w = || wasn(&server, &spool);
@@ -142,9 +163,9 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
     let refused = w().args(["update", BAD_UPDATE]).output()?;
     assert!(!refused.status.success());
     assert!(String::from_utf8_lossy(&refused.stderr).contains("invalid weight"));
-    assert_eq!(
-        weights(&stdout(w().args(["export", "--format", "nquads"]))?),
-        weights(&before)
+    assert_same_weights(
+        &weights(&stdout(w().args(["export", "--format", "nquads"]))?),
+        &weights(&before),
     );
     // The export is the RDF 1.2 knowledge base, as the embedded store's.
     let turtle = stdout(w().args(["export", "--format", "turtle"]))?;
@@ -154,7 +175,7 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
     );
     assert!(!turtle.contains("rdf:Statement"), "{turtle}");
     let here = stdout(embedded(&local).args(["export", "--format", "nquads"]))?;
-    assert_eq!(weights(&before), weights(&here));
+    assert_same_weights(&weights(&before), &weights(&here));
     // The server's knowledge base is what the `reification` export profile
     // writes of the same data: one mapping for both.
     let server_kb = dir.path().join("server.ttl");
@@ -175,12 +196,15 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
     // Statistics and validation read the statements as reifiers.
     let stats = stdout(w().args(["stats", "--json"]))?;
     let local_stats = stdout(embedded(&local).args(["stats", "--json"]))?;
-    let trimmed = |s: &str| {
-        s.lines()
-            .filter(|l| !l.contains("quads"))
-            .collect::<String>()
+    // The quad count differs: statements take more quads than reifiers.
+    let trimmed = |s: &str| -> Result<String> {
+        let mut v: serde_json::Value = serde_json::from_str(s)?;
+        if let Some(o) = v.as_object_mut() {
+            o.remove("quads");
+        }
+        Ok(v.to_string())
     };
-    assert_eq!(trimmed(&stats), trimmed(&local_stats));
+    common::assert_same_json(&trimmed(&stats)?, &trimmed(&local_stats)?)?;
     assert_eq!(
         stdout(w().args(["validate"]))?,
         stdout(embedded(&local).args(["validate"]))?
@@ -202,10 +226,13 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
     assert!(session.contains("goal_reached"), "{session}");
     let episodes = stdout(w().args(["episodes", "list", "--json"]))?;
     assert!(episodes.contains("urn:wasn:episode:r1:"), "{episodes}");
-    // RDF 1.1 data: no triple term in any graph, the weights on statements
-    // (the knowledge base's, the ontology's couplings, the episode's).
-    let terms = stdout(w().args(["query", "--format", "tsv", TRIPLE_TERMS]))?;
-    assert_eq!(count(&terms)?, 0, "{terms}");
+    // RDF 1.1 data: no triple term in any graph (Virtuoso has none to
+    // ask about), the weights on statements (the knowledge base's, the
+    // ontology's couplings, the episode's).
+    if kind == Kind::Oxigraph {
+        let terms = stdout(w().args(["query", "--format", "tsv", TRIPLE_TERMS]))?;
+        assert_eq!(count(&terms)?, 0, "{terms}");
+    }
     let statements = stdout(w().args(["query", "--format", "tsv", STATEMENTS]))?;
     assert!(count(&statements)? > 10, "{statements}");
     // One server, one profile: reading it as rdf12 would see no weight.
@@ -219,7 +246,9 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
         .output()?;
     assert!(!other.status.success());
     let said = String::from_utf8_lossy(&other.stderr);
-    assert!(said.contains("another store profile"), "{said}");
+    if kind == Kind::Oxigraph {
+        assert!(said.contains("another store profile"), "{said}");
+    }
     // An embedded store is RDF 1.2: the profile is refused there.
     let wrong = embedded(&local)
         .args(["--store-profile", "reification", "stats"])
@@ -230,8 +259,17 @@ fn every_command_runs_against_a_reification_server_and_it_holds_rdf_1_1() -> Res
 
 #[test]
 fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
+    concurrent_learners(Kind::Oxigraph)
+}
+
+#[test]
+fn two_concurrent_learners_both_count_on_virtuoso() -> Result {
+    concurrent_learners(Kind::Virtuoso)
+}
+
+fn concurrent_learners(kind: Kind) -> Result {
     const PER_LEARNER: usize = 40;
-    let server = Server::start()?;
+    let server = Server::of(kind)?;
     let steps = std::sync::Arc::new(Increments::milk()?);
     reification(&server, false)?.load_turtle("kb.ttl", &steps.kb)?;
     let learner = |plain: bool| {
@@ -246,12 +284,22 @@ fn two_concurrent_learners_both_count_on_a_reification_server() -> Result {
     let b = std::thread::spawn(learner(false));
     a.join().map_err(|_| "learner a panicked")??;
     b.join().map_err(|_| "learner b panicked")??;
-    steps.assert_none_lost(&reification(&server, false)?, PER_LEARNER)
+    let tolerance = if kind == Kind::Virtuoso { 1e-12 } else { 0.0 };
+    steps.assert_none_lost_within(&reification(&server, false)?, PER_LEARNER, tolerance)
 }
 
 #[test]
 fn a_growth_ring_costs_one_round_trip_on_a_reification_server() -> Result {
-    let server = Server::start()?;
+    growth_ring(Kind::Oxigraph)
+}
+
+#[test]
+fn a_growth_ring_costs_one_round_trip_on_virtuoso() -> Result {
+    growth_ring(Kind::Virtuoso)
+}
+
+fn growth_ring(kind: Kind) -> Result {
+    let server = Server::of(kind)?;
     let kb = std::fs::read_to_string(milk())?;
     reification(&server, false)?.load_turtle("kb.ttl", &kb)?;
     let local = Store::in_memory()?;

@@ -103,6 +103,19 @@ pub fn stats(store: &Store, json: bool, out: &mut dyn Write) -> Result<bool> {
         writeln!(out)?;
     } else {
         print_stats(&stats, out)?;
+        if let Some(c) = store.server_capabilities() {
+            let yes = |b: bool| if b { "yes" } else { "no" };
+            writeln!(
+                out,
+                "server: LATERAL {}; blank nodes in INSERT DATA {}",
+                yes(c.lateral),
+                if c.blank_nodes_in_data {
+                    "yes"
+                } else {
+                    "no (sent as skolem IRIs)"
+                }
+            )?;
+        }
     }
     Ok(true)
 }

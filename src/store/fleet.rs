@@ -37,6 +37,7 @@ impl Store {
             if remote.profile() == super::StoreProfile::Reification {
                 remote.probe_lateral(&store.queries.algebra(Query::ProbeLateral))?;
             }
+            remote.probe_blank_nodes()?;
         }
         store.ensure_ontology()?;
         Ok(store)
@@ -45,6 +46,13 @@ impl Store {
     /// The remote backend, if this store has one.
     pub(super) fn remote(&self) -> Option<&remote::Remote> {
         self.remote.as_deref()
+    }
+
+    /// What the server was found to do at connect (none: an embedded
+    /// store).
+    #[must_use]
+    pub fn server_capabilities(&self) -> Option<remote::Capabilities> {
+        self.remote().map(remote::Remote::capabilities)
     }
 
     /// Whether the knowledge base is on a SPARQL server.
@@ -176,7 +184,7 @@ impl Store {
             if !schema.is_edge(p) {
                 continue;
             }
-            let outgoing = matches!(row.get("out"), Some(Term::Literal(l)) if l.value() == "true");
+            let outgoing = super::read::is_true(row.get("out"));
             let triple = if outgoing {
                 Triple::new(n.clone(), p.clone(), o.clone())
             } else {

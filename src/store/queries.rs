@@ -104,7 +104,8 @@ named_queries! {
     LockHolders => "lock_holders.rq",
     // The counterparts, for a server of RDF 1.1 reification
     // (`--store-profile reification`), of every query above that
-    // reads reifiers: see [`Query::in_profile`].
+    // reads reifiers or walks a property path a SPARQL 1.1 server may
+    // answer wrongly: see [`Query::in_profile`].
     /// `neighbours.rq` over `rdf:Statement`s.
     ReificationNeighbours => "reification/neighbours.rq",
     /// `node_info.rq` over `rdf:Statement`s.
@@ -125,6 +126,11 @@ named_queries! {
     ReificationValidateWeightConflicts => "reification/validate_weight_conflicts.rq",
     /// `class_couplings.rq` over `rdf:Statement`s.
     ReificationClassCouplings => "reification/class_couplings.rq",
+    /// `validate_has_action.rq` with the class chain bounded (plain
+    /// SPARQL 1.1 that Virtuoso 7 answers right).
+    ReificationValidateHasAction => "reification/validate_has_action.rq",
+    /// `action_is_epistemic.rq` with the class chain bounded.
+    ReificationActionIsEpistemic => "reification/action_is_epistemic.rq",
     /// Whether a server has `LATERAL` (ASK).
     ProbeLateral => "probe_lateral.rq",
 }
@@ -166,7 +172,8 @@ pub enum StoreProfile {
 impl Query {
     /// This query's counterpart for a store of `profile`: itself for
     /// [`StoreProfile::Rdf12`], and for [`StoreProfile::Reification`] the
-    /// file of `queries/reification/` when it reads reifiers.
+    /// file of `queries/reification/` when it reads reifiers or walks a
+    /// class chain.
     #[must_use]
     pub const fn in_profile(self, profile: StoreProfile) -> Self {
         if matches!(profile, StoreProfile::Rdf12) {
@@ -183,6 +190,8 @@ impl Query {
             Self::Weights => Self::ReificationWeights,
             Self::ValidateWeightConflicts => Self::ReificationValidateWeightConflicts,
             Self::ClassCouplings => Self::ReificationClassCouplings,
+            Self::ValidateHasAction => Self::ReificationValidateHasAction,
+            Self::ActionIsEpistemic => Self::ReificationActionIsEpistemic,
             other => other,
         }
     }
@@ -459,9 +468,10 @@ mod tests {
                 for not_1_1 in ["<<", "{|", "LATERAL", "reifies", "isTRIPLE"] {
                     assert!(!body.contains(not_1_1), "{other} uses {not_1_1}");
                 }
+                assert!(!body.contains("subClassOf*"), "{other} walks a path");
             }
         }
-        assert_eq!(counterparts, 10);
+        assert_eq!(counterparts, 12);
     }
 
     #[test]

@@ -9,6 +9,7 @@
 //! [`ClassIndex`]'s).
 
 mod neighbours;
+pub(in crate::store) use neighbours::is_true;
 
 use super::queries::Graphs;
 use super::{Query, Store, StoreError};

@@ -1,4 +1,4 @@
-//! What the tests against Oxigraph server share (`tests/remote.rs`,
+//! What the tests against a SPARQL server share (`tests/remote.rs`,
 //! `tests/remote_reification.rs`): the server on an ephemeral 127.0.0.1
 //! port with a temporary directory, killed on drop, and the readings of
 //! what it holds.
@@ -19,29 +19,70 @@ pub fn oxigraph_bin() -> PathBuf {
     wasn::workload::tools::oxigraph()
 }
 
-/// A running `oxigraph serve`, killed on drop.
+/// Which SPARQL server a test runs against.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum Kind {
+    /// `oxigraph serve` (RDF 1.2), the reference.
+    Oxigraph,
+    /// Debian's Virtuoso 7.2 (`virtuoso-t`), SPARQL 1.1 only.
+    Virtuoso,
+}
+
+/// A running SPARQL server on 127.0.0.1 with a temporary directory of its
+/// own, killed on drop.
 pub struct Server {
+    kind: Kind,
     child: Option<Child>,
     location: PathBuf,
     port: u16,
+    /// Virtuoso's SQL port (`isql-vt`).
+    sql_port: u16,
     _dir: tempfile::TempDir,
 }
 
+fn free_port() -> Result<u16> {
+    Ok(TcpListener::bind("127.0.0.1:0")?.local_addr()?.port())
+}
+
 impl Server {
+    /// `oxigraph serve`.
     pub fn start() -> Result<Self> {
+        Self::of(Kind::Oxigraph)
+    }
+
+    /// Virtuoso, its own database, ini and ports, updates granted to the
+    /// SPARQL endpoint's user.
+    pub fn virtuoso() -> Result<Self> {
+        Self::of(Kind::Virtuoso)
+    }
+
+    pub fn of(kind: Kind) -> Result<Self> {
         let dir = tempfile::tempdir()?;
-        let port = TcpListener::bind("127.0.0.1:0")?.local_addr()?.port();
+        let port = free_port()?;
+        let mut sql_port = free_port()?;
+        while sql_port == port {
+            sql_port = free_port()?;
+        }
         let mut server = Self {
+            kind,
             child: None,
             location: dir.path().join("db"),
             port,
+            sql_port,
             _dir: dir,
         };
         server.spawn()?;
         Ok(server)
     }
 
+    pub fn kind(&self) -> Kind {
+        self.kind
+    }
+
     pub fn spawn(&mut self) -> Result {
+        if self.kind == Kind::Virtuoso {
+            return self.spawn_virtuoso();
+        }
         let child = std::process::Command::new(oxigraph_bin())
             .arg("serve")
             .arg("--location")
@@ -76,7 +117,65 @@ impl Server {
     }
 
     pub fn url(&self) -> String {
-        format!("http://127.0.0.1:{}/", self.port)
+        match self.kind {
+            Kind::Oxigraph => format!("http://127.0.0.1:{}/", self.port),
+            // Virtuoso answers queries and updates at /sparql and below.
+            Kind::Virtuoso => format!("http://127.0.0.1:{}/sparql/", self.port),
+        }
+    }
+
+    fn spawn_virtuoso(&mut self) -> Result {
+        std::fs::create_dir_all(&self.location)?;
+        let db = self.location.display().to_string();
+        let ini = self.location.join("virtuoso.ini");
+        std::fs::write(
+            &ini,
+            format!(
+                "[Database]\nDatabaseFile = {db}/virtuoso.db\nErrorLogFile = {db}/virtuoso.log\n\
+                 LockFile = {db}/virtuoso.lck\nTransactionFile = {db}/virtuoso.trx\n\
+                 xa_persistent_file = {db}/virtuoso.pxa\nFileExtend = 200\nStriping = 0\n\
+                 TempStorage = TempDatabase\n[TempDatabase]\nDatabaseFile = {db}/virtuoso-temp.db\n\
+                 TransactionFile = {db}/virtuoso-temp.trx\n[Parameters]\n\
+                 ServerPort = 127.0.0.1:{sql}\nDisableUnixSocket = 1\nCheckpointInterval = 60\n\
+                 DirsAllowed = {db}\nNumberOfBuffers = 10000\nMaxDirtyBuffers = 6000\n\
+                 [HTTPServer]\nServerPort = 127.0.0.1:{http}\nServerThreads = 10\n\
+                 MaxKeepAlives = 10\nKeepAliveTimeout = 10\nEnabledDavVSP = 0\n\
+                 [SPARQL]\nResultSetMaxRows = 100000\nMaxQueryExecutionTime = 60\n",
+                sql = self.sql_port,
+                http = self.port,
+            ),
+        )?;
+        let child = std::process::Command::new("virtuoso-t")
+            .arg("+foreground")
+            .arg("+configfile")
+            .arg(&ini)
+            .current_dir(&self.location)
+            .stdout(Stdio::null())
+            .stderr(Stdio::null())
+            .spawn()
+            .map_err(|e| {
+                format!(
+                    "cannot start Virtuoso's `virtuoso-t` ({e}): run `bash scripts/setup-tests.sh`, which installs virtuoso-opensource"
+                )
+            })?;
+        self.child = Some(child);
+        // The grant answers once the server is up.
+        let deadline = Instant::now() + Duration::from_secs(60);
+        loop {
+            let grant = std::process::Command::new("isql-vt")
+                .arg(self.sql_port.to_string())
+                .args(["dba", "dba", "exec=GRANT SPARQL_UPDATE TO \"SPARQL\";"])
+                .stdout(Stdio::null())
+                .stderr(Stdio::null())
+                .status()?;
+            if grant.success() && TcpStream::connect(("127.0.0.1", self.port)).is_ok() {
+                return Ok(());
+            }
+            if Instant::now() > deadline {
+                return Err("Virtuoso did not answer within 60 s".into());
+            }
+            std::thread::sleep(Duration::from_millis(200));
+        }
     }
 
     /// A store on the server with [`fast`] options.
@@ -139,6 +238,57 @@ pub fn weights(nquads: &str) -> Vec<String> {
         .collect();
     lines.sort();
     lines
+}
+
+/// Whether two [`weights`] lists hold the same weights, each within
+/// 1e-12: Virtuoso writes a double with 15 significant digits
+/// (`0.8200000000000001` comes back as `0.82`).
+pub fn assert_same_weights(a: &[String], b: &[String]) {
+    let value = |l: &String| -> f64 {
+        l.split('"')
+            .nth(1)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    };
+    assert_eq!(a.len(), b.len(), "{a:?}\nagainst {b:?}");
+    let mut x: Vec<f64> = a.iter().map(value).collect();
+    let mut y: Vec<f64> = b.iter().map(value).collect();
+    x.sort_by(f64::total_cmp);
+    y.sort_by(f64::total_cmp);
+    for (v, w) in x.iter().zip(&y) {
+        assert!(
+            (v - w).abs() <= 1e-12,
+            "{v} against {w}: {a:?}\nagainst {b:?}"
+        );
+    }
+}
+
+/// Whether two JSON documents are the same but for numbers within 1e-12
+/// of each other (Virtuoso's 15 significant digits).
+pub fn assert_same_json(a: &str, b: &str) -> Result {
+    fn same(a: &serde_json::Value, b: &serde_json::Value) -> bool {
+        use serde_json::Value as V;
+        match (a, b) {
+            (V::Number(x), V::Number(y)) => {
+                let (x, y) = (
+                    x.as_f64().unwrap_or(f64::NAN),
+                    y.as_f64().unwrap_or(f64::NAN),
+                );
+                (x - y).abs() <= 1e-12
+            }
+            (V::Array(x), V::Array(y)) => {
+                x.len() == y.len() && x.iter().zip(y).all(|(x, y)| same(x, y))
+            }
+            (V::Object(x), V::Object(y)) => {
+                x.len() == y.len() && x.iter().all(|(k, v)| y.get(k).is_some_and(|w| same(v, w)))
+            }
+            _ => a == b,
+        }
+    }
+    let (x, y): (serde_json::Value, serde_json::Value) =
+        (serde_json::from_str(a)?, serde_json::from_str(b)?);
+    assert!(same(&x, &y), "{a}\nagainst {b}");
+    Ok(())
 }
 
 pub fn iri(local: &str) -> NamedNode {
@@ -217,14 +367,28 @@ impl Increments {
     /// Two learners of `n` steps each left `remote`: the replay of 2n steps
     /// bit for bit, not the n steps of one overwriting the other.
     pub fn assert_none_lost(&self, remote: &Store, n: usize) -> Result {
+        self.assert_none_lost_within(remote, n, 0.0)
+    }
+
+    /// [`Increments::assert_none_lost`] to `tolerance`: a server that
+    /// prints doubles with 15 significant digits (Virtuoso) reads the
+    /// weight back 1e-16 off; one lost step moves it by 1e-3 or more.
+    pub fn assert_none_lost_within(&self, remote: &Store, n: usize, tolerance: f64) -> Result {
         let remote = weight_of(remote, &self.edge)?;
         let replayed = self.replayed(2 * n)?;
-        assert_eq!(
-            remote.to_bits(),
-            replayed.to_bits(),
-            "{remote} vs {replayed}"
-        );
-        assert_ne!(self.replayed(n)?, remote);
+        if tolerance == 0.0 {
+            assert_eq!(
+                remote.to_bits(),
+                replayed.to_bits(),
+                "{remote} vs {replayed}"
+            );
+        } else {
+            assert!(
+                (remote - replayed).abs() <= tolerance,
+                "{remote} vs {replayed}"
+            );
+        }
+        assert!((self.replayed(n)? - remote).abs() > 1e-6);
         Ok(())
     }
 }

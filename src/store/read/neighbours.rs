@@ -299,8 +299,29 @@ fn from_solutions(rows: &[QuerySolution]) -> Vec<Row> {
         .collect()
 }
 
-fn is_true(t: Option<&Term>) -> bool {
-    matches!(t, Some(Term::Literal(l)) if l.value() == "true")
+/// A result term's effective boolean value (SPARQL 1.1, 17.2.2): a
+/// boolean `true` or `1`, or a number other than zero. Virtuoso answers
+/// `BIND(true AS ?x)` with the integer 1.
+pub(in crate::store) fn is_true(t: Option<&Term>) -> bool {
+    use oxigraph::model::vocab::xsd;
+    let Some(Term::Literal(l)) = t else {
+        return false;
+    };
+    let d = l.datatype();
+    if d == xsd::BOOLEAN {
+        return matches!(l.value(), "true" | "1");
+    }
+    let numeric = [
+        xsd::INTEGER,
+        xsd::DECIMAL,
+        xsd::DOUBLE,
+        xsd::FLOAT,
+        xsd::INT,
+        xsd::LONG,
+        xsd::SHORT,
+        xsd::BYTE,
+    ];
+    numeric.contains(&d) && l.value().parse::<f64>().is_ok_and(|v| v != 0.0)
 }
 
 /// Groups rows by node: one entry per (predicate, other, direction) of an

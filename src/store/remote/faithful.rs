@@ -8,6 +8,7 @@
 //! which the serializer writes with its parentheses.
 
 use spargebra::algebra::{AggregateExpression, Expression, GraphPattern, OrderExpression};
+use spargebra::term::GraphNamePattern;
 use spargebra::{GraphUpdateOperation, Query, Update};
 
 /// `query`, serialized faithfully.
@@ -55,32 +56,90 @@ pub(super) fn query_text(query: &Query) -> String {
     q.to_string()
 }
 
-/// `update`, serialized faithfully.
+/// `update`, serialized faithfully; a `DELETE`/`INSERT` template writes
+/// its `GRAPH` blocks with no `.` after them (optional in the grammar,
+/// refused by Virtuoso 7).
 pub(super) fn update_text(update: &Update) -> String {
-    let operations = update
-        .operations
-        .iter()
-        .cloned()
-        .map(|op| match op {
+    let mut text = String::new();
+    if let Some(base) = &update.base_iri {
+        text.push_str(&format!("BASE <{base}>\n"));
+    }
+    for op in &update.operations {
+        let op = match op.clone() {
             GraphUpdateOperation::DeleteInsert {
                 delete,
                 insert,
                 using,
                 pattern,
-            } => GraphUpdateOperation::DeleteInsert {
-                delete,
-                insert,
-                using,
-                pattern: Box::new(pattern_of(*pattern)),
-            },
-            other => other,
-        })
-        .collect();
-    Update {
-        base_iri: update.base_iri.clone(),
-        operations,
+            } => {
+                let mut head = String::new();
+                template(
+                    &mut head,
+                    "DELETE",
+                    delete.iter().map(|q| {
+                        let g = (q.graph_name != GraphNamePattern::DefaultGraph)
+                            .then(|| q.graph_name.to_string());
+                        (g, format!("{} {} {}", q.subject, q.predicate, q.object))
+                    }),
+                );
+                template(
+                    &mut head,
+                    "INSERT",
+                    insert.iter().map(|q| {
+                        let g = (q.graph_name != GraphNamePattern::DefaultGraph)
+                            .then(|| q.graph_name.to_string());
+                        (g, format!("{} {} {}", q.subject, q.predicate, q.object))
+                    }),
+                );
+                // spargebra's own text for what follows the templates.
+                let tail = GraphUpdateOperation::DeleteInsert {
+                    delete: Vec::new(),
+                    insert: Vec::new(),
+                    using,
+                    pattern: Box::new(pattern_of(*pattern)),
+                };
+                format!("{head}{tail}")
+            }
+            other => other.to_string(),
+        };
+        text.push_str(&op);
+        text.push_str(" ;\n");
     }
-    .to_string()
+    text
+}
+
+/// A `DELETE` or `INSERT` template of `(graph, triple)`s, each graph's
+/// triples in one block.
+fn template(
+    out: &mut String,
+    keyword: &str,
+    quads: impl Iterator<Item = (Option<String>, String)>,
+) {
+    let quads: Vec<(Option<String>, String)> = quads.collect();
+    if quads.is_empty() {
+        return;
+    }
+    out.push_str(keyword);
+    out.push_str(" {\n");
+    let mut i = 0;
+    while i < quads.len() {
+        let graph = &quads[i].0;
+        let mut j = i;
+        while j < quads.len() && quads[j].0 == *graph {
+            j += 1;
+        }
+        let triples: Vec<&str> = quads[i..j].iter().map(|q| q.1.as_str()).collect();
+        match graph {
+            Some(g) => out.push_str(&format!("\tGRAPH {g} {{ {} }}\n", triples.join(" . "))),
+            None => {
+                for t in triples {
+                    out.push_str(&format!("\t{t} .\n"));
+                }
+            }
+        }
+        i = j;
+    }
+    out.push_str("}\n");
 }
 
 fn boxed(p: GraphPattern) -> Box<GraphPattern> {
@@ -261,6 +320,43 @@ fn expr(e: Expression) -> Expression {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    /// An update's text parses back to its algebra, its templates'
+    /// `GRAPH` blocks followed by no `.`.
+    #[test]
+    fn templates_have_no_dot_after_a_graph_block() -> Result<(), spargebra::SparqlSyntaxError> {
+        let text = "PREFIX : <urn:x:> DELETE { GRAPH :g { ?s :w ?w } GRAPH :h { ?s :v 1 . ?s :u 2 } ?s :d 3 } \
+            INSERT { GRAPH :g { ?s :w ?n } } USING :g WHERE { ?s :w ?w BIND(?w + 1 AS ?n) } ; \
+            INSERT DATA { GRAPH :g { :a :b :c } }";
+        let parsed = spargebra::SparqlParser::new().parse_update(text)?;
+        let sent = update_text(&parsed);
+        assert!(!sent.contains("} ."), "{sent}");
+        // The same templates, and spargebra's own text for the rest.
+        let back = spargebra::SparqlParser::new().parse_update(&sent)?;
+        for (a, b) in back.operations.iter().zip(&parsed.operations) {
+            match (a, b) {
+                (
+                    GraphUpdateOperation::DeleteInsert {
+                        delete,
+                        insert,
+                        using,
+                        ..
+                    },
+                    GraphUpdateOperation::DeleteInsert {
+                        delete: d,
+                        insert: i,
+                        using: u,
+                        ..
+                    },
+                ) => assert_eq!((delete, insert, using), (d, i, u)),
+                _ => assert_eq!(a, b),
+            }
+        }
+        let own = parsed.to_string();
+        let tail = |t: &str| t[t.find("USING").unwrap_or(0)..].to_owned();
+        assert_eq!(tail(&sent), tail(&own));
+        Ok(())
+    }
 
     /// The text a server gets evaluates as the algebra does: parsed back,
     /// it is the same algebra (modulo the identity COALESCE).

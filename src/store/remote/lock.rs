@@ -22,7 +22,7 @@
 //! round trips per learning write; on Jena/Fuseki, whose updates are
 //! serializable, the lock costs those two round trips and changes nothing.
 
-use super::{Remote, RemoteError, algebra, faithful};
+use super::{Remote, RemoteError, algebra};
 use crate::store::StoreError;
 use crate::vocab::wasn;
 use oxigraph::model::vocab::xsd;
@@ -147,7 +147,7 @@ impl Remote {
                 Quad::new(LEARNING, wasn::HELD_BY, token.clone(), graph.clone()),
                 Quad::new(token.clone(), wasn::EXPIRES, until, graph.clone()),
             ];
-            self.send(&faithful::update_text(&Update {
+            self.send(&self.update_text(&Update {
                 base_iri: None,
                 operations: vec![algebra::insert_data(&mine)],
             }))?;
@@ -175,13 +175,13 @@ impl Remote {
                     graph.clone(),
                 )]));
                 operations.push(algebra::delete_data(&mine)?);
-                self.send(&faithful::update_text(&Update {
+                self.send(&self.update_text(&Update {
                     base_iri: update.base_iri.clone(),
                     operations,
                 }))?;
                 return Ok(next);
             }
-            self.send(&faithful::update_text(&Update {
+            self.send(&self.update_text(&Update {
                 base_iri: None,
                 operations: vec![algebra::delete_data(&mine)?],
             }))?;

@@ -23,6 +23,7 @@ mod error;
 mod faithful;
 mod lock;
 mod reification;
+mod server;
 mod spool;
 mod transport;
 mod user;
@@ -30,6 +31,7 @@ mod write;
 
 pub use error::RemoteError;
 pub use lock::LOCKS_GRAPH;
+pub use server::{Capabilities, GENID};
 pub use transport::{Http, Post};
 
 pub(in crate::store) use algebra::{
@@ -148,6 +150,9 @@ pub(super) struct Remote {
     /// Whether the server has `LATERAL` (asked at connect for the
     /// reification profile; the rdf12 queries need it anyway).
     lateral: AtomicBool,
+    /// Whether the server takes blank nodes in `INSERT DATA` (asked at
+    /// connect; else they go as skolem IRIs, `server.rs`).
+    blank_data: AtomicBool,
     /// [`RemoteOptions::plain_sparql`].
     plain_sparql: bool,
 }
@@ -162,6 +167,7 @@ impl Remote {
             lock_query,
             profile: options.profile,
             lateral: AtomicBool::new(true),
+            blank_data: AtomicBool::new(true),
             plain_sparql: options.plain_sparql,
             endpoint,
             http: Http::new(
@@ -313,20 +319,56 @@ impl Remote {
             url: self.endpoint.query.clone(),
             source,
         };
+        // What this store wrote as skolem IRIs is read as blank nodes.
+        let skolem = !self.blank_data.load(Ordering::Relaxed);
         if graph {
-            let triples = RdfParser::from_format(RdfFormat::NTriples)
+            let mut triples = RdfParser::from_format(RdfFormat::NTriples)
                 .for_slice(&body)
                 .map(|q| q.map(Triple::from))
                 .collect::<Result<Vec<_>, _>>()
                 .map_err(|e| bad(Box::new(e)))?;
+            if skolem {
+                triples = triples.into_iter().map(server::unskolem_triple).collect();
+            }
             return Ok(QueryResults::Graph(QueryTripleIter::new(
                 triples.into_iter().map(Ok),
             )));
         }
-        let parsed = QueryResultsParser::from_format(QueryResultsFormat::Json)
-            .for_reader(std::io::Cursor::new(body))
-            .map_err(|e| bad(Box::new(e)))?;
-        Ok(parsed.into())
+        let body = server::bnode_labels(body);
+        let parsed: QueryResults<'static> =
+            QueryResultsParser::from_format(QueryResultsFormat::Json)
+                .for_reader(std::io::Cursor::new(body))
+                .map_err(|e| bad(Box::new(e)))?
+                .into();
+        match parsed {
+            // Virtuoso answers some ASKs as a one-cell table.
+            QueryResults::Solutions(mut rows) if matches!(query, spargebra::Query::Ask { .. }) => {
+                let cell = rows.next().transpose().map_err(|e| bad(Box::new(e)))?;
+                let value = cell.and_then(|r| r.values().first().cloned().flatten());
+                Ok(QueryResults::Boolean(crate::store::read::is_true(
+                    value.as_ref(),
+                )))
+            }
+            QueryResults::Solutions(rows) if skolem => {
+                let variables: std::sync::Arc<[oxigraph::sparql::Variable]> =
+                    rows.variables().into();
+                let rows: Vec<_> = rows
+                    .map(|r| {
+                        r.map(|r| {
+                            r.values()
+                                .iter()
+                                .cloned()
+                                .map(|v| v.map(server::unskolem))
+                                .collect::<Vec<_>>()
+                        })
+                    })
+                    .collect();
+                Ok(QueryResults::Solutions(
+                    oxigraph::sparql::QuerySolutionIter::from_tuples(variables, rows),
+                ))
+            }
+            other => Ok(other),
+        }
     }
 
     /// The rows of a SELECT, all read (a parse error is the endpoint's).
@@ -406,7 +448,7 @@ impl Remote {
         if lock::reads_and_writes(update) {
             self.send_locked(update).map(Some)
         } else {
-            self.send(&faithful::update_text(update))?;
+            self.send(&self.update_text(update))?;
             Ok(None)
         }
     }
@@ -425,7 +467,7 @@ impl Remote {
         match (result, &self.spool) {
             (Ok(order), _) => Ok(order),
             (Err(StoreError::Remote(e)), Some(spool)) if Self::retriable(&e) => {
-                spool.push(&faithful::update_text(&update))?;
+                spool.push(&self.update_text(&update))?;
                 self.spooled.fetch_add(1, Ordering::Relaxed);
                 Ok(None)
             }

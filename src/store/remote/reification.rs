@@ -28,6 +28,7 @@ impl Remote {
 
     /// `quads` this server answered, as the store's layers hold them.
     pub(super) fn incoming(&self, quads: Vec<Quad>) -> Vec<Quad> {
+        let quads = super::server::unskolemized(quads);
         match self.profile() {
             StoreProfile::Rdf12 => quads,
             StoreProfile::Reification => statement::to_reifiers(quads, &Form::reification()),
@@ -170,7 +171,7 @@ mod tests {
         let (values, bind) = (update.find("VALUES"), update.find("BIND"));
         assert!(values.is_some() && values < bind, "{update}");
         texts.push(update);
-        assert_eq!(texts.len(), 11);
+        assert_eq!(texts.len(), 13);
         for text in &texts {
             for not_1_1 in ["LATERAL", "<<", "{|", "reifies"] {
                 assert!(!text.contains(not_1_1), "{not_1_1} in {text}");
