@@ -84,6 +84,9 @@ impl Drop for Server {
     }
 }
 
+/// How far a server's weight may be from the serial replay's.
+const REPLAY_TOLERANCE: f64 = 1e-12;
+
 /// Runs the fleets of `args.robots` and prints the tables.
 ///
 /// # Errors
@@ -122,8 +125,10 @@ pub fn run(args: &FleetArgs, params: FleetParams, out: &mut dyn Write) -> Result
             };
             let row = fleet_of(n, &url, &ttl, &params, profile)?;
             // The replay runs the server's own update in the server's
-            // order: any difference is a lost or doubled update.
-            ok &= row.replay.1 == 0.0;
+            // order: any difference is a lost or doubled update. One lost
+            // step moves a weight by 1e-3 or more; Virtuoso's differ from
+            // the replay's by 1e-16 (one rounding).
+            ok &= row.replay.1 <= REPLAY_TOLERANCE;
             rows.push(row);
             eprintln!("{} {n} robot(s): done", profile.name());
         }
@@ -217,7 +222,7 @@ fn reset(url: &str, ttl: &str, profile: Profile) -> Result<Store> {
         };
         Store::connect(Endpoint::server(url), &options(other))
     })?;
-    wipe.update("DROP SILENT ALL")?;
+    wipe.drop_server_graphs()?;
     let store = Store::connect(Endpoint::server(url), &options(profile))?;
     store.load_turtle("world.ttl", ttl)?;
     Ok(store)

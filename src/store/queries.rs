@@ -100,6 +100,9 @@ named_queries! {
     CountQuads => "count_quads.rq",
     /// The named graphs (a user's query on a remote store).
     Graphs => "graphs.rq",
+    /// The same, read from the quads (a server whose empty `GRAPH`
+    /// pattern lists nothing).
+    GraphsByQuads => "graphs_by_quads.rq",
     /// Who holds a remote store's learning lock.
     LockHolders => "lock_holders.rq",
     // The counterparts, for a server of RDF 1.1 reification
@@ -150,6 +153,7 @@ impl Query {
                 | Self::Quads
                 | Self::CountQuads
                 | Self::Graphs
+                | Self::GraphsByQuads
                 | Self::LockHolders
                 | Self::ProbeLateral
         )
@@ -294,7 +298,7 @@ impl Store {
         bindings: &[(&str, Term)],
     ) -> Result<QueryResults<'static>, StoreError> {
         if let Some(remote) = self.remote() {
-            return remote.query(&self.remote_named(q, graphs, bindings)?);
+            return remote.named_query(&self.remote_named(q, graphs, bindings)?);
         }
         let deadline = self.internal_deadline()?;
         let mut prepared = self.queries.prepared_within(q, deadline.as_ref());

@@ -135,6 +135,22 @@ struct Seen {
     reified: Vec<Triple>,
 }
 
+/// The columns of the named queries that carry weights, sent as the
+/// weight's lexical form (`STR`): a server may write a double with fewer
+/// digits than it holds (Virtuoso 7, six).
+const WEIGHT_COLUMNS: [&str; 2] = ["w", "mean"];
+
+/// A weight column's string as the double it spells.
+fn exact_double(t: oxigraph::model::Term) -> oxigraph::model::Term {
+    use oxigraph::model::{Literal, Term, vocab::xsd};
+    match t {
+        Term::Literal(l) if l.datatype() == xsd::STRING && l.value().parse::<f64>().is_ok() => {
+            Literal::new_typed_literal(l.value(), xsd::DOUBLE).into()
+        }
+        other => other,
+    }
+}
+
 /// The remote backend.
 pub(super) struct Remote {
     endpoint: Endpoint,
@@ -376,7 +392,7 @@ impl Remote {
     /// # Errors
     /// As [`Remote::query`]; a non-SELECT answer.
     pub(super) fn rows(&self, query: &spargebra::Query) -> Result<Vec<QuerySolution>, StoreError> {
-        match self.query(query)? {
+        match self.named_query(query)? {
             QueryResults::Solutions(s) => s.collect::<Result<Vec<_>, _>>().map_err(|e| {
                 RemoteError::Results {
                     url: self.endpoint.query.clone(),
@@ -386,6 +402,49 @@ impl Remote {
             }),
             _ => Err(RemoteError::Unsupported("an answer that is no table").into()),
         }
+    }
+
+    /// A named query's answer, its weight columns (sent as `STR`, see
+    /// [`WEIGHT_COLUMNS`]) doubles again.
+    ///
+    /// # Errors
+    /// As [`Remote::query`].
+    pub(in crate::store) fn named_query(
+        &self,
+        query: &spargebra::Query,
+    ) -> Result<QueryResults<'static>, StoreError> {
+        let s = match self.query(query)? {
+            QueryResults::Solutions(s) => s,
+            other => return Ok(other),
+        };
+        let variables: std::sync::Arc<[oxigraph::sparql::Variable]> = s.variables().into();
+        let weights: Vec<bool> = variables
+            .iter()
+            .map(|v| WEIGHT_COLUMNS.contains(&v.as_str()))
+            .collect();
+        if !weights.contains(&true) {
+            return Ok(QueryResults::Solutions(s));
+        }
+        let rows: Vec<_> = s
+            .map(|r| {
+                r.map(|r| {
+                    r.values()
+                        .iter()
+                        .zip(&weights)
+                        .map(|(v, &w)| {
+                            if w {
+                                v.clone().map(exact_double)
+                            } else {
+                                v.clone()
+                            }
+                        })
+                        .collect::<Vec<_>>()
+                })
+            })
+            .collect();
+        Ok(QueryResults::Solutions(
+            oxigraph::sparql::QuerySolutionIter::from_tuples(variables, rows),
+        ))
     }
 
     /// Sends one update once.

@@ -84,13 +84,21 @@ impl Remote {
         for op in &update.operations {
             match op {
                 GraphUpdateOperation::InsertData { data } => {
-                    for chunk in data.chunks(CHUNK) {
-                        let data = if skolem {
-                            chunk.iter().cloned().map(skolem_quad).collect()
-                        } else {
-                            chunk.to_vec()
-                        };
+                    let data: Vec<SparQuad> = if skolem {
+                        data.iter().cloned().map(skolem_quad).collect()
+                    } else {
+                        data.clone()
+                    };
+                    // A blank node is scoped to its operation: data with one
+                    // goes whole.
+                    if data.iter().any(has_blank) {
                         operations.push(GraphUpdateOperation::InsertData { data });
+                        continue;
+                    }
+                    for chunk in data.chunks(CHUNK) {
+                        operations.push(GraphUpdateOperation::InsertData {
+                            data: chunk.to_vec(),
+                        });
                     }
                 }
                 GraphUpdateOperation::DeleteData { data } => {
@@ -108,6 +116,18 @@ impl Remote {
             operations,
         })
     }
+}
+
+/// Whether `q` has a blank node, inside a triple term too.
+fn has_blank(q: &SparQuad) -> bool {
+    fn term(t: &Term) -> bool {
+        match t {
+            Term::BlankNode(_) => true,
+            Term::Triple(t) => t.subject.is_blank_node() || term(&t.object),
+            _ => false,
+        }
+    }
+    q.subject.is_blank_node() || term(&q.object)
 }
 
 /// The skolem IRI of a blank node.

@@ -103,6 +103,7 @@ impl Http {
         text: &str,
     ) -> Result<Vec<u8>, RemoteError> {
         let (name, direct) = operation.names();
+
         let (content_type, body) = match self.post {
             Post::Direct => (direct, text.to_owned()),
             Post::Form => (

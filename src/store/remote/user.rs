@@ -9,7 +9,7 @@ use crate::store::{ExportFormat, ONTOLOGY_GRAPH, Store, StoreError};
 use crate::vocab::wasn;
 use oxigraph::io::RdfSerializer;
 use oxigraph::model::vocab::rdf;
-use oxigraph::model::{GraphName, NamedOrBlankNode, Quad, Term, Triple};
+use oxigraph::model::{GraphName, NamedNode, NamedOrBlankNode, Quad, Term, Triple};
 use oxigraph::sparql::QueryResults;
 use spargebra::term::GraphName as SparGraph;
 use spargebra::{GraphUpdateOperation, SparqlParser, Update};
@@ -47,18 +47,33 @@ impl Store {
         // 1.1 §13.2): every graph the server has, so `GRAPH ?g` still
         // sees the episodes.
         let mut with = algebra::dataset(true);
-        let graphs = remote.rows(&self.queries.algebra(crate::store::Query::Graphs))?;
-        with.named = Some(
-            graphs
+        with.named = Some(self.remote_graphs(remote)?);
+        algebra::set_dataset(&mut query, with);
+        remote.query(&query)
+    }
+
+    /// The graphs this store keeps on `remote` (`queries/graphs.rq`; on a
+    /// server whose empty `GRAPH` pattern lists none, though the ontology
+    /// graph is always there, `queries/graphs_by_quads.rq`).
+    pub(in crate::store) fn remote_graphs(
+        &self,
+        remote: &Remote,
+    ) -> Result<Vec<NamedNode>, StoreError> {
+        let names = |q: crate::store::Query| -> Result<Vec<NamedNode>, StoreError> {
+            Ok(remote
+                .rows(&self.queries.algebra(q))?
                 .iter()
                 .filter_map(|r| match r.get("g") {
                     Some(Term::NamedNode(g)) => Some(g.clone()),
                     _ => None,
                 })
-                .collect(),
-        );
-        algebra::set_dataset(&mut query, with);
-        remote.query(&query)
+                .collect())
+        };
+        let graphs = names(crate::store::Query::Graphs)?;
+        if graphs.is_empty() {
+            return names(crate::store::Query::GraphsByQuads);
+        }
+        Ok(graphs)
     }
 
     /// The user's update (already checked to parse) on the server, sent

@@ -39,10 +39,17 @@ fn quad_of(row: &QuerySolution) -> Option<Quad> {
     let Term::NamedNode(graph) = row.get("g")? else {
         return None;
     };
+    let double = oxigraph::model::vocab::xsd::DOUBLE;
+    let object = match (row.get("o")?, row.get("exact")) {
+        (Term::Literal(o), Some(Term::Literal(exact))) if o.datatype() == double => {
+            Literal::new_typed_literal(exact.value(), double).into()
+        }
+        (o, _) => o.clone(),
+    };
     Some(Quad::new(
         subject,
         predicate.clone(),
-        row.get("o")?.clone(),
+        object,
         algebra::local_graph(graph.clone()),
     ))
 }
@@ -460,6 +467,38 @@ impl Store {
         remote.write_now(&Update {
             base_iri: None,
             operations: vec![algebra::insert_data(&remote.outgoing(quads))],
+        })
+    }
+}
+
+impl Store {
+    /// Drops every graph this store keeps on its server (the knowledge
+    /// base, the ontology, the episodes, the locks) and none of the
+    /// server's own: a fresh start for a benchmark or a test. `DROP ALL`
+    /// would take a server's system graphs with them (Virtuoso keeps its
+    /// schemas as graphs).
+    ///
+    /// # Errors
+    /// An embedded store; the server's failures.
+    pub fn drop_server_graphs(&self) -> Result<(), StoreError> {
+        let Some(remote) = self.remote() else {
+            return Err(RemoteError::Unsupported(
+                "dropping a server's graphs on an embedded store",
+            )
+            .into());
+        };
+        let mut graphs = self.remote_graphs(remote)?;
+        graphs.push(super::LOCKS_GRAPH.into_owned());
+        let operations = graphs
+            .into_iter()
+            .map(|g| GraphUpdateOperation::Drop {
+                silent: true,
+                graph: spargebra::algebra::GraphTarget::NamedNode(g),
+            })
+            .collect();
+        remote.write_now(&Update {
+            base_iri: None,
+            operations,
         })
     }
 }
