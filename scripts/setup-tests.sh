@@ -2,7 +2,7 @@
 # What the test suite needs beyond the build (scripts/setup.sh, run first):
 # the independent readers the interoperability tests compare with (Apache
 # Jena and the OWL API with a JDK, from Debian), Chromium for the episode
-# page, curl, and in a virtual environment in the cache (the user's own
+# page, curl, Virtuoso (a second SPARQL server), and in a virtual environment in the cache (the user's own
 # Python is left alone) rdflib, pyshacl, SPARQLWrapper, scipy and the
 # Oxigraph server (PyPI's `oxigraph` wheel ships the `oxigraph` binary; no
 # second RocksDB build). Installs only what is missing, says what it does,
@@ -20,7 +20,10 @@ command -v curl >/dev/null 2>&1 || debs+=(curl)
 command -v chromium >/dev/null 2>&1 || command -v chromium-browser >/dev/null 2>&1 || debs+=(chromium)
 command -v python3 >/dev/null 2>&1 || debs+=(python3)
 python3 -c "import venv, ensurepip" >/dev/null 2>&1 || debs+=(python3-venv)
-step "Debian packages for the tests (JDK, OWL API, Jena, curl, Chromium, Python)" apt_install "${debs[@]}"
+# Virtuoso 7.2, the second SPARQL server the fleet is tested on
+# (tests/remote_reification.rs starts its own on loopback ports).
+{ command -v virtuoso-t && command -v isql-vt; } >/dev/null 2>&1 || debs+=(virtuoso-opensource)
+step "Debian packages for the tests (JDK, OWL API, Jena, curl, Chromium, Python, Virtuoso)" apt_install "${debs[@]}"
 
 # The tools' virtual environment: the tests and `wasn bench` look here
 # first (src/workload/tools.rs), before the PATH.

@@ -289,6 +289,63 @@ fn concurrent_learners(kind: Kind) -> Result {
 }
 
 #[test]
+fn eight_concurrent_learners_lose_nothing_on_virtuoso() -> Result {
+    const LEARNERS: usize = 8;
+    const PER_LEARNER: usize = 10;
+    let server = Server::virtuoso()?;
+    let steps = std::sync::Arc::new(Increments::milk()?);
+    reification(&server, false)?.load_turtle("kb.ttl", &steps.kb)?;
+    let learners: Vec<_> = (0..LEARNERS)
+        .map(|_| {
+            let store = reification(&server, false).map_err(|e| e.to_string());
+            let steps = steps.clone();
+            std::thread::spawn(move || -> std::result::Result<(), String> {
+                steps.learn(&store?, PER_LEARNER).map_err(|e| e.to_string())
+            })
+        })
+        .collect();
+    for l in learners {
+        l.join().map_err(|_| "a learner panicked")??;
+    }
+    steps.assert_none_lost_of(&reification(&server, false)?, LEARNERS, PER_LEARNER, 1e-12)
+}
+
+#[test]
+fn the_fleet_bench_loses_no_update_on_virtuoso() -> Result {
+    let server = Server::virtuoso()?;
+    let out = Command::cargo_bin("wasn")?
+        .args(["bench", "fleet", "--server"])
+        .arg(server.url())
+        .args([
+            "--store-profile",
+            "reification",
+            "--robots",
+            "2",
+            "--seconds",
+            "2",
+        ])
+        .args(["--rounds", "0", "--rooms", "6", "--remote-timeout", "10"])
+        .env_remove("WASN_STORE")
+        .output()?;
+    let table = String::from_utf8(out.stdout)?;
+    assert!(
+        out.status.success(),
+        "{table}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(!table.contains("LOST UPDATES"), "{table}");
+    let row = table
+        .lines()
+        .find(|l| l.contains("server reification"))
+        .ok_or("no server row")?;
+    // Both robots ran episodes and the replay compared edges.
+    let cells: Vec<&str> = row.split_whitespace().collect();
+    let episodes: usize = cells[4].parse()?;
+    assert!(episodes > 0, "{row}");
+    Ok(())
+}
+
+#[test]
 fn a_growth_ring_costs_one_round_trip_on_a_reification_server() -> Result {
     growth_ring(Kind::Oxigraph)
 }

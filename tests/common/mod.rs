@@ -374,8 +374,20 @@ impl Increments {
     /// prints doubles with 15 significant digits (Virtuoso) reads the
     /// weight back 1e-16 off; one lost step moves it by 1e-3 or more.
     pub fn assert_none_lost_within(&self, remote: &Store, n: usize, tolerance: f64) -> Result {
+        self.assert_none_lost_of(remote, 2, n, tolerance)
+    }
+
+    /// `learners` learners of `n` steps each left `remote`: the replay of
+    /// all their steps, to `tolerance`.
+    pub fn assert_none_lost_of(
+        &self,
+        remote: &Store,
+        learners: usize,
+        n: usize,
+        tolerance: f64,
+    ) -> Result {
         let remote = weight_of(remote, &self.edge)?;
-        let replayed = self.replayed(2 * n)?;
+        let replayed = self.replayed(learners * n)?;
         if tolerance == 0.0 {
             assert_eq!(
                 remote.to_bits(),
@@ -388,7 +400,7 @@ impl Increments {
                 "{remote} vs {replayed}"
             );
         }
-        assert!((self.replayed(n)? - remote).abs() > 1e-6);
+        assert!((self.replayed((learners - 1) * n)? - remote).abs() > 1e-6);
         Ok(())
     }
 }
