@@ -372,3 +372,67 @@ fn another_robots_learning_reaches_an_engine_at_its_next_goal() -> Result {
     assert_eq!(bop_weight(&second, &milk_1, &cocoball), Some(now));
     Ok(())
 }
+
+#[test]
+fn another_robots_learning_reaches_a_running_episode_within_one_cycle() -> Result {
+    use wasn::engine::{Config, Engine, Goal, Observation};
+    let server = Server::start()?;
+    server
+        .connect()?
+        .load_turtle("kb.ttl", &std::fs::read_to_string(milk())?)?;
+    let (milk_1, cocoball) = (iri("Milk_1"), iri("Cocoball_1"));
+    let edge = Triple::new(
+        milk_1.clone(),
+        NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#right"),
+        cocoball.clone(),
+    );
+    let at = Observation {
+        at: Some(iri("Node_1")),
+        objects: vec![iri("Waffle_1")],
+        ..Observation::default()
+    };
+    let goal = Goal {
+        target: milk_1.clone(),
+        action: None,
+    };
+    // Per cycle, and (the setting off) only at the next goal.
+    for every_cycle in [true, false] {
+        let mine = server.connect()?;
+        let config = Config {
+            share_every_cycle: every_cycle,
+            ..Config::default()
+        };
+        let mut engine = Engine::new(&mine, config)?;
+        let name = format!("urn:wasn:episode:cycle:{every_cycle}");
+        let (mut ep, _) = engine.start(
+            NamedNode::new_unchecked(name),
+            &goal,
+            &at,
+            "2026-01-01T00:00:00Z",
+            None,
+        )?;
+        let before = bop_weight(&ep, &milk_1, &cocoball).ok_or("the edge is in the BoP")?;
+        let other = server.connect()?;
+        other.learn(
+            &[Learning {
+                triple: edge.clone(),
+                target: 0.0,
+                activation: 1.0,
+                eta: 0.5,
+                expected: None,
+            }],
+            "2026-01-01T00:00:00Z",
+            &NamedNode::new_unchecked("urn:wasn:episode:other:2"),
+        )?;
+        let now = weight_of(&other, &edge)?;
+        assert!((now - before).abs() > 0.01, "{before} -> {now}");
+        engine.observe(&mut ep, &at, "2026-01-01T00:00:01Z", None)?;
+        let seen = bop_weight(&ep, &milk_1, &cocoball);
+        if every_cycle {
+            assert_eq!(seen, Some(now));
+        } else {
+            assert_eq!(seen, Some(before));
+        }
+    }
+    Ok(())
+}

@@ -82,6 +82,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
                 max_episodes: 2_000,
                 skip: 0,
                 robots: 1,
+                share_every_cycle: true,
             };
             return super::fleet::run(args, params, out);
         }

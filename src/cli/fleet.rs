@@ -165,7 +165,6 @@ fn sharing(
     out: &mut dyn Write,
 ) -> Result<()> {
     let dir = TempDir::new()?;
-    reset(url, ttl, profile)?;
     let mut table = table(&[
         "robots learn",
         "robots",
@@ -173,8 +172,17 @@ fn sharing(
         "success",
         "steps/episode",
         "cost/episode",
+        "cost per target found",
     ]);
-    for alone in [false, true] {
+    // Shared, read at every cycle; shared, read at each goal; alone.
+    for (mode, share_every_cycle, alone) in [
+        ("shared, every cycle", true, false),
+        ("shared, at each goal", false, false),
+        ("alone", true, true),
+    ] {
+        if !alone {
+            reset(url, ttl, profile)?;
+        }
         let mut runs: Vec<RobotRun> = Vec::new();
         for round in 0..args.rounds {
             let params = FleetParams {
@@ -183,6 +191,7 @@ fn sharing(
                 max_episodes: args.round_episodes,
                 // Bounded by the episode count (JSON has no infinity).
                 seconds: 1e9,
+                share_every_cycle,
                 ..*params
             };
             let stores: Vec<Option<PathBuf>> = (0..n)
@@ -192,15 +201,17 @@ fn sharing(
         }
         let sum = |f: &dyn Fn(&RobotRun) -> f64| runs.iter().map(f).sum::<f64>();
         let episodes = sum(&|r| r.episodes as f64).max(1.0);
+        let found = sum(&|r| r.successes as f64);
         table.add_row([
-            if alone { "alone" } else { "shared" }.to_owned(),
+            mode.to_owned(),
             n.to_string(),
             format!("{episodes:.0}"),
-            format!("{:.2}", sum(&|r| r.successes as f64) / episodes),
+            format!("{:.3}", found / episodes),
             format!("{:.2}", sum(&|r| r.steps as f64) / episodes),
-            format!("{:.1}", sum(&|r| r.cost) / episodes),
+            format!("{:.2}", sum(&|r| r.cost) / episodes),
+            format!("{:.2}", sum(&|r| r.cost) / found.max(1.0)),
         ]);
-        eprintln!("sharing: {} done", if alone { "alone" } else { "shared" });
+        eprintln!("sharing: {mode} done");
     }
     writeln!(out, "{table}")?;
     Ok(())

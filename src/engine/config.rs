@@ -102,6 +102,10 @@ pub struct Config {
     /// unmatched individual is taken at face value and copied into the BoP,
     /// and an unmatched feature set is dropped: the authors' 2008 method.
     pub dummies: bool,
+    /// On a server a fleet shares: each cycle asks whether another robot
+    /// learnt since, and if so reads the BoP's weights again (one request
+    /// a cycle; off, what others learnt arrives at the next goal).
+    pub share_every_cycle: bool,
 }
 
 impl Default for Config {
@@ -124,6 +128,7 @@ impl Default for Config {
             match_threshold: 0.75,
             learning_rate: 0.1,
             dummies: true,
+            share_every_cycle: true,
         }
     }
 }

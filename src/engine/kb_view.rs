@@ -215,12 +215,12 @@ impl<'s> KbView<'s> {
     }
 
     /// Drops what was read of the wASN when other robots have learnt since
-    /// (a remote store shared by a fleet): their weights and inferred
-    /// relations reach this engine at its next goal. The ontology's
+    /// (a remote store shared by a fleet); whether it did. The ontology's
     /// classes, couplings and rules stay. One request on a remote store,
     /// none on an embedded one.
-    pub(super) fn refresh(&mut self) -> Result<(), EngineError> {
+    pub(super) fn refresh(&mut self) -> Result<bool, EngineError> {
         let now = self.store.others_learning()?;
+        let mut dropped = false;
         if now != self.others {
             if self.others.is_some() {
                 self.neighbours.clear();
@@ -228,10 +228,11 @@ impl<'s> KbView<'s> {
                 self.known.clear();
                 self.means.clear();
                 self.snapshot = None;
+                dropped = true;
             }
             self.others = now;
         }
-        Ok(())
+        Ok(dropped)
     }
 
     /// The wASN's mean weight of `predicate`, the prior of a relation a

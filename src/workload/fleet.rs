@@ -39,6 +39,9 @@ pub struct FleetParams {
     /// Episodes of the robot's sequence run before (by earlier processes
     /// of the same robot): this run starts after them.
     pub skip: usize,
+    /// Whether the robots' engines read what the others learnt at every
+    /// cycle (`Config::share_every_cycle`) or only at each goal.
+    pub share_every_cycle: bool,
 }
 
 /// One edge's change of a learning write (a [`Learning`] as JSON). The
@@ -121,7 +124,11 @@ pub fn run_robot(
         .step_by(robots)
         .skip(params.skip)
         .collect();
-    let engine = Engine::new(store, AgentKind::Learning.config())?;
+    let config = crate::engine::Config {
+        share_every_cycle: params.share_every_cycle,
+        ..AgentKind::Learning.config()
+    };
+    let engine = Engine::new(store, config)?;
     let mut session = Session::new(engine, true)?;
     let before = store.round_trips();
     let start = Instant::now();
