@@ -5,6 +5,7 @@ pub mod bop;
 pub mod engine;
 #[cfg(feature = "explain")]
 pub mod explain;
+pub mod kernels;
 pub mod model;
 pub mod rdf_io;
 #[cfg(feature = "serve")]

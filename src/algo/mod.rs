@@ -9,6 +9,7 @@ pub mod activation;
 pub mod activation_order;
 pub mod activation_packed;
 pub mod activation_sliced;
+pub mod kernel;
 pub mod learning;
 pub mod matching;
 pub mod path;

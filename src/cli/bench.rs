@@ -124,6 +124,7 @@ fn activation(
         writeln!(out, "{t}")?;
     }
     writeln!(out, "peak RSS MiB: {}", peak_rss())?;
+    writeln!(out, "CPU: {}", wasn::kernels::cpu_model())?;
     Ok(())
 }
 

@@ -77,6 +77,12 @@ pub struct ActivationRow {
     pub best_ms: f64,
     /// The sliced pass on the best order, ms.
     pub sliced_ms: f64,
+    /// The kernel chosen by measurement on this CPU (`sliced` or `packed`,
+    /// the faster in more of the final rounds), which the scipy ratios
+    /// compare with.
+    pub kernel: &'static str,
+    /// The chosen kernel's pass, ms.
+    pub chosen_ms: f64,
     /// The packed pass storing around the caches
     /// ([`PackedCsr::pull_stores`]), ms.
     pub streaming_ms: f64,
@@ -97,7 +103,7 @@ pub struct ActivationRow {
     /// scipy.sparse on the best order's edge list, when run, ms.
     pub scipy_best_order_ms: Option<f64>,
     /// The median over the rounds of scipy's time on the given list over
-    /// the packed pass's in the same round.
+    /// the chosen kernel's pass in the same round.
     pub scipy_ratio: Option<f64>,
     /// The same with scipy on the best order's list.
     pub scipy_best_order_ratio: Option<f64>,
@@ -318,10 +324,15 @@ pub fn final_rounds(
         v.sort_by(f64::total_cmp);
         v.get(v.len() / 2).copied()
     };
-    // Each round's scipy over the same round's packed pass: a change in
+    // The kernel chosen by measurement on this CPU (crate::kernels):
+    // of the two layouts of the best order, the one faster in more rounds.
+    let sliced_wins = t[1].iter().zip(&t[7]).filter(|(s, p)| s < p).count();
+    let chosen = if 2 * sliced_wins > t[1].len() { 1 } else { 7 };
+    row.kernel = if chosen == 1 { "sliced" } else { "packed" };
+    // Each round's scipy over the same round's chosen pass: a change in
     // the machine's load between rounds cancels out.
     let per_round = |k: usize| {
-        let mut r: Vec<f64> = t[k].iter().zip(&t[7]).map(|(s, p)| s / p).collect();
+        let mut r: Vec<f64> = t[k].iter().zip(&t[chosen]).map(|(s, p)| s / p).collect();
         mid(&mut r)
     };
     row.scipy_ratio = per_round(5);
@@ -342,6 +353,11 @@ pub fn final_rounds(
     row.csr_ms = mid(csr).unwrap_or(f64::NAN);
     row.sliced_ms = mid(sliced).unwrap_or(f64::NAN);
     row.best_ms = mid(packed).unwrap_or(f64::NAN);
+    row.chosen_ms = if chosen == 1 {
+        row.sliced_ms
+    } else {
+        row.best_ms
+    };
     // A floor is the fastest the gather-only loops ever ran on this graph:
     // on the best order in these rounds, or on any order in the survey.
     row.gather_bound_ms = row
@@ -464,6 +480,8 @@ fn baseline_row(
         csr_ms,
         best_ms: f64::INFINITY,
         sliced_ms: f64::INFINITY,
+        kernel: "",
+        chosen_ms: f64::INFINITY,
         streaming_ms: f64::INFINITY,
         u16_share: 0.0,
         coded: false,

@@ -226,7 +226,7 @@ pub(super) fn bnode_labels(body: Vec<u8>) -> Vec<u8> {
 
 /// `quads` read from a server with their skolem IRIs blank nodes again.
 pub(super) fn unskolemized(quads: Vec<Quad>) -> Vec<Quad> {
-    if !quads.iter().any(|q| mentions_genid(q)) {
+    if !quads.iter().any(mentions_genid) {
         return quads;
     }
     quads
