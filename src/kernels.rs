@@ -59,7 +59,8 @@ fn read_cache(file: Option<&Path>) -> Cache {
 
 /// The kernel for `graph` on this CPU: the scalar CSR below
 /// [`MEASURE_FROM_EDGES`]; else the one cached for this CPU model and
-/// shape, or, the first time, the fastest of [`measure`] (then cached; a
+/// shape, or, the first time, the fastest of
+/// [`measure`](crate::algo::kernel::measure) (then cached; a
 /// cache that cannot be written only costs the measurement again).
 #[must_use]
 pub fn choose(graph: &Csr) -> Kernel {

@@ -76,6 +76,29 @@ impl Layout {
             Self::Packed(g) => g.pull(output, next),
         }
     }
+
+    /// Nodes.
+    #[must_use]
+    pub fn node_count(&self) -> usize {
+        match self {
+            Self::Csr(g) => g.node_count(),
+            Self::Sliced(g) => g.node_count(),
+            Self::Packed(g) => g.node_count(),
+        }
+    }
+
+    /// Eq. (9)'s waves from `sources` in this layout: what
+    /// [`super::activation::spread`] gives on the CSR, bit for bit.
+    pub fn spread<'s>(
+        &self,
+        sources: &[super::activation::Source],
+        params: super::activation::Params,
+        scratch: &'s mut super::activation::Scratch,
+    ) -> &'s [f32] {
+        super::activation::waves_with(self.node_count(), sources, params, scratch, |o, n| {
+            self.pull(o, n);
+        })
+    }
 }
 
 /// The median of `runs` passes of `layout` over a fixed input.

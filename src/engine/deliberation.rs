@@ -356,12 +356,12 @@ fn meeting(
             node: g,
             output: 1.0,
         }];
-        let from_goal = activation::spread(&graph.csr, &goal, params, scratch).to_vec();
+        let from_goal = graph.spread(&goal, params, scratch).to_vec();
         let sources: Vec<Source> = input_ids
             .iter()
             .map(|&node| Source { node, output: 1.0 })
             .collect();
-        let from_inputs = activation::spread(&graph.csr, &sources, params, scratch);
+        let from_inputs = graph.spread(&sources, params, scratch);
         let best = from_goal
             .iter()
             .zip(from_inputs)

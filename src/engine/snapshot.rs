@@ -23,6 +23,10 @@ pub(super) struct Snapshot {
     pub(super) complete: Vec<bool>,
     /// The pairs joined by more than one relation, with each one's weight.
     parallel: HashMap<(u32, u32), Vec<(NamedNode, f32)>>,
+    /// The layout of `csr` the kernel chosen for this CPU runs
+    /// (`crate::kernels`; none: the CSR itself), built at the first spread
+    /// and dropped when a weight is patched.
+    layout: std::sync::OnceLock<Option<crate::kernels::Layout>>,
 }
 
 /// One relation: subject, predicate, object, weight.
@@ -87,6 +91,27 @@ impl Snapshot {
             iris,
             complete,
             parallel: pairs,
+            layout: std::sync::OnceLock::new(),
+        }
+    }
+
+    /// Eq. (9)'s waves from `sources` over the snapshot, in the kernel
+    /// chosen for this CPU and the graph's shape (the same bits in every
+    /// kernel).
+    pub(super) fn spread<'s>(
+        &self,
+        sources: &[crate::algo::activation::Source],
+        params: crate::algo::activation::Params,
+        scratch: &'s mut crate::algo::activation::Scratch,
+    ) -> &'s [f32] {
+        let layout = self.layout.get_or_init(|| {
+            let kernel = crate::kernels::choose(&self.csr);
+            (kernel != crate::kernels::Kernel::Csr)
+                .then(|| crate::kernels::Layout::new(kernel, &self.csr))
+        });
+        match layout {
+            Some(l) => l.spread(sources, params, scratch),
+            None => crate::algo::activation::spread(&self.csr, sources, params, scratch),
         }
     }
 
@@ -109,6 +134,7 @@ impl Snapshot {
             }
             w = strongest_relation(ws);
         }
+        self.layout = std::sync::OnceLock::new();
         self.csr.set_weight(a, b, w) && (a == b || self.csr.set_weight(b, a, w))
     }
 
