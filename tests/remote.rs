@@ -317,9 +317,8 @@ fn bop_weight(episode: &wasn::engine::Episode, from: &NamedNode, to: &NamedNode)
         .map(|(e, _)| e.weight.get())
 }
 
-#[test]
-fn another_robots_learning_reaches_an_engine_at_its_next_goal() -> Result {
-    use wasn::engine::{Config, Engine, Goal, Observation};
+/// A server holding the milk KB, and its edge `Milk_1 right Cocoball_1`.
+fn milk_server() -> Result<(Server, NamedNode, NamedNode, Triple)> {
     let server = Server::start()?;
     server
         .connect()?
@@ -330,6 +329,13 @@ fn another_robots_learning_reaches_an_engine_at_its_next_goal() -> Result {
         NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#right"),
         cocoball.clone(),
     );
+    Ok((server, milk_1, cocoball, edge))
+}
+
+#[test]
+fn another_robots_learning_reaches_an_engine_at_its_next_goal() -> Result {
+    use wasn::engine::{Config, Engine, Goal, Observation};
+    let (server, milk_1, cocoball, edge) = milk_server()?;
     let mine = server.connect()?;
     let mut engine = Engine::new(&mine, Config::default())?;
     let goal = Goal {
@@ -376,16 +382,7 @@ fn another_robots_learning_reaches_an_engine_at_its_next_goal() -> Result {
 #[test]
 fn another_robots_learning_reaches_a_running_episode_within_one_cycle() -> Result {
     use wasn::engine::{Config, Engine, Goal, Observation};
-    let server = Server::start()?;
-    server
-        .connect()?
-        .load_turtle("kb.ttl", &std::fs::read_to_string(milk())?)?;
-    let (milk_1, cocoball) = (iri("Milk_1"), iri("Cocoball_1"));
-    let edge = Triple::new(
-        milk_1.clone(),
-        NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#right"),
-        cocoball.clone(),
-    );
+    let (server, milk_1, cocoball, edge) = milk_server()?;
     let at = Observation {
         at: Some(iri("Node_1")),
         objects: vec![iri("Waffle_1")],

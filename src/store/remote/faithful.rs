@@ -76,20 +76,16 @@ pub(super) fn update_text(update: &Update) -> String {
                 template(
                     &mut head,
                     "DELETE",
-                    delete.iter().map(|q| {
-                        let g = (q.graph_name != GraphNamePattern::DefaultGraph)
-                            .then(|| q.graph_name.to_string());
-                        (g, format!("{} {} {}", q.subject, q.predicate, q.object))
-                    }),
+                    delete
+                        .iter()
+                        .map(|q| quad(&q.graph_name, &q.subject, &q.predicate, &q.object)),
                 );
                 template(
                     &mut head,
                     "INSERT",
-                    insert.iter().map(|q| {
-                        let g = (q.graph_name != GraphNamePattern::DefaultGraph)
-                            .then(|| q.graph_name.to_string());
-                        (g, format!("{} {} {}", q.subject, q.predicate, q.object))
-                    }),
+                    insert
+                        .iter()
+                        .map(|q| quad(&q.graph_name, &q.subject, &q.predicate, &q.object)),
                 );
                 // spargebra's own text for what follows the templates.
                 let tail = GraphUpdateOperation::DeleteInsert {
@@ -106,6 +102,17 @@ pub(super) fn update_text(update: &Update) -> String {
         text.push_str(" ;\n");
     }
     text
+}
+
+/// A template quad as `(graph, triple)` text (no graph: the default).
+fn quad(
+    g: &GraphNamePattern,
+    s: &impl std::fmt::Display,
+    p: &impl std::fmt::Display,
+    o: &impl std::fmt::Display,
+) -> (Option<String>, String) {
+    let graph = (*g != GraphNamePattern::DefaultGraph).then(|| g.to_string());
+    (graph, format!("{s} {p} {o}"))
 }
 
 /// A `DELETE` or `INSERT` template of `(graph, triple)`s, each graph's
