@@ -8,8 +8,12 @@ set -euo pipefail
 cmd="${1:?start or stop}"; dir="${2:?a directory for the database}"
 case "$cmd" in
   stop)
-    [ -f "$dir/pid" ] && kill "$(cat "$dir/pid")" 2>/dev/null || true
-    sleep 1; rm -rf "$dir"; exit 0 ;;
+    if [ -f "$dir/pid" ]; then
+      pid="$(cat "$dir/pid")"
+      kill "$pid" 2>/dev/null || true
+      for _ in $(seq 1 50); do kill -0 "$pid" 2>/dev/null || break; sleep 0.1; done
+    fi
+    rm -rf "$dir"; exit 0 ;;
   start) ;;
   *) echo "usage: $0 start|stop DIR" >&2; exit 2 ;;
 esac
@@ -47,7 +51,8 @@ EnabledDavVSP = 0
 ResultSetMaxRows = 100000
 MaxQueryExecutionTime = 60
 INI
-(cd "$dir" && nohup virtuoso-t +foreground +configfile "$dir/virtuoso.ini" >"$dir/out.log" 2>&1 & echo $! >"$dir/pid")
+(cd "$dir" && exec virtuoso-t +foreground +configfile "$dir/virtuoso.ini" >"$dir/out.log" 2>&1) &
+echo $! >"$dir/pid"
 for _ in $(seq 1 300); do
   if isql-vt "$sql" dba dba 'exec=GRANT SPARQL_UPDATE TO "SPARQL";' >/dev/null 2>&1; then
     echo "http://127.0.0.1:$http/sparql/"; exit 0
