@@ -29,6 +29,7 @@ mod growth;
 mod kb_view;
 mod record;
 mod selection;
+mod sharing;
 mod sightings;
 mod snapshot;
 mod travel;
@@ -48,13 +49,12 @@ pub use selection::winner;
 use crate::algo::activation::Scratch;
 use crate::bop::NodeId;
 use crate::model::NodeClass;
-use crate::model::Weight;
 use crate::store::{Store, StoreError};
 use crate::vocab::omrkf;
 use explanation::ended;
 use kb_view::KbView;
 use oxigraph::model::{NamedNode, Quad};
-use std::collections::{HashMap, HashSet};
+use std::collections::HashSet;
 
 /// Errors of the engine. A failed call leaves the episode as it was.
 #[derive(Debug, thiserror::Error)]
@@ -217,47 +217,6 @@ impl<'s> Engine<'s> {
             ep.restore(backup);
         }
         result
-    }
-
-    /// What another robot learnt since the last cycle (a fleet on one
-    /// server) reaches this one: the BoP's stored edges take the weights
-    /// the store holds now, read in one batch, and the goal's sightings
-    /// are read again. One request a cycle on a server to ask, one more
-    /// when something changed; none on an embedded store.
-    fn share_in_cycle(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
-        if !self.config.share_every_cycle || !self.kb.refresh()? {
-            return Ok(());
-        }
-        let live: Vec<(NodeId, NamedNode)> = ep
-            .bop
-            .nodes()
-            .filter(|(_, n)| !n.removed && !n.dummy)
-            .map(|(id, n)| (id, n.iri.clone()))
-            .collect();
-        let iris: Vec<NamedNode> = live.iter().map(|(_, i)| i.clone()).collect();
-        self.kb.prefetch_neighbours(&iris)?;
-        let mut stored: HashMap<(NodeId, NodeId, NamedNode), Weight> = HashMap::new();
-        for (id, iri) in &live {
-            for n in self.kb.neighbours_of(iri)? {
-                if let Some(other) = ep.bop.id(&n.other) {
-                    let (from, to) = if n.outgoing {
-                        (*id, other)
-                    } else {
-                        (other, *id)
-                    };
-                    stored.insert((from, to, n.predicate.clone()), n.weight);
-                }
-            }
-        }
-        ep.bop.reweigh(|e| {
-            if e.kind.in_store() {
-                stored.get(&(e.from, e.to, e.predicate.clone())).copied()
-            } else {
-                None
-            }
-        });
-        ep.goal_seen_at = None;
-        Ok(())
     }
 
     fn observe_inner(

@@ -1,0 +1,57 @@
+//! A fleet on one server: what another robot learnt reaches a running
+//! episode within one cycle (`Config::share_every_cycle`).
+//!
+//! Architecture invariant: one request a cycle to ask (the learning
+//! lock's count, through `KbView::refresh`), one batched read of the BoP's
+//! neighbours when it moved, none on an embedded store; only stored edges
+//! are reweighed, never an inferred or a dummy one.
+
+use super::episode::Episode;
+use super::{Engine, EngineError};
+use crate::bop::NodeId;
+use crate::model::Weight;
+use oxigraph::model::NamedNode;
+use std::collections::HashMap;
+
+impl Engine<'_> {
+    /// What another robot learnt since the last cycle (a fleet on one
+    /// server) reaches this one: the BoP's stored edges take the weights
+    /// the store holds now, read in one batch, and the goal's sightings
+    /// are read again. One request a cycle on a server to ask, one more
+    /// when something changed; none on an embedded store.
+    pub(super) fn share_in_cycle(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
+        if !self.config.share_every_cycle || !self.kb.refresh()? {
+            return Ok(());
+        }
+        let live: Vec<(NodeId, NamedNode)> = ep
+            .bop
+            .nodes()
+            .filter(|(_, n)| !n.removed && !n.dummy)
+            .map(|(id, n)| (id, n.iri.clone()))
+            .collect();
+        let iris: Vec<NamedNode> = live.iter().map(|(_, i)| i.clone()).collect();
+        self.kb.prefetch_neighbours(&iris)?;
+        let mut stored: HashMap<(NodeId, NodeId, NamedNode), Weight> = HashMap::new();
+        for (id, iri) in &live {
+            for n in self.kb.neighbours_of(iri)? {
+                if let Some(other) = ep.bop.id(&n.other) {
+                    let (from, to) = if n.outgoing {
+                        (*id, other)
+                    } else {
+                        (other, *id)
+                    };
+                    stored.insert((from, to, n.predicate.clone()), n.weight);
+                }
+            }
+        }
+        ep.bop.reweigh(|e| {
+            if e.kind.in_store() {
+                stored.get(&(e.from, e.to, e.predicate.clone())).copied()
+            } else {
+                None
+            }
+        });
+        ep.goal_seen_at = None;
+        Ok(())
+    }
+}
