@@ -20,6 +20,7 @@ use oxigraph::model::NamedNode;
 use std::collections::BTreeMap;
 
 mod clock;
+mod detection;
 mod line;
 mod memory;
 mod resume;
@@ -28,6 +29,7 @@ mod status;
 
 use clock::episode_iri;
 pub use clock::now;
+pub use detection::{DetectionLine, HypothesisLine, Point};
 pub use line::{LINE_LIMIT, read_line};
 pub use memory::{LastRequest, SessionState};
 pub use status::Status;
@@ -54,6 +56,9 @@ pub enum Request {
         #[serde(default, skip_serializing_if = "Vec::is_empty")]
         #[cfg_attr(feature = "serve", schema(value_type = Vec<Object>))]
         features: Vec<FeatureSet>,
+        /// A detector's reports: classes with scores.
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        detections: Vec<DetectionLine>,
     },
     /// Report a perception.
     Observe {
@@ -67,6 +72,9 @@ pub enum Request {
         #[serde(default)]
         #[cfg_attr(feature = "serve", schema(value_type = Vec<Object>))]
         features: Vec<FeatureSet>,
+        /// A detector's reports (empty: none).
+        #[serde(default, skip_serializing_if = "Vec::is_empty")]
+        detections: Vec<DetectionLine>,
     },
     /// End the episode.
     Outcome {
@@ -104,6 +112,7 @@ impl Command {
     fn log(&self) -> Result<String, serde_json::Error> {
         let iri = |n: &NamedNode| n.as_str().to_owned();
         let objects = |o: &Observation| o.objects.iter().map(iri).collect();
+        let detections = |o: &Observation| o.detections.iter().map(DetectionLine::of).collect();
         let request = match self {
             Self::Goal(goal, obs) => Request::Goal {
                 target: iri(&goal.target),
@@ -111,11 +120,13 @@ impl Command {
                 at: obs.at.as_ref().map(iri),
                 objects: objects(obs),
                 features: obs.features.clone(),
+                detections: detections(obs),
             },
             Self::Observe(obs) => Request::Observe {
                 at: obs.at.as_ref().map(iri),
                 objects: objects(obs),
                 features: obs.features.clone(),
+                detections: detections(obs),
             },
             Self::Outcome(success) => Request::Outcome { success: *success },
         };
@@ -160,6 +171,15 @@ pub enum SessionError {
         text: String,
         /// Why it is not an IRI.
         source: oxigraph::model::IriParseError,
+    },
+    /// A field of a detection that is wrong, named as
+    /// `detections[i].hypotheses[j].class`.
+    #[error("{field}: {source}")]
+    Field {
+        /// The field.
+        field: String,
+        /// What is wrong with it.
+        source: Box<SessionError>,
     },
     /// An observation or outcome without a goal.
     #[error("no active episode: send {{\"op\":\"goal\",...}} first")]
@@ -473,7 +493,14 @@ impl<'s> Session<'s> {
         at: Option<&String>,
         objects: &[String],
         features: &[FeatureSet],
+        detections: &[DetectionLine],
     ) -> Result<Observation, SessionError> {
+        let field_iri = |text: &str, field: String| {
+            self.iri(text).map_err(|e| SessionError::Field {
+                field,
+                source: Box::new(e),
+            })
+        };
         Ok(Observation {
             at: at.map(|a| self.iri(a)).transpose()?,
             objects: objects
@@ -481,6 +508,11 @@ impl<'s> Session<'s> {
                 .map(|o| self.iri(o))
                 .collect::<Result<_, _>>()?,
             features: features.to_vec(),
+            detections: detections
+                .iter()
+                .enumerate()
+                .map(|(i, d)| d.parse(&format!("detections[{i}]"), field_iri))
+                .collect::<Result<_, _>>()?,
         })
     }
 
@@ -493,18 +525,20 @@ impl<'s> Session<'s> {
                 at,
                 objects,
                 features,
+                detections,
             } => Command::Goal(
                 Goal {
                     target: self.iri(target)?,
                     action: action.as_deref().map(|a| self.iri(a)).transpose()?,
                 },
-                self.observation(at.as_ref(), objects, features)?,
+                self.observation(at.as_ref(), objects, features, detections)?,
             ),
             Request::Observe {
                 at,
                 objects,
                 features,
-            } => Command::Observe(self.observation(at.as_ref(), objects, features)?),
+                detections,
+            } => Command::Observe(self.observation(at.as_ref(), objects, features, detections)?),
             Request::Outcome { success } => Command::Outcome(*success),
             Request::Status => return Err(SessionError::DamagedLog("status is not logged")),
         })

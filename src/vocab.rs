@@ -169,6 +169,8 @@ pub mod wasn {
         DUMMY = "Dummy";
         /// Dummy → sensory input.
         DUMMY_FOR = "dummyFor";
+        /// Sensory input → the class a detection named.
+        DETECTED_CLASS = "detectedClass";
         /// Action → a precondition it needs.
         PRECONDITION = "precondition";
         /// Action → a class it is not for.

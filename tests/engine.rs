@@ -572,6 +572,7 @@ fn one_shot_recommendation_writes_nothing() -> Result {
         at: Some(h("Node_1")),
         objects: vec![],
         features: vec![],
+        detections: vec![],
     })?;
     assert_eq!(rec(&r), ("goto".into(), "Node_2".into()));
     assert_eq!(clean, store.canonical_dump()?);

@@ -254,6 +254,7 @@ pub fn run(cli: Cli, out: &mut dyn Write) -> Result<bool> {
                 at,
                 objects: observe,
                 features: Vec::new(),
+                detections: Vec::new(),
             };
             robot::recommend(&store, &request, &engine, out)
         }

@@ -239,5 +239,6 @@ pub(super) fn quads(
         ));
         insert.push(Quad::new(r, wasn::EPISODE, ep.iri.clone(), g.clone()));
     }
+    super::detection::created_quads(ep, &mut insert);
     Ok((insert, remove))
 }

@@ -315,7 +315,7 @@ impl Engine<'_> {
         let dummy = ep.dummies.iter().find(|x| x.node == d).expect("just made");
         let target = match &dummy.input {
             DummyInput::Named(x) => x.clone(),
-            DummyInput::Features(_) => ep.bop.node(d).iri.clone(),
+            DummyInput::Features(_) | DummyInput::Detected { .. } => ep.bop.node(d).iri.clone(),
         };
         let reason = if dummy.input == DummyInput::Named(ep.goal.clone())
             && self.config.policy == Policy::Robot

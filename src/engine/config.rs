@@ -96,6 +96,11 @@ pub struct Config {
     pub looks_per_place: usize,
     /// SIM (eq. 7) a feature set needs to match a model.
     pub match_threshold: f64,
+    /// A detection's evidence (its class score times SIM) at which it
+    /// counts as the recogniser naming the individual; below it, a
+    /// detection of the goal is checked before the goal is declared
+    /// (`docs/algorithm.md`, "Detections").
+    pub detection_accept: f64,
     /// η of eq. (12).
     pub learning_rate: f64,
     /// Dummy nodes for inputs that match nothing (this paper). Off, an
@@ -126,6 +131,7 @@ impl Default for Config {
             give_up_below: 0.02,
             looks_per_place: 4,
             match_threshold: 0.75,
+            detection_accept: 0.5,
             learning_rate: 0.1,
             dummies: true,
             share_every_cycle: true,
@@ -176,6 +182,7 @@ impl Config {
         };
         unit("match_threshold", self.match_threshold)?;
         unit("learning_rate", self.learning_rate)?;
+        unit("detection_accept", self.detection_accept)?;
         if self.iteration_limit == 0 {
             return Err(ConfigError::NoIterations);
         }

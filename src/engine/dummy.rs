@@ -4,6 +4,7 @@
 //! again, it is merged (and where it was seen becomes an inferred relation);
 //! not seen, it was a false positive and is retracted.
 
+use super::detection::{Frame, Unknown, combined};
 use super::episode::{Dummy, DummyInput, DummyStatus, Episode, FeatureSet, Inferred};
 use super::explanation::{Grounding, Via};
 use super::grounding::mark_input;
@@ -18,6 +19,16 @@ use oxigraph::model::{NamedNode, Triple};
 /// How a pending dummy's input was seen again: the individual (none for an
 /// anonymous feature set) and the SIM.
 type Confirmation = (Option<NamedNode>, f64);
+
+/// What a re-observation says of a pending dummy.
+enum Again {
+    /// Seen again: merge.
+    Confirmed(Confirmation),
+    /// Detected again, with too little evidence still (the looks' so far).
+    Weakly(f64),
+    /// Not seen again.
+    Not,
+}
 
 impl Engine<'_> {
     /// eq. (5–6): a dummy linked to the sensory input and to the previous
@@ -34,6 +45,7 @@ impl Engine<'_> {
         let actions = match &input {
             DummyInput::Named(x) => self.kb.info(x)?.actions,
             DummyInput::Features(_) => self.kb.class_actions(&[wasn::DUMMY.into_owned()])?,
+            DummyInput::Detected { class, .. } => self.kb.class_actions(&[class.clone()])?,
         };
         let action = strongest_epistemic(&actions);
         let input_iri = ep.mint("input");
@@ -51,7 +63,6 @@ impl Engine<'_> {
         let node = ep.bop.insert(Node {
             iri,
             class,
-            types: Vec::new(),
             dummy: true,
             removed: false,
             actions: vec![CoupledAction {
@@ -59,9 +70,16 @@ impl Engine<'_> {
                 weight: Weight::ONE,
                 epistemic: true,
             }],
+            types: match &input {
+                DummyInput::Detected { class, .. } => vec![class.clone()],
+                _ => Vec::new(),
+            },
             features: match &input {
                 DummyInput::Features(f) => vec![f.clone()],
-                DummyInput::Named(_) => Vec::new(),
+                DummyInput::Detected { features, .. } if !features.is_empty() => {
+                    vec![features.clone()]
+                }
+                _ => Vec::new(),
             },
             expanded: true,
         });
@@ -89,6 +107,7 @@ impl Engine<'_> {
             merged_with: None,
             misses: 0,
             time: time.to_owned(),
+            evidence: 1.0,
         });
         new_dummies.push(node);
         Ok(())
@@ -103,6 +122,7 @@ impl Engine<'_> {
         ep: &mut Episode,
         named: &mut Vec<NamedNode>,
         features: &mut Vec<FeatureSet>,
+        frame: &mut Frame,
         grounding: &mut Vec<Grounding>,
         time: &str,
     ) -> Result<Option<NodeId>, EngineError> {
@@ -116,19 +136,68 @@ impl Engine<'_> {
             let second_chance = self.config.policy == super::Policy::Robot
                 && dummy.input == DummyInput::Named(ep.goal.clone())
                 && dummy.misses == 0;
-            let g = match confirmation(&dummy.input, named, features, threshold) {
-                Some(seen) => self.merge(ep, i, seen, time)?,
-                None if second_chance => {
+            let again = confirmation(&dummy.input, named, features, threshold)
+                .map(Again::Confirmed)
+                .unwrap_or_else(|| self.detected_again(&dummy, frame, threshold));
+            let g = match again {
+                Again::Confirmed(seen) => self.merge(ep, i, seen, time)?,
+                Again::Weakly(evidence) => {
+                    // A weak look again: its evidence adds up, and the
+                    // check is asked for once more.
+                    ep.dummies[i].evidence = evidence;
+                    ep.done.remove(&(dummy.node, dummy.action.clone()));
+                    recheck = Some(dummy.node);
+                    Grounding::unmatched(dummy.input.describe(), Via::Dummy, 0)
+                }
+                Again::Not if second_chance => {
                     ep.dummies[i].misses += 1;
                     ep.done.remove(&(dummy.node, dummy.action.clone()));
                     recheck = Some(dummy.node);
                     Grounding::unmatched(dummy.input.describe(), Via::Dummy, 0)
                 }
-                None => retract(ep, i),
+                Again::Not => retract(ep, i),
             };
             grounding.push(g);
         }
         Ok(recheck)
+    }
+
+    /// Whether a frame's detections show a pending dummy's input again: a
+    /// weak detection of its individual, whose evidence with the earlier
+    /// looks' (noisy-OR) confirms at the acceptance evidence, or a
+    /// detection of its class that no individual explains. What shows it
+    /// is taken out of the frame.
+    fn detected_again(&self, dummy: &Dummy, frame: &mut Frame, threshold: f64) -> Again {
+        match &dummy.input {
+            DummyInput::Named(x) => {
+                let Some(p) = frame.weak.iter().position(|m| m.individual == *x) else {
+                    return Again::Not;
+                };
+                let m = frame.weak.remove(p);
+                let evidence = combined(dummy.evidence, m.evidence);
+                if evidence >= self.config.detection_accept {
+                    Again::Confirmed((Some(x.clone()), evidence))
+                } else {
+                    Again::Weakly(evidence)
+                }
+            }
+            DummyInput::Detected { class, features } => {
+                let alike = |u: &Unknown| {
+                    (u.class == *class || self.kb.is_a(std::slice::from_ref(&u.class), class))
+                        && (features.is_empty()
+                            || u.features.is_empty()
+                            || matching::sim(&u.features, features) >= threshold)
+                };
+                match frame.unknown.iter().position(alike) {
+                    Some(p) => {
+                        frame.unknown.remove(p);
+                        Again::Confirmed((None, 1.0))
+                    }
+                    None => Again::Not,
+                }
+            }
+            DummyInput::Features(_) => Again::Not,
+        }
     }
 
     /// Merge: the individual (or, for an unknown object, the dummy itself)
@@ -275,6 +344,7 @@ fn confirmation(
                     (None, matching::sim(&g.elements, f))
                 })
         }
+        DummyInput::Detected { .. } => None,
     }
 }
 

@@ -27,6 +27,8 @@ pub struct Observation {
     pub objects: Vec<NamedNode>,
     /// Unidentified feature sets.
     pub features: Vec<FeatureSet>,
+    /// A detector's reports: classes with scores (`detection.rs`).
+    pub detections: Vec<super::Detection>,
 }
 
 /// The goal of an episode: a target and the action to achieve on it.
@@ -69,6 +71,13 @@ pub enum DummyInput {
     Named(NamedNode),
     /// A feature set matching no model nearby.
     Features(Vec<String>),
+    /// A detection of a class no individual of the KB explains.
+    Detected {
+        /// The detected class.
+        class: NamedNode,
+        /// The detection's feature elements.
+        features: Vec<String>,
+    },
 }
 
 impl DummyInput {
@@ -78,6 +87,7 @@ impl DummyInput {
         match self {
             Self::Named(x) => x.as_str().to_owned(),
             Self::Features(f) => format!("features [{}]", f.join(", ")),
+            Self::Detected { class, .. } => format!("a new {class}"),
         }
     }
 }
@@ -127,6 +137,9 @@ pub struct Dummy {
     pub misses: u8,
     /// When it was created.
     pub time: String,
+    /// The evidence of the looks so far (1 for a recogniser naming the
+    /// input; a detection's score times SIM, combined over looks).
+    pub evidence: f64,
 }
 
 /// A relation inferred by a merge (Section V.A), written to the wASN at the

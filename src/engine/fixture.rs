@@ -67,6 +67,7 @@ pub(super) fn observation(at: &str, objects: &[&str]) -> Observation {
         at: Some(iri(at)),
         objects: objects.iter().map(|o| iri(o)).collect(),
         features: Vec::new(),
+        detections: Vec::new(),
     }
 }
 

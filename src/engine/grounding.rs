@@ -79,24 +79,26 @@ pub(super) fn mark_input(ep: &mut Episode, label: &str, matched: NodeId, sim: f6
 }
 
 impl Engine<'_> {
-    /// Grounds a recognised individual: SIM = 1 wherever it is found.
+    /// Grounds a recognised individual: SIM = 1 wherever it is found, or
+    /// a detection's `evidence` for it (`detection.rs`), named `label`.
     pub(super) fn ground_named(
         &mut self,
         ep: &mut Episode,
         x: &NamedNode,
+        evidence: f64,
+        label: String,
         time: &str,
         new_dummies: &mut Vec<NodeId>,
     ) -> Result<Grounding, EngineError> {
-        let label = x.as_str().to_owned();
         // Temporal locality: the BoP first.
         if let Some(id) = ep.bop.id(x).filter(|&id| !ep.bop.node(id).removed) {
-            mark_input(ep, &label, id, 1.0);
-            return Ok(Grounding::matched(label, x.clone(), 1.0, Via::Bop, 0));
+            mark_input(ep, &label, id, evidence);
+            return Ok(Grounding::matched(label, x.clone(), evidence, Via::Bop, 0));
         }
         // Spatial locality, then growth: rings around the anchors.
         let found = self.search_rings(ep, |ep, ring| {
             ring.contains(x)
-                .then(|| (ep.bop.id(x).expect("grown"), 1.0))
+                .then(|| (ep.bop.id(x).expect("grown"), evidence))
         })?;
         if let Some((id, sim, hop)) = found {
             mark_input(ep, &label, id, sim);
@@ -115,11 +117,11 @@ impl Engine<'_> {
                 return Ok(Grounding::unmatched(label, Via::Unmatched, limit));
             };
             self.expand(ep, id)?;
-            mark_input(ep, &label, id, 1.0);
+            mark_input(ep, &label, id, evidence);
             return Ok(Grounding::matched(
                 label,
                 x.clone(),
-                1.0,
+                evidence,
                 Via::Accepted,
                 limit,
             ));
@@ -129,6 +131,9 @@ impl Engine<'_> {
             _ => NodeClass::Object, // unknown to the KB: a new object, or none
         };
         self.make_dummy(ep, DummyInput::Named(x.clone()), class, time, new_dummies)?;
+        if let Some(d) = ep.dummies.last_mut() {
+            d.evidence = evidence;
+        }
         Ok(Grounding::unmatched(label, Via::Dummy, limit))
     }
 

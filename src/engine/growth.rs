@@ -119,7 +119,7 @@ impl Engine<'_> {
         self.kb.prefetch(&reached)
     }
 
-    fn grow_ring(
+    pub(super) fn grow_ring(
         &mut self,
         ep: &mut Episode,
         frontier: &[NamedNode],
@@ -176,7 +176,7 @@ impl Engine<'_> {
             .filter(|d| d.status == DummyStatus::Pending)
             .filter_map(|d| match &d.input {
                 DummyInput::Named(x) => Some(x.clone()),
-                DummyInput::Features(_) => None,
+                DummyInput::Features(_) | DummyInput::Detected { .. } => None,
             })
             .collect();
         // A merge or a second sighting infers `near` with the wASN's mean
@@ -229,7 +229,7 @@ impl Engine<'_> {
 
 /// The anchors of perception: the robot's place when known (what it sees
 /// is near it), else every COS node of the BoP.
-fn anchors(ep: &Episode) -> Vec<NodeId> {
+pub(super) fn anchors(ep: &Episode) -> Vec<NodeId> {
     match ep.location {
         Some(l) => vec![l],
         None => ep

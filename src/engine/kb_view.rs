@@ -73,6 +73,31 @@ impl<'s> KbView<'s> {
         self.classes.is_a(types, class.as_ref())
     }
 
+    /// Whether `class` is a class of contexts, objects or spaces.
+    pub(super) fn is_cos_class(&self, class: &NamedNode) -> bool {
+        self.class_of(class).is_cos()
+    }
+
+    /// The knowledge class of an individual of `class`.
+    pub(super) fn class_of(&self, class: &NamedNode) -> NodeClass {
+        self.classes.node_class(std::slice::from_ref(class))
+    }
+
+    /// `class` and every class the index knows under it, in IRI order.
+    pub(super) fn subclasses(&self, class: &NamedNode) -> Vec<NamedNode> {
+        let mut out: Vec<NamedNode> = self
+            .classes
+            .supers
+            .iter()
+            .filter(|(_, s)| s.contains(class))
+            .map(|(t, _)| t.clone())
+            .collect();
+        out.push(class.clone());
+        out.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        out.dedup();
+        out
+    }
+
     /// The class, actions and features of `iri`, one query on a miss.
     pub(super) fn info(&mut self, iri: &NamedNode) -> Result<NodeInfo, EngineError> {
         if let Some(i) = self.info.get(iri) {

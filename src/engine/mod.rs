@@ -18,6 +18,7 @@ mod choice;
 mod config;
 mod coverage;
 mod deliberation;
+mod detection;
 mod dummy;
 mod episode;
 mod explanation;
@@ -35,6 +36,7 @@ mod snapshot;
 mod travel;
 
 pub use config::{Config, ConfigError, Policy, Scope, Search, Travel};
+pub use detection::{Detection, DetectionError, Hypothesis};
 pub use episode::{
     Dummy, DummyInput, DummyStatus, Episode, Event, FeatureSet, Goal, Inferred, Observation, Status,
 };
@@ -80,6 +82,9 @@ pub enum EngineError {
     /// A bad configuration value.
     #[error(transparent)]
     Config(#[from] ConfigError),
+    /// A detection that does not make sense, naming its field.
+    #[error(transparent)]
+    Detection(DetectionError),
 }
 
 /// How much of the store an engine has read (its caches' sizes).
@@ -142,7 +147,7 @@ impl<'s> Engine<'s> {
                 self.kb.cos(o)?;
             }
         }
-        Ok(())
+        self.check_detections(&obs.detections)
     }
 
     /// Starts an episode: initial deliberation (Section IV.A) over the whole
@@ -368,9 +373,19 @@ impl<'s> Engine<'s> {
             self.locate(ep, at)?;
         }
         let mut grounding = Vec::new();
+        let mut frame = self.ground_detections(ep, &observation.detections)?;
         let mut named: Vec<NamedNode> = observation.objects.clone();
+        named.extend(frame.strong.iter().map(|m| m.individual.clone()));
+        let reported = named.clone();
         let mut features: Vec<FeatureSet> = observation.features.clone();
-        let recheck = self.resolve_dummies(ep, &mut named, &mut features, &mut grounding, time)?;
+        let recheck = self.resolve_dummies(
+            ep,
+            &mut named,
+            &mut features,
+            &mut frame,
+            &mut grounding,
+            time,
+        )?;
         // A sighting of the goal confirmed by a second look (robot policy).
         let confirmed = grounding
             .iter()
@@ -381,13 +396,15 @@ impl<'s> Engine<'s> {
             // Everything recognised is evidence of where it is, checked or
             // not (the outcome writes it as a sighting, acquisition.rs).
             if let Some(at) = ep.location {
-                for x in observation.objects.iter().filter(|&x| *x != ep.goal) {
+                for x in reported.iter().filter(|&x| *x != ep.goal) {
                     ep.glimpsed.insert(x.clone(), at);
                 }
             }
         }
         for x in &named {
-            let g = self.ground_named(ep, x, time, &mut new_dummies)?;
+            let (evidence, label) = frame.strong_of(x).unwrap_or((1.0, x.as_str()));
+            let label = label.to_owned();
+            let g = self.ground_named(ep, x, evidence, label, time, &mut new_dummies)?;
             let seen = g.matched.as_ref().filter(|_| g.via != Via::Dummy);
             if let Some(id) = seen.and_then(|m| ep.bop.id(m)) {
                 if self.config.policy == Policy::Robot && id != ep.goal_id {
@@ -402,6 +419,7 @@ impl<'s> Engine<'s> {
             goal_seen |= g.matched.as_ref() == Some(&ep.goal);
             grounding.push(g);
         }
+        self.ground_rest(ep, frame, &mut grounding, time, &mut new_dummies)?;
         let robot = self.config.policy == Policy::Robot;
         let threshold = self.config.match_threshold;
         let mut predicted = ep.location.is_some_and(|at| {
@@ -422,7 +440,7 @@ impl<'s> Engine<'s> {
             self.make_dummy(ep, input, class, time, &mut new_dummies)?;
             goal_seen = false;
         }
-        if goal_seen || (robot && confirmed) {
+        if goal_seen || confirmed {
             ep.found_at = ep.location;
             let reason = format!("the goal {} is perceived", ep.goal);
             return Ok(ended(ep, Status::GoalReached, grounding, reason));

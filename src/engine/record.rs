@@ -159,6 +159,12 @@ fn dummies(g: &mut Graph<'_>, ep: &Episode) {
                 }
             }
             DummyInput::Named(x) => g.add(input.clone(), omrkf::HAS_FEATURE, x.clone()),
+            DummyInput::Detected { class, features } => {
+                g.add(input.clone(), wasn::DETECTED_CLASS, class.clone());
+                for el in features {
+                    g.add(input.clone(), omrkf::ELEMENT, Literal::from(el.as_str()));
+                }
+            }
         }
         let mut links = vec![(wasn::DUMMY_FOR, input)];
         if let Some(w) = d.winner {

@@ -88,6 +88,8 @@ named_queries! {
     ClassCouplings => "class_couplings.rq",
     /// Types, own actions and features of `?node`.
     NodeInfo => "node_info.rq",
+    /// The individuals asserted of `?class` (at most 65).
+    IndividualsOfClass => "individuals_of_class.rq",
     /// Every episode (or `?episode`) with status, goal and times.
     Episodes => "episodes.rq",
     /// The recommendations of `?episode`, in order.

@@ -8,6 +8,7 @@
 //! [`model::strongest`], the coupling inherited along the class hierarchy is
 //! [`ClassIndex`]'s).
 
+mod individuals;
 mod neighbours;
 pub(in crate::store) use neighbours::is_true;
 

@@ -29,12 +29,14 @@ fn percept_request(env: &Env<'_>, p: &Percept, goal: bool) -> Request {
             at,
             objects,
             features,
+            detections: Vec::new(),
         }
     } else {
         Request::Observe {
             at,
             objects,
             features,
+            detections: Vec::new(),
         }
     }
 }

@@ -1,0 +1,525 @@
+//! Detections: what an object detector reports — class hypotheses with
+//! scores, and optionally a tracker's identity, a position and feature
+//! elements — grounded to the wASN's individuals (Section IV.B, eq. 7–8)
+//! by class, by SIM over the features, and by place
+//! (`docs/algorithm.md`, "Detections").
+//!
+//! Architecture invariant: a detection's evidence for an individual is a
+//! hypothesis score times SIM, in \[0,1\]; it weighs the sensory input
+//! node, and below `Config::detection_accept` it never declares the goal
+//! on its own. Grounding reads the BoP and the growth rings the paper's
+//! grounding reads, and one query per frame for a class found nowhere
+//! near.
+
+use super::episode::{DummyInput, DummyStatus, Episode};
+use super::explanation::{Grounding, Via};
+use super::{Engine, EngineError};
+use crate::algo::matching;
+use crate::bop::NodeId;
+use crate::vocab::{omrkf, wasn};
+use oxigraph::model::vocab::{rdf, xsd};
+use oxigraph::model::{
+    BlankNode, GraphName, Literal, NamedNode, NamedOrBlankNode, Quad, Term, Triple,
+};
+use std::collections::HashSet;
+
+/// Rings around the robot's place whose individuals count as recorded
+/// there: its node's furniture and room (1), what rests on that furniture
+/// (2).
+const PLACE_RINGS: usize = 2;
+
+/// One class hypothesis of a detection.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Hypothesis {
+    /// A class of the ontology or of the knowledge base.
+    pub class: NamedNode,
+    /// The recogniser's score, in \[0,1\].
+    pub score: f64,
+}
+
+/// One detection, field by field as `vision_msgs/Detection3D` carries it
+/// (`docs/protocol.md`).
+#[derive(Debug, Clone, PartialEq, Default)]
+pub struct Detection {
+    /// Class hypotheses (`results[].hypothesis`).
+    pub hypotheses: Vec<Hypothesis>,
+    /// A tracker's identity, when it is an individual of the KB (`id`).
+    pub individual: Option<NamedNode>,
+    /// Where it is in the map frame (`bbox.center.position`), in metres.
+    pub position: Option<[f64; 3]>,
+    /// Feature elements, compared with the models by SIM (eq. 7).
+    pub features: Vec<String>,
+}
+
+/// A detection that does not make sense, with the field that says so.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("{field}: {problem}")]
+pub struct DetectionError {
+    /// The field, as `detections[i].hypotheses[j].score`.
+    pub field: String,
+    /// What is wrong with it.
+    pub problem: String,
+}
+
+impl Detection {
+    /// How the explanation names it: the hypotheses with their scores.
+    #[must_use]
+    pub fn describe(&self) -> String {
+        let mut parts: Vec<String> = self
+            .hypotheses
+            .iter()
+            .map(|h| format!("{} {:.2}", h.class, h.score))
+            .collect();
+        if let Some(x) = &self.individual {
+            parts.push(format!("id {x}"));
+        }
+        if !self.features.is_empty() {
+            parts.push(format!("[{}]", self.features.join(", ")));
+        }
+        format!("detection {}", parts.join(", "))
+    }
+
+    /// The checks that need no knowledge base: something to ground, scores
+    /// in \[0,1\], a finite position. `at` names the detection in errors.
+    ///
+    /// # Errors
+    /// The first field that is wrong.
+    pub fn check(&self, at: &str) -> Result<(), DetectionError> {
+        let error = |field: String, problem: String| Err(DetectionError { field, problem });
+        if self.hypotheses.is_empty() && self.individual.is_none() {
+            return error(
+                format!("{at}.hypotheses"),
+                "a detection needs a class hypothesis or an individual".into(),
+            );
+        }
+        for (j, h) in self.hypotheses.iter().enumerate() {
+            if !(0.0..=1.0).contains(&h.score) {
+                return error(
+                    format!("{at}.hypotheses[{j}].score"),
+                    format!("{} is not in [0, 1]", h.score),
+                );
+            }
+        }
+        if let Some(p) = self.position {
+            if let Some(k) = p.iter().position(|c| !c.is_finite()) {
+                return error(format!("{at}.position[{k}]"), "not a finite number".into());
+            }
+        }
+        if let Some(k) = self.features.iter().position(String::is_empty) {
+            return error(
+                format!("{at}.features[{k}]"),
+                "an empty feature element".into(),
+            );
+        }
+        Ok(())
+    }
+
+    /// The best score among the hypotheses (1 without any: a tracker's
+    /// identity alone).
+    fn top_score(&self) -> f64 {
+        self.hypotheses
+            .iter()
+            .map(|h| h.score)
+            .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))))
+            .unwrap_or(1.0)
+    }
+}
+
+/// An individual a detection grounded to, with its evidence.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Matched {
+    pub(super) individual: NamedNode,
+    pub(super) evidence: f64,
+    pub(super) label: String,
+}
+
+/// A detection that no individual of its classes explains.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Unknown {
+    pub(super) class: NamedNode,
+    pub(super) features: Vec<String>,
+    pub(super) label: String,
+}
+
+/// What a frame's detections ground to.
+#[derive(Debug, Default)]
+pub(super) struct Frame {
+    /// At or above the acceptance evidence: as a recogniser naming them.
+    pub(super) strong: Vec<Matched>,
+    /// Below it.
+    pub(super) weak: Vec<Matched>,
+    /// Classes with no individual to explain them: new things, or none.
+    pub(super) unknown: Vec<Unknown>,
+    /// Detections that several far individuals explain alike.
+    pub(super) ambiguous: Vec<Grounding>,
+}
+
+impl Frame {
+    /// The evidence and label of a strong match for `x`.
+    pub(super) fn strong_of(&self, x: &NamedNode) -> Option<(f64, &str)> {
+        self.strong
+            .iter()
+            .find(|m| m.individual == *x)
+            .map(|m| (m.evidence, m.label.as_str()))
+    }
+}
+
+/// Noisy-OR of two independent looks' evidence: what a second look adds.
+pub(super) fn combined(a: f64, b: f64) -> f64 {
+    1.0 - (1.0 - a) * (1.0 - b)
+}
+
+impl Engine<'_> {
+    /// The checks that need the knowledge base: every class is a class of
+    /// a context, object or space, every individual a COS individual.
+    pub(super) fn check_detections(&mut self, detections: &[Detection]) -> Result<(), EngineError> {
+        for (i, d) in detections.iter().enumerate() {
+            let at = format!("detections[{i}]");
+            d.check(&at).map_err(EngineError::Detection)?;
+            for (j, h) in d.hypotheses.iter().enumerate() {
+                if !self.kb.is_cos_class(&h.class) {
+                    return Err(EngineError::Detection(DetectionError {
+                        field: format!("{at}.hypotheses[{j}].class"),
+                        problem: format!(
+                            "<{}> is not a class under omrkf:Context, omrkf:Object or omrkf:Space",
+                            h.class
+                        ),
+                    }));
+                }
+            }
+            if let Some(x) = &d.individual {
+                if self.kb.exists(x)? && !self.kb.info(x)?.class.is_cos() {
+                    return Err(EngineError::Detection(DetectionError {
+                        field: format!("{at}.individual"),
+                        problem: format!("<{x}> is not a context, object or space individual"),
+                    }));
+                }
+            }
+        }
+        Ok(())
+    }
+
+    /// Grounds a frame of detections, one individual per detection at
+    /// most and each individual once: a tracker's known identity first,
+    /// then the individuals recorded at the robot's place, then the BoP's
+    /// (the goal and its chain), then the knowledge base at large. Within
+    /// a tier the larger evidence wins; detections go in order of their
+    /// best score.
+    pub(super) fn ground_detections(
+        &mut self,
+        ep: &mut Episode,
+        detections: &[Detection],
+    ) -> Result<Frame, EngineError> {
+        let mut frame = Frame::default();
+        if detections.is_empty() {
+            return Ok(frame);
+        }
+        let mut order: Vec<usize> = (0..detections.len()).collect();
+        order.sort_by(|&a, &b| {
+            detections[b]
+                .top_score()
+                .total_cmp(&detections[a].top_score())
+        });
+        let mut taken: HashSet<NodeId> = HashSet::new();
+        let mut found: Vec<Option<(NodeId, f64)>> = vec![None; detections.len()];
+        // A tracker's identity, when the KB knows it and a hypothesis (if
+        // any) agrees with its classes.
+        for &i in &order {
+            let d = &detections[i];
+            let Some(x) = &d.individual else { continue };
+            if let Some(id) = self.add_node(ep, x)? {
+                if let Some(e) = self.evidence(ep, d, id) {
+                    taken.insert(id);
+                    found[i] = Some((id, e));
+                }
+            }
+        }
+        // The robot's place: ring by ring, as the paper's grounding grows.
+        let rings = PLACE_RINGS.min(self.config.growth_limit);
+        let mut near: Vec<NodeId> = Vec::new();
+        let mut visited: HashSet<NamedNode> = HashSet::new();
+        let mut frontier: Vec<NamedNode> = super::growth::anchors(ep)
+            .iter()
+            .map(|&id| ep.bop.node(id).iri.clone())
+            .collect();
+        visited.extend(frontier.iter().cloned());
+        for _ in 0..rings {
+            if order.iter().all(|&i| found[i].is_some()) || frontier.is_empty() {
+                break;
+            }
+            frontier = self.grow_ring(ep, &frontier, &mut visited)?;
+            near.extend(frontier.iter().filter_map(|f| ep.bop.id(f)));
+            self.assign(ep, detections, &order, &near, &mut taken, &mut found);
+        }
+        // The BoP: what the episode is about.
+        let bop: Vec<NodeId> = ep.bop.live_by_iri();
+        self.assign(ep, detections, &order, &bop, &mut taken, &mut found);
+        for &i in &order {
+            let d = &detections[i];
+            let label = d.describe();
+            if let Some((id, evidence)) = found[i] {
+                let m = Matched {
+                    individual: ep.bop.node(id).iri.clone(),
+                    evidence,
+                    label,
+                };
+                if evidence >= self.config.detection_accept {
+                    frame.strong.push(m);
+                } else {
+                    frame.weak.push(m);
+                }
+                continue;
+            }
+            self.ground_far(d, label, &mut frame)?;
+        }
+        Ok(frame)
+    }
+
+    /// A detection nothing near explains: the one individual of its best
+    /// class the KB has (seen where the wASN does not expect it: the
+    /// paper's dummy for a far input), a new thing when it has none, and
+    /// ambiguous when it has several that SIM does not tell apart.
+    fn ground_far(
+        &mut self,
+        d: &Detection,
+        label: String,
+        frame: &mut Frame,
+    ) -> Result<(), EngineError> {
+        let Some(best) = d
+            .hypotheses
+            .iter()
+            .max_by(|a, b| a.score.total_cmp(&b.score))
+        else {
+            // A tracker's identity the KB does not know, and no class.
+            frame
+                .ambiguous
+                .push(Grounding::unmatched(label, Via::Unmatched, 0));
+            return Ok(());
+        };
+        let classes = self.kb.subclasses(&best.class);
+        let (mut individuals, more) = self.kb.store.individuals_of(&classes)?;
+        if !d.features.is_empty() && !more {
+            let facts = self.kb.store.node_facts_batch(&individuals)?;
+            let threshold = self.config.match_threshold;
+            individuals.retain(|x| {
+                facts.get(x).is_some_and(|f| {
+                    f.features.is_empty()
+                        || f.features
+                            .iter()
+                            .any(|m| matching::sim(&d.features, m) >= threshold)
+                })
+            });
+        }
+        let taken_far = |x: &NamedNode| {
+            frame
+                .strong
+                .iter()
+                .chain(&frame.weak)
+                .any(|m| m.individual == *x)
+        };
+        individuals.retain(|x| !taken_far(x));
+        match individuals.as_slice() {
+            [] if !more => frame.unknown.push(Unknown {
+                class: best.class.clone(),
+                features: d.features.clone(),
+                label,
+            }),
+            [x] if !more => {
+                let m = Matched {
+                    individual: x.clone(),
+                    evidence: best.score,
+                    label,
+                };
+                if best.score >= self.config.detection_accept {
+                    frame.strong.push(m);
+                } else {
+                    frame.weak.push(m);
+                }
+            }
+            _ => frame.ambiguous.push(Grounding::unmatched(
+                label,
+                Via::Unmatched,
+                self.config.growth_limit,
+            )),
+        }
+        Ok(())
+    }
+
+    /// Greedy assignment within one tier: each pending detection, in
+    /// order, takes the untaken candidate of the largest evidence (ties to
+    /// the smaller IRI: `ids` come in IRI order).
+    fn assign(
+        &self,
+        ep: &Episode,
+        detections: &[Detection],
+        order: &[usize],
+        ids: &[NodeId],
+        taken: &mut HashSet<NodeId>,
+        found: &mut [Option<(NodeId, f64)>],
+    ) {
+        for &i in order {
+            if found[i].is_some() {
+                continue;
+            }
+            let mut best: Option<(NodeId, f64)> = None;
+            for &id in ids {
+                if taken.contains(&id) {
+                    continue;
+                }
+                if let Some(e) = self.evidence(ep, &detections[i], id) {
+                    if best.is_none_or(|(_, b)| e > b) {
+                        best = Some((id, e));
+                    }
+                }
+            }
+            if let Some((id, e)) = best {
+                taken.insert(id);
+                found[i] = Some((id, e));
+            }
+        }
+    }
+
+    /// A detection's evidence for a BoP node: the best score of a
+    /// hypothesis the node is an individual of, times SIM (eq. 7) of the
+    /// detection's features with the node's models when both have some.
+    /// `None`: not a candidate (another class, a dummy, SIM below the
+    /// match threshold). Without hypotheses a tracker's identity weighs 1.
+    fn evidence(&self, ep: &Episode, d: &Detection, id: NodeId) -> Option<f64> {
+        let n = ep.bop.node(id);
+        if n.removed || n.dummy || !n.class.is_cos() || Some(id) == ep.location {
+            return None;
+        }
+        let score = if d.hypotheses.is_empty() {
+            1.0
+        } else {
+            d.hypotheses
+                .iter()
+                .filter(|h| self.kb.is_a(&n.types, &h.class))
+                .map(|h| h.score)
+                .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))))?
+        };
+        if d.features.is_empty() || n.features.is_empty() {
+            return Some(score);
+        }
+        let sim = n
+            .features
+            .iter()
+            .map(|m| matching::sim(&d.features, m))
+            .fold(0.0, f64::max);
+        (sim >= self.config.match_threshold).then_some(score * sim)
+    }
+
+    /// A detection of a class with no individual: a dummy of that class
+    /// (eq. 5–6), merged into a new individual once seen again.
+    pub(super) fn detect_unknown(
+        &mut self,
+        ep: &mut Episode,
+        u: &Unknown,
+        time: &str,
+        new_dummies: &mut Vec<NodeId>,
+    ) -> Result<Grounding, EngineError> {
+        let limit = self.config.growth_limit;
+        if !self.config.dummies {
+            return Ok(Grounding::unmatched(u.label.clone(), Via::Unmatched, limit));
+        }
+        let class = self.kb.class_of(&u.class);
+        let input = DummyInput::Detected {
+            class: u.class.clone(),
+            features: u.features.clone(),
+        };
+        self.make_dummy(ep, input, class, time, new_dummies)?;
+        Ok(Grounding::unmatched(u.label.clone(), Via::Dummy, limit))
+    }
+}
+
+/// The individuals that confirmed detections created (a merged dummy of
+/// a class no individual explained): `x rdf:type class` with a reifier of
+/// its provenance (inferred, when, by which episode), and the detection's
+/// features as the new individual's model.
+pub(super) fn created_quads(ep: &Episode, insert: &mut Vec<Quad>) {
+    let g = GraphName::DefaultGraph;
+    for d in &ep.dummies {
+        let DummyInput::Detected { class, features } = &d.input else {
+            continue;
+        };
+        let x = ep.bop.node(d.node).iri.clone();
+        if d.status != DummyStatus::Merged || d.merged_with.as_ref() != Some(&x) {
+            continue;
+        }
+        let typed = Triple::new(x.clone(), rdf::TYPE, class.clone());
+        insert.push(Quad::new(x.clone(), rdf::TYPE, class.clone(), g.clone()));
+        let r: NamedOrBlankNode = BlankNode::default().into();
+        let reified = Term::Triple(Box::new(typed));
+        insert.push(Quad::new(r.clone(), rdf::REIFIES, reified, g.clone()));
+        insert.push(Quad::new(
+            r.clone(),
+            wasn::INFERRED,
+            Literal::from(true),
+            g.clone(),
+        ));
+        let when = Literal::new_typed_literal(&d.time, xsd::DATE_TIME);
+        insert.push(Quad::new(r.clone(), wasn::OBSERVED_AT, when, g.clone()));
+        insert.push(Quad::new(r, wasn::EPISODE, ep.iri.clone(), g.clone()));
+        if !features.is_empty() {
+            let model = NamedNode::new_unchecked(format!("{}/model", x.as_str()));
+            insert.push(Quad::new(
+                x.clone(),
+                omrkf::HAS_FEATURE,
+                model.clone(),
+                g.clone(),
+            ));
+            insert.push(Quad::new(
+                model.clone(),
+                rdf::TYPE,
+                omrkf::FEATURE,
+                g.clone(),
+            ));
+            for e in features {
+                let element = Literal::from(e.as_str());
+                insert.push(Quad::new(model.clone(), omrkf::ELEMENT, element, g.clone()));
+            }
+        }
+    }
+}
+
+impl Engine<'_> {
+    /// What a frame leaves once the pending dummies took theirs: a weak
+    /// detection of the goal asks for a check first (a dummy for the goal,
+    /// eq. 5–6, carrying the detection's evidence), other weak ones are
+    /// inputs of their evidence, a class no individual explains gets a
+    /// dummy, and an ambiguous detection is an unmatched input.
+    pub(super) fn ground_rest(
+        &mut self,
+        ep: &mut Episode,
+        frame: Frame,
+        grounding: &mut Vec<Grounding>,
+        time: &str,
+        new_dummies: &mut Vec<NodeId>,
+    ) -> Result<(), EngineError> {
+        for m in frame.weak {
+            if m.individual == ep.goal && self.config.dummies {
+                let goal = DummyInput::Named(ep.goal.clone());
+                let pending = ep
+                    .dummies
+                    .iter()
+                    .any(|d| d.status == DummyStatus::Pending && d.input == goal);
+                if !pending {
+                    let class = self.kb.info(&ep.goal.clone())?.class;
+                    self.make_dummy(ep, goal, class, time, new_dummies)?;
+                    if let Some(d) = ep.dummies.last_mut() {
+                        d.evidence = m.evidence;
+                    }
+                }
+                grounding.push(Grounding::unmatched(m.label, Via::Dummy, 0));
+                continue;
+            }
+            let g = self.ground_named(ep, &m.individual, m.evidence, m.label, time, new_dummies)?;
+            grounding.push(g);
+        }
+        for u in &frame.unknown {
+            grounding.push(self.detect_unknown(ep, u, time, new_dummies)?);
+        }
+        grounding.extend(frame.ambiguous);
+        Ok(())
+    }
+}
