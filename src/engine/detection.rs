@@ -389,12 +389,16 @@ impl Engine<'_> {
         if n.removed || n.dummy || !n.class.is_cos() || Some(id) == ep.location {
             return None;
         }
+        // A hypothesis the detector rates below acceptance is an
+        // alternative only when none reaches it.
+        let accept = self.config.detection_accept;
+        let floor = if d.top_score() >= accept { accept } else { 0.0 };
         let score = if d.hypotheses.is_empty() {
             1.0
         } else {
             d.hypotheses
                 .iter()
-                .filter(|h| self.kb.is_a(&n.types, &h.class))
+                .filter(|h| h.score >= floor && self.kb.is_a(&n.types, &h.class))
                 .map(|h| h.score)
                 .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))))?
         };
