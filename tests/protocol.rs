@@ -142,6 +142,17 @@ fn scenario() -> Result<Vec<Value>> {
     lines.push(json!({"op":"observe","at":h("Node_1")}));
     lines.push(json!({"op":"goal","target":h("Milk_1"),"at":h("Node_1"),
         "features":[{"elements":["white","carton"]}]}));
+    lines.push(json!({"op":"outcome","success":false}));
+    // The same scenario as a detector reports it, with every field.
+    let text = std::fs::read_to_string(root.join("detections.jsonl"))?;
+    for l in text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with("//")) {
+        lines.push(serde_json::from_str(l)?);
+    }
+    lines.push(json!({"op":"goal","target":h("Milk_1"),"at":h("Node_2")}));
+    lines.push(json!({"op":"observe","at":h("Node_2"),"detections":[{
+        "hypotheses":[{"class":h("Milk"),"score":0.3},{"class":h("Coffee"),"score":0.2}],
+        "individual":h("Milk_1"),"position":{"x":1.5,"y":-0.25,"z":0.8},
+        "features":["white","carton"]}]}));
     Ok(lines)
 }
 
@@ -149,8 +160,10 @@ fn scenario() -> Result<Vec<Value>> {
 fn real_requests_and_responses_follow_the_schema() -> Result {
     let root = schema()?;
     let store = Store::in_memory()?;
-    let kb = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk/kb.ttl");
-    store.load_turtle("kb.ttl", &std::fs::read_to_string(kb)?)?;
+    for f in ["kb.ttl", "classes.ttl"] {
+        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk").join(f);
+        store.load_turtle(f, &std::fs::read_to_string(path)?)?;
+    }
     let mut session = Session::new(
         Engine::new(
             &store,
