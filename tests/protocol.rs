@@ -145,7 +145,10 @@ fn scenario() -> Result<Vec<Value>> {
     lines.push(json!({"op":"outcome","success":false}));
     // The same scenario as a detector reports it, with every field.
     let text = std::fs::read_to_string(root.join("detections.jsonl"))?;
-    for l in text.lines().filter(|l| !l.trim().is_empty() && !l.starts_with("//")) {
+    for l in text
+        .lines()
+        .filter(|l| !l.trim().is_empty() && !l.starts_with("//"))
+    {
         lines.push(serde_json::from_str(l)?);
     }
     lines.push(json!({"op":"goal","target":h("Milk_1"),"at":h("Node_2")}));
@@ -161,7 +164,9 @@ fn real_requests_and_responses_follow_the_schema() -> Result {
     let root = schema()?;
     let store = Store::in_memory()?;
     for f in ["kb.ttl", "classes.ttl"] {
-        let path = Path::new(env!("CARGO_MANIFEST_DIR")).join("examples/milk").join(f);
+        let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+            .join("examples/milk")
+            .join(f);
         store.load_turtle(f, &std::fs::read_to_string(path)?)?;
     }
     let mut session = Session::new(

@@ -365,6 +365,11 @@ pub enum BenchCommand {
         /// Only the persistent household, not the independent cells.
         #[arg(long)]
         household_only: bool,
+        /// How the simulated recogniser reports to the engine agents:
+        /// `identity` (individuals' IRIs) or `detections` (classes with
+        /// scores, and features).
+        #[arg(long, default_value = "identity", value_parser = perception_name)]
+        perception: wasn::workload::detector::Perception,
         // --- `wasn explain` ---
         /// Instead of the table: draw episode N (0-based) of the default
         /// engine agent step by step, as `wasn explain` does.
@@ -644,6 +649,15 @@ fn agent_name(s: &str) -> Result<wasn::workload::agents::AgentKind, String> {
         let names: Vec<&str> = AgentKind::ALL.iter().map(|k| k.name()).collect();
         format!("unknown agent {s:?} (one of {})", names.join(", "))
     })
+}
+
+fn perception_name(s: &str) -> Result<wasn::workload::detector::Perception, String> {
+    use wasn::workload::detector::Perception;
+    match s {
+        "identity" => Ok(Perception::Identity),
+        "detections" => Ok(Perception::Detections),
+        _ => Err(format!("unknown perception {s:?} (identity or detections)")),
+    }
 }
 
 // --- `wasn explain` ---

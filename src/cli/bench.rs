@@ -49,12 +49,14 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             peer,
             agents,
             household_only,
+            perception,
             ..
         } => {
             let options = wasn::workload::tasks::Options {
                 export_worlds: export_worlds.clone(),
                 agents: agents.clone(),
                 household_only: *household_only,
+                perception: *perception,
             };
             tasks(
                 *quick,

@@ -28,6 +28,10 @@ use std::collections::HashSet;
 /// (2).
 const PLACE_RINGS: usize = 2;
 
+/// What each detected feature element a model lacks multiplies the
+/// evidence by (`docs/algorithm.md`, "Detections").
+const MISMATCH: f64 = 0.25;
+
 /// One class hypothesis of a detection.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Hypothesis {
@@ -234,9 +238,12 @@ impl Engine<'_> {
                 }
             }
         }
-        // The robot's place: ring by ring, as the paper's grounding grows.
+        // The robot's place (rings around it, as the paper's grounding
+        // grows) and the BoP (what the episode is about) are searched
+        // together: evidence first, then the place, so that a thing whose
+        // features fit better wins over a look-alike recorded here.
         let rings = PLACE_RINGS.min(self.config.growth_limit);
-        let mut near: Vec<NodeId> = Vec::new();
+        let mut near: HashSet<NodeId> = HashSet::new();
         let mut visited: HashSet<NamedNode> = HashSet::new();
         let mut frontier: Vec<NamedNode> = super::growth::anchors(ep)
             .iter()
@@ -244,16 +251,13 @@ impl Engine<'_> {
             .collect();
         visited.extend(frontier.iter().cloned());
         for _ in 0..rings {
-            if order.iter().all(|&i| found[i].is_some()) || frontier.is_empty() {
+            if frontier.is_empty() {
                 break;
             }
             frontier = self.grow_ring(ep, &frontier, &mut visited)?;
             near.extend(frontier.iter().filter_map(|f| ep.bop.id(f)));
-            self.assign(ep, detections, &order, &near, &mut taken, &mut found);
         }
-        // The BoP: what the episode is about.
-        let bop: Vec<NodeId> = ep.bop.live_by_iri();
-        self.assign(ep, detections, &order, &bop, &mut taken, &mut found);
+        self.assign(ep, detections, &order, &near, &mut taken, &mut found);
         for &i in &order {
             let d = &detections[i];
             let label = d.describe();
@@ -345,34 +349,43 @@ impl Engine<'_> {
         Ok(())
     }
 
-    /// Greedy assignment within one tier: each pending detection, in
-    /// order, takes the untaken candidate of the largest evidence (ties to
-    /// the smaller IRI: `ids` come in IRI order).
+    /// Greedy assignment over every (detection, BoP node) pair: the
+    /// largest evidence first, then a node recorded at the robot's place
+    /// (`near`), then the detection's order and the node's IRI; each
+    /// detection and each node at most once.
     fn assign(
         &self,
         ep: &Episode,
         detections: &[Detection],
         order: &[usize],
-        ids: &[NodeId],
+        near: &HashSet<NodeId>,
         taken: &mut HashSet<NodeId>,
         found: &mut [Option<(NodeId, f64)>],
     ) {
-        for &i in order {
+        let ids = ep.bop.live_by_iri();
+        let mut pairs: Vec<(f64, bool, usize, usize, NodeId)> = Vec::new();
+        for (rank, &i) in order.iter().enumerate() {
             if found[i].is_some() {
                 continue;
             }
-            let mut best: Option<(NodeId, f64)> = None;
-            for &id in ids {
+            for (k, &id) in ids.iter().enumerate() {
                 if taken.contains(&id) {
                     continue;
                 }
                 if let Some(e) = self.evidence(ep, &detections[i], id) {
-                    if best.is_none_or(|(_, b)| e > b) {
-                        best = Some((id, e));
-                    }
+                    pairs.push((e, near.contains(&id), rank, k, id));
                 }
             }
-            if let Some((id, e)) = best {
+        }
+        pairs.sort_by(|a, b| {
+            b.0.total_cmp(&a.0)
+                .then(b.1.cmp(&a.1))
+                .then(a.2.cmp(&b.2))
+                .then(a.3.cmp(&b.3))
+        });
+        for (e, _, rank, _, id) in pairs {
+            let i = order[rank];
+            if found[i].is_none() && !taken.contains(&id) {
                 taken.insert(id);
                 found[i] = Some((id, e));
             }
@@ -405,12 +418,19 @@ impl Engine<'_> {
         if d.features.is_empty() || n.features.is_empty() {
             return Some(score);
         }
-        let sim = n
+        // eq. (7) decides whether the node is a candidate; each detected
+        // element its best model lacks then counts against it, as a
+        // detector's attribute that contradicts the model would.
+        let (sim, best) = n
             .features
             .iter()
-            .map(|m| matching::sim(&d.features, m))
-            .fold(0.0, f64::max);
-        (sim >= self.config.match_threshold).then_some(score * sim)
+            .map(|m| (matching::sim(&d.features, m), m))
+            .max_by(|a, b| a.0.total_cmp(&b.0))?;
+        if sim < self.config.match_threshold {
+            return None;
+        }
+        let lacking = d.features.iter().filter(|e| !best.contains(e)).count();
+        Some(score * MISMATCH.powi(i32::try_from(lacking).unwrap_or(i32::MAX)))
     }
 
     /// A detection of a class with no individual: a dummy of that class

@@ -141,10 +141,12 @@ impl Engine<'_> {
                 .unwrap_or_else(|| self.detected_again(&dummy, frame, threshold));
             let g = match again {
                 Again::Confirmed(seen) => self.merge(ep, i, seen, time)?,
+                Again::Weakly(_) if dummy.misses > 0 => retract(ep, i),
                 Again::Weakly(evidence) => {
                     // A weak look again: its evidence adds up, and the
-                    // check is asked for once more.
+                    // check is asked for once more, once.
                     ep.dummies[i].evidence = evidence;
+                    ep.dummies[i].misses += 1;
                     ep.done.remove(&(dummy.node, dummy.action.clone()));
                     recheck = Some(dummy.node);
                     Grounding::unmatched(dummy.input.describe(), Via::Dummy, 0)

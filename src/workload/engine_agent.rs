@@ -5,22 +5,33 @@
 
 use super::WorkloadError;
 use super::agents::{End, EpisodeResult, declare, finish};
+use super::detector::{Detected, Perception};
 use super::env::{Env, Percept};
 use super::executor::{Action, Directory, Verdict};
 use super::world::World;
-use crate::session::{Request, Response, Session, Status};
+use crate::session::{DetectionLine, HypothesisLine, Request, Response, Session, Status};
 use std::time::Instant;
 
-/// The request reporting percept `p` (a goal when `goal`).
+/// The request reporting percept `p` (a goal when `goal`): individuals and
+/// feature sets, or detections, as the episode's perception says.
 fn percept_request(env: &Env<'_>, p: &Percept, goal: bool) -> Request {
-    let objects = p.objects.iter().map(|&o| World::object_iri(o)).collect();
-    let features = p
-        .features
-        .iter()
-        .map(|f| crate::engine::FeatureSet {
-            elements: f.clone(),
-        })
-        .collect();
+    let (objects, features, detections) = if env.dynamics.perception == Perception::Detections {
+        (
+            Vec::new(),
+            Vec::new(),
+            p.detections.iter().map(line).collect(),
+        )
+    } else {
+        let objects = p.objects.iter().map(|&o| World::object_iri(o)).collect();
+        let features = p
+            .features
+            .iter()
+            .map(|f| crate::engine::FeatureSet {
+                elements: f.clone(),
+            })
+            .collect();
+        (objects, features, Vec::new())
+    };
     let at = Some(World::node_iri(env.at));
     if goal {
         Request::Goal {
@@ -29,15 +40,32 @@ fn percept_request(env: &Env<'_>, p: &Percept, goal: bool) -> Request {
             at,
             objects,
             features,
-            detections: Vec::new(),
+            detections,
         }
     } else {
         Request::Observe {
             at,
             objects,
             features,
-            detections: Vec::new(),
+            detections,
         }
+    }
+}
+
+/// A detection on the wire: the category's class IRI.
+fn line(d: &Detected) -> DetectionLine {
+    DetectionLine {
+        hypotheses: d
+            .hypotheses
+            .iter()
+            .map(|&(k, score)| HypothesisLine {
+                class: World::category_iri(k),
+                score,
+            })
+            .collect(),
+        individual: None,
+        position: None,
+        features: d.features.clone(),
     }
 }
 

@@ -38,6 +38,8 @@ pub struct Dynamics {
     pub miss: f64,
     /// Step budget per episode.
     pub budget: usize,
+    /// How the recogniser says what it sees (`detector.rs`).
+    pub perception: super::detector::Perception,
 }
 
 impl Default for Dynamics {
@@ -51,6 +53,7 @@ impl Default for Dynamics {
             p_confuse: 0.1,
             miss: 0.1,
             budget: 30,
+            perception: super::detector::Perception::Identity,
         }
     }
 }
@@ -137,6 +140,9 @@ pub struct Percept {
     pub objects: Vec<usize>,
     /// Spurious unknown feature sets.
     pub features: Vec<Vec<String>>,
+    /// The same, as an object detector says it (with
+    /// [`super::detector::Perception::Detections`]; empty otherwise).
+    pub detections: Vec<super::detector::Detected>,
 }
 
 /// One episode's environment: the truth, the robot, the cost so far.
@@ -146,6 +152,8 @@ pub struct Env<'w> {
     /// How the world drifts and perception fails in this episode.
     pub dynamics: Dynamics,
     rng: ChaCha8Rng,
+    /// The detector's own draws (`detector.rs`).
+    detector: ChaCha8Rng,
     /// The robot's node.
     pub at: usize,
     /// The target object.
@@ -205,6 +213,7 @@ impl<'w> Env<'w> {
             truth: spec.truth.clone(),
             dynamics,
             rng: ChaCha8Rng::seed_from_u64(spec.seed),
+            detector: ChaCha8Rng::seed_from_u64(spec.seed ^ 0x6465_7465_6374),
             at: spec.start,
             target: spec.target,
             moved: spec.target_moved(world),
@@ -358,6 +367,7 @@ impl<'w> Env<'w> {
     /// last percept.
     pub fn perceive(&mut self) -> Percept {
         let mut p = Percept::default();
+        let mut in_view = Vec::new();
         let target_category = self.world.objects[self.target].category;
         for o in 0..self.truth.len() {
             if !self.visible(o) || self.rng.random_bool(self.dynamics.miss) {
@@ -384,10 +394,27 @@ impl<'w> Env<'w> {
             }
             if !p.objects.contains(&seen) {
                 p.objects.push(seen);
+                in_view.push(o);
             }
         }
         if self.rng.random_bool(self.dynamics.p_fp) {
             self.spurious(&mut p);
+        }
+        if self.dynamics.perception == super::detector::Perception::Detections {
+            // What was truly in view, by class; the rest is spurious.
+            let p_confuse = self.dynamics.p_confuse;
+            for &o in &in_view {
+                let d = super::detector::of_object(self.world, o, p_confuse, &mut self.detector);
+                p.detections.push(d);
+            }
+            for &x in &p.objects[in_view.len()..] {
+                let d = super::detector::spurious(self.world, Some(x), &[], &mut self.detector);
+                p.detections.push(d);
+            }
+            for f in &p.features {
+                let d = super::detector::spurious(self.world, None, f, &mut self.detector);
+                p.detections.push(d);
+            }
         }
         for &o in &p.objects {
             if !self.visible(o) && !self.lies.contains(&o) {

@@ -195,7 +195,12 @@ impl Env<'_> {
             (Action::Localize, _) => Verdict::Pointless(Pointless::Localize),
             // A recommender's name for the unidentified thing just
             // reported (a dummy node): re-checking that detection.
-            (Action::Recognize, None) if !self.last_percept.features.is_empty() => Verdict::Done,
+            (Action::Recognize, None)
+                if !self.last_percept.features.is_empty()
+                    || !self.last_percept.detections.is_empty() =>
+            {
+                Verdict::Done
+            }
             (_, None) => Verdict::Infeasible(Refusal::UnknownTarget),
             (Action::Goto, Some(t)) => {
                 let node = self.node_of(t);

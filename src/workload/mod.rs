@@ -16,6 +16,7 @@ pub mod bench_activation_peer;
 pub mod bench_cycle;
 #[cfg(feature = "rocksdb")]
 pub mod bench_load;
+pub mod detector;
 mod drift;
 pub mod engine_agent;
 pub mod env;

@@ -191,6 +191,8 @@ pub struct Options {
     pub agents: Vec<AgentKind>,
     /// Only the persistent household, not the independent cells.
     pub household_only: bool,
+    /// How the simulated recogniser reports (the engine agents').
+    pub perception: super::detector::Perception,
 }
 
 /// The world and the episodes of one cell, drawn before any agent runs.
@@ -229,6 +231,10 @@ pub fn run(
     options: &Options,
     mut started: impl FnMut(&Cell, usize),
 ) -> Result<Vec<Summary>, WorkloadError> {
+    let dynamics = Dynamics {
+        perception: options.perception,
+        ..dynamics
+    };
     let mut all = Vec::new();
     let cells = grid.cells();
     let cells = cells

@@ -11,7 +11,7 @@
 //! their feature elements, so a partial view can be ambiguous.
 
 use crate::vocab::{omrkf, wasn};
-use oxigraph::model::vocab::rdf;
+use oxigraph::model::vocab::{rdf, rdfs};
 use oxigraph::model::{BlankNode, GraphName, Literal, NamedNode, NamedNodeRef, Quad, Term, Triple};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -237,6 +237,19 @@ impl World {
         format!("{NAMESPACE}object{i}")
     }
 
+    /// The IRI of object category `k`: a class under
+    /// `omrkf:PhysicalObject`, what a detector names.
+    #[must_use]
+    pub fn category_iri(k: usize) -> String {
+        format!("{NAMESPACE}category{k}")
+    }
+
+    /// How many object categories the world has.
+    #[must_use]
+    pub fn categories(&self) -> usize {
+        self.params.categories.max(1)
+    }
+
     /// The knowledge base as quads in the OMRKF ontology (default graph):
     /// every weighted edge a triple plus a blank reifier carrying
     /// `wasn:weight`, as `s p o {| wasn:weight w |}` reads in Turtle.
@@ -318,9 +331,15 @@ impl QuadWriter {
             self.weighted(&furniture(i), omrkf::IN, &room(f.room), 0.9);
             self.weighted(&furniture(i), omrkf::NEAR, &node(f.node), 0.8);
         }
+        for k in 0..world.categories() {
+            let class = Self::iri("category", k);
+            self.plain(&class, rdf::TYPE, rdfs::CLASS);
+            self.plain(&class, rdfs::SUB_CLASS_OF, omrkf::PHYSICAL_OBJECT);
+        }
         for (i, o) in world.objects.iter().enumerate() {
             let model = Self::iri("model", i);
             self.plain(&object(i), rdf::TYPE, omrkf::PHYSICAL_OBJECT);
+            self.plain(&object(i), rdf::TYPE, Self::iri("category", o.category));
             self.weighted(&object(i), omrkf::ON, &furniture(o.furniture), o.on_weight);
             self.plain(&object(i), omrkf::HAS_FEATURE, model.clone());
             self.plain(&model, rdf::TYPE, omrkf::FEATURE);
