@@ -189,6 +189,16 @@ impl Env<'_> {
         verdict
     }
 
+    /// Whether the last percept held a detection with a hypothesis of
+    /// object `o`'s class (detections only).
+    fn detected_as(&self, o: usize) -> bool {
+        let category = self.world.objects[o].category;
+        self.last_percept
+            .detections
+            .iter()
+            .any(|d| d.hypotheses.iter().any(|&(k, _)| k == category))
+    }
+
     fn check(&self, action: Action, target: Option<Entity>) -> Verdict {
         match (action, target) {
             (Action::Other, _) => Verdict::Infeasible(Refusal::NotAnAction),
@@ -211,6 +221,14 @@ impl Env<'_> {
                 } else {
                     Verdict::Done
                 }
+            }
+            // A detector names classes: the robot's name for a thing just
+            // detected as that individual's class is carried out on what
+            // was detected, even when the recommender grounded it wrongly.
+            (_, Some(Entity::Object(o)))
+                if !self.in_view(Entity::Object(o)) && self.detected_as(o) =>
+            {
+                Verdict::Done
             }
             (_, Some(t)) if !self.in_view(t) => Verdict::Infeasible(Refusal::NotInView),
             (Action::Recognize, Some(Entity::Object(_))) | (Action::LookAround, _) => Verdict::Done,

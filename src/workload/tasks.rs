@@ -271,12 +271,16 @@ pub fn run_agents(
     only: &[AgentKind],
 ) -> Result<HashMap<AgentKind, Vec<EpisodeResult>>, WorkloadError> {
     let ttl = world.to_turtle();
+    let classes = world.classes_turtle();
     let directory = Directory::new(world);
     let mut results: HashMap<AgentKind, Vec<EpisodeResult>> = HashMap::new();
     let run = |k: &AgentKind| only.is_empty() || *k == AgentKind::Oracle || only.contains(k);
     for kind in AgentKind::ALL.into_iter().filter(run) {
         let store = Store::in_memory()?;
         store.load_turtle("world.ttl", &ttl)?;
+        if dynamics.perception == super::detector::Perception::Detections {
+            store.load_turtle("classes.ttl", &classes)?;
+        }
         let authored = store.default_graph_quads(None, None, None)?.len();
         let engine = Engine::new(&store, kind.config())?;
         let mut session = Session::new(engine, kind.learns())?;

@@ -260,6 +260,24 @@ impl World {
         QuadWriter::default().world(self)
     }
 
+    /// The object categories as classes under `omrkf:PhysicalObject`,
+    /// and each object typed with its category's: what an object
+    /// detector's classes need (`detector.rs`), kept apart so the
+    /// identity-level knowledge base stays as it was measured.
+    #[must_use]
+    pub fn class_quads(&self) -> Vec<Quad> {
+        QuadWriter::default().classes(self)
+    }
+
+    /// [`World::class_quads`] as Turtle.
+    #[must_use]
+    pub fn classes_turtle(&self) -> String {
+        let mut out = Vec::new();
+        crate::rdf_io::write_turtle(&self.class_quads(), &[("w", NAMESPACE)], &mut out)
+            .expect("writing to memory cannot fail");
+        String::from_utf8(out).expect("Turtle is UTF-8")
+    }
+
     /// The knowledge base as Turtle 1.2 (prefixed, written by oxigraph's
     /// serializer from [`World::to_quads`]). The same parameters and seed
     /// give the same bytes.
@@ -311,6 +329,19 @@ impl QuadWriter {
         ));
     }
 
+    fn classes(mut self, world: &World) -> Vec<Quad> {
+        for k in 0..world.categories() {
+            let class = Self::iri("category", k);
+            self.plain(&class, rdf::TYPE, rdfs::CLASS);
+            self.plain(&class, rdfs::SUB_CLASS_OF, omrkf::PHYSICAL_OBJECT);
+        }
+        for (i, o) in world.objects.iter().enumerate() {
+            let class = Self::iri("category", o.category);
+            self.plain(&Self::iri("object", i), rdf::TYPE, class);
+        }
+        self.quads
+    }
+
     fn world(mut self, world: &World) -> Vec<Quad> {
         let room = |r: usize| Self::iri("room", r);
         let node = |n: usize| Self::iri("node", n);
@@ -331,15 +362,9 @@ impl QuadWriter {
             self.weighted(&furniture(i), omrkf::IN, &room(f.room), 0.9);
             self.weighted(&furniture(i), omrkf::NEAR, &node(f.node), 0.8);
         }
-        for k in 0..world.categories() {
-            let class = Self::iri("category", k);
-            self.plain(&class, rdf::TYPE, rdfs::CLASS);
-            self.plain(&class, rdfs::SUB_CLASS_OF, omrkf::PHYSICAL_OBJECT);
-        }
         for (i, o) in world.objects.iter().enumerate() {
             let model = Self::iri("model", i);
             self.plain(&object(i), rdf::TYPE, omrkf::PHYSICAL_OBJECT);
-            self.plain(&object(i), rdf::TYPE, Self::iri("category", o.category));
             self.weighted(&object(i), omrkf::ON, &furniture(o.furniture), o.on_weight);
             self.plain(&object(i), omrkf::HAS_FEATURE, model.clone());
             self.plain(&model, rdf::TYPE, omrkf::FEATURE);
