@@ -169,3 +169,39 @@ def test_explain_draws_every_step_of_the_episode(milk_kb, root, tmp_path):
     assert pictures.notes == []
     with pytest.raises(wasn.SessionError):
         wasn.Store.memory().session().explain()
+
+
+def test_a_detection_version_of_the_scenario_gives_the_same_recommendations(root, milk_kb):
+    """A detector's classes with scores, through the package's keywords."""
+    def recommendations(session, steps):
+        return [(s.status, s.recommendation and (s.recommendation.action, s.recommendation.target)) for s in steps]
+
+    named = wasn.Store.memory()
+    named.load(milk_kb)
+    session = named.session(policy="paper")
+    by_name = recommendations(session, [session.request(r) for r in scenario(root)])
+
+    detected = wasn.Store.memory()
+    detected.load(milk_kb)
+    detected.load(root / "examples" / "milk" / "classes.ttl")
+    session = detected.session(policy="paper")
+
+    def seen(cls, score):
+        return {"hypotheses": [{"class": EX + cls, "score": score}]}
+
+    steps = [
+        session.goal(EX + "Milk_1", at=EX + "Node_1", detections=[seen("Waffle", 0.93)]),
+        session.observe(at=EX + "Node_1", detections=[seen("Coffee", 0.81)]),
+        session.observe(at=EX + "Node_1"),
+        session.observe(at=EX + "Node_2", detections=[seen("Cereal", 0.9)]),
+        session.observe(at=EX + "Node_2", detections=[seen("Milk", 0.88), seen("Cereal", 0.91)]),
+        session.outcome(True),
+    ]
+    assert recommendations(session, steps) == by_name
+    assert steps[1].recommendation.target == EX + "Coffee_1"
+    assert steps[4].status == "goal_reached"
+    # A bad score names its field.
+    session = detected.session(policy="paper")
+    session.goal(EX + "Milk_1", at=EX + "Node_1")
+    with pytest.raises(wasn.SessionError, match=r"detections\[0\]\.hypotheses\[0\]\.score"):
+        session.observe(at=EX + "Node_1", detections=[seen("Milk", 1.5)])

@@ -447,20 +447,25 @@ class Session:
         objects: Sequence[str] = (),
         features: Sequence[Iterable[str]] = (),
         action: Optional[str] = None,
+        detections: Sequence[Mapping[str, Any]] = (),
     ) -> Step:
         """Starts an episode for ``target`` (``action`` by default
-        findObject), the robot at ``at`` seeing ``objects`` and feature
-        sets ``features``."""
-        return self.request(_observation({"op": "goal", "target": target}, at, objects, features, action))
+        findObject), the robot at ``at`` seeing ``objects``, feature
+        sets ``features`` and a detector's ``detections`` (dicts as the
+        protocol's: ``{"hypotheses": [{"class": ..., "score": ...}]}``)."""
+        return self.request(
+            _observation({"op": "goal", "target": target}, at, objects, features, action, detections)
+        )
 
     def observe(
         self,
         at: Optional[str] = None,
         objects: Sequence[str] = (),
         features: Sequence[Iterable[str]] = (),
+        detections: Sequence[Mapping[str, Any]] = (),
     ) -> Step:
         """One observation after carrying out the last recommendation."""
-        return self.request(_observation({"op": "observe"}, at, objects, features, None))
+        return self.request(_observation({"op": "observe"}, at, objects, features, None, detections))
 
     def outcome(self, success: bool) -> Step:
         """Ends the episode; the store learns from it (eq. 12)."""
@@ -477,7 +482,10 @@ def _observation(
     objects: Sequence[str],
     features: Sequence[Iterable[str]],
     action: Optional[str],
+    detections: Sequence[Mapping[str, Any]] = (),
 ) -> Dict[str, Any]:
+    if detections:
+        request["detections"] = [dict(d) for d in detections]
     if at is not None:
         request["at"] = at
     if action is not None:

@@ -42,7 +42,7 @@ pub struct Hypothesis {
 }
 
 /// One detection, field by field as `vision_msgs/Detection3D` carries it
-/// (`docs/protocol.md`).
+/// (README, "Protocol").
 #[derive(Debug, Clone, PartialEq, Default)]
 pub struct Detection {
     /// Class hypotheses (`results[].hypothesis`).

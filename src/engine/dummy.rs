@@ -45,7 +45,9 @@ impl Engine<'_> {
         let actions = match &input {
             DummyInput::Named(x) => self.kb.info(x)?.actions,
             DummyInput::Features(_) => self.kb.class_actions(&[wasn::DUMMY.into_owned()])?,
-            DummyInput::Detected { class, .. } => self.kb.class_actions(&[class.clone()])?,
+            DummyInput::Detected { class, .. } => {
+                self.kb.class_actions(std::slice::from_ref(class))?
+            }
         };
         let action = strongest_epistemic(&actions);
         let input_iri = ep.mint("input");

@@ -5,7 +5,7 @@
 use crate::engine::{Detection, Hypothesis};
 
 /// A detection as a request carries it (`vision_msgs/Detection3D`, field
-/// by field in `docs/protocol.md`).
+/// by field in the README).
 #[derive(Debug, Clone, PartialEq, serde::Deserialize, serde::Serialize)]
 #[cfg_attr(feature = "serve", derive(utoipa::ToSchema))]
 #[serde(deny_unknown_fields)]
