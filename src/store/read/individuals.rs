@@ -9,7 +9,7 @@ const INDIVIDUALS_READ: usize = 64;
 
 impl Store {
     /// The individuals asserted of any of `classes`, in IRI order and
-    /// without repeats, with whether more than [`INDIVIDUALS_READ`] of one
+    /// without repeats, with whether more than 64 of one
     /// class were left unread. The caller expands subclasses (the
     /// engine's class index), so no property path runs on a server.
     ///
