@@ -8,6 +8,10 @@ use std::path::PathBuf;
 use wasn::rdf_io::profile::Profile;
 use wasn::store::{ExportFormat, Store};
 
+mod values;
+pub use values::{ExplainFormat, MergeArg, ResultFormat};
+use values::{agent_name, perception_name};
+
 /// Weighted action-coupled semantic networks: a robot knowledge base in RDF
 /// 1.2 that recommends the next action when the knowledge is wrong.
 #[derive(Debug, Parser)]
@@ -601,82 +605,6 @@ pub enum PolicyArg {
     Robot,
     /// The paper's method as published.
     Paper,
-}
-
-/// Weight merges at load: the flag's face of `wasn::store::Merge`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum MergeArg {
-    /// A second reifier beside the stored one.
-    Add,
-    /// The larger weight.
-    Max,
-    /// The mean of the two.
-    Mean,
-    /// The loaded weight.
-    Replace,
-}
-
-impl From<MergeArg> for wasn::store::Merge {
-    fn from(m: MergeArg) -> Self {
-        match m {
-            MergeArg::Add => Self::Add,
-            MergeArg::Max => Self::Max,
-            MergeArg::Mean => Self::Mean,
-            MergeArg::Replace => Self::Replace,
-        }
-    }
-}
-
-/// Query result formats.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ResultFormat {
-    /// An aligned table.
-    Table,
-    /// SPARQL 1.1 Query Results JSON.
-    Json,
-    /// SPARQL 1.1 Query Results CSV.
-    Csv,
-    /// SPARQL 1.1 Query Results TSV.
-    Tsv,
-    /// SPARQL Query Results XML.
-    Xml,
-}
-
-/// An agent of `wasn bench tasks --agents`, by its table name.
-fn agent_name(s: &str) -> Result<wasn::workload::agents::AgentKind, String> {
-    use wasn::workload::agents::AgentKind;
-    AgentKind::from_name(s).ok_or_else(|| {
-        let names: Vec<&str> = AgentKind::ALL.iter().map(|k| k.name()).collect();
-        format!("unknown agent {s:?} (one of {})", names.join(", "))
-    })
-}
-
-fn perception_name(s: &str) -> Result<wasn::workload::detector::Perception, String> {
-    use wasn::workload::detector::Perception;
-    match s {
-        "identity" => Ok(Perception::Identity),
-        "detections" => Ok(Perception::Detections),
-        _ => Err(format!("unknown perception {s:?} (identity or detections)")),
-    }
-}
-
-// --- `wasn explain` ---
-/// What `wasn explain` writes.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, ValueEnum)]
-pub enum ExplainFormat {
-    /// step-NNN.svg and index.html.
-    Svg,
-    /// step-NNN.dot.
-    Dot,
-}
-
-impl From<ExplainFormat> for wasn::explain::Format {
-    fn from(f: ExplainFormat) -> Self {
-        match f {
-            ExplainFormat::Svg => Self::Svg,
-            ExplainFormat::Dot => Self::Dot,
-        }
-    }
 }
 
 /// The flags of `wasn serve`.
