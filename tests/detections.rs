@@ -291,3 +291,18 @@ fn a_bad_detection_is_refused_naming_its_field_and_changes_nothing() -> Result {
     assert_eq!(r.status, Status::Searching, "{:?}", r.error);
     Ok(())
 }
+
+#[test]
+fn the_engine_says_what_the_last_frame_of_detections_cost() -> Result {
+    let store = store("")?;
+    let mut s = session(&store, Policy::Robot)?;
+    send(&mut s, &goal("Milk_1", "Node_2"));
+    assert_eq!(s.engine().last_frame(), None, "a goal without detections");
+    let frame = vec![detection("Milk", 0.9), detection("Coffee", 0.4)];
+    let r = send(&mut s, &observe("Node_2", frame));
+    assert!(r.error.is_none(), "{:?}", r.error);
+    let f = s.engine().last_frame().ok_or("no frame")?;
+    assert_eq!(f.detections, 2);
+    assert!(f.took > std::time::Duration::ZERO);
+    Ok(())
+}

@@ -853,6 +853,14 @@ fn limits_health_metrics_and_the_openapi_document() -> Result {
             .body
             .contains("wasn_cycle_seconds_bucket{op=\"outcome\",le=\"+Inf\"} 1")
     );
+    // No request carried detections.
+    assert!(
+        metrics
+            .body
+            .contains("wasn_detection_frame_seconds_count 0\n"),
+        "{}",
+        metrics.body
+    );
     let api = server.get("/openapi.json", None)?.json()?;
     for path in [
         "/sessions",

@@ -482,3 +482,24 @@ fn generated_knowledge_bases_pass_validate() -> TestResult {
     }
     Ok(())
 }
+
+#[test]
+fn a_wide_frame_adds_detections_and_leaves_the_identity_events_as_they_were() {
+    use wasn::workload::detector::Perception;
+    let world = World::generate(WorldParams::rooms(10, 3));
+    let dynamics = Dynamics {
+        perception: Perception::Detections,
+        ..Dynamics::default()
+    };
+    for e in 0..40 {
+        let spec = EpisodeSpec::independent(&world, dynamics, e);
+        let mut plain = Env::new(&world, &spec, dynamics);
+        let mut wide = Env::new(&world, &spec, dynamics).with_frame(20);
+        let (p, w) = (plain.perceive(), wide.perceive());
+        assert_eq!(p.objects, w.objects, "the same things are recognised");
+        assert_eq!(p.features, w.features);
+        assert_eq!(w.detections.len(), p.detections.len().max(20));
+        assert_eq!(w.detections[..p.detections.len()], p.detections[..]);
+        assert!(w.detections.iter().all(|d| !d.hypotheses.is_empty()));
+    }
+}

@@ -335,6 +335,15 @@ pub enum BenchCommand {
         /// after the load).
         #[arg(long)]
         no_settle: bool,
+        /// How the simulated recogniser reports: `identity` or
+        /// `detections` (classes with scores; the classes are loaded too).
+        #[arg(long, default_value = "identity", value_parser = perception_name)]
+        perception: wasn::workload::detector::Perception,
+        /// With detections: fill each frame to this many, with the other
+        /// things in the robot's room and then hallucinations (0: frames as
+        /// the robot sees them).
+        #[arg(long, default_value_t = 0)]
+        frame: usize,
     },
     /// Task success of seven agents in the household simulator: independent
     /// episodes and a persistent household (docs/benchmarks.md).

@@ -38,7 +38,20 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             episodes,
             baselines_up_to,
             no_settle,
-        } => cycle(rooms, *episodes, *baselines_up_to, !*no_settle, out)?,
+            perception,
+            frame,
+        } => {
+            let spec = wasn::workload::bench_cycle::CycleSpec {
+                rooms: 0,
+                episodes: *episodes,
+                seed: 5,
+                baselines_up_to: *baselines_up_to,
+                settle: !*no_settle,
+                perception: *perception,
+                frame: *frame,
+            };
+            cycle(rooms, &spec, out)?;
+        }
         BenchCommand::Tasks {
             quick,
             seed,
@@ -363,12 +376,11 @@ fn chain(edges: &[usize], runs: usize, out: &mut dyn Write) -> Result<()> {
     Ok(())
 }
 
-/// `wasn bench cycle`: one row per world size, each on a fresh store.
+/// `wasn bench cycle`: one row per world size (`spec` at each size of
+/// `rooms`), each on a fresh store.
 fn cycle(
     rooms: &[usize],
-    episodes: usize,
-    baselines_up_to: usize,
-    settle: bool,
+    spec: &wasn::workload::bench_cycle::CycleSpec,
     out: &mut dyn Write,
 ) -> Result<()> {
     let mut t = table(&[
@@ -385,13 +397,14 @@ fn cycle(
         "first goal ms (nodes read)",
         "first goal, whole snapshot ms",
         "without read-ahead p50 / p99 ms",
+        "frames with detections: grounding p50 / p99 ms",
         "peak RSS MiB",
     ]);
     let mut base = None;
     for &r in rooms {
         let dir = tempfile_dir()?;
-        let row =
-            wasn::workload::bench_cycle::cycle_row(&dir, r, episodes, 5, baselines_up_to, settle)?;
+        let at = wasn::workload::bench_cycle::CycleSpec { rooms: r, ..*spec };
+        let row = wasn::workload::bench_cycle::cycle_row(&dir, &at)?;
         let _ = std::fs::remove_dir_all(&dir);
         let b = *base.get_or_insert(row.p50_ms);
         t.add_row([
@@ -410,6 +423,10 @@ fn cycle(
                 .map_or("-".into(), |w| format!("{w:.0}")),
             row.without_read_ahead
                 .map_or("-".into(), |(a, b)| format!("{a:.3} / {b:.3}")),
+            match row.frames {
+                (0, ..) => "-".into(),
+                (n, p50, p99) => format!("{n}: {p50:.3} / {p99:.3}"),
+            },
             peak_rss(),
         ]);
         eprintln!("{r} rooms: done");

@@ -22,6 +22,7 @@ use oxigraph::model::{
     BlankNode, GraphName, Literal, NamedNode, NamedOrBlankNode, Quad, Term, Triple,
 };
 use std::collections::HashSet;
+use std::time::{Duration, Instant};
 
 /// Rings around the robot's place whose individuals count as recorded
 /// there: its node's furniture and room (1), what rests on that furniture
@@ -31,6 +32,18 @@ const PLACE_RINGS: usize = 2;
 /// What each detected feature element a model lacks multiplies the
 /// evidence by (`docs/algorithm.md`, "Detections").
 const MISMATCH: f64 = 0.25;
+
+/// What the last request's detections cost the engine: checking them,
+/// grounding them, and the dummies of the weak and the unknown. A
+/// detection grounded strongly goes on as a named input, as an identity
+/// does, and is not counted here.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub struct FrameTime {
+    /// Detections in the frame.
+    pub detections: usize,
+    /// Time spent on them.
+    pub took: Duration,
+}
 
 /// One class hypothesis of a detection.
 #[derive(Debug, Clone, PartialEq)]
@@ -120,6 +133,13 @@ impl Detection {
 
     /// The best score among the hypotheses (1 without any: a tracker's
     /// identity alone).
+    /// The hypothesis with the largest score.
+    fn best(&self) -> Option<&Hypothesis> {
+        self.hypotheses
+            .iter()
+            .max_by(|a, b| a.score.total_cmp(&b.score))
+    }
+
     fn top_score(&self) -> f64 {
         self.hypotheses
             .iter()
@@ -174,9 +194,33 @@ pub(super) fn combined(a: f64, b: f64) -> f64 {
 }
 
 impl Engine<'_> {
+    /// What the last goal or observation's detections cost; `None` when
+    /// it had none.
+    #[must_use]
+    pub fn last_frame(&self) -> Option<FrameTime> {
+        (self.frame_time.detections > 0).then_some(self.frame_time)
+    }
+
+    /// Runs `f`, adding its time to the frame's.
+    fn timed<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> T {
+        let start = Instant::now();
+        let out = f(self);
+        self.frame_time.took += start.elapsed();
+        out
+    }
+
     /// The checks that need the knowledge base: every class is a class of
     /// a context, object or space, every individual a COS individual.
+    /// Starts the frame's clock.
     pub(super) fn check_detections(&mut self, detections: &[Detection]) -> Result<(), EngineError> {
+        self.frame_time = FrameTime {
+            detections: detections.len(),
+            took: Duration::ZERO,
+        };
+        self.timed(|e| e.check_each(detections))
+    }
+
+    fn check_each(&mut self, detections: &[Detection]) -> Result<(), EngineError> {
         for (i, d) in detections.iter().enumerate() {
             let at = format!("detections[{i}]");
             d.check(&at).map_err(EngineError::Detection)?;
@@ -210,6 +254,14 @@ impl Engine<'_> {
     /// a tier the larger evidence wins; detections go in order of their
     /// best score.
     pub(super) fn ground_detections(
+        &mut self,
+        ep: &mut Episode,
+        detections: &[Detection],
+    ) -> Result<Frame, EngineError> {
+        self.timed(|e| e.ground_frame(ep, detections))
+    }
+
+    fn ground_frame(
         &mut self,
         ep: &mut Episode,
         detections: &[Detection],
@@ -258,6 +310,12 @@ impl Engine<'_> {
             near.extend(frontier.iter().filter_map(|f| ep.bop.id(f)));
         }
         self.assign(ep, detections, &order, &near, &mut taken, &mut found);
+        let far: Vec<&Detection> = order
+            .iter()
+            .filter(|&&i| found[i].is_none())
+            .map(|&i| &detections[i])
+            .collect();
+        self.prefetch_far(&far)?;
         for &i in &order {
             let d = &detections[i];
             let label = d.describe();
@@ -279,6 +337,27 @@ impl Engine<'_> {
         Ok(frame)
     }
 
+    /// Reads what [`Self::ground_far`] needs for the detections nothing
+    /// near explains, in one query for their classes' individuals and one
+    /// for those individuals' features: a frame costs two round trips, not
+    /// two per detection.
+    fn prefetch_far(&mut self, far: &[&Detection]) -> Result<(), EngineError> {
+        let classes: Vec<Vec<NamedNode>> = far
+            .iter()
+            .filter_map(|d| d.best())
+            .map(|h| self.kb.subclasses(&h.class))
+            .collect();
+        self.kb.prefetch_individuals(&classes.concat())?;
+        let mut candidates = Vec::new();
+        for (d, classes) in far.iter().filter(|d| d.best().is_some()).zip(&classes) {
+            let (xs, more) = self.kb.individuals_of(classes)?;
+            if !d.features.is_empty() && !more {
+                candidates.extend(xs);
+            }
+        }
+        self.kb.prefetch_facts(&candidates)
+    }
+
     /// A detection nothing near explains: the one individual of its best
     /// class the KB has (seen where the wASN does not expect it: the
     /// paper's dummy for a far input), a new thing when it has none, and
@@ -289,11 +368,7 @@ impl Engine<'_> {
         label: String,
         frame: &mut Frame,
     ) -> Result<(), EngineError> {
-        let Some(best) = d
-            .hypotheses
-            .iter()
-            .max_by(|a, b| a.score.total_cmp(&b.score))
-        else {
+        let Some(best) = d.best() else {
             // A tracker's identity the KB does not know, and no class.
             frame
                 .ambiguous
@@ -301,18 +376,21 @@ impl Engine<'_> {
             return Ok(());
         };
         let classes = self.kb.subclasses(&best.class);
-        let (mut individuals, more) = self.kb.store.individuals_of(&classes)?;
+        let (mut individuals, more) = self.kb.individuals_of(&classes)?;
         if !d.features.is_empty() && !more {
-            let facts = self.kb.store.node_facts_batch(&individuals)?;
             let threshold = self.config.match_threshold;
-            individuals.retain(|x| {
-                facts.get(x).is_some_and(|f| {
-                    f.features.is_empty()
-                        || f.features
-                            .iter()
-                            .any(|m| matching::sim(&d.features, m) >= threshold)
-                })
-            });
+            let mut fits = Vec::with_capacity(individuals.len());
+            for x in individuals {
+                let models = self.kb.info(&x)?.features;
+                if models.is_empty()
+                    || models
+                        .iter()
+                        .any(|m| matching::sim(&d.features, m) >= threshold)
+                {
+                    fits.push(x);
+                }
+            }
+            individuals = fits;
         }
         let taken_far = |x: &NamedNode| {
             frame
@@ -513,6 +591,17 @@ impl Engine<'_> {
     /// inputs of their evidence, a class no individual explains gets a
     /// dummy, and an ambiguous detection is an unmatched input.
     pub(super) fn ground_rest(
+        &mut self,
+        ep: &mut Episode,
+        frame: Frame,
+        grounding: &mut Vec<Grounding>,
+        time: &str,
+        new_dummies: &mut Vec<NodeId>,
+    ) -> Result<(), EngineError> {
+        self.timed(|e| e.ground_remaining(ep, frame, grounding, time, new_dummies))
+    }
+
+    fn ground_remaining(
         &mut self,
         ep: &mut Episode,
         frame: Frame,

@@ -41,6 +41,9 @@ pub(super) struct KbView<'s> {
     known: std::collections::HashSet<NamedNode>,
     /// The wASN's mean weight per predicate (a dummy's prior, V.A).
     means: HashMap<NamedNode, Weight>,
+    /// The individuals asserted of a class, as read (at most 64, and
+    /// whether more), for grounding detections far from the robot.
+    individuals: HashMap<NamedNode, (Vec<NamedNode>, bool)>,
     /// Other robots' learning writes when the caches were last known good
     /// (a remote store's; `None`: not asked yet, or embedded).
     others: Option<u64>,
@@ -60,6 +63,7 @@ impl<'s> KbView<'s> {
             known: std::collections::HashSet::new(),
             others: None,
             means: HashMap::new(),
+            individuals: HashMap::new(),
         })
     }
 
@@ -167,16 +171,59 @@ impl<'s> KbView<'s> {
     /// not cached yet: a growth ring costs two round trips, not two per node.
     pub(super) fn prefetch(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
         self.prefetch_neighbours(iris)?;
-        let unknown: Vec<NamedNode> = iris
+        self.prefetch_facts(iris)
+    }
+
+    /// Fetches in one query the facts of the nodes not cached yet.
+    pub(super) fn prefetch_facts(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
+        let mut unknown: Vec<NamedNode> = iris
             .iter()
             .filter(|i| !self.info.contains_key(*i))
             .cloned()
             .collect();
+        unknown.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        unknown.dedup();
         for (n, facts) in self.store.node_facts_batch(&unknown)? {
             let info = self.info_from(facts)?;
             self.info.insert(n, info);
         }
         Ok(())
+    }
+
+    /// Reads in one query the individuals of the classes not cached yet.
+    pub(super) fn prefetch_individuals(
+        &mut self,
+        classes: &[NamedNode],
+    ) -> Result<(), EngineError> {
+        let mut missing: Vec<NamedNode> = classes
+            .iter()
+            .filter(|c| !self.individuals.contains_key(*c))
+            .cloned()
+            .collect();
+        missing.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        missing.dedup();
+        self.individuals
+            .extend(self.store.individuals_by_class(&missing)?);
+        Ok(())
+    }
+
+    /// The individuals of any of `classes` (prefetched), in IRI order and
+    /// without repeats, and whether some class has more than were read.
+    pub(super) fn individuals_of(
+        &mut self,
+        classes: &[NamedNode],
+    ) -> Result<(Vec<NamedNode>, bool), EngineError> {
+        self.prefetch_individuals(classes)?;
+        let mut out = Vec::new();
+        let mut more = false;
+        for c in classes {
+            let (xs, m) = &self.individuals[c];
+            out.extend(xs.iter().cloned());
+            more |= *m;
+        }
+        out.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+        out.dedup();
+        Ok((out, more))
     }
 
     /// Fetches in one query the neighbours of the nodes not cached yet.
@@ -252,6 +299,7 @@ impl<'s> KbView<'s> {
                 self.info.clear();
                 self.known.clear();
                 self.means.clear();
+                self.individuals.clear();
                 self.snapshot = None;
                 dropped = true;
             }
@@ -307,6 +355,8 @@ impl<'s> KbView<'s> {
     /// (inferred relations) make the snapshot rebuild and their ends'
     /// neighbour lists refetch.
     pub(super) fn learned(&mut self, updates: &[WeightUpdate], inferred: &[Triple]) {
+        // An outcome may have confirmed a new individual of a class.
+        self.individuals.clear();
         let mut ok = inferred.is_empty();
         // The ends of a new edge have a neighbour more than their cached
         // lists say.

@@ -36,7 +36,7 @@ mod snapshot;
 mod travel;
 
 pub use config::{Config, ConfigError, Policy, Scope, Search, Travel};
-pub use detection::{Detection, DetectionError, Hypothesis};
+pub use detection::{Detection, DetectionError, FrameTime, Hypothesis};
 pub use episode::{
     Dummy, DummyInput, DummyStatus, Episode, Event, FeatureSet, Goal, Inferred, Observation, Status,
 };
@@ -101,6 +101,7 @@ pub struct Engine<'s> {
     config: Config,
     kb: KbView<'s>,
     scratch: Scratch,
+    frame_time: FrameTime,
 }
 
 impl<'s> Engine<'s> {
@@ -113,6 +114,7 @@ impl<'s> Engine<'s> {
             config: config.validate()?,
             kb: KbView::new(store)?,
             scratch: Scratch::default(),
+            frame_time: FrameTime::default(),
         })
     }
 

@@ -29,11 +29,43 @@ struct Histogram {
     sum: f64,
 }
 
+impl Histogram {
+    fn add(&mut self, took: Duration) {
+        let seconds = took.as_secs_f64();
+        for (count, bound) in self.counts.iter_mut().zip(BUCKETS) {
+            if seconds <= bound {
+                *count += 1;
+            }
+        }
+        self.count += 1;
+        self.sum += seconds;
+    }
+
+    /// The series of histogram `name`, with `labels` (`op="goal",` or
+    /// empty) before `le`.
+    fn write(&self, out: &mut String, name: &str, labels: &str) {
+        for (count, bound) in self.counts.iter().zip(BUCKETS) {
+            let _ = writeln!(out, "{name}_bucket{{{labels}le=\"{bound}\"}} {count}");
+        }
+        let _ = writeln!(out, "{name}_bucket{{{labels}le=\"+Inf\"}} {}", self.count);
+        let labels = labels.trim_end_matches(',');
+        let labels = if labels.is_empty() {
+            String::new()
+        } else {
+            format!("{{{labels}}}")
+        };
+        let _ = writeln!(out, "{name}_sum{labels} {}", self.sum);
+        let _ = writeln!(out, "{name}_count{labels} {}", self.count);
+    }
+}
+
 /// The counters.
 #[derive(Default)]
 pub(crate) struct Metrics {
     requests: Mutex<BTreeMap<(String, String, u16), u64>>,
     cycles: Mutex<BTreeMap<&'static str, Histogram>>,
+    /// The engine's time on each request's detections (`Engine::last_frame`).
+    frames: Mutex<Histogram>,
     /// Engines built for new sessions, and engines handed on to them.
     engines: [AtomicU64; 2],
 }
@@ -46,18 +78,16 @@ impl Metrics {
 
     /// Records one session request of `op` that took `took`.
     pub(crate) fn cycle(&self, op: &'static str, took: Duration) {
-        let Ok(mut cycles) = self.cycles.lock() else {
-            return;
-        };
-        let h = cycles.entry(op).or_default();
-        let seconds = took.as_secs_f64();
-        for (count, bound) in h.counts.iter_mut().zip(BUCKETS) {
-            if seconds <= bound {
-                *count += 1;
-            }
+        if let Ok(mut cycles) = self.cycles.lock() {
+            cycles.entry(op).or_default().add(took);
         }
-        h.count += 1;
-        h.sum += seconds;
+    }
+
+    /// Records the engine's time on one request's detections.
+    pub(crate) fn frame(&self, took: Duration) {
+        if let Ok(mut h) = self.frames.lock() {
+            h.add(took);
+        }
     }
 
     fn request(&self, route: String, method: String, status: u16) {
@@ -94,20 +124,13 @@ impl Metrics {
         out.push_str("# TYPE wasn_cycle_seconds histogram\n");
         if let Ok(cycles) = self.cycles.lock() {
             for (op, h) in cycles.iter() {
-                for (count, bound) in h.counts.iter().zip(BUCKETS) {
-                    let _ = writeln!(
-                        out,
-                        "wasn_cycle_seconds_bucket{{op=\"{op}\",le=\"{bound}\"}} {count}"
-                    );
-                }
-                let _ = writeln!(
-                    out,
-                    "wasn_cycle_seconds_bucket{{op=\"{op}\",le=\"+Inf\"}} {}",
-                    h.count
-                );
-                let _ = writeln!(out, "wasn_cycle_seconds_sum{{op=\"{op}\"}} {}", h.sum);
-                let _ = writeln!(out, "wasn_cycle_seconds_count{{op=\"{op}\"}} {}", h.count);
+                h.write(&mut out, "wasn_cycle_seconds", &format!("op=\"{op}\","));
             }
+        }
+        out.push_str("# HELP wasn_detection_frame_seconds Time the engine spent checking and grounding a request's detections.\n");
+        out.push_str("# TYPE wasn_detection_frame_seconds histogram\n");
+        if let Ok(h) = self.frames.lock() {
+            h.write(&mut out, "wasn_detection_frame_seconds", "");
         }
         out
     }

@@ -151,6 +151,9 @@ pub(crate) async fn create(
         let started = Instant::now();
         let response = session.handle_line(&line);
         shared.metrics.cycle("goal", started.elapsed());
+        if let Some(f) = session.engine().last_frame() {
+            shared.metrics.frame(f.took);
+        }
         let Some(episode) = response
             .episode
             .clone()
@@ -248,6 +251,9 @@ async fn apply(
             session.handle_line(&line)
         };
         state.metrics.cycle(op, started.elapsed());
+        if let Some(f) = session.engine().last_frame().filter(|_| op == "observe") {
+            state.metrics.frame(f.took);
+        }
         Ok((code(&response, idle_before), Json(&response)).into_response())
     })
     .await

@@ -50,6 +50,10 @@ pub struct EpisodeResult {
     /// agents; what makes a cycle slow, `wasn bench cycle`).
     #[serde(skip)]
     pub reads: Vec<usize>,
+    /// Milliseconds each request with detections spent checking and
+    /// grounding them (engine agents; `Engine::last_frame`).
+    #[serde(skip)]
+    pub frames_ms: Vec<f64>,
     /// After an agent's last episode (engine agents): the quads of its
     /// knowledge base (the default graph, episode graphs aside), authored
     /// and now.
@@ -73,6 +77,7 @@ pub fn finish(env: &Env<'_>, end: End, latencies_ms: Vec<f64>) -> EpisodeResult 
         acted_on_spurious: env.acted_on_spurious,
         latencies_ms,
         reads: Vec::new(),
+        frames_ms: Vec::new(),
         knowledge_quads: None,
     }
 }

@@ -6,6 +6,7 @@
 
 use super::WorkloadError;
 use super::agents::EpisodeResult;
+use super::detector::Perception;
 use super::engine_agent::run_engine_with;
 use super::env::{Dynamics, Env, EpisodeSpec};
 use super::executor::Directory;
@@ -52,63 +53,87 @@ pub struct CycleRow {
     /// p50 and p99 of the same episodes without reading ahead (the
     /// baseline), when measured.
     pub without_read_ahead: Option<(f64, f64)>,
+    /// Requests with detections, and the p50 and p99 of the time the
+    /// engine spent checking and grounding them, ms
+    /// (`Engine::last_frame`).
+    pub frames: (usize, f64, f64),
 }
 
-/// Loads a world of `rooms` rooms into an on-disk store at `dir` as
+/// What [`cycle_row`] runs.
+#[derive(Debug, Clone, Copy)]
+pub struct CycleSpec {
+    /// Rooms of the world.
+    pub rooms: usize,
+    /// Episodes (objects moved with probability 0.3, the simulator's
+    /// default perception errors).
+    pub episodes: usize,
+    /// The world's and the episodes' seed.
+    pub seed: u64,
+    /// The baselines run when the store has at most this many quads.
+    pub baselines_up_to: usize,
+    /// Each store is compacted after its load, as `wasn load` ends by
+    /// default.
+    pub settle: bool,
+    /// How the simulated recogniser reports what it sees.
+    pub perception: Perception,
+    /// With detections: each frame is filled to this many
+    /// (`Env::with_frame`; 0 leaves frames as the robot sees them).
+    pub frame: usize,
+}
+
+/// Loads the world of `spec` (and its classes, with detections) into an
+/// on-disk store at `dir` as
 /// `wasn load` does: streamed, then compacted when `settle` (the
 /// default of `wasn load`). The seconds of both, and of the compaction.
 fn world_store(
     dir: &std::path::Path,
-    rooms: usize,
-    seed: u64,
-    settle: bool,
+    spec: &CycleSpec,
 ) -> Result<(World, Store, f64, f64), WorkloadError> {
-    let world = World::generate(WorldParams::rooms(rooms, seed));
-    let turtle = world.to_turtle().into_bytes();
+    let world = World::generate(WorldParams::rooms(spec.rooms, spec.seed));
+    let source = |name: &str, turtle: String| LoadSource {
+        name: name.into(),
+        reader: Box::new(std::io::Cursor::new(turtle.into_bytes())),
+        format: RdfFormat::Turtle,
+    };
+    let mut sources = vec![source("world.ttl", world.to_turtle())];
+    if spec.perception == Perception::Detections {
+        sources.push(source("classes.ttl", world.classes_turtle()));
+    }
     let start = std::time::Instant::now();
     let store = Store::open(dir)?;
-    store.load(vec![LoadSource {
-        name: "world.ttl".into(),
-        reader: Box::new(std::io::Cursor::new(turtle)),
-        format: RdfFormat::Turtle,
-    }])?;
+    store.load(sources)?;
     let loaded = start.elapsed().as_secs_f64();
-    if settle {
+    if spec.settle {
         store.settle()?;
     }
     let total = start.elapsed().as_secs_f64();
     Ok((world, store, total, total - loaded))
 }
 
-/// Runs `episodes` episodes (objects moved with probability 0.3, the
-/// simulator's default perception errors) of a world of `rooms` rooms in
-/// an on-disk store through the session API, writing the episode graphs
-/// back and reading ahead between requests, and times each request. When
-/// the store has at most `baselines_up_to` quads, the baselines run on a
-/// second store loaded the same way: the first goal over the whole-wASN
-/// snapshot, then the same episodes without reading ahead. `settle`: each
-/// store is compacted after its load, as `wasn load` ends by default.
+/// Runs the episodes of `spec` in a world in an on-disk store through the
+/// session API, writing the episode graphs back and reading ahead
+/// between requests, and times each request. When the store has at most
+/// `baselines_up_to` quads, the baselines run on a second store loaded
+/// the same way: the first goal over the whole-wASN snapshot, then the
+/// same episodes without reading ahead.
 ///
 /// # Errors
 /// Store failures.
-pub fn cycle_row(
-    dir: &std::path::Path,
-    rooms: usize,
-    episodes: usize,
-    seed: u64,
-    baselines_up_to: usize,
-    settle: bool,
-) -> Result<CycleRow, WorkloadError> {
-    let (world, store, load_s, settle_s) = world_store(&dir.join("a"), rooms, seed, settle)?;
+pub fn cycle_row(dir: &std::path::Path, spec: &CycleSpec) -> Result<CycleRow, WorkloadError> {
+    let (world, store, load_s, settle_s) = world_store(&dir.join("a"), spec)?;
     let quads = store.len()?;
     let directory = Directory::new(&world);
-    let dynamics = Dynamics::default();
-    let spec = |e: usize| EpisodeSpec::independent(&world, dynamics, seed ^ 0x5eed ^ e as u64);
+    let dynamics = Dynamics {
+        perception: spec.perception,
+        ..Dynamics::default()
+    };
+    let seed = spec.seed;
+    let episode = |e: usize| EpisodeSpec::independent(&world, dynamics, seed ^ 0x5eed ^ e as u64);
     let run = |store: &Store, read_ahead: bool| -> Result<Vec<EpisodeResult>, WorkloadError> {
         let mut session = Session::new(Engine::new(store, Config::default())?, true)?;
-        (0..episodes.max(1))
+        (0..spec.episodes.max(1))
             .map(|e| {
-                let mut env = Env::new(&world, &spec(e), dynamics);
+                let mut env = Env::new(&world, &episode(e), dynamics).with_frame(spec.frame);
                 run_engine_with(&mut session, &directory, &mut env, read_ahead)
             })
             .collect()
@@ -117,14 +142,14 @@ pub fn cycle_row(
     drop(store);
     let mut row = summarise(quads, &results);
     (row.load_s, row.settle_s) = (load_s, settle_s);
-    if quads <= baselines_up_to {
-        let (_, base, _, _) = world_store(&dir.join("b"), rooms, seed, settle)?;
+    if quads <= spec.baselines_up_to {
+        let (_, base, _, _) = world_store(&dir.join("b"), spec)?;
         let config = Config {
             deliberation_scope: Scope::Whole,
             ..Config::default()
         };
         let mut fresh = Session::new(Engine::new(&base, config)?, false)?;
-        let mut env = Env::new(&world, &spec(0), dynamics);
+        let mut env = Env::new(&world, &episode(0), dynamics).with_frame(spec.frame);
         let whole = run_engine_with(&mut fresh, &directory, &mut env, false)?;
         row.whole_first_goal_ms = whole.latencies_ms.first().copied();
         drop(fresh);
@@ -160,6 +185,7 @@ fn summarise(quads: usize, results: &[EpisodeResult]) -> CycleRow {
             xs.iter().map(|c| c.1 as f64).sum::<f64>() / xs.len() as f64
         }
     };
+    let mut frames: Vec<f64> = results.iter().flat_map(|r| r.frames_ms.clone()).collect();
     let mut by_time = cycles.clone();
     by_time.sort_by(|a, b| b.0.total_cmp(&a.0));
     let slowest = &by_time[..by_time.len().div_ceil(20)];
@@ -179,5 +205,10 @@ fn summarise(quads: usize, results: &[EpisodeResult]) -> CycleRow {
         first_goal_reads,
         whole_first_goal_ms: None,
         without_read_ahead: None,
+        frames: (
+            frames.len(),
+            percentile(&mut frames, 0.5),
+            percentile(&mut frames, 0.99),
+        ),
     }
 }

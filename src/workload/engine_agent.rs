@@ -74,6 +74,7 @@ struct Timed<'a, 's> {
     session: &'a mut Session<'s>,
     latencies: Vec<f64>,
     reads: Vec<usize>,
+    frames_ms: Vec<f64>,
     /// Whether the session reads ahead between requests (untimed: the
     /// robot is moving then).
     read_ahead: bool,
@@ -87,6 +88,10 @@ impl Timed<'_, '_> {
         self.latencies.push(t.elapsed().as_secs_f64() * 1e3);
         let after = self.session.engine().reads().neighbour_lists;
         self.reads.push(after.saturating_sub(before));
+        let perceives = matches!(r, Request::Goal { .. } | Request::Observe { .. });
+        if let Some(f) = self.session.engine().last_frame().filter(|_| perceives) {
+            self.frames_ms.push(f.took.as_secs_f64() * 1e3);
+        }
         if self.read_ahead {
             self.session.read_ahead();
         }
@@ -163,6 +168,7 @@ pub fn run_engine_with(
         session,
         latencies: Vec::new(),
         reads: Vec::new(),
+        frames_ms: Vec::new(),
         read_ahead,
     };
     if tracing() {
@@ -199,6 +205,7 @@ pub fn run_engine_with(
     Ok(EpisodeResult {
         latencies_ms: timed.latencies,
         reads: timed.reads,
+        frames_ms: timed.frames_ms,
         ..result
     })
 }

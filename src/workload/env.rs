@@ -197,6 +197,8 @@ pub struct Env<'w> {
     /// The last action and its target, for "repeated with no new percept".
     pub(super) last_action: Option<(Action, Option<Entity>)>,
     adjacency: Vec<Vec<usize>>,
+    /// Detections per frame a wide-view detector fills ([`Env::with_frame`]).
+    frame: usize,
 }
 
 impl<'w> Env<'w> {
@@ -234,6 +236,45 @@ impl<'w> Env<'w> {
             fresh: true,
             last_action: None,
             adjacency,
+            frame: 0,
+        }
+    }
+
+    /// The same environment with a wide-view detector: with
+    /// [`super::detector::Perception::Detections`], each frame of fewer
+    /// than `n` detections is filled with the other things truly in the
+    /// robot's room (hidden ones aside), then with hallucinations of known
+    /// things' looks, as a detector reporting a cluttered scene does. The
+    /// fill draws only from the detector's generator.
+    #[must_use]
+    pub fn with_frame(mut self, n: usize) -> Self {
+        self.frame = n;
+        self
+    }
+
+    /// Fills `p`'s detections to the frame's size; `shown` were detected
+    /// already.
+    fn fill_frame(&mut self, p: &mut Percept, shown: &[usize]) {
+        let room = self.world.nodes[self.at].room;
+        let p_confuse = self.dynamics.p_confuse;
+        let in_room = (0..self.truth.len()).filter(|&o| {
+            let place = self.truth[o];
+            self.world.nodes[self.world.furniture[place.furniture].node].room == room
+                && place.behind.is_none()
+                && !shown.contains(&o)
+        });
+        let in_room: Vec<usize> = in_room.collect();
+        for o in in_room {
+            if p.detections.len() >= self.frame {
+                return;
+            }
+            let d = super::detector::of_object(self.world, o, p_confuse, &mut self.detector);
+            p.detections.push(d);
+        }
+        while p.detections.len() < self.frame && !self.truth.is_empty() {
+            let x = self.detector.random_range(0..self.truth.len());
+            let d = super::detector::spurious(self.world, Some(x), &[], &mut self.detector);
+            p.detections.push(d);
         }
     }
 
@@ -414,6 +455,9 @@ impl<'w> Env<'w> {
             for f in &p.features {
                 let d = super::detector::spurious(self.world, None, f, &mut self.detector);
                 p.detections.push(d);
+            }
+            if p.detections.len() < self.frame {
+                self.fill_frame(&mut p, &in_view);
             }
         }
         for &o in &p.objects {
