@@ -165,11 +165,14 @@ pub struct Event {
 
 /// What the episode graph holds in the store, so only changes are written:
 /// the request log is append-only (each event's quads written once), the
-/// rest of the state is diffed.
+/// BoP's membership is kept as the IRIs listed (most of the state, and it
+/// changes by a few nodes a cycle), the rest of the state is diffed.
 #[derive(Debug, Clone, Default)]
 pub(super) struct Journal {
     pub(super) events: Vec<Event>,
-    /// The stored quads of the state, events aside.
+    /// The IRIs the stored graph lists as in the BoP (`wasn:inBoP`).
+    pub(super) members: HashSet<NamedNode>,
+    /// The stored quads of the state, events and membership aside.
     pub(super) written: HashSet<Quad>,
 }
 

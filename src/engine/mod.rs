@@ -325,14 +325,7 @@ impl<'s> Engine<'s> {
     /// # Errors
     /// Storage failures.
     pub fn resumed(&self, ep: &mut Episode, events: Vec<Event>) -> Result<(), EngineError> {
-        let mut written: HashSet<Quad> = self.kb.store.graph_quads(&ep.iri)?.into_iter().collect();
-        for (i, ev) in events.iter().enumerate() {
-            for q in record::event_quads(ep, i, ev) {
-                written.remove(&q);
-            }
-        }
-        ep.journal.written = written;
-        ep.journal.events = events;
+        ep.journal = record::journal(ep, self.kb.store.graph_quads(&ep.iri)?, events);
         Ok(())
     }
 
@@ -352,13 +345,20 @@ impl<'s> Engine<'s> {
             time: time.to_owned(),
         };
         insert.extend(record::event_quads(ep, ep.journal.events.len(), &event));
-        let quads: HashSet<Quad> = record::state_quads(ep, time).into_iter().collect();
+        let quads: HashSet<Quad> = record::rest_quads(ep, time).into_iter().collect();
         let (graph_insert, graph_remove) = record::diff(&ep.journal.written, &quads);
         insert.extend(graph_insert);
         remove.extend(graph_remove);
+        let (joined, left) = record::membership_changes(ep);
+        insert.extend(joined.iter().map(|x| record::member_quad(ep, x.clone())));
+        remove.extend(left.iter().map(|x| record::member_quad(ep, x.clone())));
         self.kb.store.apply(&insert, &remove)?;
         ep.journal.events.push(event);
         ep.journal.written = quads;
+        for x in &left {
+            ep.journal.members.remove(x);
+        }
+        ep.journal.members.extend(joined);
         Ok(())
     }
 

@@ -6,7 +6,7 @@
 //! Architecture invariant: the same episode state gives the same quads
 //! (reifiers here are named, not blank), so only what changed is written.
 
-use super::episode::{DummyInput, DummyStatus, Episode, Event};
+use super::episode::{DummyInput, DummyStatus, Episode, Event, Journal};
 use crate::vocab::{omrkf, wasn};
 use oxigraph::model::vocab::{rdf, xsd};
 use oxigraph::model::{
@@ -83,25 +83,95 @@ pub(super) fn event_quads(ep: &Episode, i: usize, ev: &Event) -> Vec<Quad> {
     g.quads
 }
 
-/// The episode graph but its request log: what a write diffs.
+/// The episode graph but its request log.
 pub(super) fn state_quads(ep: &Episode, time: &str) -> Vec<Quad> {
+    let mut quads = rest_quads(ep, time);
+    quads.extend(members(ep).into_iter().map(|x| member_quad(ep, x.clone())));
+    quads
+}
+
+/// What the BoP lists as its members (`wasn:inBoP`): its live nodes but
+/// the dummies, and each of their actions once (every node of a class
+/// shares its couplings).
+pub(super) fn members(ep: &Episode) -> HashSet<&NamedNode> {
+    let mut out = HashSet::new();
+    for (_, node) in ep.bop.nodes() {
+        if !node.removed && !node.dummy {
+            out.insert(&node.iri);
+            out.extend(node.actions.iter().map(|a| &a.action));
+        }
+    }
+    out
+}
+
+/// The quad that lists `x` as in the BoP.
+pub(super) fn member_quad(ep: &Episode, x: NamedNode) -> Quad {
+    Quad::new(
+        ep.iri.clone(),
+        wasn::IN_BOP,
+        x,
+        GraphName::NamedNode(ep.iri.clone()),
+    )
+}
+
+/// The IRIs that joined the BoP since the journal's write, and those that
+/// left it.
+pub(super) fn membership_changes(ep: &Episode) -> (Vec<NamedNode>, Vec<NamedNode>) {
+    let now = members(ep);
+    let was = &ep.journal.members;
+    let joined = now
+        .iter()
+        .filter(|x| !was.contains(**x))
+        .map(|&x| x.clone())
+        .collect();
+    let left = was.iter().filter(|x| !now.contains(x)).cloned().collect();
+    (joined, left)
+}
+
+/// The journal of an episode whose graph holds `stored` and whose request
+/// log is `events`.
+pub(super) fn journal(ep: &Episode, stored: Vec<Quad>, events: Vec<Event>) -> Journal {
+    let mut written = HashSet::new();
+    let mut members = HashSet::new();
+    for q in stored {
+        match membership(ep, &q) {
+            Some(x) => _ = members.insert(x),
+            None => _ = written.insert(q),
+        }
+    }
+    for (i, ev) in events.iter().enumerate() {
+        for q in event_quads(ep, i, ev) {
+            written.remove(&q);
+        }
+    }
+    Journal {
+        events,
+        members,
+        written,
+    }
+}
+
+/// The IRI `q` lists as in the BoP, if it is a membership quad.
+fn membership(ep: &Episode, q: &Quad) -> Option<NamedNode> {
+    match (&q.subject, &q.object) {
+        (NamedOrBlankNode::NamedNode(s), Term::NamedNode(x))
+            if *s == ep.iri && q.predicate == wasn::IN_BOP =>
+        {
+            Some(x.clone())
+        }
+        _ => None,
+    }
+}
+
+/// The state but its request log and its BoP membership: what a write
+/// diffs.
+pub(super) fn rest_quads(ep: &Episode, time: &str) -> Vec<Quad> {
     let mut g = Graph {
         name: GraphName::NamedNode(ep.iri.clone()),
         episode: &ep.iri,
         quads: Vec::new(),
     };
     header(&mut g, ep, time);
-    // Each action once: every node of a class shares its couplings.
-    let mut actions = std::collections::BTreeSet::new();
-    for (_, node) in ep.bop.nodes() {
-        if !node.removed && !node.dummy {
-            g.about(wasn::IN_BOP, node.iri.clone());
-            actions.extend(node.actions.iter().map(|a| &a.action));
-        }
-    }
-    for a in actions {
-        g.about(wasn::IN_BOP, a.clone());
-    }
     for (i, r) in ep.recommendations.iter().enumerate() {
         let rec = g.part("recommendation", i + 1);
         g.about(wasn::RECOMMENDATION, rec.clone());
