@@ -144,7 +144,7 @@ impl Engine<'_> {
 
 /// Nodes a bounded deliberation may read before it falls back to the
 /// whole wASN's snapshot (which gives the same subgoals).
-pub(super) const REGION_BUDGET: usize = 4096;
+pub(super) const REGION_BUDGET: usize = 16384;
 
 /// Complete nodes up to which a region grows along the chain's search
 /// before it reads the balls of the exact meeting.

@@ -117,37 +117,42 @@ impl Store {
         nodes: &[NamedNode],
         schema: &RelationSchema,
     ) -> Result<Vec<Row>, StoreError> {
-        let mut reader = Reader {
+        let limit = self.query_limit().map(|l| (Instant::now() + l, l));
+        let reader = || Reader {
             store: &self.inner,
-            limit: self.query_limit().map(|l| (Instant::now() + l, l)),
+            limit,
             read: 0,
         };
+        let threads = std::thread::available_parallelism().map_or(1, usize::from);
+        let chunks = threads.min(nodes.len() / PARALLEL_CHUNK).max(1);
+        if chunks == 1 {
+            return reader().rows(nodes, schema);
+        }
+        // A large batch (a deliberation's ring) is read on every core: the
+        // reads are index seeks and string look-ups that share nothing.
+        let size = nodes.len().div_ceil(chunks);
+        let parts: Vec<Result<Vec<Row>, StoreError>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = nodes
+                .chunks(size)
+                .map(|part| scope.spawn(move || reader().rows(part, schema)))
+                .collect();
+            handles
+                .into_iter()
+                .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
+                .collect()
+        });
         let mut rows = Vec::new();
-        for node in nodes {
-            for (p, other, out) in reader.edges(node, schema)? {
-                let triple = if out {
-                    Triple::new(node.clone(), p.clone(), other.clone())
-                } else {
-                    Triple::new(other.clone(), p.clone(), node.clone())
-                };
-                let annotations = reader.annotations(triple)?;
-                let row = |(w, inf)| Row {
-                    node: node.clone(),
-                    p: p.clone(),
-                    other: other.clone(),
-                    w,
-                    inf,
-                    out,
-                };
-                if annotations.is_empty() {
-                    rows.push(row((None, None)));
-                }
-                rows.extend(annotations.into_iter().map(row));
-            }
+        for part in parts {
+            rows.extend(part?);
         }
         Ok(rows)
     }
 }
+
+/// Nodes each thread of a parallel neighbour read gets at least: below
+/// twice this a batch is read on the calling thread (a thread costs tens
+/// of microseconds, a node's read about a hundred).
+const PARALLEL_CHUNK: usize = 16;
 
 /// The graphs `neighbours.rq` reads as its default graph.
 const GRAPHS: [GraphNameRef<'static>; 2] = [
@@ -164,6 +169,38 @@ struct Reader<'a> {
 }
 
 impl Reader<'_> {
+    /// The rows of `nodes`, in their order.
+    fn rows(
+        &mut self,
+        nodes: &[NamedNode],
+        schema: &RelationSchema,
+    ) -> Result<Vec<Row>, StoreError> {
+        let mut rows = Vec::new();
+        for node in nodes {
+            for (p, other, out) in self.edges(node, schema)? {
+                let triple = if out {
+                    Triple::new(node.clone(), p.clone(), other.clone())
+                } else {
+                    Triple::new(other.clone(), p.clone(), node.clone())
+                };
+                let annotations = self.annotations(triple)?;
+                let row = |(w, inf)| Row {
+                    node: node.clone(),
+                    p: p.clone(),
+                    other: other.clone(),
+                    w,
+                    inf,
+                    out,
+                };
+                if annotations.is_empty() {
+                    rows.push(row((None, None)));
+                }
+                rows.extend(annotations.into_iter().map(row));
+            }
+        }
+        Ok(rows)
+    }
+
     /// Counts a quad read; past the limit, the error a cancelled query gives.
     fn tick(&mut self) -> Result<(), StoreError> {
         self.read += 1;
@@ -224,16 +261,16 @@ impl Reader<'_> {
     fn annotations(&mut self, triple: Triple) -> Result<Vec<Annotation>, StoreError> {
         let term = Term::Triple(Box::new(triple));
         let mut reifiers: Vec<NamedOrBlankNode> = Vec::new();
-        for g in GRAPHS {
-            for q in
-                self.store
-                    .quads_for_pattern(None, Some(rdf::REIFIES), Some(term.as_ref()), Some(g))
-            {
-                let q = q?;
-                self.tick()?;
-                if !reifiers.contains(&q.subject) {
-                    reifiers.push(q.subject);
-                }
+        // One scan over every graph, kept to the two: a reifier's quads are
+        // few, and an empty seek costs as much as a short scan.
+        for q in self
+            .store
+            .quads_for_pattern(None, Some(rdf::REIFIES), Some(term.as_ref()), None)
+        {
+            let q = q?;
+            self.tick()?;
+            if GRAPHS.contains(&q.graph_name.as_ref()) && !reifiers.contains(&q.subject) {
+                reifiers.push(q.subject);
             }
         }
         let mut out = Vec::new();
@@ -260,18 +297,14 @@ impl Reader<'_> {
         predicate: NamedNode,
     ) -> Result<Vec<Term>, StoreError> {
         let mut values = Vec::new();
-        for g in GRAPHS {
-            for q in self.store.quads_for_pattern(
-                Some(r.as_ref()),
-                Some(predicate.as_ref()),
-                None,
-                Some(g),
-            ) {
-                let q = q?;
-                self.tick()?;
-                if !values.contains(&q.object) {
-                    values.push(q.object);
-                }
+        for q in
+            self.store
+                .quads_for_pattern(Some(r.as_ref()), Some(predicate.as_ref()), None, None)
+        {
+            let q = q?;
+            self.tick()?;
+            if GRAPHS.contains(&q.graph_name.as_ref()) && !values.contains(&q.object) {
+                values.push(q.object);
             }
         }
         Ok(values)
@@ -456,6 +489,21 @@ mod tests {
             );
             assert_eq!(group(query, &schema)?, group(index, &schema)?, "{chunk:?}");
         }
+        Ok(())
+    }
+
+    #[test]
+    fn a_large_batch_read_on_several_threads_gives_the_rows_of_each_node_in_order()
+    -> Result<(), StoreError> {
+        let store = store()?;
+        let schema = store.relation_schema()?;
+        let nodes = every_iri(&store);
+        assert!(nodes.len() >= 2 * PARALLEL_CHUNK, "{}", nodes.len());
+        let mut one_by_one = Vec::new();
+        for n in &nodes {
+            one_by_one.extend(store.index_rows(std::slice::from_ref(n), &schema)?);
+        }
+        assert_eq!(store.index_rows(&nodes, &schema)?, one_by_one);
         Ok(())
     }
 
