@@ -503,3 +503,40 @@ fn a_wide_frame_adds_detections_and_leaves_the_identity_events_as_they_were() {
         assert!(w.detections.iter().all(|d| !d.hypotheses.is_empty()));
     }
 }
+
+#[test]
+fn with_detections_the_planners_find_the_target_by_its_class() -> TestResult {
+    use wasn::workload::detector::Perception;
+    let c = Cell {
+        p_confuse: 0.0,
+        ..cell(false, 8, 0.0, 0.0)
+    };
+    let grid = Grid {
+        episodes: 15,
+        ..small_grid(2)
+    };
+    let detections = Dynamics {
+        perception: Perception::Detections,
+        ..quiet()
+    };
+    let (world, specs) = episodes(c, &grid, detections);
+    let only = [
+        AgentKind::Static,
+        AgentKind::NearestSweep,
+        AgentKind::Greedy,
+    ];
+    let results = run_agents(&world, &specs, detections, &only)?;
+    for kind in only {
+        let rs = &results[&kind];
+        let wins = rs.iter().filter(|r| r.end == End::Success).count();
+        // A right class scores below acceptance now and then.
+        assert!(
+            wins + 1 >= rs.len(),
+            "{}: {wins} of {}",
+            kind.name(),
+            rs.len()
+        );
+        assert!(rs.iter().all(|r| r.infeasible == 0), "{}", kind.name());
+    }
+    Ok(())
+}

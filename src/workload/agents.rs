@@ -2,6 +2,7 @@
 //! sweeps, the oracle, and (in `engine_agent.rs`) the wASN engine through
 //! the session protocol. Every agent acts through the executor.
 
+use super::detector::Perception;
 use super::env::Env;
 use super::executor::{Action, Entity};
 
@@ -202,7 +203,8 @@ impl AgentKind {
 pub fn run_static(env: &mut Env<'_>) -> EpisodeResult {
     let recorded = env.recorded_node(env.target);
     env.execute(Action::Goto, Some(Entity::Node(recorded)));
-    if env.perceive().objects.contains(&env.target) {
+    let p = env.perceive();
+    if env.reports_target(&p) {
         declare(env, Vec::new())
     } else {
         finish(env, End::GaveUp, Vec::new())
@@ -222,7 +224,8 @@ pub fn run_oracle(env: &mut Env<'_>) -> EpisodeResult {
 }
 
 /// Visits `order`'s nodes in turn; at each, looks around every object
-/// reported there once; declares on the first detection of the target.
+/// reported there once (every piece of furniture, with detections);
+/// declares on the first report of the target ([`Env::reports_target`]).
 fn sweep(env: &mut Env<'_>, order: Vec<usize>) -> EpisodeResult {
     for n in order {
         if env.exhausted() {
@@ -232,8 +235,16 @@ fn sweep(env: &mut Env<'_>, order: Vec<usize>) -> EpisodeResult {
             env.execute(Action::Goto, Some(Entity::Node(n)));
         }
         let p = env.perceive();
-        if p.objects.contains(&env.target) {
+        if env.reports_target(&p) {
             return declare(env, Vec::new());
+        }
+        if env.dynamics.perception == Perception::Detections {
+            // Classes name no individual to look around: every piece of
+            // furniture at the node instead, as the greedy searcher does.
+            if let Some(end) = look_at_furniture(env) {
+                return end;
+            }
+            continue;
         }
         let mut looked = Vec::new();
         let mut pending = p.objects;
@@ -247,13 +258,33 @@ fn sweep(env: &mut Env<'_>, order: Vec<usize>) -> EpisodeResult {
             looked.push(o);
             env.execute(Action::LookAround, Some(Entity::Object(o)));
             let p = env.perceive();
-            if p.objects.contains(&env.target) {
+            if env.reports_target(&p) {
                 return declare(env, Vec::new());
             }
             pending.extend(p.objects.into_iter().filter(|x| !looked.contains(x)));
         }
     }
     finish(env, End::GaveUp, Vec::new())
+}
+
+/// Looks around each piece of furniture at the robot's node; the episode's
+/// end when the target is reported or the budget is spent.
+fn look_at_furniture(env: &mut Env<'_>) -> Option<EpisodeResult> {
+    let world = env.world();
+    let here: Vec<usize> = (0..world.furniture.len())
+        .filter(|&f| world.furniture[f].node == env.at)
+        .collect();
+    for f in here {
+        if env.exhausted() {
+            return Some(finish(env, End::Budget, Vec::new()));
+        }
+        env.execute(Action::LookAround, Some(Entity::Furniture(f)));
+        let p = env.perceive();
+        if env.reports_target(&p) {
+            return Some(declare(env, Vec::new()));
+        }
+    }
+    None
 }
 
 /// The exhaustive sweep: every node, nearest the start first; no budget.
@@ -307,7 +338,7 @@ pub fn run_greedy(env: &mut Env<'_>) -> EpisodeResult {
         .collect();
     let mut p = env.perceive();
     loop {
-        if p.objects.contains(&env.target) {
+        if env.reports_target(&p) {
             return declare(env, Vec::new());
         }
         if env.exhausted() {
@@ -326,7 +357,7 @@ pub fn run_greedy(env: &mut Env<'_>) -> EpisodeResult {
         if next != env.at {
             env.execute(Action::Goto, Some(Entity::Node(next)));
             p = env.perceive();
-            if p.objects.contains(&env.target) {
+            if env.reports_target(&p) {
                 continue;
             }
         }
@@ -339,7 +370,7 @@ pub fn run_greedy(env: &mut Env<'_>) -> EpisodeResult {
             }
             env.execute(Action::LookAround, Some(Entity::Furniture(f)));
             p = env.perceive();
-            if p.objects.contains(&env.target) {
+            if env.reports_target(&p) {
                 break;
             }
         }

@@ -290,6 +290,25 @@ impl<'w> Env<'w> {
         self.steps >= self.dynamics.budget
     }
 
+    /// Whether percept `p` reports the target, as an agent outside the
+    /// engine reads it: its identity, or, with detections, a detection
+    /// whose best class is the target's with a score at the engine's
+    /// default acceptance (a look-alike of the target's class passes).
+    #[must_use]
+    pub fn reports_target(&self, p: &Percept) -> bool {
+        if self.dynamics.perception == super::detector::Perception::Identity {
+            return p.objects.contains(&self.target);
+        }
+        let accept = crate::engine::Config::default().detection_accept;
+        let category = self.world.objects[self.target].category;
+        p.detections.iter().any(|d| {
+            d.hypotheses
+                .iter()
+                .max_by(|a, b| a.1.total_cmp(&b.1))
+                .is_some_and(|&(k, score)| k == category && score >= accept)
+        })
+    }
+
     /// Whether the target is truly in view now.
     #[must_use]
     pub fn target_in_view(&self) -> bool {
