@@ -306,3 +306,85 @@ fn the_engine_says_what_the_last_frame_of_detections_cost() -> Result {
     assert!(f.took > std::time::Duration::ZERO);
     Ok(())
 }
+
+const MORE_COFFEE: &str = "ex:Coffee_2 a omrkf:PhysicalObject, ex:Coffee ;
+    omrkf:on ex:Counter_1 {| wasn:weight 0.8 |} ;
+    omrkf:hasFeature ex:BlackCoffeeModel .
+ex:BlackCoffeeModel a omrkf:Feature ; omrkf:element \"jar\", \"black\", \"lid\", \"bean-logo\" .
+ex:Coffee_3 a omrkf:PhysicalObject, ex:Coffee ;
+    omrkf:on ex:Counter_1 {| wasn:weight 0.8 |} ;
+    omrkf:hasFeature ex:CoffeeModel .";
+
+fn coffee(features: &[&str]) -> Value {
+    json!({ "hypotheses": [{ "class": h("Coffee"), "score": 0.9 }], "features": features })
+}
+
+#[test]
+fn a_far_detection_is_the_individual_whose_model_fits_best_and_look_alikes_share_its_sighting()
+-> Result {
+    // One far coffee jar fits a black one: Coffee_2, not the brown ones
+    // whose models lack "black".
+    let store = store(MORE_COFFEE)?;
+    let mut s = session(&store, Policy::Robot)?;
+    send(&mut s, &goal("Waffle_1", "Node_1"));
+    let r = send(
+        &mut s,
+        &observe(
+            "Node_1",
+            vec![coffee(&["jar", "black", "lid", "bean-logo"])],
+        ),
+    );
+    // Seen where the wASN does not expect it: the paper's dummy for a far
+    // input asks to check it.
+    let inputs = |r: &Response| -> Vec<String> {
+        r.step.as_ref().map_or(Vec::new(), |s| {
+            s.explanation
+                .dummies
+                .iter()
+                .map(|d| d.input.clone())
+                .collect()
+        })
+    };
+    assert_eq!(inputs(&r), vec![h("Coffee_2")], "{r:?}");
+    send(&mut s, &json!({ "op": "outcome", "success": false }));
+    // A brown one fits Coffee_1 and Coffee_3 alike: no input, but a
+    // sighting of each at the robot's place, weaker than a named one's.
+    let mut s = session(&store, Policy::Robot)?;
+    send(&mut s, &goal("Waffle_1", "Node_1"));
+    let r = send(
+        &mut s,
+        &observe(
+            "Node_1",
+            vec![coffee(&["jar", "brown", "lid", "bean-logo"])],
+        ),
+    );
+    assert_eq!(grounded(&r)[0].0, None);
+    assert!(inputs(&r).is_empty(), "{r:?}");
+    send(&mut s, &json!({ "op": "outcome", "success": false }));
+    let of = oxigraph::model::NamedNode::new(wasn::vocab::wasn::SIGHTING_OF.as_str())?;
+    let weight = oxigraph::model::NamedNode::new(wasn::vocab::wasn::WEIGHT.as_str())?;
+    let sighting_weight = |x: &str| -> Result<Option<f64>> {
+        let x = oxigraph::model::NamedNode::new(h(x))?;
+        for q in store.default_graph_quads(None, Some(&of), Some(&x.into()))? {
+            for w in store.default_graph_quads(Some(&q.subject), Some(&weight), None)? {
+                if let oxigraph::model::Term::Literal(l) = w.object {
+                    return Ok(Some(l.value().parse()?));
+                }
+            }
+        }
+        Ok(None)
+    };
+    let (c1, c2, c3) = (
+        sighting_weight("Coffee_1")?,
+        sighting_weight("Coffee_2")?,
+        sighting_weight("Coffee_3")?,
+    );
+    let (c1, c2, c3) = (
+        c1.ok_or("Coffee_1")?,
+        c2.ok_or("Coffee_2")?,
+        c3.ok_or("Coffee_3")?,
+    );
+    assert_eq!(c1, c3, "the look-alikes share the evidence alike");
+    assert!(c1 < c2, "{c1} against the named sighting's {c2}");
+    Ok(())
+}

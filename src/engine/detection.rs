@@ -29,6 +29,11 @@ use std::time::{Duration, Instant};
 /// (2).
 const PLACE_RINGS: usize = 2;
 
+/// At most this many far individuals share an ambiguous detection's
+/// evidence as sightings; more say too little of each
+/// (`docs/algorithm.md`, "Detections").
+const SHARED_AT_MOST: usize = 4;
+
 /// What each detected feature element a model lacks multiplies the
 /// evidence by (`docs/algorithm.md`, "Detections").
 const MISMATCH: f64 = 0.25;
@@ -176,6 +181,10 @@ pub(super) struct Frame {
     pub(super) unknown: Vec<Unknown>,
     /// Detections that several far individuals explain alike.
     pub(super) ambiguous: Vec<Grounding>,
+    /// The individuals of those detections (a few at most), each with its
+    /// share of the evidence: where each may be, for the map that learns
+    /// (robot policy), never an input.
+    pub(super) shared: Vec<(NamedNode, f64)>,
 }
 
 impl Frame {
@@ -186,6 +195,25 @@ impl Frame {
             .find(|m| m.individual == *x)
             .map(|m| (m.evidence, m.label.as_str()))
     }
+}
+
+/// What a model's features make of a detection's: `MISMATCH` to the
+/// power of the detected elements the best model (by eq. 7) lacks; `None`
+/// when SIM stays below `threshold` (eq. 8). A thing without models fits
+/// as 1.
+fn fit(detected: &[String], models: &[Vec<String>], threshold: f64) -> Option<f64> {
+    if detected.is_empty() || models.is_empty() {
+        return Some(1.0);
+    }
+    let (sim, best) = models
+        .iter()
+        .map(|m| (matching::sim(detected, m), m))
+        .max_by(|a, b| a.0.total_cmp(&b.0))?;
+    if sim < threshold {
+        return None;
+    }
+    let lacking = detected.iter().filter(|e| !best.contains(e)).count();
+    Some(MISMATCH.powi(i32::try_from(lacking).unwrap_or(i32::MAX)))
 }
 
 /// Noisy-OR of two independent looks' evidence: what a second look adds.
@@ -377,20 +405,24 @@ impl Engine<'_> {
         };
         let classes = self.kb.subclasses(&best.class);
         let (mut individuals, more) = self.kb.individuals_of(&classes)?;
+        let mut factor = 1.0;
         if !d.features.is_empty() && !more {
+            // The individuals that fit best, as near candidates are ranked:
+            // a look-alike whose model lacks a detected element drops out.
             let threshold = self.config.match_threshold;
             let mut fits = Vec::with_capacity(individuals.len());
             for x in individuals {
-                let models = self.kb.info(&x)?.features;
-                if models.is_empty()
-                    || models
-                        .iter()
-                        .any(|m| matching::sim(&d.features, m) >= threshold)
-                {
-                    fits.push(x);
+                if let Some(f) = fit(&d.features, &self.kb.info(&x)?.features, threshold) {
+                    fits.push((x, f));
                 }
             }
-            individuals = fits;
+            let top = fits.iter().map(|f| f.1).fold(0.0, f64::max);
+            factor = top;
+            individuals = fits
+                .into_iter()
+                .filter(|f| f.1 >= top)
+                .map(|f| f.0)
+                .collect();
         }
         let taken_far = |x: &NamedNode| {
             frame
@@ -409,20 +441,26 @@ impl Engine<'_> {
             [x] if !more => {
                 let m = Matched {
                     individual: x.clone(),
-                    evidence: best.score,
+                    evidence: best.score * factor,
                     label,
                 };
-                if best.score >= self.config.detection_accept {
+                if m.evidence >= self.config.detection_accept {
                     frame.strong.push(m);
                 } else {
                     frame.weak.push(m);
                 }
             }
-            _ => frame.ambiguous.push(Grounding::unmatched(
-                label,
-                Via::Unmatched,
-                self.config.growth_limit,
-            )),
+            xs => {
+                if !more && xs.len() <= SHARED_AT_MOST {
+                    let share = best.score * factor / xs.len() as f64;
+                    frame.shared.extend(xs.iter().map(|x| (x.clone(), share)));
+                }
+                frame.ambiguous.push(Grounding::unmatched(
+                    label,
+                    Via::Unmatched,
+                    self.config.growth_limit,
+                ));
+            }
         }
         Ok(())
     }
@@ -493,22 +531,10 @@ impl Engine<'_> {
                 .map(|h| h.score)
                 .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))))?
         };
-        if d.features.is_empty() || n.features.is_empty() {
-            return Some(score);
-        }
         // eq. (7) decides whether the node is a candidate; each detected
         // element its best model lacks then counts against it, as a
         // detector's attribute that contradicts the model would.
-        let (sim, best) = n
-            .features
-            .iter()
-            .map(|m| (matching::sim(&d.features, m), m))
-            .max_by(|a, b| a.0.total_cmp(&b.0))?;
-        if sim < self.config.match_threshold {
-            return None;
-        }
-        let lacking = d.features.iter().filter(|e| !best.contains(e)).count();
-        Some(score * MISMATCH.powi(i32::try_from(lacking).unwrap_or(i32::MAX)))
+        fit(&d.features, &n.features, self.config.match_threshold).map(|f| score * f)
     }
 
     /// A detection of a class with no individual: a dummy of that class

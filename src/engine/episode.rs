@@ -236,8 +236,9 @@ pub struct Episode {
     /// The goal's classes of the user's knowledge base (`sightings.rs`).
     pub(super) goal_classes: Vec<NamedNode>,
     /// Where each individual recognised by name in the episode was last
-    /// perceived, the goal aside (robot policy).
-    pub(super) glimpsed: BTreeMap<NamedNode, NodeId>,
+    /// perceived, the goal aside, and the evidence of that look (1 for an
+    /// identity, a detection's evidence otherwise; robot policy).
+    pub(super) glimpsed: BTreeMap<NamedNode, (NodeId, f64)>,
     /// How often each individual was perceived at a place the wASN does
     /// not record it at (robot policy).
     pub(super) sightings: BTreeMap<(NodeId, NodeId), u32>,

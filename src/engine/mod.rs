@@ -399,7 +399,11 @@ impl<'s> Engine<'s> {
             // not (the outcome writes it as a sighting, acquisition.rs).
             if let Some(at) = ep.location {
                 for x in reported.iter().filter(|&x| *x != ep.goal) {
-                    ep.glimpsed.insert(x.clone(), at);
+                    let evidence = frame.strong_of(x).map_or(1.0, |(e, _)| e);
+                    ep.glimpsed.insert(x.clone(), (at, evidence));
+                }
+                for (x, share) in frame.shared.iter().filter(|(x, _)| *x != ep.goal) {
+                    ep.glimpsed.entry(x.clone()).or_insert((at, *share));
                 }
             }
         }

@@ -151,10 +151,13 @@ fn graph(
 /// belief at the place it was seen and lowers its others; with `missed`,
 /// a belief at a place searched without showing its thing falls too; a
 /// belief below [`FORGET_BELOW`] is removed. `seen` maps each `of` seen to
-/// its place; `fresh` says which of them may start a new belief there.
+/// its place and the evidence of the look, which scales eq. (12)'s η: a
+/// detection's evidence moves a belief less than an identity does, and a
+/// look-alike's share less again; `fresh` says which
+/// of them may start a new belief there.
 struct Update<'a> {
     kind: &'a Kind,
-    seen: BTreeMap<NamedNode, NamedNode>,
+    seen: BTreeMap<NamedNode, (NamedNode, f64)>,
     missed: Vec<NamedNode>,
     fresh: HashSet<NamedNode>,
 }
@@ -190,12 +193,12 @@ impl Update<'_> {
                 continue;
             };
             let (weight, last) = match self.seen.get(&b.of) {
-                Some(p) if *p == b.at => {
+                Some((p, a)) if *p == b.at => {
                     held.insert((b.of.clone(), b.at.clone()));
-                    let w = learning::update(b.weight, 1.0, 1.0, kind.rate);
+                    let w = learning::update(b.weight, 1.0, 1.0, kind.rate * a);
                     (w, Some(date_time(time)))
                 }
-                Some(_) => (learning::update(b.weight, 0.0, 1.0, kind.rate), None),
+                Some((_, a)) => (learning::update(b.weight, 0.0, 1.0, kind.rate * a), None),
                 None => (
                     learning::update(b.weight, 0.0, MISS_EVIDENCE, kind.rate),
                     None,
@@ -215,12 +218,12 @@ impl Update<'_> {
             remove.extend(old.difference(&new).cloned());
             insert.extend(new.difference(&old).cloned());
         }
-        for (k, (x, place)) in self.seen.iter().enumerate() {
+        for (k, (x, (place, a))) in self.seen.iter().enumerate() {
             if !self.fresh.contains(x) || held.contains(&(x.clone(), place.clone())) {
                 continue;
             }
             let node = NamedNode::new_unchecked(format!("{}/{}/{k}", ep.iri.as_str(), kind.name));
-            let w = learning::update(Weight::ZERO, 1.0, 1.0, kind.rate);
+            let w = learning::update(Weight::ZERO, 1.0, 1.0, kind.rate * a);
             let at = date_time(time);
             insert.extend(graph(kind, &node.into(), (x, place), w, at, time, &ep.iri));
         }
@@ -263,16 +266,13 @@ pub(super) fn quads(
     remove: &mut Vec<Quad>,
 ) -> Result<(), StoreError> {
     let iri = |p: NodeId| ep.bop.node(p).iri.clone();
-    let mut seen: BTreeMap<NamedNode, NodeId> = BTreeMap::new();
-    for (x, &p) in &ep.glimpsed {
-        seen.insert(x.clone(), p);
-    }
+    let mut seen: BTreeMap<NamedNode, (NodeId, f64)> = ep.glimpsed.clone();
     let found = match (ep.outcome, ep.found_at) {
         (Some(true), Some(p)) => Some(p),
         _ => None,
     };
     if let Some(p) = found {
-        seen.insert(ep.goal.clone(), p);
+        seen.insert(ep.goal.clone(), (p, 1.0));
     }
     // The episode's own nodes (inputs, dummies) are not individuals.
     seen.retain(|x, _| {
@@ -281,10 +281,10 @@ pub(super) fn quads(
     });
     let fresh = seen
         .iter()
-        .filter(|(x, p)| {
+        .filter(|(x, (p, _))| {
             ep.bop
                 .id(x)
-                .is_none_or(|id| !super::feasibility::recorded_at(ep, id, **p))
+                .is_none_or(|id| !super::feasibility::recorded_at(ep, id, *p))
         })
         .map(|(x, _)| x.clone())
         .collect();
@@ -296,7 +296,10 @@ pub(super) fn quads(
         .collect();
     let sightings = Update {
         kind: &SIGHTING,
-        seen: seen.iter().map(|(x, &p)| (x.clone(), iri(p))).collect(),
+        seen: seen
+            .iter()
+            .map(|(x, &(p, a))| (x.clone(), (iri(p), a)))
+            .collect(),
         missed,
         fresh,
     };
@@ -308,7 +311,7 @@ pub(super) fn quads(
             seen: ep
                 .goal_classes
                 .iter()
-                .map(|c| (c.clone(), iri(p)))
+                .map(|c| (c.clone(), (iri(p), 1.0)))
                 .collect(),
             missed: Vec::new(),
         };
