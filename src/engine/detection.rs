@@ -8,8 +8,8 @@
 //! hypothesis score times SIM, in \[0,1\]; it weighs the sensory input
 //! node, and below `Config::detection_accept` it never declares the goal
 //! on its own. Grounding reads the BoP and the growth rings the paper's
-//! grounding reads, and one query per frame for a class found nowhere
-//! near.
+//! grounding reads, and two queries per frame (individuals, then their
+//! features) for the classes found nowhere near.
 
 use super::episode::{DummyInput, DummyStatus, Episode};
 use super::explanation::{Grounding, Via};
