@@ -489,7 +489,7 @@ fn a_session_survives_a_restart() -> Result {
         for l in &lines {
             send(&mut s, l);
         }
-        let episode = s.episode().unwrap().iri.clone();
+        let episode = s.episode().unwrap().iri().clone();
         drop(s);
         drop(store);
         episode
@@ -497,9 +497,9 @@ fn a_session_survives_a_restart() -> Result {
     // A new process: the store reopens and the episode resumes.
     let store = Store::open(&path)?;
     let mut s = session(&store)?;
-    assert_eq!(s.episode().map(|e| e.iri.clone()), Some(expected_next));
+    assert_eq!(s.episode().map(|e| e.iri().clone()), Some(expected_next));
     assert_eq!(
-        s.episode().unwrap().dummies.len(),
+        s.episode().unwrap().dummies().len(),
         1,
         "the pending dummy is back"
     );
@@ -524,7 +524,7 @@ fn the_episode_graph_holds_the_working_state() -> Result {
         &mut s,
         &json!({"op":"observe","at":h("Node_1"),"objects":[h("Coffee_1")]}),
     );
-    let ep = s.episode().unwrap().iri.clone();
+    let ep = s.episode().unwrap().iri().clone();
     let q = |body: &str| format!("ASK {{ GRAPH <{}> {{ {body} }} }}", ep.as_str());
     assert!(ask(
         &store,

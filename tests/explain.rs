@@ -178,18 +178,18 @@ fn seen(name: &str) -> Result<Vec<Seen>> {
             .zip(rec.as_ref())
             .and_then(|(ep, (_, target))| {
                 let t = NamedNode::new(target.as_str()).ok()?;
-                match ep.bop.id(&t).filter(|&id| !ep.bop.node(id).removed) {
+                match ep.bop().id(&t).filter(|&id| !ep.bop().node(id).removed) {
                     Some(_) => Some(key(target)),
                     None => ep
-                        .dummies
+                        .dummies()
                         .iter()
                         .rev()
                         .find(|d| d.input == wasn::engine::DummyInput::Named(t.clone()))
-                        .map(|d| key(ep.bop.node(d.node).iri.as_str())),
+                        .map(|d| key(ep.bop().node(d.node).iri.as_str())),
                 }
             });
         let nodes = session.episode().map_or_else(Vec::new, |ep| {
-            ep.bop
+            ep.bop()
                 .nodes()
                 .map(|(_, n)| (key(n.iri.as_str()), expected_kind(n)))
                 .collect()

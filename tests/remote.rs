@@ -309,9 +309,9 @@ fn a_growth_ring_costs_one_round_trip() -> Result {
 
 /// The weight the BoP of `episode` holds for the edge `from p to`.
 fn bop_weight(episode: &wasn::engine::Episode, from: &NamedNode, to: &NamedNode) -> Option<f64> {
-    let (a, b) = (episode.bop.id(from)?, episode.bop.id(to)?);
+    let (a, b) = (episode.bop().id(from)?, episode.bop().id(to)?);
     episode
-        .bop
+        .bop()
         .edges_of(a)
         .find(|(e, other)| *other == b && e.from == a)
         .map(|(e, _)| e.weight.get())

@@ -542,7 +542,7 @@ impl Session {
     /// included).
     fn episode(&self) -> Option<String> {
         self.cell
-            .with_dependent(|_, s| s.episode().map(|e| e.iri.as_str().to_owned()))
+            .with_dependent(|_, s| s.episode().map(|e| e.iri().as_str().to_owned()))
     }
 
     /// The notice of the session's start (an episode resumed or

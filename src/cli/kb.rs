@@ -233,7 +233,7 @@ pub fn import_map(
                     .with_context(|| format!("cannot write {}", path.display()))?;
             }
             // Fresh reifiers: the store may hold the labels of an earlier import.
-            (None, Some(store)) => store.apply(&wasn::rdf_io::fresh_blank_nodes(quads), &[])?,
+            (None, Some(store)) => store.insert(&wasn::rdf_io::fresh_blank_nodes(quads))?,
             (None, None) => anyhow::bail!("import-map needs a store or -o"),
         }
     }

@@ -180,25 +180,25 @@ pub(super) struct Journal {
 #[derive(Debug, Clone)]
 pub struct Episode {
     /// The episode's IRI (and named graph).
-    pub iri: NamedNode,
+    pub(crate) iri: NamedNode,
     /// The goal target.
-    pub goal: NamedNode,
+    pub(crate) goal: NamedNode,
     /// The goal action.
-    pub goal_action: NamedNode,
+    pub(crate) goal_action: NamedNode,
     /// The Board of Processing.
-    pub bop: Bop,
+    pub(crate) bop: Bop,
     /// The state.
-    pub status: Status,
+    pub(crate) status: Status,
     /// The outcome, once recorded.
-    pub outcome: Option<bool>,
+    pub(crate) outcome: Option<bool>,
     /// Dummy nodes.
-    pub dummies: Vec<Dummy>,
+    pub(crate) dummies: Vec<Dummy>,
     /// Inferred relations.
-    pub inferred: Vec<Inferred>,
+    pub(crate) inferred: Vec<Inferred>,
     /// Recommendations given, in order.
-    pub recommendations: Vec<super::Recommendation>,
+    pub(crate) recommendations: Vec<super::Recommendation>,
     /// When the episode started.
-    pub started: String,
+    pub(crate) started: String,
     pub(super) goal_id: NodeId,
     pub(super) goal_ontic: bool,
     pub(super) location: Option<NodeId>,
@@ -301,6 +301,66 @@ impl Episode {
             .iter()
             .map(|&id| self.bop.node(id).iri.clone())
             .collect()
+    }
+
+    /// The episode's IRI (and named graph).
+    #[must_use]
+    pub fn iri(&self) -> &NamedNode {
+        &self.iri
+    }
+
+    /// The goal target.
+    #[must_use]
+    pub fn goal(&self) -> &NamedNode {
+        &self.goal
+    }
+
+    /// The goal action.
+    #[must_use]
+    pub fn goal_action(&self) -> &NamedNode {
+        &self.goal_action
+    }
+
+    /// The Board of Processing.
+    #[must_use]
+    pub fn bop(&self) -> &Bop {
+        &self.bop
+    }
+
+    /// The state.
+    #[must_use]
+    pub fn status(&self) -> Status {
+        self.status
+    }
+
+    /// The outcome, once recorded.
+    #[must_use]
+    pub fn outcome(&self) -> Option<bool> {
+        self.outcome
+    }
+
+    /// The dummy nodes.
+    #[must_use]
+    pub fn dummies(&self) -> &[Dummy] {
+        &self.dummies
+    }
+
+    /// The inferred relations.
+    #[must_use]
+    pub fn inferred(&self) -> &[Inferred] {
+        &self.inferred
+    }
+
+    /// The recommendations given, in order.
+    #[must_use]
+    pub fn recommendations(&self) -> &[super::Recommendation] {
+        &self.recommendations
+    }
+
+    /// When the episode started (`xsd:dateTime`).
+    #[must_use]
+    pub fn started(&self) -> &str {
+        &self.started
     }
 
     /// The robot's current place.

@@ -221,11 +221,22 @@ impl Store {
             .is_none())
     }
 
-    /// Applies quads to insert and remove in one transaction.
+    /// Inserts `quads` in one transaction, under the weight rules that
+    /// every write keeps (an importer's output, say).
+    ///
+    /// # Errors
+    /// On storage failures or a weight the rules refuse; nothing is
+    /// written then.
+    pub fn insert(&self, quads: &[Quad]) -> Result<(), StoreError> {
+        self.apply(quads, &[])
+    }
+
+    /// Applies quads to insert and remove in one transaction: the engine's
+    /// and the loader's writes, which know what they remove.
     ///
     /// # Errors
     /// On storage failures; nothing is written then.
-    pub fn apply(&self, insert: &[Quad], remove: &[Quad]) -> Result<(), StoreError> {
+    pub(crate) fn apply(&self, insert: &[Quad], remove: &[Quad]) -> Result<(), StoreError> {
         let observed = self.observed_by(insert);
         let insert: &[Quad] = if observed.is_empty() {
             insert
