@@ -10,6 +10,7 @@ use crate::algo::activation::Csr;
 use crate::model::{CoupledAction, NodeClass, Weight};
 use oxigraph::model::NamedNode;
 use std::collections::{HashMap, HashSet};
+use std::sync::Arc;
 
 /// Dense node id inside one BoP.
 pub type NodeId = u32;
@@ -63,15 +64,15 @@ pub struct Node {
     /// Its knowledge class.
     pub class: NodeClass,
     /// Its `rdf:type`s (empty for the episode's own input and dummy nodes).
-    pub types: Vec<NamedNode>,
+    pub types: Arc<[NamedNode]>,
     /// A dummy node (eq. 5).
     pub dummy: bool,
     /// Removed (a retracted dummy or its input, or a merged dummy).
     pub removed: bool,
     /// The actions coupled with it.
-    pub actions: Vec<CoupledAction>,
+    pub actions: Arc<[CoupledAction]>,
     /// Its model feature sets.
-    pub features: Vec<Vec<String>>,
+    pub features: Arc<[Vec<String>]>,
     /// Whether its wASN neighbours have been copied in (growth).
     pub expanded: bool,
 }
@@ -237,11 +238,11 @@ mod tests {
         Node {
             iri: NamedNode::new_unchecked(iri),
             class,
-            types: Vec::new(),
+            types: Arc::default(),
             dummy: false,
             removed: false,
-            actions: Vec::new(),
-            features: Vec::new(),
+            actions: Arc::default(),
+            features: Arc::default(),
             expanded: false,
         }
     }

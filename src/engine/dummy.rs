@@ -15,6 +15,7 @@ use crate::model::CoupledAction;
 use crate::model::{NodeClass, Weight};
 use crate::vocab::{omrkf, wasn};
 use oxigraph::model::{NamedNode, Triple};
+use std::sync::Arc;
 
 /// How a pending dummy's input was seen again: the individual (none for an
 /// anonymous feature set) and the SIM.
@@ -43,7 +44,7 @@ impl Engine<'_> {
         new_dummies: &mut Vec<NodeId>,
     ) -> Result<(), EngineError> {
         let actions = match &input {
-            DummyInput::Named(x) => self.kb.info(x)?.actions,
+            DummyInput::Named(x) => self.kb.info(x)?.actions.to_vec(),
             DummyInput::Features(_) => self.kb.class_actions(&[wasn::DUMMY.into_owned()])?,
             DummyInput::Detected { class, .. } => {
                 self.kb.class_actions(std::slice::from_ref(class))?
@@ -54,11 +55,11 @@ impl Engine<'_> {
         let input_node = ep.bop.insert(Node {
             iri: input_iri,
             class: NodeClass::Perception,
-            types: Vec::new(),
+            types: Arc::default(),
             dummy: false,
             removed: false,
-            actions: Vec::new(),
-            features: vec![vec![input.describe()]],
+            actions: Arc::default(),
+            features: vec![vec![input.describe()]].into(),
             expanded: true,
         });
         let iri = ep.mint("dummy");
@@ -71,17 +72,18 @@ impl Engine<'_> {
                 action: action.clone(),
                 weight: Weight::ONE,
                 epistemic: true,
-            }],
+            }]
+            .into(),
             types: match &input {
-                DummyInput::Detected { class, .. } => vec![class.clone()],
-                _ => Vec::new(),
+                DummyInput::Detected { class, .. } => vec![class.clone()].into(),
+                _ => Arc::default(),
             },
             features: match &input {
-                DummyInput::Features(f) => vec![f.clone()],
+                DummyInput::Features(f) => vec![f.clone()].into(),
                 DummyInput::Detected { features, .. } if !features.is_empty() => {
-                    vec![features.clone()]
+                    vec![features.clone()].into()
                 }
-                _ => Vec::new(),
+                _ => Arc::default(),
             },
             expanded: true,
         });

@@ -11,6 +11,7 @@ use crate::bop::{Edge, EdgeKind, Node, NodeId};
 use crate::model::{NodeClass, Weight};
 use crate::vocab::omrkf;
 use oxigraph::model::NamedNode;
+use std::sync::Arc;
 
 impl Grounding {
     fn matched(input: String, node: NamedNode, sim: f64, via: Via, growth: usize) -> Self {
@@ -50,11 +51,11 @@ pub(super) fn mark_input(ep: &mut Episode, label: &str, matched: NodeId, sim: f6
     let input = ep.bop.insert(Node {
         iri,
         class: NodeClass::Perception,
-        types: Vec::new(),
+        types: Arc::default(),
         dummy: false,
         removed: false,
-        actions: Vec::new(),
-        features: vec![vec![label.to_owned()]],
+        actions: Arc::default(),
+        features: vec![vec![label.to_owned()]].into(),
         expanded: true,
     });
     ep.bop.insert_edge(Edge {
@@ -152,7 +153,7 @@ impl Engine<'_> {
         let try_match = |ep: &Episode, ids: &[NodeId]| {
             let models: Vec<Vec<Vec<String>>> = ids
                 .iter()
-                .map(|&id| ep.bop.node(id).features.clone())
+                .map(|&id| ep.bop.node(id).features.to_vec())
                 .collect();
             matching::best_match(elements, &models, threshold).map(|(i, s)| (ids[i], s))
         };

@@ -15,15 +15,16 @@ use crate::model::{
 use crate::store::{NodeFacts, Store};
 use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
 use std::collections::HashMap;
+use std::sync::Arc;
 
 /// What the engine knows of one node: its class, coupled actions and
 /// model feature sets.
 #[derive(Debug, Clone)]
 pub(super) struct NodeInfo {
     pub(super) class: NodeClass,
-    pub(super) types: Vec<NamedNode>,
-    pub(super) actions: Vec<CoupledAction>,
-    pub(super) features: Vec<Vec<String>>,
+    pub(super) types: Arc<[NamedNode]>,
+    pub(super) actions: Arc<[CoupledAction]>,
+    pub(super) features: Arc<[Vec<String>]>,
 }
 
 /// The store and what has been read from it.
@@ -129,9 +130,9 @@ impl<'s> KbView<'s> {
         }
         Ok(NodeInfo {
             class,
-            types: facts.types,
-            actions,
-            features,
+            types: facts.types.into(),
+            actions: actions.into(),
+            features: features.into(),
         })
     }
 
