@@ -388,3 +388,35 @@ fn a_far_detection_is_the_individual_whose_model_fits_best_and_look_alikes_share
     assert!(c1 < c2, "{c1} against the named sighting's {c2}");
     Ok(())
 }
+
+#[test]
+fn a_track_keeps_the_individual_it_was_grounded_to_in_later_frames() -> Result {
+    let track = |id: &str, features: &[&str]| {
+        json!({
+            "hypotheses": [{ "class": h("Milk"), "score": 0.9 }],
+            "individual": format!("urn:track:{id}"),
+            "features": features,
+        })
+    };
+    let white = ["carton", "white", "blue-cap"];
+    for (second, reached) in [("7", true), ("8", false)] {
+        let store = store(SECOND_MILK)?;
+        let mut s = session(&store, Policy::Robot)?;
+        send(&mut s, &goal("Milk_1", "Node_4"));
+        // The white carton is the goal, moved here: checked first.
+        let r = send(&mut s, &observe("Node_4", vec![track("7", &white)]));
+        assert_eq!(
+            said(&r),
+            (Status::Searching, "recognizeObject".into(), "Milk_1".into())
+        );
+        // The check sees a milk carton without its colour. Track 7 is the
+        // goal still; a new track is the carton recorded here.
+        let r = send(&mut s, &observe("Node_4", vec![track(second, &[])]));
+        assert_eq!(
+            r.status == Status::GoalReached,
+            reached,
+            "track {second}: {r:?}"
+        );
+    }
+    Ok(())
+}

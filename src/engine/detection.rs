@@ -306,12 +306,24 @@ impl Engine<'_> {
         });
         let mut taken: HashSet<NodeId> = HashSet::new();
         let mut found: Vec<Option<(NodeId, f64)>> = vec![None; detections.len()];
-        // A tracker's identity, when the KB knows it and a hypothesis (if
-        // any) agrees with its classes.
+        // A tracker's identity, when the KB knows it or an earlier frame of
+        // the episode grounded that track, and a hypothesis (if any) agrees
+        // with its classes.
+        let mut tracks: Vec<Option<&NamedNode>> = vec![None; detections.len()];
         for &i in &order {
             let d = &detections[i];
             let Some(x) = &d.individual else { continue };
-            if let Some(id) = self.add_node(ep, x)? {
+            let id = match self.add_node(ep, x)? {
+                Some(id) => Some(id),
+                None => {
+                    tracks[i] = Some(x);
+                    match ep.tracks.get(x).cloned() {
+                        Some(known) => self.add_node(ep, &known)?,
+                        None => None,
+                    }
+                }
+            };
+            if let Some(id) = id {
                 if let Some(e) = self.evidence(ep, d, id) {
                     taken.insert(id);
                     found[i] = Some((id, e));
@@ -347,6 +359,7 @@ impl Engine<'_> {
         for &i in &order {
             let d = &detections[i];
             let label = d.describe();
+            let strong = frame.strong.len();
             if let Some((id, evidence)) = found[i] {
                 let m = Matched {
                     individual: ep.bop.node(id).iri.clone(),
@@ -358,9 +371,14 @@ impl Engine<'_> {
                 } else {
                     frame.weak.push(m);
                 }
-                continue;
+            } else {
+                self.ground_far(d, label, &mut frame)?;
             }
-            self.ground_far(d, label, &mut frame)?;
+            // A track grounded strongly keeps its individual for the
+            // episode's later frames.
+            if let (Some(t), Some(m)) = (tracks[i], frame.strong.get(strong)) {
+                ep.tracks.insert(t.clone(), m.individual.clone());
+            }
         }
         Ok(frame)
     }

@@ -239,6 +239,9 @@ pub struct Episode {
     /// perceived, the goal aside, and the evidence of that look (1 for an
     /// identity, a detection's evidence otherwise; robot policy).
     pub(super) glimpsed: BTreeMap<NamedNode, (NodeId, f64)>,
+    /// The individual each tracker identity the KB does not know was
+    /// grounded to, strongly, in an earlier frame (`detection.rs`).
+    pub(super) tracks: BTreeMap<NamedNode, NamedNode>,
     /// How often each individual was perceived at a place the wASN does
     /// not record it at (robot policy).
     pub(super) sightings: BTreeMap<(NodeId, NodeId), u32>,
@@ -287,6 +290,7 @@ impl Episode {
             goal_habits: Vec::new(),
             goal_classes: Vec::new(),
             glimpsed: BTreeMap::new(),
+            tracks: BTreeMap::new(),
             sightings: BTreeMap::new(),
             seen_at: BTreeMap::new(),
             minted: 0,
