@@ -267,7 +267,8 @@ impl<'s> KbView<'s> {
     /// Whether the knowledge base uses `iri` ([`Store::exists`]), asked once
     /// per IRI it knows.
     pub(super) fn exists(&mut self, iri: &NamedNode) -> Result<bool, EngineError> {
-        if self.known.contains(iri) {
+        // A node read with a type (by a growth ring, or ahead) is known.
+        if self.known.contains(iri) || self.info.get(iri).is_some_and(|i| !i.types.is_empty()) {
             return Ok(true);
         }
         let known = self.store.exists(iri)?;
