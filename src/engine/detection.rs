@@ -5,9 +5,11 @@
 //! (`docs/algorithm.md`, "Detections").
 //!
 //! Architecture invariant: a detection's evidence for an individual is a
-//! hypothesis score times SIM, in \[0,1\]; it weighs the sensory input
-//! node, and below `Config::detection_accept` it never declares the goal
-//! on its own. Grounding reads the BoP and the growth rings the paper's
+//! hypothesis score times the fit of its features (`fit`: eq. 7 decides
+//! the candidate, each contradicting element counts against it), in
+//! \[0,1\]; it weighs the sensory input node, and below
+//! `Config::detection_accept` it never declares the goal on its own.
+//! Grounding reads the BoP and the growth rings the paper's
 //! grounding reads, and two queries per frame (individuals, then their
 //! features) for the classes found nowhere near.
 
@@ -136,8 +138,6 @@ impl Detection {
         Ok(())
     }
 
-    /// The best score among the hypotheses (1 without any: a tracker's
-    /// identity alone).
     /// The hypothesis with the largest score.
     fn best(&self) -> Option<&Hypothesis> {
         self.hypotheses
@@ -145,6 +145,8 @@ impl Detection {
             .max_by(|a, b| a.score.total_cmp(&b.score))
     }
 
+    /// The best score among the hypotheses (1 without any: a tracker's
+    /// identity alone).
     fn top_score(&self) -> f64 {
         self.hypotheses
             .iter()
@@ -527,8 +529,8 @@ impl Engine<'_> {
     }
 
     /// A detection's evidence for a BoP node: the best score of a
-    /// hypothesis the node is an individual of, times SIM (eq. 7) of the
-    /// detection's features with the node's models when both have some.
+    /// hypothesis the node is an individual of, times the [`fit`] of the
+    /// detection's features with the node's models.
     /// `None`: not a candidate (another class, a dummy, SIM below the
     /// match threshold). Without hypotheses a tracker's identity weighs 1.
     fn evidence(&self, ep: &Episode, d: &Detection, id: NodeId) -> Option<f64> {
