@@ -123,6 +123,9 @@ impl Store {
             limit,
             read: 0,
         };
+        if nodes.len() < 2 * PARALLEL_CHUNK {
+            return reader().rows(nodes, schema);
+        }
         let threads = std::thread::available_parallelism().map_or(1, usize::from);
         let chunks = threads.min(nodes.len() / PARALLEL_CHUNK).max(1);
         if chunks == 1 {
