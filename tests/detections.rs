@@ -420,3 +420,38 @@ fn a_track_keeps_the_individual_it_was_grounded_to_in_later_frames() -> Result {
     }
     Ok(())
 }
+
+#[cfg(all(feature = "workload", feature = "rocksdb"))]
+#[test]
+fn the_cycle_bench_times_the_grounding_of_every_frame_of_detections() -> Result {
+    use wasn::workload::bench_cycle::{CycleSpec, cycle_row};
+    use wasn::workload::detector::Perception;
+    let dir = tempfile::tempdir()?;
+    let spec = CycleSpec {
+        rooms: 6,
+        episodes: 3,
+        seed: 5,
+        baselines_up_to: 0,
+        settle: false,
+        perception: Perception::Detections,
+        frame: 8,
+    };
+    let row = cycle_row(&dir.path().join("d"), &spec)?;
+    let (frames, p50, p99) = row.frames;
+    // Every goal and observation carried a frame of eight.
+    assert!(
+        frames > row.cycles,
+        "{frames} frames, {} cycles",
+        row.cycles
+    );
+    assert!(p50 > 0.0 && p99 >= p50, "{p50} {p99}");
+    let identity = cycle_row(
+        &dir.path().join("i"),
+        &CycleSpec {
+            perception: Perception::Identity,
+            ..spec
+        },
+    )?;
+    assert_eq!(identity.frames.0, 0, "identities are no detections");
+    Ok(())
+}
