@@ -428,7 +428,6 @@ fn the_cycle_bench_times_the_grounding_of_every_frame_of_detections() -> Result 
     use wasn::workload::detector::Perception;
     let dir = tempfile::tempdir()?;
     let spec = CycleSpec {
-        rooms: 6,
         episodes: 3,
         seed: 5,
         baselines_up_to: 0,
@@ -436,7 +435,7 @@ fn the_cycle_bench_times_the_grounding_of_every_frame_of_detections() -> Result 
         perception: Perception::Detections,
         frame: 8,
     };
-    let row = cycle_row(&dir.path().join("d"), &spec)?;
+    let row = cycle_row(&dir.path().join("d"), 6, &spec)?;
     let (frames, p50, p99) = row.frames;
     // Every goal and observation carried a frame of eight.
     assert!(
@@ -447,6 +446,7 @@ fn the_cycle_bench_times_the_grounding_of_every_frame_of_detections() -> Result 
     assert!(p50 > 0.0 && p99 >= p50, "{p50} {p99}");
     let identity = cycle_row(
         &dir.path().join("i"),
+        6,
         &CycleSpec {
             perception: Perception::Identity,
             ..spec

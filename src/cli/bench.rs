@@ -42,7 +42,6 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
             frame,
         } => {
             let spec = wasn::workload::bench_cycle::CycleSpec {
-                rooms: 0,
                 episodes: *episodes,
                 seed: 5,
                 baselines_up_to: *baselines_up_to,
@@ -403,8 +402,7 @@ fn cycle(
     let mut base = None;
     for &r in rooms {
         let dir = tempfile_dir()?;
-        let at = wasn::workload::bench_cycle::CycleSpec { rooms: r, ..*spec };
-        let row = wasn::workload::bench_cycle::cycle_row(&dir, &at)?;
+        let row = wasn::workload::bench_cycle::cycle_row(&dir, r, spec)?;
         let _ = std::fs::remove_dir_all(&dir);
         let b = *base.get_or_insert(row.p50_ms);
         t.add_row([

@@ -148,11 +148,7 @@ impl Detection {
     /// The best score among the hypotheses (1 without any: a tracker's
     /// identity alone).
     fn top_score(&self) -> f64 {
-        self.hypotheses
-            .iter()
-            .map(|h| h.score)
-            .fold(None, |m: Option<f64>, s| Some(m.map_or(s, |m| m.max(s))))
-            .unwrap_or(1.0)
+        self.best().map_or(1.0, |h| h.score)
     }
 }
 
@@ -231,8 +227,10 @@ impl Engine<'_> {
         (self.frame_time.detections > 0).then_some(self.frame_time)
     }
 
-    /// Runs `f`, adding its time to the frame's.
-    fn timed<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> T {
+    /// Runs `f`, adding its time to the frame's ([`Self::last_frame`]):
+    /// the frame's checks, its grounding, and what its weak and unknown
+    /// detections leave (`Engine::cycle`).
+    pub(super) fn timed<T>(&mut self, f: impl FnOnce(&mut Self) -> T) -> T {
         let start = Instant::now();
         let out = f(self);
         self.frame_time.took += start.elapsed();
@@ -284,14 +282,6 @@ impl Engine<'_> {
     /// a tier the larger evidence wins; detections go in order of their
     /// best score.
     pub(super) fn ground_detections(
-        &mut self,
-        ep: &mut Episode,
-        detections: &[Detection],
-    ) -> Result<Frame, EngineError> {
-        self.timed(|e| e.ground_frame(ep, detections))
-    }
-
-    fn ground_frame(
         &mut self,
         ep: &mut Episode,
         detections: &[Detection],
@@ -637,17 +627,6 @@ impl Engine<'_> {
     /// inputs of their evidence, a class no individual explains gets a
     /// dummy, and an ambiguous detection is an unmatched input.
     pub(super) fn ground_rest(
-        &mut self,
-        ep: &mut Episode,
-        frame: Frame,
-        grounding: &mut Vec<Grounding>,
-        time: &str,
-        new_dummies: &mut Vec<NodeId>,
-    ) -> Result<(), EngineError> {
-        self.timed(|e| e.ground_remaining(ep, frame, grounding, time, new_dummies))
-    }
-
-    fn ground_remaining(
         &mut self,
         ep: &mut Episode,
         frame: Frame,

@@ -177,14 +177,7 @@ impl<'s> KbView<'s> {
 
     /// Fetches in one query the facts of the nodes not cached yet.
     pub(super) fn prefetch_facts(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
-        let mut unknown: Vec<NamedNode> = iris
-            .iter()
-            .filter(|i| !self.info.contains_key(*i))
-            .cloned()
-            .collect();
-        unknown.sort_by(|a, b| a.as_str().cmp(b.as_str()));
-        unknown.dedup();
-        for (n, facts) in self.store.node_facts_batch(&unknown)? {
+        for (n, facts) in self.store.node_facts_batch(&uncached(iris, &self.info))? {
             let info = self.info_from(facts)?;
             self.info.insert(n, info);
         }
@@ -196,13 +189,7 @@ impl<'s> KbView<'s> {
         &mut self,
         classes: &[NamedNode],
     ) -> Result<(), EngineError> {
-        let mut missing: Vec<NamedNode> = classes
-            .iter()
-            .filter(|c| !self.individuals.contains_key(*c))
-            .cloned()
-            .collect();
-        missing.sort_by(|a, b| a.as_str().cmp(b.as_str()));
-        missing.dedup();
+        let missing = uncached(classes, &self.individuals);
         self.individuals
             .extend(self.store.individuals_by_class(&missing)?);
         Ok(())
@@ -229,13 +216,7 @@ impl<'s> KbView<'s> {
 
     /// Fetches in one query the neighbours of the nodes not cached yet.
     pub(super) fn prefetch_neighbours(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
-        let mut missing: Vec<NamedNode> = iris
-            .iter()
-            .filter(|i| !self.neighbours.contains_key(*i))
-            .cloned()
-            .collect();
-        missing.sort_by(|a, b| a.as_str().cmp(b.as_str()));
-        missing.dedup();
+        let missing = uncached(iris, &self.neighbours);
         for (n, list) in self.store.neighbours_batch(&missing, &self.schema)? {
             self.neighbours.insert(n, list);
         }
@@ -386,4 +367,17 @@ impl<'s> KbView<'s> {
             self.snapshot = None;
         }
     }
+}
+
+/// The IRIs of `iris` that `cache` lacks, in IRI order and without
+/// repeats: what one batched read fetches.
+fn uncached<V>(iris: &[NamedNode], cache: &HashMap<NamedNode, V>) -> Vec<NamedNode> {
+    let mut out: Vec<NamedNode> = iris
+        .iter()
+        .filter(|i| !cache.contains_key(*i))
+        .cloned()
+        .collect();
+    out.sort_by(|a, b| a.as_str().cmp(b.as_str()));
+    out.dedup();
+    out
 }

@@ -375,7 +375,7 @@ impl<'s> Engine<'s> {
             self.locate(ep, at)?;
         }
         let mut grounding = Vec::new();
-        let mut frame = self.ground_detections(ep, &observation.detections)?;
+        let mut frame = self.timed(|e| e.ground_detections(ep, &observation.detections))?;
         let mut named: Vec<NamedNode> = observation.objects.clone();
         named.extend(frame.strong.iter().map(|m| m.individual.clone()));
         let reported = named.clone();
@@ -425,7 +425,7 @@ impl<'s> Engine<'s> {
             goal_seen |= g.matched.as_ref() == Some(&ep.goal);
             grounding.push(g);
         }
-        self.ground_rest(ep, frame, &mut grounding, time, &mut new_dummies)?;
+        self.timed(|e| e.ground_rest(ep, frame, &mut grounding, time, &mut new_dummies))?;
         let robot = self.config.policy == Policy::Robot;
         let threshold = self.config.match_threshold;
         let mut predicted = ep.location.is_some_and(|at| {

@@ -361,18 +361,8 @@ pub fn run_greedy(env: &mut Env<'_>) -> EpisodeResult {
                 continue;
             }
         }
-        let furniture: Vec<usize> = (0..world.furniture.len())
-            .filter(|&f| world.furniture[f].node == next)
-            .collect();
-        for f in furniture {
-            if env.exhausted() {
-                return finish(env, End::Budget, Vec::new());
-            }
-            env.execute(Action::LookAround, Some(Entity::Furniture(f)));
-            p = env.perceive();
-            if env.reports_target(&p) {
-                break;
-            }
+        if let Some(end) = look_at_furniture(env) {
+            return end;
         }
         belief[next] *= GREEDY_MISS;
     }

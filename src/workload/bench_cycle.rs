@@ -59,11 +59,9 @@ pub struct CycleRow {
     pub frames: (usize, f64, f64),
 }
 
-/// What [`cycle_row`] runs.
+/// What [`cycle_row`] runs in a world of a given size.
 #[derive(Debug, Clone, Copy)]
 pub struct CycleSpec {
-    /// Rooms of the world.
-    pub rooms: usize,
     /// Episodes (objects moved with probability 0.3, the simulator's
     /// default perception errors).
     pub episodes: usize,
@@ -81,15 +79,16 @@ pub struct CycleSpec {
     pub frame: usize,
 }
 
-/// Loads the world of `spec` (and its classes, with detections) into an
-/// on-disk store at `dir` as
-/// `wasn load` does: streamed, then compacted when `settle` (the
-/// default of `wasn load`). The seconds of both, and of the compaction.
+/// Loads the world of `rooms` rooms (and its classes, with detections)
+/// into an on-disk store at `dir` as `wasn load` does: streamed, then
+/// compacted when `spec.settle` (the default of `wasn load`). The seconds
+/// of both, and of the compaction.
 fn world_store(
     dir: &std::path::Path,
+    rooms: usize,
     spec: &CycleSpec,
 ) -> Result<(World, Store, f64, f64), WorkloadError> {
-    let world = World::generate(WorldParams::rooms(spec.rooms, spec.seed));
+    let world = World::generate(WorldParams::rooms(rooms, spec.seed));
     let source = |name: &str, turtle: String| LoadSource {
         name: name.into(),
         reader: Box::new(std::io::Cursor::new(turtle.into_bytes())),
@@ -110,17 +109,21 @@ fn world_store(
     Ok((world, store, total, total - loaded))
 }
 
-/// Runs the episodes of `spec` in a world in an on-disk store through the
-/// session API, writing the episode graphs back and reading ahead
-/// between requests, and times each request. When the store has at most
-/// `baselines_up_to` quads, the baselines run on a second store loaded
-/// the same way: the first goal over the whole-wASN snapshot, then the
-/// same episodes without reading ahead.
+/// Runs the episodes of `spec` in a world of `rooms` rooms in an on-disk
+/// store through the session API, writing the episode graphs back and
+/// reading ahead between requests, and times each request. When the store
+/// has at most `spec.baselines_up_to` quads, the baselines run on a second
+/// store loaded the same way: the first goal over the whole-wASN snapshot,
+/// then the same episodes without reading ahead.
 ///
 /// # Errors
 /// Store failures.
-pub fn cycle_row(dir: &std::path::Path, spec: &CycleSpec) -> Result<CycleRow, WorkloadError> {
-    let (world, store, load_s, settle_s) = world_store(&dir.join("a"), spec)?;
+pub fn cycle_row(
+    dir: &std::path::Path,
+    rooms: usize,
+    spec: &CycleSpec,
+) -> Result<CycleRow, WorkloadError> {
+    let (world, store, load_s, settle_s) = world_store(&dir.join("a"), rooms, spec)?;
     let quads = store.len()?;
     let directory = Directory::new(&world);
     let dynamics = Dynamics {
@@ -143,7 +146,7 @@ pub fn cycle_row(dir: &std::path::Path, spec: &CycleSpec) -> Result<CycleRow, Wo
     let mut row = summarise(quads, &results);
     (row.load_s, row.settle_s) = (load_s, settle_s);
     if quads <= spec.baselines_up_to {
-        let (_, base, _, _) = world_store(&dir.join("b"), spec)?;
+        let (_, base, _, _) = world_store(&dir.join("b"), rooms, spec)?;
         let config = Config {
             deliberation_scope: Scope::Whole,
             ..Config::default()
