@@ -12,9 +12,9 @@
 use criterion::{BenchmarkId, Criterion, Throughput, criterion_group, criterion_main};
 use std::hint::black_box;
 use wasn::algo::activation::{Csr, Params, Source};
-use wasn::algo::activation_order::{NodeOrder, slice_order, sorted_rows};
 use wasn::algo::activation_packed::PackedCsr;
 use wasn::algo::activation_sliced::SlicedCsr;
+use wasn::workload::activation_order::{NodeOrder, slice_order, sorted_rows};
 use wasn::workload::bench_activation::{bench_graph, bench_output, petgraph_spread, to_petgraph};
 
 fn sizes() -> Vec<usize> {

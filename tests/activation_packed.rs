@@ -4,8 +4,8 @@
 
 use proptest::prelude::*;
 use wasn::algo::activation::{Csr, Params, Scratch, Source, spread};
-use wasn::algo::activation_order::{NodeOrder, slice_order, sorted_rows, then};
 use wasn::algo::activation_packed::{PANEL, PackedCsr, spread_packed};
+use wasn::workload::activation_order::{NodeOrder, slice_order, sorted_rows, then};
 
 /// Graphs up to 200,000 nodes, so that slices with sources over 2^16
 /// apart (stored as `u32`) occur; `coarse` weights (a few values) take

@@ -4,8 +4,8 @@
 
 use proptest::prelude::*;
 use wasn::algo::activation::{Csr, Params, Scratch, Source, spread};
-use wasn::algo::activation_order::{NodeOrder, sorted_rows};
 use wasn::algo::activation_sliced::{SlicedCsr, spread_sliced};
+use wasn::workload::activation_order::{NodeOrder, sorted_rows};
 
 fn graph() -> impl Strategy<Value = (usize, Vec<(u32, u32, f32)>)> {
     (1usize..70).prop_flat_map(|n| {

@@ -10,7 +10,7 @@
 //!
 //! Those kills land where the clock says, mostly outside the commit. So the
 //! same runs are also killed at every kill point of the store's write path
-//! (`src/store/kill.rs`: `WASN_TEST_KILL_AT=<point>:<n>`, the process
+//! (`src/store/embedded/kill.rs`: `WASN_TEST_KILL_AT=<point>:<n>`, the process
 //! SIGKILLs itself after a write is staged and before it is committed, and
 //! just after the commit): an uninterrupted run with
 //! `WASN_TEST_KILL_AT=list` names the points it passes, and each is a kill.

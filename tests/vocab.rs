@@ -96,7 +96,7 @@ fn every_query_file_parses_and_is_embedded() {
             "{name}: the header says its inputs and outputs"
         );
         // An update template (`.ru`) is parsed as an update; it is
-        // embedded by the module that fills it (`src/store/learn.rs`).
+        // embedded by the module that fills it (`src/store/weights/learn.rs`).
         if name.ends_with(".ru") {
             let _ = oxigraph::sparql::SparqlEvaluator::new()
                 .parse_update(&text)

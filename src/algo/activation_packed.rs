@@ -1,8 +1,8 @@
 //! The pass of eq. (9) in a packed sliced form: [`super::activation_sliced`]
 //! with fewer bytes per edge, since at 1e7 edges that pass runs at the
 //! streaming bound. Slice `c` is rows `8c … 8c+7` as numbered (no row or
-//! length array: callers number nodes in slice order first,
-//! [`super::activation_order::slice_order`]); a slice whose sources lie in
+//! length array; a graph numbered in slice order first, as the benchmarks'
+//! `workload::activation_order::slice_order` does, pads least); a slice whose sources lie in
 //! two windows of 2^15 ids stores each as a `u16` (bit 15 the window, the
 //! rest the offset from the window's base); and a
 //! graph with at most 256 distinct weights stores each as a `u8` code into

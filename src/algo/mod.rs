@@ -6,7 +6,6 @@
 //! parameters are validated.
 
 pub mod activation;
-pub mod activation_order;
 pub mod activation_packed;
 pub mod activation_sliced;
 pub mod kernel;

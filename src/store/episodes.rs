@@ -7,7 +7,7 @@
 //! that transaction, that the episode is still active; it touches no weight.
 
 use super::queries::Graphs;
-use super::{Query, Store, StoreError};
+use super::{Backend, Query, Store, StoreError};
 use crate::vocab::wasn;
 use oxigraph::model::vocab::xsd;
 use oxigraph::model::{GraphName, Literal, NamedNode, Quad, Term};
@@ -244,10 +244,11 @@ impl Store {
         time: &str,
     ) -> Result<(), StoreError> {
         let graph = GraphName::NamedNode(episode.clone());
-        if let Some(remote) = self.remote() {
-            return self.remote_abandon(remote, episode, reason, time);
-        }
-        let mut t = self.inner.start_transaction()?;
+        let ox = match &self.backend {
+            Backend::Remote(remote) => return self.remote_abandon(remote, episode, reason, time),
+            Backend::Embedded(ox) => ox,
+        };
+        let mut t = ox.start_transaction()?;
         let header = |p| Quad::new(episode.clone(), p, Term::from(wasn::ACTIVE), graph.clone());
         if !t.contains(&header(wasn::STATUS))? {
             // Not active: say what it is instead, if it is an episode at all.

@@ -7,6 +7,7 @@
 //! No command-line type lives here: the binary maps its flags onto
 //! [`ExportFormat`].
 
+use super::Backend;
 use super::depth::{self, Language};
 use super::guard;
 use super::limit::Deadline;
@@ -117,9 +118,10 @@ impl Store {
     ) -> Result<QueryResults<'static>, StoreError> {
         depth::check(text.as_bytes(), Language::Sparql)?;
         let parsed = plan::query(text, deadline.is_some())?;
-        if let Some(remote) = self.remote() {
-            return self.remote_user_query(remote, text, union);
-        }
+        let ox = match &self.backend {
+            Backend::Remote(remote) => return self.remote_user_query(remote, text, union),
+            Backend::Embedded(ox) => ox,
+        };
         let mut prepared = match deadline {
             Some(d) => guard::evaluator(evaluator(), d).for_query(parsed),
             None => evaluator().for_query(parsed),
@@ -135,7 +137,7 @@ impl Store {
                 ONTOLOGY_GRAPH.into_owned().into(),
             ]),
         }
-        let bound = prepared.on_store(&self.inner);
+        let bound = prepared.on_store(ox);
         let results = match deadline {
             Some(_) => guard::stopped(|| bound.execute()).map(guard::results),
             None => bound.execute(),
@@ -166,16 +168,17 @@ impl Store {
     pub fn update_within(&self, text: &str, deadline: Option<&Deadline>) -> Result<(), StoreError> {
         depth::check(text.as_bytes(), Language::Sparql)?;
         let parsed = plan::update(text, deadline.is_some())?;
-        if let Some(remote) = self.remote() {
-            return self.remote_user_update(remote, text);
-        }
+        let ox = match &self.backend {
+            Backend::Remote(remote) => return self.remote_user_update(remote, text),
+            Backend::Embedded(ox) => ox,
+        };
         let update = match deadline {
             Some(d) => guard::evaluator(evaluator(), d).for_update(parsed),
             None => evaluator().for_update(parsed),
         };
         // In a transaction, so that an update leaving a weight that breaks
         // a rule (1.7, "abc", a second weight on a reifier) is undone.
-        let mut transaction = self.inner.start_transaction()?;
+        let mut transaction = ox.start_transaction()?;
         let cancelled = |d: &Deadline| d.cancelled_update();
         let applied = guard::stopped(|| {
             Ok(update
@@ -218,17 +221,19 @@ impl Store {
                 .with_prefix(*prefix, *iri)
                 .expect("static prefixes are valid");
         }
-        if let Some(remote) = self.remote() {
-            return self.remote_export(remote, format, serializer, writer);
-        }
+        let ox = match &self.backend {
+            Backend::Remote(remote) => {
+                return self.remote_export(remote, format, serializer, writer);
+            }
+            Backend::Embedded(ox) => ox,
+        };
         if !format.has_graphs() {
-            self.inner
-                .dump_graph_to_writer(GraphNameRef::DefaultGraph, serializer, writer)
+            ox.dump_graph_to_writer(GraphNameRef::DefaultGraph, serializer, writer)
                 .map_err(|e| io(e.into()))?;
             return Ok(());
         }
         let mut w = serializer.for_writer(writer);
-        for quad in self.inner.iter() {
+        for quad in ox.iter() {
             let quad = quad?;
             if quad.graph_name.as_ref() != GraphNameRef::NamedNode(ONTOLOGY_GRAPH) {
                 w.serialize_quad(&quad).map_err(io)?;
@@ -244,11 +249,11 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn canonical_dump(&self) -> Result<String, StoreError> {
-        if let Some(remote) = self.remote() {
-            return self.remote_dump(remote);
-        }
-        let mut lines = self
-            .inner
+        let ox = match &self.backend {
+            Backend::Remote(remote) => return self.remote_dump(remote),
+            Backend::Embedded(ox) => ox,
+        };
+        let mut lines = ox
             .iter()
             .map(|q| q.map(|q| q.to_string()))
             .collect::<Result<Vec<_>, _>>()?;

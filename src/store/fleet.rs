@@ -4,13 +4,12 @@
 //! benchmark replays. The remote backend itself is `remote/`.
 
 use super::remote::{self, Endpoint, RemoteOptions};
-use super::{Learning, Query, Store, StoreError, queries};
+use super::{Backend, Learning, Query, Store, StoreError, queries};
 use crate::model::RelationSchema;
 use crate::model::{self, Weight};
 use crate::vocab::wasn;
 use oxigraph::model::{NamedNode, Quad, Term, Triple};
 use oxigraph::sparql::QuerySolution;
-use oxigraph::store::Store as OxStore;
 use std::collections::HashMap;
 
 impl Store {
@@ -26,9 +25,8 @@ impl Store {
         let queries = queries::Parsed::new()?;
         let lock = queries.algebra(Query::LockHolders);
         let store = Self {
-            inner: OxStore::new()?,
+            backend: Backend::Remote(Box::new(remote::Remote::new(endpoint, options, lock))),
             queries,
-            remote: Some(Box::new(remote::Remote::new(endpoint, options, lock))),
             robot: None,
             query_limit: std::sync::atomic::AtomicU64::new(u64::MAX),
         };
@@ -45,7 +43,10 @@ impl Store {
 
     /// The remote backend, if this store has one.
     pub(super) fn remote(&self) -> Option<&remote::Remote> {
-        self.remote.as_deref()
+        match &self.backend {
+            Backend::Remote(remote) => Some(remote),
+            Backend::Embedded(_) => None,
+        }
     }
 
     /// What the server was found to do at connect (none: an embedded
@@ -58,7 +59,7 @@ impl Store {
     /// Whether the knowledge base is on a SPARQL server.
     #[must_use]
     pub fn is_remote(&self) -> bool {
-        self.remote.is_some()
+        self.remote().is_some()
     }
 
     /// Requests sent to the server so far (0 for an embedded store): the

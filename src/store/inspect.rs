@@ -250,7 +250,7 @@ mod tests {
              INSERT DATA { t:a omrkf:on t:b ~ t:r . t:r wasn:weight 1.5 . t:q wasn:weight 0.5 .
                            t:a a omrkf:Room . t:b a omrkf:Room }";
         assert!(store.update(update).is_err(), "the rules refuse it");
-        store.inner.update(update)?;
+        store.ox().update(update)?;
         let problems = store.validate()?;
         assert_eq!(problems.len(), 2, "{problems:?}");
         let out_of_range = problems

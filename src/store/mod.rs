@@ -1,9 +1,12 @@
-//! The only module that talks to oxigraph: opening stores and
-//! transactions here; beside it the named queries (`queries.rs`), loading
-//! (`load.rs`), the engine's reads (`read.rs`), statistics and validation
-//! (`inspect.rs`), the recorded episodes (`episodes.rs`), the user's query,
-//! update and export (`export.rs`), a SELECT over quads that are no
-//! knowledge base (`select.rs`, the map import's pose query), and
+//! The only module that talks to oxigraph. A [`Store`] holds one
+//! backend, the embedded oxigraph store (`embedded/`) or a SPARQL server
+//! (`remote/`), and dispatches each call to it. Beside them, by role: the
+//! weights' rules and eq. (12) (`weights/`), the load pipeline (`load/`),
+//! the bounds on user input and time (`bounds/`), the engine's reads
+//! (`read/`); and the named queries (`queries.rs`), statistics and
+//! validation (`inspect.rs`), the recorded episodes (`episodes.rs`), the
+//! user's query, update and export (`export.rs`), a SELECT over quads that
+//! are no knowledge base (`select.rs`), the fleet's needs (`fleet.rs`) and
 //! the errors of the boundary (`error.rs`).
 //!
 //! Architecture invariants:
@@ -21,28 +24,26 @@
 //! wasn vocabulary in [`ONTOLOGY_GRAPH`] (recreated by every store, left out
 //! of exports), one named graph per episode.
 
-pub mod depth;
+mod bounds;
+mod embedded;
 mod episodes;
 mod error;
 mod export;
 mod fleet;
-mod guard;
 mod hint;
 mod inspect;
-mod kill;
-mod learn;
-mod ledger;
-mod limit;
 mod load;
-mod merge;
-mod plan;
 mod queries;
 mod read;
 pub mod remote;
-mod rules;
 mod select;
-pub mod statement;
-mod stream;
+mod weights;
+
+pub use bounds::depth;
+use bounds::{guard, limit, plan};
+pub use load::statement;
+use load::{merge, stream};
+use weights::{learn, ledger, rules};
 
 pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary, Prune};
 pub use error::{LoadError, StoreError};
@@ -61,37 +62,39 @@ pub use stream::{Import, LOAD_BATCH};
 
 use crate::vocab;
 use crate::vocab::wasn;
+use embedded::{check_all_in, kill};
 use oxigraph::io::{RdfFormat, RdfParseError, RdfParser};
 use oxigraph::model::vocab::rdf;
 use oxigraph::model::{
     GraphName, GraphNameRef, Literal, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple,
 };
-use oxigraph::store::{StorageError, Store as OxStore, Transaction};
+use oxigraph::store::{StorageError, Store as OxStore};
 use std::path::Path;
 
 /// The named graph the OMRKF ontology and the wasn vocabulary are kept in.
 pub const ONTOLOGY_GRAPH: NamedNodeRef<'static> =
     NamedNodeRef::new_unchecked("https://w3id.org/wasn/omrkf");
 
-/// A wASN store: oxigraph with the ontology loaded and the named queries
+/// Where a store keeps its knowledge base. The two are peers: every call
+/// of the store goes to exactly one of them.
+enum Backend {
+    /// oxigraph in this process, in memory or on RocksDB (`embedded/`).
+    Embedded(OxStore),
+    /// A SPARQL 1.1 server, shared by a fleet (`remote/`,
+    /// [`Store::connect`]).
+    Remote(Box<remote::Remote>),
+}
+
+/// A wASN store: a backend with the ontology loaded and the named queries
 /// parsed.
 pub struct Store {
-    inner: OxStore,
+    backend: Backend,
     queries: queries::Parsed,
-    /// A SPARQL endpoint that holds the knowledge base instead of `inner`
-    /// (which then stays empty): see [`Store::connect`].
-    remote: Option<Box<remote::Remote>>,
     /// The robot that writes through this store (`wasn:observedBy`).
     robot: Option<NamedNode>,
     /// The limit of the product's own queries ([`Store::set_query_limit`]).
     /// In milliseconds, `u64::MAX` for none.
     query_limit: std::sync::atomic::AtomicU64,
-}
-
-#[cfg(feature = "rocksdb")]
-fn is_lock_error(e: &StorageError) -> bool {
-    let text = e.to_string().to_lowercase();
-    text.contains("lock") || text.contains("resource temporarily unavailable")
 }
 
 impl Store {
@@ -101,25 +104,7 @@ impl Store {
     /// [`StoreError::Locked`] when another process holds it.
     #[cfg(feature = "rocksdb")]
     pub fn open(path: impl AsRef<Path>) -> Result<Self, StoreError> {
-        let path = path.as_ref().to_path_buf();
-        if let Some(parent) = path.parent() {
-            std::fs::create_dir_all(parent).map_err(|source| StoreError::Io {
-                path: parent.display().to_string(),
-                source,
-            })?;
-        }
-        let inner = OxStore::open(&path).map_err(|source| {
-            if is_lock_error(&source) {
-                StoreError::Locked { path: path.clone() }
-            } else {
-                StoreError::Open {
-                    path: path.clone(),
-                    source,
-                }
-            }
-        })?;
-        remove_files_a_kill_left(&path)?;
-        Self::init(inner)
+        Self::init(Backend::Embedded(embedded::open(path.as_ref())?))
     }
 
     /// Without the `rocksdb` feature there is no on-disk store.
@@ -138,14 +123,14 @@ impl Store {
     /// # Errors
     /// Only on allocation failures of the backend.
     pub fn in_memory() -> Result<Self, StoreError> {
-        Self::init(OxStore::new()?)
+        Self::init(Backend::Embedded(OxStore::new()?))
     }
 
-    fn init(inner: OxStore) -> Result<Self, StoreError> {
+    /// A store on `backend`, with the ontology graph as this build has it.
+    fn init(backend: Backend) -> Result<Self, StoreError> {
         let store = Self {
-            inner,
+            backend,
             queries: queries::Parsed::new()?,
-            remote: None,
             robot: None,
             query_limit: std::sync::atomic::AtomicU64::new(u64::MAX),
         };
@@ -163,7 +148,9 @@ impl Store {
             version,
             ONTOLOGY_GRAPH,
         );
-        if self.remote.is_none() && self.inner.contains(&marker)? {
+        if let Backend::Embedded(ox) = &self.backend
+            && ox.contains(&marker)?
+        {
             return Ok(());
         }
         let mut quads = Vec::new();
@@ -179,10 +166,11 @@ impl Store {
                     .push(quad.map_err(|e| LoadError::from_parse(name, RdfParseError::Syntax(e)))?);
             }
         }
-        if let Some(remote) = self.remote() {
-            return self.remote_ensure_ontology(remote, &marker, &quads);
-        }
-        let mut transaction = self.inner.start_transaction()?;
+        let ox = match &self.backend {
+            Backend::Remote(remote) => return self.remote_ensure_ontology(remote, &marker, &quads),
+            Backend::Embedded(ox) => ox,
+        };
+        let mut transaction = ox.start_transaction()?;
         transaction.clear_graph(ONTOLOGY_GRAPH)?;
         transaction.extend(quads.iter());
         transaction.commit()?;
@@ -194,10 +182,10 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn len(&self) -> Result<usize, StoreError> {
-        if let Some(remote) = self.remote() {
-            return self.remote_len(remote);
+        match &self.backend {
+            Backend::Remote(remote) => self.remote_len(remote),
+            Backend::Embedded(ox) => Ok(ox.len()?),
         }
-        Ok(self.inner.len()?)
     }
 
     /// Whether the store holds nothing but the ontology.
@@ -205,17 +193,19 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn is_empty(&self) -> Result<bool, StoreError> {
-        if let Some(remote) = self.remote() {
-            let kb = GraphName::DefaultGraph;
-            let pattern = remote::Pattern {
-                graph: Some(&kb),
-                limit: Some(1),
-                ..remote::Pattern::default()
-            };
-            return Ok(self.remote_quads(remote, &pattern)?.is_empty());
-        }
-        Ok(self
-            .inner
+        let ox = match &self.backend {
+            Backend::Remote(remote) => {
+                let kb = GraphName::DefaultGraph;
+                let pattern = remote::Pattern {
+                    graph: Some(&kb),
+                    limit: Some(1),
+                    ..remote::Pattern::default()
+                };
+                return Ok(self.remote_quads(remote, &pattern)?.is_empty());
+            }
+            Backend::Embedded(ox) => ox,
+        };
+        Ok(ox
             .quads_for_pattern(None, None, None, Some(GraphNameRef::DefaultGraph))
             .next()
             .is_none())
@@ -243,28 +233,10 @@ impl Store {
         } else {
             &[insert, &observed].concat()
         };
-        if let Some(remote) = self.remote() {
-            return self.remote_apply(remote, insert, remove);
+        match &self.backend {
+            Backend::Remote(remote) => self.remote_apply(remote, insert, remove),
+            Backend::Embedded(ox) => embedded::apply(ox, insert, remove),
         }
-        let mut transaction = self.inner.start_transaction()?;
-        for q in remove {
-            transaction.remove(q);
-        }
-        for q in insert {
-            transaction.insert(q);
-        }
-        // The reifiers whose weights or statements the change touches.
-        let touched: Vec<(NamedOrBlankNode, GraphName)> = insert
-            .iter()
-            .chain(remove)
-            .filter(|q| q.predicate == wasn::WEIGHT || q.predicate == rdf::REIFIES)
-            .map(|q| (q.subject.clone(), q.graph_name.clone()))
-            .collect();
-        check_in(&transaction, &touched)?;
-        kill::point(kill::Point::WriteStaged);
-        transaction.commit()?;
-        kill::point(kill::Point::WriteCommitted);
-        Ok(())
     }
 
     /// What `reifier` reifies in `graph`, as stored.
@@ -273,17 +245,20 @@ impl Store {
         reifier: &NamedOrBlankNode,
         graph: &GraphName,
     ) -> Option<Triple> {
-        if let Some(remote) = self.remote() {
-            let pattern = remote::Pattern {
-                subject: Some(reifier),
-                predicate: Some(&rdf::REIFIES.into_owned()),
-                graph: Some(graph),
-                ..remote::Pattern::default()
-            };
-            let quads = self.remote_quads(remote, &pattern).ok()?;
-            return reified_in(quads.into_iter().map(Ok));
-        }
-        reified_in(self.inner.quads_for_pattern(
+        let ox = match &self.backend {
+            Backend::Remote(remote) => {
+                let pattern = remote::Pattern {
+                    subject: Some(reifier),
+                    predicate: Some(&rdf::REIFIES.into_owned()),
+                    graph: Some(graph),
+                    ..remote::Pattern::default()
+                };
+                let quads = self.remote_quads(remote, &pattern).ok()?;
+                return reified_in(quads.into_iter().map(Ok));
+            }
+            Backend::Embedded(ox) => ox,
+        };
+        reified_in(ox.quads_for_pattern(
             Some(reifier.as_ref()),
             Some(rdf::REIFIES),
             None,
@@ -297,24 +272,26 @@ impl Store {
         reifier: &NamedOrBlankNode,
         graph: &GraphName,
     ) -> Vec<Quad> {
-        if let Some(remote) = self.remote() {
-            let pattern = remote::Pattern {
-                subject: Some(reifier),
-                predicate: Some(&wasn::WEIGHT.into_owned()),
-                graph: Some(graph),
-                ..remote::Pattern::default()
-            };
-            return self.remote_quads(remote, &pattern).unwrap_or_default();
-        }
-        self.inner
-            .quads_for_pattern(
-                Some(reifier.as_ref()),
-                Some(wasn::WEIGHT),
-                None,
-                Some(graph.as_ref()),
-            )
-            .filter_map(Result::ok)
-            .collect()
+        let ox = match &self.backend {
+            Backend::Remote(remote) => {
+                let pattern = remote::Pattern {
+                    subject: Some(reifier),
+                    predicate: Some(&wasn::WEIGHT.into_owned()),
+                    graph: Some(graph),
+                    ..remote::Pattern::default()
+                };
+                return self.remote_quads(remote, &pattern).unwrap_or_default();
+            }
+            Backend::Embedded(ox) => ox,
+        };
+        ox.quads_for_pattern(
+            Some(reifier.as_ref()),
+            Some(wasn::WEIGHT),
+            None,
+            Some(graph.as_ref()),
+        )
+        .filter_map(Result::ok)
+        .collect()
     }
 
     /// The quads of one named graph.
@@ -322,16 +299,18 @@ impl Store {
     /// # Errors
     /// On storage failures.
     pub fn graph_quads(&self, graph: &NamedNode) -> Result<Vec<Quad>, StoreError> {
-        if let Some(remote) = self.remote() {
-            let g = GraphName::NamedNode(graph.clone());
-            let pattern = remote::Pattern {
-                graph: Some(&g),
-                ..remote::Pattern::default()
-            };
-            return self.remote_quads(remote, &pattern);
-        }
-        Ok(self
-            .inner
+        let ox = match &self.backend {
+            Backend::Remote(remote) => {
+                let g = GraphName::NamedNode(graph.clone());
+                let pattern = remote::Pattern {
+                    graph: Some(&g),
+                    ..remote::Pattern::default()
+                };
+                return self.remote_quads(remote, &pattern);
+            }
+            Backend::Embedded(ox) => ox,
+        };
+        Ok(ox
             .quads_for_pattern(None, None, None, Some(graph.as_ref().into()))
             .collect::<Result<Vec<_>, _>>()?)
     }
@@ -346,24 +325,26 @@ impl Store {
         predicate: Option<&NamedNode>,
         object: Option<&Term>,
     ) -> Result<Vec<Quad>, StoreError> {
-        if let Some(remote) = self.remote() {
-            if subject.is_some_and(|s| remote.stood_in(s).is_some()) {
-                // A stand-in reifier's old values are the server's to
-                // replace (`queries/learn.ru`).
-                return Ok(Vec::new());
+        let ox = match &self.backend {
+            Backend::Remote(remote) => {
+                if subject.is_some_and(|s| remote.stood_in(s).is_some()) {
+                    // A stand-in reifier's old values are the server's to
+                    // replace (`queries/learn.ru`).
+                    return Ok(Vec::new());
+                }
+                let kb = GraphName::DefaultGraph;
+                let pattern = remote::Pattern {
+                    subject,
+                    predicate,
+                    object,
+                    graph: Some(&kb),
+                    limit: None,
+                };
+                return self.remote_quads(remote, &pattern);
             }
-            let kb = GraphName::DefaultGraph;
-            let pattern = remote::Pattern {
-                subject,
-                predicate,
-                object,
-                graph: Some(&kb),
-                limit: None,
-            };
-            return self.remote_quads(remote, &pattern);
-        }
-        Ok(self
-            .inner
+            Backend::Embedded(ox) => ox,
+        };
+        Ok(ox
             .quads_for_pattern(
                 subject.map(Into::into),
                 predicate.map(Into::into),
@@ -371,6 +352,17 @@ impl Store {
                 Some(GraphNameRef::DefaultGraph),
             )
             .collect::<Result<Vec<_>, _>>()?)
+    }
+}
+
+/// The embedded oxigraph store of a test's store.
+#[cfg(test)]
+impl Store {
+    fn ox(&self) -> &OxStore {
+        match &self.backend {
+            Backend::Embedded(ox) => ox,
+            Backend::Remote(_) => unreachable!("the store's unit tests run embedded"),
+        }
     }
 }
 
@@ -391,106 +383,9 @@ fn reified_in(quads: impl Iterator<Item = Result<Quad, StorageError>>) -> Option
     })
 }
 
-/// The weight rules on the reifiers `touched`, as the transaction would
-/// leave them: what a write has not touched was checked when it was written.
-fn check_in(
-    t: &Transaction<'_>,
-    touched: &[(NamedOrBlankNode, GraphName)],
-) -> Result<(), StoreError> {
-    let mut weights = Vec::new();
-    for (r, g) in touched {
-        for q in t.quads_for_pattern(Some(r.as_ref()), Some(wasn::WEIGHT), None, Some(g.as_ref())) {
-            weights.push(q?);
-        }
-    }
-    let lookup = |r: &NamedOrBlankNode, g: &GraphName| {
-        reified_in(t.quads_for_pattern(
-            Some(r.as_ref()),
-            Some(rdf::REIFIES),
-            None,
-            Some(g.as_ref()),
-        ))
-    };
-    rules::check(&weights, &lookup)?;
-    Ok(())
-}
-
-/// The weight rules on every weight the transaction would leave: for a
-/// user's update, whose changes are not known in advance.
-///
-/// # Complexity
-/// O(weights) index lookups.
-pub(crate) fn check_all_in(t: &Transaction<'_>) -> Result<(), StoreError> {
-    let mut touched = Vec::new();
-    for q in t.quads_for_pattern(None, Some(wasn::WEIGHT), None, None) {
-        let q = q?;
-        touched.push((q.subject, q.graph_name));
-    }
-    touched.sort_unstable_by_key(|a| (a.0.to_string(), a.1.to_string()));
-    touched.dedup();
-    check_in(t, &touched)
-}
-
-/// Removes the `bulk-<random>.sst` files a killed bulk load left in the
-/// store directory. oxigraph's bulk loader writes them there
-/// (`rocksdb_wrapper.rs`, `new_sst_file`) and removes them itself after
-/// ingesting them or on an error (`rocksdb.rs`, `FileBulkLoader`), but a
-/// kill skips both, so they stayed forever (5 killed loads left 75 MB).
-/// Safe once the store is open: the open holds RocksDB's lock, so no other
-/// process is staging files, and RocksDB ingests a file by copying it under
-/// its own numbered name (`move_files` is off), so no `bulk-*` name is ever
-/// part of the database.
-///
-/// Also the `OPTIONS-<n>.dbtmp` a kill during RocksDB's own open leaves
-/// (`tests/crash.rs` found one; RocksDB does not remove it at the next
-/// open). RocksDB writes options files only while opening and creating
-/// column families, which oxigraph does only at open, so once the open has
-/// returned none is in flight.
-#[cfg(feature = "rocksdb")]
-fn remove_files_a_kill_left(path: &Path) -> Result<(), StoreError> {
-    let io = |source: std::io::Error| StoreError::Io {
-        path: path.display().to_string(),
-        source,
-    };
-    for entry in std::fs::read_dir(path).map_err(io)? {
-        let entry = entry.map_err(io)?;
-        let name = entry.file_name();
-        let name = name.to_string_lossy();
-        let staged = name.starts_with("bulk-") && name.ends_with(".sst");
-        let options = name.starts_with("OPTIONS-") && name.ends_with(".dbtmp");
-        if staged || options {
-            std::fs::remove_file(entry.path()).map_err(io)?;
-        }
-    }
-    Ok(())
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-
-    #[test]
-    #[cfg(feature = "rocksdb")]
-    fn open_removes_the_files_a_killed_bulk_load_staged() -> Result<(), StoreError> {
-        let dir = tempfile::tempdir().map_err(|source| StoreError::Io {
-            path: "tempdir".into(),
-            source,
-        })?;
-        let path = dir.path().join("store");
-        drop(Store::open(&path)?);
-        let io = |source| StoreError::Io {
-            path: "fixture".into(),
-            source,
-        };
-        std::fs::write(path.join("bulk-1234.sst"), b"staged").map_err(io)?;
-        std::fs::write(path.join("OPTIONS-000099.dbtmp"), b"half").map_err(io)?;
-        std::fs::write(path.join("bulk-notes.txt"), b"kept").map_err(io)?;
-        drop(Store::open(&path)?);
-        assert!(!path.join("bulk-1234.sst").exists());
-        assert!(!path.join("OPTIONS-000099.dbtmp").exists());
-        assert!(path.join("bulk-notes.txt").exists(), "only bulk-*.sst goes");
-        Ok(())
-    }
 
     #[test]
     fn a_new_store_holds_the_ontology_and_nothing_else() -> Result<(), StoreError> {

@@ -8,7 +8,7 @@
 
 use super::guard;
 use super::limit::Deadline;
-use super::{ONTOLOGY_GRAPH, Store, StoreError};
+use super::{Backend, ONTOLOGY_GRAPH, Store, StoreError};
 use oxigraph::model::{GraphName, NamedNode, Term, Variable};
 use oxigraph::sparql::{
     PreparedSparqlQuery, QueryEvaluationError, QueryResults, QuerySolution, QuerySolutionIter,
@@ -299,13 +299,16 @@ impl Store {
         graphs: Graphs,
         bindings: &[(&str, Term)],
     ) -> Result<QueryResults<'static>, StoreError> {
-        if let Some(remote) = self.remote() {
-            return remote.named_query(&self.remote_named(q, graphs, bindings)?);
-        }
+        let ox = match &self.backend {
+            Backend::Remote(remote) => {
+                return remote.named_query(&self.remote_named(q, graphs, bindings)?);
+            }
+            Backend::Embedded(ox) => ox,
+        };
         let deadline = self.internal_deadline()?;
         let mut prepared = self.queries.prepared_within(q, deadline.as_ref());
         set_graphs(&mut prepared, graphs);
-        let mut bound = prepared.on_store(&self.inner);
+        let mut bound = prepared.on_store(ox);
         for (var, term) in bindings {
             bound = bound.substitute_variable(Variable::new_unchecked(*var), term.clone());
         }
@@ -356,9 +359,10 @@ impl Store {
         values: &[NamedNode],
     ) -> Result<Vec<QuerySolution>, StoreError> {
         use spargebra::algebra::GraphPattern;
-        if let Some(remote) = self.remote() {
-            return self.remote_batch(remote, q, variable, values);
-        }
+        let ox = match &self.backend {
+            Backend::Remote(remote) => return self.remote_batch(remote, q, variable, values),
+            Backend::Embedded(ox) => ox,
+        };
         let spargebra::Query::Select {
             dataset,
             pattern,
@@ -396,7 +400,7 @@ impl Store {
             None => SparqlEvaluator::new().for_query(query),
         };
         set_graphs(&mut prepared, Graphs::WithOntology);
-        let bound = prepared.on_store(&self.inner);
+        let bound = prepared.on_store(ox);
         match self.limited(deadline, || bound.execute())? {
             QueryResults::Solutions(s) => Ok(s
                 .collect::<Result<Vec<_>, _>>()

@@ -10,9 +10,9 @@ pub use super::bench_activation_graphs::{
     write_edge_list, write_edge_list_binary,
 };
 use crate::algo::activation::{self, Csr, Params, Scratch, Source};
-use crate::algo::activation_order::{NodeOrder, slice_order, sorted_rows, then};
 use crate::algo::activation_packed::{PANEL, PackedCsr};
 use crate::algo::activation_sliced::SlicedCsr;
+use crate::workload::activation_order::{NodeOrder, slice_order, sorted_rows, then};
 use std::path::PathBuf;
 use std::time::Duration;
 

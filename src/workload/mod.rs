@@ -7,6 +7,7 @@
 //! session protocol only, as a robot would; everything is seeded, so the
 //! same seed gives the same table (latencies aside).
 
+pub mod activation_order;
 pub mod agents;
 pub mod bench;
 pub mod bench_activation;

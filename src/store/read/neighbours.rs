@@ -10,12 +10,13 @@
 //! inferred"); `tests` below compares them node by node.
 
 use super::super::queries::Graphs;
-use super::super::{ONTOLOGY_GRAPH, Query, Store, StoreError};
+use super::super::{Backend, ONTOLOGY_GRAPH, Query, Store, StoreError};
 use crate::model::{self, Neighbour, RelationSchema, Weight};
 use crate::vocab::wasn;
 use oxigraph::model::vocab::rdf;
 use oxigraph::model::{GraphNameRef, NamedNode, NamedOrBlankNode, Term, Triple};
 use oxigraph::sparql::QuerySolution;
+use oxigraph::store::Store as OxStore;
 use std::collections::HashMap;
 use std::time::Instant;
 
@@ -51,8 +52,8 @@ impl Store {
         node: &NamedNode,
         schema: &RelationSchema,
     ) -> Result<Vec<Neighbour>, StoreError> {
-        let rows = match self.remote() {
-            Some(_) => {
+        let rows = match &self.backend {
+            Backend::Remote(_) => {
                 let rows = self.select(
                     Query::Neighbours,
                     Graphs::WithOntology,
@@ -61,7 +62,7 @@ impl Store {
                 self.remember_weights(&rows, schema);
                 from_solutions(&rows)
             }
-            None => self.index_rows(std::slice::from_ref(node), schema)?,
+            Backend::Embedded(ox) => self.index_rows(ox, std::slice::from_ref(node), schema)?,
         };
         Ok(group(rows, schema)?.remove(node).unwrap_or_default())
     }
@@ -82,9 +83,9 @@ impl Store {
         if nodes.is_empty() {
             return Ok(HashMap::new());
         }
-        let rows = match self.remote() {
-            Some(_) => self.query_rows(nodes, schema)?,
-            None => self.index_rows(nodes, schema)?,
+        let rows = match &self.backend {
+            Backend::Remote(_) => self.query_rows(nodes, schema)?,
+            Backend::Embedded(ox) => self.index_rows(ox, nodes, schema)?,
         };
         let mut out: HashMap<NamedNode, Vec<Neighbour>> =
             nodes.iter().map(|n| (n.clone(), Vec::new())).collect();
@@ -114,12 +115,13 @@ impl Store {
     /// On storage failures, and past the store's query limit.
     pub(super) fn index_rows(
         &self,
+        ox: &OxStore,
         nodes: &[NamedNode],
         schema: &RelationSchema,
     ) -> Result<Vec<Row>, StoreError> {
         let limit = self.query_limit().map(|l| (Instant::now() + l, l));
         let reader = || Reader {
-            store: &self.inner,
+            store: ox,
             limit,
             read: 0,
         };
@@ -453,7 +455,7 @@ mod tests {
     /// ontology graph.
     fn every_iri(store: &Store) -> Vec<NamedNode> {
         let mut iris: Vec<NamedNode> = store
-            .inner
+            .ox()
             .iter()
             .filter_map(Result::ok)
             .flat_map(|q| {
@@ -484,7 +486,7 @@ mod tests {
         };
         for chunk in nodes.chunks(7) {
             let query = store.query_rows(chunk, &schema)?;
-            let index = store.index_rows(chunk, &schema)?;
+            let index = store.index_rows(store.ox(), chunk, &schema)?;
             assert_eq!(
                 edge_rows(query.clone()),
                 edge_rows(index.clone()),
@@ -504,9 +506,9 @@ mod tests {
         assert!(nodes.len() >= 2 * PARALLEL_CHUNK, "{}", nodes.len());
         let mut one_by_one = Vec::new();
         for n in &nodes {
-            one_by_one.extend(store.index_rows(std::slice::from_ref(n), &schema)?);
+            one_by_one.extend(store.index_rows(store.ox(), std::slice::from_ref(n), &schema)?);
         }
-        assert_eq!(store.index_rows(&nodes, &schema)?, one_by_one);
+        assert_eq!(store.index_rows(store.ox(), &nodes, &schema)?, one_by_one);
         Ok(())
     }
 
@@ -550,7 +552,7 @@ mod tests {
                 hub.clone(),
                 oxigraph::model::GraphName::DefaultGraph,
             );
-            store.inner.insert(&quad)?;
+            store.ox().insert(&quad)?;
         }
         assert_eq!(store.neighbours(&hub, &schema)?.len(), 2 * CLOCK_EVERY);
         store.set_query_limit(Some(std::time::Duration::ZERO));

@@ -9,8 +9,8 @@
 //! Architecture invariant: the update rule's arithmetic is the template's;
 //! no weight is computed here.
 
-use super::queries::StoreProfile;
-use super::{Store, StoreError};
+use crate::store::queries::StoreProfile;
+use crate::store::{Backend, Store, StoreError};
 use oxigraph::model::vocab::xsd;
 use oxigraph::model::{Literal, NamedNode, Triple, Variable};
 use spargebra::term::GroundTerm;
@@ -19,10 +19,10 @@ use spargebra::{GraphUpdateOperation, Update};
 /// The update template (eq. 12 on the stored weight) for a store of
 /// `profile`: over reifiers, or over RDF 1.1 statements
 /// (`queries/reification/learn.ru`).
-pub(super) const fn template(profile: StoreProfile) -> &'static str {
+pub(in crate::store) const fn template(profile: StoreProfile) -> &'static str {
     match profile {
-        StoreProfile::Rdf12 => include_str!("../../queries/learn.ru"),
-        StoreProfile::Reification => include_str!("../../queries/reification/learn.ru"),
+        StoreProfile::Rdf12 => include_str!("../../../queries/learn.ru"),
+        StoreProfile::Reification => include_str!("../../../queries/reification/learn.ru"),
     }
 }
 
@@ -65,7 +65,7 @@ impl Learning {
 ///
 /// # Errors
 /// A blank node in a triple (a server cannot be told which one).
-pub(super) fn update(
+pub(in crate::store) fn update(
     changes: &[Learning],
     time: &str,
     episode: &NamedNode,
@@ -82,7 +82,7 @@ pub(super) fn update(
     let time = GroundTerm::Literal(Literal::new_typed_literal(time, xsd::DATE_TIME));
     let mut rows = Vec::with_capacity(changes.len());
     for c in changes {
-        let term = |t: &oxigraph::model::Term| super::remote::ground(t).map(Some);
+        let term = |t: &oxigraph::model::Term| crate::store::remote::ground(t).map(Some);
         rows.push(vec![
             term(&c.triple.subject.clone().into())?,
             Some(GroundTerm::NamedNode(c.triple.predicate.clone())),
@@ -108,13 +108,16 @@ pub(super) fn update(
             );
             let (variables, rows) = (variables.clone(), rows.clone());
             **pattern = match profile {
-                StoreProfile::Rdf12 => {
-                    super::remote::with_values(inner, variables, rows, super::remote::Meet::Lateral)
-                }
+                StoreProfile::Rdf12 => crate::store::remote::with_values(
+                    inner,
+                    variables,
+                    rows,
+                    crate::store::remote::Meet::Lateral,
+                ),
                 // Plain SPARQL 1.1: the block first in the group, so that
                 // the template's BINDs see it.
                 StoreProfile::Reification => {
-                    super::remote::with_values_first(inner, variables, rows)
+                    crate::store::remote::with_values_first(inner, variables, rows)
                 }
             };
         }
@@ -143,25 +146,28 @@ impl Store {
         }
         let profile = self.remote().map_or(StoreProfile::Rdf12, |r| r.profile());
         let update = update(changes, time, episode, profile)?;
-        if let Some(remote) = self.remote() {
-            let operations = update
-                .operations
-                .into_iter()
-                .map(super::remote::to_server_layout)
-                .collect();
-            return remote
-                .write(Update {
-                    base_iri: None,
-                    operations,
-                })
-                .map(drop);
-        }
-        let mut transaction = self.inner.start_transaction()?;
+        let ox = match &self.backend {
+            Backend::Remote(remote) => {
+                let operations = update
+                    .operations
+                    .into_iter()
+                    .map(crate::store::remote::to_server_layout)
+                    .collect();
+                return remote
+                    .write(Update {
+                        base_iri: None,
+                        operations,
+                    })
+                    .map(drop);
+            }
+            Backend::Embedded(ox) => ox,
+        };
+        let mut transaction = ox.start_transaction()?;
         oxigraph::sparql::SparqlEvaluator::new()
             .for_update(update)
             .on_transaction(&mut transaction)
             .execute()?;
-        super::check_all_in(&transaction)?;
+        crate::store::check_all_in(&transaction)?;
         transaction.commit()?;
         Ok(())
     }

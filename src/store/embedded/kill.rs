@@ -14,7 +14,7 @@ use std::sync::atomic::{AtomicU64, Ordering};
 
 /// A place in a write path.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub(super) enum Point {
+pub(in crate::store) enum Point {
     /// A batch of a load's quads is handed to the bulk loader (its files
     /// are being written), more are to come.
     LoadBatch,
@@ -79,12 +79,12 @@ static PASSED: [AtomicU64; 5] = [const { AtomicU64::new(0) }; 5];
 
 /// Whether a kill test runs (`WASN_TEST_KILL_AT` set): loads then stage
 /// small batches, so that a small file has kill points between them.
-pub(super) fn armed() -> bool {
+pub(in crate::store) fn armed() -> bool {
     !matches!(plan(), Plan::Inert)
 }
 
 /// Passes `point`: dies there when the plan says so.
-pub(super) fn point(point: Point) {
+pub(in crate::store) fn point(point: Point) {
     let plan = plan();
     if matches!(plan, Plan::Inert) {
         return;

@@ -3,11 +3,14 @@
 //! sources within a row decides how far apart consecutive gathers land.
 //! Each function returns `order[new] = old`, for [`Csr::permuted`].
 //!
+//! Here and not in `algo/` because only the benchmarks and their tests
+//! renumber graphs: the engine spreads its BoP in the order it reads it.
+//!
 //! Architecture invariant: these build new graphs and never change an
 //! existing one; the engine's own CSRs (and their summation order within a
 //! row) are untouched by anything here.
 
-use super::activation::Csr;
+use crate::algo::activation::Csr;
 
 /// The node orders measured by `wasn bench activation`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -215,8 +218,8 @@ pub fn cluster_order(graph: &Csr, depth: u32) -> Vec<u32> {
 /// The slice order of the sliced passes: within windows of `sigma`
 /// consecutive nodes (rounded up to a multiple of 8), nodes by decreasing
 /// in-degree, ties in id order. A graph numbered so has its rows where
-/// [`super::activation_sliced::SlicedCsr`] would put them, and
-/// [`super::activation_packed::PackedCsr`] pads it little.
+/// [`crate::algo::activation_sliced::SlicedCsr`] would put them, and
+/// [`crate::algo::activation_packed::PackedCsr`] pads it little.
 ///
 /// # Complexity
 /// **O(|V| log σ)**.

@@ -8,8 +8,8 @@
 //! [`Store::apply`], so the weight rules hold and a refused merge writes
 //! nothing.
 
-use super::{Store, StoreError};
 use crate::model::Weight;
+use crate::store::{Store, StoreError};
 use crate::vocab::wasn;
 use oxigraph::model::vocab::rdf;
 use oxigraph::model::{GraphName, NamedOrBlankNode, Quad, Term};
@@ -46,7 +46,7 @@ fn stronger(a: Weight, b: Weight) -> Weight {
 impl Store {
     /// The quads to insert and remove to load `quads` with weights merged
     /// by `merge` into the weights the store already holds (default graph).
-    pub(super) fn merged(
+    pub(in crate::store) fn merged(
         &self,
         quads: Vec<Quad>,
         merge: Merge,
@@ -147,12 +147,12 @@ mod tests {
             let store = Store::in_memory()?;
             store.load_turtle("kb.ttl", KB)?;
             store.load_merging(
-                vec![super::super::LoadSource {
+                vec![crate::store::LoadSource {
                     name: "other.ttl".into(),
                     reader: Box::new(OTHER.as_bytes()),
                     format: oxigraph::io::RdfFormat::Turtle,
                 }],
-                super::super::Import::AsParsed,
+                crate::store::Import::AsParsed,
                 merge,
             )?;
             let got = weights(&store)?;

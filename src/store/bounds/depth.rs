@@ -313,7 +313,7 @@ mod tests {
     /// A file of the depth fixtures, or of the bad-input corpus.
     macro_rules! fixture {
         ($path:literal) => {
-            include_str!(concat!("../../tests/fixtures/", $path))
+            include_str!(concat!("../../../tests/fixtures/", $path))
         };
     }
 

@@ -13,10 +13,10 @@
 //! rolled back when dropped.) A killed process leaves the files, which
 //! [`Store::open`] removes.
 
-use super::kill;
-use super::ledger::{Hash128, Ledger};
-use super::load::{LoadReport, LoadSource, count, is_turtle_family};
-use super::{LoadError, Store, StoreError};
+use crate::store::kill;
+use crate::store::ledger::{Hash128, Ledger};
+use crate::store::load::{LoadReport, LoadSource, count, is_turtle_family};
+use crate::store::{LoadError, Store, StoreError};
 use oxigraph::io::{RdfFormat, RdfParser};
 use oxigraph::model::{GraphName, NamedOrBlankNode, Quad, Term, Triple};
 use std::io::{BufRead, Read};
@@ -34,7 +34,7 @@ fn threads() -> usize {
 }
 
 /// Where checked quads go.
-pub(super) enum Sink<'a> {
+pub(in crate::store) enum Sink<'a> {
     /// Staged into the store's bulk loader, committed at the end.
     Staging {
         loader: oxigraph::store::BulkLoader<'a>,
@@ -49,7 +49,7 @@ pub(super) enum Sink<'a> {
 
 impl<'a> Sink<'a> {
     /// A staging sink into `store`'s bulk loader.
-    pub(super) fn staging(store: &'a oxigraph::store::Store) -> Self {
+    pub(in crate::store) fn staging(store: &'a oxigraph::store::Store) -> Self {
         // A kill test wants kill points between batches of a small file.
         let batch = if kill::armed() { 4000 } else { LOAD_BATCH };
         let threads = threads();
@@ -71,7 +71,7 @@ impl<'a> Sink<'a> {
     ///
     /// # Errors
     /// The first error of `quads`, or the loader's.
-    pub(super) fn take(
+    pub(in crate::store) fn take(
         &mut self,
         quads: impl Iterator<Item = Result<Quad, StoreError>>,
     ) -> Result<(), StoreError> {
@@ -105,7 +105,7 @@ impl<'a> Sink<'a> {
     ///
     /// # Errors
     /// The loader's.
-    pub(super) fn finish(self) -> Result<Vec<Quad>, StoreError> {
+    pub(in crate::store) fn finish(self) -> Result<Vec<Quad>, StoreError> {
         match self {
             Self::Held(all) => Ok(all),
             Self::Staging { loader, .. } => {
@@ -131,7 +131,7 @@ pub enum Import<'f> {
 impl Store {
     /// Streams every file of `sources` through the ledger into `sink`:
     /// the first error stops the load (and the caller drops the sink).
-    pub(super) fn stream_load(
+    pub(in crate::store) fn stream_load(
         &self,
         sources: Vec<LoadSource<'_>>,
         import: Import<'_>,
@@ -176,7 +176,10 @@ fn parse(source: LoadSource<'_>) -> impl Iterator<Item = Result<Quad, LoadError>
         format,
     } = source;
     let mut parser = RdfParser::from_format(format);
-    if let Ok(with_base) = parser.clone().with_base_iri(super::load::base_iri(&name)) {
+    if let Ok(with_base) = parser
+        .clone()
+        .with_base_iri(crate::store::load::base_iri(&name))
+    {
         parser = with_base;
     }
     let renamer = Hash128::new();
@@ -204,7 +207,7 @@ fn guarded<'a>(reader: Box<dyn Read + 'a>, format: RdfFormat) -> Box<dyn Read + 
     {
         reader.consume(3);
     }
-    Box::new(super::depth::Guarded::new(reader))
+    Box::new(crate::store::depth::Guarded::new(reader))
 }
 
 fn rename(q: Quad, renamer: &Hash128) -> Quad {

@@ -2,13 +2,21 @@
 //! and the one atomic write of a load.
 //!
 //! Architecture invariant: a load writes every file or nothing. Every quad
-//! is parsed and its `wasn:weight` rules checked (`src/store/ledger.rs`) on
-//! its way into one bulk load (`src/store/stream.rs`), which is ingested at
+//! is parsed and its `wasn:weight` rules checked (`src/store/weights/ledger.rs`) on
+//! its way into one bulk load (`src/store/load/stream.rs`), which is ingested at
 //! commit only, after the last file: the first error commits nothing.
+//!
+//! Beside it: the streaming of a load's quads (`stream.rs`), the RDF 1.1
+//! statement form of reifiers (`statement.rs`) and the merging of two
+//! robots' weights (`merge.rs`).
 
+pub(super) mod merge;
+pub mod statement;
+pub(super) mod stream;
+
+use super::Backend;
 use super::depth::{self, Language};
 use super::ledger::Ledger;
-use super::stream::{Import, Sink};
 use super::{LoadError, Store, StoreError};
 use crate::vocab::wasn;
 use oxigraph::io::{RdfFormat, RdfParser};
@@ -17,6 +25,7 @@ use oxigraph::model::{Quad, Term};
 use std::collections::BTreeMap;
 use std::io::Read;
 use std::path::Path;
+use stream::{Import, Sink};
 
 /// One input of a load: a name for messages, the bytes, the format.
 pub struct LoadSource<'a> {
@@ -57,9 +66,9 @@ pub enum ParseMode {
 impl Store {
     /// Loads files in one transaction: every file parses and every weight is
     /// valid, or nothing is written. The quads stream into oxigraph's bulk
-    /// loader as they are checked (see `src/store/stream.rs`): memory grows
+    /// loader as they are checked (see `src/store/load/stream.rs`): memory grows
     /// neither by the quads nor, past the ledger's bound, by the reifiers
-    /// (`src/store/ledger/spill.rs`), and the first error drops what was
+    /// (`src/store/weights/ledger/spill.rs`), and the first error drops what was
     /// staged. The store is not compacted here: see [`Store::settle`].
     ///
     /// Blank nodes are renamed per file so two files never share one.
@@ -112,10 +121,9 @@ impl Store {
         };
         let add = merge == super::Merge::Add;
         let mut ledger = Ledger::new(self, add && self.holds_weights());
-        let mut sink = if add && self.remote().is_none() {
-            Sink::staging(&self.inner)
-        } else {
-            Sink::Held(Vec::new())
+        let mut sink = match &self.backend {
+            Backend::Embedded(ox) if add => Sink::staging(ox),
+            _ => Sink::Held(Vec::new()),
         };
         self.stream_load(sources, import, &mut ledger, &mut sink, &mut report)?;
         drop(ledger);
@@ -143,8 +151,8 @@ impl Store {
     /// The storage's.
     pub fn settle(&self) -> Result<(), StoreError> {
         #[cfg(feature = "rocksdb")]
-        if self.remote().is_none() {
-            self.inner.optimize()?;
+        if let Backend::Embedded(ox) = &self.backend {
+            ox.optimize()?;
         }
         Ok(())
     }
@@ -164,12 +172,13 @@ impl Store {
     /// Whether any weight is stored: when none is, a load's weights need
     /// no look-up in the store.
     fn holds_weights(&self) -> bool {
-        self.remote().is_some()
-            || self
-                .inner
+        match &self.backend {
+            Backend::Remote(_) => true,
+            Backend::Embedded(ox) => ox
                 .quads_for_pattern(None, Some(wasn::WEIGHT), None, None)
                 .next()
-                .is_some()
+                .is_some(),
+        }
     }
 }
 

@@ -6,7 +6,7 @@
 //! Architecture invariant: the rules are stated once, here; each write
 //! path hands in the weight quads it would leave and how to find what a
 //! reifier reifies, and refuses the write on the first broken rule. A load
-//! cannot hand in its weights without holding them: `src/store/ledger.rs`
+//! cannot hand in its weights without holding them: `src/store/weights/ledger.rs`
 //! checks the same rules as the load streams, with the same
 //! [`WeightRule`]s and messages (`tests/bad_input.rs` holds both to them).
 
@@ -48,7 +48,7 @@ pub enum WeightRule {
 }
 
 /// What a reifier reifies in a graph, as the write would leave it.
-pub(super) trait Reifies {
+pub(in crate::store) trait Reifies {
     /// The triple `reifier` reifies in `graph`, if any.
     fn reified(&self, reifier: &NamedOrBlankNode, graph: &GraphName) -> Option<Triple>;
 }
@@ -64,7 +64,7 @@ impl<F: Fn(&NamedOrBlankNode, &GraphName) -> Option<Triple>> Reifies for F {
 ///
 /// # Errors
 /// The first broken rule.
-pub(super) fn check<'a>(
+pub(in crate::store) fn check<'a>(
     weights: impl IntoIterator<Item = &'a Quad>,
     reifies: &impl Reifies,
 ) -> Result<usize, WeightRule> {

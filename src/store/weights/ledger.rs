@@ -1,4 +1,4 @@
-//! The weight rules of [`super::rules`] checked while a load streams: a
+//! The weight rules of [`crate::store::rules`] checked while a load streams: a
 //! weight is a number in \[0,1\], on a node that reifies a triple (in the
 //! load or in the store), one per reifier.
 //!
@@ -28,9 +28,9 @@
 //! below 0.9× oxigraph's bulk loader — and standard input cannot be read
 //! twice.
 
-use super::rules::WeightRule;
-use super::{LoadError, Store};
 use crate::model::Weight;
+use crate::store::rules::WeightRule;
+use crate::store::{LoadError, Store};
 use crate::vocab::wasn;
 use oxigraph::model::vocab::rdf;
 use oxigraph::model::{BlankNode, GraphName, NamedOrBlankNode, Quad, Term, Triple};
@@ -59,10 +59,10 @@ fn bound() -> usize {
 /// A keyed 128-bit hash: two SipHash-1-3 keyed at random. Two distinct
 /// reifiers share a key with odds of about n²/2¹²⁹, for n reifiers.
 #[derive(Clone)]
-pub(super) struct Hash128(RandomState, RandomState);
+pub(in crate::store) struct Hash128(RandomState, RandomState);
 
 impl Hash128 {
-    pub(super) fn new() -> Self {
+    pub(in crate::store) fn new() -> Self {
         Self(RandomState::new(), RandomState::new())
     }
 
@@ -74,7 +74,7 @@ impl Hash128 {
     /// map: the same label gives the same node within one file (one
     /// `Hash128`), another file's keys give another node. The top nibble
     /// is set so the label starts with a letter, as RDF/XML requires.
-    pub(super) fn rename(&self, node: &BlankNode) -> BlankNode {
+    pub(in crate::store) fn rename(&self, node: &BlankNode) -> BlankNode {
         let Key(a, b) = self.of(&node.as_str());
         let id = (u128::from(a) << 64 | u128::from(b)) | (0xa << 124);
         BlankNode::new_from_unique_id(id)
@@ -156,7 +156,7 @@ const LITERALS: usize = 1 << 16;
 const INTERNED: u64 = 1 << 63;
 
 /// A second weight on a reifier: reported at the end of its file, with
-/// every weight the reifier has by then, as [`super::rules::check`] does.
+/// every weight the reifier has by then, as [`crate::store::rules::check`] does.
 struct Conflict {
     key: Key,
     triple: String,
@@ -164,7 +164,7 @@ struct Conflict {
 }
 
 /// The weight rules over a stream of quads (see the module doc).
-pub(super) struct Ledger<'s> {
+pub(in crate::store) struct Ledger<'s> {
     store: &'s Store,
     /// Whether the store's weights count (a plain load, on a store that
     /// holds weights; a merge resolves them instead).
@@ -187,7 +187,7 @@ pub(super) struct Ledger<'s> {
 impl<'s> Ledger<'s> {
     /// A ledger for a load into `store`; `stored`: the weights the store
     /// holds count against the loaded ones.
-    pub(super) fn new(store: &'s Store, stored: bool) -> Self {
+    pub(in crate::store) fn new(store: &'s Store, stored: bool) -> Self {
         Self::with_bound(store, stored, bound())
     }
 
@@ -217,7 +217,7 @@ impl<'s> Ledger<'s> {
     ///
     /// # Errors
     /// The first rule the quad breaks.
-    pub(super) fn see(&mut self, q: &Quad, file: usize) -> Result<(), WeightRule> {
+    pub(in crate::store) fn see(&mut self, q: &Quad, file: usize) -> Result<(), WeightRule> {
         if q.predicate == rdf::REIFIES {
             if let Term::Triple(t) = &q.object {
                 let key = self.key(&q.subject, &q.graph_name);
@@ -437,7 +437,7 @@ impl<'s> Ledger<'s> {
     ///
     /// # Errors
     /// A weight of the file on a blank node that reifies nothing.
-    pub(super) fn end_file(&mut self, name: &str) -> Result<(), LoadError> {
+    pub(in crate::store) fn end_file(&mut self, name: &str) -> Result<(), LoadError> {
         if let Some(source) = self.spill_failed.take() {
             return Err(self.io_error(source));
         }
@@ -469,7 +469,7 @@ impl<'s> Ledger<'s> {
     /// A second weight on a reifier whose first weight was spilled, naming
     /// the file of the second; a weight on a named node that reifies
     /// nothing in the load or in the store, naming its file.
-    pub(super) fn end_load(&mut self, names: &[String]) -> Result<(), LoadError> {
+    pub(in crate::store) fn end_load(&mut self, names: &[String]) -> Result<(), LoadError> {
         if !self.runs.is_empty() {
             if !self.reifiers.is_empty() {
                 self.spill();

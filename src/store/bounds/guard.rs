@@ -18,7 +18,7 @@
 //! the query's, and every query form drops them (`SELECT` projects, the
 //! others never show bindings).
 
-use super::limit::Deadline;
+use crate::store::limit::Deadline;
 use oxigraph::model::{Literal, NamedNode, Term, Variable};
 use oxigraph::sparql::{
     CancellationToken, QueryEvaluationError, QueryResults, QuerySolutionIter, QueryTripleIter,
@@ -41,7 +41,10 @@ struct Passed;
 /// `evaluator` with `deadline`'s two stops: oxigraph's token and the
 /// checks' function. Queries for it must come from [`query`] or [`update`]
 /// (already optimised: the evaluator's own optimiser is off).
-pub(super) fn evaluator(evaluator: SparqlEvaluator, deadline: &Deadline) -> SparqlEvaluator {
+pub(in crate::store) fn evaluator(
+    evaluator: SparqlEvaluator,
+    deadline: &Deadline,
+) -> SparqlEvaluator {
     with_checks(evaluator, deadline.token(), deadline.at(), None)
 }
 
@@ -52,12 +55,18 @@ pub(super) fn evaluator(evaluator: SparqlEvaluator, deadline: &Deadline) -> Spar
 /// rewrite, planned before the bindings are known and then frozen, turned
 /// their lookups into scans: a deliberation at 1e6 quads took 19 s against
 /// 43 ms. The results must keep `deadline` watched ([`owning`]).
-pub(super) fn cancellable(evaluator: SparqlEvaluator, deadline: &Deadline) -> SparqlEvaluator {
+pub(in crate::store) fn cancellable(
+    evaluator: SparqlEvaluator,
+    deadline: &Deadline,
+) -> SparqlEvaluator {
     evaluator.with_cancellation_token(deadline.token())
 }
 
 /// `results` that keep `deadline` watched for as long as they are read.
-pub(super) fn owning(results: QueryResults<'static>, deadline: Deadline) -> QueryResults<'static> {
+pub(in crate::store) fn owning(
+    results: QueryResults<'static>,
+    deadline: Deadline,
+) -> QueryResults<'static> {
     match results {
         QueryResults::Solutions(s) => {
             let variables = s.variables().into();
@@ -94,7 +103,7 @@ fn with_checks(
 }
 
 /// `query` optimised, with the checks in place.
-pub(super) fn query(query: spargebra::Query) -> spargebra::Query {
+pub(in crate::store) fn query(query: spargebra::Query) -> spargebra::Query {
     use spargebra::Query as Q;
     match query {
         Q::Select {
@@ -139,7 +148,7 @@ pub(super) fn query(query: spargebra::Query) -> spargebra::Query {
 }
 
 /// `update` with every `WHERE` optimised and checked.
-pub(super) fn update(mut update: spargebra::Update) -> spargebra::Update {
+pub(in crate::store) fn update(mut update: spargebra::Update) -> spargebra::Update {
     for operation in &mut update.operations {
         if let spargebra::GraphUpdateOperation::DeleteInsert { pattern, .. } = operation {
             **pattern = guard(pattern);
@@ -299,7 +308,7 @@ fn check_above(pattern: GraphPattern, n: &mut usize) -> GraphPattern {
 
 /// Runs `f`, turning a deadline's unwind into oxigraph's `Cancelled`; any
 /// other panic goes on unwinding.
-pub(super) fn stopped<T>(
+pub(in crate::store) fn stopped<T>(
     f: impl FnOnce() -> Result<T, QueryEvaluationError>,
 ) -> Result<T, QueryEvaluationError> {
     panic::catch_unwind(AssertUnwindSafe(f)).unwrap_or_else(|payload| Err(passed(payload)))
@@ -314,7 +323,7 @@ fn passed(payload: Box<dyn Any + Send>) -> QueryEvaluationError {
 }
 
 /// Lazy results whose rows stop with `Cancelled` once the deadline passes.
-pub(super) fn results(results: QueryResults<'static>) -> QueryResults<'static> {
+pub(in crate::store) fn results(results: QueryResults<'static>) -> QueryResults<'static> {
     match results {
         QueryResults::Solutions(rows) => {
             let variables = rows.variables().to_vec().into();

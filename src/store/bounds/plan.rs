@@ -1,7 +1,7 @@
 //! The user's SPARQL parsed on a thread with a large, explicit stack, and
 //! the depth of its plan bounded before anything walks it on the caller's.
 //!
-//! Why: [`super::depth`] bounds brackets, but a long *chain* nests as
+//! Why: [`crate::store::depth`] bounds brackets, but a long *chain* nests as
 //! deeply once parsed: `?a || ?a || …`, `1 + 1 + …`, `p/p/…`, `{…} UNION
 //! {…} UNION …`, a run of `OPTIONAL`s or `VALUES`, a group of many triple
 //! patterns (joined one by one). Each becomes a left-deep tree, and
@@ -15,10 +15,10 @@
 //! parenthesis per level), with the triple patterns of a basic graph
 //! pattern counted as the levels their joins become.
 
-use super::StoreError;
-use super::guard;
-use super::hint::{Expected, hint};
-use super::queries::parser;
+use crate::store::StoreError;
+use crate::store::guard;
+use crate::store::hint::{Expected, hint};
+use crate::store::queries::parser;
 
 /// The deepest plan a user's query or update may have: real queries have a
 /// few tens of levels; a chain of a thousand `||` is better written `IN`.
@@ -33,13 +33,13 @@ pub const MAX_SPARQL_BYTES: usize = 4 << 20;
 
 /// `text` parsed as a query, optimised with the deadline's checks when
 /// `guarded` ([`guard::query`]).
-pub(super) fn query(text: &str, guarded: bool) -> Result<spargebra::Query, StoreError> {
+pub(in crate::store) fn query(text: &str, guarded: bool) -> Result<spargebra::Query, StoreError> {
     query_with(text, guarded, parser)
 }
 
 /// `text` parsed as a query without the predeclared prefixes (a mapping
 /// file's pose query, which declares its own).
-pub(super) fn bare_query(text: &str) -> Result<spargebra::Query, StoreError> {
+pub(in crate::store) fn bare_query(text: &str) -> Result<spargebra::Query, StoreError> {
     query_with(text, false, spargebra::SparqlParser::new)
 }
 
@@ -62,7 +62,7 @@ fn query_with(
 }
 
 /// `text` parsed as an update, as [`query`].
-pub(super) fn update(text: &str, guarded: bool) -> Result<spargebra::Update, StoreError> {
+pub(in crate::store) fn update(text: &str, guarded: bool) -> Result<spargebra::Update, StoreError> {
     on_parse_stack(text, || {
         let parsed = parser()
             .parse_update(text)
@@ -186,13 +186,13 @@ mod tests {
 
     #[test]
     fn a_long_chain_is_refused_and_a_long_list_is_not() {
-        let chain = include_str!("../../tests/fixtures/bad/query_chain_or.rq");
+        let chain = include_str!("../../../tests/fixtures/bad/query_chain_or.rq");
         let e = query(chain, false).err().map(|e| e.to_string());
         assert!(
             e.as_deref().is_some_and(|e| e.contains("levels deep")),
             "{e:?}"
         );
-        let list = include_str!("../../tests/fixtures/depth/long_values.rq");
+        let list = include_str!("../../../tests/fixtures/depth/long_values.rq");
         assert!(query(list, true).is_ok());
     }
 }

@@ -7,7 +7,7 @@
 //!   the store (a quad of a pattern, a term). The [watchdog](watchdog)
 //!   cancels it when the deadline passes.
 //! - a check on every solution of every join, union, minus, lateral and
-//!   filter input of the optimised plan ([`super::guard`]): work done in
+//!   filter input of the optimised plan ([`crate::store::guard`]): work done in
 //!   memory between two reads (a cross product over `VALUES`, an
 //!   expression evaluated on each row of one) is stopped too. Before this a
 //!   cross product of four patterns took 58 s to stop after a 1 s limit.
@@ -22,7 +22,7 @@
 //! This module does no IO but the one watchdog thread of the process,
 //! started at the first deadline, which sleeps until the earliest one.
 
-use super::{Store, StoreError};
+use crate::store::{Store, StoreError};
 use oxigraph::sparql::CancellationToken;
 use std::cmp::Reverse;
 use std::collections::{BinaryHeap, HashMap};
@@ -91,11 +91,11 @@ impl Deadline {
         }
     }
 
-    pub(super) fn token(&self) -> CancellationToken {
+    pub(in crate::store) fn token(&self) -> CancellationToken {
         self.token.clone()
     }
 
-    pub(super) const fn at(&self) -> Instant {
+    pub(in crate::store) const fn at(&self) -> Instant {
         self.at
     }
 }
@@ -131,7 +131,7 @@ impl Store {
     }
 
     /// A deadline for one of the product's own queries, when a limit is set.
-    pub(super) fn internal_deadline(&self) -> Result<Option<Deadline>, StoreError> {
+    pub(in crate::store) fn internal_deadline(&self) -> Result<Option<Deadline>, StoreError> {
         self.query_limit().map(Deadline::start).transpose()
     }
 }
