@@ -540,3 +540,39 @@ fn with_detections_the_planners_find_the_target_by_its_class() -> TestResult {
     }
     Ok(())
 }
+
+#[test]
+fn a_wasn_believes_its_records_then_what_its_robot_saw_after_things_moved() -> TestResult {
+    use wasn::workload::{beliefs, fleet};
+    let episodes = 30;
+    let params = fleet::FleetParams {
+        rooms: 6,
+        seed: 3,
+        robots: 1,
+        seconds: 1e9,
+        max_episodes: episodes,
+        skip: 0,
+        share_every_cycle: true,
+        sample_beliefs: true,
+    };
+    let world = fleet::world(&params);
+    let store = wasn::store::Store::in_memory()?;
+    store.load_turtle("world.ttl", &world.to_turtle())?;
+    let as_recorded: Vec<_> = recorded(&world)
+        .iter()
+        .map(|p| Some(world.furniture[p.furniture].node))
+        .collect();
+    assert_eq!(beliefs::believed(&store, &world)?, as_recorded);
+    let run = fleet::run_robot(&store, &params, 0)?;
+    assert_eq!(run.beliefs.len(), episodes, "one sample an episode");
+    let learnt = fleet::belief_tally(&params, std::slice::from_ref(&run.beliefs), episodes);
+    // A wASN that never changes notices only the moves back to the record.
+    let frozen = fleet::belief_tally(&params, &[Vec::new()], episodes);
+    assert_eq!(learnt.moves, frozen.moves);
+    assert!(learnt.moves > 0);
+    assert!(
+        learnt.noticed > frozen.noticed,
+        "{learnt:?} against {frozen:?}"
+    );
+    Ok(())
+}

@@ -97,6 +97,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
                 skip: 0,
                 robots: 1,
                 share_every_cycle: true,
+                sample_beliefs: false,
             };
             return super::fleet::run(args, params, out);
         }

@@ -173,6 +173,8 @@ fn sharing(
         "steps/episode",
         "cost/episode",
         "cost per target found",
+        "moves noticed",
+        "episodes to a correct belief",
     ]);
     // Shared, read at every cycle; shared, read at each goal; alone.
     for (mode, share_every_cycle, alone) in [
@@ -192,6 +194,7 @@ fn sharing(
                 // Bounded by the episode count (JSON has no infinity).
                 seconds: 1e9,
                 share_every_cycle,
+                sample_beliefs: true,
                 ..*params
             };
             let stores: Vec<Option<PathBuf>> = (0..n)
@@ -199,6 +202,21 @@ fn sharing(
                 .collect();
             runs.extend(robots(n, url, &params, dir.path(), &stores, profile)?);
         }
+        // One wASN when shared; robot k's own (its runs k, k + n, …) alone.
+        let kbs: Vec<Vec<_>> = if alone {
+            (0..n)
+                .map(|k| {
+                    runs.iter()
+                        .skip(k)
+                        .step_by(n)
+                        .flat_map(|r| r.beliefs.clone())
+                        .collect()
+                })
+                .collect()
+        } else {
+            vec![runs.iter().flat_map(|r| r.beliefs.clone()).collect()]
+        };
+        let beliefs = fleet::belief_tally(params, &kbs, args.rounds * args.round_episodes * n);
         let sum = |f: &dyn Fn(&RobotRun) -> f64| runs.iter().map(f).sum::<f64>();
         let episodes = sum(&|r| r.episodes as f64).max(1.0);
         let found = sum(&|r| r.successes as f64);
@@ -210,9 +228,19 @@ fn sharing(
             format!("{:.2}", sum(&|r| r.steps as f64) / episodes),
             format!("{:.2}", sum(&|r| r.cost) / episodes),
             format!("{:.2}", sum(&|r| r.cost) / found.max(1.0)),
+            format!("{:.3}", beliefs.noticed_share()),
+            format!("{:.2}", beliefs.mean_episodes()),
         ]);
         eprintln!("sharing: {mode} done");
     }
+    // The floor: a wASN that keeps its records as authored notices only
+    // the moves back to them.
+    let frozen = fleet::belief_tally(params, &[Vec::new()], args.rounds * args.round_episodes * n);
+    let mut row = vec!["never (the records as authored)".to_owned(), n.to_string()];
+    row.extend(["–"; 5].map(str::to_owned));
+    row.push(format!("{:.3}", frozen.noticed_share()));
+    row.push(format!("{:.2}", frozen.mean_episodes()));
+    table.add_row(row);
     writeln!(out, "{table}")?;
     Ok(())
 }

@@ -8,6 +8,7 @@
 
 use super::WorkloadError;
 use super::agents::{AgentKind, End};
+use super::beliefs;
 use super::engine_agent::run_engine;
 use super::env::{Dynamics, Env};
 use super::executor::Directory;
@@ -42,6 +43,10 @@ pub struct FleetParams {
     /// Whether the robots' engines read what the others learnt at every
     /// cycle (`Config::share_every_cycle`) or only at each goal.
     pub share_every_cycle: bool,
+    /// Whether each robot reads its wASN's belief of every object's place
+    /// after each episode ([`beliefs::believed`]): two reads an episode.
+    #[serde(default)]
+    pub sample_beliefs: bool,
 }
 
 /// One edge's change of a learning write (a [`Learning`] as JSON). The
@@ -89,6 +94,9 @@ pub struct RobotRun {
     pub writes: Vec<LearningWrite>,
     /// The triples its writes gave a new reifier (inferred relations).
     pub reified: Vec<[String; 3]>,
+    /// Its wASN's beliefs after each episode, when sampled.
+    #[serde(default)]
+    pub beliefs: Vec<beliefs::Sample>,
 }
 
 /// The world every robot of a fleet shares.
@@ -142,8 +150,9 @@ pub fn run_robot(
         seconds: 0.0,
         writes: Vec::new(),
         reified: Vec::new(),
+        beliefs: Vec::new(),
     };
-    for spec in &specs {
+    for (j, spec) in specs.iter().enumerate() {
         if start.elapsed().as_secs_f64() >= params.seconds {
             break;
         }
@@ -154,6 +163,12 @@ pub fn run_robot(
         run.steps += result.steps;
         run.cost += result.cost;
         run.latencies_ms.extend(result.latencies_ms);
+        if params.sample_beliefs {
+            run.beliefs.push(beliefs::Sample {
+                episode: k + (params.skip + j) * robots,
+                places: beliefs::believed(store, &world)?,
+            });
+        }
     }
     run.seconds = start.elapsed().as_secs_f64();
     run.round_trips = store.round_trips() - before;
@@ -189,6 +204,33 @@ pub fn run_robot(
         })
         .collect();
     Ok(run)
+}
+
+/// How the wASNs' beliefs followed the household's moves over its first
+/// `episodes` episodes: `kbs` holds each wASN's samples (one for a shared
+/// wASN, one per robot for robots learning alone), their tallies summed.
+#[must_use]
+pub fn belief_tally(
+    params: &FleetParams,
+    kbs: &[Vec<beliefs::Sample>],
+    episodes: usize,
+) -> beliefs::Tally {
+    let world = world(params);
+    let timeline = household::sequence(
+        &world,
+        Dynamics::default(),
+        episodes,
+        params.seed.wrapping_add(1),
+    );
+    let recorded: Vec<usize> = world
+        .objects
+        .iter()
+        .map(|o| world.furniture[o.furniture].node)
+        .collect();
+    let truth = beliefs::true_nodes(&world, &timeline);
+    kbs.iter()
+        .map(|samples| beliefs::tally(&recorded, &truth, samples))
+        .fold(beliefs::Tally::default(), beliefs::Tally::plus)
 }
 
 /// The weights of the world's edges on `store`, by triple.

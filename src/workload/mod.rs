@@ -9,6 +9,7 @@
 
 pub mod activation_order;
 pub mod agents;
+pub mod beliefs;
 pub mod bench;
 pub mod bench_activation;
 pub mod bench_activation_graphs;
