@@ -554,6 +554,7 @@ fn a_wasn_believes_its_records_then_what_its_robot_saw_after_things_moved() -> T
         skip: 0,
         share_every_cycle: true,
         sample_beliefs: true,
+        p_move: 0.3,
     };
     let world = fleet::world(&params);
     let store = wasn::store::Store::in_memory()?;

@@ -98,6 +98,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
                 robots: 1,
                 share_every_cycle: true,
                 sample_beliefs: false,
+                p_move: args.p_move,
             };
             return super::fleet::run(args, params, out);
         }

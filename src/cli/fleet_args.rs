@@ -145,6 +145,10 @@ pub struct FleetArgs {
     /// Seed of the world and the episodes.
     #[arg(long, default_value_t = 1)]
     pub seed: u64,
+    /// The probability that people move each object before an episode
+    /// (the headline household of `wasn bench tasks` has 0.1).
+    #[arg(long, default_value_t = 0.3)]
+    pub p_move: f64,
     /// For the benefit of sharing: rounds of robot processes (a robot
     /// sees the others' learning from its next process on); 0 skips it.
     #[arg(long, default_value_t = 4)]

@@ -47,6 +47,24 @@ pub struct FleetParams {
     /// after each episode ([`beliefs::believed`]): two reads an episode.
     #[serde(default)]
     pub sample_beliefs: bool,
+    /// The probability that people move each object before an episode.
+    #[serde(default = "default_p_move")]
+    pub p_move: f64,
+}
+
+fn default_p_move() -> f64 {
+    Dynamics::default().p_move
+}
+
+impl FleetParams {
+    /// The household's dynamics: the simulator's, with this `p_move`.
+    #[must_use]
+    pub fn dynamics(&self) -> Dynamics {
+        Dynamics {
+            p_move: self.p_move,
+            ..Dynamics::default()
+        }
+    }
 }
 
 /// One edge's change of a learning write (a [`Learning`] as JSON). The
@@ -117,7 +135,7 @@ pub fn run_robot(
 ) -> Result<RobotRun, WorkloadError> {
     let world = world(params);
     let directory = Directory::new(&world);
-    let dynamics = Dynamics::default();
+    let dynamics = params.dynamics();
     let robots = params.robots.max(1);
     let k = usize::try_from(index).unwrap_or(0) % robots;
     let timeline = household::sequence(
@@ -218,7 +236,7 @@ pub fn belief_tally(
     let world = world(params);
     let timeline = household::sequence(
         &world,
-        Dynamics::default(),
+        params.dynamics(),
         episodes,
         params.seed.wrapping_add(1),
     );
