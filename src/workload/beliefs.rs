@@ -29,8 +29,9 @@ pub struct Sample {
 }
 
 /// Where `store` believes each of `world`'s objects is: the node whose
-/// records (`omrkf:on` furniture seen from it, stored or learnt) and
-/// sightings (`wasn:seenAt` it) of the object weigh most together, the
+/// records (`omrkf:on` furniture seen from it, `omrkf:near` it; stored or
+/// learnt) and sightings (`wasn:seenAt` it) of the object weigh most
+/// together, the
 /// two summed as the coverage search's prior sums them
 /// (docs/algorithm.md, "Coverage"), ties to the lower index. Two reads,
 /// whatever the world's size.
@@ -45,7 +46,8 @@ pub fn believed(store: &Store, world: &World) -> Result<Vec<Option<usize>>, Work
     };
     let objects = index(World::object_iri, world.objects.len());
     let nodes = index(World::node_iri, world.nodes.len());
-    // A record names furniture, a sighting the node it is seen from.
+    // A record names furniture (`on`) or the node itself (`near`, what the
+    // engine infers where it finds a thing), a sighting the node.
     let furniture: HashMap<NamedNode, usize> = world
         .furniture
         .iter()
@@ -64,7 +66,7 @@ pub fn believed(store: &Store, world: &World) -> Result<Vec<Option<usize>>, Work
         let Term::Triple(t) = &q.object else { continue };
         let places = if t.predicate == omrkf::ON {
             &furniture
-        } else if t.predicate == wasn::SEEN_AT {
+        } else if t.predicate == omrkf::NEAR || t.predicate == wasn::SEEN_AT {
             &nodes
         } else {
             continue;
