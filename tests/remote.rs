@@ -433,3 +433,56 @@ fn another_robots_learning_reaches_a_running_episode_within_one_cycle() -> Resul
     }
     Ok(())
 }
+
+#[test]
+fn the_fleet_bench_says_how_soon_each_wasn_believed_the_moves() -> Result {
+    let server = Server::start()?;
+    let out = Command::cargo_bin("wasn")?
+        .args(["bench", "fleet", "--server"])
+        .arg(server.url())
+        .args(["--robots", "2", "--seconds", "1", "--rooms", "6"])
+        .args(["--rounds", "2", "--round-episodes", "3", "--p-move", "0.3"])
+        .args(["--remote-timeout", "10"])
+        .env_remove("WASN_STORE")
+        .output()?;
+    let table = String::from_utf8(out.stdout)?;
+    assert!(
+        out.status.success(),
+        "{table}{}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    let cells = |row: &str| -> Result<Vec<String>> {
+        let line = table
+            .lines()
+            .find(|l| l.contains(row))
+            .ok_or(format!("no row {row}: {table}"))?;
+        Ok(line
+            .trim_matches(|c: char| c == '│' || c.is_whitespace())
+            .split("  ")
+            .map(str::trim)
+            .filter(|c| !c.is_empty())
+            .map(str::to_owned)
+            .collect())
+    };
+    let share = |row: &[String]| -> Result<f64> { Ok(row[row.len() - 2].parse()?) };
+    let floor = cells("never (the records as authored)")?;
+    for mode in ["shared, every cycle", "shared, at each goal", "alone"] {
+        let row = cells(mode)?;
+        // Two robots, two rounds of three episodes each.
+        assert_eq!(row[2], "12", "{row:?}");
+        let noticed = share(&row)?;
+        assert!((0.0..=1.0).contains(&noticed), "{row:?}");
+        let episodes: f64 = row[row.len() - 1].parse()?;
+        assert!(
+            episodes >= 1.0,
+            "a move is noticed after its episode at the earliest: {row:?}"
+        );
+    }
+    // A wASN that keeps its records notices a move back to them at once.
+    let back = share(&floor)?;
+    assert!((0.0..=1.0).contains(&back), "{floor:?}");
+    if back > 0.0 {
+        assert_eq!(floor[floor.len() - 1], "1.00", "{floor:?}");
+    }
+    Ok(())
+}
