@@ -555,6 +555,7 @@ fn a_wasn_believes_its_records_then_what_its_robot_saw_after_things_moved() -> T
         share_every_cycle: true,
         sample_beliefs: true,
         p_move: 0.3,
+        act_ms: 0.0,
     };
     let world = fleet::world(&params);
     let store = wasn::store::Store::in_memory()?;
@@ -575,5 +576,38 @@ fn a_wasn_believes_its_records_then_what_its_robot_saw_after_things_moved() -> T
         learnt.noticed > frozen.noticed,
         "{learnt:?} against {frozen:?}"
     );
+    Ok(())
+}
+
+#[test]
+fn a_robot_that_takes_time_to_act_makes_the_same_episodes_as_one_that_does_not() -> TestResult {
+    use wasn::workload::fleet;
+    let params = fleet::FleetParams {
+        rooms: 6,
+        seed: 2,
+        robots: 1,
+        seconds: 1e9,
+        max_episodes: 4,
+        skip: 0,
+        share_every_cycle: true,
+        sample_beliefs: false,
+        p_move: 0.3,
+        act_ms: 0.0,
+    };
+    let run = |act_ms: f64| -> Result<fleet::RobotRun, Box<dyn std::error::Error>> {
+        let store = wasn::store::Store::in_memory()?;
+        store.load_turtle("world.ttl", &fleet::world(&params).to_turtle())?;
+        let params = fleet::FleetParams { act_ms, ..params };
+        Ok(fleet::run_robot(&store, &params, 0)?)
+    };
+    let (flat, paced) = (run(0.0)?, run(2.0)?);
+    assert_eq!(flat.episodes, 4);
+    assert_eq!(
+        (flat.successes, flat.steps, flat.cost.to_bits()),
+        (paced.successes, paced.steps, paced.cost.to_bits())
+    );
+    assert_eq!(flat.latencies_ms.len(), paced.latencies_ms.len());
+    // The robot's time acting is outside the requests it times.
+    assert!(paced.seconds >= paced.latencies_ms.len() as f64 * 2e-3);
     Ok(())
 }

@@ -99,6 +99,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
                 share_every_cycle: true,
                 sample_beliefs: false,
                 p_move: args.p_move,
+                act_ms: args.act_ms,
             };
             return super::fleet::run(args, params, out);
         }

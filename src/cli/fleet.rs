@@ -134,6 +134,13 @@ pub fn run(args: &FleetArgs, params: FleetParams, out: &mut dyn Write) -> Result
         }
     }
     print_rows(&rows, out)?;
+    if params.act_ms > 0.0 {
+        writeln!(
+            out,
+            "each robot took {} ms to carry out each answer before its next request",
+            params.act_ms
+        )?;
+    }
     if !ok {
         writeln!(
             out,
@@ -195,6 +202,8 @@ fn sharing(
                 seconds: 1e9,
                 share_every_cycle,
                 sample_beliefs: true,
+                // What the robots decide, not how long they wait.
+                act_ms: 0.0,
                 ..*params
             };
             let stores: Vec<Option<PathBuf>> = (0..n)

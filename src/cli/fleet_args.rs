@@ -149,6 +149,11 @@ pub struct FleetArgs {
     /// (the headline household of `wasn bench tasks` has 0.1).
     #[arg(long, default_value_t = 0.3)]
     pub p_move: f64,
+    /// Milliseconds each robot takes to carry out an answer (moving,
+    /// looking) before its next request; 0 sends them back to back, which
+    /// measures the server saturated rather than a robot's wait.
+    #[arg(long, default_value_t = 0.0)]
+    pub act_ms: f64,
     /// For the benefit of sharing: rounds of robot processes (a robot
     /// sees the others' learning from its next process on); 0 skips it.
     #[arg(long, default_value_t = 4)]

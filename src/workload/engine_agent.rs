@@ -10,7 +10,7 @@ use super::env::{Env, Percept};
 use super::executor::{Action, Directory, Verdict};
 use super::world::World;
 use crate::session::{DetectionLine, HypothesisLine, Request, Response, Session, Status};
-use std::time::Instant;
+use std::time::{Duration, Instant};
 
 /// The request reporting percept `p` (a goal when `goal`): individuals and
 /// feature sets, or detections, as the episode's perception says.
@@ -78,6 +78,9 @@ struct Timed<'a, 's> {
     /// Whether the session reads ahead between requests (untimed: the
     /// robot is moving then).
     read_ahead: bool,
+    /// How long the robot takes to carry out each answer before its next
+    /// request; the read-ahead runs within it.
+    acting: Duration,
 }
 
 impl Timed<'_, '_> {
@@ -92,8 +95,12 @@ impl Timed<'_, '_> {
         if let Some(f) = self.session.engine().last_frame().filter(|_| perceives) {
             self.frames_ms.push(f.took.as_secs_f64() * 1e3);
         }
+        let moving = Instant::now();
         if self.read_ahead {
             self.session.read_ahead();
+        }
+        if let Some(rest) = self.acting.checked_sub(moving.elapsed()) {
+            std::thread::sleep(rest);
         }
         Ok(resp)
     }
@@ -164,12 +171,29 @@ pub fn run_engine_with(
     env: &mut Env<'_>,
     read_ahead: bool,
 ) -> Result<EpisodeResult, WorkloadError> {
+    run_engine_paced(session, directory, env, read_ahead, Duration::ZERO)
+}
+
+/// [`run_engine_with`], the robot taking `acting` to carry out each answer
+/// (moving, looking) before it sends its next request, as a robot on a
+/// shared server does: its requests are spaced, not back to back.
+///
+/// # Errors
+/// As [`run_engine`].
+pub fn run_engine_paced(
+    session: &mut Session<'_>,
+    directory: &Directory,
+    env: &mut Env<'_>,
+    read_ahead: bool,
+    acting: Duration,
+) -> Result<EpisodeResult, WorkloadError> {
     let mut timed = Timed {
         session,
         latencies: Vec::new(),
         reads: Vec::new(),
         frames_ms: Vec::new(),
         read_ahead,
+        acting,
     };
     if tracing() {
         eprintln!(

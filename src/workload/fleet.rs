@@ -9,7 +9,7 @@
 use super::WorkloadError;
 use super::agents::{AgentKind, End};
 use super::beliefs;
-use super::engine_agent::run_engine;
+use super::engine_agent::run_engine_paced;
 use super::env::{Dynamics, Env};
 use super::executor::Directory;
 use super::household;
@@ -50,6 +50,10 @@ pub struct FleetParams {
     /// The probability that people move each object before an episode.
     #[serde(default = "default_p_move")]
     pub p_move: f64,
+    /// Milliseconds each robot takes to carry out an answer before its
+    /// next request (0: requests back to back, the server saturated).
+    #[serde(default)]
+    pub act_ms: f64,
 }
 
 fn default_p_move() -> f64 {
@@ -175,7 +179,8 @@ pub fn run_robot(
             break;
         }
         let mut env = Env::new(&world, spec, dynamics);
-        let result = run_engine(&mut session, &directory, &mut env)?;
+        let act = std::time::Duration::from_secs_f64(params.act_ms.max(0.0) / 1e3);
+        let result = run_engine_paced(&mut session, &directory, &mut env, false, act)?;
         run.episodes += 1;
         run.successes += usize::from(result.end == End::Success);
         run.steps += result.steps;
