@@ -179,8 +179,10 @@ pub fn run_robot(
             break;
         }
         let mut env = Env::new(&world, spec, dynamics);
+        // Between requests the robot acts, and its session reads ahead,
+        // as `wasn session` does.
         let act = std::time::Duration::from_secs_f64(params.act_ms.max(0.0) / 1e3);
-        let result = run_engine_paced(&mut session, &directory, &mut env, false, act)?;
+        let result = run_engine_paced(&mut session, &directory, &mut env, true, act)?;
         run.episodes += 1;
         run.successes += usize::from(result.end == End::Success);
         run.steps += result.steps;

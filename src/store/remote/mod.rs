@@ -320,7 +320,10 @@ impl Remote {
         let accept = if graph {
             "application/n-triples"
         } else {
-            "application/sparql-results+json"
+            // The results format every SPARQL server writes (SPARQL 1.0
+            // had no other); Virtuoso 7.2 writes it 2–3× faster than JSON
+            // (docs/performance.md).
+            "application/sparql-results+xml"
         };
         let text = faithful::query_text(query);
         self.round_trips.fetch_add(1, Ordering::Relaxed);
@@ -352,7 +355,7 @@ impl Remote {
         }
         let body = server::bnode_labels(body);
         let parsed: QueryResults<'static> =
-            QueryResultsParser::from_format(QueryResultsFormat::Json)
+            QueryResultsParser::from_format(QueryResultsFormat::Xml)
                 .for_reader(std::io::Cursor::new(body))
                 .map_err(|e| bad(Box::new(e)))?
                 .into();

@@ -202,11 +202,11 @@ pub(super) fn unskolem_triple(t: Triple) -> Triple {
     )
 }
 
-/// A JSON results body with Virtuoso's blank-node labels
-/// (`nodeID://b10003`) as labels a parser takes (`b10003`).
+/// An XML results body with Virtuoso's blank-node labels
+/// (`<bnode>nodeID://b10003</bnode>`) as labels a parser takes (`b10003`).
 pub(super) fn bnode_labels(body: Vec<u8>) -> Vec<u8> {
-    const VIRTUOSO: &[u8] = br#""type": "bnode", "value": "nodeID://"#;
-    const PLAIN: &[u8] = br#""type": "bnode", "value": ""#;
+    const VIRTUOSO: &[u8] = b"<bnode>nodeID://";
+    const PLAIN: &[u8] = b"<bnode>";
     if !body.windows(VIRTUOSO.len()).any(|w| w == VIRTUOSO) {
         return body;
     }
@@ -258,11 +258,18 @@ mod tests {
 
     #[test]
     fn virtuosos_blank_node_labels_parse() {
-        let body = br#"{ "head": { "link": [], "vars": ["s"] },
-  "results": { "distinct": false, "ordered": true, "bindings": [
-    { "s": { "type": "bnode", "value": "nodeID://b10003" }} ] } }"#;
+        // As Virtuoso 7.2.5 answers `SELECT ?s ?o` over one triple.
+        let body = br#"<sparql xmlns="http://www.w3.org/2005/sparql-results#">
+ <head><variable name="s"/><variable name="o"/></head>
+ <results distinct="false" ordered="true">
+  <result>
+   <binding name="s"><bnode>nodeID://b10003</bnode></binding>
+   <binding name="o"><literal datatype="http://www.w3.org/2001/XMLSchema#integer">1</literal></binding>
+  </result>
+ </results>
+</sparql>"#;
         let parsed = oxigraph::sparql::results::QueryResultsParser::from_format(
-            oxigraph::sparql::results::QueryResultsFormat::Json,
+            oxigraph::sparql::results::QueryResultsFormat::Xml,
         )
         .for_reader(std::io::Cursor::new(bnode_labels(body.to_vec())))
         .expect("parses");
