@@ -423,12 +423,27 @@ fn another_robots_learning_reaches_a_running_episode_within_one_cycle() -> Resul
         )?;
         let now = weight_of(&other, &edge)?;
         assert!((now - before).abs() > 0.01, "{before} -> {now}");
+        let asked = mine.round_trips();
         engine.observe(&mut ep, &at, "2026-01-01T00:00:01Z", None)?;
+        let shared = mine.round_trips() - asked;
         let seen = bop_weight(&ep, &milk_1, &cocoball);
         if every_cycle {
             assert_eq!(seen, Some(now));
         } else {
             assert_eq!(seen, Some(before));
+        }
+        // The same cycle again, nobody else learning since.
+        let asked = mine.round_trips();
+        engine.observe(&mut ep, &at, "2026-01-01T00:00:02Z", None)?;
+        let quiet = mine.round_trips() - asked;
+        if every_cycle {
+            // To ask, to read the BoP's relations and the goal's sightings
+            // again; what learning cannot change (the nodes' facts) is not
+            // read again, then or in the next cycle.
+            assert!(shared <= 3, "{shared} requests");
+            assert_eq!(quiet, 1, "only the question");
+        } else {
+            assert_eq!((shared, quiet), (0, 0));
         }
     }
     Ok(())

@@ -269,9 +269,15 @@ impl<'s> KbView<'s> {
         }
     }
 
-    /// Drops what was read of the wASN when other robots have learnt since
-    /// (a remote store shared by a fleet); whether it did. The ontology's
-    /// classes, couplings and rules stay. One request on a remote store,
+    /// Drops what was read of the wASN that other robots' learning can
+    /// change, when they have learnt since (a remote store shared by a
+    /// fleet); whether it did. Learning (eq. 12, a merge's relations, a
+    /// new individual) changes relations, their weights and the members of
+    /// classes, so the neighbour lists, the classes' individuals and the
+    /// snapshot go. A node's types, actions and features, the nodes known
+    /// to exist, the predicates' mean weights (moved by at most η over the
+    /// predicate's edge count per change, as the engine's own learning
+    /// moves them) and the ontology stay. One request on a remote store,
     /// none on an embedded one.
     pub(super) fn refresh(&mut self) -> Result<bool, EngineError> {
         let now = self.store.others_learning()?;
@@ -279,9 +285,6 @@ impl<'s> KbView<'s> {
         if now != self.others {
             if self.others.is_some() {
                 self.neighbours.clear();
-                self.info.clear();
-                self.known.clear();
-                self.means.clear();
                 self.individuals.clear();
                 self.snapshot = None;
                 dropped = true;
