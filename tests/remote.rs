@@ -380,6 +380,61 @@ fn another_robots_learning_reaches_an_engine_at_its_next_goal() -> Result {
 }
 
 #[test]
+fn another_robots_learning_of_an_individuals_own_action_reaches_the_next_goal() -> Result {
+    use wasn::engine::{Config, Engine, Goal, Observation};
+    let (server, milk_1, _, _) = milk_server()?;
+    // Milk_1 states a coupling of its own, a relation eq. (12) weighs.
+    let recognize = NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#recognizeObject");
+    server.connect()?.load_turtle(
+        "own.ttl",
+        "@prefix omrkf: <https://w3id.org/wasn/omrkf#> . @prefix wasn: <https://w3id.org/wasn#> .\n\
+         <http://example.org/home#Milk_1> omrkf:hasAction omrkf:recognizeObject {| wasn:weight 0.5 |} .",
+    )?;
+    let coupling = Triple::new(
+        milk_1.clone(),
+        NamedNode::new_unchecked("https://w3id.org/wasn/omrkf#hasAction"),
+        recognize.clone(),
+    );
+    let mine = server.connect()?;
+    let mut engine = Engine::new(&mine, Config::default())?;
+    let goal = Goal {
+        target: milk_1.clone(),
+        action: None,
+    };
+    let at = Observation {
+        at: Some(iri("Node_1")),
+        ..Observation::default()
+    };
+    let weight = |ep: &wasn::engine::Episode| -> Option<f64> {
+        let node = ep.bop().node(ep.bop().id(&milk_1)?);
+        node.actions
+            .iter()
+            .find(|a| a.action == recognize)
+            .map(|a| a.weight.get())
+    };
+    let name = |n: &str| NamedNode::new_unchecked(["urn:wasn:episode:own:", n].concat());
+    let (first, _) = engine.start(name("1"), &goal, &at, "2026-01-01T00:00:00Z", None)?;
+    assert_eq!(weight(&first), Some(0.5));
+    let other = server.connect()?;
+    other.learn(
+        &[Learning {
+            triple: coupling.clone(),
+            target: 0.0,
+            activation: 1.0,
+            eta: 0.5,
+            expected: None,
+        }],
+        "2026-01-01T00:00:00Z",
+        &NamedNode::new_unchecked("urn:wasn:episode:other:own"),
+    )?;
+    let now = weight_of(&other, &coupling)?;
+    assert!((now - 0.5).abs() > 0.1, "0.5 -> {now}");
+    let (second, _) = engine.start(name("2"), &goal, &at, "2026-01-01T00:00:01Z", None)?;
+    assert_eq!(weight(&second), Some(now));
+    Ok(())
+}
+
+#[test]
 fn another_robots_learning_reaches_a_running_episode_within_one_cycle() -> Result {
     use wasn::engine::{Config, Engine, Goal, Observation};
     let (server, milk_1, cocoball, edge) = milk_server()?;

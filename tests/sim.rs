@@ -600,14 +600,16 @@ fn a_robot_that_takes_time_to_act_makes_the_same_episodes_as_one_that_does_not()
         let params = fleet::FleetParams { act_ms, ..params };
         Ok(fleet::run_robot(&store, &params, 0)?)
     };
-    let (flat, paced) = (run(0.0)?, run(2.0)?);
+    let (flat, paced) = (run(0.0)?, run(10.0)?);
     assert_eq!(flat.episodes, 4);
     assert_eq!(
         (flat.successes, flat.steps, flat.cost.to_bits()),
         (paced.successes, paced.steps, paced.cost.to_bits())
     );
     assert_eq!(flat.latencies_ms.len(), paced.latencies_ms.len());
-    // The robot's time acting is outside the requests it times.
-    assert!(paced.seconds >= paced.latencies_ms.len() as f64 * 2e-3);
+    // The robot acts between its requests, outside the time it measures
+    // them by.
+    let asking: f64 = paced.latencies_ms.iter().sum::<f64>() / 1e3;
+    assert!(paced.seconds - asking >= paced.latencies_ms.len() as f64 * 10e-3);
     Ok(())
 }

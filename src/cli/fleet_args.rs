@@ -147,12 +147,12 @@ pub struct FleetArgs {
     pub seed: u64,
     /// The probability that people move each object before an episode
     /// (the headline household of `wasn bench tasks` has 0.1).
-    #[arg(long, default_value_t = 0.3)]
+    #[arg(long, default_value_t = 0.3, value_parser = probability)]
     pub p_move: f64,
     /// Milliseconds each robot takes to carry out an answer (moving,
     /// looking) before its next request; 0 sends them back to back, which
     /// measures the server saturated rather than a robot's wait.
-    #[arg(long, default_value_t = 0.0)]
+    #[arg(long, default_value_t = 0.0, value_parser = milliseconds)]
     pub act_ms: f64,
     /// For the benefit of sharing: rounds of robot processes (a robot
     /// sees the others' learning from its next process on); 0 skips it.
@@ -196,4 +196,20 @@ pub struct FleetRobotArgs {
     /// How the server holds the weights.
     #[arg(long, value_enum, value_delimiter = ',', default_value = "rdf12")]
     pub store_profile: Vec<StoreProfileArg>,
+}
+
+/// A probability, in [0, 1].
+fn probability(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(p) if (0.0..=1.0).contains(&p) => Ok(p),
+        _ => Err(format!("{s:?} is no probability (a number from 0 to 1)")),
+    }
+}
+
+/// A finite, non-negative number of milliseconds (at most a day).
+fn milliseconds(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(ms) if (0.0..=86_400_000.0).contains(&ms) => Ok(ms),
+        _ => Err(format!("{s:?} is no time in milliseconds (0 to 86400000)")),
+    }
 }

@@ -13,6 +13,7 @@ use crate::model::{
     Weight, WeightUpdate,
 };
 use crate::store::{NodeFacts, Store};
+use crate::vocab::omrkf;
 use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
 use std::collections::HashMap;
 use std::sync::Arc;
@@ -37,6 +38,10 @@ pub(super) struct KbView<'s> {
     snapshot: Option<Snapshot>,
     neighbours: HashMap<NamedNode, Vec<Neighbour>>,
     info: HashMap<NamedNode, NodeInfo>,
+    /// The nodes of `info` that state actions of their own: eq. (12) can
+    /// weigh those couplings (`omrkf:hasAction` is a relation of the
+    /// wASN), so they are read again after learning.
+    own_actions: std::collections::HashSet<NamedNode>,
     /// IRIs the store was seen to know (a perceived object is checked at
     /// every request; an IRI stays known while the caches hold).
     known: std::collections::HashSet<NamedNode>,
@@ -61,6 +66,7 @@ impl<'s> KbView<'s> {
             snapshot: None,
             neighbours: HashMap::new(),
             info: HashMap::new(),
+            own_actions: std::collections::HashSet::new(),
             known: std::collections::HashSet::new(),
             others: None,
             means: HashMap::new(),
@@ -111,8 +117,15 @@ impl<'s> KbView<'s> {
         // One query per node; classes and their couplings come from the
         // in-memory class index.
         let facts = self.store.node_facts(iri)?;
+        self.keep_info(iri.clone(), facts)
+    }
+
+    fn keep_info(&mut self, iri: NamedNode, facts: NodeFacts) -> Result<NodeInfo, EngineError> {
+        if !facts.actions.is_empty() {
+            self.own_actions.insert(iri.clone());
+        }
         let info = self.info_from(facts)?;
-        self.info.insert(iri.clone(), info.clone());
+        self.info.insert(iri, info.clone());
         Ok(info)
     }
 
@@ -178,8 +191,7 @@ impl<'s> KbView<'s> {
     /// Fetches in one query the facts of the nodes not cached yet.
     pub(super) fn prefetch_facts(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
         for (n, facts) in self.store.node_facts_batch(&uncached(iris, &self.info))? {
-            let info = self.info_from(facts)?;
-            self.info.insert(n, info);
+            self.keep_info(n, facts)?;
         }
         Ok(())
     }
@@ -273,8 +285,9 @@ impl<'s> KbView<'s> {
     /// change, when they have learnt since (a remote store shared by a
     /// fleet); whether it did. Learning (eq. 12, a merge's relations, a
     /// new individual) changes relations, their weights and the members of
-    /// classes, so the neighbour lists, the classes' individuals and the
-    /// snapshot go. A node's types, actions and features, the nodes known
+    /// classes, so the neighbour lists, the classes' individuals, the
+    /// snapshot and the facts of nodes that state their own actions go.
+    /// Other nodes' types, actions and features, the nodes known
     /// to exist, the predicates' mean weights (moved by at most η over the
     /// predicate's edge count per change, as the engine's own learning
     /// moves them) and the ontology stay. One request on a remote store,
@@ -287,6 +300,9 @@ impl<'s> KbView<'s> {
                 self.neighbours.clear();
                 self.individuals.clear();
                 self.snapshot = None;
+                for iri in self.own_actions.drain() {
+                    self.info.remove(&iri);
+                }
                 dropped = true;
             }
             self.others = now;
@@ -360,6 +376,9 @@ impl<'s> KbView<'s> {
             };
             self.neighbours.remove(s);
             self.neighbours.remove(o);
+            if u.triple.predicate == omrkf::HAS_ACTION && self.own_actions.remove(s) {
+                self.info.remove(s);
+            }
             if ok {
                 if let Some(snapshot) = self.snapshot.as_mut() {
                     ok = snapshot.patch(s, &u.triple.predicate, o, u.weight);

@@ -174,14 +174,15 @@ pub fn run_robot(
         reified: Vec::new(),
         beliefs: Vec::new(),
     };
+    // Between requests the robot acts, and its session reads ahead, as
+    // `wasn session` does.
+    let act = std::time::Duration::try_from_secs_f64(params.act_ms / 1e3)
+        .map_err(|_| WorkloadError::Protocol("act_ms is no duration"))?;
     for (j, spec) in specs.iter().enumerate() {
         if start.elapsed().as_secs_f64() >= params.seconds {
             break;
         }
         let mut env = Env::new(&world, spec, dynamics);
-        // Between requests the robot acts, and its session reads ahead,
-        // as `wasn session` does.
-        let act = std::time::Duration::from_secs_f64(params.act_ms.max(0.0) / 1e3);
         let result = run_engine_paced(&mut session, &directory, &mut env, true, act)?;
         run.episodes += 1;
         run.successes += usize::from(result.end == End::Success);
