@@ -403,12 +403,14 @@ impl<'s> Session<'s> {
     /// and changes no state a response depends on. A storage failure here
     /// is left for the next request, which meets it and reports it.
     pub fn read_ahead(&mut self) -> usize {
-        match &self.episode {
-            Some(ep) if ep.status == crate::engine::Status::Searching => {
-                self.engine.read_ahead(ep).unwrap_or(0)
-            }
-            _ => 0,
+        let Some(ep) = &mut self.episode else {
+            return 0;
+        };
+        // The answered request's write first (`Config::answer_first`).
+        if self.engine.flush(ep).is_err() || ep.status != crate::engine::Status::Searching {
+            return 0;
         }
+        self.engine.read_ahead(ep).unwrap_or(0)
     }
 
     /// Handles one request under `request_id`: a request already answered

@@ -505,6 +505,67 @@ fn another_robots_learning_reaches_a_running_episode_within_one_cycle() -> Resul
 }
 
 #[test]
+fn answering_first_a_quiet_cycle_asks_nothing_and_another_robots_learning_still_reaches_it()
+-> Result {
+    use wasn::engine::{Config, Engine, Goal, Observation};
+    let (server, milk_1, cocoball, edge) = milk_server()?;
+    let at = Observation {
+        at: Some(iri("Node_1")),
+        objects: vec![iri("Waffle_1")],
+        ..Observation::default()
+    };
+    let goal = Goal {
+        target: milk_1.clone(),
+        action: None,
+    };
+    let mine = server.connect()?;
+    let config = Config {
+        answer_first: true,
+        ..Config::default()
+    };
+    let mut engine = Engine::new(&mine, config)?;
+    let name = NamedNode::new_unchecked("urn:wasn:episode:first:1");
+    let (mut ep, _) = engine.start(name.clone(), &goal, &at, "2026-01-01T00:00:00Z", Some("g"))?;
+    let events = |store: &wasn::store::Store| -> Result<usize> {
+        let quads = store.graph_quads(&name)?;
+        Ok(quads
+            .iter()
+            .filter(|q| q.predicate.as_str() == "https://w3id.org/wasn#event")
+            .count())
+    };
+    assert_eq!((ep.unwritten(), events(&mine)?), (1, 0));
+    let before = bop_weight(&ep, &milk_1, &cocoball).ok_or("the edge is in the BoP")?;
+    let other = server.connect()?;
+    other.learn(
+        &[Learning {
+            triple: edge.clone(),
+            target: 0.0,
+            activation: 1.0,
+            eta: 0.5,
+            expected: None,
+        }],
+        "2026-01-01T00:00:00Z",
+        &NamedNode::new_unchecked("urn:wasn:episode:other:3"),
+    )?;
+    let now = weight_of(&other, &edge)?;
+    assert!((now - before).abs() > 0.01, "{before} -> {now}");
+    // The cycle after the learning, then a quiet one.
+    for t in ["2026-01-01T00:00:01Z", "2026-01-01T00:00:02Z"] {
+        // While the robot acts: the answer's write, the check, the re-read.
+        engine.flush(&mut ep)?;
+        assert_eq!(ep.unwritten(), 0);
+        engine.read_ahead(&ep)?;
+        let asked = mine.round_trips();
+        engine.observe(&mut ep, &at, t, Some("o"))?;
+        assert_eq!(mine.round_trips() - asked, 0, "the cycle at {t} asked");
+        assert_eq!(bop_weight(&ep, &milk_1, &cocoball), Some(now));
+    }
+    engine.flush(&mut ep)?;
+    assert_eq!(events(&mine)?, 3);
+    Ok(())
+}
+
+#[test]
 fn the_fleet_bench_says_how_soon_each_wasn_believed_the_moves() -> Result {
     let server = Server::start()?;
     let out = Command::cargo_bin("wasn")?

@@ -556,6 +556,7 @@ fn a_wasn_believes_its_records_then_what_its_robot_saw_after_things_moved() -> T
         sample_beliefs: true,
         p_move: 0.3,
         act_ms: 0.0,
+        answer_first: false,
     };
     let world = fleet::world(&params);
     let store = wasn::store::Store::in_memory()?;
@@ -593,6 +594,7 @@ fn a_robot_that_takes_time_to_act_makes_the_same_episodes_as_one_that_does_not()
         sample_beliefs: false,
         p_move: 0.3,
         act_ms: 0.0,
+        answer_first: false,
     };
     let run = |act_ms: f64| -> Result<fleet::RobotRun, Box<dyn std::error::Error>> {
         let store = wasn::store::Store::in_memory()?;

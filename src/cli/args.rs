@@ -470,6 +470,12 @@ pub struct EngineArgs {
     /// sets no limit.
     #[arg(long, value_name = "SECONDS", default_value_t = 30)]
     pub query_timeout: u64,
+    /// Answer first: the request's write into the episode graph and the
+    /// check for other robots' learning wait until the answer is out,
+    /// while the robot acts. A crash in between loses that request from
+    /// the log (docs/algorithm.md, "Answer first").
+    #[arg(long)]
+    pub answer_first: bool,
 }
 
 impl EngineArgs {
@@ -495,6 +501,9 @@ impl EngineArgs {
         }
         if let Some(e) = self.eta {
             config.learning_rate = e;
+        }
+        if self.answer_first {
+            config.answer_first = true;
         }
         if let Some(p) = self.policy {
             config.policy = match p {

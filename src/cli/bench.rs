@@ -100,6 +100,7 @@ pub fn run(what: &BenchCommand, out: &mut dyn Write) -> Result<bool> {
                 sample_beliefs: false,
                 p_move: args.p_move,
                 act_ms: args.act_ms,
+                answer_first: args.answer_first,
             };
             return super::fleet::run(args, params, out);
         }

@@ -141,6 +141,12 @@ pub fn run(args: &FleetArgs, params: FleetParams, out: &mut dyn Write) -> Result
             params.act_ms
         )?;
     }
+    if params.answer_first {
+        writeln!(
+            out,
+            "each robot answered first: its step's write and sharing check ran while it acted"
+        )?;
+    }
     if !ok {
         writeln!(
             out,

@@ -154,6 +154,11 @@ pub struct FleetArgs {
     /// measures the server saturated rather than a robot's wait.
     #[arg(long, default_value_t = 0.0, value_parser = milliseconds)]
     pub act_ms: f64,
+    /// Each robot answers first: the step's write into the episode graph
+    /// and the sharing check wait for the time it acts (see `wasn session
+    /// --answer-first`).
+    #[arg(long)]
+    pub answer_first: bool,
     /// For the benefit of sharing: rounds of robot processes (a robot
     /// sees the others' learning from its next process on); 0 skips it.
     #[arg(long, default_value_t = 4)]

@@ -111,6 +111,13 @@ pub struct Config {
     /// learnt since, and if so reads the BoP's weights again (one request
     /// a cycle; off, what others learnt arrives at the next goal).
     pub share_every_cycle: bool,
+    /// Answer first: a request's write into the episode graph and the
+    /// sharing check wait for [`crate::engine::Engine::flush`] and
+    /// [`crate::engine::Engine::read_ahead`], which a robot's driver
+    /// calls while the robot acts. On a server they are most of a quiet
+    /// cycle's time. A crash between an answer and its write loses that
+    /// request from the log (`docs/algorithm.md`, "Answer first").
+    pub answer_first: bool,
 }
 
 impl Default for Config {
@@ -135,6 +142,7 @@ impl Default for Config {
             learning_rate: 0.1,
             dummies: true,
             share_every_cycle: true,
+            answer_first: false,
         }
     }
 }

@@ -174,6 +174,9 @@ pub(super) struct Journal {
     pub(super) members: HashSet<NamedNode>,
     /// The stored quads of the state, events and membership aside.
     pub(super) written: HashSet<Quad>,
+    /// Requests answered but not written yet (`Config::answer_first`):
+    /// the next write carries them, in order.
+    pub(super) pending: Vec<Event>,
 }
 
 /// One episode: a goal pursued from its request to its outcome.
@@ -373,10 +376,17 @@ impl Episode {
         self.location.map(|id| &self.bop.node(id).iri)
     }
 
-    /// The requests logged so far.
+    /// The requests logged so far (written to the store).
     #[must_use]
     pub fn events(&self) -> &[Event] {
         &self.journal.events
+    }
+
+    /// Whether answered requests wait to be written
+    /// (`Config::answer_first`).
+    #[must_use]
+    pub fn unwritten(&self) -> usize {
+        self.journal.pending.len()
     }
 
     /// A fresh IRI under the episode's, for its input and dummy nodes.

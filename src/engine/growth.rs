@@ -158,11 +158,16 @@ impl Engine<'_> {
     /// coverage search runs, the place graph around where the robot will
     /// stand, as far as that search's bound reaches. Returns how
     /// many nodes it read. It changes no recommendation: the caches are the
-    /// store's contents, read earlier.
+    /// store's contents, read earlier. With `Config::answer_first` it
+    /// first makes the next cycle's sharing check, and the re-read of the
+    /// BoP's relations when other robots learnt (not counted).
     ///
     /// # Errors
     /// Storage failures.
     pub fn read_ahead(&mut self, ep: &Episode) -> Result<usize, EngineError> {
+        if self.config.answer_first {
+            self.share_ahead(ep)?;
+        }
         let Some((target, _)) = &ep.last else {
             return Ok(0);
         };

@@ -53,6 +53,9 @@ pub(super) struct KbView<'s> {
     /// Other robots' learning writes when the caches were last known good
     /// (a remote store's; `None`: not asked yet, or embedded).
     others: Option<u64>,
+    /// A check made while the robot acted (`Config::answer_first`):
+    /// whether it dropped the caches, for the next cycle to take.
+    ahead: Option<bool>,
 }
 
 impl<'s> KbView<'s> {
@@ -69,6 +72,7 @@ impl<'s> KbView<'s> {
             own_actions: std::collections::HashSet::new(),
             known: std::collections::HashSet::new(),
             others: None,
+            ahead: None,
             means: HashMap::new(),
             individuals: HashMap::new(),
         })
@@ -293,6 +297,28 @@ impl<'s> KbView<'s> {
     /// moves them) and the ontology stay. One request on a remote store,
     /// none on an embedded one.
     pub(super) fn refresh(&mut self) -> Result<bool, EngineError> {
+        self.ahead = None;
+        self.ask_others()
+    }
+
+    /// [`Self::refresh`] while the robot acts: the next cycle takes its
+    /// answer ([`Self::refresh_in_cycle`]) and asks nothing.
+    pub(super) fn refresh_ahead(&mut self) -> Result<bool, EngineError> {
+        let dropped = self.ask_others()?;
+        self.ahead = Some(self.ahead.unwrap_or(false) || dropped);
+        Ok(dropped)
+    }
+
+    /// A cycle's check: the one made while the robot acted, or else one
+    /// asked now.
+    pub(super) fn refresh_in_cycle(&mut self) -> Result<bool, EngineError> {
+        match self.ahead.take() {
+            Some(dropped) => Ok(dropped),
+            None => self.ask_others(),
+        }
+    }
+
+    fn ask_others(&mut self) -> Result<bool, EngineError> {
         let now = self.store.others_learning()?;
         let mut dropped = false;
         if now != self.others {

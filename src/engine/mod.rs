@@ -188,7 +188,7 @@ impl<'s> Engine<'s> {
         self.seed(&mut ep, &inputs)?;
         let step = self.cycle(&mut ep, observation, time)?;
         if let Some(request) = log {
-            self.write_graph(&mut ep, request, time, Vec::new(), Vec::new())?;
+            self.log_step(&mut ep, request, time)?;
         }
         Ok((ep, step))
     }
@@ -213,10 +213,12 @@ impl<'s> Engine<'s> {
             return Err(EngineError::Ended(ep.status));
         }
         self.validate_observation(observation)?;
+        // The log lags by one answer at most (`Config::answer_first`).
+        self.flush(ep)?;
         let backup = ep.backup();
         let result = self.observe_inner(ep, observation, time).and_then(|step| {
             if let Some(request) = log {
-                self.write_graph(ep, request, time, Vec::new(), Vec::new())?;
+                self.log_step(ep, request, time)?;
             }
             Ok(step)
         });
@@ -308,7 +310,13 @@ impl<'s> Engine<'s> {
         if let Some(request) = log {
             let written = acquisition::quads(self.kb.store, ep, &updates, time, self.config.policy)
                 .map_err(EngineError::from)
-                .and_then(|(insert, remove)| self.write_graph(ep, request, time, insert, remove));
+                .and_then(|(insert, remove)| {
+                    let event = Event {
+                        request: request.to_owned(),
+                        time: time.to_owned(),
+                    };
+                    self.write_graph(ep, Some(event), insert, remove)
+                });
             if let Err(e) = written {
                 ep.outcome = None;
                 return Err(e);
@@ -329,23 +337,57 @@ impl<'s> Engine<'s> {
         Ok(())
     }
 
-    /// Writes the episode graph with `request` logged, together with
-    /// `insert` and `remove` (the wASN changes of an outcome), in one
-    /// transaction; the journal changes only when the store accepted it.
-    fn write_graph(
-        &mut self,
-        ep: &mut Episode,
-        request: &str,
-        time: &str,
-        mut insert: Vec<Quad>,
-        mut remove: Vec<Quad>,
-    ) -> Result<(), EngineError> {
+    /// Logs an answered request: written now, or with
+    /// `Config::answer_first` kept for [`Engine::flush`] (which the
+    /// robot's read-ahead time calls) or the next write.
+    fn log_step(&mut self, ep: &mut Episode, request: &str, time: &str) -> Result<(), EngineError> {
         let event = Event {
             request: request.to_owned(),
             time: time.to_owned(),
         };
-        insert.extend(record::event_quads(ep, ep.journal.events.len(), &event));
-        let quads: HashSet<Quad> = record::rest_quads(ep, time).into_iter().collect();
+        if self.config.answer_first {
+            ep.journal.pending.push(event);
+            Ok(())
+        } else {
+            self.write_graph(ep, Some(event), Vec::new(), Vec::new())
+        }
+    }
+
+    /// Writes the requests answered but not yet logged
+    /// (`Config::answer_first`) with the episode's state, in one
+    /// transaction; nothing when none waits.
+    ///
+    /// # Errors
+    /// Storage failures: the requests stay waiting, and the episode is
+    /// unchanged.
+    pub fn flush(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
+        if ep.journal.pending.is_empty() {
+            return Ok(());
+        }
+        self.write_graph(ep, None, Vec::new(), Vec::new())
+    }
+
+    /// Writes the episode graph with the waiting requests and `event`
+    /// logged, together with `insert` and `remove` (the wASN changes of an
+    /// outcome), in one transaction; the journal changes only when the
+    /// store accepted it.
+    fn write_graph(
+        &mut self,
+        ep: &mut Episode,
+        event: Option<Event>,
+        mut insert: Vec<Quad>,
+        mut remove: Vec<Quad>,
+    ) -> Result<(), EngineError> {
+        let mut events = ep.journal.pending.clone();
+        events.extend(event);
+        let Some(time) = events.last().map(|e| e.time.clone()) else {
+            return Ok(());
+        };
+        let logged = ep.journal.events.len();
+        for (i, ev) in events.iter().enumerate() {
+            insert.extend(record::event_quads(ep, logged + i, ev));
+        }
+        let quads: HashSet<Quad> = record::rest_quads(ep, &time).into_iter().collect();
         let (graph_insert, graph_remove) = record::diff(&ep.journal.written, &quads);
         insert.extend(graph_insert);
         remove.extend(graph_remove);
@@ -353,7 +395,8 @@ impl<'s> Engine<'s> {
         insert.extend(joined.iter().map(|x| record::member_quad(ep, x.clone())));
         remove.extend(left.iter().map(|x| record::member_quad(ep, x.clone())));
         self.kb.store.apply(&insert, &remove)?;
-        ep.journal.events.push(event);
+        ep.journal.events.extend(events);
+        ep.journal.pending.clear();
         ep.journal.written = quads;
         for x in &left {
             ep.journal.members.remove(x);

@@ -148,6 +148,7 @@ pub(super) fn journal(ep: &Episode, stored: Vec<Quad>, events: Vec<Event>) -> Jo
         events,
         members,
         written,
+        pending: Vec::new(),
     }
 }
 
@@ -312,5 +313,59 @@ mod tests {
             }
         }
         assert_eq!(ep.journal.events.len(), 4);
+    }
+
+    #[test]
+    fn answering_first_writes_the_same_graph_one_answer_later() {
+        let goal = super::super::Goal {
+            target: fixture::iri("Mug_4"),
+            action: None,
+        };
+        let iri = oxigraph::model::NamedNode::new_unchecked("urn:wasn:episode:first");
+        let t = "2026-01-01T00:00:00Z";
+        let (now, later) = (fixture::store(), fixture::store());
+        let mut writing = fixture::engine(&now, |_| {});
+        let mut answering = fixture::engine(&later, |c| c.answer_first = true);
+        let graph = |store: &crate::store::Store| -> HashSet<_> {
+            store
+                .graph_quads(&iri)
+                .expect("readable")
+                .into_iter()
+                .collect()
+        };
+        let at = fixture::observation("Spot_1", &[]);
+        let (mut a, first) = writing
+            .start(iri.clone(), &goal, &at, t, Some("goal"))
+            .expect("valid");
+        let (mut b, same) = answering
+            .start(iri.clone(), &goal, &at, t, Some("goal"))
+            .expect("valid");
+        assert_eq!(format!("{first:?}"), format!("{same:?}"));
+        assert!(graph(&later).is_empty(), "answered, not written");
+        assert_eq!(b.unwritten(), 1);
+        for (n, place) in ["Spot_2", "Spot_3"].iter().enumerate() {
+            answering.flush(&mut b).expect("written");
+            assert_eq!((b.unwritten(), graph(&later)), (0, graph(&now)));
+            let seen = fixture::observation(place, if n == 1 { &["Tin_6"] } else { &[] });
+            let request = format!("observe {n}");
+            let x = writing
+                .observe(&mut a, &seen, t, Some(&request))
+                .expect("valid");
+            let y = answering
+                .observe(&mut b, &seen, t, Some(&request))
+                .expect("valid");
+            assert_eq!(format!("{x:?}"), format!("{y:?}"));
+            assert_eq!(b.unwritten(), 1);
+            assert_ne!(graph(&later), graph(&now), "one answer behind");
+        }
+        // The outcome is written at once, with the answer still waiting.
+        writing
+            .outcome(&mut a, false, t, Some("outcome"))
+            .expect("valid");
+        answering
+            .outcome(&mut b, false, t, Some("outcome"))
+            .expect("valid");
+        assert_eq!((b.unwritten(), b.events().len()), (0, 4));
+        assert_eq!(graph(&later), graph(&now));
     }
 }

@@ -20,15 +20,10 @@ impl Engine<'_> {
     /// are read again. One request a cycle on a server to ask, one more
     /// when something changed; none on an embedded store.
     pub(super) fn share_in_cycle(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
-        if !self.config.share_every_cycle || !self.kb.refresh()? {
+        if !self.config.share_every_cycle || !self.kb.refresh_in_cycle()? {
             return Ok(());
         }
-        let live: Vec<(NodeId, NamedNode)> = ep
-            .bop
-            .nodes()
-            .filter(|(_, n)| !n.removed && !n.dummy)
-            .map(|(id, n)| (id, n.iri.clone()))
-            .collect();
+        let live = live_nodes(ep);
         let iris: Vec<NamedNode> = live.iter().map(|(_, i)| i.clone()).collect();
         self.kb.prefetch_neighbours(&iris)?;
         let mut stored: HashMap<(NodeId, NodeId, NamedNode), Weight> = HashMap::new();
@@ -54,4 +49,24 @@ impl Engine<'_> {
         ep.goal_seen_at = None;
         Ok(())
     }
+
+    /// The cycle's sharing check made while the robot acts
+    /// (`Config::answer_first`), with the re-read of the BoP's relations
+    /// when others learnt, so that the next cycle asks nothing.
+    pub(super) fn share_ahead(&mut self, ep: &Episode) -> Result<(), EngineError> {
+        if !self.config.share_every_cycle || !self.kb.refresh_ahead()? {
+            return Ok(());
+        }
+        let iris: Vec<NamedNode> = live_nodes(ep).into_iter().map(|(_, i)| i).collect();
+        self.kb.prefetch_neighbours(&iris)
+    }
+}
+
+/// The BoP's nodes that stand for stored ones.
+fn live_nodes(ep: &Episode) -> Vec<(NodeId, NamedNode)> {
+    ep.bop
+        .nodes()
+        .filter(|(_, n)| !n.removed && !n.dummy)
+        .map(|(id, n)| (id, n.iri.clone()))
+        .collect()
 }

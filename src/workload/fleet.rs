@@ -54,6 +54,10 @@ pub struct FleetParams {
     /// next request (0: requests back to back, the server saturated).
     #[serde(default)]
     pub act_ms: f64,
+    /// Whether each robot answers first (`Config::answer_first`): the
+    /// step's write and the sharing check happen while it acts.
+    #[serde(default)]
+    pub answer_first: bool,
 }
 
 fn default_p_move() -> f64 {
@@ -156,6 +160,7 @@ pub fn run_robot(
         .collect();
     let config = crate::engine::Config {
         share_every_cycle: params.share_every_cycle,
+        answer_first: params.answer_first,
         ..AgentKind::Learning.config()
     };
     let engine = Engine::new(store, config)?;
