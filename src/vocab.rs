@@ -282,5 +282,7 @@ pub mod wasn {
         HELD_BY = "heldBy";
         /// When a lock holder's lease ends (ms since the epoch).
         EXPIRES = "expires";
+        /// A learning write's record → a node whose relations it changed.
+        TOUCHED = "touched";
     }
 }

@@ -311,6 +311,26 @@ fn eight_concurrent_learners_lose_nothing_on_virtuoso() -> Result {
 }
 
 #[test]
+fn a_learning_write_records_the_nodes_it_touched_on_virtuoso() -> Result {
+    let server = Server::virtuoso()?;
+    let steps = Increments::milk()?;
+    let (mine, other) = (reification(&server, false)?, reification(&server, false)?);
+    mine.load_turtle("kb.ttl", &steps.kb)?;
+    let first = mine.others_learning(None)?.ok_or("a remote store")?;
+    steps.learn(&other, 2)?;
+    let now = mine
+        .others_learning(Some(first.sequence))?
+        .ok_or("remote")?;
+    assert_eq!((now.others, now.sequence), (2, first.sequence + 2));
+    let touched = now.touched.ok_or("each write left its record")?;
+    assert_eq!(
+        touched,
+        [iri("Milk_1"), iri("Cocoball_1")].into_iter().collect()
+    );
+    Ok(())
+}
+
+#[test]
 fn the_fleet_bench_loses_no_update_on_virtuoso() -> Result {
     let server = Server::virtuoso()?;
     let out = Command::cargo_bin("wasn")?

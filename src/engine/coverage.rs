@@ -326,20 +326,20 @@ impl Engine<'_> {
 
     /// Where earlier episodes saw the goal (its `wasn:Sighting`s) and
     /// found things of its classes (their `wasn:Habit`s), with their
-    /// weights (`sightings.rs`), read once per episode.
+    /// weights (`sightings.rs`), taken once per episode and again after
+    /// another robot's learning (`KbView::beliefs` reads them only when
+    /// learning changed them).
     fn read_sightings(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
         if ep.goal_seen_at.is_some() {
             return Ok(());
         }
-        let store = self.kb.store;
-        let seen = super::sightings::places(store, &super::sightings::SIGHTING, &ep.goal)?;
+        let seen = self
+            .kb
+            .beliefs(&super::sightings::SIGHTING, &ep.goal)?
+            .to_vec();
         let mut habits = Vec::new();
         for class in &ep.goal_classes {
-            habits.extend(super::sightings::places(
-                store,
-                &super::sightings::HABIT,
-                class,
-            )?);
+            habits.extend_from_slice(self.kb.beliefs(&super::sightings::HABIT, class)?);
         }
         ep.goal_seen_at = Some(seen);
         ep.goal_habits = habits;

@@ -7,6 +7,7 @@
 //! date (the snapshot patched in place, changed neighbour lists dropped).
 
 use super::EngineError;
+use super::sightings::Kind;
 use super::snapshot::{Edge, Snapshot};
 use crate::model::{
     ActionRules, ClassIndex, CoupledAction, Couplings, Neighbour, NodeClass, RelationSchema,
@@ -15,7 +16,7 @@ use crate::model::{
 use crate::store::{NodeFacts, Store};
 use crate::vocab::omrkf;
 use oxigraph::model::{NamedNode, NamedOrBlankNode, Term, Triple};
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 use std::sync::Arc;
 
 /// What the engine knows of one node: its class, coupled actions and
@@ -50,12 +51,17 @@ pub(super) struct KbView<'s> {
     /// The individuals asserted of a class, as read (at most 64, and
     /// whether more), for grounding detections far from the robot.
     individuals: HashMap<NamedNode, (Vec<NamedNode>, bool)>,
-    /// Other robots' learning writes when the caches were last known good
-    /// (a remote store's; `None`: not asked yet, or embedded).
-    others: Option<u64>,
+    /// Other robots' learning writes, and every robot's, when the caches
+    /// were last known good (a remote store's; `None`: not asked yet, or
+    /// embedded).
+    others: Option<(u64, u64)>,
     /// A check made while the robot acted (`Config::answer_first`):
     /// whether it dropped the caches, for the next cycle to take.
     ahead: Option<bool>,
+    /// The places a node's beliefs of a kind name (`sightings::places`,
+    /// keyed by the kind's name), as read: learning changes them, so they
+    /// go with the node's neighbour list.
+    beliefs: HashMap<(&'static str, NamedNode), Vec<(NamedNode, f64)>>,
 }
 
 impl<'s> KbView<'s> {
@@ -73,6 +79,7 @@ impl<'s> KbView<'s> {
             known: std::collections::HashSet::new(),
             others: None,
             ahead: None,
+            beliefs: HashMap::new(),
             means: HashMap::new(),
             individuals: HashMap::new(),
         })
@@ -289,9 +296,11 @@ impl<'s> KbView<'s> {
     /// change, when they have learnt since (a remote store shared by a
     /// fleet); whether it did. Learning (eq. 12, a merge's relations, a
     /// new individual) changes relations, their weights and the members of
-    /// classes, so the neighbour lists, the classes' individuals, the
-    /// snapshot and the facts of nodes that state their own actions go.
-    /// Other nodes' types, actions and features, the nodes known
+    /// classes, so the neighbour lists, the classes' individuals and the
+    /// facts of nodes that state their own actions go, of the nodes the
+    /// learning writes recorded as touched (all of them when a write left
+    /// no record), and the snapshot. Other nodes' types, actions and
+    /// features, the nodes known
     /// to exist, the predicates' mean weights (moved by at most η over the
     /// predicate's edge count per change, as the engine's own learning
     /// moves them) and the ontology stay. One request on a remote store,
@@ -319,21 +328,55 @@ impl<'s> KbView<'s> {
     }
 
     fn ask_others(&mut self) -> Result<bool, EngineError> {
-        let now = self.store.others_learning()?;
-        let mut dropped = false;
-        if now != self.others {
-            if self.others.is_some() {
-                self.neighbours.clear();
-                self.individuals.clear();
-                self.snapshot = None;
-                for iri in self.own_actions.drain() {
-                    self.info.remove(&iri);
-                }
-                dropped = true;
-            }
-            self.others = now;
+        let since = self.others.map(|(_, sequence)| sequence);
+        let Some(now) = self.store.others_learning(since)? else {
+            return Ok(false);
+        };
+        let moved = self.others.is_some_and(|(others, _)| others != now.others);
+        if moved {
+            self.drop_learnt(now.touched.as_ref());
         }
-        Ok(dropped)
+        self.others = Some((now.others, now.sequence));
+        Ok(moved)
+    }
+
+    /// Drops what other robots' learning changed: the reads of the nodes
+    /// its writes recorded as touched, or, when one left no record, every
+    /// read that learning can change.
+    fn drop_learnt(&mut self, touched: Option<&HashSet<NamedNode>>) {
+        self.snapshot = None;
+        let Some(touched) = touched else {
+            self.neighbours.clear();
+            self.individuals.clear();
+            self.beliefs.clear();
+            for iri in self.own_actions.drain() {
+                self.info.remove(&iri);
+            }
+            return;
+        };
+        self.beliefs.retain(|(_, of), _| !touched.contains(of));
+        for iri in touched {
+            self.neighbours.remove(iri);
+            self.individuals.remove(iri);
+            if self.own_actions.remove(iri) {
+                self.info.remove(iri);
+            }
+        }
+    }
+
+    /// The places `of`'s beliefs of `kind` name, with their weights, read
+    /// once until learning changes them.
+    pub(super) fn beliefs(
+        &mut self,
+        kind: &Kind,
+        of: &NamedNode,
+    ) -> Result<&[(NamedNode, f64)], EngineError> {
+        let key = (kind.name(), of.clone());
+        if !self.beliefs.contains_key(&key) {
+            let places = super::sightings::places(self.store, kind, of)?;
+            self.beliefs.insert(key.clone(), places);
+        }
+        Ok(&self.beliefs[&key])
     }
 
     /// The wASN's mean weight of `predicate`, the prior of a relation a
@@ -383,8 +426,10 @@ impl<'s> KbView<'s> {
     /// (inferred relations) make the snapshot rebuild and their ends'
     /// neighbour lists refetch.
     pub(super) fn learned(&mut self, updates: &[WeightUpdate], inferred: &[Triple]) {
-        // An outcome may have confirmed a new individual of a class.
+        // An outcome may have confirmed a new individual of a class, and
+        // writes its episode's sightings and habits.
         self.individuals.clear();
+        self.beliefs.clear();
         let mut ok = inferred.is_empty();
         // The ends of a new edge have a neighbour more than their cached
         // lists say.
@@ -428,4 +473,53 @@ fn uncached<V>(iris: &[NamedNode], cache: &HashMap<NamedNode, V>) -> Vec<NamedNo
     out.sort_by(|a, b| a.as_str().cmp(b.as_str()));
     out.dedup();
     out
+}
+
+#[cfg(test)]
+mod tests {
+    use super::super::fixture::{self, iri};
+    use super::super::sightings::{HABIT, SIGHTING};
+    use super::KbView;
+    use std::collections::HashSet;
+
+    /// A sighting of `of` at `at`, as an episode's outcome writes one.
+    fn sight(store: &crate::store::Store, of: &str, at: &str) {
+        let ttl = format!(
+            "@prefix t: <{}> . @prefix wasn: <https://w3id.org/wasn#> .\n\
+             t:seen_{of} a wasn:Sighting ; wasn:sightingOf t:{of} ; wasn:seenAt t:{at} ;\n\
+             wasn:weight 0.9 ; <http://www.w3.org/1999/02/22-rdf-syntax-ns#reifies> <<( t:{of} wasn:seenAt t:{at} )>> .",
+            fixture::NS
+        );
+        store.load_turtle("sighting.ttl", &ttl).expect("a sighting");
+    }
+
+    fn places(kb: &mut KbView<'_>, of: &str) -> Vec<String> {
+        let read = kb.beliefs(&SIGHTING, &iri(of)).expect("read");
+        read.iter().map(|(p, _)| p.as_str().to_owned()).collect()
+    }
+
+    #[test]
+    fn beliefs_are_read_once_and_again_only_after_learning_touched_their_node() {
+        let store = fixture::store();
+        let mut kb = KbView::new(&store).expect("a view");
+        assert!(places(&mut kb, "Mug_1").is_empty());
+        assert!(places(&mut kb, "Tin_1").is_empty());
+        kb.beliefs(&HABIT, &iri("Shelf_1")).expect("read");
+        sight(&store, "Mug_1", "Spot_3");
+        sight(&store, "Tin_1", "Spot_4");
+        // Cached: what the store holds now is not read yet.
+        assert!(places(&mut kb, "Mug_1").is_empty());
+        // Learning that touched the mug drops its beliefs, not the tin's.
+        let touched: HashSet<_> = [iri("Mug_1")].into_iter().collect();
+        kb.drop_learnt(Some(&touched));
+        assert_eq!(places(&mut kb, "Mug_1"), [iri("Spot_3").as_str()]);
+        assert!(places(&mut kb, "Tin_1").is_empty());
+        // A write that named no nodes drops every belief read.
+        kb.drop_learnt(None);
+        assert_eq!(places(&mut kb, "Tin_1"), [iri("Spot_4").as_str()]);
+        // The engine's own outcome writes its sightings: all go.
+        kb.beliefs(&HABIT, &iri("Shelf_1")).expect("read");
+        kb.learned(&[], &[]);
+        assert!(kb.beliefs.is_empty());
+    }
 }

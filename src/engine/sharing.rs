@@ -2,9 +2,11 @@
 //! episode within one cycle (`Config::share_every_cycle`).
 //!
 //! Architecture invariant: one request a cycle to ask (the learning
-//! lock's count, through `KbView::refresh`), one batched read of the BoP's
-//! neighbours when it moved, none on an embedded store; only stored edges
-//! are reweighed, never an inferred or a dummy one.
+//! lock's count and the change log since the last check, through
+//! `KbView::refresh`), one batched read of the neighbours of the BoP's
+//! nodes the change log names (all of them when it misses a write) when
+//! the count moved, none on an embedded store; only stored edges are
+//! reweighed, never an inferred or a dummy one.
 
 use super::episode::Episode;
 use super::{Engine, EngineError};
@@ -17,8 +19,9 @@ impl Engine<'_> {
     /// What another robot learnt since the last cycle (a fleet on one
     /// server) reaches this one: the BoP's stored edges take the weights
     /// the store holds now, read in one batch, and the goal's sightings
-    /// are read again. One request a cycle on a server to ask, one more
-    /// when something changed; none on an embedded store.
+    /// are taken again (read again when the learning touched the goal or
+    /// its classes). One request a cycle on a server to ask, one more when
+    /// something changed; none on an embedded store.
     pub(super) fn share_in_cycle(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
         if !self.config.share_every_cycle || !self.kb.refresh_in_cycle()? {
             return Ok(());
@@ -58,7 +61,16 @@ impl Engine<'_> {
             return Ok(());
         }
         let iris: Vec<NamedNode> = live_nodes(ep).into_iter().map(|(_, i)| i).collect();
-        self.kb.prefetch_neighbours(&iris)
+        self.kb.prefetch_neighbours(&iris)?;
+        // The goal's sightings and habits, when the episode reads them
+        // (the next cycle takes them again).
+        if ep.goal_seen_at.is_some() {
+            self.kb.beliefs(&super::sightings::SIGHTING, &ep.goal)?;
+            for class in &ep.goal_classes {
+                self.kb.beliefs(&super::sightings::HABIT, class)?;
+            }
+        }
+        Ok(())
     }
 }
 

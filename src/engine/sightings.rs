@@ -33,6 +33,13 @@ pub(super) struct Kind {
     name: &'static str,
 }
 
+impl Kind {
+    /// What tells the kind apart (a cache key).
+    pub(super) const fn name(&self) -> &'static str {
+        self.name
+    }
+}
+
 /// Where an individual was seen. η above ½, so the last sighting outweighs
 /// every older one.
 pub(super) const SIGHTING: Kind = Kind {

@@ -10,7 +10,7 @@ use crate::model::{self, Weight};
 use crate::vocab::wasn;
 use oxigraph::model::{NamedNode, Quad, Term, Triple};
 use oxigraph::sparql::QuerySolution;
-use std::collections::HashMap;
+use std::collections::{HashMap, HashSet};
 
 impl Store {
     /// A store backed by a SPARQL 1.1 Protocol endpoint that speaks RDF
@@ -88,21 +88,31 @@ impl Store {
         self.remote().map(remote::Remote::sent).unwrap_or_default()
     }
 
-    /// How many learning writes other robots made on this store's server
-    /// (the learning lock's count less this store's own, one request);
-    /// `None` for an embedded store, which no other process writes while
-    /// it is open. An engine whose count changed drops what it read
-    /// (`engine/kb_view.rs`), so one robot's learning reaches the others
-    /// at their next goal.
+    /// What other robots learnt on this store's server, in one request:
+    /// how many learning writes they made (the learning lock's count less
+    /// this store's own), the lock's count, and, when `since` is the count
+    /// an earlier call returned, the nodes the writes after it touched
+    /// (`queries/learning_changes.rq`). `None` for an embedded store,
+    /// which no other process writes while it is open. An engine whose
+    /// count of others' writes moved drops what it read of those nodes, or
+    /// everything when a write left no record (`engine/kb_view.rs`).
     ///
     /// # Errors
     /// The server's failures.
-    pub fn others_learning(&self) -> Result<Option<u64>, StoreError> {
+    pub fn others_learning(
+        &self,
+        since: Option<u64>,
+    ) -> Result<Option<OthersLearning>, StoreError> {
         let Some(remote) = self.remote() else {
             return Ok(None);
         };
-        let total = remote.learning_sequence()?;
-        Ok(Some(total.saturating_sub(remote.own_learning_writes())))
+        let query = self.queries.algebra(Query::LearningChanges);
+        let (sequence, touched) = remote.learning_changes(query, since)?;
+        Ok(Some(OthersLearning {
+            others: sequence.saturating_sub(remote.own_learning_writes()),
+            sequence,
+            touched,
+        }))
     }
 
     /// The knowledge-base triples this store's writes gave a new reifier
@@ -199,4 +209,18 @@ impl Store {
             remote.saw(triple, w.map(Weight::get));
         }
     }
+}
+
+/// What other robots learnt on a server ([`Store::others_learning`]).
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub struct OthersLearning {
+    /// Other robots' learning writes so far.
+    pub others: u64,
+    /// Every robot's learning writes so far (the learning lock's count).
+    pub sequence: u64,
+    /// The nodes whose relations, weights or classes the writes after the
+    /// count asked about changed, when each of them left its record;
+    /// `None` when one did not (a write past the kept records, or one of a
+    /// person's `DELETE/INSERT … WHERE`), or nothing was asked.
+    pub touched: Option<HashSet<NamedNode>>,
 }

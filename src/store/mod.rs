@@ -48,6 +48,7 @@ use weights::{learn, ledger, rules};
 pub use episodes::{EpisodeDetail, EpisodeStatus, EpisodeSummary, Prune};
 pub use error::{LoadError, StoreError};
 pub use export::{ExportFormat, UnknownExportFormat};
+pub use fleet::OthersLearning;
 pub use inspect::{Problem, Severity, Stats};
 pub use learn::Learning;
 pub use limit::Deadline;

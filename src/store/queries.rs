@@ -107,6 +107,9 @@ named_queries! {
     GraphsByQuads => "graphs_by_quads.rq",
     /// Who holds a remote store's learning lock.
     LockHolders => "lock_holders.rq",
+    /// The lock's count, and the records of learning writes after
+    /// `?since` (the nodes each touched).
+    LearningChanges => "learning_changes.rq",
     // The counterparts, for a server of RDF 1.1 reification
     // (`--store-profile reification`), of every query above that
     // reads reifiers or walks a property path a SPARQL 1.1 server may
@@ -157,6 +160,7 @@ impl Query {
                 | Self::Graphs
                 | Self::GraphsByQuads
                 | Self::LockHolders
+                | Self::LearningChanges
                 | Self::ProbeLateral
         )
     }

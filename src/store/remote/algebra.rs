@@ -142,6 +142,11 @@ pub(in crate::store) fn with_values_first(
             left: down(left, v, b),
             right: down(right, v, b),
         },
+        // Into the graph's group, so that a filter there sees the block.
+        GraphPattern::Graph { name, inner } => GraphPattern::Graph {
+            name,
+            inner: down(inner, v, b),
+        },
         GraphPattern::Project { inner, variables } => GraphPattern::Project {
             inner: down(inner, v, b),
             variables,

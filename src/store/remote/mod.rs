@@ -37,7 +37,7 @@ pub use transport::{Http, Post};
 pub(in crate::store) use algebra::{
     Meet, ground, to_server_layout, with_values, with_values_first,
 };
-pub(in crate::store) use write::Pattern;
+pub(in crate::store) use write::{Pattern, learning_record};
 
 use super::StoreError;
 use super::learn::Learning;

@@ -14,6 +14,7 @@ use oxigraph::model::{
 use oxigraph::sparql::QuerySolution;
 use spargebra::algebra::GraphPattern;
 use spargebra::{GraphUpdateOperation, Update};
+use std::collections::BTreeSet;
 
 /// A quad pattern: `None` is any.
 #[derive(Debug, Default, Clone)]
@@ -52,6 +53,40 @@ fn quad_of(row: &QuerySolution) -> Option<Quad> {
         object,
         algebra::local_graph(graph.clone()),
     ))
+}
+
+/// The record, in a learning write, of the nodes whose reads it changes
+/// (what other robots' engines drop, `lock.rs`): the ends of each relation
+/// it weighs, and the subjects and IRI objects (a class, a relation's end,
+/// a reified triple's ends) of the knowledge-base quads (local layout) it
+/// writes.
+pub(in crate::store) fn learning_record<'q>(
+    learning: &[Learning],
+    quads: impl Iterator<Item = &'q Quad>,
+) -> GraphUpdateOperation {
+    fn ends(t: &Triple, out: &mut BTreeSet<NamedNode>) {
+        if let NamedOrBlankNode::NamedNode(s) = &t.subject {
+            out.insert(s.clone());
+        }
+        if let Term::NamedNode(o) = &t.object {
+            out.insert(o.clone());
+        }
+    }
+    let mut out = BTreeSet::new();
+    for l in learning {
+        ends(&l.triple, &mut out);
+    }
+    for q in quads.filter(|q| q.graph_name.is_default_graph()) {
+        if let NamedOrBlankNode::NamedNode(s) = &q.subject {
+            out.insert(s.clone());
+        }
+        match &q.object {
+            Term::NamedNode(o) => _ = out.insert(o.clone()),
+            Term::Triple(t) => ends(t, &mut out),
+            _ => {}
+        }
+    }
+    algebra::insert_data(&super::lock::touched_quads(out))
 }
 
 /// The knowledge-base triples `insert` gives a reifier.
@@ -248,6 +283,10 @@ impl Store {
         }
         if !plain_insert.is_empty() {
             operations.push(algebra::insert_data(&remote.outgoing(&plain_insert)));
+        }
+        if !learning.is_empty() {
+            let written = plain_insert.iter().chain(&plain_remove);
+            operations.push(learning_record(&learning, written));
         }
         if operations.is_empty() {
             return Ok(());

@@ -148,11 +148,15 @@ impl Store {
         let update = update(changes, time, episode, profile)?;
         let ox = match &self.backend {
             Backend::Remote(remote) => {
-                let operations = update
+                let mut operations: Vec<_> = update
                     .operations
                     .into_iter()
                     .map(crate::store::remote::to_server_layout)
                     .collect();
+                operations.push(crate::store::remote::learning_record(
+                    changes,
+                    std::iter::empty(),
+                ));
                 return remote
                     .write(Update {
                         base_iri: None,
