@@ -254,9 +254,19 @@ impl Engine<'_> {
     }
 
     /// Reads ahead what the coverage search's next cycle reads (while the
-    /// robot carries out the last recommendation): the place graph around
-    /// where it will stand, as far as the search's bound reaches.
+    /// robot carries out the last recommendation): the goal's sightings
+    /// and its classes' habits, which a cycle consults once the record's
+    /// places are searched, and the place graph around where it will
+    /// stand, as far as the search's bound reaches.
     pub(super) fn coverage_read_ahead(&mut self, ep: &Episode) -> Result<(), EngineError> {
+        if self.config.policy == super::Policy::Robot
+            && self.config.search == super::Search::Coverage
+        {
+            self.kb.beliefs(&super::sightings::SIGHTING, &ep.goal)?;
+            for class in &ep.goal_classes {
+                self.kb.beliefs(&super::sightings::HABIT, class)?;
+            }
+        }
         if !ep.covering {
             return Ok(());
         }

@@ -207,6 +207,18 @@ impl<'s> KbView<'s> {
         Ok(())
     }
 
+    /// [`Self::prefetch_facts`] of what a request names (a goal, what is
+    /// seen), keeping only typed nodes: an IRI the store does not know yet
+    /// may be written by this engine's own outcome and is read again then.
+    pub(super) fn prefetch_named(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
+        for (n, facts) in self.store.node_facts_batch(&uncached(iris, &self.info))? {
+            if !facts.types.is_empty() {
+                self.keep_info(n, facts)?;
+            }
+        }
+        Ok(())
+    }
+
     /// Reads in one query the individuals of the classes not cached yet.
     pub(super) fn prefetch_individuals(
         &mut self,
@@ -274,6 +286,16 @@ impl<'s> KbView<'s> {
         // A node read with a type (by a growth ring, or ahead) is known.
         if self.known.contains(iri) || self.info.get(iri).is_some_and(|i| !i.types.is_empty()) {
             return Ok(true);
+        }
+        // The facts first: a typed node is known, and the cycle reads its
+        // facts next (one request, not two, for a thing seen where no ring
+        // read it). An untyped answer is not kept.
+        if !self.info.contains_key(iri) {
+            let facts = self.store.node_facts(iri)?;
+            if !facts.types.is_empty() {
+                self.keep_info(iri.clone(), facts)?;
+                return Ok(true);
+            }
         }
         let known = self.store.exists(iri)?;
         if known {
@@ -496,6 +518,24 @@ mod tests {
     fn places(kb: &mut KbView<'_>, of: &str) -> Vec<String> {
         let read = kb.beliefs(&SIGHTING, &iri(of)).expect("read");
         read.iter().map(|(p, _)| p.as_str().to_owned()).collect()
+    }
+
+    #[test]
+    fn a_named_thing_is_known_by_its_facts_and_an_unknown_one_is_not_kept() {
+        let store = fixture::store();
+        let mut kb = KbView::new(&store).expect("a view");
+        let (mug, ghost) = (iri("Mug_3"), iri("Ghost_1"));
+        // One read gives the mug's existence and its facts.
+        assert!(kb.exists(&mug).expect("read"));
+        assert!(kb.info.get(&mug).is_some_and(|i| !i.types.is_empty()));
+        // An IRI the store does not know is not kept as a node without a
+        // type: the engine's own outcome may write it.
+        assert!(!kb.exists(&ghost).expect("read"));
+        assert!(!kb.info.contains_key(&ghost));
+        kb.prefetch_named(&[iri("Tin_3"), ghost.clone()])
+            .expect("read");
+        assert!(kb.info.contains_key(&iri("Tin_3")));
+        assert!(!kb.info.contains_key(&ghost));
     }
 
     #[test]

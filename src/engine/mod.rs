@@ -141,6 +141,9 @@ impl<'s> Engine<'s> {
     /// positive, or something new), not an error — but a known IRI that is
     /// no COS individual (a class, an action) is.
     fn validate_observation(&mut self, obs: &Observation) -> Result<(), EngineError> {
+        // The facts of what is seen and not read yet, in one batch.
+        let seen: Vec<NamedNode> = obs.at.iter().chain(&obs.objects).cloned().collect();
+        self.kb.prefetch_named(&seen)?;
         if let Some(at) = &obs.at {
             self.kb.require_cos(at)?;
         }
@@ -170,13 +173,23 @@ impl<'s> Engine<'s> {
     ) -> Result<(Episode, Step), EngineError> {
         // What other robots learnt since reaches this episode.
         self.kb.refresh()?;
-        self.kb.require_cos(&goal.target)?;
-        self.validate_observation(observation)?;
         let goal_action = goal
             .action
             .clone()
             .unwrap_or_else(|| omrkf::FIND_OBJECT.into_owned());
-        self.kb.store.require(&goal_action)?;
+        // What the first cycle reads of the goal and of the robot's view,
+        // one batch each (on a server two round trips, not two per node).
+        let mut first: Vec<NamedNode> = vec![goal.target.clone()];
+        first.extend(observation.at.iter().cloned());
+        first.extend(observation.objects.iter().cloned());
+        self.kb.prefetch_neighbours(&first)?;
+        first.push(goal_action.clone());
+        self.kb.prefetch_named(&first)?;
+        self.kb.require_cos(&goal.target)?;
+        self.validate_observation(observation)?;
+        if !self.kb.exists(&goal_action)? {
+            self.kb.store.require(&goal_action)?;
+        }
         if self.kb.info(&goal_action)?.class != NodeClass::Action {
             return Err(EngineError::NotAction(goal_action.as_str().to_owned()));
         }
