@@ -20,6 +20,25 @@ fn bop_weight(episode: &wasn::engine::Episode, from: &NamedNode, to: &NamedNode)
         .map(|(e, _)| e.weight.get())
 }
 
+/// Another robot's eq. (12) step on `edge` (target 0, η 0.5) in its
+/// episode `episode`, and the weight the server holds after it.
+fn another_robot_weakens(server: &Server, edge: &Triple, episode: &str) -> Result<f64> {
+    let other = server.connect()?;
+    let change = Learning {
+        triple: edge.clone(),
+        target: 0.0,
+        activation: 1.0,
+        eta: 0.5,
+        expected: None,
+    };
+    other.learn(
+        &[change],
+        "2026-01-01T00:00:00Z",
+        &NamedNode::new_unchecked(episode),
+    )?;
+    weight_of(&other, edge)
+}
+
 /// A server holding the milk KB, and its edge `Milk_1 right Cocoball_1`.
 fn milk_server() -> Result<(Server, NamedNode, NamedNode, Triple)> {
     let server = Server::start()?;
@@ -62,20 +81,7 @@ fn another_robots_learning_reaches_an_engine_at_its_next_goal() -> Result {
     let (first, _) = start(&mut engine, "1")?;
     let before = bop_weight(&first, &milk_1, &cocoball).ok_or("the edge is in the BoP")?;
     // Another robot learns on the same server.
-    let other = server.connect()?;
-    let change = Learning {
-        triple: edge.clone(),
-        target: 0.0,
-        activation: 1.0,
-        eta: 0.5,
-        expected: None,
-    };
-    other.learn(
-        &[change],
-        "2026-01-01T00:00:00Z",
-        &NamedNode::new_unchecked("urn:wasn:episode:other:1"),
-    )?;
-    let now = weight_of(&other, &edge)?;
+    let now = another_robot_weakens(&server, &edge, "urn:wasn:episode:other:1")?;
     assert!((now - before).abs() > 0.1, "{before} -> {now}");
     let (second, _) = start(&mut engine, "2")?;
     assert_eq!(bop_weight(&second, &milk_1, &cocoball), Some(now));
@@ -118,19 +124,7 @@ fn another_robots_learning_of_an_individuals_own_action_reaches_the_next_goal() 
     let name = |n: &str| NamedNode::new_unchecked(["urn:wasn:episode:own:", n].concat());
     let (first, _) = engine.start(name("1"), &goal, &at, "2026-01-01T00:00:00Z", None)?;
     assert_eq!(weight(&first), Some(0.5));
-    let other = server.connect()?;
-    other.learn(
-        &[Learning {
-            triple: coupling.clone(),
-            target: 0.0,
-            activation: 1.0,
-            eta: 0.5,
-            expected: None,
-        }],
-        "2026-01-01T00:00:00Z",
-        &NamedNode::new_unchecked("urn:wasn:episode:other:own"),
-    )?;
-    let now = weight_of(&other, &coupling)?;
+    let now = another_robot_weakens(&server, &coupling, "urn:wasn:episode:other:own")?;
     assert!((now - 0.5).abs() > 0.1, "0.5 -> {now}");
     let (second, _) = engine.start(name("2"), &goal, &at, "2026-01-01T00:00:01Z", None)?;
     assert_eq!(weight(&second), Some(now));
@@ -168,19 +162,7 @@ fn another_robots_learning_reaches_a_running_episode_within_one_cycle() -> Resul
         )?;
         let before = bop_weight(&ep, &milk_1, &cocoball).ok_or("the edge is in the BoP")?;
         let read = engine.reads().neighbour_lists;
-        let other = server.connect()?;
-        other.learn(
-            &[Learning {
-                triple: edge.clone(),
-                target: 0.0,
-                activation: 1.0,
-                eta: 0.5,
-                expected: None,
-            }],
-            "2026-01-01T00:00:00Z",
-            &NamedNode::new_unchecked("urn:wasn:episode:other:2"),
-        )?;
-        let now = weight_of(&other, &edge)?;
+        let now = another_robot_weakens(&server, &edge, "urn:wasn:episode:other:2")?;
         assert!((now - before).abs() > 0.01, "{before} -> {now}");
         let asked = mine.round_trips();
         engine.observe(&mut ep, &at, "2026-01-01T00:00:01Z", None)?;
@@ -242,19 +224,7 @@ fn answering_first_a_quiet_cycle_asks_nothing_and_another_robots_learning_still_
     };
     assert_eq!((ep.unwritten(), events(&mine)?), (1, 0));
     let before = bop_weight(&ep, &milk_1, &cocoball).ok_or("the edge is in the BoP")?;
-    let other = server.connect()?;
-    other.learn(
-        &[Learning {
-            triple: edge.clone(),
-            target: 0.0,
-            activation: 1.0,
-            eta: 0.5,
-            expected: None,
-        }],
-        "2026-01-01T00:00:00Z",
-        &NamedNode::new_unchecked("urn:wasn:episode:other:3"),
-    )?;
-    let now = weight_of(&other, &edge)?;
+    let now = another_robot_weakens(&server, &edge, "urn:wasn:episode:other:3")?;
     assert!((now - before).abs() > 0.01, "{before} -> {now}");
     // The cycle after the learning, then a quiet one.
     for t in ["2026-01-01T00:00:01Z", "2026-01-01T00:00:02Z"] {

@@ -201,8 +201,14 @@ impl<'s> KbView<'s> {
 
     /// Fetches in one query the facts of the nodes not cached yet.
     pub(super) fn prefetch_facts(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
+        self.prefetch_kept(iris, true)
+    }
+
+    fn prefetch_kept(&mut self, iris: &[NamedNode], untyped: bool) -> Result<(), EngineError> {
         for (n, facts) in self.store.node_facts_batch(&uncached(iris, &self.info))? {
-            self.keep_info(n, facts)?;
+            if untyped || !facts.types.is_empty() {
+                self.keep_info(n, facts)?;
+            }
         }
         Ok(())
     }
@@ -211,12 +217,7 @@ impl<'s> KbView<'s> {
     /// seen), keeping only typed nodes: an IRI the store does not know yet
     /// may be written by this engine's own outcome and is read again then.
     pub(super) fn prefetch_named(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
-        for (n, facts) in self.store.node_facts_batch(&uncached(iris, &self.info))? {
-            if !facts.types.is_empty() {
-                self.keep_info(n, facts)?;
-            }
-        }
-        Ok(())
+        self.prefetch_kept(iris, false)
     }
 
     /// Reads in one query the individuals of the classes not cached yet.

@@ -55,8 +55,7 @@ use crate::store::{Store, StoreError};
 use crate::vocab::omrkf;
 use explanation::ended;
 use kb_view::KbView;
-use oxigraph::model::{NamedNode, Quad};
-use std::collections::HashSet;
+use oxigraph::model::NamedNode;
 
 /// Errors of the engine. A failed call leaves the episode as it was.
 #[derive(Debug, thiserror::Error)]
@@ -141,9 +140,6 @@ impl<'s> Engine<'s> {
     /// positive, or something new), not an error — but a known IRI that is
     /// no COS individual (a class, an action) is.
     fn validate_observation(&mut self, obs: &Observation) -> Result<(), EngineError> {
-        // The facts of what is seen and not read yet, in one batch.
-        let seen: Vec<NamedNode> = obs.at.iter().chain(&obs.objects).cloned().collect();
-        self.kb.prefetch_named(&seen)?;
         if let Some(at) = &obs.at {
             self.kb.require_cos(at)?;
         }
@@ -225,6 +221,14 @@ impl<'s> Engine<'s> {
         if ep.status != Status::Searching {
             return Err(EngineError::Ended(ep.status));
         }
+        // The facts of what is seen and not read yet, in one batch.
+        let seen: Vec<NamedNode> = observation
+            .at
+            .iter()
+            .chain(&observation.objects)
+            .cloned()
+            .collect();
+        self.kb.prefetch_named(&seen)?;
         self.validate_observation(observation)?;
         // The log lags by one answer at most (`Config::answer_first`).
         self.flush(ep)?;
@@ -338,84 +342,6 @@ impl<'s> Engine<'s> {
             self.kb.learned(&updates, &inferred);
         }
         Ok(report)
-    }
-
-    /// Takes up an episode replayed from its log: its request log and its
-    /// graph as stored, so later writes are diffs again.
-    ///
-    /// # Errors
-    /// Storage failures.
-    pub fn resumed(&self, ep: &mut Episode, events: Vec<Event>) -> Result<(), EngineError> {
-        ep.journal = record::journal(ep, self.kb.store.graph_quads(&ep.iri)?, events);
-        Ok(())
-    }
-
-    /// Logs an answered request: written now, or with
-    /// `Config::answer_first` kept for [`Engine::flush`] (which the
-    /// robot's read-ahead time calls) or the next write.
-    fn log_step(&mut self, ep: &mut Episode, request: &str, time: &str) -> Result<(), EngineError> {
-        let event = Event {
-            request: request.to_owned(),
-            time: time.to_owned(),
-        };
-        if self.config.answer_first {
-            ep.journal.pending.push(event);
-            Ok(())
-        } else {
-            self.write_graph(ep, Some(event), Vec::new(), Vec::new())
-        }
-    }
-
-    /// Writes the requests answered but not yet logged
-    /// (`Config::answer_first`) with the episode's state, in one
-    /// transaction; nothing when none waits.
-    ///
-    /// # Errors
-    /// Storage failures: the requests stay waiting, and the episode is
-    /// unchanged.
-    pub fn flush(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
-        if ep.journal.pending.is_empty() {
-            return Ok(());
-        }
-        self.write_graph(ep, None, Vec::new(), Vec::new())
-    }
-
-    /// Writes the episode graph with the waiting requests and `event`
-    /// logged, together with `insert` and `remove` (the wASN changes of an
-    /// outcome), in one transaction; the journal changes only when the
-    /// store accepted it.
-    fn write_graph(
-        &mut self,
-        ep: &mut Episode,
-        event: Option<Event>,
-        mut insert: Vec<Quad>,
-        mut remove: Vec<Quad>,
-    ) -> Result<(), EngineError> {
-        let mut events = ep.journal.pending.clone();
-        events.extend(event);
-        let Some(time) = events.last().map(|e| e.time.clone()) else {
-            return Ok(());
-        };
-        let logged = ep.journal.events.len();
-        for (i, ev) in events.iter().enumerate() {
-            insert.extend(record::event_quads(ep, logged + i, ev));
-        }
-        let quads: HashSet<Quad> = record::rest_quads(ep, &time).into_iter().collect();
-        let (graph_insert, graph_remove) = record::diff(&ep.journal.written, &quads);
-        insert.extend(graph_insert);
-        remove.extend(graph_remove);
-        let (joined, left) = record::membership_changes(ep);
-        insert.extend(joined.iter().map(|x| record::member_quad(ep, x.clone())));
-        remove.extend(left.iter().map(|x| record::member_quad(ep, x.clone())));
-        self.kb.store.apply(&insert, &remove)?;
-        ep.journal.events.extend(events);
-        ep.journal.pending.clear();
-        ep.journal.written = quads;
-        for x in &left {
-            ep.journal.members.remove(x);
-        }
-        ep.journal.members.extend(joined);
-        Ok(())
     }
 
     /// One improvisation cycle (Section IV.B): the robot's place, dummy

@@ -7,12 +7,100 @@
 //! (reifiers here are named, not blank), so only what changed is written.
 
 use super::episode::{DummyInput, DummyStatus, Episode, Event, Journal};
+use super::{Engine, EngineError};
 use crate::vocab::{omrkf, wasn};
 use oxigraph::model::vocab::{rdf, xsd};
 use oxigraph::model::{
     GraphName, Literal, NamedNode, NamedNodeRef, NamedOrBlankNode, Quad, Term, Triple,
 };
 use std::collections::HashSet;
+
+/// Writing the episode graph: each answered request, now or (with
+/// `Config::answer_first`) while the robot acts.
+impl Engine<'_> {
+    /// Takes up an episode replayed from its log: its request log and its
+    /// graph as stored, so later writes are diffs again.
+    ///
+    /// # Errors
+    /// Storage failures.
+    pub fn resumed(&self, ep: &mut Episode, events: Vec<Event>) -> Result<(), EngineError> {
+        ep.journal = journal(ep, self.kb.store.graph_quads(&ep.iri)?, events);
+        Ok(())
+    }
+
+    /// Logs an answered request: written now, or with
+    /// `Config::answer_first` kept for [`Engine::flush`] (which the
+    /// robot's read-ahead time calls) or the next write.
+    pub(super) fn log_step(
+        &mut self,
+        ep: &mut Episode,
+        request: &str,
+        time: &str,
+    ) -> Result<(), EngineError> {
+        let event = Event {
+            request: request.to_owned(),
+            time: time.to_owned(),
+        };
+        if self.config.answer_first {
+            ep.journal.pending.push(event);
+            Ok(())
+        } else {
+            self.write_graph(ep, Some(event), Vec::new(), Vec::new())
+        }
+    }
+
+    /// Writes the requests answered but not yet logged
+    /// (`Config::answer_first`) with the episode's state, in one
+    /// transaction; nothing when none waits.
+    ///
+    /// # Errors
+    /// Storage failures: the requests stay waiting, and the episode is
+    /// unchanged.
+    pub fn flush(&mut self, ep: &mut Episode) -> Result<(), EngineError> {
+        if ep.journal.pending.is_empty() {
+            return Ok(());
+        }
+        self.write_graph(ep, None, Vec::new(), Vec::new())
+    }
+
+    /// Writes the episode graph with the waiting requests and `event`
+    /// logged, together with `insert` and `remove` (the wASN changes of an
+    /// outcome), in one transaction; the journal changes only when the
+    /// store accepted it.
+    pub(super) fn write_graph(
+        &mut self,
+        ep: &mut Episode,
+        event: Option<Event>,
+        mut insert: Vec<Quad>,
+        mut remove: Vec<Quad>,
+    ) -> Result<(), EngineError> {
+        let mut events = ep.journal.pending.clone();
+        events.extend(event);
+        let Some(time) = events.last().map(|e| e.time.clone()) else {
+            return Ok(());
+        };
+        let logged = ep.journal.events.len();
+        for (i, ev) in events.iter().enumerate() {
+            insert.extend(event_quads(ep, logged + i, ev));
+        }
+        let quads: HashSet<Quad> = rest_quads(ep, &time).into_iter().collect();
+        let (graph_insert, graph_remove) = diff(&ep.journal.written, &quads);
+        insert.extend(graph_insert);
+        remove.extend(graph_remove);
+        let (joined, left) = membership_changes(ep);
+        insert.extend(joined.iter().map(|x| member_quad(ep, x.clone())));
+        remove.extend(left.iter().map(|x| member_quad(ep, x.clone())));
+        self.kb.store.apply(&insert, &remove)?;
+        ep.journal.events.extend(events);
+        ep.journal.pending.clear();
+        ep.journal.written = quads;
+        for x in &left {
+            ep.journal.members.remove(x);
+        }
+        ep.journal.members.extend(joined);
+        Ok(())
+    }
+}
 
 fn date_time(t: &str) -> Term {
     Literal::new_typed_literal(t, xsd::DATE_TIME).into()
