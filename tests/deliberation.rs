@@ -85,6 +85,47 @@ fn the_bounded_region_gives_the_whole_wasns_subgoals() -> TestResult {
     Ok(())
 }
 
+/// Every weight of `world` set to `w`: every hop costs the same, so equal
+/// ways abound (the extra doors close loops) and only the tie rules tell
+/// the chains apart.
+fn with_equal_weights(world: &World, w: &str) -> Result<String, Box<dyn std::error::Error>> {
+    use oxigraph::model::{Literal, Quad, Term, vocab::xsd};
+    let weight = wasn::vocab::wasn::WEIGHT;
+    let quads: Vec<Quad> = world
+        .to_quads()
+        .into_iter()
+        .map(|q| {
+            if q.predicate == weight {
+                let object = Term::from(Literal::new_typed_literal(w, xsd::DECIMAL));
+                Quad::new(q.subject, q.predicate, object, q.graph_name)
+            } else {
+                q
+            }
+        })
+        .collect();
+    let mut out = Vec::new();
+    wasn::rdf_io::write_turtle(&quads, &[], &mut out)?;
+    Ok(String::from_utf8(out)?)
+}
+
+#[test]
+fn the_bounded_region_gives_the_whole_wasns_subgoals_when_ways_tie() -> TestResult {
+    for (rooms, seed, w) in [(60, 5, "1.0"), (200, 6, "0.9")] {
+        let world = World::generate(WorldParams {
+            extra_door: 0.6,
+            ..WorldParams::rooms(rooms, seed)
+        });
+        let store = Store::in_memory()?;
+        store.load_turtle("world.ttl", &with_equal_weights(&world, w)?)?;
+        let whole = starts(&store, &world, Scope::Whole, 24)?;
+        let bounded = starts(&store, &world, Scope::Bounded, 24)?;
+        assert_eq!(whole, bounded, "{rooms} rooms, weights {w}");
+        let chained = whole.iter().filter(|s| !s.starts_with("[[]")).count();
+        assert!(chained * 2 > whole.len(), "{chained} of {}", whole.len());
+    }
+    Ok(())
+}
+
 #[test]
 fn a_bounded_start_reads_a_small_part_of_a_large_wasn() -> TestResult {
     let world = World::generate(WorldParams::rooms(400, 4));

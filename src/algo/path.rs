@@ -34,11 +34,14 @@ impl Add for Cost {
     }
 }
 
+/// The least a hop costs ([`hop_cost`] of a weight of 1).
+pub const MIN_HOP_COST: f64 = 0.1;
+
 /// The cost of a hop over an edge of weight `w`: `0.1 − ln w`. Strong
 /// relations are the way (spatial locality "is reflected in a high weight
 /// value", IV.B), and among equally strong ways the shorter wins.
 fn hop_cost(w: f32) -> f64 {
-    0.1 - f64::from(w.max(0.01)).ln()
+    MIN_HOP_COST - f64::from(w.max(0.01)).ln()
 }
 
 /// The search graph as petgraph's own CSR: every edge of `graph` reversed

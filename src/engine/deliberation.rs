@@ -146,10 +146,6 @@ impl Engine<'_> {
 /// whole wASN's snapshot (which gives the same subgoals).
 pub(super) const REGION_BUDGET: usize = 16384;
 
-/// Complete nodes up to which a region grows along the chain's search
-/// before it reads the balls of the exact meeting.
-const CHAIN_FIRST: usize = 1024;
-
 /// What the deliberation links: the goal, the inputs, and what contains an
 /// input (not a way through).
 struct Ends<'a> {
@@ -229,24 +225,19 @@ fn plan(
     // activations are lower bounds of the whole wASN's (fewer non-negative
     // terms, monotone rules), so a meeting in the region is one in the
     // whole, and the balls around both ends need not be read.
-    let grow = graph.complete.iter().filter(|&&c| c).count() < CHAIN_FIRST;
-    match direct_chain(graph, &input_ids, g, &containers, grow) {
+    let direct = match direct_chain(graph, &input_ids, g, &containers) {
         Err(more) => return need(more),
-        Ok(Some(direct)) if direct.len() > 1 => {
-            let lower = meeting(graph, g, &input_ids, &containers, params, scratch, false);
-            if matches!(lower, Ok(Some(_))) {
-                return finish(direct);
-            }
+        Ok(direct) => direct,
+    };
+    if direct.len() > 1 {
+        let lower = meeting(graph, g, &input_ids, &containers, params, scratch, false);
+        if matches!(lower, Ok(Some(_))) {
+            return finish(direct);
         }
-        Ok(_) => {}
     }
     let m = match meeting(graph, g, &input_ids, &containers, params, scratch, true) {
         Ok(Some(m)) => m,
         Ok(None) => return Plan::Chain(Vec::new()),
-        Err(more) => return need(more),
-    };
-    let direct = match chain(&input_ids, g) {
-        Ok(c) => c,
         Err(more) => return need(more),
     };
     let chain = if direct.len() > 1 {
@@ -263,24 +254,27 @@ fn plan(
 }
 
 /// The most reliable chain from the inputs to the goal when `graph` provably
-/// holds it: every node on a most reliable way lies within cost `r` of one
-/// end, with `2r` above the way's cost `μ`, so both balls of radius `r`
-/// being whole puts every such way, and every predecessor the read-back
-/// weighs, in `graph` (bidirectional search: two half-balls, not the ball
-/// of radius `μ` that Dijkstra from one end settles). `Ok(None)` when the
-/// goal is out of reach (both searches closed), or not reached yet and
-/// `grow` is off; `Err` the nodes to read: the lacking nodes of the balls,
-/// or, before the searches meet, each search's cheapest lacking nodes.
+/// holds it (bidirectional search: two half-balls, not the ball of radius
+/// `μ` that Dijkstra from one end settles). A way through nodes not read
+/// yet passes a first such node `n` and a last one `n'`, so it costs at
+/// least `c_f(n) + c_b(n')`, plus a hop when they differ: the region's way
+/// of cost `μ` is the whole wASN's once every unread node is farther than
+/// `(μ − hop)/2` from both ends and no unread node has `c_f + c_b ≤ μ`
+/// (strictly, so that no tie the region cannot see remains). `[g]` alone
+/// when the goal is out of reach, which the first search to close proves:
+/// the graph is symmetric, so a closed search that did not reach the
+/// other end never will. `Err` the nodes to read: the lacking nodes of
+/// the half-balls, or, before the searches meet, each search's cheapest
+/// lacking nodes.
 fn direct_chain(
     graph: &Snapshot,
     inputs: &[u32],
     g: u32,
     containers: &[u32],
-    grow: bool,
-) -> Result<Option<Vec<u32>>, Vec<u32>> {
-    // The margin that makes 2r exceed μ; a step of the frontier, about
-    // two hops of middling weight.
-    const MARGIN: f64 = 0.05;
+) -> Result<Vec<u32>, Vec<u32>> {
+    // Slack for the float sums of two searches; a step of the frontier,
+    // about two hops of middling weight.
+    const SLACK: f64 = 1e-6;
     const STEP: f64 = 0.5;
     let csr = &graph.csr;
     let forward = path::reliability_everywhere(csr, inputs, g, containers);
@@ -294,15 +288,23 @@ fn direct_chain(
     };
     let mut more = match forward.cost(g) {
         Some(mu) => {
-            let r = mu / 2.0 + MARGIN;
+            let r = (mu - path::MIN_HOP_COST) / 2.0 + SLACK;
             let mut more = lacking(&forward, r);
             more.extend(lacking(&backward, r));
+            more.extend(
+                forward
+                    .reached()
+                    .filter(|&(n, c)| {
+                        !graph.complete[n as usize]
+                            && backward.cost(n).is_some_and(|b| c + b <= mu + SLACK)
+                    })
+                    .map(|(n, _)| n),
+            );
             if more.is_empty() {
-                return Ok(Some(forward.chain(csr)));
+                return Ok(forward.chain(csr));
             }
             more
         }
-        None if !grow => return Ok(None),
         None => {
             let cheapest = |search: &path::Reliability| {
                 let open = search
@@ -312,11 +314,13 @@ fn direct_chain(
                     .fold(f64::INFINITY, f64::min);
                 lacking(search, open + STEP)
             };
-            let mut more = cheapest(&forward);
-            more.extend(cheapest(&backward));
-            if more.is_empty() {
-                return Ok(None);
+            let ahead = cheapest(&forward);
+            let back = cheapest(&backward);
+            if ahead.is_empty() || back.is_empty() {
+                return Ok(vec![g]);
             }
+            let mut more = ahead;
+            more.extend(back);
             more
         }
     };
@@ -380,6 +384,79 @@ fn meeting(
             Some((_, m)) => return Ok(Some(m)),
             None if params.waves < 48 => params.waves = (params.waves * 2).min(48),
             None => return Ok(None),
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::engine::Config;
+    use crate::engine::snapshot::Edge;
+    use proptest::prelude::*;
+
+    fn node(i: usize) -> NamedNode {
+        NamedNode::new_unchecked(format!("http://example.org/n{i:03}"))
+    }
+
+    /// The bounded loop of [`Engine::bounded`] over a graph held in memory:
+    /// a region is the relations of the nodes read so far.
+    fn bounded(edges: &[Edge], ends: &Ends<'_>) -> Vec<NamedNode> {
+        let params = Config::default().deliberation;
+        let mut scratch = activation::Scratch::default();
+        let mut members: BTreeSet<NamedNode> = ends.inputs.iter().cloned().collect();
+        members.insert(ends.goal.clone());
+        for _ in 0..edges.len() + 2 {
+            let known: Vec<Edge> = edges
+                .iter()
+                .filter(|e| members.contains(&e.0) || members.contains(&e.2))
+                .cloned()
+                .collect();
+            let region = Snapshot::build(&known, Some(&members));
+            match plan(&region, ends, params, &mut scratch) {
+                Plan::Chain(c) => return c,
+                Plan::Need(more) => {
+                    assert!(!more.is_empty(), "a plan that needs nothing");
+                    assert!(more.iter().all(|m| !members.contains(m)), "asked again");
+                    members.extend(more);
+                }
+            }
+        }
+        panic!("the region stopped growing");
+    }
+
+    proptest! {
+        /// Weights from three values make equal ways common: the region's
+        /// chain is the whole graph's, ties included, whatever the graph.
+        #[test]
+        fn a_region_gives_the_whole_graphs_chain(
+            n in 4usize..40,
+            links in prop::collection::vec((0usize..40, 0usize..40, 0usize..3), 0..120),
+            goal in 1usize..40,
+            contained in any::<bool>(),
+        ) {
+            let weights = [1.0f32, 0.9, 0.5];
+            let near = crate::vocab::omrkf::NEAR.into_owned();
+            let mut edges: Vec<Edge> = links
+                .iter()
+                .filter(|(a, b, _)| a % n != b % n)
+                .map(|&(a, b, w)| (node(a % n), near.clone(), node(b % n), weights[w]))
+                .collect();
+            // A chain through every node, so most goals are in reach.
+            edges.extend((1..n).map(|i| (node(i - 1), near.clone(), node(i), 0.9)));
+            edges.sort_unstable_by(|a, b| (a.0.as_str(), a.2.as_str()).cmp(&(b.0.as_str(), b.2.as_str())));
+            edges.dedup_by(|a, b| a.0 == b.0 && a.2 == b.2);
+            let goal = node(goal % n);
+            let inputs = [node(0)];
+            let containers = if contained { vec![node(1)] } else { Vec::new() };
+            let ends = Ends { goal: &goal, inputs: &inputs, containers: &containers };
+            let whole = Snapshot::build(&edges, None);
+            let params = Config::default().deliberation;
+            let mut scratch = activation::Scratch::default();
+            let Plan::Chain(expected) = plan(&whole, &ends, params, &mut scratch) else {
+                panic!("the whole graph is complete");
+            };
+            prop_assert_eq!(bounded(&edges, &ends), expected);
         }
     }
 }

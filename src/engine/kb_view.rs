@@ -253,7 +253,10 @@ impl<'s> KbView<'s> {
     /// Fetches in one query the neighbours of the nodes not cached yet.
     pub(super) fn prefetch_neighbours(&mut self, iris: &[NamedNode]) -> Result<(), EngineError> {
         let missing = uncached(iris, &self.neighbours);
-        for (n, list) in self.store.neighbours_batch(&missing, &self.schema)? {
+        let read = self
+            .store
+            .neighbours_beside(&missing, &self.schema, &self.neighbours)?;
+        for (n, list) in read {
             self.neighbours.insert(n, list);
         }
         Ok(())

@@ -62,7 +62,9 @@ impl Store {
                 self.remember_weights(&rows, schema);
                 from_solutions(&rows)
             }
-            Backend::Embedded(ox) => self.index_rows(ox, std::slice::from_ref(node), schema)?,
+            Backend::Embedded(ox) => {
+                self.index_rows(ox, std::slice::from_ref(node), schema, &HashMap::new())?
+            }
         };
         Ok(group(rows, schema)?.remove(node).unwrap_or_default())
     }
@@ -80,12 +82,29 @@ impl Store {
         nodes: &[NamedNode],
         schema: &RelationSchema,
     ) -> Result<HashMap<NamedNode, Vec<Neighbour>>, StoreError> {
+        self.neighbours_beside(nodes, schema, &HashMap::new())
+    }
+
+    /// [`Store::neighbours_batch`] given the lists of nodes already read:
+    /// a relation to one of them takes its weight from that node's list
+    /// instead of from the store (both ends of a triple have the same
+    /// reifiers). A growing region reads most of its relations from both
+    /// ends; this halves the embedded store's reifier look-ups there.
+    ///
+    /// # Errors
+    /// As [`Store::neighbours`].
+    pub fn neighbours_beside(
+        &self,
+        nodes: &[NamedNode],
+        schema: &RelationSchema,
+        known: &HashMap<NamedNode, Vec<Neighbour>>,
+    ) -> Result<HashMap<NamedNode, Vec<Neighbour>>, StoreError> {
         if nodes.is_empty() {
             return Ok(HashMap::new());
         }
         let rows = match &self.backend {
             Backend::Remote(_) => self.query_rows(nodes, schema)?,
-            Backend::Embedded(ox) => self.index_rows(ox, nodes, schema)?,
+            Backend::Embedded(ox) => self.index_rows(ox, nodes, schema, known)?,
         };
         let mut out: HashMap<NamedNode, Vec<Neighbour>> =
             nodes.iter().map(|n| (n.clone(), Vec::new())).collect();
@@ -109,7 +128,8 @@ impl Store {
     /// and the ontology graph (the query's default graph), then each edge's
     /// reifiers and their weights and `wasn:inferred` values in either
     /// graph. Rows of predicates that are no edge of `schema` are left out
-    /// (the grouping drops them anyway).
+    /// (the grouping drops them anyway). A relation to a node of `known`
+    /// gets one row that groups as that node's list says.
     ///
     /// # Errors
     /// On storage failures, and past the store's query limit.
@@ -118,12 +138,15 @@ impl Store {
         ox: &OxStore,
         nodes: &[NamedNode],
         schema: &RelationSchema,
+        known: &HashMap<NamedNode, Vec<Neighbour>>,
     ) -> Result<Vec<Row>, StoreError> {
         let limit = self.query_limit().map(|l| (Instant::now() + l, l));
         let reader = || Reader {
             store: ox,
             limit,
             read: 0,
+            known,
+            seen: HashMap::new(),
         };
         if nodes.len() < 2 * PARALLEL_CHUNK {
             return reader().rows(nodes, schema);
@@ -171,6 +194,11 @@ struct Reader<'a> {
     /// When the limit passes, and the limit.
     limit: Option<(Instant, std::time::Duration)>,
     read: usize,
+    /// Lists read before, whose relations need no second look-up.
+    known: &'a HashMap<NamedNode, Vec<Neighbour>>,
+    /// The annotations of the triples this reader looked up, for the
+    /// other end when it is in the same batch.
+    seen: HashMap<Triple, Vec<Annotation>>,
 }
 
 impl Reader<'_> {
@@ -188,7 +216,17 @@ impl Reader<'_> {
                 } else {
                     Triple::new(other.clone(), p.clone(), node.clone())
                 };
-                let annotations = self.annotations(triple)?;
+                let annotations = match self.beside(node, &p, &other, out) {
+                    Some(known) => known,
+                    None => match self.seen.get(&triple) {
+                        Some(a) => a.clone(),
+                        None => {
+                            let a = self.annotations(triple.clone())?;
+                            self.seen.insert(triple, a.clone());
+                            a
+                        }
+                    },
+                };
                 let row = |(w, inf)| Row {
                     node: node.clone(),
                     p: p.clone(),
@@ -204,6 +242,28 @@ impl Reader<'_> {
             }
         }
         Ok(rows)
+    }
+
+    /// The annotation of `node p other` (or `other p node`) as the list of
+    /// `other`, read before, states it: one row that groups to the same
+    /// weight and "inferred" ([`group`]).
+    fn beside(
+        &self,
+        node: &NamedNode,
+        p: &NamedNode,
+        other: &NamedNode,
+        out: bool,
+    ) -> Option<Vec<Annotation>> {
+        let n = self
+            .known
+            .get(other)?
+            .iter()
+            .find(|n| n.other == *node && n.predicate == *p && n.outgoing != out)?;
+        let w = Term::from(n.weight.to_literal());
+        let inf = n
+            .inferred
+            .then(|| Term::from(oxigraph::model::Literal::from(true)));
+        Some(vec![(Some(w), inf)])
     }
 
     /// Counts a quad read; past the limit, the error a cancelled query gives.
@@ -486,7 +546,7 @@ mod tests {
         };
         for chunk in nodes.chunks(7) {
             let query = store.query_rows(chunk, &schema)?;
-            let index = store.index_rows(store.ox(), chunk, &schema)?;
+            let index = store.index_rows(store.ox(), chunk, &schema, &HashMap::new())?;
             assert_eq!(
                 edge_rows(query.clone()),
                 edge_rows(index.clone()),
@@ -506,9 +566,51 @@ mod tests {
         assert!(nodes.len() >= 2 * PARALLEL_CHUNK, "{}", nodes.len());
         let mut one_by_one = Vec::new();
         for n in &nodes {
-            one_by_one.extend(store.index_rows(store.ox(), std::slice::from_ref(n), &schema)?);
+            one_by_one.extend(store.index_rows(
+                store.ox(),
+                std::slice::from_ref(n),
+                &schema,
+                &HashMap::new(),
+            )?);
         }
-        assert_eq!(store.index_rows(store.ox(), &nodes, &schema)?, one_by_one);
+        assert_eq!(
+            store.index_rows(store.ox(), &nodes, &schema, &HashMap::new())?,
+            one_by_one
+        );
+        Ok(())
+    }
+
+    #[test]
+    fn lists_read_beside_those_already_read_are_the_lists_read_alone() -> Result<(), StoreError> {
+        let store = store()?;
+        let schema = store.relation_schema()?;
+        let nodes = every_iri(&store);
+        let alone = store.neighbours_batch(&nodes, &schema)?;
+        let a = NamedNode::new_unchecked("http://example.org/t#a");
+        // `t:a` (two reifiers, an inferred and an authored one, a reifier
+        // without a weight, no reifier, a self loop) beside all the others;
+        // then every other node beside the rest, in one batch.
+        let others: Vec<NamedNode> = nodes.iter().filter(|n| **n != a).cloned().collect();
+        let (even, odd): (Vec<_>, Vec<_>) = nodes
+            .iter()
+            .cloned()
+            .enumerate()
+            .partition(|(i, _)| i % 2 == 0);
+        let even: Vec<NamedNode> = even.into_iter().map(|(_, n)| n).collect();
+        let odd: Vec<NamedNode> = odd.into_iter().map(|(_, n)| n).collect();
+        for (first, rest) in [(others, vec![a.clone()]), (even, odd)] {
+            let known = store.neighbours_batch(&first, &schema)?;
+            let beside = store.neighbours_beside(&rest, &schema, &known)?;
+            let mut shared = 0;
+            for n in &rest {
+                assert_eq!(beside[n], alone[n], "{n}");
+                shared += alone[n]
+                    .iter()
+                    .filter(|x| known.contains_key(&x.other))
+                    .count();
+            }
+            assert!(shared >= 5, "{shared} relations to lists read before");
+        }
         Ok(())
     }
 
