@@ -34,7 +34,7 @@ impl Add for Cost {
     }
 }
 
-/// The least a hop costs ([`hop_cost`] of a weight of 1).
+/// The least a hop costs: the cost `0.1 − ln w` of a weight of 1.
 pub const MIN_HOP_COST: f64 = 0.1;
 
 /// The cost of a hop over an edge of weight `w`: `0.1 − ln w`. Strong
