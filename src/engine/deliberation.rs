@@ -108,9 +108,15 @@ impl Engine<'_> {
         loop {
             let list: Vec<NamedNode> = members.iter().cloned().collect();
             self.kb.prefetch_neighbours(&list)?;
+            // A relation between two members is listed at both ends: it is
+            // taken from its subject's list (a self loop is listed both ways
+            // in one list), any other from the member's.
             let mut edges = Vec::new();
             for m in &members {
                 for n in self.kb.fetched(m) {
+                    if !n.outgoing && members.contains(&n.other) {
+                        continue;
+                    }
                     let (s, o) = if n.outgoing {
                         (m.clone(), n.other.clone())
                     } else {
@@ -119,15 +125,6 @@ impl Engine<'_> {
                     edges.push((s, n.predicate.clone(), o, n.weight.get() as f32));
                 }
             }
-            // A relation between two members is listed at both ends.
-            edges.sort_unstable_by(|a, b| {
-                (a.0.as_str(), a.1.as_str(), a.2.as_str()).cmp(&(
-                    b.0.as_str(),
-                    b.1.as_str(),
-                    b.2.as_str(),
-                ))
-            });
-            edges.dedup_by(|a, b| a.0 == b.0 && a.1 == b.1 && a.2 == b.2);
             let region = Snapshot::build(&edges, Some(&members));
             match plan(&region, ends, params, &mut self.scratch) {
                 Plan::Chain(p) => return Ok(Some(p)),

@@ -47,40 +47,41 @@ impl Snapshot {
             .iter()
             .filter(|e| !skip.contains(&e.1.as_ref()))
             .collect();
-        let mut iris: Vec<NamedNode> = kept
-            .iter()
-            .flat_map(|e| [e.0.clone(), e.2.clone()])
-            .collect();
-        iris.sort_unstable_by(|a, b| a.as_str().cmp(b.as_str()));
-        iris.dedup();
+        let mut refs: Vec<&NamedNode> = kept.iter().flat_map(|e| [&e.0, &e.2]).collect();
+        refs.sort_unstable_by(|a, b| a.as_str().cmp(b.as_str()));
+        refs.dedup();
+        let iris: Vec<NamedNode> = refs.into_iter().cloned().collect();
         let ids: HashMap<NamedNode, u32> = iris
             .iter()
             .enumerate()
             .map(|(i, n)| (n.clone(), i as u32))
             .collect();
         // One association per pair of nodes: parallel relations (a left
-        // b, a behind b) count once, with the strongest weight.
+        // b, a behind b) count once, with the strongest weight. In id
+        // order: every row sums in IRI order, in a region as in the whole
+        // wASN.
+        let mut by_pair: Vec<(u32, u32, &NamedNode, f32)> = kept
+            .iter()
+            .map(|(s, p, o, w)| {
+                let (a, b) = (ids[s], ids[o]);
+                (a.min(b), a.max(b), p, *w)
+            })
+            .collect();
+        by_pair.sort_unstable_by_key(|&(a, b, _, _)| (a, b));
+        let mut list = Vec::with_capacity(by_pair.len() * 2);
         let mut pairs: HashMap<(u32, u32), Vec<(NamedNode, f32)>> = HashMap::new();
-        for (s, p, o, w) in kept {
-            let (a, b) = (ids[s], ids[o]);
-            pairs
-                .entry((a.min(b), a.max(b)))
-                .or_default()
-                .push((p.clone(), *w));
-        }
-        // In id order: every row sums in IRI order, in a region as in the
-        // whole wASN.
-        let mut keys: Vec<(u32, u32)> = pairs.keys().copied().collect();
-        keys.sort_unstable();
-        let mut list = Vec::with_capacity(pairs.len() * 2);
-        for (a, b) in keys {
-            let w = strongest_relation(&pairs[&(a, b)]);
+        for group in by_pair.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
+            let (a, b) = (group[0].0, group[0].1);
+            let ws: Vec<(NamedNode, f32)> = group.iter().map(|g| (g.2.clone(), g.3)).collect();
+            let w = strongest_relation(&ws);
             list.push((a, b, w));
             if a != b {
                 list.push((b, a, w));
             }
+            if ws.len() > 1 {
+                pairs.insert((a, b), ws);
+            }
         }
-        pairs.retain(|_, ws| ws.len() > 1);
         let complete = iris
             .iter()
             .map(|n| complete.is_none_or(|c| c.contains(n)))
