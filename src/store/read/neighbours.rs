@@ -157,27 +157,48 @@ impl Store {
             return reader().rows(nodes, schema);
         }
         // A large batch (a deliberation's ring) is read on every core: the
-        // reads are index seeks and string look-ups that share nothing.
-        let size = nodes.len().div_ceil(chunks);
-        let parts: Vec<Result<Vec<Row>, StoreError>> = std::thread::scope(|scope| {
-            let handles: Vec<_> = nodes
-                .chunks(size)
-                .map(|part| scope.spawn(move || reader().rows(part, schema)))
-                .collect();
+        // reads are index seeks and string look-ups that share nothing. Each
+        // thread takes the next slice when it is done with one, so a slice
+        // of heavy nodes (rooms) does not leave a core idle.
+        use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
+        let next = AtomicUsize::new(0);
+        let failed = AtomicBool::new(false);
+        let slices: Vec<&[NamedNode]> = nodes.chunks(PARALLEL_CHUNK).collect();
+        let worker = || -> Result<Vec<(usize, Vec<Row>)>, StoreError> {
+            let mut reader = reader();
+            let mut done = Vec::new();
+            loop {
+                let i = next.fetch_add(1, Ordering::Relaxed);
+                if i >= slices.len() || failed.load(Ordering::Relaxed) {
+                    return Ok(done);
+                }
+                match reader.rows(slices[i], schema) {
+                    Ok(rows) => done.push((i, rows)),
+                    Err(e) => {
+                        failed.store(true, Ordering::Relaxed);
+                        return Err(e);
+                    }
+                }
+            }
+        };
+        let parts: Vec<Result<Vec<(usize, Vec<Row>)>, StoreError>> = std::thread::scope(|scope| {
+            let handles: Vec<_> = (0..chunks).map(|_| scope.spawn(worker)).collect();
             handles
                 .into_iter()
                 .map(|h| h.join().unwrap_or_else(|e| std::panic::resume_unwind(e)))
                 .collect()
         });
-        let mut rows = Vec::new();
+        let mut done = Vec::with_capacity(slices.len());
         for part in parts {
-            rows.extend(part?);
+            done.extend(part?);
         }
+        done.sort_unstable_by_key(|d| d.0);
+        let rows = done.into_iter().flat_map(|d| d.1).collect();
         Ok(rows)
     }
 }
 
-/// Nodes each thread of a parallel neighbour read gets at least: below
+/// Nodes a thread of a parallel neighbour read takes at a time: below
 /// twice this a batch is read on the calling thread (a thread costs tens
 /// of microseconds, a node's read about a hundred).
 const PARALLEL_CHUNK: usize = 16;
