@@ -164,7 +164,7 @@ impl Store {
         let next = AtomicUsize::new(0);
         let failed = AtomicBool::new(false);
         let slices: Vec<&[NamedNode]> = nodes.chunks(PARALLEL_CHUNK).collect();
-        let worker = || -> Result<Vec<(usize, Vec<Row>)>, StoreError> {
+        let worker = || -> Result<Vec<Slice>, StoreError> {
             let mut reader = reader();
             let mut done = Vec::new();
             loop {
@@ -181,7 +181,7 @@ impl Store {
                 }
             }
         };
-        let parts: Vec<Result<Vec<(usize, Vec<Row>)>, StoreError>> = std::thread::scope(|scope| {
+        let parts: Vec<Result<Vec<Slice>, StoreError>> = std::thread::scope(|scope| {
             let handles: Vec<_> = (0..chunks).map(|_| scope.spawn(worker)).collect();
             handles
                 .into_iter()
@@ -197,6 +197,9 @@ impl Store {
         Ok(rows)
     }
 }
+
+/// A slice of a parallel neighbour read: its place in the batch, its rows.
+type Slice = (usize, Vec<Row>);
 
 /// Nodes a thread of a parallel neighbour read takes at a time: below
 /// twice this a batch is read on the calling thread (a thread costs tens
