@@ -141,12 +141,30 @@ impl Store {
         known: &HashMap<NamedNode, Vec<Neighbour>>,
     ) -> Result<Vec<Row>, StoreError> {
         let limit = self.query_limit().map(|l| (Instant::now() + l, l));
+        let mut first = Reader {
+            store: ox,
+            limit,
+            read: 0,
+            known,
+            seen: HashMap::new(),
+            inferred: None,
+        };
+        // A reifier's `wasn:inferred` is a seek of its own, nearly always
+        // empty: when the knowledge base marks no more reifiers than a
+        // large batch has nodes, one scan reads them all (at most that many
+        // quads read in vain when it marks more).
+        let inferred = if nodes.len() >= 2 * PARALLEL_CHUNK {
+            first.inferred_reifiers(nodes.len())?
+        } else {
+            None
+        };
         let reader = || Reader {
             store: ox,
             limit,
             read: 0,
             known,
             seen: HashMap::new(),
+            inferred: inferred.as_ref(),
         };
         if nodes.len() < 2 * PARALLEL_CHUNK {
             return reader().rows(nodes, schema);
@@ -223,6 +241,9 @@ struct Reader<'a> {
     /// The annotations of the triples this reader looked up, for the
     /// other end when it is in the same batch.
     seen: HashMap<Triple, Vec<Annotation>>,
+    /// Every reifier the two graphs mark `wasn:inferred`, with the values,
+    /// when they were few enough to read at once.
+    inferred: Option<&'a HashMap<NamedOrBlankNode, Vec<Term>>>,
 }
 
 impl Reader<'_> {
@@ -368,7 +389,10 @@ impl Reader<'_> {
             if weights.is_empty() {
                 continue;
             }
-            let infs = self.values(r, wasn::INFERRED.into_owned())?;
+            let infs = match self.inferred {
+                Some(all) => all.get(r).cloned().unwrap_or_default(),
+                None => self.values(r, wasn::INFERRED.into_owned())?,
+            };
             for w in weights {
                 if infs.is_empty() {
                     out.push((Some(w.clone()), None));
@@ -377,6 +401,34 @@ impl Reader<'_> {
             }
         }
         Ok(out)
+    }
+
+    /// The subjects of `? wasn:inferred ?` in both graphs with their
+    /// distinct values, or `None` past `cap` quads.
+    fn inferred_reifiers(
+        &mut self,
+        cap: usize,
+    ) -> Result<Option<HashMap<NamedOrBlankNode, Vec<Term>>>, StoreError> {
+        let mut all: HashMap<NamedOrBlankNode, Vec<Term>> = HashMap::new();
+        let mut read = 0;
+        for g in GRAPHS {
+            for q in self
+                .store
+                .quads_for_pattern(None, Some(wasn::INFERRED), None, Some(g))
+            {
+                let q = q?;
+                self.tick()?;
+                read += 1;
+                if read > cap {
+                    return Ok(None);
+                }
+                let values = all.entry(q.subject).or_default();
+                if !values.contains(&q.object) {
+                    values.push(q.object);
+                }
+            }
+        }
+        Ok(Some(all))
     }
 
     /// The distinct objects of `r predicate ?` in both graphs.
@@ -634,6 +686,88 @@ mod tests {
                     .count();
             }
             assert!(shared >= 5, "{shared} relations to lists read before");
+        }
+        Ok(())
+    }
+
+    /// A batch that reads the inferred reifiers at once, and one past the
+    /// cap that looks each up, give the rows of reading one node at a time.
+    #[test]
+    fn inferred_reifiers_read_at_once_or_one_by_one_give_the_same_rows() -> Result<(), StoreError> {
+        use oxigraph::model::{BlankNode, GraphName, Literal, Quad};
+        let store = store()?;
+        let schema = store.relation_schema()?;
+        let t = |l: String| NamedNode::new_unchecked(format!("http://example.org/t#{l}"));
+        let hub = t("hub".into());
+        let near = crate::vocab::omrkf::NEAR.into_owned();
+        let g = GraphName::DefaultGraph;
+        let marked = 3 * PARALLEL_CHUNK;
+        for i in 0..marked {
+            let n = t(format!("n{i}"));
+            let r = BlankNode::default();
+            let triple = Triple::new(n.clone(), near.clone(), hub.clone());
+            for q in [
+                Quad::new(n, near.clone(), hub.clone(), g.clone()),
+                Quad::new(
+                    r.clone(),
+                    rdf::REIFIES,
+                    Term::Triple(Box::new(triple)),
+                    g.clone(),
+                ),
+                Quad::new(r.clone(), wasn::WEIGHT, Literal::from(0.5), g.clone()),
+                Quad::new(r, wasn::INFERRED, Literal::from(i % 2 == 0), g.clone()),
+            ] {
+                store.ox().insert(&q)?;
+            }
+        }
+        // Nodes with no reifier make a batch larger than the marked ones.
+        let mut nodes: Vec<NamedNode> = (0..marked).map(|i| t(format!("n{i}"))).collect();
+        for i in 0..2 * marked {
+            let m = t(format!("m{i}"));
+            store
+                .ox()
+                .insert(&Quad::new(m.clone(), near.clone(), hub.clone(), g.clone()))?;
+            nodes.push(m);
+        }
+        let none = HashMap::new();
+        let mut first = Reader {
+            store: store.ox(),
+            limit: None,
+            read: 0,
+            known: &none,
+            seen: HashMap::new(),
+            inferred: None,
+        };
+        assert!(
+            first.inferred_reifiers(nodes.len())?.is_some(),
+            "read at once"
+        );
+        assert!(
+            first.inferred_reifiers(2 * PARALLEL_CHUNK)?.is_none(),
+            "past the cap"
+        );
+        for batch in [&nodes[..], &nodes[..2 * PARALLEL_CHUNK]] {
+            let mut one_by_one = Vec::new();
+            for n in batch {
+                one_by_one.extend(store.index_rows(
+                    store.ox(),
+                    std::slice::from_ref(n),
+                    &schema,
+                    &none,
+                )?);
+            }
+            assert_eq!(
+                store.index_rows(store.ox(), batch, &schema, &none)?,
+                one_by_one
+            );
+            let grouped = group(one_by_one, &schema)?;
+            let inferred = grouped.values().flatten().filter(|x| x.inferred).count();
+            let marked_in = batch.iter().filter(|n| n.as_str().contains("#n")).count();
+            assert_eq!(
+                inferred,
+                marked_in / 2,
+                "every other marked relation is inferred"
+            );
         }
         Ok(())
     }
