@@ -32,7 +32,8 @@ pub(super) struct Snapshot {
 /// One relation: subject, predicate, object, weight.
 pub(super) type Edge = (NamedNode, NamedNode, NamedNode, f32);
 
-/// The strongest of several parallel relations: one association per pair.
+/// The strongest of several parallel relations: one association per pair
+/// (as [`Snapshot::build`] folds them).
 fn strongest_relation(ws: &[(NamedNode, f32)]) -> f32 {
     ws.iter().map(|x| x.1).fold(0.0, f32::max)
 }
@@ -72,14 +73,13 @@ impl Snapshot {
         let mut pairs: HashMap<(u32, u32), Vec<(NamedNode, f32)>> = HashMap::new();
         for group in by_pair.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
             let (a, b) = (group[0].0, group[0].1);
-            let ws: Vec<(NamedNode, f32)> = group.iter().map(|g| (g.2.clone(), g.3)).collect();
-            let w = strongest_relation(&ws);
+            let w = group.iter().map(|g| g.3).fold(0.0, f32::max);
             list.push((a, b, w));
             if a != b {
                 list.push((b, a, w));
             }
-            if ws.len() > 1 {
-                pairs.insert((a, b), ws);
+            if group.len() > 1 {
+                pairs.insert((a, b), group.iter().map(|g| (g.2.clone(), g.3)).collect());
             }
         }
         let complete = iris

@@ -143,7 +143,7 @@ impl Store {
         known: &HashMap<NamedNode, Vec<Neighbour>>,
     ) -> Result<Vec<Row>, StoreError> {
         let limit = self.query_limit().map(|l| (Instant::now() + l, l));
-        let mut first = Reader {
+        let mut prescan = Reader {
             store: ox,
             limit,
             read: 0,
@@ -156,7 +156,7 @@ impl Store {
         // large batch has nodes, one scan reads them all (at most that many
         // quads read in vain when it marks more).
         let inferred = if nodes.len() >= 2 * PARALLEL_CHUNK {
-            first.inferred_reifiers(nodes.len())?
+            prescan.inferred_reifiers(nodes.len())?
         } else {
             None
         };
