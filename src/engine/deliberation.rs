@@ -5,7 +5,7 @@
 
 use super::config::Scope;
 use super::episode::Episode;
-use super::snapshot::Snapshot;
+use super::snapshot::{Edge, Snapshot};
 use super::{Engine, EngineError};
 use crate::algo::activation::{self, Source};
 use crate::algo::path;
@@ -96,24 +96,22 @@ impl Engine<'_> {
         Ok(out)
     }
 
-    /// [`plan`] over a region that grows, one batched read per step, by
-    /// the nodes the plan says it depends on; `None` past the budget.
+    /// [`grow`] over the store's neighbour lists.
     fn bounded(
         &mut self,
         ends: &Ends<'_>,
         params: activation::Params,
     ) -> Result<Option<Vec<NamedNode>>, EngineError> {
-        let mut members: BTreeSet<NamedNode> = ends.inputs.iter().cloned().collect();
-        members.insert(ends.goal.clone());
-        loop {
+        let kb = &mut self.kb;
+        grow(ends, params, &mut self.scratch, |members| {
             let list: Vec<NamedNode> = members.iter().cloned().collect();
-            self.kb.prefetch_neighbours(&list)?;
+            kb.prefetch_neighbours(&list)?;
             // A relation between two members is listed at both ends: it is
             // taken from its subject's list (a self loop is listed both ways
             // in one list), any other from the member's.
             let mut edges = Vec::new();
-            for m in &members {
-                for n in self.kb.fetched(m) {
+            for m in members {
+                for n in kb.fetched(m) {
                     if !n.outgoing && members.contains(&n.other) {
                         continue;
                     }
@@ -125,15 +123,31 @@ impl Engine<'_> {
                     edges.push((s, n.predicate.clone(), o, n.weight.get() as f32));
                 }
             }
-            let region = Snapshot::build(&edges, Some(&members));
-            match plan(&region, ends, params, &mut self.scratch) {
-                Plan::Chain(p) => return Ok(Some(p)),
-                Plan::Need(more) => {
-                    if members.len() + more.len() > REGION_BUDGET {
-                        return Ok(None);
-                    }
-                    members.extend(more);
+            Ok(edges)
+        })
+    }
+}
+
+/// [`plan`] over a region that grows, one read per step, by the nodes the
+/// plan says it depends on; `None` past [`REGION_BUDGET`]. `relations`
+/// gives every relation of the members it is given (each once).
+fn grow<E>(
+    ends: &Ends<'_>,
+    params: activation::Params,
+    scratch: &mut activation::Scratch,
+    mut relations: impl FnMut(&BTreeSet<NamedNode>) -> Result<Vec<Edge>, E>,
+) -> Result<Option<Vec<NamedNode>>, E> {
+    let mut members: BTreeSet<NamedNode> = ends.inputs.iter().cloned().collect();
+    members.insert(ends.goal.clone());
+    loop {
+        let region = Snapshot::build(&relations(&members)?, Some(&members));
+        match plan(&region, ends, params, scratch) {
+            Plan::Chain(p) => return Ok(Some(p)),
+            Plan::Need(more) => {
+                if members.len() + more.len() > REGION_BUDGET {
+                    return Ok(None);
                 }
+                members.extend(more);
             }
         }
     }
@@ -389,37 +403,30 @@ fn meeting(
 mod tests {
     use super::*;
     use crate::engine::Config;
-    use crate::engine::snapshot::Edge;
     use proptest::prelude::*;
 
     fn node(i: usize) -> NamedNode {
         NamedNode::new_unchecked(format!("http://example.org/n{i:03}"))
     }
 
-    /// The bounded loop of [`Engine::bounded`] over a graph held in memory:
-    /// a region is the relations of the nodes read so far.
-    fn bounded(edges: &[Edge], ends: &Ends<'_>) -> Vec<NamedNode> {
+    /// [`grow`] over a graph held in memory; every step must ask for
+    /// nodes not read yet.
+    fn bounded(edges: &[Edge], ends: &Ends<'_>) -> Option<Vec<NamedNode>> {
         let params = Config::default().deliberation;
         let mut scratch = activation::Scratch::default();
-        let mut members: BTreeSet<NamedNode> = ends.inputs.iter().cloned().collect();
-        members.insert(ends.goal.clone());
-        for _ in 0..edges.len() + 2 {
-            let known: Vec<Edge> = edges
-                .iter()
-                .filter(|e| members.contains(&e.0) || members.contains(&e.2))
-                .cloned()
-                .collect();
-            let region = Snapshot::build(&known, Some(&members));
-            match plan(&region, ends, params, &mut scratch) {
-                Plan::Chain(c) => return c,
-                Plan::Need(more) => {
-                    assert!(!more.is_empty(), "a plan that needs nothing");
-                    assert!(more.iter().all(|m| !members.contains(m)), "asked again");
-                    members.extend(more);
-                }
-            }
-        }
-        panic!("the region stopped growing");
+        let mut read = 0;
+        let grown = grow(ends, params, &mut scratch, |members| {
+            assert!(members.len() > read, "a step that reads nothing new");
+            read = members.len();
+            Ok::<_, ()>(
+                edges
+                    .iter()
+                    .filter(|e| members.contains(&e.0) || members.contains(&e.2))
+                    .cloned()
+                    .collect(),
+            )
+        });
+        grown.expect("an in-memory graph reads without errors")
     }
 
     proptest! {
@@ -453,7 +460,7 @@ mod tests {
             let Plan::Chain(expected) = plan(&whole, &ends, params, &mut scratch) else {
                 panic!("the whole graph is complete");
             };
-            prop_assert_eq!(bounded(&edges, &ends), expected);
+            prop_assert_eq!(bounded(&edges, &ends), Some(expected));
         }
     }
 }

@@ -90,8 +90,8 @@ impl Store {
     /// [`Store::neighbours_batch`] given the lists of nodes already read:
     /// a relation to one of them takes its weight from that node's list
     /// instead of from the store (both ends of a triple have the same
-    /// reifiers). A growing region reads most of its relations from both
-    /// ends; this halves the embedded store's reifier look-ups there.
+    /// reifiers): a growing region reads most of its relations from both
+    /// ends.
     ///
     /// # Errors
     /// As [`Store::neighbours`].
@@ -143,32 +143,18 @@ impl Store {
         known: &HashMap<NamedNode, Vec<Neighbour>>,
     ) -> Result<Vec<Row>, StoreError> {
         let limit = self.query_limit().map(|l| (Instant::now() + l, l));
-        let mut prescan = Reader {
-            store: ox,
-            limit,
-            read: 0,
-            known,
-            seen: HashMap::new(),
-            inferred: None,
-        };
+        let large = nodes.len() >= 2 * PARALLEL_CHUNK;
         // A reifier's `wasn:inferred` is a seek of its own, nearly always
         // empty: when the knowledge base marks no more reifiers than a
         // large batch has nodes, one scan reads them all (at most that many
         // quads read in vain when it marks more).
-        let inferred = if nodes.len() >= 2 * PARALLEL_CHUNK {
-            prescan.inferred_reifiers(nodes.len())?
+        let inferred = if large {
+            Reader::new(ox, limit, known, None).inferred_reifiers(nodes.len())?
         } else {
             None
         };
-        let reader = || Reader {
-            store: ox,
-            limit,
-            read: 0,
-            known,
-            seen: HashMap::new(),
-            inferred: inferred.as_ref(),
-        };
-        if nodes.len() < 2 * PARALLEL_CHUNK {
+        let reader = || Reader::new(ox, limit, known, inferred.as_ref());
+        if !large {
             return reader().rows(nodes, schema);
         }
         let threads = std::thread::available_parallelism().map_or(1, usize::from);
@@ -248,7 +234,23 @@ struct Reader<'a> {
     inferred: Option<&'a HashMap<NamedOrBlankNode, Vec<Term>>>,
 }
 
-impl Reader<'_> {
+impl<'a> Reader<'a> {
+    fn new(
+        store: &'a OxStore,
+        limit: Option<(Instant, std::time::Duration)>,
+        known: &'a HashMap<NamedNode, Vec<Neighbour>>,
+        inferred: Option<&'a HashMap<NamedOrBlankNode, Vec<Term>>>,
+    ) -> Self {
+        Self {
+            store,
+            limit,
+            read: 0,
+            known,
+            seen: HashMap::new(),
+            inferred,
+        }
+    }
+
     /// The rows of `nodes`, in their order.
     fn rows(
         &mut self,

@@ -37,6 +37,30 @@ fn store() -> Result<Store, StoreError> {
     Ok(store)
 }
 
+/// `t:local`, an IRI of the test's knowledge base.
+fn t(local: &str) -> NamedNode {
+    NamedNode::new_unchecked(format!("http://example.org/t#{local}"))
+}
+
+/// `t:{prefix}0 … t:{prefix}{count − 1}`, each `omrkf:near t:hub`, without
+/// reifiers.
+fn near_the_hub(store: &Store, prefix: &str, count: usize) -> Result<Vec<NamedNode>, StoreError> {
+    let near = crate::vocab::omrkf::NEAR.into_owned();
+    let mut nodes = Vec::new();
+    for i in 0..count {
+        let n = t(&format!("{prefix}{i}"));
+        let quad = oxigraph::model::Quad::new(
+            n.clone(),
+            near.clone(),
+            t("hub"),
+            oxigraph::model::GraphName::DefaultGraph,
+        );
+        store.ox().insert(&quad)?;
+        nodes.push(n);
+    }
+    Ok(nodes)
+}
+
 /// Every IRI at either end of a quad of the knowledge base or the
 /// ontology graph.
 fn every_iri(store: &Store) -> Vec<NamedNode> {
@@ -147,17 +171,14 @@ fn inferred_reifiers_read_at_once_or_one_by_one_give_the_same_rows() -> Result<(
     use oxigraph::model::{BlankNode, GraphName, Literal, Quad};
     let store = store()?;
     let schema = store.relation_schema()?;
-    let t = |l: String| NamedNode::new_unchecked(format!("http://example.org/t#{l}"));
-    let hub = t("hub".into());
     let near = crate::vocab::omrkf::NEAR.into_owned();
     let g = GraphName::DefaultGraph;
     let marked = 3 * PARALLEL_CHUNK;
-    for i in 0..marked {
-        let n = t(format!("n{i}"));
+    let mut nodes = near_the_hub(&store, "n", marked)?;
+    for (i, n) in nodes.iter().enumerate() {
         let r = BlankNode::default();
-        let triple = Triple::new(n.clone(), near.clone(), hub.clone());
+        let triple = Triple::new(n.clone(), near.clone(), t("hub"));
         for q in [
-            Quad::new(n, near.clone(), hub.clone(), g.clone()),
             Quad::new(
                 r.clone(),
                 rdf::REIFIES,
@@ -171,29 +192,15 @@ fn inferred_reifiers_read_at_once_or_one_by_one_give_the_same_rows() -> Result<(
         }
     }
     // Nodes with no reifier make a batch larger than the marked ones.
-    let mut nodes: Vec<NamedNode> = (0..marked).map(|i| t(format!("n{i}"))).collect();
-    for i in 0..2 * marked {
-        let m = t(format!("m{i}"));
-        store
-            .ox()
-            .insert(&Quad::new(m.clone(), near.clone(), hub.clone(), g.clone()))?;
-        nodes.push(m);
-    }
+    nodes.extend(near_the_hub(&store, "m", 2 * marked)?);
     let none = HashMap::new();
-    let mut first = Reader {
-        store: store.ox(),
-        limit: None,
-        read: 0,
-        known: &none,
-        seen: HashMap::new(),
-        inferred: None,
-    };
+    let mut prescan = Reader::new(store.ox(), None, &none, None);
     assert!(
-        first.inferred_reifiers(nodes.len())?.is_some(),
+        prescan.inferred_reifiers(nodes.len())?.is_some(),
         "read at once"
     );
     assert!(
-        first.inferred_reifiers(2 * PARALLEL_CHUNK)?.is_none(),
+        prescan.inferred_reifiers(2 * PARALLEL_CHUNK)?.is_none(),
         "past the cap"
     );
     for batch in [&nodes[..], &nodes[..2 * PARALLEL_CHUNK]] {
@@ -226,7 +233,6 @@ fn inferred_reifiers_read_at_once_or_one_by_one_give_the_same_rows() -> Result<(
 fn an_edge_is_inferred_only_when_every_weighted_reifier_says_so() -> Result<(), StoreError> {
     let store = store()?;
     let schema = store.relation_schema()?;
-    let t = |l: &str| NamedNode::new_unchecked(format!("http://example.org/t#{l}"));
     let list = store.neighbours(&t("a"), &schema)?;
     let find = |other: &str, outgoing: bool| {
         list.iter()
@@ -252,18 +258,8 @@ fn an_edge_is_inferred_only_when_every_weighted_reifier_says_so() -> Result<(), 
 fn a_read_past_the_query_limit_is_cancelled() -> Result<(), StoreError> {
     let store = store()?;
     let schema = store.relation_schema()?;
-    let t = |l: String| NamedNode::new_unchecked(format!("http://example.org/t#{l}"));
-    let hub = t("hub".into());
-    let near = crate::vocab::omrkf::NEAR.into_owned();
-    for i in 0..2 * CLOCK_EVERY {
-        let quad = oxigraph::model::Quad::new(
-            t(format!("n{i}")),
-            near.clone(),
-            hub.clone(),
-            oxigraph::model::GraphName::DefaultGraph,
-        );
-        store.ox().insert(&quad)?;
-    }
+    let hub = t("hub");
+    near_the_hub(&store, "n", 2 * CLOCK_EVERY)?;
     assert_eq!(store.neighbours(&hub, &schema)?.len(), 2 * CLOCK_EVERY);
     store.set_query_limit(Some(std::time::Duration::ZERO));
     assert!(matches!(
