@@ -266,13 +266,15 @@ fn plan(
 
 /// The most reliable chain from the inputs to the goal when `graph` provably
 /// holds it (bidirectional search: two half-balls, not the ball of radius
-/// `μ` that Dijkstra from one end settles). A way through nodes not read
-/// yet passes a first such node `n` and a last one `n'`, so it costs at
-/// least `c_f(n) + c_b(n')`, plus a hop when they differ: the region's way
-/// of cost `μ` is the whole wASN's once every unread node is farther than
-/// `(μ − hop)/2` from both ends and no unread node has `c_f + c_b ≤ μ`
-/// (strictly, so that no tie the region cannot see remains). `[g]` alone
-/// when the goal is out of reach, which the first search to close proves:
+/// `μ` that Dijkstra from one end settles). A way through one node not
+/// read yet is in the region (its two relations on the way are in the
+/// lists of the read nodes beside it). A way through several passes a
+/// first such node `n` and a last one `n'`, so it costs at least
+/// `c_f(n) + hop + c_b(n')`: once every unread node is at least
+/// `(μ − hop)/2` from both ends, such a way costs more than `μ`, and the
+/// region's most reliable ways, ties included, are the whole wASN's.
+/// `[g]` alone when the goal is out of reach, which the first search to
+/// close proves:
 /// the graph is symmetric, so a closed search that did not reach the
 /// other end never will. `Err` the nodes to read: the lacking nodes of
 /// the half-balls, or, before the searches meet, each search's cheapest
@@ -302,15 +304,6 @@ fn direct_chain(
             let r = (mu - path::MIN_HOP_COST) / 2.0 + SLACK;
             let mut more = lacking(&forward, r);
             more.extend(lacking(&backward, r));
-            more.extend(
-                forward
-                    .reached()
-                    .filter(|&(n, c)| {
-                        !graph.complete[n as usize]
-                            && backward.cost(n).is_some_and(|b| c + b <= mu + SLACK)
-                    })
-                    .map(|(n, _)| n),
-            );
             if more.is_empty() {
                 return Ok(forward.chain(csr));
             }

@@ -32,10 +32,10 @@ pub(super) struct Snapshot {
 /// One relation: subject, predicate, object, weight.
 pub(super) type Edge = (NamedNode, NamedNode, NamedNode, f32);
 
-/// The strongest of several parallel relations: one association per pair
-/// (as [`Snapshot::build`] folds them).
-fn strongest_relation(ws: &[(NamedNode, f32)]) -> f32 {
-    ws.iter().map(|x| x.1).fold(0.0, f32::max)
+/// The strongest of several parallel relations' weights: one association
+/// per pair.
+fn strongest_relation(ws: impl IntoIterator<Item = f32>) -> f32 {
+    ws.into_iter().fold(0.0, f32::max)
 }
 
 impl Snapshot {
@@ -73,7 +73,7 @@ impl Snapshot {
         let mut pairs: HashMap<(u32, u32), Vec<(NamedNode, f32)>> = HashMap::new();
         for group in by_pair.chunk_by(|x, y| (x.0, x.1) == (y.0, y.1)) {
             let (a, b) = (group[0].0, group[0].1);
-            let w = group.iter().map(|g| g.3).fold(0.0, f32::max);
+            let w = strongest_relation(group.iter().map(|g| g.3));
             list.push((a, b, w));
             if a != b {
                 list.push((b, a, w));
@@ -133,7 +133,7 @@ impl Snapshot {
             for x in ws.iter_mut().filter(|x| x.0 == *p) {
                 x.1 = w;
             }
-            w = strongest_relation(ws);
+            w = strongest_relation(ws.iter().map(|x| x.1));
         }
         self.layout = std::sync::OnceLock::new();
         self.csr.set_weight(a, b, w) && (a == b || self.csr.set_weight(b, a, w))
